@@ -1,0 +1,26 @@
+// The subcommands of `pwsim`. Each registers its options on the CLI11 app
+// and returns the function that runs it (returning the exit status).
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace pwsim::cli {
+
+using Runner = std::function<int()>;
+
+Runner add_netbench(CLI::App& app);
+Runner add_platform(CLI::App& app);
+
+// Writes `text` to `path` atomically (a temporary file, then rename), so an
+// interrupted run never leaves a half-written file. InputError on failure.
+void write_file_atomically(const std::string& path, const std::string& text);
+
+// Peak resident memory of this process, in bytes.
+long peak_rss_bytes();
+
+const char* version();
+
+} // namespace pwsim::cli

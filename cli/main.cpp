@@ -1,0 +1,50 @@
+// pwsim: a discrete-event simulator of the MasPar MP-1/MP-2 for studying
+// what communication costs permutation-warping volume rendering.
+//
+// Exit status: 0 success, 2 bad input or usage (one line on stderr naming
+// the file, line or value), 1 internal error.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.hpp"
+#include "errors.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"pwsim: the MasPar MP-1/MP-2 on SimGrid, for permutation-warping volume rendering"};
+  app.set_version_flag("--version", pwsim::cli::version());
+  app.require_subcommand(1);
+  std::vector<std::pair<CLI::App*, pwsim::cli::Runner>> subs;
+  {
+    CLI::App& nb = *app.add_subcommand("netbench", "X-net and router micro-benchmarks on a platform");
+    subs.emplace_back(&nb, pwsim::cli::add_netbench(nb));
+    CLI::App& pl = *app.add_subcommand("platform", "check a platform file and print its machine parameters");
+    subs.emplace_back(&pl, pwsim::cli::add_platform(pl));
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "pwsim: " << e.what() << " (see pwsim --help)\n";
+    return 2;
+  }
+  try {
+    for (auto& [sub, run] : subs)
+      if (sub->parsed())
+        return run();
+  } catch (const pwsim::InputError& e) {
+    std::cerr << "pwsim: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "pwsim: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,116 @@
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "netbench.hpp"
+#include "simulation.hpp"
+
+namespace pwsim::cli {
+
+namespace {
+
+struct NetbenchArgs {
+  std::string platform;
+  std::string json;
+  std::string fidelity = "fast";
+  std::string only = "all";
+  std::vector<std::string> cfg;
+  NetbenchOptions opt;
+};
+
+void print_header(const Simulation& sim, const NetbenchArgs& a) {
+  const auto& s = sim.spec();
+  const auto& cfg = s.simgrid_config();
+  const auto model = cfg.count("network/model") ? cfg.at("network/model") : std::string("(SimGrid default)");
+  std::printf("# pwsim %s netbench\n# platform %s: %s, %" PRId64 " PEs, %" PRId64 " router channels\n", version(),
+              s.file().c_str(), s.text("machine").c_str(), s.integer("pe_count"), s.integer("router_channels"));
+  std::printf("# seed %" PRIu64 ", %u bytes per PE, fidelity %s, SimGrid network/model %s\n", a.opt.seed,
+              a.opt.bytes_per_pe, a.fidelity.c_str(), model.c_str());
+}
+
+int run(NetbenchArgs& a) {
+  a.opt.xnet = a.only != "router";
+  a.opt.router = a.only != "xnet";
+  SimulationOptions so;
+  so.simgrid_cfg = a.cfg;
+  Simulation sim(a.platform, so);
+  print_header(sim, a);
+
+  std::vector<BenchRow> ref, fast;
+  sim.run([&](Machine& m) {
+    if (a.fidelity == "reference" || a.fidelity == "both") {
+      m.set_fidelity(Fidelity::reference);
+      ref = run_netbench(m, a.opt);
+    }
+    if (a.fidelity == "fast" || a.fidelity == "both") {
+      m.set_fidelity(Fidelity::fast);
+      fast = run_netbench(m, a.opt);
+    }
+  });
+
+  if (a.fidelity == "both") {
+    std::printf("%-7s %-14s %9s %7s %10s %16s %16s %10s %10s %10s\n", "network", "pattern", "messages", "passes",
+                "collisions", "ref_simulated_s", "fast_simulated_s", "rel_diff", "ref_wall_s", "fast_wall_s");
+    double worst = 0;
+    for (size_t i = 0; i < fast.size(); ++i) {
+      const auto& r = ref[i];
+      const auto& f = fast[i];
+      const double rel = r.simulated_s > 0 ? std::fabs(f.simulated_s - r.simulated_s) / r.simulated_s : 0;
+      worst = std::max(worst, rel);
+      std::printf("%-7s %-14s %9" PRIu64 " %7" PRIu64 " %10" PRIu64 " %16.9e %16.9e %10.2e %10.4f %10.4f\n",
+                  f.network.c_str(), f.pattern.c_str(), f.messages, f.passes, f.collisions, r.simulated_s,
+                  f.simulated_s, rel, r.wall_s, f.wall_s);
+    }
+    std::printf("# largest relative difference fast vs reference: %.3e\n", worst);
+  } else {
+    const auto& rows = fast.empty() ? ref : fast;
+    std::printf("%-7s %-14s %9s %7s %10s %14s %16s %10s\n", "network", "pattern", "messages", "passes", "collisions",
+                "simulated_s", "aggregate_B/s", "wall_s");
+    for (const auto& r : rows)
+      std::printf("%-7s %-14s %9" PRIu64 " %7" PRIu64 " %10" PRIu64 " %14.6e %16.6e %10.4f\n", r.network.c_str(),
+                  r.pattern.c_str(), r.messages, r.passes, r.collisions, r.simulated_s, r.aggregate_bytes_per_s,
+                  r.wall_s);
+  }
+  std::printf("# peak memory %.1f MB\n", static_cast<double>(peak_rss_bytes()) / 1e6);
+  if (!a.json.empty()) {
+    std::vector<BenchRow> all = ref;
+    all.insert(all.end(), fast.begin(), fast.end());
+    write_file_atomically(a.json, rows_to_json(all).dump(2) + "\n");
+  }
+  return 0;
+}
+
+} // namespace
+
+Runner add_netbench(CLI::App& app) {
+  auto a = std::make_shared<NetbenchArgs>();
+  app.add_option("--platform", a->platform, "platform XML file (platforms/*.xml)")->required();
+  app.add_option("--json", a->json, "also write the rows as a JSON list to this file");
+  app.add_option("--fidelity", a->fidelity,
+                 "fast (one SimGrid activity per link class and step), reference (one per message), "
+                 "or both side by side")
+      ->check(CLI::IsMember({"fast", "reference", "both"}))
+      ->capture_default_str();
+  app.add_option("--only", a->only, "run only the xnet or the router rows")
+      ->check(CLI::IsMember({"all", "xnet", "router"}))
+      ->capture_default_str();
+  app.add_option("--bytes", a->opt.bytes_per_pe, "payload bytes per PE and message")
+      ->check(CLI::Range(1u, 1u << 20))
+      ->capture_default_str();
+  app.add_option("--seed", a->opt.seed, "seed of the random patterns (printed in the output)")
+      ->capture_default_str();
+  app.add_option("--max-distance", a->opt.max_distance, "X-net shifts of distance 1..K")
+      ->check(CLI::Range(1u, 64u))
+      ->capture_default_str();
+  app.add_option("--repeats", a->opt.random_repeats, "consecutive random permutations in the random-xN row (0: none)")
+      ->check(CLI::Range(0u, 100000u))
+      ->capture_default_str();
+  app.add_option("--cfg", a->cfg, "SimGrid setting name:value, overriding the platform's <config> (repeatable)");
+  return [a] { return run(*a); };
+}
+
+} // namespace pwsim::cli

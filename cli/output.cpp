@@ -1,0 +1,38 @@
+#include <cerrno>
+#include <cstdio>
+#include <fstream>
+#include <system_error>
+
+#include <sys/resource.h>
+
+#include "commands.hpp"
+#include "errors.hpp"
+
+namespace pwsim::cli {
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out)
+      throw InputError("cannot write '" + path + "': " + std::generic_category().message(errno));
+    out << text;
+    out.close();
+    if (!out)
+      throw InputError("cannot write '" + path + "'");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw InputError("cannot write '" + path + "': " + std::generic_category().message(errno));
+  }
+}
+
+long peak_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss * 1024L;
+}
+
+const char* version() { return PWSIM_VERSION; }
+
+} // namespace pwsim::cli

@@ -1,0 +1,60 @@
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "platform_spec.hpp"
+#include "simulation.hpp"
+
+namespace pwsim::cli {
+
+namespace {
+
+struct PlatformArgs {
+  std::string platform;
+  bool list_params = false;
+};
+
+int run(const PlatformArgs& a) {
+  if (a.list_params) {
+    std::printf("%-30s %-8s %-9s %s\n", "property", "kind", "unit", "meaning");
+    for (const auto& d : platform_params()) {
+      const char* kind = d.kind == ParamDecl::Kind::integer ? "integer"
+                         : d.kind == ParamDecl::Kind::real  ? "real"
+                                                            : "text";
+      std::printf("%-30s %-8s %-9s %.*s\n", std::string(d.name).c_str(), kind, std::string(d.unit).c_str(),
+                  static_cast<int>(d.meaning.size()), d.meaning.data());
+    }
+    return 0;
+  }
+  if (a.platform.empty()) {
+    std::fprintf(stderr, "pwsim: platform: give --platform FILE or --list-params\n");
+    return 2;
+  }
+  // Load it into SimGrid too: a file pwsim accepts must also load there.
+  Simulation sim(a.platform);
+  const auto& s = sim.spec();
+  std::printf("# %s (zone %s)\n", s.file().c_str(), s.zone_id().c_str());
+  for (const auto& d : platform_params())
+    std::printf("%-30s %s\n", std::string(d.name).c_str(), s.props().at(std::string(d.name)).c_str());
+  const auto print_cluster = [](const ClusterSpec& c) {
+    std::printf("cluster %-8s %6u hosts %s0.., speed %.6g flops, link %.6g B/s, %.6g s, %s\n", c.id.c_str(), c.count,
+                c.prefix.c_str(), c.speed_flops, c.bw_Bps, c.lat_s, c.sharing_policy.c_str());
+  };
+  print_cluster(s.xnet());
+  print_cluster(s.router());
+  print_cluster(s.acu());
+  for (const auto& [k, v] : s.simgrid_config())
+    std::printf("config %-24s %s\n", k.c_str(), v.c_str());
+  return 0;
+}
+
+} // namespace
+
+Runner add_platform(CLI::App& app) {
+  auto a = std::make_shared<PlatformArgs>();
+  app.add_option("--platform", a->platform, "platform XML file to check");
+  app.add_flag("--list-params", a->list_params, "list every platform property the model reads, with its meaning");
+  return [a] { return run(*a); };
+}
+
+} // namespace pwsim::cli

@@ -1,0 +1,16 @@
+// Error kinds that decide pwsim's exit status (conventions.md):
+// InputError -> 2 (bad input or usage; the message names the file, line or
+// value), anything else -> 1 (an internal error).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace pwsim {
+
+class InputError : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+} // namespace pwsim

@@ -1,0 +1,259 @@
+#include "machine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include <simgrid/s4u.hpp>
+
+#include "errors.hpp"
+
+namespace sg4 = simgrid::s4u;
+
+namespace pwsim {
+
+std::string_view fidelity_name(Fidelity f) { return f == Fidelity::reference ? "reference" : "fast"; }
+
+namespace {
+
+sg4::Host* host_or_throw(sg4::Engine& e, const std::string& file, const std::string& name) {
+  sg4::Host* h = e.host_by_name_or_null(name);
+  if (!h)
+    throw InputError(file + ": SimGrid loaded no host named '" + name + "'");
+  return h;
+}
+
+// The (UP, DOWN) private links of a star-cluster host: its route to itself.
+std::pair<LinkParams, LinkParams> private_links(const sg4::Host* h, const std::string& file) {
+  std::vector<sg4::Link*> links;
+  double lat = 0;
+  h->route_to(h, links, &lat);
+  if (links.size() != 2)
+    throw InputError(file + ": host '" + h->get_name() +
+                     "' must have exactly one private link each way (found a route of " +
+                     std::to_string(links.size()) + " links; no loopback, no backbone)");
+  return {{links[0]->get_bandwidth(), links[0]->get_latency()},
+          {links[1]->get_bandwidth(), links[1]->get_latency()}};
+}
+
+} // namespace
+
+Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine)
+    : spec_(spec), topo_(spec.topology()), clock_hz_(spec.real("clock_hz")),
+      fetch_request_bytes_(static_cast<uint32_t>(spec.integer("router_fetch_request_bytes"))) {
+  const uint32_t pes = topo_.pe_count();
+  const uint32_t channels = topo_.channel_count();
+  hosts_.reserve(pes + channels + 1);
+  xnet_up_.resize(pes);
+  xnet_down_.resize(pes);
+  pe_speed_.resize(pes);
+  for (uint32_t p = 0; p < pes; ++p) {
+    sg4::Host* h = host_or_throw(engine, spec.file(), spec.xnet().prefix + std::to_string(p));
+    hosts_.push_back(h);
+    const auto [up, down] = private_links(h, spec.file());
+    xnet_up_[p] = class_of(up);
+    xnet_down_[p] = class_of(down);
+    pe_speed_[p] = h->get_speed();
+  }
+  port0_ = pes;
+  port_up_.resize(channels);
+  port_down_.resize(channels);
+  for (uint32_t c = 0; c < channels; ++c) {
+    sg4::Host* h = host_or_throw(engine, spec.file(), spec.router().prefix + std::to_string(c));
+    hosts_.push_back(h);
+    const auto [up, down] = private_links(h, spec.file());
+    port_up_[c] = class_of(up);
+    port_down_[c] = class_of(down);
+  }
+  acu_ = pes + channels;
+  hosts_.push_back(host_or_throw(engine, spec.file(), spec.acu().prefix + "0"));
+}
+
+uint32_t Machine::class_of(const LinkParams& p) {
+  const auto it = std::find(link_class_.begin(), link_class_.end(), p);
+  if (it != link_class_.end())
+    return static_cast<uint32_t>(it - link_class_.begin());
+  link_class_.push_back(p);
+  return static_cast<uint32_t>(link_class_.size() - 1);
+}
+
+double Machine::now_s() const { return sg4::Engine::get_clock(); }
+
+void Machine::run_phase(const std::vector<Flow>& flows, double bytes) {
+  if (flows.empty())
+    return;
+  if (bytes < 1)
+    throw std::invalid_argument("a transfer carries at least 1 byte (SimGrid serialises 0-byte comms)");
+  const auto size = static_cast<uint64_t>(std::llround(bytes));
+  std::vector<sg4::CommPtr> comms;
+  if (fidelity_ == Fidelity::reference) {
+    comms.reserve(flows.size());
+    for (const auto& f : flows)
+      comms.push_back(sg4::Comm::sendto_async(hosts_[f.src_host], hosts_[f.dst_host], size));
+  } else {
+    // The flows of a phase share no link, so each one's duration depends
+    // only on its own route: one representative per (UP class, DOWN class)
+    // gives the phase's duration exactly.
+    std::vector<std::pair<uint32_t, uint32_t>> seen;
+    for (const auto& f : flows) {
+      const std::pair<uint32_t, uint32_t> key{f.up_class, f.down_class};
+      if (std::find(seen.begin(), seen.end(), key) != seen.end())
+        continue;
+      seen.push_back(key);
+      comms.push_back(sg4::Comm::sendto_async(hosts_[f.src_host], hosts_[f.dst_host], size));
+    }
+  }
+  sg4::Comm::wait_all(comms);
+}
+
+OpCounters Machine::compute(std::span<const uint64_t> cycles, std::string_view label) {
+  if (cycles.size() != topo_.pe_count())
+    throw std::invalid_argument("compute: need one cycle count per PE");
+  const double t0 = now_s();
+  std::vector<sg4::ExecPtr> execs;
+  if (fidelity_ == Fidelity::reference) {
+    for (uint32_t p = 0; p < cycles.size(); ++p)
+      if (cycles[p] > 0)
+        execs.push_back(hosts_[p]->exec_async(static_cast<double>(cycles[p])));
+  } else {
+    // Lock-step: only the slowest PE of each speed class can end the step.
+    std::map<double, uint32_t> slowest; // speed -> PE with the most cycles
+    for (uint32_t p = 0; p < cycles.size(); ++p) {
+      if (cycles[p] == 0)
+        continue;
+      auto [it, fresh] = slowest.try_emplace(pe_speed_[p], p);
+      if (!fresh && cycles[p] > cycles[it->second])
+        it->second = p;
+    }
+    for (const auto& [speed, p] : slowest)
+      execs.push_back(hosts_[p]->exec_async(static_cast<double>(cycles[p])));
+  }
+  for (auto& e : execs)
+    e->wait();
+  OpCounters c;
+  c.ops = 1;
+  c.simulated_s = now_s() - t0;
+  stats_.record(label, c);
+  return c;
+}
+
+OpCounters Machine::compute_all(uint64_t cycles, std::span<const uint8_t> active, std::string_view label) {
+  std::vector<uint64_t> per_pe(topo_.pe_count(), 0);
+  for (uint32_t p = 0; p < per_pe.size(); ++p)
+    if (active.empty() || active[p])
+      per_pe[p] = cycles;
+  return compute(per_pe, label);
+}
+
+OpCounters Machine::xnet_shift(Dir d, uint32_t distance, uint32_t bytes, std::span<const uint8_t> active,
+                               std::string_view label) {
+  const uint32_t pes = topo_.pe_count();
+  if (!active.empty() && active.size() != pes)
+    throw std::invalid_argument("xnet_shift: active mask needs one entry per PE");
+  std::vector<uint32_t> senders;
+  senders.reserve(pes);
+  for (uint32_t p = 0; p < pes; ++p)
+    if (active.empty() || active[p])
+      senders.push_back(p);
+  const double t0 = now_s();
+  auto& flows = scratch_;
+  for (uint32_t hop = 0; hop < distance; ++hop) {
+    flows.clear();
+    for (uint32_t& s : senders) {
+      const uint32_t q = topo_.neighbour(s, d, 1);
+      flows.push_back({s, q, xnet_up_[s], xnet_down_[q]});
+      s = q; // the next hop leaves from here
+    }
+    run_phase(flows, bytes);
+  }
+  OpCounters c;
+  c.ops = 1;
+  c.messages = senders.size();
+  c.bytes = senders.size() * uint64_t{bytes};
+  c.hop_transfers = senders.size() * uint64_t{distance};
+  c.passes = senders.empty() ? 0 : distance;
+  c.simulated_s = now_s() - t0;
+  stats_.record(label, c);
+  return c;
+}
+
+OpCounters Machine::run_router(std::span<const RouterRequest> requests, uint32_t bytes, bool fetch,
+                               std::string_view label, RouterSchedule* schedule_out) {
+  {
+    std::vector<uint8_t> seen(topo_.pe_count(), 0);
+    for (const auto& r : requests) {
+      if (r.src_pe >= topo_.pe_count() || r.dst_pe >= topo_.pe_count())
+        throw std::out_of_range("router: request names a PE outside the machine");
+      if (seen[r.src_pe]++)
+        throw std::invalid_argument("router: more than one request from one PE in one operation");
+    }
+  }
+  RouterSchedule sched = schedule_router(topo_, requests);
+  const double t0 = now_s();
+  auto& flows = scratch_;
+  for (uint32_t t = 0; t < sched.passes; ++t) {
+    flows.clear();
+    for (const auto& c : sched.pass(t))
+      flows.push_back({port0_ + c.src_channel, port0_ + c.dst_channel, port_up_[c.src_channel],
+                       port_down_[c.dst_channel]});
+    if (!fetch) {
+      run_phase(flows, bytes);
+    } else {
+      // Open the circuits and send the request (the remote address). It is
+      // never 0 bytes: SimGrid 3.32 serialises concurrent 0-byte comms
+      // (n of them take n latencies; docs/model.md).
+      run_phase(flows, fetch_request_bytes_);
+      for (auto& f : flows) {
+        std::swap(f.src_host, f.dst_host);
+        f.up_class = port_up_[f.src_host - port0_];
+        f.down_class = port_down_[f.dst_host - port0_];
+      }
+      run_phase(flows, bytes); // reversed circuits carry the data back
+    }
+  }
+  OpCounters c;
+  c.ops = 1;
+  c.messages = requests.size();
+  c.bytes = requests.size() * uint64_t{bytes};
+  c.passes = sched.passes;
+  c.collisions = sched.collisions;
+  c.simulated_s = now_s() - t0;
+  stats_.record(label, c);
+  if (schedule_out)
+    *schedule_out = std::move(sched);
+  return c;
+}
+
+OpCounters Machine::router_send(std::span<const RouterRequest> requests, uint32_t bytes, std::string_view label,
+                                RouterSchedule* schedule) {
+  return run_router(requests, bytes, false, label, schedule);
+}
+
+OpCounters Machine::router_fetch(std::span<const RouterRequest> requests, uint32_t bytes, std::string_view label,
+                                 RouterSchedule* schedule) {
+  return run_router(requests, bytes, true, label, schedule);
+}
+
+OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
+  const double t0 = now_s();
+  hosts_[acu_]->exec_async(spec_.real("acu_broadcast_cycles") * words)->wait();
+  OpCounters c;
+  c.ops = 1;
+  c.simulated_s = now_s() - t0;
+  stats_.record(label, c);
+  return c;
+}
+
+OpCounters Machine::acu_reduce(uint32_t words, std::string_view label) {
+  const double levels = std::ceil(std::log2(static_cast<double>(topo_.pe_count())));
+  const double t0 = now_s();
+  hosts_[acu_]->exec_async(spec_.real("acu_reduce_cycles_per_level") * levels * words)->wait();
+  OpCounters c;
+  c.ops = 1;
+  c.simulated_s = now_s() - t0;
+  stats_.record(label, c);
+  return c;
+}
+
+} // namespace pwsim

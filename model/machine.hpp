@@ -1,0 +1,118 @@
+// The SIMD machine model: lock-step operations on a loaded platform, each
+// timed by SimGrid (docs/model.md).
+//
+// Call the operations from the controller actor that Simulation::run starts
+// on the ACU host: an operation issues its SimGrid activities, waits for all
+// of them, and returns when the slowest PE is done, so the machine is in
+// lock-step between operations and the network is empty when one starts.
+//
+// Two fidelities give the same simulated time by construction of the
+// aggregation (docs/model.md, "Fidelities"); `reference` issues one SimGrid
+// activity per PE or per message, `fast` one per distinct link class and
+// step. Both use the same router pass schedule, so counts are identical.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "platform_spec.hpp"
+#include "router_schedule.hpp"
+#include "stats.hpp"
+#include "topology.hpp"
+
+namespace simgrid::s4u {
+class Host;
+class Engine;
+} // namespace simgrid::s4u
+
+namespace pwsim {
+
+enum class Fidelity { reference, fast };
+std::string_view fidelity_name(Fidelity f);
+
+// Parameters of one SimGrid link as the model groups them.
+struct LinkParams {
+  double bandwidth_Bps = 0;
+  double latency_s = 0;
+  auto operator<=>(const LinkParams&) const = default;
+};
+
+class Machine {
+public:
+  Machine(const PlatformSpec& spec, simgrid::s4u::Engine& engine);
+
+  const PlatformSpec& spec() const { return spec_; }
+  const Topology& topology() const { return topo_; }
+  uint32_t pe_count() const { return topo_.pe_count(); }
+  double clock_hz() const { return clock_hz_; }
+  Fidelity fidelity() const { return fidelity_; }
+  void set_fidelity(Fidelity f) { fidelity_ = f; }
+  double now_s() const;
+  Stats& stats() { return stats_; }
+  const Stats& stats() const { return stats_; }
+
+  // Plural compute: PE p works cycles[p] cycles (0 = disabled). The step
+  // lasts as long as the slowest PE. `cycles` has one entry per PE.
+  OpCounters compute(std::span<const uint64_t> cycles, std::string_view label = "compute");
+  // Every PE (or every PE with active[p] != 0) works `cycles` cycles.
+  OpCounters compute_all(uint64_t cycles, std::span<const uint8_t> active = {},
+                         std::string_view label = "compute");
+
+  // X-net plural shift: every active PE sends `bytes` to the PE `distance`
+  // hops away in direction d. A distance-k shift is k one-hop steps (data is
+  // stored and forwarded by the PEs in between).
+  OpCounters xnet_shift(Dir d, uint32_t distance, uint32_t bytes, std::span<const uint8_t> active = {},
+                        std::string_view label = "xnet");
+
+  // Router send: every request carries `bytes` from src_pe to dst_pe. At most
+  // one request per source PE (one plural router instruction). `schedule`,
+  // if given, receives the pass schedule.
+  OpCounters router_send(std::span<const RouterRequest> requests, uint32_t bytes,
+                         std::string_view label = "router_send", RouterSchedule* schedule = nullptr);
+  // Router fetch: every requester (src_pe) reads `bytes` from dst_pe. Per
+  // pass, the requester opens the circuit and sends the remote address
+  // (router_fetch_request_bytes), then the circuit is reversed (a second
+  // set-up) and the data comes back.
+  OpCounters router_fetch(std::span<const RouterRequest> requests, uint32_t bytes,
+                          std::string_view label = "router_fetch", RouterSchedule* schedule = nullptr);
+
+  // ACU operations, `words` 32-bit words each.
+  OpCounters acu_broadcast(uint32_t words = 1, std::string_view label = "acu_broadcast");
+  OpCounters acu_reduce(uint32_t words = 1, std::string_view label = "acu_reduce");
+
+  // Link parameters (for closed-form checks and reports).
+  LinkParams xnet_out(uint32_t pe) const { return link_class_[xnet_up_[pe]]; }
+  LinkParams xnet_in(uint32_t pe) const { return link_class_[xnet_down_[pe]]; }
+  LinkParams channel_out(uint32_t ch) const { return link_class_[port_up_[ch]]; }
+  LinkParams channel_in(uint32_t ch) const { return link_class_[port_down_[ch]]; }
+
+private:
+  struct Flow {
+    uint32_t src_host, dst_host; // indices into hosts_
+    uint32_t up_class, down_class;
+  };
+  // Time a set of flows that share no link (one lock-step phase).
+  void run_phase(const std::vector<Flow>& flows, double bytes);
+  uint32_t class_of(const LinkParams& p);
+  OpCounters run_router(std::span<const RouterRequest> requests, uint32_t bytes, bool fetch,
+                        std::string_view label, RouterSchedule* schedule);
+
+  const PlatformSpec& spec_;
+  Topology topo_;
+  double clock_hz_ = 0;
+  uint32_t fetch_request_bytes_ = 0;
+  Fidelity fidelity_ = Fidelity::fast;
+  Stats stats_;
+
+  std::vector<simgrid::s4u::Host*> hosts_; // PEs, then router ports, then the ACU
+  uint32_t port0_ = 0, acu_ = 0;
+  std::vector<LinkParams> link_class_;
+  std::vector<uint32_t> xnet_up_, xnet_down_, port_up_, port_down_;
+  std::vector<double> pe_speed_;
+  std::vector<Flow> scratch_;
+};
+
+} // namespace pwsim

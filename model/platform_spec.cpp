@@ -1,0 +1,276 @@
+#include "platform_spec.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+#include <pugixml.hpp>
+
+#include "errors.hpp"
+
+namespace pwsim {
+
+namespace {
+
+using Kind = ParamDecl::Kind;
+
+const std::vector<ParamDecl> params = {
+    {"pwsim_platform_format", Kind::integer, "", "version of the property set (1)"},
+    {"machine", Kind::text, "", "what the file models"},
+    {"machine_family", Kind::text, "", "MP-1 or MP-2 (or another name)"},
+    {"clock_hz", Kind::real, "Hz", "PE and ACU clock; a host's 1 flop = 1 clock cycle"},
+    {"pe_count", Kind::integer, "PEs", "number of PEs = pe_rows x pe_cols"},
+    {"pe_rows", Kind::integer, "PEs", "PE grid rows (X-net torus height)"},
+    {"pe_cols", Kind::integer, "PEs", "PE grid columns (X-net torus width)"},
+    {"pe_memory_bytes", Kind::integer, "bytes", "data memory per PE"},
+    {"pe_alu_bits", Kind::integer, "bits", "PE ALU width"},
+    {"xnet_topology", Kind::text, "", "neighbour rule of the X-net; only torus-8 is known"},
+    {"xnet_hop_latency_cycles", Kind::real, "cycles",
+     "X-net hop cost beyond the bit-times; the generator splits it over the two link latencies"},
+    {"router_cluster_rows", Kind::integer, "PEs", "height of the PE block sharing one router channel"},
+    {"router_cluster_cols", Kind::integer, "PEs", "width of the PE block sharing one router channel"},
+    {"router_channels", Kind::integer, "channels", "router channels = clusters"},
+    {"router_setup_cycles", Kind::real, "cycles",
+     "circuit set-up per router pass; the generator splits it over the two channel latencies"},
+    {"router_fetch_request_bytes", Kind::integer, "bytes", "what a router fetch request carries (the remote address)"},
+    {"router_arbitration", Kind::text, "", "pass arbitration; only fifo-rotating is known"},
+    {"acu_broadcast_cycles", Kind::real, "cycles", "ACU broadcast of one 32-bit word to all PEs"},
+    {"acu_reduce_cycles_per_level", Kind::real, "cycles",
+     "global reduction of one 32-bit word, per level of a log2(PEs) tree"},
+    {"cycles_vp_loop_iteration", Kind::real, "cycles", "one virtual-processor loop iteration, per PE"},
+    {"cycles_transform", Kind::real, "cycles", "one 3-D point transform, per PE"},
+    {"cycles_trilinear_sample", Kind::real, "cycles", "one trilinear sample (7 lerps), per PE"},
+    {"cycles_nearest_sample", Kind::real, "cycles", "one nearest-neighbour sample, per PE"},
+    {"cycles_classify", Kind::real, "cycles", "classification of one voxel, per PE"},
+    {"cycles_composite", Kind::real, "cycles", "one over-operator step, per PE"},
+    {"cycles_octree_node_visit", Kind::real, "cycles", "one linear-octree node visit, per PE"},
+    {"cycles_memory_word", Kind::real, "cycles", "one 32-bit PE memory access"},
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw InputError("cannot read platform file '" + path + "': " + std::generic_category().message(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad())
+    throw InputError("cannot read platform file '" + path + "'");
+  return ss.str();
+}
+
+int line_of(const std::string& buf, ptrdiff_t offset) {
+  if (offset < 0)
+    return 0;
+  int line = 1;
+  const auto end = std::min<size_t>(static_cast<size_t>(offset), buf.size());
+  for (size_t i = 0; i < end; ++i)
+    line += buf[i] == '\n';
+  return line;
+}
+
+struct Unit {
+  std::string_view suffix;
+  double scale;
+};
+
+double parse_with_units(std::string_view text, const std::vector<Unit>& units, const char* what) {
+  size_t i = 0;
+  while (i < text.size() && (std::isdigit(static_cast<unsigned char>(text[i])) || text[i] == '.' ||
+                             text[i] == 'e' || text[i] == 'E' || text[i] == '-' || text[i] == '+'))
+    ++i;
+  // "e" may begin a unit-less tail only if no digits follow; keep it simple:
+  // the numeric part must parse entirely.
+  double v = 0;
+  const auto num = text.substr(0, i);
+  const auto [ptr, ec] = std::from_chars(num.data(), num.data() + num.size(), v);
+  if (num.empty() || ec != std::errc() || ptr != num.data() + num.size())
+    throw std::invalid_argument(std::string("not a number with a ") + what + " unit");
+  const auto unit = text.substr(i);
+  for (const auto& u : units)
+    if (unit == u.suffix) {
+      const double r = v * u.scale;
+      if (!std::isfinite(r) || r < 0)
+        throw std::invalid_argument("must be finite and not negative");
+      return r;
+    }
+  throw std::invalid_argument(std::string("unknown or missing ") + what + " unit '" + std::string(unit) + "'");
+}
+
+} // namespace
+
+const std::vector<ParamDecl>& platform_params() { return params; }
+
+double parse_time_s(std::string_view text) {
+  static const std::vector<Unit> u{{"s", 1},     {"ms", 1e-3}, {"us", 1e-6}, {"ns", 1e-9},
+                                   {"ps", 1e-12}, {"m", 60},    {"h", 3600}};
+  return parse_with_units(text, u, "time");
+}
+
+double parse_bandwidth_Bps(std::string_view text) {
+  static const std::vector<Unit> u{
+      {"Bps", 1},          {"kBps", 1e3},        {"KBps", 1e3},          {"MBps", 1e6},
+      {"GBps", 1e9},       {"TBps", 1e12},       {"KiBps", 1024.0},      {"MiBps", 1048576.0},
+      {"GiBps", 1073741824.0}, {"bps", 0.125},   {"kbps", 125},          {"Kbps", 125},
+      {"Mbps", 125e3},     {"Gbps", 125e6},      {"Tbps", 125e9},        {"Kibps", 128.0},
+      {"Mibps", 131072.0}, {"Gibps", 134217728.0}};
+  return parse_with_units(text, u, "bandwidth");
+}
+
+double parse_speed_flops(std::string_view text) {
+  static const std::vector<Unit> u{{"f", 1},       {"flops", 1},  {"kf", 1e3},   {"Kf", 1e3},
+                                   {"Mf", 1e6},    {"Gf", 1e9},   {"Tf", 1e12},  {"kflops", 1e3},
+                                   {"Mflops", 1e6}, {"Gflops", 1e9}, {"Tflops", 1e12}};
+  return parse_with_units(text, u, "speed");
+}
+
+PlatformSpec PlatformSpec::load(const std::string& path) {
+  const std::string buf = read_file(path);
+  pugi::xml_document doc;
+  const auto res = doc.load_buffer(buf.data(), buf.size(), pugi::parse_default, pugi::encoding_utf8);
+  if (!res)
+    throw InputError(path + ":" + std::to_string(line_of(buf, res.offset)) + ": malformed XML: " +
+                     res.description());
+
+  const auto where = [&](const pugi::xml_node& n) {
+    return path + ":" + std::to_string(line_of(buf, n.offset_debug())) + ": ";
+  };
+
+  PlatformSpec s;
+  s.file_ = path;
+  const auto platform = doc.child("platform");
+  if (!platform)
+    throw InputError(path + ": not a SimGrid platform (no <platform> element)");
+
+  for (const auto& cfg : platform.children("config"))
+    for (const auto& p : cfg.children("prop"))
+      s.config_[p.attribute("id").value()] = p.attribute("value").value();
+
+  const auto zone = platform.child("zone");
+  if (!zone)
+    throw InputError(where(platform) + "the platform has no <zone>: pwsim needs one top zone holding the machine");
+  s.zone_id_ = zone.attribute("id").value();
+
+  std::map<std::string, int> prop_line;
+  for (const auto& p : zone.children("prop")) {
+    const std::string id = p.attribute("id").value();
+    if (id.empty() || !p.attribute("value"))
+      throw InputError(where(p) + "a <prop> needs both id and value");
+    s.props_[id] = p.attribute("value").value();
+    prop_line[id] = line_of(buf, p.offset_debug());
+  }
+
+  const auto prop_where = [&](const std::string& name) {
+    return path + ":" + std::to_string(prop_line[name]) + ": property '" + name + "' = '" + s.props_.at(name) + "' ";
+  };
+  for (const auto& d : params) {
+    const std::string name(d.name);
+    if (!s.props_.count(name))
+      throw InputError(where(zone) + "zone '" + s.zone_id_ + "' lacks the property '" + name +
+                       "' that the model needs (" + std::string(d.meaning) + ")");
+    const std::string& v = s.props_.at(name);
+    if (d.kind == Kind::integer) {
+      int64_t x = 0;
+      const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+      if (ec != std::errc() || ptr != v.data() + v.size() || x <= 0)
+        throw InputError(prop_where(name) + "is not a positive integer");
+    } else if (d.kind == Kind::real) {
+      double x = 0;
+      const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+      if (ec != std::errc() || ptr != v.data() + v.size() || !std::isfinite(x) || x < 0)
+        throw InputError(prop_where(name) + "is not a finite number >= 0");
+    } else if (v.empty()) {
+      throw InputError(prop_where(name) + "is empty");
+    }
+  }
+  if (s.integer("pwsim_platform_format") != 1)
+    throw InputError(prop_where("pwsim_platform_format") + "is not a format this pwsim reads (1)");
+  if (s.text("xnet_topology") != "torus-8")
+    throw InputError(prop_where("xnet_topology") + "is not a known X-net rule (torus-8)");
+  if (s.text("router_arbitration") != "fifo-rotating")
+    throw InputError(prop_where("router_arbitration") + "is not a known arbitration (fifo-rotating)");
+  if (s.real("clock_hz") <= 0)
+    throw InputError(prop_where("clock_hz") + "must be > 0");
+  const int64_t rows = s.integer("pe_rows"), cols = s.integer("pe_cols");
+  if (rows > 65536 || cols > 65536 || rows * cols != s.integer("pe_count"))
+    throw InputError(prop_where("pe_count") + "is not pe_rows x pe_cols");
+  const int64_t crows = s.integer("router_cluster_rows"), ccols = s.integer("router_cluster_cols");
+  if (rows % crows != 0 || cols % ccols != 0)
+    throw InputError(prop_where("router_cluster_rows") + "and router_cluster_cols must divide pe_rows and pe_cols");
+  if ((rows / crows) * (cols / ccols) != s.integer("router_channels"))
+    throw InputError(prop_where("router_channels") + "is not the number of router clusters");
+
+  // The three clusters.
+  const auto read_cluster = [&](const char* id, ClusterSpec& c, int64_t expected) {
+    pugi::xml_node node;
+    for (const auto& n : zone.children("cluster"))
+      if (std::string_view(n.attribute("id").value()) == id)
+        node = n;
+    if (!node)
+      throw InputError(where(zone) + "zone '" + s.zone_id_ + "' lacks the <cluster id=\"" + id +
+                       "\"> that the model needs");
+    c.id = id;
+    c.line = line_of(buf, node.offset_debug());
+    c.prefix = node.attribute("prefix").value();
+    c.sharing_policy = node.attribute("sharing_policy").as_string("SPLITDUPLEX");
+    const std::string at = path + ":" + std::to_string(c.line) + ": cluster '" + id + "': ";
+    if (std::string_view(node.attribute("suffix").value()) != "")
+      throw InputError(at + "suffix must be empty");
+    if (!std::string_view(node.attribute("topology").as_string("FLAT")).starts_with("FLAT"))
+      throw InputError(at + "topology must be FLAT (the star of private links)");
+    const std::string radical = node.attribute("radical").value();
+    const std::string want = "0-" + std::to_string(expected - 1);
+    if (radical != want)
+      throw InputError(at + "radical '" + radical + "' should be '" + want + "'");
+    c.count = static_cast<uint32_t>(expected);
+    const auto attr = [&](const char* a, double (*parse)(std::string_view)) {
+      const std::string v = node.attribute(a).value();
+      try {
+        return parse(v);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(at + a + "='" + v + "': " + e.what());
+      }
+    };
+    c.speed_flops = attr("speed", parse_speed_flops);
+    c.bw_Bps = attr("bw", parse_bandwidth_Bps);
+    c.lat_s = attr("lat", parse_time_s);
+    if (c.speed_flops <= 0 || c.bw_Bps <= 0)
+      throw InputError(at + "speed and bw must be > 0");
+  };
+  read_cluster("xnet", s.xnet_, s.integer("pe_count"));
+  read_cluster("router", s.router_, s.integer("router_channels"));
+  read_cluster("acu", s.acu_, 1);
+  if (s.xnet_.sharing_policy != "SPLITDUPLEX" || s.router_.sharing_policy != "SPLITDUPLEX")
+    throw InputError(path + ": clusters 'xnet' and 'router' must be SPLITDUPLEX (one link each way per PE/channel)");
+  return s;
+}
+
+// Values were checked at load; from_chars is locale-independent (stod is not).
+double PlatformSpec::real(std::string_view name) const {
+  const std::string& v = props_.at(std::string(name));
+  double x = 0;
+  std::from_chars(v.data(), v.data() + v.size(), x);
+  return x;
+}
+
+int64_t PlatformSpec::integer(std::string_view name) const {
+  const std::string& v = props_.at(std::string(name));
+  int64_t x = 0;
+  std::from_chars(v.data(), v.data() + v.size(), x);
+  return x;
+}
+
+const std::string& PlatformSpec::text(std::string_view name) const { return props_.at(std::string(name)); }
+
+Topology PlatformSpec::topology() const {
+  Topology t;
+  t.rows = static_cast<uint32_t>(integer("pe_rows"));
+  t.cols = static_cast<uint32_t>(integer("pe_cols"));
+  t.cluster_rows = static_cast<uint32_t>(integer("router_cluster_rows"));
+  t.cluster_cols = static_cast<uint32_t>(integer("router_cluster_cols"));
+  return t;
+}
+
+} // namespace pwsim

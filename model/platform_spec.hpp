@@ -1,0 +1,77 @@
+// A platform file as the model reads it, validated before SimGrid sees it.
+//
+// SimGrid aborts (or throws mid-parse) on many bad inputs; pwsim reads the
+// file itself first with pugixml, checks everything the model needs, and
+// reports one line naming the file, the line and what is wrong
+// (InputError, exit status 2). Parameters are declared once, in
+// platform_params(), which also feeds `pwsim platform --list-params`.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "topology.hpp"
+
+namespace pwsim {
+
+struct ParamDecl {
+  enum class Kind { integer, real, text };
+  std::string_view name;
+  Kind kind;
+  std::string_view unit; // "" for plain numbers and text
+  std::string_view meaning;
+};
+
+// Every <prop> of the platform's top zone that the model reads.
+const std::vector<ParamDecl>& platform_params();
+
+// A <cluster> element: `count` hosts named prefix + 0 .. count-1, each with
+// one private link of bandwidth `bw_Bps` and latency `lat_s`.
+struct ClusterSpec {
+  std::string id;
+  std::string prefix;
+  uint32_t count = 0;
+  double speed_flops = 0;
+  double bw_Bps = 0;
+  double lat_s = 0;
+  std::string sharing_policy;
+  int line = 0;
+};
+
+class PlatformSpec {
+public:
+  // Throws InputError naming the file (and line) on any problem.
+  static PlatformSpec load(const std::string& path);
+
+  const std::string& file() const { return file_; }
+  const std::string& zone_id() const { return zone_id_; }
+  const std::map<std::string, std::string>& props() const { return props_; }
+  const std::map<std::string, std::string>& simgrid_config() const { return config_; }
+
+  double real(std::string_view name) const;
+  int64_t integer(std::string_view name) const;
+  const std::string& text(std::string_view name) const;
+
+  const ClusterSpec& xnet() const { return xnet_; }
+  const ClusterSpec& router() const { return router_; }
+  const ClusterSpec& acu() const { return acu_; }
+  Topology topology() const;
+
+private:
+  std::string file_;
+  std::string zone_id_;
+  std::map<std::string, std::string> props_;
+  std::map<std::string, std::string> config_;
+  ClusterSpec xnet_, router_, acu_;
+};
+
+// SimGrid's unit syntax, as the platform files use it. Throw
+// std::invalid_argument with a short reason on a bad value.
+double parse_time_s(std::string_view text);
+double parse_bandwidth_Bps(std::string_view text);
+double parse_speed_flops(std::string_view text);
+
+} // namespace pwsim

@@ -1,0 +1,52 @@
+// A simulation: one platform loaded into SimGrid and its machine model.
+//
+// SimGrid's engine is a process-wide singleton, so a process holds at most
+// one Simulation at a time (constructing a second throws std::logic_error).
+// Everything else lives in this object: no global mutable state of ours.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "machine.hpp"
+#include "platform_spec.hpp"
+
+namespace simgrid::s4u {
+class Engine;
+}
+
+namespace pwsim {
+
+struct SimulationOptions {
+  // Extra SimGrid settings, "name:value" (as --cfg=name:value); they take
+  // precedence over the platform file's <config>.
+  std::vector<std::string> simgrid_cfg;
+  // SimGrid's log threshold (critical, error, warning, info, ...).
+  std::string log_threshold = "warning";
+};
+
+class Simulation {
+public:
+  // Validates the platform (InputError on any problem) and loads it.
+  explicit Simulation(const std::string& platform_file, const SimulationOptions& options = {});
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  const PlatformSpec& spec() const { return *spec_; }
+  Machine& machine() { return *machine_; }
+
+  // Runs `program` as the controller actor on the ACU host until it returns;
+  // may be called again (simulated time goes on). An exception thrown by the
+  // program is rethrown here.
+  void run(const std::function<void(Machine&)>& program);
+
+private:
+  std::unique_ptr<PlatformSpec> spec_;
+  std::unique_ptr<simgrid::s4u::Engine> engine_;
+  std::unique_ptr<Machine> machine_;
+};
+
+} // namespace pwsim

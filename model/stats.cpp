@@ -1,0 +1,28 @@
+#include "stats.hpp"
+
+namespace pwsim {
+
+void OpCounters::add(const OpCounters& o) {
+  ops += o.ops;
+  messages += o.messages;
+  bytes += o.bytes;
+  hop_transfers += o.hop_transfers;
+  passes += o.passes;
+  collisions += o.collisions;
+  simulated_s += o.simulated_s;
+}
+
+void Stats::record(std::string_view label, const OpCounters& c) {
+  auto it = per_op_.find(label);
+  if (it == per_op_.end())
+    it = per_op_.emplace(std::string(label), OpCounters{}).first;
+  it->second.add(c);
+  total_.add(c);
+}
+
+void Stats::clear() {
+  per_op_.clear();
+  total_ = {};
+}
+
+} // namespace pwsim

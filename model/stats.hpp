@@ -1,0 +1,36 @@
+// Counters of the machine's operations, per operation label and in total.
+// Units are in the names: *_s simulated seconds.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <string_view>
+
+namespace pwsim {
+
+struct OpCounters {
+  uint64_t ops = 0;           // SIMD operations issued
+  uint64_t messages = 0;      // PE-to-PE deliveries (X-net or router)
+  uint64_t bytes = 0;         // payload bytes delivered
+  uint64_t hop_transfers = 0; // X-net: messages x hops
+  uint64_t passes = 0;        // router passes (X-net: hops)
+  uint64_t collisions = 0;    // router offers refused (router_schedule.hpp)
+  double simulated_s = 0;     // simulated time the operations took
+
+  void add(const OpCounters& o);
+};
+
+class Stats {
+public:
+  void record(std::string_view label, const OpCounters& c);
+  const std::map<std::string, OpCounters, std::less<>>& per_op() const { return per_op_; }
+  const OpCounters& total() const { return total_; }
+  void clear();
+
+private:
+  std::map<std::string, OpCounters, std::less<>> per_op_;
+  OpCounters total_;
+};
+
+} // namespace pwsim

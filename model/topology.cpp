@@ -1,0 +1,33 @@
+#include "topology.hpp"
+
+namespace pwsim {
+
+namespace {
+constexpr std::array<std::string_view, 8> names{"N", "NE", "E", "SE", "S", "SW", "W", "NW"};
+constexpr std::array<int, 8> drow{-1, -1, 0, 1, 1, 1, 0, -1};
+constexpr std::array<int, 8> dcol{0, 1, 1, 1, 0, -1, -1, -1};
+} // namespace
+
+std::string_view dir_name(Dir d) { return names[static_cast<size_t>(d)]; }
+
+std::optional<Dir> dir_from_name(std::string_view name) {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name)
+      return static_cast<Dir>(i);
+  return std::nullopt;
+}
+
+int dir_drow(Dir d) { return drow[static_cast<size_t>(d)]; }
+int dir_dcol(Dir d) { return dcol[static_cast<size_t>(d)]; }
+
+uint32_t Topology::neighbour(uint32_t p, Dir d, uint32_t distance) const {
+  const auto wrap = [](int64_t v, uint32_t n) {
+    const int64_t m = static_cast<int64_t>(n);
+    return static_cast<uint32_t>(((v % m) + m) % m);
+  };
+  const int64_t k = distance;
+  return pe(wrap(static_cast<int64_t>(row(p)) + dir_drow(d) * k, rows),
+            wrap(static_cast<int64_t>(col(p)) + dir_dcol(d) * k, cols));
+}
+
+} // namespace pwsim

@@ -1,0 +1,215 @@
+#!/usr/bin/python3
+"""Generate the MasPar platform files in this folder.
+
+Run:  /usr/bin/python3 platforms/gen_platforms.py [--out DIR]
+
+Every number that describes a machine is in MACHINES below, with its source
+or the reason it was chosen; the XML files are this script's output and are
+committed too, so a user can read, diff and edit them without running it.
+Never edit a generated file by hand and then regenerate: edit this script.
+
+The layout of a generated platform (see docs/model.md for why):
+
+* root zone (routing Full, no routes: nothing is ever sent between zones),
+  carrying every machine parameter the model reads as a <prop>;
+* cluster "xnet": one host per PE ("pe-<index>", index = row * cols + col),
+  each with one bit-serial SPLITDUPLEX private link: its X-net output (UP)
+  and input (DOWN). A one-hop X-net transfer p -> q is routed
+  UP(p) + DOWN(q): two link latencies and the bit-serial bandwidth. Which
+  q are neighbours (the 8-neighbour torus) is the `xnet_topology` rule;
+* cluster "router": one host per 16-PE router cluster ("rport-<cluster>"),
+  the cluster's multiplexed router channel, with one SPLITDUPLEX private
+  link (into the crossbar UP, out of it DOWN). A circuit from cluster K to
+  cluster J is UP(K) + DOWN(J); the crossbar between them is non-blocking
+  and has no link of its own: its path set-up time is split over the two
+  channel latencies;
+* cluster "acu": the array control unit, one host.
+"""
+
+import argparse
+import os
+
+# --- the machines --------------------------------------------------------
+# Facts (shared/notes/machine.md):
+#   MP-2: 12.5 MHz clock (80 ns), 64 KB PE memory, 32-bit PE ALU;
+#         4096-PE X-net 5.75 GB/s, router 325 MB/s aggregate.
+#   MP-1: 83 ns clock (netlib table), 4-bit PE ALU, 16-64 KB PE memory
+#         (we use 16 KB: the MP-1 base configuration), X-net 1.4/5.7/23 GB/s
+#         and router 80/320/1280 MB/s for 1K/4K/16K PEs.
+#   X-net links bit-serial (1 bit per clock); router channels 1 bit per clock.
+# Derived (ours, see docs/model.md "Deriving the latencies"): a 32-bit X-net
+#   hop takes 32 bit-times plus xnet_hop_latency_cycles = 3; a 32-bit router
+#   pass takes 32 bit-times plus router_setup_cycles = 7. These two figures
+#   are the only free parameters and were chosen so that the published
+#   aggregate bandwidths above are met within 2 % on all five machines.
+# Estimates (no source; issue 6 calibrates them against Table 4.1 rows 0-1):
+#   the cycle costs of the rendering kernels and of the ACU operations.
+
+MP2 = dict(
+    family="MP-2",
+    clock_hz=12.5e6,
+    pe_memory_bytes=65536,
+    pe_alu_bits=32,
+    acu_broadcast_cycles=4,
+    acu_reduce_cycles_per_level=8,
+    # Cycle costs per active PE (estimates: 32-bit float ops at about 32
+    # cycles on the PE3232 (6.3 GFLOPS / 16384 PEs = 0.38 Mflop/s per PE).
+    cycles=dict(
+        vp_loop_iteration=40,
+        transform=200,
+        trilinear_sample=700,
+        nearest_sample=60,
+        classify=120,
+        composite=130,
+        octree_node_visit=90,
+        memory_word=4,
+    ),
+)
+
+MP1 = dict(
+    family="MP-1",
+    clock_hz=1.0 / 83e-9,
+    pe_memory_bytes=16384,
+    pe_alu_bits=4,
+    acu_broadcast_cycles=4,
+    acu_reduce_cycles_per_level=8,
+    # The MP-1's 4-bit ALU needs at least 8 cycles per 32-bit ALU op
+    # (machine.md); float work is about 4 times the MP-2's in cycles.
+    cycles=dict(
+        vp_loop_iteration=80,
+        transform=800,
+        trilinear_sample=2800,
+        nearest_sample=120,
+        classify=300,
+        composite=520,
+        octree_node_visit=200,
+        memory_word=8,
+    ),
+)
+
+COMMON = dict(
+    xnet_hop_latency_cycles=3,
+    router_setup_cycles=7,
+    router_cluster_rows=4,
+    router_cluster_cols=4,
+    router_arbitration="fifo-rotating",
+)
+
+MACHINES = [
+    ("mp2-4096", "MasPar MP-2204 (4096 PEs, the paper's machine)", MP2, 64, 64),
+    ("mp2-16384", "MasPar MP-2216 (16384 PEs)", MP2, 128, 128),
+    ("mp1-1024", "MasPar MP-1101 (1024 PEs)", MP1, 32, 32),
+    ("mp1-4096", "MasPar MP-1104 (4096 PEs)", MP1, 64, 64),
+    ("mp1-16384", "MasPar MP-1216 (16384 PEs)", MP1, 128, 128),
+]
+
+
+def fmt(x):
+    """Shortest exact-enough text for a float (12 significant digits)."""
+    return ("%.12g" % x)
+
+
+def platform_xml(name, title, m, rows, cols):
+    c = dict(COMMON)
+    clock = m["clock_hz"]
+    period = 1.0 / clock
+    pes = rows * cols
+    crows, ccols = c["router_cluster_rows"], c["router_cluster_cols"]
+    assert rows % crows == 0 and cols % ccols == 0
+    channels = (rows // crows) * (cols // ccols)
+    bit_rate = clock  # bits per second: one bit per clock
+    # Each route crosses two links (UP of the source, DOWN of the
+    # destination): each carries half the hop or set-up latency.
+    xnet_lat = c["xnet_hop_latency_cycles"] * period / 2
+    router_lat = c["router_setup_cycles"] * period / 2
+
+    props = [
+        ("pwsim_platform_format", "1", "version of this file's property set"),
+        ("machine", title, "what this file models"),
+        ("machine_family", m["family"], ""),
+        ("clock_hz", fmt(clock), "PE and ACU clock; 1 flop of a host speed = 1 clock cycle"),
+        ("pe_count", str(pes), ""),
+        ("pe_rows", str(rows), "PE grid rows (X-net torus height)"),
+        ("pe_cols", str(cols), "PE grid columns (X-net torus width)"),
+        ("pe_memory_bytes", str(m["pe_memory_bytes"]), "data memory per PE"),
+        ("pe_alu_bits", str(m["pe_alu_bits"]), "PE ALU width"),
+        ("xnet_topology", "torus-8",
+         "each PE reaches N NE E SE S SW W NW in one hop, with wrap-around"),
+        ("xnet_hop_latency_cycles", str(c["xnet_hop_latency_cycles"]),
+         "cycles of a hop beyond the bit-times (generator input: the xnet link latency is half of it)"),
+        ("router_cluster_rows", str(crows), "a router cluster is a block of PEs this many rows high"),
+        ("router_cluster_cols", str(ccols), "and this many columns wide; it shares one channel"),
+        ("router_channels", str(channels), ""),
+        ("router_setup_cycles", str(c["router_setup_cycles"]),
+         "circuit set-up per pass (generator input: the router link latency is half of it)"),
+        ("router_fetch_request_bytes", "4", "a fetch request carries the 32-bit remote address"),
+        ("router_arbitration", c["router_arbitration"],
+         "per pass, each channel offers its oldest pending message; contenders for one destination channel: rotating priority"),
+        ("acu_broadcast_cycles", str(m["acu_broadcast_cycles"]), "ACU to all PEs, one word (estimate)"),
+        ("acu_reduce_cycles_per_level", str(m["acu_reduce_cycles_per_level"]),
+         "global reduction, per level of a log2(PEs) tree (estimate)"),
+    ]
+    for k, v in m["cycles"].items():
+        props.append(("cycles_" + k, str(v), "per active PE (estimate, uncalibrated)"))
+
+    out = []
+    w = out.append
+    w("<?xml version='1.0'?>")
+    w('<!DOCTYPE platform SYSTEM "https://simgrid.org/simgrid.dtd">')
+    w("<!-- Generated by platforms/gen_platforms.py: edit that script, not this file.")
+    w("     %s, as a SimGrid platform for pwsim. docs/model.md explains the layout. -->" % title)
+    w('<platform version="4.1">')
+    w("  <!-- The network model, chosen on purpose: CM02 is plain max-min sharing with a")
+    w("       flow time of (sum of latencies) + bytes / bandwidth. Factors are 1: the")
+    w("       MasPar networks are bit-serial wires, not TCP (LV08's 13.01 x latency and")
+    w("       0.97 x bandwidth are TCP calibrations). No cross traffic: no ACK flows.")
+    w("       TCP-gamma bounds a flow's rate at gamma/(2 x latency), about 3.7e12 B/s")
+    w("       here: never binding. surf/precision 1e-9 s is 80 times below the shortest")
+    w("       modelled event (one 80 ns cycle). -->")
+    w("  <config>")
+    w('    <prop id="network/model" value="CM02"/>')
+    w('    <prop id="network/latency-factor" value="1.0"/>')
+    w('    <prop id="network/bandwidth-factor" value="1.0"/>')
+    w('    <prop id="network/weight-S" value="0"/>')
+    w('    <prop id="network/crosstraffic" value="0"/>')
+    w('    <prop id="network/TCP-gamma" value="4194304"/>')
+    w('    <prop id="surf/precision" value="1e-9"/>')
+    w('    <prop id="maxmin/precision" value="1e-5"/>')
+    w("  </config>")
+    w('  <zone id="%s" routing="Full">' % name)
+    for k, v, why in props:
+        if why:
+            w("    <!-- %s -->" % why)
+        w('    <prop id="%s" value="%s"/>' % (k, v))
+    w("    <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial")
+    w("         X-net output (UP) and input (DOWN): %s bit/s, %s s each. -->" % (fmt(bit_rate), fmt(xnet_lat)))
+    w('    <cluster id="xnet" prefix="pe-" suffix="" radical="0-%d" speed="%sf" '
+      'bw="%sbps" lat="%ss" sharing_policy="SPLITDUPLEX"/>' % (pes - 1, fmt(clock), fmt(bit_rate), fmt(xnet_lat)))
+    w("    <!-- Global router: one host per router cluster (its channel, multiplexed over")
+    w("         %d PEs). Private link = channel into (UP) and out of (DOWN) the crossbar. -->" % (crows * ccols))
+    w('    <cluster id="router" prefix="rport-" suffix="" radical="0-%d" speed="%sf" '
+      'bw="%sbps" lat="%ss" sharing_policy="SPLITDUPLEX"/>' % (channels - 1, fmt(clock), fmt(bit_rate), fmt(router_lat)))
+    w("    <!-- ACU: broadcasts the instruction stream; 1 flop = 1 ACU cycle. -->")
+    w('    <cluster id="acu" prefix="acu" suffix="" radical="0-0" speed="%sf" '
+      'bw="%sbps" lat="0s"/>' % (fmt(clock), fmt(bit_rate)))
+    w("  </zone>")
+    w("</platform>")
+    return "\n".join(out) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=os.path.dirname(os.path.abspath(__file__)),
+                    help="folder to write the .xml files into (default: this script's folder)")
+    args = ap.parse_args()
+    for name, title, m, rows, cols in MACHINES:
+        path = os.path.join(args.out, name + ".xml")
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(platform_xml(name, title, m, rows, cols))
+        os.replace(tmp, path)
+        print("wrote", path)
+
+
+if __name__ == "__main__":
+    main()
