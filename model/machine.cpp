@@ -37,6 +37,15 @@ std::pair<LinkParams, LinkParams> private_links(const sg4::Host* h, const std::s
           {links[1]->get_bandwidth(), links[1]->get_latency()}};
 }
 
+// SimGrid 3.32's Host::exec_async ignores its host and runs on the calling
+// actor's (s4u_Host.cpp); set the host explicitly.
+sg4::ExecPtr exec_on(sg4::Host* h, double flops) {
+  sg4::ExecPtr e = sg4::this_actor::exec_init(flops);
+  e->set_host(h);
+  e->start();
+  return e;
+}
+
 } // namespace
 
 Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine)
@@ -115,7 +124,7 @@ OpCounters Machine::compute(std::span<const uint64_t> cycles, std::string_view l
   if (fidelity_ == Fidelity::reference) {
     for (uint32_t p = 0; p < cycles.size(); ++p)
       if (cycles[p] > 0)
-        execs.push_back(hosts_[p]->exec_async(static_cast<double>(cycles[p])));
+        execs.push_back(exec_on(hosts_[p], static_cast<double>(cycles[p])));
   } else {
     // Lock-step: only the slowest PE of each speed class can end the step.
     std::map<double, uint32_t> slowest; // speed -> PE with the most cycles
@@ -127,7 +136,7 @@ OpCounters Machine::compute(std::span<const uint64_t> cycles, std::string_view l
         it->second = p;
     }
     for (const auto& [speed, p] : slowest)
-      execs.push_back(hosts_[p]->exec_async(static_cast<double>(cycles[p])));
+      execs.push_back(exec_on(hosts_[p], static_cast<double>(cycles[p])));
   }
   for (auto& e : execs)
     e->wait();
@@ -237,7 +246,7 @@ OpCounters Machine::router_fetch(std::span<const RouterRequest> requests, uint32
 
 OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
   const double t0 = now_s();
-  hosts_[acu_]->exec_async(spec_.real("acu_broadcast_cycles") * words)->wait();
+  exec_on(hosts_[acu_], spec_.real("acu_broadcast_cycles") * words)->wait();
   OpCounters c;
   c.ops = 1;
   c.simulated_s = now_s() - t0;
@@ -248,7 +257,7 @@ OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
 OpCounters Machine::acu_reduce(uint32_t words, std::string_view label) {
   const double levels = std::ceil(std::log2(static_cast<double>(topo_.pe_count())));
   const double t0 = now_s();
-  hosts_[acu_]->exec_async(spec_.real("acu_reduce_cycles_per_level") * levels * words)->wait();
+  exec_on(hosts_[acu_], spec_.real("acu_reduce_cycles_per_level") * levels * words)->wait();
   OpCounters c;
   c.ops = 1;
   c.simulated_s = now_s() - t0;

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -51,6 +52,9 @@ const std::vector<ParamDecl> params = {
 };
 
 std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    throw InputError("cannot read platform file '" + path + "': not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw InputError("cannot read platform file '" + path + "': " + std::generic_category().message(errno));

@@ -1,1 +1,21 @@
+include(GoogleTest)
 
+set(PWSIM_TEST_DEFS
+  PWSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PWSIM_BINARY="$<TARGET_FILE:pwsim>")
+
+add_executable(test_pure test_topology.cpp test_router_schedule.cpp test_platform_spec.cpp)
+target_link_libraries(test_pure PRIVATE pwsim_model GTest::gtest_main)
+target_compile_definitions(test_pure PRIVATE ${PWSIM_TEST_DEFS})
+gtest_discover_tests(test_pure PROPERTIES LABELS quick)
+
+add_executable(test_machine test_machine.cpp harness.cpp)
+target_link_libraries(test_machine PRIVATE pwsim_model GTest::gtest_main)
+target_compile_definitions(test_machine PRIVATE ${PWSIM_TEST_DEFS})
+gtest_discover_tests(test_machine PROPERTIES LABELS quick)
+
+add_executable(test_cli test_cli.cpp harness.cpp)
+target_link_libraries(test_cli PRIVATE pwsim_model GTest::gtest_main)
+target_compile_definitions(test_cli PRIVATE ${PWSIM_TEST_DEFS})
+add_dependencies(test_cli pwsim)
+gtest_discover_tests(test_cli PROPERTIES LABELS quick)

@@ -1,0 +1,175 @@
+// pwsim end to end: usage, bad input (exit status 2 and one line naming the
+// file or value), JSON output, and the platform file as the only source of
+// machine parameters (edit a copy, the times follow the formula).
+#include <regex>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "harness.hpp"
+#include "platform_spec.hpp"
+
+using namespace pwsim;
+using nlohmann::json;
+
+namespace {
+
+std::string pwsim_cmd(const std::string& args) { return std::string(PWSIM_BINARY) + " " + args; }
+
+int line_count(const std::string& s) {
+  int n = 0;
+  for (char c : s)
+    n += c == '\n';
+  return n;
+}
+
+// A bad-input run: exit status 2, exactly one line on stderr containing
+// `needle`, no SimGrid abort text.
+void expect_bad_input(const std::string& args, const std::string& needle) {
+  const auto r = test::run_command(pwsim_cmd(args));
+  EXPECT_EQ(r.exit_status, 2) << args << "\n" << r.err;
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("xbt"), std::string::npos) << r.err;
+}
+
+std::string platform_text() { return test::read_text(test::source_path("platforms/mp1-1024.xml")); }
+
+// Replaces attribute `attr` of <cluster id="id"> in a platform's text.
+std::string with_cluster_attr(std::string text, const std::string& id, const std::string& attr,
+                              const std::string& value) {
+  const auto a = text.find("<cluster id=\"" + id + "\"");
+  const auto b = text.find("/>", a);
+  std::string el = text.substr(a, b - a);
+  el = std::regex_replace(el, std::regex(" " + attr + "=\"[^\"]*\""), " " + attr + "=\"" + value + "\"");
+  text.replace(a, b - a, el);
+  return text;
+}
+
+json run_json(const std::string& platform, const std::string& extra) {
+  const std::string out = test::temp_dir("json") + "/rows.json";
+  const auto r = test::run_command(pwsim_cmd("netbench --platform " + platform + " --json " + out + " " + extra));
+  EXPECT_EQ(r.exit_status, 0) << r.err;
+  return json::parse(test::read_text(out));
+}
+
+const json& row(const json& rows, const std::string& pattern) {
+  for (const auto& r : rows)
+    if (r["pattern"] == pattern)
+      return r;
+  throw std::runtime_error("no row " + pattern);
+}
+
+} // namespace
+
+TEST(Cli, HelpListsSubcommands) {
+  const auto r = test::run_command(pwsim_cmd("--help"));
+  EXPECT_EQ(r.exit_status, 0);
+  EXPECT_NE(r.out.find("netbench"), std::string::npos);
+  EXPECT_NE(r.out.find("platform"), std::string::npos);
+  const auto n = test::run_command(pwsim_cmd("netbench --help"));
+  EXPECT_EQ(n.exit_status, 0);
+  EXPECT_NE(n.out.find("--fidelity"), std::string::npos);
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  expect_bad_input("", "subcommand");
+  expect_bad_input("netbench --platform platforms/x.xml --no-such-option", "--no-such-option");
+  expect_bad_input("netbench --platform " + test::source_path("platforms/mp1-1024.xml") + " --fidelity medium",
+                   "medium");
+  expect_bad_input("netbench", "--platform");
+}
+
+TEST(Cli, MissingPlatformFile) { expect_bad_input("netbench --platform /no/such.xml", "/no/such.xml"); }
+
+TEST(Cli, MalformedPlatform) {
+  const std::string f = test::temp_dir("bad") + "/broken.xml";
+  test::write_text(f, platform_text().substr(0, 2000));
+  expect_bad_input("netbench --platform " + f, f + ":");
+}
+
+TEST(Cli, PlatformLackingAProperty) {
+  const std::string f = test::temp_dir("bad") + "/noprop.xml";
+  test::write_text(f, std::regex_replace(platform_text(), std::regex("<prop id=\"clock_hz\"[^>]*>"), ""));
+  expect_bad_input("netbench --platform " + f, "clock_hz");
+  expect_bad_input("platform --platform " + f, "clock_hz");
+}
+
+TEST(Cli, PlatformThatSimGridRefuses) {
+  // Well-formed XML, all properties, but an element SimGrid does not know.
+  const std::string f = test::temp_dir("bad") + "/unknown.xml";
+  auto text = platform_text();
+  text.replace(text.find("<cluster id=\"acu\""), 0, "<frobnicate/>\n    ");
+  test::write_text(f, text);
+  expect_bad_input("netbench --platform " + f, "unknown.xml");
+}
+
+TEST(Cli, JsonRowsHaveTheConventionKeys) {
+  const json rows = run_json(test::source_path("platforms/mp1-1024.xml"), "--max-distance 1 --repeats 2");
+  ASSERT_TRUE(rows.is_array());
+  for (const auto& r : rows)
+    for (const char* k : {"network", "pattern", "bytes_per_pe", "simulated_s", "aggregate_bytes_per_s", "passes",
+                          "collisions"})
+      EXPECT_TRUE(r.contains(k)) << k;
+  EXPECT_NO_THROW(row(rows, "shift-1-E"));
+  EXPECT_NO_THROW(row(rows, "conflict-free"));
+  EXPECT_NO_THROW(row(rows, "random"));
+}
+
+TEST(Cli, SameInputsSameOutputs) {
+  const std::string p = test::source_path("platforms/mp1-1024.xml");
+  json a = run_json(p, "--max-distance 2 --repeats 4 --seed 9");
+  json b = run_json(p, "--max-distance 2 --repeats 4 --seed 9");
+  for (auto* j : {&a, &b})
+    for (auto& r : *j)
+      r.erase("wall_s");
+  EXPECT_EQ(a.dump(), b.dump());
+}
+
+// Edit a copy of a platform: the affected operation changes as the formula
+// says, and nothing else does.
+TEST(PlatformIsTheModel, DoublingXnetBandwidth) {
+  const std::string dir = test::temp_dir("double");
+  const std::string base = test::source_path("platforms/mp1-1024.xml");
+  const auto spec = PlatformSpec::load(base);
+  const double bw = spec.xnet().bw_Bps;
+  char v[64];
+  std::snprintf(v, sizeof v, "%.17gBps", 2 * bw);
+  const std::string copy = dir + "/fast-xnet.xml";
+  test::write_text(copy, with_cluster_attr(platform_text(), "xnet", "bw", v));
+  const std::string args = "--max-distance 2 --repeats 0";
+  const json before = run_json(base, args), after = run_json(copy, args);
+  const double lat = spec.xnet().lat_s;
+  const double bytes = 4;
+  // hop = 2 lat + bytes / bw  ->  2 lat + bytes / (2 bw)
+  EXPECT_NEAR(row(before, "shift-1-E")["simulated_s"].get<double>(), 2 * lat + bytes / bw, 1e-9 * (bytes / bw));
+  EXPECT_NEAR(row(after, "shift-1-E")["simulated_s"].get<double>(), 2 * lat + bytes / (2 * bw),
+              1e-9 * (bytes / bw));
+  EXPECT_NEAR(row(after, "shift-2-NW")["simulated_s"].get<double>(), 2 * (2 * lat + bytes / (2 * bw)),
+              1e-9 * (bytes / bw));
+  // The router did not change.
+  // (Not bit-equal: a duration is a difference of clock dates, and the
+  // router rows start at a different date after faster shifts.)
+  const double cf = row(before, "conflict-free")["simulated_s"];
+  EXPECT_NEAR(row(after, "conflict-free")["simulated_s"].get<double>(), cf, 1e-9 * cf);
+}
+
+TEST(PlatformIsTheModel, DoublingRouterLatency) {
+  const std::string dir = test::temp_dir("double");
+  const std::string base = test::source_path("platforms/mp1-1024.xml");
+  const auto spec = PlatformSpec::load(base);
+  const double lat = spec.router().lat_s, bw = spec.router().bw_Bps;
+  char v[64];
+  std::snprintf(v, sizeof v, "%.17gs", 2 * lat);
+  const std::string copy = dir + "/slow-router.xml";
+  test::write_text(copy, with_cluster_attr(platform_text(), "router", "lat", v));
+  const std::string args = "--max-distance 1 --repeats 0";
+  const json before = run_json(base, args), after = run_json(copy, args);
+  const double bytes = 4;
+  // 16 passes of (2 lat + bytes / bw)  ->  16 passes of (4 lat + bytes / bw)
+  EXPECT_NEAR(row(before, "conflict-free")["simulated_s"].get<double>(), 16 * (2 * lat + bytes / bw), 1e-12);
+  EXPECT_NEAR(row(after, "conflict-free")["simulated_s"].get<double>(), 16 * (4 * lat + bytes / bw), 1e-12);
+  EXPECT_EQ(row(before, "random")["passes"], row(after, "random")["passes"]);
+  const double hop = row(before, "shift-1-E")["simulated_s"];
+  EXPECT_NEAR(row(after, "shift-1-E")["simulated_s"].get<double>(), hop, 1e-9 * hop);
+}

@@ -1,0 +1,209 @@
+// The machine model against closed forms computed from the platform's own
+// parameters (read from the XML by PlatformSpec, not from SimGrid), the
+// published bandwidths, and the two fidelities against each other.
+#include <cmath>
+#include <map>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "harness.hpp"
+#include "netbench.hpp"
+#include "simulation.hpp"
+
+using namespace pwsim;
+using nlohmann::json;
+
+namespace {
+
+// SimGrid adds event dates in doubles; with no link shared inside a step
+// the flows' rates are exact, so the only error is rounding over at most a
+// few thousand events: 1e-9 relative is far above it and far below any
+// modelling effect (a cycle is 1/35 of a hop).
+constexpr double rel_tol = 1e-9;
+
+json netbench_json(const std::string& platform, Fidelity f, const NetbenchOptions& o) {
+  return json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path(platform));
+    std::vector<BenchRow> rows;
+    sim.run([&](Machine& m) {
+      m.set_fidelity(f);
+      rows = run_netbench(m, o);
+    });
+    return rows_to_json(rows).dump();
+  }));
+}
+
+const json& row(const json& rows, const std::string& pattern) {
+  for (const auto& r : rows)
+    if (r["pattern"] == pattern)
+      return r;
+  throw std::runtime_error("no row " + pattern);
+}
+
+struct ClosedForm {
+  double hop_s, pass_s, fetch_pass_s;
+  uint32_t pes, pes_per_cluster;
+};
+
+ClosedForm closed_form(const std::string& platform, uint32_t bytes) {
+  const auto s = PlatformSpec::load(test::source_path(platform));
+  ClosedForm c{};
+  // A hop is UP(src) + DOWN(dst): two latencies, then the bytes at the
+  // link bandwidth (bit-serial: bw is one bit per clock).
+  c.hop_s = 2 * s.xnet().lat_s + bytes / s.xnet().bw_Bps;
+  c.pass_s = 2 * s.router().lat_s + bytes / s.router().bw_Bps;
+  const double req = static_cast<double>(s.integer("router_fetch_request_bytes"));
+  c.fetch_pass_s = (2 * s.router().lat_s + req / s.router().bw_Bps) + c.pass_s;
+  c.pes = static_cast<uint32_t>(s.integer("pe_count"));
+  c.pes_per_cluster = static_cast<uint32_t>(s.integer("router_cluster_rows") * s.integer("router_cluster_cols"));
+  return c;
+}
+
+void expect_rel(double got, double want, const std::string& what) {
+  EXPECT_NEAR(got, want, rel_tol * want) << what;
+}
+
+} // namespace
+
+TEST(ClosedForm, EveryMicroBenchmarkOnTheMp1_1024) {
+  const std::string platform = "platforms/mp1-1024.xml";
+  NetbenchOptions o;
+  o.random_repeats = 8;
+  const json rows = netbench_json(platform, Fidelity::fast, o);
+  const ClosedForm c = closed_form(platform, o.bytes_per_pe);
+  int checked = 0;
+  for (const auto& r : rows) {
+    const std::string p = r["pattern"];
+    const double t = r["simulated_s"];
+    const uint64_t passes = r["passes"];
+    if (r["network"] == "xnet") {
+      const int k = std::stoi(p.substr(6)); // shift-K-D
+      expect_rel(t, k * c.hop_s, p);
+      EXPECT_EQ(r["collisions"], 0u);
+    } else if (p == "identity" || p == "conflict-free" || p == "transpose" || p == "in-cluster") {
+      // One pass per PE of a cluster, no collision.
+      EXPECT_EQ(passes, c.pes_per_cluster) << p;
+      EXPECT_EQ(r["collisions"], 0u) << p;
+      expect_rel(t, c.pes_per_cluster * c.pass_s, p);
+    } else if (p == "all-to-one") {
+      EXPECT_EQ(passes, c.pes);
+      expect_rel(t, c.pes * c.pass_s, p);
+    } else if (p == "fetch-random") {
+      expect_rel(t, passes * c.fetch_pass_s, p);
+    } else {
+      // random, bit-reversal, random-xN: the schedule decides the passes,
+      // each pass costs the same.
+      EXPECT_GT(passes, c.pes_per_cluster) << p;
+      expect_rel(t, passes * c.pass_s, p);
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 8 * 8 + 9);
+}
+
+namespace {
+
+json two_rows(const std::string& platform) {
+  NetbenchOptions o;
+  o.max_distance = 1;
+  o.random_repeats = 0;
+  return netbench_json(platform, Fidelity::fast, o);
+}
+
+} // namespace
+
+// Published aggregate bandwidths (shared/notes/machine.md), 32-bit
+// transfers from every PE, within 5 % as the issue asks.
+TEST(PublishedBandwidth, Mp2_4096) {
+  const json rows = two_rows("platforms/mp2-4096.xml");
+  EXPECT_NEAR(row(rows, "shift-1-E")["aggregate_bytes_per_s"].get<double>(), 5.75e9, 0.05 * 5.75e9);
+  EXPECT_NEAR(row(rows, "conflict-free")["aggregate_bytes_per_s"].get<double>(), 325e6, 0.05 * 325e6);
+}
+
+TEST(PublishedBandwidth, Mp1_16384) {
+  const json rows = two_rows("platforms/mp1-16384.xml");
+  EXPECT_NEAR(row(rows, "shift-1-E")["aggregate_bytes_per_s"].get<double>(), 23e9, 0.05 * 23e9);
+  EXPECT_NEAR(row(rows, "conflict-free")["aggregate_bytes_per_s"].get<double>(), 1.28e9, 0.05 * 1.28e9);
+}
+
+TEST(PublishedBandwidth, RandomPermutationIsSlowerThanConflictFree) {
+  const json rows = two_rows("platforms/mp2-4096.xml");
+  const double cf = row(rows, "conflict-free")["simulated_s"];
+  const double rnd = row(rows, "random")["simulated_s"];
+  EXPECT_GT(rnd, 1.2 * cf);
+  EXPECT_GT(row(rows, "random")["collisions"].get<uint64_t>(), 0u);
+}
+
+TEST(Fidelity, FastWithinOnePercentOfReferenceOn1024Pes) {
+  NetbenchOptions o;
+  o.random_repeats = 16;
+  const json ref = netbench_json("platforms/mp1-1024.xml", Fidelity::reference, o);
+  const json fast = netbench_json("platforms/mp1-1024.xml", Fidelity::fast, o);
+  ASSERT_EQ(ref.size(), fast.size());
+  for (size_t i = 0; i < ref.size(); ++i) {
+    const double r = ref[i]["simulated_s"], f = fast[i]["simulated_s"];
+    EXPECT_NEAR(f, r, 0.01 * r) << ref[i]["pattern"];
+    // Same schedule, so the counts are identical.
+    EXPECT_EQ(ref[i]["passes"], fast[i]["passes"]);
+    EXPECT_EQ(ref[i]["collisions"], fast[i]["collisions"]);
+  }
+}
+
+TEST(Compute, StepLastsAsLongAsTheSlowestPe) {
+  for (Fidelity f : {Fidelity::reference, Fidelity::fast}) {
+    const json out = json::parse(test::run_isolated([&] {
+      Simulation sim(test::source_path("platforms/mp1-1024.xml"));
+      json j;
+      sim.run([&](Machine& m) {
+        m.set_fidelity(f);
+        std::vector<uint64_t> cycles(m.pe_count(), 10);
+        cycles[517] = 1000; // the slowest PE
+        cycles[3] = 0;      // disabled
+        j["step_s"] = m.compute(cycles).simulated_s;
+        j["bcast_s"] = m.acu_broadcast(2).simulated_s;
+        j["reduce_s"] = m.acu_reduce(1).simulated_s;
+        j["clock"] = m.clock_hz();
+      });
+      return j.dump();
+    }));
+    const auto s = PlatformSpec::load(test::source_path("platforms/mp1-1024.xml"));
+    const double clock = out["clock"];
+    expect_rel(out["step_s"], 1000 / clock, "compute");
+    expect_rel(out["bcast_s"], 2 * s.real("acu_broadcast_cycles") / clock, "broadcast");
+    expect_rel(out["reduce_s"], 10 * s.real("acu_reduce_cycles_per_level") / clock, "reduce (log2 1024 = 10)");
+  }
+}
+
+TEST(Stats, CountPerOperationAndInTotal) {
+  const json out = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp1-1024.xml"));
+    json j;
+    sim.run([&](Machine& m) {
+      std::vector<uint8_t> active(m.pe_count(), 0);
+      for (uint32_t p = 0; p < m.pe_count(); p += 2)
+        active[p] = 1;
+      m.xnet_shift(Dir::E, 3, 4, active, "shift");
+      std::vector<RouterRequest> req{{0, 100}, {1, 100}, {2, 100}};
+      m.router_send(req, 8, "send");
+      const auto& st = m.stats();
+      j["shift_msgs"] = st.per_op().at("shift").messages;
+      j["shift_hops"] = st.per_op().at("shift").hop_transfers;
+      j["send_bytes"] = st.per_op().at("send").bytes;
+      j["send_passes"] = st.per_op().at("send").passes;
+      j["send_coll"] = st.per_op().at("send").collisions;
+      j["total_msgs"] = st.total().messages;
+      j["total_ops"] = st.total().ops;
+    });
+    return j.dump();
+  }));
+  EXPECT_EQ(out["shift_msgs"], 512);
+  EXPECT_EQ(out["shift_hops"], 3 * 512);
+  EXPECT_EQ(out["send_bytes"], 24);
+  // PEs 0, 1, 2 share cluster 0's channel: three passes, no collision
+  // (the channel offers one message per pass).
+  EXPECT_EQ(out["send_passes"], 3);
+  EXPECT_EQ(out["send_coll"], 0);
+  EXPECT_EQ(out["total_msgs"], 515);
+  EXPECT_EQ(out["total_ops"], 2);
+}
