@@ -1,0 +1,72 @@
+#!/usr/bin/python3
+"""Benchmark: the fast fidelity against the reference, on the 4096-PE MP-2.
+
+Runs every micro-benchmark and 64 consecutive random permutations with both
+fidelities in one process, prints both simulated times, their relative
+difference and both wall times, and checks the targets of issue 2:
+
+  * fast within 1 % of reference on every row,
+  * 64 consecutive 4096-PE random permutations in at most 0.15 s of wall time,
+  * peak memory under 500 MB.
+
+Usage: experiments/bench_fidelity.py [--platform F] [--pwsim BIN]
+Exit status 0 when every target is met, 1 otherwise. Wall times vary from
+run to run (about 25 % on this kind of machine); simulated times do not.
+"""
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--platform", default=os.path.join(ROOT, "platforms", "mp2-4096.xml"))
+    ap.add_argument("--pwsim", default=os.path.join(ROOT, "build", "cli", "pwsim"))
+    ap.add_argument("--seed", default="1")
+    args = ap.parse_args()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out_json = os.path.join(tmp, "rows.json")
+        cmd = [args.pwsim, "netbench", "--platform", args.platform, "--fidelity", "both",
+               "--repeats", "64", "--seed", args.seed, "--json", out_json]
+        print("$", " ".join(cmd), flush=True)
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        sys.stdout.write(proc.stdout)
+        if proc.returncode != 0:
+            sys.stderr.write(proc.stderr)
+            return 1
+        rows = json.load(open(out_json))
+
+    ref = [r for r in rows if r["fidelity"] == "reference"]
+    fast = [r for r in rows if r["fidelity"] == "fast"]
+    worst = max(abs(f["simulated_s"] - r["simulated_s"]) / r["simulated_s"] for r, f in zip(ref, fast))
+    perm = [f for f in fast if f["pattern"] == "random-x64"][0]
+    perm_ref = [r for r in ref if r["pattern"] == "random-x64"][0]
+    mem = float(re.search(r"# peak memory ([0-9.]+) MB", proc.stdout).group(1))
+
+    ok = True
+    print()
+    print("target                                         measured        limit    result")
+
+    def check(name, value, limit, unit):
+        nonlocal ok
+        good = value <= limit
+        ok &= good
+        print("%-46s %10.4g %s %8.4g %s %s" % (name, value, unit, limit, unit, "met" if good else "MISSED"))
+
+    check("fast vs reference, worst relative difference", worst, 0.01, " ")
+    check("64 random permutations, fast wall time", perm["wall_s"], 0.15, "s")
+    check("peak memory (both fidelities, one process)", mem, 500, "MB")
+    print("(reference wall time for the 64 permutations: %.3f s, %.0f x the fast one)"
+          % (perm_ref["wall_s"], perm_ref["wall_s"] / max(perm["wall_s"], 1e-9)))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
