@@ -207,3 +207,21 @@ TEST(Stats, CountPerOperationAndInTotal) {
   EXPECT_EQ(out["total_msgs"], 515);
   EXPECT_EQ(out["total_ops"], 2);
 }
+
+TEST(Platforms, EveryCommittedFileLoadsInSimGrid) {
+  for (const char* f : {"mp2-4096", "mp2-16384", "mp1-1024", "mp1-4096", "mp1-16384"}) {
+    const json out = json::parse(test::run_isolated([&] {
+      Simulation sim(test::source_path(std::string("platforms/") + f + ".xml"));
+      json j;
+      j["pes"] = sim.machine().pe_count();
+      j["xnet_bw"] = sim.machine().xnet_out(0).bandwidth_Bps;
+      j["router_lat"] = sim.machine().channel_in(0).latency_s;
+      return j.dump();
+    }));
+    const auto s = PlatformSpec::load(test::source_path(std::string("platforms/") + f + ".xml"));
+    EXPECT_EQ(out["pes"], s.integer("pe_count")) << f;
+    // SimGrid read the same link values that the spec parsed.
+    EXPECT_DOUBLE_EQ(out["xnet_bw"].get<double>(), s.xnet().bw_Bps) << f;
+    EXPECT_DOUBLE_EQ(out["router_lat"].get<double>(), s.router().lat_s) << f;
+  }
+}
