@@ -28,6 +28,7 @@ find_package(CLI11 REQUIRED)
 find_package(pugixml REQUIRED)
 
 add_subdirectory(model)
+add_subdirectory(algorithms)
 add_subdirectory(cli)
 
 include(CTest)

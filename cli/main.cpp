@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
   {
     CLI::App& nb = *app.add_subcommand("netbench", "X-net and router micro-benchmarks on a platform");
     subs.emplace_back(&nb, pwsim::cli::add_netbench(nb));
+    CLI::App& rd = *app.add_subcommand("render", "render a scene with a variant on a simulated machine");
+    subs.emplace_back(&rd, pwsim::cli::add_render(rd));
     CLI::App& pl = *app.add_subcommand("platform", "check a platform file and print its machine parameters");
     subs.emplace_back(&pl, pwsim::cli::add_platform(pl));
   }

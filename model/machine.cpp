@@ -244,6 +244,52 @@ OpCounters Machine::router_fetch(std::span<const RouterRequest> requests, uint32
   return run_router(requests, bytes, true, label, schedule);
 }
 
+void Machine::transit(std::string_view label, std::span<const RouterRequest> requests, std::span<std::byte> records,
+                      uint32_t record_bytes) {
+  if (records.size() != requests.size() * uint64_t{record_bytes})
+    throw std::invalid_argument("data operation: records must hold one record per message");
+  auto it = transit_ops_.find(label);
+  if (it == transit_ops_.end())
+    it = transit_ops_.emplace(std::string(label), 0).first;
+  const uint64_t op = it->second++;
+  if (!transit_hook_)
+    return;
+  for (uint32_t m = 0; m < requests.size(); ++m)
+    transit_hook_(TransitEvent{label, op, m, requests[m].src_pe, requests[m].dst_pe},
+                  records.subspan(uint64_t{m} * record_bytes, record_bytes));
+}
+
+OpCounters Machine::router_send_data(std::span<const RouterRequest> requests, std::span<std::byte> records,
+                                     uint32_t record_bytes, uint32_t wire_bytes, std::string_view label,
+                                     RouterSchedule* schedule) {
+  const OpCounters c = run_router(requests, wire_bytes, false, label, schedule);
+  transit(label, requests, records, record_bytes);
+  return c;
+}
+
+OpCounters Machine::router_fetch_data(std::span<const RouterRequest> requests, std::span<std::byte> records,
+                                      uint32_t record_bytes, uint32_t wire_bytes, std::string_view label) {
+  const OpCounters c = run_router(requests, wire_bytes, true, label, nullptr);
+  // The data flows from the destination back to the requester.
+  std::vector<RouterRequest> back(requests.size());
+  for (size_t i = 0; i < requests.size(); ++i)
+    back[i] = {requests[i].dst_pe, requests[i].src_pe};
+  transit(label, back, records, record_bytes);
+  return c;
+}
+
+OpCounters Machine::xnet_shift_data(Dir d, uint32_t distance, std::span<const uint8_t> active,
+                                    std::span<std::byte> records, uint32_t record_bytes, uint32_t wire_bytes,
+                                    std::string_view label) {
+  const OpCounters c = xnet_shift(d, distance, wire_bytes, active, label);
+  std::vector<RouterRequest> moves;
+  for (uint32_t p = 0; p < topo_.pe_count(); ++p)
+    if (active.empty() || active[p])
+      moves.push_back({p, topo_.neighbour(p, d, distance)});
+  transit(label, moves, records, record_bytes);
+  return c;
+}
+
 OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
   const double t0 = now_s();
   exec_on(hosts_[acu_], spec_.real("acu_broadcast_cycles") * words)->wait();

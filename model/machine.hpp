@@ -12,7 +12,10 @@
 // step. Both use the same router pass schedule, so counts are identical.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <span>
 #include <string>
 #include <string_view>
@@ -39,6 +42,17 @@ struct LinkParams {
   double latency_s = 0;
   auto operator<=>(const LinkParams&) const = default;
 };
+
+// A message as it crosses the network, for the transit hook.
+struct TransitEvent {
+  std::string_view label; // the operation's label
+  uint64_t op = 0;        // how many operations with this label came before
+  uint32_t message = 0;   // index in the operation's request (or sender) list
+  uint32_t src_pe = 0, dst_pe = 0;
+};
+// Called once per delivered record, after the operation's timing, with the
+// record's bytes: a test can corrupt a message in transit.
+using TransitHook = std::function<void(const TransitEvent&, std::span<std::byte>)>;
 
 class Machine {
 public:
@@ -79,6 +93,21 @@ public:
   OpCounters router_fetch(std::span<const RouterRequest> requests, uint32_t bytes,
                           std::string_view label = "router_fetch", RouterSchedule* schedule = nullptr);
 
+  // Data-carrying forms. `records` holds one record of `record_bytes` per
+  // request (router) or per active PE in PE order (X-net); the network
+  // carries `wire_bytes` per message. After the call the record has been
+  // delivered: the receiver reads it from `records` (the transit hook may
+  // have changed it). For a fetch, the caller fills each record with what
+  // the destination PE holds, and the requester reads it back.
+  OpCounters router_send_data(std::span<const RouterRequest> requests, std::span<std::byte> records,
+                              uint32_t record_bytes, uint32_t wire_bytes, std::string_view label,
+                              RouterSchedule* schedule = nullptr);
+  OpCounters router_fetch_data(std::span<const RouterRequest> requests, std::span<std::byte> records,
+                               uint32_t record_bytes, uint32_t wire_bytes, std::string_view label);
+  OpCounters xnet_shift_data(Dir d, uint32_t distance, std::span<const uint8_t> active, std::span<std::byte> records,
+                             uint32_t record_bytes, uint32_t wire_bytes, std::string_view label);
+  void set_transit_hook(TransitHook hook) { transit_hook_ = std::move(hook); }
+
   // ACU operations, `words` 32-bit words each.
   OpCounters acu_broadcast(uint32_t words = 1, std::string_view label = "acu_broadcast");
   OpCounters acu_reduce(uint32_t words = 1, std::string_view label = "acu_reduce");
@@ -113,6 +142,10 @@ private:
   std::vector<uint32_t> xnet_up_, xnet_down_, port_up_, port_down_;
   std::vector<double> pe_speed_;
   std::vector<Flow> scratch_;
+  TransitHook transit_hook_;
+  std::map<std::string, uint64_t, std::less<>> transit_ops_;
+  void transit(std::string_view label, std::span<const RouterRequest> requests, std::span<std::byte> records,
+               uint32_t record_bytes);
 };
 
 } // namespace pwsim

@@ -67,6 +67,8 @@
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_classify" value="300"/>
     <!-- per active PE (estimate, uncalibrated) -->
+    <prop id="cycles_shade" value="1600"/>
+    <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_composite" value="520"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_octree_node_visit" value="200"/>

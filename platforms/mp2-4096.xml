@@ -67,6 +67,8 @@
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_classify" value="120"/>
     <!-- per active PE (estimate, uncalibrated) -->
+    <prop id="cycles_shade" value="400"/>
+    <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_composite" value="130"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_octree_node_visit" value="90"/>

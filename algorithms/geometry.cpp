@@ -1,0 +1,163 @@
+#include "geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace pwsim {
+
+namespace {
+
+// cos and sin of an angle in degrees, exact at multiples of 90.
+std::pair<double, double> cos_sin_deg(double deg) {
+  const double r = std::fmod(deg, 360.0);
+  const double a = r < 0 ? r + 360.0 : r;
+  if (a == 0)
+    return {1, 0};
+  if (a == 90)
+    return {0, 1};
+  if (a == 180)
+    return {-1, 0};
+  if (a == 270)
+    return {0, -1};
+  const double rad = a * std::numbers::pi / 180.0;
+  return {std::cos(rad), std::sin(rad)};
+}
+
+Mat3 mul(const Mat3& a, const Mat3& b) {
+  Mat3 r{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k)
+        r[i][j] += a[i][k] * b[k][j];
+  return r;
+}
+
+// One rounded shear: coordinate u += round(k * (v - cv)).
+struct Shear {
+  int u, v;
+  double k;
+};
+
+// Shears and flips for a rotation by `deg` in the plane (u, v) with
+// [u'; v'] = [[cos, -sin], [sin, cos]] [u; v] (about the centre).
+void planar_rotation(int u, int v, double deg, std::vector<Shear>& shears, std::vector<int>& flips_before) {
+  double a = std::remainder(deg, 360.0); // (-180, 180]
+  if (std::fabs(a) > 90) {
+    // An exact 180-degree turn of the centred lattice, then the rest.
+    flips_before.push_back(static_cast<int>(shears.size()) * 8 + u * 3 + v);
+    a -= a > 0 ? 180 : -180;
+  }
+  if (a == 0)
+    return;
+  const double rad = a * std::numbers::pi / 180.0;
+  const double t = -std::tan(rad / 2);
+  const double s = std::sin(rad);
+  shears.push_back({u, v, t});
+  shears.push_back({v, u, s});
+  shears.push_back({u, v, t});
+}
+
+} // namespace
+
+Mat3 rotation_matrix(const Vec3& angles_deg) {
+  const auto [cx, sx] = cos_sin_deg(angles_deg[0]);
+  const auto [cy, sy] = cos_sin_deg(angles_deg[1]);
+  const auto [cz, sz] = cos_sin_deg(angles_deg[2]);
+  const Mat3 rx{{{1, 0, 0}, {0, cx, -sx}, {0, sx, cx}}};
+  const Mat3 ry{{{cy, 0, sy}, {0, 1, 0}, {-sy, 0, cy}}};
+  const Mat3 rz{{{cz, -sz, 0}, {sz, cz, 0}, {0, 0, 1}}};
+  return mul(rz, mul(ry, rx));
+}
+
+Mat3 transpose(const Mat3& m) {
+  Mat3 t{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      t[i][j] = m[j][i];
+  return t;
+}
+
+Vec3 volume_centre(const Dims& d) { return {(d[0] - 1) / 2.0, (d[1] - 1) / 2.0, (d[2] - 1) / 2.0}; }
+
+Vec3 backward_map(const Mat3& r, const Vec3& c, const Vec3& s) {
+  const Vec3 d{s[0] - c[0], s[1] - c[1], s[2] - c[2]};
+  Vec3 p{};
+  for (int i = 0; i < 3; ++i)
+    p[i] = r[0][i] * d[0] + r[1][i] * d[1] + r[2][i] * d[2] + c[i];
+  return p;
+}
+
+Assignment make_assignment(const Dims& d, const Vec3& angles_deg) {
+  // The chain: Rx acts in (y, z), Ry in (z, x), Rz in (x, y); applied to q
+  // in that order since R = Rz Ry Rx.
+  struct Step {
+    bool flip;
+    int u, v;
+    double k;
+  };
+  std::vector<Step> chain;
+  const std::array<std::array<int, 2>, 3> planes{{{1, 2}, {2, 0}, {0, 1}}};
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<Shear> sh;
+    std::vector<int> flips;
+    planar_rotation(planes[axis][0], planes[axis][1], angles_deg[axis], sh, flips);
+    if (!flips.empty())
+      chain.push_back({true, planes[axis][0], planes[axis][1], 0});
+    for (const auto& s : sh)
+      chain.push_back({false, s.u, s.v, s.k});
+  }
+  // Twice the centred coordinate (2x - (N-1)) is an integer: work in it so
+  // the 180-degree flip (x -> N-1-x) is exact and rounding is symmetric.
+  const uint64_t n = uint64_t{d[0]} * d[1] * d[2];
+  Assignment a;
+  a.ss_of_voxel.assign(n, UINT32_MAX);
+  std::vector<uint8_t> hit(n, 0);
+  std::vector<uint32_t> leftover;
+  const Mat3 r = rotation_matrix(angles_deg);
+  const Vec3 c = volume_centre(d);
+  for (uint32_t z = 0; z < d[2]; ++z)
+    for (uint32_t y = 0; y < d[1]; ++y)
+      for (uint32_t x = 0; x < d[0]; ++x) {
+        std::array<int64_t, 3> t{2 * int64_t{x} - (d[0] - 1), 2 * int64_t{y} - (d[1] - 1),
+                                 2 * int64_t{z} - (d[2] - 1)};
+        for (const auto& st : chain) {
+          if (st.flip) {
+            t[st.u] = -t[st.u];
+            t[st.v] = -t[st.v];
+          } else {
+            // u += round(k * v) in centred units; in doubled units the step
+            // is 2 * round(k * t_v / 2), which keeps t_u's parity.
+            t[st.u] += 2 * static_cast<int64_t>(std::llround(st.k * static_cast<double>(t[st.v]) / 2.0));
+          }
+        }
+        const uint64_t q = linear_index(d, x, y, z);
+        bool inside = true;
+        std::array<uint32_t, 3> s{};
+        for (int i = 0; i < 3; ++i) {
+          const int64_t v = (t[i] + (d[i] - 1)) / 2;
+          if (v < 0 || v >= d[i])
+            inside = false;
+          else
+            s[i] = static_cast<uint32_t>(v);
+        }
+        if (!inside) {
+          leftover.push_back(static_cast<uint32_t>(q));
+          continue;
+        }
+        const uint64_t si = linear_index(d, s[0], s[1], s[2]);
+        a.ss_of_voxel[q] = static_cast<uint32_t>(si);
+        hit[si] = 1;
+        const Vec3 p = backward_map(r, c, {double(s[0]), double(s[1]), double(s[2])});
+        a.max_displacement = std::max({a.max_displacement, std::fabs(p[0] - x), std::fabs(p[1] - y),
+                                       std::fabs(p[2] - z)});
+      }
+  size_t next = 0;
+  for (uint64_t s = 0; s < n; ++s)
+    if (!hit[s])
+      a.ss_of_voxel[leftover[next++]] = static_cast<uint32_t>(s);
+  a.paired = leftover.size();
+  return a;
+}
+
+} // namespace pwsim

@@ -1,0 +1,50 @@
+// View geometry (conventions.md): R = Rz(rz) Ry(ry) Rx(rx) about the volume
+// centre c; screen-space point s is sampled at p = R^T (s - c) + c.
+// And the processor assignment: the one-to-one map from object-space
+// voxels (virtual processors) to the screen-space points they compute.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace pwsim {
+
+using Vec3 = std::array<double, 3>;
+using Mat3 = std::array<std::array<double, 3>, 3>;
+using Dims = std::array<uint32_t, 3>;
+
+// Exact at multiples of 90 degrees (cos and sin are 0 or +-1 there, not
+// 6e-17), so axis views sample exactly at lattice points.
+Mat3 rotation_matrix(const Vec3& angles_deg);
+Vec3 volume_centre(const Dims& d);
+// p = R^T (s - c) + c
+Vec3 backward_map(const Mat3& r, const Vec3& c, const Vec3& s);
+Mat3 transpose(const Mat3& m);
+
+inline uint64_t linear_index(const Dims& d, uint32_t x, uint32_t y, uint32_t z) {
+  return (uint64_t{z} * d[1] + y) * d[0] + x;
+}
+
+// The processor assignment: assignment[q] = s (linear indices into the
+// lattice of dims d), a permutation.
+//
+// Our reading of the paper (algorithm.md): a rotation is a product of
+// shears, and a rounded shear (u += round(k * v), v centred) is a bijection
+// of the integer lattice Z^3. Each planar rotation is three shears
+// (Paeth), so R = Rz Ry Rx is nine; angles beyond 90 degrees take an exact
+// 180-degree flip first. Applied to a voxel q inside the volume, the chain
+// gives a lattice point S(q) within a couple of voxels of R (q - c) + c.
+// Where S(q) falls outside the lattice (the rotated cube's corners) the
+// voxel is left over; exactly as many lattice points are hit by no voxel.
+// Leftover voxels and orphan points are paired in index order, which makes
+// the map a permutation of the lattice. An orphan point's backward-mapped
+// point is outside the volume or within the rounding error of its surface.
+struct Assignment {
+  std::vector<uint32_t> ss_of_voxel; // q -> s
+  uint64_t paired = 0;               // leftover voxels paired with orphans
+  double max_displacement = 0;       // max |p(s) - q| over non-paired voxels (per axis)
+};
+Assignment make_assignment(const Dims& d, const Vec3& angles_deg);
+
+} // namespace pwsim

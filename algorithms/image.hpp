@@ -1,0 +1,47 @@
+// Images (conventions.md): pixel (x, y) = screen-space column (x, y), row 0
+// at the top of the file. Channel C (composited intensity) and A (opacity).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pwsim {
+
+class Image {
+public:
+  Image() = default;
+  Image(uint32_t w, uint32_t h) : w_(w), h_(h), c_(uint64_t{w} * h, 0.0f), a_(uint64_t{w} * h, 0.0f) {}
+  uint32_t width() const { return w_; }
+  uint32_t height() const { return h_; }
+  float c(uint32_t x, uint32_t y) const { return c_[uint64_t{y} * w_ + x]; }
+  float a(uint32_t x, uint32_t y) const { return a_[uint64_t{y} * w_ + x]; }
+  void set(uint32_t x, uint32_t y, float c, float a) {
+    c_[uint64_t{y} * w_ + x] = c;
+    a_[uint64_t{y} * w_ + x] = a;
+  }
+  const std::vector<float>& c_plane() const { return c_; }
+
+private:
+  uint32_t w_ = 0, h_ = 0;
+  std::vector<float> c_, a_;
+};
+
+// 8-bit value of a pixel: round(255 * clamp(C, 0, 1)).
+uint8_t to_8bit(float c);
+
+// PNG (8-bit grey of C) or, by extension, .exr / .tif / .tiff (float, C in
+// channel 0, A in channel 1). InputError if it cannot be written.
+void write_image(const Image& img, const std::string& path);
+Image read_float_image(const std::string& path);
+
+struct ImageComparison {
+  double max_abs_diff_float = 0; // over C
+  double rmse_8bit = 0;          // OpenImageIO compare of the 8-bit images, in 0..255 units
+  double psnr_8bit_db = 0;       // infinity when identical
+  double rmse_float = 0;
+};
+// Compares the C channels with OpenImageIO's ImageBufAlgo::compare.
+ImageComparison compare_images(const Image& a, const Image& b);
+
+} // namespace pwsim

@@ -1,0 +1,52 @@
+// How a volume (and screen space, laid out the same way) is distributed
+// over the PE grid (algorithm.md "Data layout"). The volume is cut into
+// Bx x By x Bz blocks of n = (Nx/Bx, Ny/By, Nz/Bz) voxels, one per PE.
+// The 2-D PE grid holds the blocks as tiles_x x tiles_y tiles of Bx x By PEs,
+// one tile per z-layer of blocks: block (bx, by, bz) is PE (row, col) =
+// (by + By (bz / tiles_x), bx + Bx (bz mod tiles_x)). Blocks that are x or
+// y neighbours are X-net neighbours (diagonals too); z neighbours are a
+// tile apart and use the router. The paper does not say how its code
+// mapped 3-D sub-volumes to the 2-D grid (machine.md); this is our choice.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "geometry.hpp"
+#include "topology.hpp"
+
+namespace pwsim {
+
+struct Layout {
+  Dims vol{0, 0, 0};
+  Dims blocks{0, 0, 0};
+  Dims sub{0, 0, 0};
+  uint32_t tiles_x = 0, tiles_y = 0;
+  Topology topo;
+
+  uint32_t voxels_per_pe() const { return sub[0] * sub[1] * sub[2]; }
+  uint32_t pe_of_block(uint32_t bx, uint32_t by, uint32_t bz) const {
+    return topo.pe(by + blocks[1] * (bz / tiles_x), bx + blocks[0] * (bz % tiles_x));
+  }
+  std::array<uint32_t, 3> block_of_pe(uint32_t pe) const {
+    const uint32_t r = topo.row(pe), c = topo.col(pe);
+    return {c % blocks[0], r % blocks[1], (r / blocks[1]) * tiles_x + c / blocks[0]};
+  }
+  uint32_t pe_of_point(uint32_t x, uint32_t y, uint32_t z) const {
+    return pe_of_block(x / sub[0], y / sub[1], z / sub[2]);
+  }
+  // Local index of a point in its PE's block, x fastest.
+  uint32_t slot_of_point(uint32_t x, uint32_t y, uint32_t z) const {
+    return ((z % sub[2]) * sub[1] + y % sub[1]) * sub[0] + x % sub[0];
+  }
+  std::array<uint32_t, 3> point_of(uint32_t pe, uint32_t slot) const {
+    const auto b = block_of_pe(pe);
+    return {b[0] * sub[0] + slot % sub[0], b[1] * sub[1] + (slot / sub[0]) % sub[1],
+            b[2] * sub[2] + slot / (sub[0] * sub[1])};
+  }
+};
+
+// InputError if the volume's dims are not divisible by the block grid.
+Layout make_layout(const Topology& topo, const Dims& vol);
+
+} // namespace pwsim

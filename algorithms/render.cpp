@@ -1,0 +1,133 @@
+#include "render.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "errors.hpp"
+#include "layout.hpp"
+#include "raycast.hpp"
+#include "variant0.hpp"
+
+namespace pwsim {
+
+const std::vector<std::string>& available_variants() {
+  static const std::vector<std::string> v{"0"};
+  return v;
+}
+
+Volume load_scene_volume(const Scene& s) {
+  if (is_builtin_volume(s.volume_source))
+    return make_builtin_volume(s.volume_source);
+  return load_volume_file(s.volume_source, s.raw);
+}
+
+namespace {
+
+nlohmann::json counters_json(const OpCounters& c) {
+  return {{"ops", c.ops},       {"messages", c.messages},     {"bytes", c.bytes},
+          {"passes", c.passes}, {"collisions", c.collisions}, {"hop_transfers", c.hop_transfers},
+          {"simulated_s", c.simulated_s}};
+}
+
+// JSON has no infinity: identical images report 999 dB (documented in the README).
+double finite_or_null_guard(double x) { return std::isfinite(x) ? x : 999.0; }
+
+} // namespace
+
+RenderOutcome render(Simulation& sim, const RenderRequest& req) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const Scene& sc = req.scene;
+  if (std::find(available_variants().begin(), available_variants().end(), req.variant) == available_variants().end())
+    throw InputError("variant '" + req.variant + "' is not implemented in this build (available: 0)");
+
+  const Volume vol = load_scene_volume(sc);
+  const Layout layout = make_layout(sim.machine().topology(), vol.dims);
+  const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
+
+  FrameOptions fo;
+  fo.filter = sc.filter;
+  fo.halo = sc.halo;
+  fo.shading = sc.shading.has_value();
+  fo.lights = sc.shading ? static_cast<uint32_t>(sc.shading->lights.size()) : 0;
+  FrameResult fr;
+  sim.run([&](Machine& m) {
+    m.set_fidelity(req.fidelity);
+    fr = render_variant0(m, layout, cls, sc.view_deg, fo);
+  });
+  const Machine& m = sim.machine();
+
+  RenderOutcome out;
+  out.image = fr.image;
+  nlohmann::json& j = out.report;
+  j["pwsim_version"] = "0.1.0";
+  j["platform"] = {{"file", sim.spec().file()}, {"pes", m.pe_count()}, {"machine", sim.spec().text("machine")}};
+  j["volume"] = {{"source", vol.source}, {"dims", vol.dims}, {"resampling", vol.resampling}};
+  j["scene"] = sc.file;
+  j["variant"] = req.variant;
+  j["fidelity"] = std::string(fidelity_name(req.fidelity));
+  j["view_deg"] = sc.view_deg;
+  j["threshold"] = sc.threshold;
+  j["filter"] = sc.filter;
+  j["layout"] = {{"blocks", layout.blocks}, {"sub_volume", layout.sub}, {"halo", fr.halo_used}};
+  j["nodes"] = {{"total", vol.size()},
+                {"max_per_pe", layout.voxels_per_pe()},
+                {"max_per_pe_before_balancing", layout.voxels_per_pe()}};
+  j["time_s"] = {{"rotation", fr.rotation_s},
+                 {"compositing", fr.compositing_s},
+                 {"total", fr.rotation_s + fr.compositing_s},
+                 {"load_balancing", 0.0},
+                 {"preprocessing", fr.preprocessing_s}};
+  uint64_t xnet_msgs = 0, router_msgs = 0, router_coll = 0, router_passes = 0;
+  nlohmann::json per_op = nlohmann::json::object();
+  for (const auto& [label, c] : m.stats().per_op()) {
+    per_op[label] = counters_json(c);
+    if (label.rfind("halo_x", 0) == 0 || label.rfind("halo_y", 0) == 0)
+      xnet_msgs += c.messages;
+    else {
+      router_msgs += c.messages;
+      router_coll += c.collisions;
+      router_passes += c.passes;
+    }
+  }
+  j["router"] = {{"messages", router_msgs},
+                 {"collisions", router_coll},
+                 {"passes", router_passes},
+                 {"sample_sends", fr.sample_sends.messages},
+                 {"sample_send_passes", fr.sample_sends.passes},
+                 {"sample_send_conflict_free_passes", fr.ideal_send_passes},
+                 {"congestion", fr.congestion},
+                 {"neighbour_fetches", fr.remote_fetches}};
+  j["xnet"] = {{"messages", xnet_msgs}};
+  j["operations"] = per_op;
+  j["assignment"] = {{"paired_voxels", fr.paired_voxels}};
+  j["memory"] = {{"pe_bytes_used", fr.pe_memory_bytes}, {"pe_bytes", sim.spec().integer("pe_memory_bytes")}};
+  j["load_balancing"] = {{"nodes_moved", 0}, {"bytes", 0}};
+  j["precompositing"] = {{"sends", fr.sample_sends.messages}, {"sends_without", fr.sample_sends.messages}};
+  nlohmann::json skipped = nlohmann::json::array();
+  if (!sc.shading)
+    skipped.push_back({{"stage", "gradients and shading"}, {"why", "the scene has no [shading] section"}});
+  skipped.push_back({{"stage", "linear octree"}, {"why", "variant 0 samples every voxel"}});
+  skipped.push_back({{"stage", "empty-space removal"}, {"why", "variant 0 has no octree (threshold is unused)"}});
+  skipped.push_back({{"stage", "load balancing"}, {"why", "variant 0 has one voxel per virtual processor"}});
+  if (!req.compare_with_raycaster)
+    skipped.push_back({{"stage", "reference ray caster"}, {"why", "--no-reference"}});
+  j["skipped_stages"] = skipped;
+
+  nlohmann::json img = {{"width", out.image.width()}, {"height", out.image.height()}};
+  if (req.compare_with_raycaster) {
+    RaycastStats rs;
+    out.reference = raycast(cls, sc.view_deg, sc.filter, &rs);
+    const ImageComparison cmp = compare_images(out.image, out.reference);
+    img["rmse_vs_reference"] = cmp.rmse_8bit;
+    img["psnr_db_vs_reference"] = finite_or_null_guard(cmp.psnr_8bit_db);
+    img["max_abs_diff_float_vs_reference"] = cmp.max_abs_diff_float;
+    img["rmse_float_vs_reference"] = cmp.rmse_float;
+    img["reference"] = "sequential ray caster (algorithms/raycast.cpp), 8-bit RMSE and PSNR by OpenImageIO compare";
+    j["raycaster"] = {{"samples", rs.samples}, {"wall_s", rs.wall_s}, {"samples_per_s", rs.samples_per_s}};
+  }
+  j["image"] = img;
+  j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return out;
+}
+
+} // namespace pwsim

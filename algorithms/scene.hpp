@@ -1,0 +1,32 @@
+// A scene file (TOML, conventions.md "The scene file"): volume,
+// classification, view, filter, optional shading. Unknown or misspelt keys
+// and out-of-range values are InputErrors naming the file and line.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "classify.hpp"
+#include "volume.hpp"
+
+namespace pwsim {
+
+struct Scene {
+  std::string file;          // the scene file ("" for a default scene)
+  std::string volume_source; // built-in name or a path (resolved against the scene's folder)
+  RawFormat raw;             // for .raw files
+  double threshold = 0;      // a voxel whose value is <= threshold is empty
+  TransferFunction opacity{{{0, 0.0}, {255, 0.1}}};
+  TransferFunction intensity{{{0, 0.0}, {255, 1.0}}};
+  Vec3 view_deg{0, 0, 0};
+  std::string filter = "trilinear"; // or "nearest"
+  std::optional<Shading> shading;   // present only with a [shading] section
+  uint32_t halo = 3;                // [render] halo: voxels of neighbour data each PE keeps
+};
+
+Scene load_scene(const std::string& path);
+// Parses "RX,RY,RZ" (degrees); InputError naming `what` if it is not three
+// finite numbers.
+Vec3 parse_view(const std::string& text, const std::string& what);
+
+} // namespace pwsim

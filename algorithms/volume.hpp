@@ -1,0 +1,58 @@
+// Volumes: V[x][y][z] with x fastest (conventions.md), values as float.
+// Built-ins and file loaders; every loader error is an InputError naming
+// the file and what is wrong.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geometry.hpp"
+
+namespace pwsim {
+
+struct Volume {
+  Dims dims{0, 0, 0};
+  std::vector<float> v;     // dims[0] * dims[1] * dims[2] values
+  std::string source;       // what it was made from, for the report
+  std::string resampling;   // how it was resampled, "" if not
+
+  uint64_t size() const { return uint64_t{dims[0]} * dims[1] * dims[2]; }
+  float at(uint32_t x, uint32_t y, uint32_t z) const { return v[linear_index(dims, x, y, z)]; }
+};
+
+// Built-ins: "box64", "ball64", "ml64" (Marschner-Lobb), "brain64",
+// and the same at 128 and 256 ("box128", ...). "brain" comes from the
+// Colin27 head of mricron-data; "brainsmall64" from VolPack's brainsmall.den.
+bool is_builtin_volume(const std::string& name);
+std::vector<std::string> builtin_volume_names();
+Volume make_builtin_volume(const std::string& name);
+
+// The paper's box: 31^3 voxels of value 255 at offset 16 in a 64^3 volume
+// (scaled with N). With 4^3 PE sub-volumes it has 29791 voxels, 6166
+// nodes at one level of condensation and 3765 fully condensed.
+Volume make_box(uint32_t n);
+Volume make_ball(uint32_t n);
+// Marschner and Lobb (1994): rho(x,y,z) = (1 - sin(pi z / 2) + alpha (1 +
+// rho_r(sqrt(x^2 + y^2)))) / (2 (1 + alpha)), rho_r(r) = cos(2 pi f_M cos(pi r
+// / 2)), f_M = 6, alpha = 0.25, on [-1, 1]^3, scaled to 0..255.
+Volume make_marschner_lobb(uint32_t n);
+
+// Files by extension: .raw (needs dims and type: uint8, uint16, float32),
+// .nrrd / .nhdr (Teem), .nii / .nii.gz (nifticlib), .den (VolPack).
+struct RawFormat {
+  Dims dims{0, 0, 0};
+  std::string type; // uint8, uint16, float32
+};
+Volume load_volume_file(const std::string& path, const RawFormat& raw);
+
+// Area-weighted (box) down-sampling of a volume to the cube n^3: the volume
+// is centred in a cube of its largest side (padding 0), then each output
+// voxel is the mean of the input over its footprint, with partial voxels
+// weighted by overlap. Separable, in double.
+Volume downsample_to_cube(const Volume& in, uint32_t n);
+
+// Writes a volume as raw float32 or NRRD (for users and tests).
+void save_volume_raw_float(const Volume& vol, const std::string& path);
+
+} // namespace pwsim

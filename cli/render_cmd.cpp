@@ -1,0 +1,113 @@
+#include <chrono>
+#include <cinttypes>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "commands.hpp"
+#include "errors.hpp"
+#include "render.hpp"
+
+namespace pwsim::cli {
+
+namespace {
+
+struct RenderArgs {
+  std::string platform;
+  std::string scene;
+  std::string volume;
+  std::string variant = "0";
+  std::string view;
+  std::string filter;
+  std::string image;
+  std::string float_image;
+  std::string report;
+  std::string fidelity = "fast";
+  bool no_reference = false;
+  std::vector<std::string> cfg;
+};
+
+std::string replace_ext(const std::string& path, const std::string& ext) {
+  return std::filesystem::path(path).replace_extension(ext).string();
+}
+
+int run(const RenderArgs& a) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  RenderRequest req;
+  if (!a.scene.empty())
+    req.scene = load_scene(a.scene);
+  else if (!a.volume.empty())
+    req.scene.volume_source = a.volume;
+  else
+    throw InputError("render: give --scene FILE or --volume NAME");
+  if (!a.volume.empty())
+    req.scene.volume_source = a.volume;
+  if (!a.view.empty())
+    req.scene.view_deg = parse_view(a.view, "--view");
+  if (!a.filter.empty())
+    req.scene.filter = a.filter;
+  req.variant = a.variant;
+  req.fidelity = a.fidelity == "reference" ? Fidelity::reference : Fidelity::fast;
+  req.compare_with_raycaster = !a.no_reference;
+
+  SimulationOptions so;
+  so.simgrid_cfg = a.cfg;
+  Simulation sim(a.platform, so);
+  RenderOutcome out = render(sim, req);
+  auto& j = out.report;
+  if (!a.image.empty()) {
+    const std::string fimg = a.float_image.empty() ? replace_ext(a.image, ".exr") : a.float_image;
+    write_image(out.image, a.image);
+    write_image(out.image, fimg);
+    j["image"]["file"] = a.image;
+    j["image"]["float_file"] = fimg;
+  }
+  j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (!a.report.empty())
+    write_file_atomically(a.report, j.dump(2) + "\n");
+
+  const auto& t = j["time_s"];
+  std::printf("pwsim %s render: %s on %s (%u PEs), variant %s, view %g,%g,%g, %s, fidelity %s\n", version(),
+              j["volume"]["source"].get<std::string>().c_str(), sim.spec().file().c_str(), sim.machine().pe_count(),
+              req.variant.c_str(), req.scene.view_deg[0], req.scene.view_deg[1], req.scene.view_deg[2],
+              req.scene.filter.c_str(), a.fidelity.c_str());
+  std::printf("  simulated: rotation %.6f s, compositing %.6f s, total %.6f s (pre-processing %.6f s, apart)\n",
+              t["rotation"].get<double>(), t["compositing"].get<double>(), t["total"].get<double>(),
+              t["preprocessing"].get<double>());
+  std::printf("  router: %" PRIu64 " messages, %" PRIu64 " collisions, congestion %.1f %% over conflict-free; "
+              "x-net: %" PRIu64 " messages\n",
+              j["router"]["messages"].get<uint64_t>(), j["router"]["collisions"].get<uint64_t>(),
+              100 * j["router"]["congestion"].get<double>(), j["xnet"]["messages"].get<uint64_t>());
+  if (req.compare_with_raycaster)
+    std::printf("  vs ray caster: max |diff| %.3g, RMSE(8-bit) %.4f, PSNR %.1f dB; ray caster %.3g samples/s\n",
+                j["image"]["max_abs_diff_float_vs_reference"].get<double>(),
+                j["image"]["rmse_vs_reference"].get<double>(), j["image"]["psnr_db_vs_reference"].get<double>(),
+                j["raycaster"]["samples_per_s"].get<double>());
+  std::printf("  wall %.3f s, peak memory %.1f MB\n", j["wall_s"].get<double>(),
+              static_cast<double>(peak_rss_bytes()) / 1e6);
+  return 0;
+}
+
+} // namespace
+
+Runner add_render(CLI::App& app) {
+  auto a = std::make_shared<RenderArgs>();
+  app.add_option("--platform", a->platform, "platform XML file")->required();
+  app.add_option("--scene", a->scene, "scene file (TOML)");
+  app.add_option("--volume", a->volume, "volume: a built-in (box64, ball64, ml64, brain64, ...) or a file; overrides the scene");
+  app.add_option("--variant", a->variant, "algorithm variant (0)")->capture_default_str();
+  app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
+  app.add_option("--filter", a->filter, "trilinear or nearest; overrides the scene")
+      ->check(CLI::IsMember({"trilinear", "nearest"}));
+  app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
+  app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C and A channels");
+  app.add_option("--report", a->report, "write the JSON run report");
+  app.add_option("--fidelity", a->fidelity, "fast or reference")
+      ->check(CLI::IsMember({"fast", "reference"}))
+      ->capture_default_str();
+  app.add_flag("--no-reference", a->no_reference, "do not run the sequential ray caster to compare");
+  app.add_option("--cfg", a->cfg, "SimGrid setting name:value (repeatable)");
+  return [a] { return run(*a); };
+}
+
+} // namespace pwsim::cli
