@@ -52,6 +52,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   FrameResult fr;
   sim.run([&](Machine& m) {
     m.set_fidelity(req.fidelity);
+    m.stats().clear(); // the report counts this run only
     fr = render_variant0(m, layout, cls, sc.view_deg, fo);
   });
   const Machine& m = sim.machine();

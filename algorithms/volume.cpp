@@ -19,6 +19,10 @@ namespace pwsim {
 
 namespace {
 
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
 // Largest volume a file may declare: 1024^3 voxels. A header asking for
 // more is refused before anything is allocated.
 constexpr uint64_t max_voxels = uint64_t{1} << 30;
@@ -126,7 +130,7 @@ Volume load_den(const std::string& path) {
     swap = true;
   else
     throw InputError(path + ": not a .den file (version word is not 1)");
-  const Dims d{u16(22, swap), u16(23, swap), u16(24, swap)};
+  const Dims d{u16(25, swap), u16(26, swap), u16(27, swap)}; // map_len
   uint32_t len = 0;
   for (int i = 0; i < 4; ++i) {
     const uint32_t byte = b[58 + (swap ? 3 - i : i)];
@@ -163,6 +167,14 @@ Volume load_nifti(const std::string& path) {
     throw InputError(path + ": NIfTI image has " + std::to_string(nim->nt) + " volumes; pwsim takes one");
   const Dims d{static_cast<uint32_t>(nim->nx), static_cast<uint32_t>(nim->ny), static_cast<uint32_t>(nim->nz)};
   check_dims(path, d);
+  if (ends_with(path, ".nii")) {
+    // nifticlib accepts a short read; check the size ourselves.
+    const uint64_t want = static_cast<uint64_t>(nim->iname_offset) + uint64_t{d[0]} * d[1] * d[2] * nim->nbyper;
+    const uint64_t have = std::filesystem::file_size(path, ec);
+    if (have < want)
+      throw InputError(path + ": truncated NIfTI data (" + std::to_string(have) + " of " + std::to_string(want) +
+                       " bytes)");
+  }
   if (nifti_image_load(nim) != 0 || !nim->data)
     throw InputError(path + ": cannot read the NIfTI data (truncated?)");
   Volume v;
@@ -242,9 +254,6 @@ Volume load_nrrd(const std::string& path) {
   return v;
 }
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 // Parses "box64" into ("box", 64).
 bool split_builtin(const std::string& name, std::string& kind, uint32_t& n) {

@@ -34,7 +34,8 @@ import os
 #   MP-2: 12.5 MHz clock (80 ns), 64 KB PE memory, 32-bit PE ALU;
 #         4096-PE X-net 5.75 GB/s, router 325 MB/s aggregate.
 #   MP-1: 83 ns clock (netlib table), 4-bit PE ALU, 16-64 KB PE memory
-#         (we use 16 KB: the MP-1 base configuration), X-net 1.4/5.7/23 GB/s
+#         (we use 64 KB, the largest configuration: the published MP-1 volume
+#         renderings held 128^3 volumes with their halos), X-net 1.4/5.7/23 GB/s
 #         and router 80/320/1280 MB/s for 1K/4K/16K PEs.
 #   X-net links bit-serial (1 bit per clock); router channels 1 bit per clock.
 # Derived (ours, see docs/model.md "Deriving the latencies"): a 32-bit X-net
@@ -70,7 +71,7 @@ MP2 = dict(
 MP1 = dict(
     family="MP-1",
     clock_hz=1.0 / 83e-9,
-    pe_memory_bytes=16384,
+    pe_memory_bytes=65536,
     pe_alu_bits=4,
     acu_broadcast_cycles=4,
     acu_reduce_cycles_per_level=8,

@@ -34,7 +34,7 @@
     <!-- PE grid columns (X-net torus width) -->
     <prop id="pe_cols" value="32"/>
     <!-- data memory per PE -->
-    <prop id="pe_memory_bytes" value="16384"/>
+    <prop id="pe_memory_bytes" value="65536"/>
     <!-- PE ALU width -->
     <prop id="pe_alu_bits" value="4"/>
     <!-- each PE reaches N NE E SE S SW W NW in one hop, with wrap-around -->

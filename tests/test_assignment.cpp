@@ -1,0 +1,106 @@
+// The processor assignment is a permutation of the lattice for every view,
+// its VPs stay near the points they compute, and its per-step destination
+// conflicts are counted.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "geometry.hpp"
+#include "layout.hpp"
+#include "patterns.hpp"
+
+using namespace pwsim;
+
+namespace {
+
+bool is_permutation_of_lattice(const Assignment& a) {
+  std::vector<uint8_t> seen(a.ss_of_voxel.size(), 0);
+  for (uint32_t s : a.ss_of_voxel) {
+    if (s >= seen.size() || seen[s])
+      return false;
+    seen[s] = 1;
+  }
+  return true;
+}
+
+// Per VP step, the messages beyond the first to one destination PE.
+uint64_t step_conflicts(const Layout& L, const Assignment& a) {
+  uint64_t conflicts = 0;
+  std::vector<uint32_t> count(L.topo.pe_count());
+  for (uint32_t j = 0; j < L.voxels_per_pe(); ++j) {
+    std::fill(count.begin(), count.end(), 0u);
+    for (uint32_t p = 0; p < L.topo.pe_count(); ++p) {
+      const auto q = L.point_of(p, j);
+      const uint32_t s = a.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
+      const uint32_t d = L.pe_of_point(s % L.vol[0], (s / L.vol[0]) % L.vol[1], s / (L.vol[0] * L.vol[1]));
+      conflicts += count[d]++ > 0;
+    }
+  }
+  return conflicts;
+}
+
+Vec3 random_view(SplitMix64& rng) {
+  const auto u = [&] { return static_cast<double>(rng.next() >> 11) / 9007199254740992.0 * 360.0 - 180.0; };
+  return {u(), u(), u()};
+}
+
+} // namespace
+
+TEST(Assignment, IsAPermutationFor1000RandomViews) {
+  const Topology topo{64, 64, 4, 4};
+  const Layout L = make_layout(topo, {32, 32, 32});
+  SplitMix64 rng(2024);
+  uint64_t worst_conflicts = 0, total = 0;
+  double worst_disp = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 v = random_view(rng);
+    const Assignment a = make_assignment(L.vol, v);
+    ASSERT_TRUE(is_permutation_of_lattice(a)) << v[0] << "," << v[1] << "," << v[2];
+    // Rounded shears keep each VP within 3 voxels of its point (per axis)
+    // for every view; the halo of 3 is chosen from this bound.
+    EXPECT_LT(a.max_displacement, 3.0);
+    worst_disp = std::max(worst_disp, a.max_displacement);
+    const uint64_t c = step_conflicts(L, a);
+    worst_conflicts = std::max(worst_conflicts, c);
+    total += c;
+  }
+  std::printf("1000 random views, 32^3 on 4096 PEs: destination conflicts per frame mean %.1f, max %llu "
+              "(of %u messages); max displacement %.3f\n",
+              total / 1000.0, static_cast<unsigned long long>(worst_conflicts), 32 * 32 * 32, worst_disp);
+}
+
+TEST(Assignment, AxisAnd45DegreeViews) {
+  const Topology topo{64, 64, 4, 4};
+  const Layout L = make_layout(topo, {64, 64, 64});
+  for (double deg : {0.0, 45.0, 90.0, 180.0, 270.0, -45.0})
+    for (int axis = 0; axis < 3; ++axis) {
+      Vec3 v{0, 0, 0};
+      v[axis] = deg;
+      const Assignment a = make_assignment(L.vol, v);
+      ASSERT_TRUE(is_permutation_of_lattice(a)) << axis << " " << deg;
+      const uint64_t c = step_conflicts(L, a);
+      std::printf("axis %d %6.1f deg: %6llu destination conflicts per frame, %6llu paired voxels\n", axis, deg,
+                  static_cast<unsigned long long>(c), static_cast<unsigned long long>(a.paired));
+      if (deg == 0.0) {
+        // The identity: every VP computes its own point, no conflict.
+        EXPECT_EQ(a.paired, 0u);
+        EXPECT_EQ(c, 0u);
+        for (uint32_t q = 0; q < a.ss_of_voxel.size(); ++q)
+          ASSERT_EQ(a.ss_of_voxel[q], q);
+      }
+    }
+}
+
+TEST(Geometry, RotationIsExactAtRightAngles) {
+  const Mat3 r = rotation_matrix({90, 0, 0});
+  EXPECT_EQ(r[1][1], 0.0);
+  EXPECT_EQ(r[1][2], -1.0);
+  EXPECT_EQ(r[2][1], 1.0);
+  // p = R^T (s - c) + c maps lattice points to lattice points exactly.
+  const Vec3 p = backward_map(r, volume_centre({64, 64, 64}), {10, 20, 30});
+  EXPECT_EQ(p[0], 10.0);
+  EXPECT_EQ(p[1], 30.0);
+  EXPECT_EQ(p[2], 43.0);
+}

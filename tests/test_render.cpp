@@ -1,0 +1,163 @@
+// Variant 0 on the simulated MP-2 against the sequential ray caster, and
+// proof that the image is made of the values that crossed the network.
+#include <cmath>
+#include <cstring>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "harness.hpp"
+#include "layout.hpp"
+#include "raycast.hpp"
+#include "render.hpp"
+#include "variant0.hpp"
+
+using namespace pwsim;
+using nlohmann::json;
+
+namespace {
+
+Scene scene_for(const std::string& volume) {
+  Scene s;
+  s.volume_source = volume;
+  return s;
+}
+
+const std::vector<Vec3> ten_views{{0, 0, 0},  {45, 0, 0}, {90, 0, 0},   {0, 45, 0},    {0, 90, 0},
+                                  {0, 0, 45}, {0, 0, 90}, {30, 20, 10}, {-60, 75, 5}, {130, -40, 200}};
+
+// Renders every view with variant 0 and the ray caster in one simulation;
+// returns, per view, the comparison.
+json verify_volume(const std::string& volume) {
+  return json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    const Scene sc = scene_for(volume);
+    const Volume vol = load_scene_volume(sc);
+    const Layout layout = make_layout(sim.machine().topology(), vol.dims);
+    const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
+    json out = json::array();
+    for (const auto& view : ten_views) {
+      FrameResult fr;
+      sim.run([&](Machine& m) { fr = render_variant0(m, layout, cls, view, FrameOptions{}); });
+      const Image ref = raycast(cls, view, "trilinear");
+      const ImageComparison c = compare_images(fr.image, ref);
+      double cmax = 0;
+      for (uint32_t y = 0; y < ref.height(); ++y)
+        for (uint32_t x = 0; x < ref.width(); ++x)
+          cmax = std::max<double>(cmax, ref.c(x, y));
+      out.push_back({{"view", view},
+                     {"max_abs", c.max_abs_diff_float},
+                     {"psnr", std::isfinite(c.psnr_8bit_db) ? c.psnr_8bit_db : 999.0},
+                     {"ref_max", cmax}});
+    }
+    return out.dump();
+  }));
+}
+
+void expect_matches(const json& rows, const std::string& what) {
+  ASSERT_EQ(rows.size(), ten_views.size());
+  for (const auto& r : rows) {
+    // Float images: samples travel as float32 and are composited in float,
+    // the ray caster works in double; 1e-4 is the bound and about
+    // 800 float epsilons of a value below 1.
+    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << what << " view " << r["view"].dump();
+    EXPECT_GE(r["psnr"].get<double>(), 60.0) << what << " view " << r["view"].dump();
+    // The image is not trivially empty (a blank frame would match too).
+    EXPECT_GT(r["ref_max"].get<double>(), 0.05) << what << " view " << r["view"].dump();
+  }
+}
+
+} // namespace
+
+TEST(Variant0, MatchesRayCasterBox64) { expect_matches(verify_volume("box64"), "box64"); }
+TEST(Variant0, MatchesRayCasterBrain64) { expect_matches(verify_volume("brain64"), "brain64"); }
+TEST(Variant0, MatchesRayCasterMarschnerLobb64) { expect_matches(verify_volume("ml64"), "ml64"); }
+
+TEST(Variant0, CorruptingOneMessageChangesExactlyItsPixel) {
+  const json out = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    const Scene sc = scene_for("ball64");
+    const Volume vol = load_scene_volume(sc);
+    const Layout layout = make_layout(sim.machine().topology(), vol.dims);
+    const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
+    const Vec3 view{30, 20, 10};
+    FrameResult clean, dirty;
+    json j;
+    sim.run([&](Machine& m) { clean = render_variant0(m, layout, cls, view, FrameOptions{}); });
+    // Corrupt the first message of step 40 that carries a visible sample.
+    bool done = false;
+    uint64_t first_op = UINT64_MAX; // op numbers go on across frames
+    sim.machine().set_transit_hook([&](const TransitEvent& e, std::span<std::byte> rec) {
+      if (e.label != "sample_send")
+        return;
+      first_op = std::min(first_op, e.op);
+      if (done || e.op != first_op + 40)
+        return;
+      float f[2];
+      uint32_t slot;
+      std::memcpy(f, rec.data(), 8);
+      std::memcpy(&slot, rec.data() + 8, 4);
+      if (f[1] <= 0.01f)
+        return;
+      const auto pt = layout.point_of(e.dst_pe, slot);
+      j["x"] = pt[0];
+      j["y"] = pt[1];
+      const float bad[2] = {1.0f, 1.0f}; // intensity 1, opacity 1: an opaque white sample
+      std::memcpy(rec.data(), bad, 8);
+      done = true;
+    });
+    sim.run([&](Machine& m) { dirty = render_variant0(m, layout, cls, view, FrameOptions{}); });
+    json changed = json::array();
+    for (uint32_t y = 0; y < vol.dims[1]; ++y)
+      for (uint32_t x = 0; x < vol.dims[0]; ++x)
+        if (clean.image.c(x, y) != dirty.image.c(x, y) || clean.image.a(x, y) != dirty.image.a(x, y))
+          changed.push_back({x, y});
+    j["changed"] = changed;
+    return j.dump();
+  }));
+  ASSERT_TRUE(out.contains("x")) << "no visible sample in step 40";
+  ASSERT_EQ(out["changed"].size(), 1u) << out.dump();
+  EXPECT_EQ(out["changed"][0][0], out["x"]);
+  EXPECT_EQ(out["changed"][0][1], out["y"]);
+}
+
+TEST(Variant0, FidelitiesAgreeOnAFrame) {
+  const json out = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp1-1024.xml"));
+    RenderRequest req;
+    req.scene = scene_for("box64");
+    req.scene.view_deg = {30, 20, 0};
+    req.compare_with_raycaster = false;
+    req.fidelity = Fidelity::reference;
+    const auto a = render(sim, req).report;
+    req.fidelity = Fidelity::fast;
+    const auto b = render(sim, req).report;
+    return json{{"ref", a["time_s"]["total"]}, {"fast", b["time_s"]["total"]},
+                {"ref_coll", a["router"]["collisions"]}, {"fast_coll", b["router"]["collisions"]}}
+        .dump();
+  }));
+  EXPECT_NEAR(out["fast"].get<double>(), out["ref"].get<double>(), 0.01 * out["ref"].get<double>());
+  EXPECT_EQ(out["fast_coll"], out["ref_coll"]);
+}
+
+TEST(Variant0, ReportSaysWhatItSkipped) {
+  const json rep = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    RenderRequest req;
+    req.scene = scene_for("box64");
+    req.compare_with_raycaster = false;
+    return render(sim, req).report.dump();
+  }));
+  std::string stages;
+  for (const auto& s : rep["skipped_stages"])
+    stages += s["stage"].get<std::string>() + ";";
+  EXPECT_NE(stages.find("gradients and shading"), std::string::npos);
+  EXPECT_NE(stages.find("linear octree"), std::string::npos);
+  for (const char* k : {"platform", "volume", "variant", "view_deg", "threshold", "nodes", "time_s", "router", "xnet",
+                        "load_balancing", "precompositing", "image", "wall_s"})
+    EXPECT_TRUE(rep.contains(k)) << k;
+  EXPECT_EQ(rep["nodes"]["total"], 262144);
+  EXPECT_EQ(rep["router"]["sample_sends"], 262144);
+  EXPECT_NEAR(rep["time_s"]["total"].get<double>(),
+              rep["time_s"]["rotation"].get<double>() + rep["time_s"]["compositing"].get<double>(), 1e-12);
+}
