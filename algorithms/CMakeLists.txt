@@ -14,6 +14,7 @@ add_library(pwsim_algorithms
   image.cpp
   raycast.cpp
   layout.cpp
+  step_schedule.cpp
   variant0.cpp
   render.cpp
 )

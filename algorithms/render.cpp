@@ -47,6 +47,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   FrameOptions fo;
   fo.filter = sc.filter;
   fo.halo = sc.halo;
+  fo.schedule = sc.schedule;
   fo.shading = sc.shading.has_value();
   fo.lights = sc.shading ? static_cast<uint32_t>(sc.shading->lights.size()) : 0;
   FrameResult fr;
@@ -69,6 +70,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   j["view_deg"] = sc.view_deg;
   j["threshold"] = sc.threshold;
   j["filter"] = sc.filter;
+  j["schedule"] = fr.schedule;
   j["layout"] = {{"blocks", layout.blocks}, {"sub_volume", layout.sub}, {"halo", fr.halo_used}};
   j["nodes"] = {{"total", vol.size()},
                 {"max_per_pe", layout.voxels_per_pe()},
@@ -97,6 +99,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
                  {"sample_send_passes", fr.sample_sends.passes},
                  {"sample_send_conflict_free_passes", fr.ideal_send_passes},
                  {"congestion", fr.congestion},
+                 {"step_destination_conflicts", fr.step_destination_conflicts},
                  {"neighbour_fetches", fr.remote_fetches}};
   j["xnet"] = {{"messages", xnet_msgs}};
   j["operations"] = per_op;

@@ -167,7 +167,12 @@ Scene load_scene(const std::string& path) {
       s.view_deg = triple(cx, *r, "rotation_deg");
   }
   if (const auto* r = section(cx, root, "render")) {
-    only_keys(cx, *r, "[render]", {"filter", "halo"});
+    only_keys(cx, *r, "[render]", {"filter", "halo", "schedule"});
+    if (const auto* sch = r->get("schedule")) {
+      s.schedule = text(cx, *sch, "schedule");
+      if (s.schedule != "natural" && s.schedule != "coloured")
+        throw InputError(cx.at(*sch) + "schedule '" + s.schedule + "' is not natural or coloured");
+    }
     if (const auto* f = r->get("filter")) {
       s.filter = text(cx, *f, "filter");
       if (s.filter != "trilinear" && s.filter != "nearest")

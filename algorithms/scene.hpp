@@ -22,6 +22,7 @@ struct Scene {
   std::string filter = "trilinear"; // or "nearest"
   std::optional<Shading> shading;   // present only with a [shading] section
   uint32_t halo = 3;                // [render] halo: voxels of neighbour data each PE keeps
+  std::string schedule = "coloured"; // [render] schedule: VP order, "natural" or "coloured"
 };
 
 Scene load_scene(const std::string& path);

@@ -6,6 +6,7 @@
 
 #include "errors.hpp"
 #include "geometry.hpp"
+#include "step_schedule.hpp"
 
 namespace pwsim {
 
@@ -175,7 +176,30 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
     std::array<double, 3> frac{};
     std::array<Voxel2, 8> corner{};
   };
+  // The order each PE visits its VPs in.
+  std::vector<uint32_t> vp_order(uint64_t{P} * V);
+  for (uint32_t p = 0; p < P; ++p)
+    for (uint32_t j = 0; j < V; ++j)
+      vp_order[uint64_t{p} * V + j] = j;
+  r.schedule = "natural";
+  if (opt.schedule == "coloured") {
+    std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
+    for (uint32_t p = 0; p < P; ++p)
+      for (uint32_t j = 0; j < V; ++j) {
+        const auto q = L.point_of(p, j);
+        const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
+        edges[uint64_t{p} * V + j] = {p, L.pe_of_point(s % L.vol[0], (s / L.vol[0]) % L.vol[1], s / (L.vol[0] * L.vol[1]))};
+      }
+    const auto colour = edge_colour_regular_bipartite(P, P, edges, V);
+    if (!colour.empty()) {
+      for (uint32_t p = 0; p < P; ++p)
+        for (uint32_t j = 0; j < V; ++j)
+          vp_order[uint64_t{p} * V + colour[uint64_t{p} * V + j]] = j;
+      r.schedule = "coloured";
+    }
+  }
   std::vector<Need> need(P);
+  std::vector<uint32_t> dst_count(P);
   std::vector<RouterRequest> send_req(P);
   std::vector<SampleRecord> send_rec(P);
   std::vector<uint32_t> out_ch(topo.channel_count()), in_ch(topo.channel_count());
@@ -187,7 +211,7 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
     std::array<std::vector<uint32_t>, 8> fetch_pe;
     std::array<std::vector<std::array<int64_t, 3>>, 8> fetch_at;
     for (uint32_t p = 0; p < P; ++p) {
-      const auto q = L.point_of(p, j);
+      const auto q = L.point_of(p, vp_order[uint64_t{p} * V + j]);
       const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
       const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
       const Vec3 pp = backward_map(R, ctr, {double(sx), double(sy), double(sz)});
@@ -263,6 +287,9 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
         m.router_send_data(send_req, bytes_of(send_rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send", &sched);
     r.sample_sends.add(sc);
     r.collisions_per_step.push_back(sc.collisions);
+    std::fill(dst_count.begin(), dst_count.end(), 0u);
+    for (const auto& rq : send_req)
+      r.step_destination_conflicts += dst_count[rq.dst_pe]++ > 0;
     std::fill(out_ch.begin(), out_ch.end(), 0u);
     std::fill(in_ch.begin(), in_ch.end(), 0u);
     for (const auto& rq : send_req) {

@@ -29,6 +29,9 @@ namespace pwsim {
 struct FrameOptions {
   std::string filter = "trilinear";
   uint32_t halo = 3;
+  // VP visiting order: "natural" (slot order, x fastest) or "coloured"
+  // (step_schedule.hpp: every step a permutation of the PEs).
+  std::string schedule = "coloured";
   bool shading = false;   // charge the shading cycles in pre-processing
   uint32_t lights = 0;
 };
@@ -44,6 +47,8 @@ struct FrameResult {
   uint64_t paired_voxels = 0;     // assignment: leftover voxels paired with orphan points
   uint64_t pe_memory_bytes = 0;   // per PE, the largest
   std::vector<uint64_t> collisions_per_step;
+  std::string schedule; // the VP order used
+  uint64_t step_destination_conflicts = 0; // messages beyond the first to one PE in one step
 };
 
 FrameResult render_variant0(Machine& m, const Layout& layout, const Classified& c, const Vec3& view_deg,

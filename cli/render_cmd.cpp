@@ -19,6 +19,7 @@ struct RenderArgs {
   std::string variant = "0";
   std::string view;
   std::string filter;
+  std::string schedule;
   std::string image;
   std::string float_image;
   std::string report;
@@ -46,6 +47,8 @@ int run(const RenderArgs& a) {
     req.scene.view_deg = parse_view(a.view, "--view");
   if (!a.filter.empty())
     req.scene.filter = a.filter;
+  if (!a.schedule.empty())
+    req.scene.schedule = a.schedule;
   req.variant = a.variant;
   req.fidelity = a.fidelity == "reference" ? Fidelity::reference : Fidelity::fast;
   req.compare_with_raycaster = !a.no_reference;
@@ -99,6 +102,8 @@ Runner add_render(CLI::App& app) {
   app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
   app.add_option("--filter", a->filter, "trilinear or nearest; overrides the scene")
       ->check(CLI::IsMember({"trilinear", "nearest"}));
+  app.add_option("--schedule", a->schedule, "VP order: natural or coloured (every step a PE permutation); overrides the scene")
+      ->check(CLI::IsMember({"natural", "coloured"}));
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
   app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C and A channels");
   app.add_option("--report", a->report, "write the JSON run report");

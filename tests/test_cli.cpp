@@ -1,6 +1,8 @@
 // pwsim end to end: usage, bad input (exit status 2 and one line naming the
 // file or value), JSON output, and the platform file as the only source of
 // machine parameters (edit a copy, the times follow the formula).
+#include <cmath>
+#include <filesystem>
 #include <regex>
 
 #include <gtest/gtest.h>
@@ -172,4 +174,60 @@ TEST(PlatformIsTheModel, DoublingRouterLatency) {
   EXPECT_EQ(row(before, "random")["passes"], row(after, "random")["passes"]);
   const double hop = row(before, "shift-1-E")["simulated_s"];
   EXPECT_NEAR(row(after, "shift-1-E")["simulated_s"].get<double>(), hop, 1e-9 * hop);
+}
+
+namespace {
+
+std::string mp2() { return test::source_path("platforms/mp2-4096.xml"); }
+
+std::string scene_with_raw(const std::string& dir, const std::string& dims, const std::string& type) {
+  const std::string scene = dir + "/scene.toml";
+  test::write_text(scene, "[volume]\nsource = \"v.raw\"\ndims = " + dims + "\ntype = \"" + type + "\"\n");
+  return scene;
+}
+
+} // namespace
+
+TEST(CliRender, WritesImagesReportAndSummary) {
+  const std::string dir = test::temp_dir("render");
+  const auto r = test::run_command(pwsim_cmd("render --platform " + mp2() + " --volume ball64 --view 30,20,10 --image " +
+                                             dir + "/ball.png --report " + dir + "/ball.json"));
+  ASSERT_EQ(r.exit_status, 0) << r.err;
+  EXPECT_NE(r.out.find("rotation"), std::string::npos);
+  EXPECT_NE(r.out.find("collisions"), std::string::npos);
+  EXPECT_NE(r.out.find("wall"), std::string::npos);
+  const json rep = json::parse(test::read_text(dir + "/ball.json"));
+  EXPECT_EQ(rep["image"]["file"], dir + "/ball.png");
+  EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/ball.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/ball.exr"));
+}
+
+TEST(CliRender, BadInputExitsTwo) {
+  const std::string dir = test::temp_dir("badrender");
+  expect_bad_input("render --platform " + mp2() + " --volume /no/such/v.nrrd", "/no/such/v.nrrd");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --view 30,20", "30,20");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --view a,b,c", "a,b,c");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --variant 9", "variant '9'");
+  expect_bad_input("render --platform " + mp2() + " --volume nosuch64", "nosuch64");
+  // A raw volume: truncated, then wrongly sized.
+  test::write_text(dir + "/v.raw", std::string(64 * 64 * 63, '\x10'));
+  expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[64, 64, 64]", "uint8"),
+                   "truncated");
+  expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[32, 32, 32]", "uint8"),
+                   "wrong dims");
+  // NaN in a float volume.
+  std::vector<float> f(64 * 64 * 64, 1.0f);
+  f[100] = std::nanf("");
+  test::write_text(dir + "/v.raw", std::string(reinterpret_cast<const char*>(f.data()), f.size() * 4));
+  expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[64, 64, 64]", "float32"),
+                   "NaN");
+  // A scene value out of range names the file and line.
+  test::write_text(dir + "/bad.toml", "[volume]\nsource = \"box64\"\n[classification]\nopacity = [[0, -2.0]]\n");
+  expect_bad_input("render --platform " + mp2() + " --scene " + dir + "/bad.toml", "bad.toml:4:");
+  expect_bad_input("render --platform " + mp2() + " --scene " + dir + "/none.toml", "none.toml");
+  // Dims the machine cannot divide into blocks.
+  test::write_text(dir + "/v.raw", std::string(30 * 30 * 30, '\x10'));
+  expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[30, 30, 30]", "uint8"),
+                   "not divisible");
 }

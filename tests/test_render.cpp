@@ -157,7 +157,25 @@ TEST(Variant0, ReportSaysWhatItSkipped) {
                         "load_balancing", "precompositing", "image", "wall_s"})
     EXPECT_TRUE(rep.contains(k)) << k;
   EXPECT_EQ(rep["nodes"]["total"], 262144);
+  // The default VP order makes every step a permutation of the PEs.
+  EXPECT_EQ(rep["schedule"], "coloured");
+  EXPECT_EQ(rep["router"]["step_destination_conflicts"], 0);
   EXPECT_EQ(rep["router"]["sample_sends"], 262144);
   EXPECT_NEAR(rep["time_s"]["total"].get<double>(),
               rep["time_s"]["rotation"].get<double>() + rep["time_s"]["compositing"].get<double>(), 1e-12);
+}
+
+TEST(Variant0, ShadingRunsOnlyWhenTheSceneAsksAndStillMatches) {
+  const json rep = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    RenderRequest req;
+    req.scene = scene_for("ball64");
+    req.scene.view_deg = {20, 30, 0};
+    req.scene.shading = Shading{0.2, 0.8, {Light{{0, 0, -1}, 1.0}}};
+    return render(sim, req).report.dump();
+  }));
+  for (const auto& s : rep["skipped_stages"])
+    EXPECT_NE(s["stage"], "gradients and shading");
+  EXPECT_TRUE(rep["operations"].contains("shade"));
+  EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4);
 }
