@@ -15,6 +15,7 @@ add_library(pwsim_algorithms
   raycast.cpp
   layout.cpp
   step_schedule.cpp
+  kernels.cpp
   variant0.cpp
   render.cpp
 )

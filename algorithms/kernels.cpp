@@ -1,0 +1,238 @@
+#include "kernels.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace pwsim {
+
+namespace {
+
+// The h-thick slab a PE sends in one halo phase: next to face `sign` along
+// `axis`, over the coordinates already filled (earlier axes include their
+// halo).
+struct Box {
+  std::array<int64_t, 3> lo, hi; // [lo, hi)
+  uint64_t count() const { return uint64_t(hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]); }
+};
+
+Box send_box(const LocalBlock& b, const Layout& L, int axis, int sign) {
+  Box box;
+  for (int i = 0; i < 3; ++i) {
+    const int64_t n = L.sub[i];
+    box.lo[i] = i < axis ? b.origin[i] - b.h : b.origin[i];
+    box.hi[i] = i < axis ? b.origin[i] + n + b.h : b.origin[i] + n;
+  }
+  if (sign > 0)
+    box.lo[axis] = box.hi[axis] - b.h;
+  else
+    box.hi[axis] = box.lo[axis] + b.h;
+  return box;
+}
+
+} // namespace
+
+uint64_t cycles_of(const Machine& m, const char* property) {
+  return static_cast<uint64_t>(std::llround(m.spec().real(property)));
+}
+
+std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h) {
+  const uint32_t P = m.topology().pe_count();
+  const uint32_t V = L.voxels_per_pe();
+  std::vector<LocalBlock> blk(P);
+  for (uint32_t p = 0; p < P; ++p) {
+    const auto b = L.block_of_pe(p);
+    auto& lb = blk[p];
+    lb.origin = {int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
+    lb.h = h;
+    lb.ext = {L.sub[0] + 2 * h, L.sub[1] + 2 * h, L.sub[2] + 2 * h};
+    lb.v.assign(static_cast<size_t>(lb.ext[0] * lb.ext[1] * lb.ext[2]), Voxel2{0, 0});
+    for (uint32_t s = 0; s < V; ++s) {
+      const auto q = L.point_of(p, s);
+      const uint64_t gi = linear_index(c.dims, q[0], q[1], q[2]);
+      lb.at(q[0], q[1], q[2]) = {c.opacity[gi], c.intensity[gi]};
+    }
+  }
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign : {+1, -1}) {
+      std::vector<uint8_t> active(P, 0);
+      std::vector<RouterRequest> req;
+      for (uint32_t p = 0; p < P; ++p) {
+        auto b = L.block_of_pe(p);
+        const int64_t nb = int64_t(b[axis]) + sign;
+        if (nb < 0 || nb >= L.blocks[axis])
+          continue; // the volume's face: the halo stays 0
+        b[axis] = static_cast<uint32_t>(nb);
+        active[p] = 1;
+        req.push_back({p, L.pe_of_block(b[0], b[1], b[2])});
+      }
+      if (req.empty())
+        continue;
+      const uint64_t count = send_box(blk[0], L, axis, sign).count();
+      std::vector<Voxel2> records(req.size() * count);
+      for (size_t k = 0; k < req.size(); ++k) {
+        auto& lb = blk[req[k].src_pe];
+        const Box box = send_box(lb, L, axis, sign);
+        size_t o = k * count;
+        for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
+          for (int64_t y = box.lo[1]; y < box.hi[1]; ++y)
+            for (int64_t x = box.lo[0]; x < box.hi[0]; ++x)
+              records[o++] = lb.at(x, y, z);
+      }
+      const auto bytes = static_cast<uint32_t>(count * sizeof(Voxel2));
+      const std::string label = std::string("halo_") + "xyz"[axis] + (sign > 0 ? "+" : "-");
+      if (axis < 2) {
+        const Dir d = axis == 0 ? (sign > 0 ? Dir::E : Dir::W) : (sign > 0 ? Dir::S : Dir::N);
+        // On the grid the x/y neighbour block is the X-net neighbour.
+        m.xnet_shift_data(d, 1, active, bytes_of(records), bytes, bytes, label);
+      } else {
+        m.router_send_data(req, bytes_of(records), bytes, bytes, label);
+      }
+      for (size_t k = 0; k < req.size(); ++k) {
+        const Box box = send_box(blk[req[k].src_pe], L, axis, sign);
+        auto& dst = blk[req[k].dst_pe];
+        size_t o = k * count;
+        for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
+          for (int64_t y = box.lo[1]; y < box.hi[1]; ++y)
+            for (int64_t x = box.lo[0]; x < box.hi[0]; ++x)
+              dst.at(x, y, z) = records[o++];
+      }
+    }
+  return blk;
+}
+
+SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest) {
+  SamplePoint sp;
+  for (int i = 0; i < 3; ++i)
+    if (p[i] < 0 || p[i] > L.vol[i] - 1.0)
+      return sp;
+  sp.inside = true;
+  for (int i = 0; i < 3; ++i) {
+    const double f = nearest ? std::floor(p[i] + 0.5) : std::floor(p[i]);
+    sp.base[i] = static_cast<int64_t>(f);
+    sp.frac[i] = nearest ? 0.0 : p[i] - f;
+  }
+  return sp;
+}
+
+Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest) {
+  if (!sp.inside)
+    return {0, 0};
+  if (nearest)
+    return corner[0];
+  double a = 0, i = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double w = ((k & 1) ? sp.frac[0] : 1 - sp.frac[0]) * (((k >> 1) & 1) ? sp.frac[1] : 1 - sp.frac[1]) *
+                     (((k >> 2) & 1) ? sp.frac[2] : 1 - sp.frac[2]);
+    a += w * corner[k].a;
+    i += w * corner[k].i;
+  }
+  return {static_cast<float>(a), static_cast<float>(i)};
+}
+
+std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
+                                                  const std::vector<SamplePoint>& sp,
+                                                  const std::vector<uint32_t>& holder, bool nearest,
+                                                  uint64_t* fetched) {
+  const size_t n = sp.size();
+  std::vector<std::array<Voxel2, 8>> corners(n);
+  std::array<std::vector<RouterRequest>, 8> req;
+  std::array<std::vector<uint32_t>, 8> who;
+  std::array<std::vector<std::array<int64_t, 3>>, 8> where;
+  const int count = nearest ? 1 : 8;
+  for (uint32_t k = 0; k < n; ++k) {
+    if (!sp[k].inside)
+      continue;
+    const uint32_t p = holder[k];
+    for (int c = 0; c < count; ++c) {
+      const int64_t x = sp[k].base[0] + (c & 1), y = sp[k].base[1] + ((c >> 1) & 1), z = sp[k].base[2] + ((c >> 2) & 1);
+      if (x >= L.vol[0] || y >= L.vol[1] || z >= L.vol[2]) {
+        corners[k][c] = {0, 0}; // beyond the far face: weight 0
+      } else if (blk[p].contains(x, y, z)) {
+        corners[k][c] = blk[p].at(x, y, z);
+      } else {
+        req[c].push_back({p, L.pe_of_point(uint32_t(x), uint32_t(y), uint32_t(z))});
+        who[c].push_back(k);
+        where[c].push_back({x, y, z});
+      }
+    }
+  }
+  for (int c = 0; c < 8; ++c) {
+    if (req[c].empty())
+      continue;
+    std::vector<Voxel2> rec(req[c].size());
+    for (size_t i = 0; i < rec.size(); ++i)
+      rec[i] = blk[req[c][i].dst_pe].at(where[c][i][0], where[c][i][1], where[c][i][2]); // the owner's voxel
+    m.router_fetch_data(req[c], bytes_of(rec), sizeof(Voxel2), sizeof(Voxel2), "neighbour_fetch");
+    for (size_t i = 0; i < rec.size(); ++i)
+      corners[who[c][i]][c] = rec[i];
+    if (fetched)
+      *fetched += rec.size();
+  }
+  return corners;
+}
+
+uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req) {
+  std::vector<uint32_t> out(t.channel_count(), 0), in(t.channel_count(), 0);
+  for (const auto& r : req) {
+    ++out[t.cluster_of(r.src_pe)];
+    ++in[t.cluster_of(r.dst_pe)];
+  }
+  return std::max(*std::max_element(out.begin(), out.end()), *std::max_element(in.begin(), in.end()));
+}
+
+Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss) {
+  const uint32_t P = m.topology().pe_count();
+  const uint32_t V = L.voxels_per_pe();
+  const uint32_t cols = L.sub[0] * L.sub[1];
+  struct CA {
+    float c, a;
+  };
+  std::vector<std::vector<CA>> col(P, std::vector<CA>(cols, CA{0, 0}));
+  m.compute_all(cycles_of(m, "cycles_composite") * V, {}, "composite_local");
+  for (uint32_t p = 0; p < P; ++p)
+    for (uint32_t k = 0; k < cols; ++k) {
+      float C = 0, A = 0;
+      for (uint32_t z = 0; z < L.sub[2]; ++z) {
+        const auto& smp = ss[p][z * cols + k];
+        C += (1 - A) * smp.opacity * smp.intensity;
+        A += (1 - A) * smp.opacity;
+      }
+      col[p][k] = {C, A};
+    }
+  for (uint32_t span = 1; span < L.blocks[2]; span *= 2) {
+    std::vector<RouterRequest> req;
+    std::vector<CA> rec;
+    std::vector<uint8_t> receivers(P, 0);
+    for (uint32_t p = 0; p < P; ++p) {
+      const auto b = L.block_of_pe(p);
+      if (b[2] % (2 * span) != span)
+        continue;
+      const uint32_t front = L.pe_of_block(b[0], b[1], b[2] - span);
+      req.push_back({p, front});
+      receivers[front] = 1;
+      rec.insert(rec.end(), col[p].begin(), col[p].end());
+    }
+    const auto bytes = static_cast<uint32_t>(cols * sizeof(CA));
+    m.router_send_data(req, bytes_of(rec), bytes, bytes, "composite_tree");
+    m.compute_all(cycles_of(m, "cycles_composite") * cols, receivers, "composite_tree");
+    for (size_t k = 0; k < req.size(); ++k) {
+      auto& front = col[req[k].dst_pe];
+      for (uint32_t i = 0; i < cols; ++i) {
+        const CA back = rec[k * cols + i];
+        front[i].c += (1 - front[i].a) * back.c;
+        front[i].a += (1 - front[i].a) * back.a;
+      }
+    }
+  }
+  Image img(L.vol[0], L.vol[1]);
+  for (uint32_t by = 0; by < L.blocks[1]; ++by)
+    for (uint32_t bx = 0; bx < L.blocks[0]; ++bx) {
+      const uint32_t p = L.pe_of_block(bx, by, 0);
+      for (uint32_t k = 0; k < cols; ++k)
+        img.set(bx * L.sub[0] + k % L.sub[0], by * L.sub[1] + k / L.sub[0], col[p][k].c, col[p][k].a);
+    }
+  return img;
+}
+
+} // namespace pwsim

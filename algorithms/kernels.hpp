@@ -1,0 +1,89 @@
+// Kernels shared by every variant (style.md: they live once): the PE's
+// halo'd block of classified data and its exchange over the networks, the
+// screen-space sample record, the trilinear sample, the per-step sample
+// send, and the compositing phase.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "classify.hpp"
+#include "image.hpp"
+#include "layout.hpp"
+#include "machine.hpp"
+
+namespace pwsim {
+
+struct Voxel2 {
+  float a, i; // classified opacity and intensity
+};
+
+// What a sample send carries: float32 intensity and opacity, and the
+// screen-space slot in the destination PE's block (16 bits on the wire).
+struct SampleRecord {
+  float intensity;
+  float opacity;
+  uint32_t slot;
+};
+inline constexpr uint32_t sample_wire_bytes = 10;
+
+// A PE's classified block with its halo: (n + 2h)^3 voxels.
+struct LocalBlock {
+  std::array<int64_t, 3> origin; // global coordinates of the block's first voxel
+  std::array<int64_t, 3> ext;    // n + 2h
+  int64_t h;
+  std::vector<Voxel2> v;
+  bool contains(int64_t x, int64_t y, int64_t z) const {
+    return x >= origin[0] - h && x < origin[0] - h + ext[0] && y >= origin[1] - h && y < origin[1] - h + ext[1] &&
+           z >= origin[2] - h && z < origin[2] - h + ext[2];
+  }
+  Voxel2& at(int64_t x, int64_t y, int64_t z) {
+    const int64_t lx = x - origin[0] + h, ly = y - origin[1] + h, lz = z - origin[2] + h;
+    return v[static_cast<size_t>((lz * ext[1] + ly) * ext[0] + lx)];
+  }
+};
+
+template <class T> std::span<std::byte> bytes_of(std::vector<T>& v) {
+  return {reinterpret_cast<std::byte*>(v.data()), v.size() * sizeof(T)};
+}
+
+// Each PE's block of `c`, then `h` voxels of halo from its neighbours:
+// x and y over the X-net (the y phase carries the x halo, so diagonal
+// corners come along), z over the router. Halo outside the volume is 0.
+std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h);
+
+// Trilinear (or nearest) sample of a PE's halo'd block at p, with the
+// conventions' rule: 0 outside [0, N-1]^3. Corners beyond the halo are
+// taken from `fetch` (a router fetch by the caller); returns false when a
+// corner is missing and `fetch` is null.
+struct SamplePoint {
+  bool inside = false;
+  std::array<int64_t, 3> base{};
+  std::array<double, 3> frac{};
+};
+SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest);
+Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest);
+
+// Fetches, for every PE with a sample point, the corners its block does
+// not hold, by router fetch from their owners (one fetch operation per
+// corner index that some PE needs), and returns all corners. Counts the
+// fetched values in *fetched.
+std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
+                                                  const std::vector<SamplePoint>& sp,
+                                                  const std::vector<uint32_t>& pe_of_point, bool nearest,
+                                                  uint64_t* fetched);
+
+// Ideal (conflict-free) passes for one router step: the busiest channel's
+// messages in or out.
+uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req);
+
+// Compositing phase: each PE composites its screen-space block's columns
+// front to back, then a binary tree over the z-blocks combines them in ray
+// order over the router. `ss[p]` holds PE p's V samples by slot.
+Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss);
+
+uint64_t cycles_of(const Machine& m, const char* property);
+
+} // namespace pwsim
