@@ -17,6 +17,8 @@ add_library(pwsim_algorithms
   step_schedule.cpp
   kernels.cpp
   variant0.cpp
+  octree.cpp
+  octree_variants.cpp
   render.cpp
 )
 target_include_directories(pwsim_algorithms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,12 +6,13 @@
 #include "errors.hpp"
 #include "layout.hpp"
 #include "raycast.hpp"
+#include "octree_variants.hpp"
 #include "variant0.hpp"
 
 namespace pwsim {
 
 const std::vector<std::string>& available_variants() {
-  static const std::vector<std::string> v{"0"};
+  static const std::vector<std::string> v{"0", "1", "2", "3", "4", "5", "dynamic"};
   return v;
 }
 
@@ -38,7 +39,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   const auto wall0 = std::chrono::steady_clock::now();
   const Scene& sc = req.scene;
   if (std::find(available_variants().begin(), available_variants().end(), req.variant) == available_variants().end())
-    throw InputError("variant '" + req.variant + "' is not implemented in this build (available: 0)");
+    throw InputError("variant '" + req.variant + "' is not implemented in this build (available: 0-5, dynamic)");
 
   const Volume vol = load_scene_volume(sc);
   const Layout layout = make_layout(sim.machine().topology(), vol.dims);
@@ -51,10 +52,16 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   fo.shading = sc.shading.has_value();
   fo.lights = sc.shading ? static_cast<uint32_t>(sc.shading->lights.size()) : 0;
   FrameResult fr;
+  OctreeReport orep;
+  const auto octree_variant = find_octree_variant(req.variant);
   sim.run([&](Machine& m) {
     m.set_fidelity(req.fidelity);
     m.stats().clear(); // the report counts this run only
-    fr = render_variant0(m, layout, cls, sc.view_deg, fo);
+    if (octree_variant)
+      fr = render_octree_variant(m, layout, vol, cls, sc.view_deg, fo, *octree_variant, sc.threshold,
+                                 BalanceOptions{sc.slack, sc.dynamic_nodes}, &orep);
+    else
+      fr = render_variant0(m, layout, cls, sc.view_deg, fo);
   });
   const Machine& m = sim.machine();
 
@@ -72,19 +79,39 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   j["filter"] = sc.filter;
   j["schedule"] = fr.schedule;
   j["layout"] = {{"blocks", layout.blocks}, {"sub_volume", layout.sub}, {"halo", fr.halo_used}};
-  j["nodes"] = {{"total", vol.size()},
-                {"max_per_pe", layout.voxels_per_pe()},
-                {"max_per_pe_before_balancing", layout.voxels_per_pe()}};
+  if (octree_variant) {
+    j["nodes"] = {{"total", orep.nodes_total},
+                  {"max_per_pe", orep.max_per_pe_after},
+                  {"max_per_pe_before_balancing", orep.max_per_pe_before},
+                  {"largest_node_voxels", orep.largest_node_voxels},
+                  {"octree_bytes_max_per_pe", orep.octree_bytes_max}};
+    j["octree"] = {{"condensation", octree_variant->condensation == Condensation::none        ? "none"
+                                    : octree_variant->condensation == Condensation::one_level ? "1 level"
+                                                                                              : "full"},
+                   {"empty_removed", octree_variant->remove_empty},
+                   {"balancing", octree_variant->balancing == Balancing::none           ? "none"
+                                 : octree_variant->balancing == Balancing::static_slack ? "static"
+                                                                                        : "dynamic"},
+                   {"slack", sc.slack},
+                   {"dynamic_nodes", sc.dynamic_nodes}};
+    j["nodes_per_pe"] = {{"before_balancing", orep.nodes_per_pe_before}, {"after_balancing", orep.nodes_per_pe_after}};
+  } else {
+    j["nodes"] = {{"total", vol.size()},
+                  {"max_per_pe", layout.voxels_per_pe()},
+                  {"max_per_pe_before_balancing", layout.voxels_per_pe()}};
+  }
   j["time_s"] = {{"rotation", fr.rotation_s},
                  {"compositing", fr.compositing_s},
                  {"total", fr.rotation_s + fr.compositing_s},
-                 {"load_balancing", 0.0},
+                 {"load_balancing", octree_variant && octree_variant->balancing == Balancing::static_slack
+                                        ? orep.balance.time_s
+                                        : 0.0},
                  {"preprocessing", fr.preprocessing_s}};
   uint64_t xnet_msgs = 0, router_msgs = 0, router_coll = 0, router_passes = 0;
   nlohmann::json per_op = nlohmann::json::object();
   for (const auto& [label, c] : m.stats().per_op()) {
     per_op[label] = counters_json(c);
-    if (label.rfind("halo_x", 0) == 0 || label.rfind("halo_y", 0) == 0)
+    if (label.rfind("halo_x", 0) == 0 || label.rfind("halo_y", 0) == 0 || label.rfind("lb_dynamic", 0) == 0)
       xnet_msgs += c.messages;
     else {
       router_msgs += c.messages;
@@ -105,14 +132,27 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   j["operations"] = per_op;
   j["assignment"] = {{"paired_voxels", fr.paired_voxels}};
   j["memory"] = {{"pe_bytes_used", fr.pe_memory_bytes}, {"pe_bytes", sim.spec().integer("pe_memory_bytes")}};
-  j["load_balancing"] = {{"nodes_moved", 0}, {"bytes", 0}};
+  j["load_balancing"] = {{"nodes_moved", orep.balance.nodes_moved},
+                         {"bytes", orep.balance.bytes},
+                         {"transfers", orep.balance.transfers},
+                         {"iterations", orep.balance.iterations},
+                         {"collisions", orep.balance.collisions},
+                         {"time_s", orep.balance.time_s},
+                         {"in_frame", octree_variant && octree_variant->balancing == Balancing::dynamic}};
   j["precompositing"] = {{"sends", fr.sample_sends.messages}, {"sends_without", fr.sample_sends.messages}};
   nlohmann::json skipped = nlohmann::json::array();
   if (!sc.shading)
     skipped.push_back({{"stage", "gradients and shading"}, {"why", "the scene has no [shading] section"}});
-  skipped.push_back({{"stage", "linear octree"}, {"why", "variant 0 samples every voxel"}});
-  skipped.push_back({{"stage", "empty-space removal"}, {"why", "variant 0 has no octree (threshold is unused)"}});
-  skipped.push_back({{"stage", "load balancing"}, {"why", "variant 0 has one voxel per virtual processor"}});
+  if (!octree_variant) {
+    skipped.push_back({{"stage", "linear octree"}, {"why", "variant 0 samples every voxel"}});
+    skipped.push_back({{"stage", "empty-space removal"}, {"why", "variant 0 has no octree (threshold is unused)"}});
+    skipped.push_back({{"stage", "load balancing"}, {"why", "variant 0 has one voxel per virtual processor"}});
+  } else {
+    if (!octree_variant->remove_empty)
+      skipped.push_back({{"stage", "empty-space removal"}, {"why", "variant " + req.variant + " keeps empty nodes"}});
+    if (octree_variant->balancing == Balancing::none)
+      skipped.push_back({{"stage", "load balancing"}, {"why", "variant " + req.variant + " does not balance"}});
+  }
   if (!req.compare_with_raycaster)
     skipped.push_back({{"stage", "reference ray caster"}, {"why", "--no-reference"}});
   j["skipped_stages"] = skipped;

@@ -167,7 +167,14 @@ Scene load_scene(const std::string& path) {
       s.view_deg = triple(cx, *r, "rotation_deg");
   }
   if (const auto* r = section(cx, root, "render")) {
-    only_keys(cx, *r, "[render]", {"filter", "halo", "schedule"});
+    only_keys(cx, *r, "[render]", {"filter", "halo", "schedule", "slack", "dynamic_nodes"});
+    for (const char* key : {"slack", "dynamic_nodes"})
+      if (const auto* k = r->get(key)) {
+        const double x = number(cx, *k, key);
+        if (x < 1 || x > 1e6 || x != std::floor(x))
+          throw InputError(cx.at(*k) + key + " must be a whole number from 1 to 1000000");
+        (std::string(key) == "slack" ? s.slack : s.dynamic_nodes) = static_cast<uint32_t>(x);
+      }
     if (const auto* sch = r->get("schedule")) {
       s.schedule = text(cx, *sch, "schedule");
       if (s.schedule != "natural" && s.schedule != "coloured")

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "commands.hpp"
 #include "errors.hpp"
@@ -20,6 +21,8 @@ struct RenderArgs {
   std::string view;
   std::string filter;
   std::string schedule;
+  std::optional<double> threshold;
+  std::optional<uint32_t> slack;
   std::string image;
   std::string float_image;
   std::string report;
@@ -47,6 +50,10 @@ int run(const RenderArgs& a) {
     req.scene.view_deg = parse_view(a.view, "--view");
   if (!a.filter.empty())
     req.scene.filter = a.filter;
+  if (a.threshold)
+    req.scene.threshold = *a.threshold;
+  if (a.slack)
+    req.scene.slack = *a.slack;
   if (!a.schedule.empty())
     req.scene.schedule = a.schedule;
   req.variant = a.variant;
@@ -98,7 +105,11 @@ Runner add_render(CLI::App& app) {
   app.add_option("--platform", a->platform, "platform XML file")->required();
   app.add_option("--scene", a->scene, "scene file (TOML)");
   app.add_option("--volume", a->volume, "volume: a built-in (box64, ball64, ml64, brain64, ...) or a file; overrides the scene");
-  app.add_option("--variant", a->variant, "algorithm variant (0)")->capture_default_str();
+  app.add_option("--variant", a->variant, "algorithm variant: 0-5 (the paper's Table 4.1) or dynamic")
+      ->capture_default_str();
+  app.add_option("--threshold", a->threshold, "empty-voxel threshold; overrides the scene");
+  app.add_option("--slack", a->slack, "static balancing slack (nodes per move); overrides the scene")
+      ->check(CLI::Range(1u, 1000000u));
   app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
   app.add_option("--filter", a->filter, "trilinear or nearest; overrides the scene")
       ->check(CLI::IsMember({"trilinear", "nearest"}));
