@@ -20,6 +20,7 @@ add_library(pwsim_algorithms
   octree.cpp
   octree_variants.cpp
   render.cpp
+  figures.cpp
 )
 target_include_directories(pwsim_algorithms PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(pwsim_algorithms SYSTEM PRIVATE /usr/include/nifti)

@@ -41,7 +41,10 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   if (std::find(available_variants().begin(), available_variants().end(), req.variant) == available_variants().end())
     throw InputError("variant '" + req.variant + "' is not implemented in this build (available: 0-5, dynamic)");
 
-  const Volume vol = load_scene_volume(sc);
+  Volume loaded;
+  if (!req.volume)
+    loaded = load_scene_volume(sc);
+  const Volume& vol = req.volume ? *req.volume : loaded;
   const Layout layout = make_layout(sim.machine().topology(), vol.dims);
   const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
 

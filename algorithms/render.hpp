@@ -18,6 +18,7 @@ struct RenderRequest {
   std::string variant = "0";
   Fidelity fidelity = Fidelity::fast;
   bool compare_with_raycaster = true;
+  const Volume* volume = nullptr; // if set, used instead of loading the scene's volume
 };
 
 struct RenderOutcome {

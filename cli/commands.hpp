@@ -14,6 +14,7 @@ using Runner = std::function<int()>;
 Runner add_netbench(CLI::App& app);
 Runner add_platform(CLI::App& app);
 Runner add_render(CLI::App& app);
+Runner add_tables(CLI::App& app);
 
 // Writes `text` to `path` atomically (a temporary file, then rename), so an
 // interrupted run never leaves a half-written file. InputError on failure.

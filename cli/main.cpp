@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
     subs.emplace_back(&nb, pwsim::cli::add_netbench(nb));
     CLI::App& rd = *app.add_subcommand("render", "render a scene with a variant on a simulated machine");
     subs.emplace_back(&rd, pwsim::cli::add_render(rd));
+    CLI::App& tb = *app.add_subcommand("tables", "the paper's Table 4.1 / 4.2 for a volume, with figures");
+    subs.emplace_back(&tb, pwsim::cli::add_tables(tb));
     CLI::App& pl = *app.add_subcommand("platform", "check a platform file and print its machine parameters");
     subs.emplace_back(&pl, pwsim::cli::add_platform(pl));
   }

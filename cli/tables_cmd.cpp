@@ -1,0 +1,285 @@
+// `pwsim tables`: the paper's Table 4.1 / 4.2 for one volume, with image
+// error, router traffic and balancing columns, as Markdown, CSV and JSON;
+// optionally the figures (heat maps of nodes per PE, image pairs with
+// difference images).
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "errors.hpp"
+#include "figures.hpp"
+#include "octree.hpp"
+#include "raycast.hpp"
+#include "render.hpp"
+
+namespace pwsim::cli {
+
+namespace {
+
+struct TablesArgs {
+  std::string platform;
+  std::string volume = "box64";
+  std::string variants = "0,1,2,3,4,5,dynamic";
+  std::string threshold = "0";
+  uint64_t auto_nodes = 28360;
+  std::string views = "30,20,0;45,30,15;10,60,5";
+  std::string csv, markdown, json, figures;
+  std::string paper; // optional JSON of published rows
+  uint32_t slack = 4;
+};
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string part;
+  while (std::getline(ss, part, sep))
+    if (!part.empty())
+      out.push_back(part);
+  return out;
+}
+
+// The threshold whose non-empty voxel count (variant 3's node count) is
+// nearest `target`.
+double auto_threshold(const Volume& v, uint64_t target, uint64_t* count) {
+  std::vector<uint64_t> hist(256, 0);
+  for (float x : v.v)
+    ++hist[static_cast<size_t>(std::clamp(std::round(x), 0.0f, 255.0f))];
+  uint64_t above = v.size(), best_diff = UINT64_MAX;
+  double best = 0;
+  for (int t = 0; t < 256; ++t) {
+    above -= hist[t]; // voxels with value > t
+    const uint64_t diff = above > target ? above - target : target - above;
+    if (diff < best_diff) {
+      best_diff = diff;
+      best = t;
+      *count = above;
+    }
+  }
+  return best;
+}
+
+std::string fmt(double x, int prec = 6) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", prec, x);
+  return b;
+}
+
+int run(const TablesArgs& a) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  Simulation sim(a.platform);
+  Scene scene;
+  scene.volume_source = a.volume;
+  scene.slack = a.slack;
+  const Volume vol = load_scene_volume(scene);
+  std::string threshold_note;
+  if (a.threshold == "auto") {
+    uint64_t count = 0;
+    scene.threshold = auto_threshold(vol, a.auto_nodes, &count);
+    threshold_note = "threshold " + fmt(scene.threshold, 0) + " chosen so that variant 3 has " + std::to_string(count) +
+                     " nodes (target " + std::to_string(a.auto_nodes) + ")";
+  } else {
+    try {
+      scene.threshold = std::stod(a.threshold);
+    } catch (const std::exception&) {
+      throw InputError("--threshold '" + a.threshold + "' is not a number or auto");
+    }
+    threshold_note = "threshold " + a.threshold;
+  }
+  if (scene.threshold > 0) {
+    // "Empty" should mean transparent: opacity 0 up to the threshold, then
+    // the default ramp (0.1 at 255), so empty removal drops only voxels
+    // that contribute nothing and the image error is the octree's own.
+    scene.opacity.points = {{0, 0.0}, {scene.threshold, 0.0}, {255, 0.1}};
+    threshold_note += "; opacity 0 up to the threshold, 0.1 at 255";
+  }
+  std::vector<Vec3> views;
+  for (const auto& v : split(a.views, ';'))
+    views.push_back(parse_view(v, "--views"));
+  if (views.empty())
+    throw InputError("--views: give at least one view RX,RY,RZ");
+  const auto variants = split(a.variants, ',');
+  const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
+  std::vector<Image> reference, base;
+  for (const auto& v : views)
+    reference.push_back(raycast(cls, v, scene.filter));
+
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& variant : variants) {
+    double rot = 0, comp = 0, rmse0 = 0, rmser = 0, msgs = 0, coll = 0, wall = 0;
+    nlohmann::json last;
+    for (size_t k = 0; k < views.size(); ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      RenderRequest req;
+      req.scene = scene;
+      req.scene.view_deg = views[k];
+      req.variant = variant;
+      req.compare_with_raycaster = false;
+      req.volume = &vol;
+      RenderOutcome out = render(sim, req);
+      wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      rot += out.report["time_s"]["rotation"].get<double>();
+      comp += out.report["time_s"]["compositing"].get<double>();
+      msgs += out.report["router"]["messages"].get<double>();
+      coll += out.report["router"]["collisions"].get<double>();
+      if (variant == "0" && base.size() < views.size())
+        base.push_back(out.image);
+      if (!base.empty() && k < base.size())
+        rmse0 += compare_images(out.image, base[k]).rmse_8bit;
+      rmser += compare_images(out.image, reference[k]).rmse_8bit;
+      if (!a.figures.empty() && k == 0) {
+        std::filesystem::create_directories(a.figures);
+        const std::string stem = a.figures + "/" + a.volume + "-v" + variant;
+        write_image(out.image, stem + ".png");
+        if (!base.empty())
+          write_difference(out.image, base[0], 8.0, stem + "-diff-x8.png");
+        if (out.report.contains("nodes_per_pe")) {
+          const auto before = out.report["nodes_per_pe"]["before_balancing"].get<std::vector<uint32_t>>();
+          const auto after = out.report["nodes_per_pe"]["after_balancing"].get<std::vector<uint32_t>>();
+          const uint32_t mx = *std::max_element(before.begin(), before.end());
+          write_heat_map(sim.machine().topology(), before, mx, 4, stem + "-nodes-before.png");
+          write_heat_map(sim.machine().topology(), after, mx, 4, stem + "-nodes-after.png");
+        }
+      }
+      last = std::move(out.report);
+    }
+    const double n = static_cast<double>(views.size());
+    const auto psnr = [](double rmse) { return rmse > 0 ? 20 * std::log10(255.0 / rmse) : 999.0; };
+    nlohmann::json row = {
+        {"variant", variant},
+        {"nodes", last["nodes"]["total"]},
+        {"max_nodes_per_pe", last["nodes"]["max_per_pe"]},
+        {"max_nodes_per_pe_before_balancing", last["nodes"]["max_per_pe_before_balancing"]},
+        {"condensation", last.contains("octree") ? last["octree"]["condensation"] : nlohmann::json("-")},
+        {"empty_removed", last.contains("octree") ? last["octree"]["empty_removed"] : nlohmann::json(false)},
+        {"balancing", last.contains("octree") ? last["octree"]["balancing"] : nlohmann::json("-")},
+        {"rotation_s", rot / n},
+        {"compositing_s", comp / n},
+        {"total_s", (rot + comp) / n},
+        {"rmse_vs_variant0", base.empty() ? 0.0 : rmse0 / n},
+        {"psnr_db_vs_variant0", base.empty() ? 999.0 : psnr(rmse0 / n)},
+        {"rmse_vs_raycaster", rmser / n},
+        {"psnr_db_vs_raycaster", psnr(rmser / n)},
+        {"router_messages", msgs / n},
+        {"collisions", coll / n},
+        {"balancing_transfers", last["load_balancing"]["transfers"]},
+        {"balancing_nodes_moved", last["load_balancing"]["nodes_moved"]},
+        {"balancing_bytes", last["load_balancing"]["bytes"]},
+        {"balancing_s", last["load_balancing"]["time_s"]},
+        {"largest_node_voxels", last["nodes"].value("largest_node_voxels", 1)},
+        {"wall_s", wall}};
+    rows.push_back(row);
+  }
+
+  nlohmann::json paper = nlohmann::json::object();
+  if (!a.paper.empty()) {
+    std::ifstream in(a.paper);
+    if (!in)
+      throw InputError("cannot read '" + a.paper + "'");
+    try {
+      paper = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(a.paper + ": " + e.what());
+    }
+  }
+  const auto published = [&](const std::string& variant, const char* key) -> std::string {
+    if (paper.contains(a.volume) && paper[a.volume].contains(variant) && paper[a.volume][variant].contains(key))
+      return paper[a.volume][variant][key].dump();
+    return "";
+  };
+
+  std::ostringstream md, csv;
+  md << "<!-- pwsim " << version() << " tables: " << a.volume << " on " << a.platform << ", " << threshold_note
+     << ", views " << a.views << ", slack " << a.slack << " -->\n";
+  md << "| Version | Number of Nodes | Max. Nodes per PE | (before balancing) | Condensation | Removing Empty Voxels | "
+        "Load Balancing | Avg. Rotation Time | Avg. Compositing Time | Tot. Run Time | paper: Nodes | paper: Max. "
+        "Nodes | paper: Tot. Run Time | RMSE vs v0 | PSNR vs v0 (dB) | RMSE vs ray caster | PSNR vs ray caster (dB) | "
+        "Router messages | Collisions | Balancing transfers | Balancing time (s) | Wall (s) |\n";
+  md << "|";
+  for (int i = 0; i < 22; ++i)
+    md << "---|";
+  md << "\n";
+  csv << "variant,nodes,max_nodes_per_pe,max_nodes_per_pe_before_balancing,condensation,empty_removed,balancing,"
+         "rotation_s,compositing_s,total_s,paper_nodes,paper_max_nodes_per_pe,paper_total_s,rmse_vs_variant0,"
+         "psnr_db_vs_variant0,rmse_vs_raycaster,psnr_db_vs_raycaster,router_messages,collisions,balancing_transfers,"
+         "balancing_s,wall_s\n";
+  for (const auto& r : rows) {
+    const std::string v = r["variant"];
+    const std::string cells[] = {v,
+                                 r["nodes"].dump(),
+                                 r["max_nodes_per_pe"].dump(),
+                                 r["max_nodes_per_pe_before_balancing"].dump(),
+                                 r["condensation"].get<std::string>(),
+                                 r["empty_removed"].get<bool>() ? "Yes" : "No",
+                                 r["balancing"].get<std::string>(),
+                                 fmt(r["rotation_s"]),
+                                 fmt(r["compositing_s"]),
+                                 fmt(r["total_s"]),
+                                 published(v, "nodes"),
+                                 published(v, "max_nodes_per_pe"),
+                                 published(v, "total_s"),
+                                 fmt(r["rmse_vs_variant0"], 3),
+                                 fmt(r["psnr_db_vs_variant0"], 1),
+                                 fmt(r["rmse_vs_raycaster"], 3),
+                                 fmt(r["psnr_db_vs_raycaster"], 1),
+                                 fmt(r["router_messages"], 0),
+                                 fmt(r["collisions"], 0),
+                                 r["balancing_transfers"].dump(),
+                                 fmt(r["balancing_s"], 3),
+                                 fmt(r["wall_s"], 2)};
+    md << "|";
+    for (size_t i = 0; i < std::size(cells); ++i) {
+      md << " " << cells[i] << " |";
+      csv << (i ? "," : "") << cells[i];
+    }
+    md << "\n";
+    csv << "\n";
+  }
+  std::fputs(md.str().c_str(), stdout);
+  std::printf("# %s; wall %.2f s in all\n", threshold_note.c_str(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+  if (!a.markdown.empty())
+    write_file_atomically(a.markdown, md.str());
+  if (!a.csv.empty())
+    write_file_atomically(a.csv, csv.str());
+  if (!a.json.empty())
+    write_file_atomically(a.json, nlohmann::json{{"volume", a.volume},
+                                                 {"platform", a.platform},
+                                                 {"threshold", scene.threshold},
+                                                 {"threshold_note", threshold_note},
+                                                 {"views", a.views},
+                                                 {"rows", rows}}
+                                          .dump(2) +
+                                      "\n");
+  return 0;
+}
+
+} // namespace
+
+Runner add_tables(CLI::App& app) {
+  auto a = std::make_shared<TablesArgs>();
+  app.add_option("--platform", a->platform, "platform XML file")->required();
+  app.add_option("--volume", a->volume, "volume (box64 for Table 4.1, brain64 for Table 4.2)")->capture_default_str();
+  app.add_option("--variants", a->variants, "comma-separated variants")->capture_default_str();
+  app.add_option("--threshold", a->threshold, "empty-voxel threshold, or auto (see --auto-nodes)")
+      ->capture_default_str();
+  app.add_option("--auto-nodes", a->auto_nodes, "with --threshold auto: variant 3's target node count")
+      ->capture_default_str();
+  app.add_option("--views", a->views, "views to average over, RX,RY,RZ separated by ;")->capture_default_str();
+  app.add_option("--slack", a->slack, "static balancing slack")->check(CLI::Range(1u, 1000000u))->capture_default_str();
+  app.add_option("--markdown", a->markdown, "write the table as Markdown");
+  app.add_option("--csv", a->csv, "write the table as CSV");
+  app.add_option("--json", a->json, "write the rows as JSON");
+  app.add_option("--figures", a->figures, "write the images, difference images and heat maps into this folder");
+  app.add_option("--paper", a->paper, "JSON of the published rows to print beside ours (experiments/paper_tables.json)");
+  return [a] { return run(*a); };
+}
+
+} // namespace pwsim::cli

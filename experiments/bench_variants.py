@@ -1,0 +1,42 @@
+#!/usr/bin/python3
+"""Benchmark: every variant on box64 and brain64, one frame each, 4096-PE MP-2.
+
+Target (issue 4): all of them together in at most 5 s of wall time. Runs
+`pwsim tables` with one view (one process per volume) and reports the sum
+of the per-variant wall times and the processes' total.
+
+Usage: experiments/bench_variants.py
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+from common import PWSIM, platform
+
+
+def main():
+    total_frames = 0.0
+    t0 = time.monotonic()
+    with tempfile.TemporaryDirectory() as tmp:
+        for vol, variants, thr in (("box64", "0,1,2,3,4,5,dynamic", "0"), ("brain64", "0,1,2,3,4,5,dynamic", "auto")):
+            out = os.path.join(tmp, vol + ".json")
+            cmd = [PWSIM, "tables", "--platform", platform("mp2-4096"), "--volume", vol, "--variants", variants,
+                   "--threshold", thr, "--views", "30,20,0", "--json", out]
+            if subprocess.run(cmd, stdout=subprocess.DEVNULL).returncode != 0:
+                return 1
+            rows = json.load(open(out))["rows"]
+            for r in rows:
+                print("%-8s variant %-8s total %.6f s simulated, wall %.3f s" % (vol, r["variant"], r["total_s"], r["wall_s"]))
+                total_frames += r["wall_s"]
+    whole = time.monotonic() - t0
+    ok = total_frames <= 5.0
+    print("all variants, both volumes: %.2f s of frame wall time (%.2f s with process start, volume loading and "
+          "the ray caster): %s" % (total_frames, whole, "met (<= 5 s)" if ok else "MISSED (> 5 s)"))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+// Linear octrees and the octree variants against the paper's box64 counts.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "harness.hpp"
+#include "layout.hpp"
+#include "octree.hpp"
+#include "octree_variants.hpp"
+#include "render.hpp"
+
+using namespace pwsim;
+using nlohmann::json;
+
+TEST(Octree, CondensationOfAUniformBlock) {
+  const std::vector<uint8_t> v(64, 7);
+  const std::array<uint32_t, 3> sub{4, 4, 4};
+  EXPECT_EQ(build_octree(v, sub, {Condensation::none, false, 0}).size(), 64u);
+  EXPECT_EQ(build_octree(v, sub, {Condensation::one_level, false, 0}).size(), 8u);
+  const auto full = build_octree(v, sub, {Condensation::full, false, 0});
+  ASSERT_EQ(full.size(), 1u);
+  EXPECT_EQ(full[0].size, 4);
+  EXPECT_EQ(full[0].value, 7);
+  EXPECT_EQ(code_digits(full[0].code, 2), (std::vector<uint8_t>{8, 8})); // don't care at both levels
+  EXPECT_TRUE(build_octree(v, sub, {Condensation::full, true, 7}).empty()); // value <= threshold: empty
+}
+
+TEST(Octree, GargantiniCodes) {
+  std::vector<uint8_t> v(64, 0);
+  v[1] = 9; // voxel (1, 0, 0)
+  const auto nodes = build_octree(v, {4, 4, 4}, {Condensation::none, true, 0});
+  ASSERT_EQ(nodes.size(), 1u);
+  // Level 0: octant 0 (x, y, z < 2); level 1: octant 1 (x bit set).
+  EXPECT_EQ(code_digits(nodes[0].code, 2), (std::vector<uint8_t>{0, 1}));
+  EXPECT_EQ(nodes[0].origin, (std::array<uint8_t, 3>{1, 0, 0}));
+  // A 2^3 node at (2, 2, 2): octant 7, then don't care.
+  std::vector<uint8_t> w(64, 0);
+  for (uint32_t z = 2; z < 4; ++z)
+    for (uint32_t y = 2; y < 4; ++y)
+      for (uint32_t x = 2; x < 4; ++x)
+        w[(z * 4 + y) * 4 + x] = 5;
+  const auto n2 = build_octree(w, {4, 4, 4}, {Condensation::one_level, true, 0});
+  ASSERT_EQ(n2.size(), 1u);
+  EXPECT_EQ(code_digits(n2[0].code, 2), (std::vector<uint8_t>{7, 8}));
+}
+
+TEST(Octree, NonCubicBlocksArePadded) {
+  const std::vector<uint8_t> v(2 * 2 * 4, 3);
+  const auto nodes = build_octree(v, {2, 2, 4}, {Condensation::full, false, 0});
+  // Two 2^3 cubes; the padding of the 4^3 cube is never part of a node.
+  EXPECT_EQ(nodes.size(), 2u);
+  EXPECT_EQ(nodes[0].size, 2);
+}
+
+namespace {
+
+// Node counts of box64 on the 4096-PE layout, straight from the octrees.
+uint64_t box64_nodes(Condensation c, bool remove_empty, uint32_t* max_per_pe) {
+  const Volume box = make_box(64);
+  const Layout L = make_layout(Topology{64, 64, 4, 4}, box.dims);
+  uint64_t total = 0;
+  *max_per_pe = 0;
+  for (uint32_t p = 0; p < 4096; ++p) {
+    const auto n = build_octree(quantise_block(box, L, p), L.sub, {c, remove_empty, 0}).size();
+    total += n;
+    *max_per_pe = std::max<uint32_t>(*max_per_pe, static_cast<uint32_t>(n));
+  }
+  return total;
+}
+
+} // namespace
+
+// Regression against the paper's Table 4.1 (exact: these are counts).
+TEST(Box64, NodeCountsOfTable41) {
+  uint32_t mx = 0;
+  EXPECT_EQ(box64_nodes(Condensation::none, false, &mx), 262144u); // variant 1
+  EXPECT_EQ(box64_nodes(Condensation::one_level, true, &mx), 6166u); // variant 2
+  EXPECT_EQ(box64_nodes(Condensation::none, true, &mx), 29791u);     // variant 3
+  EXPECT_EQ(mx, 64u);
+  EXPECT_EQ(box64_nodes(Condensation::full, true, &mx), 3765u); // variants 4 and 5
+  // The paper's 48 for variant 4 does not follow from a uniform box on 4^3
+  // blocks: its fullest PE holds 22 nodes (docs/algorithms.md).
+  EXPECT_EQ(mx, 22u);
+}
+
+TEST(Box64, StaticBalancingReachesThePapersMaximum) {
+  const json out = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    json j;
+    for (const char* v : {"2", "3", "5"}) {
+      RenderRequest req;
+      req.scene.volume_source = "box64";
+      req.scene.view_deg = {30, 20, 0};
+      req.variant = v;
+      req.compare_with_raycaster = false;
+      const auto rep = render(sim, req).report;
+      j[v] = {{"max", rep["nodes"]["max_per_pe"]}, {"moved", rep["load_balancing"]["nodes_moved"]},
+              {"total", rep["nodes"]["total"]}, {"sends", rep["router"]["sample_sends"]}};
+    }
+    return j.dump();
+  }));
+  EXPECT_EQ(out["2"]["max"], 2);
+  EXPECT_EQ(out["3"]["max"], 8);
+  EXPECT_EQ(out["5"]["max"], 1);
+  for (const char* v : {"2", "3", "5"}) {
+    EXPECT_GT(out[v]["moved"].get<uint64_t>(), 0u) << v;
+    // Every voxel of every non-empty node is sent once: 29791 for the box.
+    EXPECT_EQ(out[v]["sends"], 29791) << v;
+  }
+}
+
+TEST(OctreeVariants, NamesAndSemantics) {
+  EXPECT_TRUE(find_octree_variant("1").has_value());
+  EXPECT_EQ(find_octree_variant("4")->balancing, Balancing::none);
+  EXPECT_EQ(find_octree_variant("dynamic")->balancing, Balancing::dynamic);
+  EXPECT_FALSE(find_octree_variant("0").has_value());
+  EXPECT_FALSE(find_octree_variant("6").has_value());
+}
