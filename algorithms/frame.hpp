@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "image.hpp"
+#include "kernels.hpp"
 #include "stats.hpp"
 
 namespace pwsim {
@@ -17,6 +18,7 @@ struct FrameOptions {
   // "coloured" (step_schedule.hpp: every step a permutation of the PEs).
   std::string schedule = "coloured";
   bool shading = false; // charge the shading cycles in pre-processing
+  bool precomposite = false; // composite locally per destination and column, send ray segments
   uint32_t lights = 0;
 };
 
@@ -33,6 +35,8 @@ struct FrameResult {
   std::vector<uint64_t> collisions_per_step;
   std::string schedule;                    // the VP order used
   uint64_t step_destination_conflicts = 0; // messages beyond the first to one PE in one step
+  bool precomposited = false;
+  PrecompositeReport precomposite;
 };
 
 } // namespace pwsim

@@ -185,10 +185,7 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
   const uint32_t P = m.topology().pe_count();
   const uint32_t V = L.voxels_per_pe();
   const uint32_t cols = L.sub[0] * L.sub[1];
-  struct CA {
-    float c, a;
-  };
-  std::vector<std::vector<CA>> col(P, std::vector<CA>(cols, CA{0, 0}));
+  std::vector<std::vector<ColumnCA>> col(P, std::vector<ColumnCA>(cols, ColumnCA{0, 0}));
   m.compute_all(cycles_of(m, "cycles_composite") * V, {}, "composite_local");
   for (uint32_t p = 0; p < P; ++p)
     for (uint32_t k = 0; k < cols; ++k) {
@@ -200,9 +197,15 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
       }
       col[p][k] = {C, A};
     }
+  return composite_tree(m, L, col);
+}
+
+Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col) {
+  const uint32_t P = m.topology().pe_count();
+  const uint32_t cols = L.sub[0] * L.sub[1];
   for (uint32_t span = 1; span < L.blocks[2]; span *= 2) {
     std::vector<RouterRequest> req;
-    std::vector<CA> rec;
+    std::vector<ColumnCA> rec;
     std::vector<uint8_t> receivers(P, 0);
     for (uint32_t p = 0; p < P; ++p) {
       const auto b = L.block_of_pe(p);
@@ -213,13 +216,13 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
       receivers[front] = 1;
       rec.insert(rec.end(), col[p].begin(), col[p].end());
     }
-    const auto bytes = static_cast<uint32_t>(cols * sizeof(CA));
+    const auto bytes = static_cast<uint32_t>(cols * sizeof(ColumnCA));
     m.router_send_data(req, bytes_of(rec), bytes, bytes, "composite_tree");
     m.compute_all(cycles_of(m, "cycles_composite") * cols, receivers, "composite_tree");
     for (size_t k = 0; k < req.size(); ++k) {
       auto& front = col[req[k].dst_pe];
       for (uint32_t i = 0; i < cols; ++i) {
-        const CA back = rec[k * cols + i];
+        const ColumnCA back = rec[k * cols + i];
         front[i].c += (1 - front[i].a) * back.c;
         front[i].a += (1 - front[i].a) * back.a;
       }
@@ -233,6 +236,128 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
         img.set(bx * L.sub[0] + k % L.sub[0], by * L.sub[1] + k / L.sub[0], col[p][k].c, col[p][k].a);
     }
   return img;
+}
+
+std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
+                                                         std::vector<std::vector<PendingSample>>& pending,
+                                                         PrecompositeReport* rep) {
+  const uint32_t P = m.topology().pe_count();
+  const uint32_t cols = L.sub[0] * L.sub[1];
+  struct Segment {
+    uint32_t dst_pe;
+    uint32_t column;
+    uint32_t z0;
+    ColumnCA ca;
+  };
+  struct SegmentRecord {
+    float c, a;
+    uint32_t column_and_z; // column (16 bits) | z0 << 16
+  };
+  constexpr uint32_t segment_wire_bytes = 11; // two float32, a 16-bit column, an 8-bit z
+  PrecompositeReport r;
+  r.pieces_per_pe.assign(P, 0);
+  r.sends_per_pe.assign(P, 0);
+  r.sends_without_per_pe.assign(P, 0);
+  std::vector<std::vector<Segment>> seg(P);
+  std::vector<uint64_t> local_cycles(P, 0);
+  for (uint32_t p = 0; p < P; ++p) {
+    auto& pend = pending[p];
+    std::sort(pend.begin(), pend.end(), [&](const PendingSample& x, const PendingSample& y) {
+      const uint32_t cx = x.slot % cols, cy = y.slot % cols;
+      if (x.dst_pe != y.dst_pe)
+        return x.dst_pe < y.dst_pe;
+      if (cx != cy)
+        return cx < cy;
+      return x.slot / cols < y.slot / cols;
+    });
+    uint32_t last_dst = UINT32_MAX;
+    for (size_t k = 0; k < pend.size(); ++k) {
+      const auto& s = pend[k];
+      const uint32_t column = s.slot % cols, z = s.slot / cols;
+      if (s.dst_pe != last_dst) {
+        ++r.pieces_per_pe[p];
+        last_dst = s.dst_pe;
+      }
+      auto& list = seg[p];
+      const bool extend = !list.empty() && list.back().dst_pe == s.dst_pe && list.back().column == column &&
+                          k > 0 && pend[k - 1].slot / cols + 1 == z && pend[k - 1].dst_pe == s.dst_pe &&
+                          pend[k - 1].slot % cols == column;
+      if (!extend)
+        list.push_back({s.dst_pe, column, z, {0, 0}});
+      ColumnCA& ca = list.back().ca; // front to back within the run
+      ca.c += (1 - ca.a) * s.value.a * s.value.i;
+      ca.a += (1 - ca.a) * s.value.a;
+    }
+    r.sends_without_per_pe[p] = static_cast<uint32_t>(pend.size());
+    r.sends_per_pe[p] = static_cast<uint32_t>(seg[p].size());
+    r.sends_without += pend.size();
+    r.sends += seg[p].size();
+    // Grouping (a visit per sample) and compositing every sample locally.
+    local_cycles[p] = (cycles_of(m, "cycles_vp_loop_iteration") + cycles_of(m, "cycles_composite")) * pend.size();
+  }
+  {
+    const double t0 = m.now_s();
+    m.compute(local_cycles, "precomposite_local");
+    r.local_compositing_s = m.now_s() - t0;
+  }
+  // SIMD sends: step k carries every PE's k-th segment.
+  size_t steps = 0;
+  for (const auto& l : seg)
+    steps = std::max(steps, l.size());
+  std::vector<std::vector<std::pair<uint32_t, ColumnCA>>> got(P); // per receiver: (column | z0 << 16, CA)
+  for (size_t k = 0; k < steps; ++k) {
+    std::vector<RouterRequest> req;
+    std::vector<SegmentRecord> rec;
+    for (uint32_t p = 0; p < P; ++p)
+      if (k < seg[p].size()) {
+        const Segment& s = seg[p][k];
+        req.push_back({p, s.dst_pe});
+        rec.push_back({s.ca.c, s.ca.a, s.column | (s.z0 << 16)});
+      }
+    m.router_send_data(req, bytes_of(rec), sizeof(SegmentRecord), segment_wire_bytes, "segment_send");
+    for (size_t i = 0; i < req.size(); ++i)
+      got[req[i].dst_pe].push_back({rec[i].column_and_z, {rec[i].c, rec[i].a}});
+  }
+  // Receivers merge each column's segments in z order.
+  std::vector<std::vector<ColumnCA>> col(P, std::vector<ColumnCA>(cols, ColumnCA{0, 0}));
+  std::vector<uint64_t> merge_cycles(P, 0);
+  for (uint32_t p = 0; p < P; ++p) {
+    auto& g = got[p];
+    std::sort(g.begin(), g.end(), [](const auto& x, const auto& y) {
+      const uint32_t cx = x.first & 0xFFFF, cy = y.first & 0xFFFF;
+      return cx != cy ? cx < cy : (x.first >> 16) < (y.first >> 16);
+    });
+    for (const auto& [key, ca] : g) {
+      ColumnCA& front = col[p][key & 0xFFFF];
+      front.c += (1 - front.a) * ca.c;
+      front.a += (1 - front.a) * ca.a;
+    }
+    merge_cycles[p] = cycles_of(m, "cycles_composite") * g.size();
+  }
+  {
+    const double t0 = m.now_s();
+    m.compute(merge_cycles, "precomposite_merge");
+    r.merge_s = m.now_s() - t0;
+  }
+  // The paper's count for the PE with the most pieces.
+  uint64_t piece_sum = 0;
+  for (uint32_t p = 0; p < P; ++p) {
+    piece_sum += r.pieces_per_pe[p];
+    if (r.pieces_per_pe[p] > r.max_pieces) {
+      r.max_pieces = r.pieces_per_pe[p];
+      r.worst_pe = p;
+    }
+    r.max_sends_per_pe = std::max<uint64_t>(r.max_sends_per_pe, r.sends_per_pe[p]);
+    r.max_sends_without_per_pe = std::max<uint64_t>(r.max_sends_without_per_pe, r.sends_without_per_pe[p]);
+  }
+  r.mean_pieces = P ? double(piece_sum) / P : 0;
+  const uint64_t w = r.worst_pe;
+  r.worst_saved = r.sends_without_per_pe[w] - r.sends_per_pe[w];
+  const int64_t face = int64_t{L.sub[0]} * L.sub[1];
+  r.worst_formula = int64_t{r.sends_without_per_pe[w]} - int64_t{r.max_pieces} * face;
+  if (rep)
+    *rep = std::move(r);
+  return col;
 }
 
 } // namespace pwsim

@@ -84,6 +84,43 @@ uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> 
 // order over the router. `ss[p]` holds PE p's V samples by slot.
 Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss);
 
+// Partial composite of a column: intensity and opacity, premultiplied.
+struct ColumnCA {
+  float c, a;
+};
+// The tree over z-blocks, from every PE's composited columns; returns the
+// image read from the roots.
+Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col);
+
+// Pre-compositing (paper, Figure 4.3): instead of one send per sample, each
+// PE groups its samples by destination PE and screen-space column, splits
+// each group into runs of consecutive z, composites every run front to back
+// and sends one (C, A) per run ("ray segment"); the receiver composites the
+// segments of each column in z order. Exact up to rounding: runs of one
+// column are disjoint and composited in ray order.
+struct PendingSample {
+  uint32_t dst_pe;
+  uint32_t slot;
+  Voxel2 value;
+};
+struct PrecompositeReport {
+  uint64_t sends = 0;         // segments sent
+  uint64_t sends_without = 0; // samples, one send each without pre-compositing
+  uint32_t max_pieces = 0;    // m: destination PEs of the PE with the most
+  double mean_pieces = 0;
+  uint64_t worst_pe = 0;             // the PE with the most pieces
+  uint64_t worst_saved = 0;          // its sends saved
+  int64_t worst_formula = 0;         // n^3 - m n^2 for it (n^3 = its samples, n^2 = a block face)
+  uint64_t max_sends_per_pe = 0, max_sends_without_per_pe = 0;
+  double local_compositing_s = 0;    // simulated, before the sends
+  double merge_s = 0;                // simulated, at the receivers
+  std::vector<uint32_t> pieces_per_pe, sends_per_pe, sends_without_per_pe;
+};
+// Sends the pre-composited segments and returns every PE's columns.
+std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
+                                                         std::vector<std::vector<PendingSample>>& pending,
+                                                         PrecompositeReport* report);
+
 uint64_t cycles_of(const Machine& m, const char* property);
 
 } // namespace pwsim

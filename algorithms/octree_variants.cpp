@@ -186,6 +186,7 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
     holder[p] = p;
   std::vector<uint8_t> active(P);
   std::vector<Voxel2> value(P);
+  std::vector<std::vector<PendingSample>> pending(opt.precomposite ? P : 0);
   const auto any_left = [&] {
     for (uint32_t p = 0; p < P; ++p)
       if (next[p] < held[p].size())
@@ -314,6 +315,22 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
       }
       value[p] = interpolate(sp[p], cr, nearest);
     }
+    if (opt.precomposite) {
+      for (uint32_t p = 0; p < P; ++p) {
+        if (!active[p])
+          continue;
+        const HeldNode& hn = held[p][next[p]];
+        const uint32_t sz = hn.node.size;
+        for (uint32_t v = 0; v < hn.node.voxels(); ++v) {
+          const uint32_t qx = uint32_t(hn.origin[0]) + v % sz, qy = uint32_t(hn.origin[1]) + (v / sz) % sz,
+                         qz = uint32_t(hn.origin[2]) + v / (sz * sz);
+          const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, qx, qy, qz)];
+          const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], szz = s / (L.vol[0] * L.vol[1]);
+          pending[p].push_back({L.pe_of_point(sx, sy, szz), L.slot_of_point(sx, sy, szz), value[p]});
+        }
+      }
+      max_k = 0; // no per-step sends
+    }
     // The sends: voxel v of every active PE's node, for v < the largest node.
     for (uint32_t v = 0; v < max_k; ++v) {
       std::vector<RouterRequest> req;
@@ -346,7 +363,12 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
   (void)t_dyn0;
   if (variant.balancing == Balancing::dynamic)
     rep.balance.time_s = dyn_time;
-  r.rotation_s = m.now_s() - t_rot;
+  std::vector<std::vector<ColumnCA>> pre_col;
+  if (opt.precomposite) {
+    pre_col = precomposite_and_send(m, L, pending, &r.precomposite);
+    r.precomposited = true;
+  }
+  r.rotation_s = m.now_s() - t_rot - r.precomposite.merge_s;
   r.congestion = r.ideal_send_passes > 0 ? double(r.sample_sends.passes) / double(r.ideal_send_passes) - 1.0 : 0.0;
 
   rep.nodes_per_pe_after.resize(P);
@@ -371,8 +393,8 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
 
   // ---- Compositing.
   const double t_comp = m.now_s();
-  r.image = composite_frame(m, L, ss);
-  r.compositing_s = m.now_s() - t_comp;
+  r.image = opt.precomposite ? composite_tree(m, L, pre_col) : composite_frame(m, L, ss);
+  r.compositing_s = m.now_s() - t_comp + r.precomposite.merge_s;
   if (rep_out)
     *rep_out = std::move(rep);
   return r;

@@ -12,7 +12,20 @@
 namespace pwsim {
 
 const std::vector<std::string>& available_variants() {
-  static const std::vector<std::string> v{"0", "1", "2", "3", "4", "5", "dynamic"};
+  static const std::vector<std::string> v{"0",
+                                          "1",
+                                          "2",
+                                          "3",
+                                          "4",
+                                          "5",
+                                          "dynamic",
+                                          "precomposite",
+                                          "precomposite-1",
+                                          "precomposite-2",
+                                          "precomposite-3",
+                                          "precomposite-4",
+                                          "precomposite-5",
+                                          "precomposite-dynamic"};
   return v;
 }
 
@@ -39,7 +52,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   const auto wall0 = std::chrono::steady_clock::now();
   const Scene& sc = req.scene;
   if (std::find(available_variants().begin(), available_variants().end(), req.variant) == available_variants().end())
-    throw InputError("variant '" + req.variant + "' is not implemented in this build (available: 0-5, dynamic)");
+    throw InputError("variant '" + req.variant + "' is not implemented in this build (available: 0-5, dynamic, precomposite, precomposite-1 .. precomposite-5, precomposite-dynamic)");
 
   Volume loaded;
   if (!req.volume)
@@ -52,11 +65,21 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   fo.filter = sc.filter;
   fo.halo = sc.halo;
   fo.schedule = sc.schedule;
+  // "precomposite" is variant 0 with pre-compositing; "precomposite-N" is
+  // variant N with it.
+  std::string base_variant = req.variant;
+  if (req.variant == "precomposite") {
+    fo.precomposite = true;
+    base_variant = "0";
+  } else if (req.variant.rfind("precomposite-", 0) == 0) {
+    fo.precomposite = true;
+    base_variant = req.variant.substr(13);
+  }
   fo.shading = sc.shading.has_value();
   fo.lights = sc.shading ? static_cast<uint32_t>(sc.shading->lights.size()) : 0;
   FrameResult fr;
   OctreeReport orep;
-  const auto octree_variant = find_octree_variant(req.variant);
+  const auto octree_variant = find_octree_variant(base_variant);
   sim.run([&](Machine& m) {
     m.set_fidelity(req.fidelity);
     m.stats().clear(); // the report counts this run only
@@ -142,7 +165,25 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
                          {"collisions", orep.balance.collisions},
                          {"time_s", orep.balance.time_s},
                          {"in_frame", octree_variant && octree_variant->balancing == Balancing::dynamic}};
-  j["precompositing"] = {{"sends", fr.sample_sends.messages}, {"sends_without", fr.sample_sends.messages}};
+  if (fr.precomposited) {
+    const auto& pc = fr.precomposite;
+    j["precompositing"] = {{"sends", pc.sends},
+                           {"sends_without", pc.sends_without},
+                           {"pieces_max", pc.max_pieces},
+                           {"pieces_mean", pc.mean_pieces},
+                           {"max_sends_per_pe", pc.max_sends_per_pe},
+                           {"max_sends_without_per_pe", pc.max_sends_without_per_pe},
+                           {"worst_pe", pc.worst_pe},
+                           {"worst_pe_saved", pc.worst_saved},
+                           {"worst_pe_formula_n3_minus_m_n2", pc.worst_formula},
+                           {"local_compositing_s", pc.local_compositing_s},
+                           {"merge_s", pc.merge_s},
+                           {"per_pe", {{"pieces", pc.pieces_per_pe},
+                                       {"sends", pc.sends_per_pe},
+                                       {"sends_without", pc.sends_without_per_pe}}}};
+  } else {
+    j["precompositing"] = {{"sends", fr.sample_sends.messages}, {"sends_without", fr.sample_sends.messages}};
+  }
   nlohmann::json skipped = nlohmann::json::array();
   if (!sc.shading)
     skipped.push_back({{"stage", "gradients and shading"}, {"why", "the scene has no [shading] section"}});

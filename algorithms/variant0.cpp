@@ -89,6 +89,7 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
   std::vector<SampleRecord> send_rec(P);
   std::vector<uint32_t> dst_count(P);
   std::vector<uint8_t> active(P);
+  std::vector<std::vector<PendingSample>> pending(opt.precomposite ? P : 0);
   for (uint32_t j = 0; j < V; ++j) {
     m.compute_all(cyc_step, {}, "transform");
     for (uint32_t p = 0; p < P; ++p) {
@@ -107,6 +108,11 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
       send_rec[p].opacity = v.a;
       send_rec[p].intensity = v.i;
     }
+    if (opt.precomposite) {
+      for (uint32_t p = 0; p < P; ++p)
+        pending[p].push_back({send_req[p].dst_pe, send_rec[p].slot, {send_rec[p].opacity, send_rec[p].intensity}});
+      continue;
+    }
     // Every virtual processor sends its sample (n^3 sends per PE), zero or not.
     const OpCounters sc =
         m.router_send_data(send_req, bytes_of(send_rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
@@ -118,6 +124,19 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
       r.step_destination_conflicts += dst_count[send_req[p].dst_pe]++ > 0;
       ss[send_req[p].dst_pe][send_rec[p].slot] = send_rec[p];
     }
+  }
+  if (opt.precomposite) {
+    // The segments are the rotation's sends; the merge at the receivers and
+    // the tree are compositing (the paper's split: sends in rotation).
+    const double t_seg = m.now_s();
+    auto col = precomposite_and_send(m, L, pending, &r.precomposite);
+    r.precomposited = true;
+    r.rotation_s = m.now_s() - t_rot - r.precomposite.merge_s;
+    const double t_comp = m.now_s();
+    r.image = composite_tree(m, L, col);
+    r.compositing_s = m.now_s() - t_comp + r.precomposite.merge_s;
+    (void)t_seg;
+    return r;
   }
   r.rotation_s = m.now_s() - t_rot;
   r.congestion = r.ideal_send_passes > 0 ? double(r.sample_sends.passes) / double(r.ideal_send_passes) - 1.0 : 0.0;

@@ -179,3 +179,45 @@ TEST(Variant0, ShadingRunsOnlyWhenTheSceneAsksAndStillMatches) {
   EXPECT_TRUE(rep["operations"].contains("shade"));
   EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4);
 }
+
+TEST(Precomposite, CountsWhereMIsKnownByHand) {
+  const json out = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    json j;
+    for (const auto& view : {Vec3{0, 0, 0}, Vec3{0, 0, 180}, Vec3{30, 20, 0}}) {
+      RenderRequest req;
+      req.scene.volume_source = "ball64";
+      req.scene.view_deg = view;
+      req.variant = "precomposite";
+      const auto pre = render(sim, req);
+      req.variant = "0";
+      req.compare_with_raycaster = false;
+      const auto base = render(sim, req);
+      const auto cmp = compare_images(pre.image, base.image);
+      j.push_back({{"pc", pre.report["precompositing"]}, {"max_abs_vs_v0", cmp.max_abs_diff_float},
+                   {"max_abs_vs_rc", pre.report["image"]["max_abs_diff_float_vs_reference"]}});
+    }
+    for (auto& r : j)
+      r["pc"].erase("per_pe");
+    return j.dump();
+  }));
+  // Identity view: every VP computes its own point, so each PE has one
+  // piece (m = 1) and one segment per column: n^2 = 16 sends instead of
+  // n^3 = 64; saved n^3 - m n^2 = 48 per PE, 4096 x 16 sends in all.
+  // A 180-degree turn about z maps each block onto one block, z unchanged.
+  for (int v = 0; v < 2; ++v) {
+    const auto& pc = out[v]["pc"];
+    EXPECT_EQ(pc["pieces_max"], 1) << v;
+    EXPECT_EQ(pc["sends"], 4096 * 16) << v;
+    EXPECT_EQ(pc["sends_without"], 262144) << v;
+    EXPECT_EQ(pc["worst_pe_saved"], 48) << v;
+    EXPECT_EQ(pc["worst_pe_formula_n3_minus_m_n2"], 48) << v;
+  }
+  // A general view: more pieces, and the same image as variant 0 (ray
+  // segments are composited in ray order: equal up to float rounding).
+  EXPECT_GT(out[2]["pc"]["pieces_max"].get<int>(), 1);
+  for (const auto& r : out) {
+    EXPECT_LE(r["max_abs_vs_v0"].get<double>(), 1e-5);
+    EXPECT_LE(r["max_abs_vs_rc"].get<double>(), 1e-4);
+  }
+}
