@@ -27,6 +27,7 @@ Classified classify(const Volume& v, const TransferFunction& opacity, const Tran
   c.dims = v.dims;
   c.opacity.resize(v.size());
   c.intensity.resize(v.size());
+  c.byte_valued = std::all_of(v.v.begin(), v.v.end(), [](float x) { return x >= 0 && x <= 255 && x == std::floor(x); });
   for (uint64_t i = 0; i < v.size(); ++i) {
     c.opacity[i] = static_cast<float>(opacity(v.v[i]));
     c.intensity[i] = static_cast<float>(intensity(v.v[i]));

@@ -35,6 +35,7 @@ struct Shading {
 
 struct Classified {
   Dims dims{0, 0, 0};
+  bool byte_valued = false; // every voxel value a whole number in 0..255
   std::vector<float> opacity;
   std::vector<float> intensity;
 };

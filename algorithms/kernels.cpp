@@ -1,5 +1,7 @@
 #include "kernels.hpp"
 
+#include "errors.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -31,6 +33,28 @@ Box send_box(const LocalBlock& b, const Layout& L, int axis, int sign) {
 }
 
 } // namespace
+
+MemoryUse frame_memory(const Layout& L, int64_t h, bool byte_valued, uint64_t extra) {
+  MemoryUse u;
+  const uint64_t ext = uint64_t(L.sub[0] + 2 * h) * (L.sub[1] + 2 * h) * (L.sub[2] + 2 * h);
+  u.block = ext * (byte_valued ? 1 : 4);
+  u.table = byte_valued ? 256 * 8 : 0;
+  u.samples = uint64_t{L.voxels_per_pe()} * 8;
+  u.columns = uint64_t{L.sub[0]} * L.sub[1] * 8;
+  u.extra = extra;
+  return u;
+}
+
+void check_memory(const Machine& m, const MemoryUse& u, const std::string& what) {
+  const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
+  if (u.total() <= mem)
+    return;
+  throw InputError(what + " needs " + std::to_string(u.total()) + " bytes on its fullest PE (block with halo " +
+                   std::to_string(u.block) + ", classification table " + std::to_string(u.table) + ", samples " +
+                   std::to_string(u.samples) + ", columns " + std::to_string(u.columns) + ", octree and pending " +
+                   std::to_string(u.extra) + ") but " + m.spec().file() + " gives pe_memory_bytes = " +
+                   std::to_string(mem) + "; use a smaller volume or [render] halo, or more PEs");
+}
 
 uint64_t cycles_of(const Machine& m, const char* property) {
   return static_cast<uint64_t>(std::llround(m.spec().real(property)));

@@ -123,4 +123,18 @@ std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layou
 
 uint64_t cycles_of(const Machine& m, const char* property);
 
+// PE memory a frame needs (docs/algorithms.md): the halo'd block of voxel
+// values (1 byte a voxel when every value is a whole number in 0..255, as
+// the paper stores them, classified through a 256-entry table of 2 float32;
+// otherwise a float32 value a voxel), the screen-space samples (2 float32
+// a point), the columns (2 float32), and `extra` bytes (octree, pending
+// samples).
+struct MemoryUse {
+  uint64_t block = 0, table = 0, samples = 0, columns = 0, extra = 0;
+  uint64_t total() const { return block + table + samples + columns + extra; }
+};
+MemoryUse frame_memory(const Layout& L, int64_t halo, bool byte_valued, uint64_t extra);
+// InputError naming the platform and the parts when `use` exceeds the PE memory.
+void check_memory(const Machine& m, const MemoryUse& use, const std::string& what);
+
 } // namespace pwsim

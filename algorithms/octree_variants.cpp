@@ -382,14 +382,14 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
     rep.octree_bytes_max = std::max(rep.octree_bytes_max, bytes);
   }
   rep.max_per_pe_after = *std::max_element(rep.nodes_per_pe_after.begin(), rep.nodes_per_pe_after.end());
-  r.pe_memory_bytes = blk[0].v.size() * sizeof(Voxel2) + rep.octree_bytes_max + uint64_t{V} * (sizeof(SampleRecord) + 4) +
-                      uint64_t{L.sub[0]} * L.sub[1] * 8;
-  const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
-  if (r.pe_memory_bytes > mem)
-    throw InputError("variant " + variant.name + " needs " + std::to_string(r.pe_memory_bytes) +
-                     " bytes on its fullest PE (halo'd block, " + std::to_string(rep.octree_bytes_max) +
-                     " bytes of octree and carried voxels, samples) but " + m.spec().file() +
-                     " gives pe_memory_bytes = " + std::to_string(mem));
+  {
+    uint64_t pending_max = 0;
+    for (const auto& l : pending)
+      pending_max = std::max<uint64_t>(pending_max, l.size() * 12);
+    const MemoryUse mu = frame_memory(L, h, c.byte_valued, rep.octree_bytes_max + pending_max);
+    r.pe_memory_bytes = mu.total();
+    check_memory(m, mu, "variant " + variant.name + (opt.precomposite ? " with pre-compositing" : ""));
+  }
 
   // ---- Compositing.
   const double t_comp = m.now_s();

@@ -61,13 +61,11 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
     m.compute_all(cycles_of(m, "cycles_shade") * V * std::max<uint32_t>(1, opt.lights), {}, "shade");
   std::vector<LocalBlock> blk = exchange_halo(m, L, c, h);
   r.preprocessing_s = m.now_s() - t_pre;
-  r.pe_memory_bytes = blk[0].v.size() * sizeof(Voxel2) + uint64_t{V} * (sizeof(SampleRecord) + 4) +
-                      uint64_t{L.sub[0]} * L.sub[1] * 8;
-  const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
-  if (r.pe_memory_bytes > mem)
-    throw InputError("variant 0 needs " + std::to_string(r.pe_memory_bytes) + " bytes per PE (block with halo " +
-                     std::to_string(h) + ", samples, columns) but " + m.spec().file() +
-                     " gives pe_memory_bytes = " + std::to_string(mem) + "; use a smaller [render] halo or volume");
+  {
+    const MemoryUse mu = frame_memory(L, h, c.byte_valued, opt.precomposite ? uint64_t{V} * 12 : 0);
+    r.pe_memory_bytes = mu.total();
+    check_memory(m, mu, std::string("variant ") + (opt.precomposite ? "precomposite" : "0"));
+  }
 
   // ---- Rotation: transform, resample, send.
   const double t_rot = m.now_s();

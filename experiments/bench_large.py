@@ -1,0 +1,80 @@
+#!/usr/bin/python3
+"""Benchmark: one 256^3 frame on the 16384-PE MP-2, variants 0 and 5.
+
+Targets (issue 5): at most 60 s of wall time and 4 GB of memory each with
+the fast fidelity. The reference fidelity is run where it finishes within
+10 minutes (a timeout ends it otherwise; --skip-reference skips the 256^3
+ones). Then wall time against volume size and PE count, from one fast
+variant-0 frame per (N, machine), to show how it grows.
+
+Usage: experiments/bench_large.py [--skip-reference]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+from common import PWSIM, platform
+
+
+def frame(machine, vol, variant, fidelity, timeout=None):
+    with tempfile.TemporaryDirectory() as tmp:
+        rep = os.path.join(tmp, "r.json")
+        cmd = ["/usr/bin/time", "-f", "%M", PWSIM, "render", "--platform", platform(machine), "--volume", vol,
+               "--variant", variant, "--view", "30,20,0", "--no-reference", "--fidelity", fidelity, "--report", rep]
+        t0 = time.monotonic()
+        try:
+            p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+        wall = time.monotonic() - t0
+        if p.returncode != 0:
+            return {"error": p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"}
+        peak_mb = int(p.stderr.strip().splitlines()[-1]) / 1024.0
+        r = json.load(open(rep))
+        return {"simulated_s": r["time_s"]["total"], "wall_s": wall, "peak_mb": peak_mb}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--skip-reference", action="store_true")
+    args = ap.parse_args()
+    if not os.path.exists("/usr/bin/time"):
+        print("this benchmark needs /usr/bin/time (Debian package 'time') for peak memory")
+        return 1
+    ok = True
+    print("%-10s %-8s %-8s %-10s %12s %10s %10s" % ("machine", "volume", "variant", "fidelity", "simulated_s",
+                                                    "wall_s", "peak_MB"))
+    for variant in ("0", "5"):
+        for fid in ("fast", "reference"):
+            if fid == "reference" and args.skip_reference:
+                continue
+            r = frame("mp2-16384", "box256", variant, fid, timeout=600 if fid == "reference" else None)
+            if r is None:
+                print("%-10s %-8s %-8s %-10s did not finish in 10 minutes" % ("mp2-16384", "box256", variant, fid))
+                continue
+            if "error" in r:
+                print("%-10s %-8s %-8s %-10s %s" % ("mp2-16384", "box256", variant, fid, r["error"]))
+                ok = False
+                continue
+            print("%-10s %-8s %-8s %-10s %12.6f %10.1f %10.0f" % ("mp2-16384", "box256", variant, fid,
+                                                                r["simulated_s"], r["wall_s"], r["peak_mb"]))
+            if fid == "fast":
+                good = r["wall_s"] <= 60 and r["peak_mb"] <= 4096
+                ok &= good
+                print("  target <= 60 s and <= 4 GB: %s" % ("met" if good else "MISSED"))
+    print("\nwall time of one fast variant-0 frame against N and PEs:")
+    for machine in ("mp1-1024", "mp2-4096", "mp2-16384"):
+        line = []
+        for n in (64, 128, 256):
+            r = frame(machine, "box%d" % n, "0", "fast")
+            line.append("N=%d: %s" % (n, ("%.1f s" % r["wall_s"]) if r and "error" not in r else "does not fit"))
+        print("  %-10s %s" % (machine, ", ".join(line)))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

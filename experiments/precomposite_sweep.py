@@ -1,0 +1,145 @@
+#!/usr/bin/python3
+"""Pre-compositing against plain sends: volumes 64^3, 128^3, 256^3 on the
+1024-, 4096- and 16384-PE machines, variants 0, 5 and precomposite.
+
+For every (volume, machine, variant): frame time by phase, sends with and
+without pre-compositing, pieces m (max and mean), and the paper's count
+n^3 - m n^2 for the worst PE beside the sends it saved. A configuration
+that does not fit in PE memory is listed as such (pwsim refuses it with
+the numbers). Then, per machine, the break-even: the smallest n at which
+pre-compositing is faster than variant 0 (the paper guessed n >= 128 in
+its words, i.e. large sub-volumes). Also prints the model's predictions
+beside the published figures (never fitted):
+  16384-PE MP-2, octree optimisations (variant 5): 128^3 in 73 ms, 256^3 in 427 ms
+  16384-PE MP-1, base permutation warping (variant 0): 128^3 at 2 frames/s (500 ms)
+Writes results/precomposite_sweep.{csv,json} and, where matplotlib is
+available to /usr/bin/python3, results/precomposite_sweep.png.
+
+Usage: experiments/precomposite_sweep.py [--quick] [--out DIR]
+  --quick: 64^3 and 128^3 only (minutes instead of tens of minutes).
+"""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+from common import PWSIM, ROOT, platform
+
+MACHINES = [("mp1-1024", 1024), ("mp2-4096", 4096), ("mp2-16384", 16384)]
+VARIANTS = ["0", "5", "precomposite"]
+VIEW = "30,20,0"
+
+
+def run(machine, vol, variant, extra=()):
+    with tempfile.TemporaryDirectory() as tmp:
+        rep = os.path.join(tmp, "r.json")
+        cmd = [PWSIM, "render", "--platform", platform(machine), "--volume", vol, "--variant", variant,
+               "--view", VIEW, "--no-reference", "--report", rep] + list(extra)
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode == 2:
+            return {"error": p.stderr.strip()}
+        if p.returncode != 0:
+            sys.stderr.write(p.stderr)
+            raise SystemExit(1)
+        return json.load(open(rep))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    sizes = [64, 128] if args.quick else [64, 128, 256]
+    rows = []
+    print("%-10s %5s %-13s %10s %10s %10s %9s %9s %6s %7s %10s %10s %8s" % (
+        "machine", "N", "variant", "rotation_s", "compose_s", "total_s", "sends", "without", "m_max", "m_mean",
+        "saved_wst", "n3-mn2", "wall_s"))
+    for machine, pes in MACHINES:
+        for n in sizes:
+            for variant in VARIANTS:
+                r = run(machine, "box%d" % n, variant)
+                row = {"machine": machine, "pes": pes, "N": n, "variant": variant}
+                if "error" in r:
+                    row["fits"] = False
+                    row["error"] = r["error"]
+                    print("%-10s %5d %-13s does not fit: %s" % (machine, n, variant, r["error"][:90]))
+                    rows.append(row)
+                    continue
+                pc = r["precompositing"]
+                row.update({"fits": True, "rotation_s": r["time_s"]["rotation"],
+                            "compositing_s": r["time_s"]["compositing"], "total_s": r["time_s"]["total"],
+                            "sends": pc["sends"], "sends_without": pc["sends_without"],
+                            "pieces_max": pc.get("pieces_max", ""), "pieces_mean": pc.get("pieces_mean", ""),
+                            "worst_saved": pc.get("worst_pe_saved", ""),
+                            "worst_formula": pc.get("worst_pe_formula_n3_minus_m_n2", ""),
+                            "sub_volume": r["layout"]["sub_volume"], "wall_s": r["wall_s"]})
+                rows.append(row)
+                print("%-10s %5d %-13s %10.6f %10.6f %10.6f %9d %9d %6s %7s %10s %10s %8.1f" % (
+                    machine, n, variant, row["rotation_s"], row["compositing_s"], row["total_s"], row["sends"],
+                    row["sends_without"], row["pieces_max"],
+                    ("%.1f" % row["pieces_mean"]) if row["pieces_mean"] != "" else "", row["worst_saved"],
+                    row["worst_formula"], row["wall_s"]), flush=True)
+    print()
+    for machine, _ in MACHINES:
+        be = None
+        for n in sizes:
+            v0 = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == "0" and r["fits"]]
+            pc = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == "precomposite"
+                  and r["fits"]]
+            if v0 and pc and pc[0]["total_s"] < v0[0]["total_s"] and be is None:
+                be = (n, pc[0]["sub_volume"])
+        print("%-10s break-even: %s" % (machine, ("N = %d (sub-volume %s)" % be) if be else
+                                        "pre-compositing never faster here"))
+    print()
+    print("predictions (uncalibrated cycle costs) against published figures:")
+    pub = [("mp2-16384", 128, "5", 0.073, "16K MP-2 octree, 128^3"),
+           ("mp2-16384", 256, "5", 0.427, "16K MP-2 octree, 256^3")]
+    for machine, n, v, t, what in pub:
+        got = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == v and r["fits"]]
+        if got:
+            print("  %-28s model %.4f s, published %.3f s, %+.0f %%" % (what, got[0]["total_s"], t,
+                                                                     100 * (got[0]["total_s"] - t) / t))
+        else:
+            print("  %-28s not run (or does not fit)" % what)
+    mp1 = run("mp1-16384", "box128", "0")
+    if "error" not in mp1:
+        t = mp1["time_s"]["total"]
+        print("  %-28s model %.4f s (%.1f frames/s), published 0.5 s (2 frames/s), %+.0f %%" % (
+            "16K MP-1 variant 0, 128^3", t, 1 / t, 100 * (t - 0.5) / 0.5))
+    with open(os.path.join(args.out, "precomposite_sweep.json"), "w") as f:
+        json.dump(rows, f, indent=2)
+    with open(os.path.join(args.out, "precomposite_sweep.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
+        w.writeheader()
+        w.writerows(rows)
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("(matplotlib is not available to %s: no plot; apt-get install python3-matplotlib)" % sys.executable)
+        return 0
+    fig, axes = plt.subplots(1, len(MACHINES), figsize=(12, 3.6), sharey=True)
+    for ax, (machine, pes) in zip(axes, MACHINES):
+        for variant, style in zip(VARIANTS, ["o-", "s--", "^-."]):
+            pts = [(r["N"], r["total_s"]) for r in rows if r["machine"] == machine and r["variant"] == variant
+                   and r["fits"]]
+            if pts:
+                ax.plot(*zip(*pts), style, label="variant " + variant)
+        ax.set_title("%s (%d PEs)" % (machine, pes))
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xlabel("volume side N")
+    axes[0].set_ylabel("simulated frame time (s)")
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(args.out, "precomposite_sweep.png"), dpi=120)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
