@@ -107,6 +107,18 @@ MACHINES = [
 ]
 
 
+CALIBRATION = os.path.join(os.path.dirname(os.path.abspath(__file__)), "calibration.json")
+
+
+def load_calibration():
+    """The fitted scales written by experiments/calibrate.py, or none."""
+    if not os.path.exists(CALIBRATION):
+        return {}
+    import json
+    with open(CALIBRATION) as f:
+        return json.load(f)
+
+
 def fmt(x):
     """Shortest exact-enough text for a float (12 significant digits)."""
     return ("%.12g" % x)
@@ -152,8 +164,19 @@ def platform_xml(name, title, m, rows, cols):
         ("acu_reduce_cycles_per_level", str(m["acu_reduce_cycles_per_level"]),
          "global reduction, per level of a log2(PEs) tree (estimate)"),
     ]
+    fitted = load_calibration()
     for k, v in m["cycles"].items():
-        props.append(("cycles_" + k, str(v), "per active PE (estimate, uncalibrated)"))
+        if k in fitted.get("scale_of", {}):
+            # Fitted by experiments/calibrate.py to the paper's Table 4.1,
+            # variants 0 and 1 only: a scale on the estimate, the same for
+            # every machine (the MP-1's estimates keep their ratio to the MP-2's).
+            group = fitted["scale_of"][k]
+            v = round(v * fitted["scales"][group])
+            props.append(("cycles_" + k, str(v),
+                          "per active PE: estimate x %.6g, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (%s)"
+                          % (fitted["scales"][group], group)))
+        else:
+            props.append(("cycles_" + k, str(v), "per active PE (estimate, uncalibrated)"))
 
     out = []
     w = out.append

@@ -56,22 +56,22 @@
     <prop id="acu_broadcast_cycles" value="4"/>
     <!-- global reduction, per level of a log2(PEs) tree (estimate) -->
     <prop id="acu_reduce_cycles_per_level" value="8"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_vp_loop_iteration" value="80"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_transform" value="800"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_trilinear_sample" value="2800"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_nearest_sample" value="120"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_vp_loop_iteration" value="1815"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_transform" value="18147"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_trilinear_sample" value="63515"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_nearest_sample" value="2722"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_classify" value="300"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_shade" value="1600"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_composite" value="520"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_octree_node_visit" value="200"/>
+    <!-- per active PE: estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing) -->
+    <prop id="cycles_composite" value="1994"/>
+    <!-- per active PE: estimate x 135.41, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit) -->
+    <prop id="cycles_octree_node_visit" value="27082"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_memory_word" value="8"/>
     <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial

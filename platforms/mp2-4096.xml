@@ -56,22 +56,22 @@
     <prop id="acu_broadcast_cycles" value="4"/>
     <!-- global reduction, per level of a log2(PEs) tree (estimate) -->
     <prop id="acu_reduce_cycles_per_level" value="8"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_vp_loop_iteration" value="40"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_transform" value="200"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_trilinear_sample" value="700"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_nearest_sample" value="60"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_vp_loop_iteration" value="907"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_transform" value="4537"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_trilinear_sample" value="15879"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_nearest_sample" value="1361"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_classify" value="120"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_shade" value="400"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_composite" value="130"/>
-    <!-- per active PE (estimate, uncalibrated) -->
-    <prop id="cycles_octree_node_visit" value="90"/>
+    <!-- per active PE: estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing) -->
+    <prop id="cycles_composite" value="498"/>
+    <!-- per active PE: estimate x 135.41, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit) -->
+    <prop id="cycles_octree_node_visit" value="12187"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_memory_word" value="4"/>
     <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial
