@@ -37,6 +37,7 @@ struct FrameResult {
   uint64_t step_destination_conflicts = 0; // messages beyond the first to one PE in one step
   bool precomposited = false;
   PrecompositeReport precomposite;
+  uint64_t precomposite_geometric_zeros = 0; // samples outside the volume by geometry, not sent
 };
 
 } // namespace pwsim

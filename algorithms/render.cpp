@@ -178,6 +178,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
                            {"worst_pe_formula_n3_minus_m_n2", pc.worst_formula},
                            {"local_compositing_s", pc.local_compositing_s},
                            {"merge_s", pc.merge_s},
+                           {"geometric_zeros_not_sent", fr.precomposite_geometric_zeros},
                            {"per_pe", {{"pieces", pc.pieces_per_pe},
                                        {"sends", pc.sends_per_pe},
                                        {"sends_without", pc.sends_without_per_pe}}}};

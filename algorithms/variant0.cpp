@@ -107,8 +107,13 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
       send_rec[p].intensity = v.i;
     }
     if (opt.precomposite) {
+      // A sample whose backward-mapped point is outside the volume is zero
+      // by geometry (the rotated cube's corners): it joins no segment.
       for (uint32_t p = 0; p < P; ++p)
-        pending[p].push_back({send_req[p].dst_pe, send_rec[p].slot, {send_rec[p].opacity, send_rec[p].intensity}});
+        if (sp[p].inside)
+          pending[p].push_back({send_req[p].dst_pe, send_rec[p].slot, {send_rec[p].opacity, send_rec[p].intensity}});
+        else
+          ++r.precomposite_geometric_zeros;
       continue;
     }
     // Every virtual processor sends its sample (n^3 sends per PE), zero or not.
