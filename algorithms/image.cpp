@@ -56,6 +56,9 @@ void write_image(const Image& img, const std::string& path) {
   } else {
     OIIO::ImageSpec spec(w, h, 2, OIIO::TypeDesc::FLOAT);
     spec.channelnames = {"C", "A"};
+    // OpenEXR files get a capture date unless one is given; a fixed one
+    // keeps the same inputs giving the same bytes.
+    spec.attribute("DateTime", "1970:01:01 00:00:00");
     std::vector<float> px(uint64_t(w) * h * 2);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {

@@ -1,0 +1,198 @@
+// Numerical stability on stiff and extreme inputs, SimGrid's own precision,
+// and determinism (issue 7). Each case states the property it checks.
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "geometry.hpp"
+#include "harness.hpp"
+#include "raycast.hpp"
+#include "render.hpp"
+
+using namespace pwsim;
+using nlohmann::json;
+
+namespace {
+
+// Renders variant 0 against the ray caster for a scene; returns the
+// comparison and whether any pixel is NaN or infinite.
+json check_scene(const Scene& sc, const std::string& platform = "platforms/mp2-4096.xml") {
+  return json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path(platform));
+    RenderRequest req;
+    req.scene = sc;
+    const auto out = render(sim, req);
+    bool finite = true;
+    for (uint32_t y = 0; y < out.image.height(); ++y)
+      for (uint32_t x = 0; x < out.image.width(); ++x)
+        finite &= std::isfinite(out.image.c(x, y)) && std::isfinite(out.image.a(x, y));
+    return json{{"max_abs", out.report["image"]["max_abs_diff_float_vs_reference"]},
+                {"finite", finite},
+                {"time", out.report["time_s"]["total"]}}
+        .dump();
+  }));
+}
+
+Scene ball(double opacity) {
+  Scene s;
+  s.volume_source = "ball64";
+  s.opacity.points = {{0, 0.0}, {1, opacity}, {255, opacity}};
+  s.view_deg = {45, 45, 0};
+  return s;
+}
+
+// Front-to-back over, sequential.
+std::pair<double, double> over_sequential(const std::vector<std::pair<float, float>>& s) {
+  float C = 0, A = 0;
+  for (const auto& [a, i] : s) {
+    C += (1 - A) * a * i;
+    A += (1 - A) * a;
+  }
+  return {C, A};
+}
+
+// The same by a binary tree of partial composites, in float.
+std::pair<float, float> over_tree(const std::vector<std::pair<float, float>>& s, size_t lo, size_t hi) {
+  if (hi - lo == 1)
+    return {s[lo].first * s[lo].second, s[lo].first};
+  const size_t mid = (lo + hi) / 2;
+  const auto f = over_tree(s, lo, mid), b = over_tree(s, mid, hi);
+  return {f.first + (1 - f.second) * b.first, f.second + (1 - f.second) * b.second};
+}
+
+} // namespace
+
+TEST(Stability, OpacityAtTheEndsOfItsRange) {
+  // Property: matches the ray caster within 1e-4 and no NaN/Inf, for
+  // opacities 0, 1e-7, 1 - 1e-7 and 1 (long products of 1 - a at a = 1 - 1e-7
+  // and exactly 0 transmittance at a = 1).
+  for (double a : {0.0, 1e-7, 1 - 1e-7, 1.0}) {
+    const json r = check_scene(ball(a));
+    EXPECT_TRUE(r["finite"].get<bool>()) << a;
+    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << a;
+  }
+}
+
+TEST(Stability, ViewsAtAndNearRightAngles) {
+  // Property: the assignment stays a permutation and the image matches the
+  // ray caster at exactly 0, 90, 180, 45 degrees and within 1e-9 of them.
+  for (double base : {0.0, 90.0, 180.0, 45.0})
+    for (double eps : {0.0, 1e-9, -1e-9}) {
+      const Vec3 v{base + eps, 0, 0};
+      const Assignment a = make_assignment({64, 64, 64}, v);
+      std::vector<uint8_t> seen(a.ss_of_voxel.size(), 0);
+      for (uint32_t s : a.ss_of_voxel)
+        ASSERT_FALSE(seen[s]++) << base + eps;
+    }
+  for (double deg : {90.0, 90.0 + 1e-9, 180.0 - 1e-9}) {
+    Scene s = ball(0.1);
+    s.volume_source = "box64";
+    s.view_deg = {0, deg, 0};
+    const json r = check_scene(s);
+    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << deg;
+  }
+}
+
+TEST(Stability, TreeAndSequentialCompositingDifferOnlyByRounding) {
+  // Accumulation is in float (the MasPar's 32-bit PEs). Bound: |tree - seq|
+  // <= 4 * eps_float * length for samples in [0, 1] (each over step adds at
+  // most a few roundings of a value <= 1); measured well inside it.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  double worst = 0;
+  for (int len : {2, 7, 64, 256, 1024}) {
+    for (int trial = 0; trial < 50; ++trial) {
+      std::vector<std::pair<float, float>> s(static_cast<size_t>(len));
+      for (auto& x : s)
+        x = {u(rng) * (trial % 2 ? 0.05f : 1.0f), u(rng)};
+      const auto seq = over_sequential(s);
+      const auto tree = over_tree(s, 0, s.size());
+      const double bound = 4.0 * std::numeric_limits<float>::epsilon() * len;
+      EXPECT_LE(std::fabs(seq.first - tree.first), bound) << len;
+      EXPECT_LE(std::fabs(seq.second - tree.second), bound) << len;
+      worst = std::max(worst, std::fabs(seq.first - double(tree.first)) / (std::numeric_limits<float>::epsilon() * len));
+    }
+  }
+  std::printf("tree vs sequential compositing: worst |diff| = %.3f x eps_float x length\n", worst);
+}
+
+TEST(SimGridPrecision, FrameTimeUnchangedWhenPrecisionsAreTightened) {
+  // Property: tightening maxmin/precision and surf/precision 100 times
+  // moves the simulated frame time by less than 1e-9 relative (every event
+  // is >= one 80 ns cycle, 80 times the default 1e-9 s precision).
+  const auto frame = [&](std::vector<std::string> cfg) {
+    return json::parse(test::run_isolated([&] {
+      SimulationOptions so;
+      so.simgrid_cfg = cfg;
+      Simulation sim(test::source_path("platforms/mp2-4096.xml"), so);
+      RenderRequest req;
+      req.scene.volume_source = "box64";
+      req.scene.view_deg = {30, 20, 0};
+      req.compare_with_raycaster = false;
+      return render(sim, req).report["time_s"].dump();
+    }));
+  };
+  const json a = frame({});
+  const json b = frame({"maxmin/precision:1e-7", "surf/precision:1e-11"});
+  const double ta = a["total"], tb = b["total"];
+  EXPECT_NEAR(tb, ta, 1e-9 * ta);
+}
+
+TEST(SimGridPrecision, NanosecondAndSecondEventsAddUp) {
+  // Property: a run mixing one-cycle (80 ns) operations with a 10^8-cycle
+  // (8 s) one: every operation lasts its closed form within 1e-12 s (a
+  // duration is a difference of dates near 8 s, whose doubles are 1e-15 s
+  // apart; the events are 80 times SimGrid's 1 ns precision), and they add
+  // up to the clock.
+  const json out = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    json j = json::array();
+    double start = 0, end = 0;
+    sim.run([&](Machine& m) {
+      start = m.now_s();
+      for (uint64_t c : {uint64_t{1}, uint64_t{100000000}, uint64_t{1}, uint64_t{3}})
+        j.push_back({{"cycles", c}, {"s", m.compute_all(c).simulated_s}});
+      j.push_back({{"xnet", 1}, {"s", m.xnet_shift(Dir::E, 1, 4).simulated_s}});
+      end = m.now_s();
+    });
+    return json{{"ops", j}, {"span", end - start}}.dump();
+  }));
+  const double period = 80e-9;
+  double sum = 0;
+  for (const auto& o : out["ops"]) {
+    sum += o["s"].get<double>();
+    if (o.contains("cycles"))
+      EXPECT_NEAR(o["s"].get<double>(), o["cycles"].get<double>() * period, 1e-12);
+  }
+  EXPECT_NEAR(out["span"].get<double>(), sum, 1e-12);
+}
+
+TEST(Determinism, SameInputsSameBytes) {
+  // Property: two runs give byte-identical PNG and EXR images and reports
+  // that differ only in wall-clock fields. (pwsim has no parallel execution
+  // option: SimGrid's raw contexts, one controller actor.)
+  const std::string dir = test::temp_dir("det");
+  std::string reports[2];
+  for (int i = 0; i < 2; ++i) {
+    const std::string stem = dir + "/run" + std::to_string(i);
+    const auto r = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
+                                     test::source_path("platforms/mp2-4096.xml") +
+                                     " --volume brain64 --variant 5 --view 30,20,10 --image " + stem + ".png --report " +
+                                     stem + ".json");
+    ASSERT_EQ(r.exit_status, 0) << r.err;
+    json rep = json::parse(test::read_text(stem + ".json"));
+    rep.erase("wall_s");
+    rep["raycaster"].erase("wall_s");
+    rep["raycaster"].erase("samples_per_s");
+    rep["image"].erase("file");
+    rep["image"].erase("float_file");
+    reports[i] = rep.dump();
+  }
+  EXPECT_EQ(reports[0], reports[1]);
+  // (Compared as booleans: a failure must not print the binary files.)
+  EXPECT_TRUE(test::read_text(dir + "/run0.png") == test::read_text(dir + "/run1.png"));
+  EXPECT_TRUE(test::read_text(dir + "/run0.exr") == test::read_text(dir + "/run1.exr"));
+}
