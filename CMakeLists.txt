@@ -21,6 +21,13 @@ if(PWSIM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+option(PWSIM_FUZZ "Build the libFuzzer target of the loaders (clang only; tools/fuzz.sh)" OFF)
+if(PWSIM_FUZZ)
+  # Instrument everything for coverage; only the target links libFuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SIMGRID REQUIRED IMPORTED_TARGET simgrid)
 find_package(nlohmann_json 3 REQUIRED)
@@ -30,6 +37,9 @@ find_package(pugixml REQUIRED)
 add_subdirectory(model)
 add_subdirectory(algorithms)
 add_subdirectory(cli)
+if(PWSIM_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

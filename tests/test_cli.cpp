@@ -231,3 +231,29 @@ TEST(CliRender, BadInputExitsTwo) {
   expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[30, 30, 30]", "uint8"),
                    "not divisible");
 }
+
+// Every file of the malformed corpus (tests/corpus/make_corpus.py) gives
+// exit status 2 and one line, under a 3 GB address-space limit so that an
+// allocation the size of a bogus header would fail the test, and within
+// a time limit (no hang).
+TEST(CliCorpus, EveryMalformedFileExitsTwo) {
+  const std::string dir = test::source_path("tests/corpus");
+  int checked = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    std::string args;
+    if (name.rfind("scene-", 0) == 0)
+      args = "render --no-reference --platform " + mp2() + " --scene " + e.path().string();
+    else if (name.rfind("platform-", 0) == 0)
+      args = "netbench --max-distance 1 --repeats 0 --platform " + e.path().string();
+    else if (name.rfind("volume-", 0) == 0)
+      args = "render --no-reference --platform " + mp2() + " --volume " + e.path().string();
+    else
+      continue;
+    const auto r = test::run_command("ulimit -v 3000000; timeout 60 " + pwsim_cmd(args));
+    EXPECT_EQ(r.exit_status, 2) << name << ": " << r.err;
+    EXPECT_EQ(line_count(r.err), 1) << name << ": " << r.err;
+    ++checked;
+  }
+  EXPECT_GE(checked, 30);
+}

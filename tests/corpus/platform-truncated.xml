@@ -1,0 +1,3 @@
+<?xml version='1.0'?>
+<platform version="4.1">
+  <zone id="z" routing="Full">
