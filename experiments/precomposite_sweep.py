@@ -51,8 +51,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
+    ap.add_argument("--plot-only", action="store_true", help="redraw the plot from the JSON of an earlier run")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
+    if args.plot_only:
+        rows = json.load(open(os.path.join(args.out, "precomposite_sweep.json")))
+        return plot(rows, args.out)
     sizes = [64, 128] if args.quick else [64, 128, 256]
     rows = []
     print("%-10s %5s %-13s %10s %10s %10s %9s %9s %6s %7s %10s %10s %8s" % (
@@ -95,7 +99,7 @@ def main():
         print("%-10s break-even: %s" % (machine, ("N = %d (sub-volume %s)" % be) if be else
                                         "pre-compositing never faster here"))
     print()
-    print("predictions (uncalibrated cycle costs) against published figures:")
+    print("predictions (cycle costs as calibrated in the platform files) against published figures:")
     pub = [("mp2-16384", 128, "5", 0.073, "16K MP-2 octree, 128^3"),
            ("mp2-16384", 256, "5", 0.427, "16K MP-2 octree, 256^3")]
     for machine, n, v, t, what in pub:
@@ -116,6 +120,10 @@ def main():
         w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
         w.writeheader()
         w.writerows(rows)
+    return plot(rows, args.out)
+
+
+def plot(rows, out):
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -137,7 +145,8 @@ def main():
     axes[0].set_ylabel("simulated frame time (s)")
     axes[0].legend()
     fig.tight_layout()
-    fig.savefig(os.path.join(args.out, "precomposite_sweep.png"), dpi=120)
+    fig.savefig(os.path.join(out, "precomposite_sweep.png"), dpi=120)
+    print("wrote", os.path.join(out, "precomposite_sweep.png"))
     return 0
 
 
