@@ -26,3 +26,14 @@ target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)
 target_compile_definitions(test_render PRIVATE ${PWSIM_TEST_DEFS})
 add_dependencies(test_render pwsim)
 gtest_discover_tests(test_render PROPERTIES LABELS quick)
+
+# Golden regression of the key numbers (tests/golden/regress.py).
+add_test(NAME GoldenRegression COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/golden/regress.py --pwsim $<TARGET_FILE:pwsim>)
+set_tests_properties(GoldenRegression PROPERTIES LABELS quick)
+
+# Paper-scale runs, not in the default (quick) suite: `tools/test.sh -L long`.
+add_test(NAME PaperScalePredictions
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/experiments/predictions.py --out ${CMAKE_CURRENT_BINARY_DIR}/long-results)
+set_tests_properties(PaperScalePredictions PROPERTIES LABELS long ENVIRONMENT "PWSIM=$<TARGET_FILE:pwsim>")
+add_test(NAME PaperScaleViewSweep COMMAND python3 ${PROJECT_SOURCE_DIR}/experiments/view_sweep.py)
+set_tests_properties(PaperScaleViewSweep PROPERTIES LABELS long ENVIRONMENT "PWSIM=$<TARGET_FILE:pwsim>")

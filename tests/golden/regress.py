@@ -1,0 +1,81 @@
+#!/usr/bin/python3
+"""Regression of the key numbers against golden files, cell by cell.
+
+  regress.py --make    runs the reduced experiments and writes golden.json
+  regress.py           runs them again and compares every cell
+
+The reduced experiments: Tables 4.1 (box64, variants 0-5, dynamic) and 4.2
+(brain64, 0, 1, 3, 5) at one view on the 4096-PE MP-2 with the calibrated
+platform, and the network micro-benchmarks at distance 1 on the 1024-PE
+MP-1. Cells: node counts, maximum nodes per PE, router messages and
+collisions, balancing transfers (exact: they are counts), and simulated
+times (relative 1e-9: the simulation is deterministic, the tolerance only
+absorbs a compiler's different rounding of the same formulas). A change
+that moves any of them must regenerate the golden file with --make, in the
+same commit, and say why. Never edit golden.json by hand.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+GOLDEN = os.path.join(HERE, "golden.json")
+EXACT = ["nodes", "max_nodes_per_pe", "max_nodes_per_pe_before_balancing", "router_messages", "collisions",
+         "balancing_transfers", "messages", "passes"]
+TIMES = ["rotation_s", "compositing_s", "total_s", "simulated_s"]
+REL_TOL = 1e-9
+
+
+def collect(pwsim):
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for key, vol, variants, thr in (("table_4_1", "box64", "0,1,2,3,4,5,dynamic", "0"),
+                                        ("table_4_2", "brain64", "0,1,3,5", "auto")):
+            js = os.path.join(tmp, key + ".json")
+            subprocess.run([pwsim, "tables", "--platform", os.path.join(ROOT, "platforms", "mp2-4096.xml"),
+                            "--volume", vol, "--variants", variants, "--threshold", thr, "--views", "30,20,0",
+                            "--json", js], check=True, stdout=subprocess.DEVNULL)
+            rows = json.load(open(js))["rows"]
+            out[key] = {r["variant"]: {k: r[k] for k in EXACT + TIMES if k in r} for r in rows}
+        js = os.path.join(tmp, "nb.json")
+        subprocess.run([pwsim, "netbench", "--platform", os.path.join(ROOT, "platforms", "mp1-1024.xml"),
+                        "--max-distance", "1", "--repeats", "4", "--json", js], check=True, stdout=subprocess.DEVNULL)
+        out["netbench_mp1_1024"] = {r["pattern"]: {k: r[k] for k in EXACT + TIMES if k in r} for r in json.load(open(js))}
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--make", action="store_true")
+    ap.add_argument("--pwsim", default=os.path.join(ROOT, "build", "cli", "pwsim"))
+    args = ap.parse_args()
+    got = collect(args.pwsim)
+    if args.make:
+        with open(GOLDEN, "w") as f:
+            json.dump({"_made_by": "tests/golden/regress.py --make", **got}, f, indent=1, sort_keys=True)
+            f.write("\n")
+        print("wrote", GOLDEN)
+        return 0
+    want = json.load(open(GOLDEN))
+    bad = checked = 0
+    for table, rows in want.items():
+        if table.startswith("_"):
+            continue
+        for row, cells in rows.items():
+            for k, v in cells.items():
+                g = got.get(table, {}).get(row, {}).get(k)
+                checked += 1
+                ok = g is not None and (g == v if k in EXACT else abs(g - v) <= REL_TOL * max(abs(v), 1e-300))
+                if not ok:
+                    bad += 1
+                    print("MISMATCH %s / %s / %s: golden %r, now %r" % (table, row, k, v, g))
+    print("%d passed, %d failed" % (checked - bad, bad))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
