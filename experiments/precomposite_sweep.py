@@ -33,7 +33,14 @@ VARIANTS = ["0", "5", "precomposite"]
 VIEW = "30,20,0"
 
 
+RUNS_DIR = None  # set by --from-runs: read the runs the workflow made instead of running them
+
+
 def run(machine, vol, variant, extra=()):
+    if RUNS_DIR:
+        path = os.path.join(RUNS_DIR, machine, vol, variant + ".json")
+        r = json.load(open(path))
+        return r
     with tempfile.TemporaryDirectory() as tmp:
         rep = os.path.join(tmp, "r.json")
         cmd = [PWSIM, "render", "--platform", platform(machine), "--volume", vol, "--variant", variant,
@@ -52,7 +59,10 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     ap.add_argument("--plot-only", action="store_true", help="redraw the plot from the JSON of an earlier run")
+    ap.add_argument("--from-runs", help="read every run from DIR/MACHINE/VOLUME/VARIANT.json (the Snakemake workflow)")
     args = ap.parse_args()
+    global RUNS_DIR
+    RUNS_DIR = args.from_runs
     os.makedirs(args.out, exist_ok=True)
     if args.plot_only:
         rows = json.load(open(os.path.join(args.out, "precomposite_sweep.json")))

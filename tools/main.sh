@@ -7,11 +7,11 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 "$ROOT/tools/setup.sh"
 # The plots need Debian's matplotlib (for /usr/bin/python3); the tests do not.
-if ! dpkg-query -W -f='${Status}' python3-matplotlib 2>/dev/null | grep -q "install ok installed"; then
+if ! { dpkg-query -W -f="\${Status}" python3-matplotlib 2>/dev/null | grep -q "install ok installed" && command -v snakemake >/dev/null; }; then
   SUDO=""
   [ "$(id -u)" -ne 0 ] && SUDO=sudo
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends python3-matplotlib time
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends python3-matplotlib time snakemake
 fi
 PY=/usr/bin/python3
 [ -x "$PY" ] || PY=python3
