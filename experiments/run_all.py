@@ -87,6 +87,7 @@ def write_report(out, quick):
           "## Table 4.1 (box64)", "", read(os.path.join(out, "table_4_1.md")),
           "## Table 4.2 (brain64)", "", read(os.path.join(out, "table_4_2.md")),
           "## Predictions against every other published figure", "", read(os.path.join(out, "predictions.md")),
+          "## Image error against simulated run time", "", "![](error_vs_time.png)", "",
           "## Figure 4.1: octree nodes per PE (64 x 64 PE grid)", ""]
     for vol in ("box64", "brain64"):
         for v in ("3", "5"):
