@@ -196,3 +196,69 @@ TEST(Determinism, SameInputsSameBytes) {
   EXPECT_TRUE(test::read_text(dir + "/run0.png") == test::read_text(dir + "/run1.png"));
   EXPECT_TRUE(test::read_text(dir + "/run0.exr") == test::read_text(dir + "/run1.exr"));
 }
+
+namespace {
+
+std::string raw_scene(const std::string& dir, const Dims& d, uint8_t value, double threshold) {
+  std::string data(uint64_t{d[0]} * d[1] * d[2], static_cast<char>(value));
+  test::write_text(dir + "/v.raw", data);
+  const std::string scene = dir + "/s.toml";
+  test::write_text(scene, "[volume]\nsource = \"v.raw\"\ndims = [" + std::to_string(d[0]) + ", " + std::to_string(d[1]) +
+                              ", " + std::to_string(d[2]) + "]\ntype = \"uint8\"\nthreshold = " +
+                              std::to_string(threshold) + "\n[view]\nrotation_deg = [30.0, 20.0, 10.0]\n");
+  return scene;
+}
+
+} // namespace
+
+TEST(Stability, EmptyFullNonCubicAndThresholdExtremes) {
+  // Properties: all-empty volume -> a black image and no NaN; all-full
+  // volume -> matches the ray caster; a non-cubic volume (64 x 32 x 128,
+  // divisible by the 16^3 blocks) matches the ray caster; thresholds 0 and
+  // 255 with the octree variants: 255 leaves no node (black image), 0 keeps
+  // every non-zero voxel.
+  const std::string dir = test::temp_dir("extreme");
+  struct Case {
+    Dims dims;
+    uint8_t value;
+    double threshold;
+    std::string variant;
+    bool black;
+  };
+  const std::vector<Case> cases{{{64, 64, 64}, 0, 0, "0", true},    {{64, 64, 64}, 255, 0, "0", false},
+                                {{64, 32, 128}, 200, 0, "0", false}, {{64, 64, 64}, 200, 255, "5", true},
+                                {{64, 64, 64}, 200, 0, "3", false}};
+  for (const auto& c : cases) {
+    const std::string scene = raw_scene(dir, c.dims, c.value, c.threshold);
+    const auto r = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
+                                     test::source_path("platforms/mp2-4096.xml") + " --scene " + scene +
+                                     " --variant " + c.variant + " --image " + dir + "/i.png --report " + dir + "/r.json");
+    ASSERT_EQ(r.exit_status, 0) << r.err;
+    const json rep = json::parse(test::read_text(dir + "/r.json"));
+    const Image img = read_float_image(dir + "/i.exr");
+    double cmax = 0;
+    bool finite = true;
+    for (uint32_t y = 0; y < img.height(); ++y)
+      for (uint32_t x = 0; x < img.width(); ++x) {
+        finite &= std::isfinite(img.c(x, y)) && std::isfinite(img.a(x, y));
+        cmax = std::max<double>(cmax, img.c(x, y));
+      }
+    EXPECT_TRUE(finite) << c.variant;
+    if (c.black)
+      EXPECT_EQ(cmax, 0.0) << c.variant << " threshold " << c.threshold;
+    else if (c.variant == "0")
+      EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << c.dims[2];
+    else
+      EXPECT_EQ(rep["nodes"]["total"], uint64_t{c.dims[0]} * c.dims[1] * c.dims[2]);
+  }
+}
+
+TEST(Stability, LargestPlatformMatchesTheRayCaster) {
+  // Property: the 16384-PE MP-2 (2 x 2 x 4 sub-volumes for 64^3, halo 2)
+  // renders the same image as the ray caster within 1e-4.
+  Scene s;
+  s.volume_source = "ml64";
+  s.view_deg = {30, 20, 10};
+  const json r = check_scene(s, "platforms/mp2-16384.xml");
+  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+}
