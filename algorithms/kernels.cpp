@@ -196,6 +196,13 @@ std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, s
   return corners;
 }
 
+ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
+                           uint32_t z) {
+  const uint32_t s = ss_of_voxel[linear_index(L.vol, x, y, z)];
+  const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
+  return {L.pe_of_point(sx, sy, sz), L.slot_of_point(sx, sy, sz)};
+}
+
 uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req) {
   std::vector<uint32_t> out(t.channel_count(), 0), in(t.channel_count(), 0);
   for (const auto& r : req) {

@@ -75,6 +75,14 @@ std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, s
                                                   const std::vector<uint32_t>& pe_of_point, bool nearest,
                                                   uint64_t* fetched);
 
+// Where the sample of voxel (x, y, z) goes: the PE owning its screen-space
+// point under the assignment, and the point's slot in that PE's block.
+struct ScreenTarget {
+  uint32_t pe, slot;
+};
+ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
+                           uint32_t z);
+
 // Ideal (conflict-free) passes for one router step: the busiest channel's
 // messages in or out.
 uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req);

@@ -324,9 +324,8 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
         for (uint32_t v = 0; v < hn.node.voxels(); ++v) {
           const uint32_t qx = uint32_t(hn.origin[0]) + v % sz, qy = uint32_t(hn.origin[1]) + (v / sz) % sz,
                          qz = uint32_t(hn.origin[2]) + v / (sz * sz);
-          const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, qx, qy, qz)];
-          const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], szz = s / (L.vol[0] * L.vol[1]);
-          pending[p].push_back({L.pe_of_point(sx, sy, szz), L.slot_of_point(sx, sy, szz), value[p]});
+          const ScreenTarget t = screen_target(L, asg.ss_of_voxel, qx, qy, qz);
+          pending[p].push_back({t.pe, t.slot, value[p]});
         }
       }
       max_k = 0; // no per-step sends
@@ -344,10 +343,9 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
         const uint32_t sz = hn.node.size;
         const uint32_t qx = uint32_t(hn.origin[0]) + v % sz, qy = uint32_t(hn.origin[1]) + (v / sz) % sz,
                        qz = uint32_t(hn.origin[2]) + v / (sz * sz);
-        const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, qx, qy, qz)];
-        const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], szz = s / (L.vol[0] * L.vol[1]);
-        req.push_back({p, L.pe_of_point(sx, sy, szz)});
-        rec.push_back({value[p].i, value[p].a, L.slot_of_point(sx, sy, szz)});
+        const ScreenTarget t = screen_target(L, asg.ss_of_voxel, qx, qy, qz);
+        req.push_back({p, t.pe});
+        rec.push_back({value[p].i, value[p].a, t.slot});
       }
       const OpCounters sc =
           m.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
