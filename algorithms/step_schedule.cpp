@@ -1,5 +1,6 @@
 #include "step_schedule.hpp"
 
+#include <algorithm>
 #include <bit>
 
 namespace pwsim {
@@ -10,21 +11,28 @@ namespace {
 // two d/2-regular halves by alternating along closed walks.
 void euler_split(uint32_t vertices, uint32_t left, std::span<const std::pair<uint32_t, uint32_t>> edges,
                  const std::vector<uint32_t>& ids, std::vector<uint32_t>& a, std::vector<uint32_t>& b) {
+  // Endpoints of the local edges, contiguous (the walk below is the hot loop).
+  const auto n = static_cast<uint32_t>(ids.size());
+  std::vector<uint32_t> lo(n), hi(n);
+  for (uint32_t k = 0; k < n; ++k) {
+    lo[k] = edges[ids[k]].first;
+    hi[k] = left + edges[ids[k]].second;
+  }
   std::vector<uint32_t> start(vertices + 1, 0);
-  for (uint32_t id : ids) {
-    ++start[edges[id].first + 1];
-    ++start[left + edges[id].second + 1];
+  for (uint32_t k = 0; k < n; ++k) {
+    ++start[lo[k] + 1];
+    ++start[hi[k] + 1];
   }
   for (uint32_t v = 0; v < vertices; ++v)
     start[v + 1] += start[v];
-  std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-  std::vector<uint32_t> adj(start[vertices]); // local edge indices
-  for (uint32_t k = 0; k < ids.size(); ++k) {
-    adj[fill[edges[ids[k]].first]++] = k;
-    adj[fill[left + edges[ids[k]].second]++] = k;
-  }
-  std::vector<uint8_t> used(ids.size(), 0);
   std::vector<uint32_t> pos(start.begin(), start.end() - 1);
+  std::vector<uint32_t> adj(start[vertices]); // local edge indices
+  for (uint32_t k = 0; k < n; ++k) {
+    adj[pos[lo[k]]++] = k;
+    adj[pos[hi[k]]++] = k;
+  }
+  std::copy(start.begin(), start.end() - 1, pos.begin());
+  std::vector<uint8_t> used(n, 0);
   for (uint32_t v0 = 0; v0 < vertices; ++v0) {
     for (;;) {
       // A closed walk from v0 (every degree is even, so it returns there).
@@ -32,17 +40,20 @@ void euler_split(uint32_t vertices, uint32_t left, std::span<const std::pair<uin
       int colour = 0;
       bool moved = false;
       for (;;) {
-        while (pos[cur] < start[cur + 1] && used[adj[pos[cur]]])
-          ++pos[cur];
-        if (pos[cur] == start[cur + 1])
+        uint32_t p = pos[cur];
+        const uint32_t end = start[cur + 1];
+        while (p < end && used[adj[p]])
+          ++p;
+        pos[cur] = p;
+        if (p == end)
           break;
-        const uint32_t k = adj[pos[cur]++];
+        const uint32_t k = adj[p];
+        pos[cur] = p + 1;
         used[k] = 1;
         (colour ? b : a).push_back(ids[k]);
         colour ^= 1;
         moved = true;
-        const auto& e = edges[ids[k]];
-        cur = cur < left ? left + e.second : e.first;
+        cur = cur == lo[k] ? hi[k] : lo[k];
       }
       if (!moved)
         break;
