@@ -250,7 +250,14 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
       args = "render --no-reference --platform " + mp2() + " --volume " + e.path().string();
     else
       continue;
-    const auto r = test::run_command("ulimit -v 3000000; timeout 60 " + pwsim_cmd(args));
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer reserves terabytes of address space for its shadow:
+    // no ulimit under it (it reports oversized allocations itself).
+    const std::string limit;
+#else
+    const std::string limit = "ulimit -v 3000000; ";
+#endif
+    const auto r = test::run_command(limit + "timeout 60 " + pwsim_cmd(args));
     EXPECT_EQ(r.exit_status, 2) << name << ": " << r.err;
     EXPECT_EQ(line_count(r.err), 1) << name << ": " << r.err;
     ++checked;
