@@ -3,8 +3,9 @@
 
 Targets (issue 5): at most 60 s of wall time and 4 GB of memory each with
 the fast fidelity. The reference fidelity is run where it finishes within
-10 minutes (a timeout ends it otherwise; --skip-reference skips the 256^3
-ones). Then wall time against volume size and PE count, from one fast
+10 minutes (a timeout ends it otherwise; --skip-reference skips it): on
+the 256^3 frames, and on a 128^3 variant-0 frame for a pair that surely
+finishes. Then wall time against volume size and PE count, from one fast
 variant-0 frame per (N, machine), to show how it grows.
 
 Usage: experiments/bench_large.py [--skip-reference]
@@ -48,21 +49,22 @@ def main():
     ok = True
     print("%-10s %-8s %-8s %-10s %12s %10s %10s" % ("machine", "volume", "variant", "fidelity", "simulated_s",
                                                     "wall_s", "peak_MB"))
-    for variant in ("0", "5"):
-        for fid in ("fast", "reference"):
+    runs = [("box256", "0", "fast"), ("box256", "5", "fast"), ("box128", "0", "fast"), ("box128", "0", "reference"),
+            ("box256", "5", "reference"), ("box256", "0", "reference")]
+    for vol, variant, fid in runs:
             if fid == "reference" and args.skip_reference:
                 continue
-            r = frame("mp2-16384", "box256", variant, fid, timeout=600 if fid == "reference" else None)
+            r = frame("mp2-16384", vol, variant, fid, timeout=600 if fid == "reference" else None)
             if r is None:
-                print("%-10s %-8s %-8s %-10s did not finish in 10 minutes" % ("mp2-16384", "box256", variant, fid))
+                print("%-10s %-8s %-8s %-10s did not finish in 10 minutes" % ("mp2-16384", vol, variant, fid))
                 continue
             if "error" in r:
-                print("%-10s %-8s %-8s %-10s %s" % ("mp2-16384", "box256", variant, fid, r["error"]))
+                print("%-10s %-8s %-8s %-10s %s" % ("mp2-16384", vol, variant, fid, r["error"]))
                 ok = False
                 continue
-            print("%-10s %-8s %-8s %-10s %12.6f %10.1f %10.0f" % ("mp2-16384", "box256", variant, fid,
-                                                                r["simulated_s"], r["wall_s"], r["peak_mb"]))
-            if fid == "fast":
+            print("%-10s %-8s %-8s %-10s %12.6f %10.1f %10.0f" % ("mp2-16384", vol, variant, fid,
+                                                                r["simulated_s"], r["wall_s"], r["peak_mb"]), flush=True)
+            if fid == "fast" and vol == "box256":
                 good = r["wall_s"] <= 60 and r["peak_mb"] <= 4096
                 ok &= good
                 print("  target <= 60 s and <= 4 GB: %s" % ("met" if good else "MISSED"))
