@@ -10,6 +10,9 @@
 #include <numbers>
 #include <sstream>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <nifti/nifti1_io.h>
 #include <teem/nrrd.h>
 
@@ -149,11 +152,40 @@ Volume load_den(const std::string& path) {
   return v;
 }
 
+// nifticlib writes "** ERROR: ..." lines to stderr whatever its debug
+// level; pwsim reports one line of its own, so stderr is closed around its
+// calls (restored on every path).
+class QuietStderr {
+public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = dup(2);
+    const int null = open("/dev/null", O_WRONLY);
+    if (null >= 0) {
+      dup2(null, 2);
+      close(null);
+    }
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      dup2(saved_, 2);
+      close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+private:
+  int saved_ = -1;
+};
+
 Volume load_nifti(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw InputError("cannot read volume file '" + path + "': no such file");
   nifti_set_debug_level(0);
+  QuietStderr quiet;
   nifti_image* nim = nifti_image_read(path.c_str(), 0); // header only
   if (!nim)
     throw InputError(path + ": not a readable NIfTI file");
