@@ -262,3 +262,17 @@ TEST(Stability, LargestPlatformMatchesTheRayCaster) {
   const json r = check_scene(s, "platforms/mp2-16384.xml");
   EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
 }
+
+TEST(Stability, LongRaysThroughOpaqueMaterial) {
+  // Property: 128^3 at 45 degrees (rays of 181 samples) through material of
+  // opacity 1 - 1e-7: transmittance 1 - A reaches 0 exactly (A rounds to 1
+  // in float) instead of sliding through denormals; no NaN or infinity, and
+  // the image matches the ray caster within 1e-4.
+  Scene s;
+  s.volume_source = "ball128";
+  s.opacity.points = {{0, 0.0}, {1, 1 - 1e-7}, {255, 1 - 1e-7}};
+  s.view_deg = {45, 0, 0};
+  const json r = check_scene(s);
+  EXPECT_TRUE(r["finite"].get<bool>());
+  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+}
