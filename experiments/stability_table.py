@@ -56,6 +56,10 @@ def main():
             s = scene(tmp, "raw%d" % value, '[volume]\nsource = "%s"\ndims = [%d, %d, %d]\ntype = "uint8"\n'
                       '[view]\nrotation_deg = [30.0, 20.0, 10.0]\n' % ((r,) + dims))
             cases.append(("volume %dx%dx%d all %d" % (dims + (value,)), ["--platform", mp2, "--scene", s]))
+        one = raw(tmp, (1, 1, 1), 128)
+        cases.append(("one PE, one voxel", ["--platform", platform("test-1pe"), "--scene",
+                      scene(tmp, "one", '[volume]\nsource = "%s"\ndims = [1, 1, 1]\ntype = "uint8"\n'
+                            '[classification]\nopacity = [[0, 0.0], [255, 0.5]]\n' % one)]))
         cases.append(("largest platform (16384 PEs)", ["--platform", platform("mp2-16384"), "--volume", "ml64",
                                                        "--view", "30,20,10"]))
         cases.append(("long rays, 128^3 at 45 deg, opaque", ["--platform", mp2, "--scene",

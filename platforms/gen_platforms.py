@@ -104,6 +104,10 @@ MACHINES = [
     ("mp1-1024", "MasPar MP-1101 (1024 PEs)", MP1, 32, 32),
     ("mp1-4096", "MasPar MP-1104 (4096 PEs)", MP1, 64, 64),
     ("mp1-16384", "MasPar MP-1216 (16384 PEs)", MP1, 128, 128),
+    # Not a MasPar: one PE with the MP-2's parameters and a router "cluster"
+    # of that one PE, for the stability suite's smallest machine.
+    ("test-1pe", "one-PE test machine (MP-2 parameters, not a real MasPar)", MP2, 1, 1,
+     dict(router_cluster_rows=1, router_cluster_cols=1)),
 ]
 
 
@@ -124,8 +128,9 @@ def fmt(x):
     return ("%.12g" % x)
 
 
-def platform_xml(name, title, m, rows, cols):
+def platform_xml(name, title, m, rows, cols, overrides=None):
     c = dict(COMMON)
+    c.update(overrides or {})
     clock = m["clock_hz"]
     period = 1.0 / clock
     pes = rows * cols
@@ -228,11 +233,11 @@ def main():
     ap.add_argument("--out", default=os.path.dirname(os.path.abspath(__file__)),
                     help="folder to write the .xml files into (default: this script's folder)")
     args = ap.parse_args()
-    for name, title, m, rows, cols in MACHINES:
+    for name, title, m, rows, cols, *rest in MACHINES:
         path = os.path.join(args.out, name + ".xml")
         tmp = path + ".tmp"
         with open(tmp, "w") as f:
-            f.write(platform_xml(name, title, m, rows, cols))
+            f.write(platform_xml(name, title, m, rows, cols, rest[0] if rest else None))
         os.replace(tmp, path)
         print("wrote", path)
 

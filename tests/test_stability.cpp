@@ -276,3 +276,25 @@ TEST(Stability, LongRaysThroughOpaqueMaterial) {
   EXPECT_TRUE(r["finite"].get<bool>());
   EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
 }
+
+TEST(Stability, OnePePlatformAndOneVoxelVolume) {
+  // Property: on the one-PE platform (platforms/test-1pe.xml) a one-voxel
+  // volume and a 16^3 volume render like the ray caster within 1e-4.
+  const std::string dir = test::temp_dir("onepe");
+  for (const Dims& d : {Dims{1, 1, 1}, Dims{16, 16, 16}}) {
+    std::string data(uint64_t{d[0]} * d[1] * d[2], '\0');
+    for (size_t i = 0; i < data.size(); ++i)
+      data[i] = static_cast<char>((i * 37) % 256);
+    test::write_text(dir + "/v.raw", data);
+    test::write_text(dir + "/s.toml", "[volume]\nsource = \"v.raw\"\ndims = [" + std::to_string(d[0]) + ", " +
+                                          std::to_string(d[1]) + ", " + std::to_string(d[2]) +
+                                          "]\ntype = \"uint8\"\n[view]\nrotation_deg = [30.0, 20.0, 10.0]\n");
+    const auto r = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
+                                     test::source_path("platforms/test-1pe.xml") + " --scene " + dir +
+                                     "/s.toml --report " + dir + "/r.json");
+    ASSERT_EQ(r.exit_status, 0) << r.err;
+    const json rep = json::parse(test::read_text(dir + "/r.json"));
+    EXPECT_EQ(rep["platform"]["pes"], 1);
+    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << d[0];
+  }
+}
