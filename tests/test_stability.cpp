@@ -164,8 +164,9 @@ TEST(SimGridPrecision, NanosecondAndSecondEventsAddUp) {
   double sum = 0;
   for (const auto& o : out["ops"]) {
     sum += o["s"].get<double>();
-    if (o.contains("cycles"))
+    if (o.contains("cycles")) {
       EXPECT_NEAR(o["s"].get<double>(), o["cycles"].get<double>() * period, 1e-12);
+    }
   }
   EXPECT_NEAR(out["span"].get<double>(), sum, 1e-12);
 }
