@@ -73,6 +73,8 @@ std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classif
     lb.v.assign(static_cast<size_t>(lb.ext[0] * lb.ext[1] * lb.ext[2]), Voxel2{0, 0});
     for (uint32_t s = 0; s < V; ++s) {
       const auto q = L.point_of(p, s);
+      if (!L.present(q))
+        continue; // padding beyond the volume: stays 0
       const uint64_t gi = linear_index(c.dims, q[0], q[1], q[2]);
       lb.at(q[0], q[1], q[2]) = {c.opacity[gi], c.intensity[gi]};
     }
@@ -263,8 +265,11 @@ Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<Column
   for (uint32_t by = 0; by < L.blocks[1]; ++by)
     for (uint32_t bx = 0; bx < L.blocks[0]; ++bx) {
       const uint32_t p = L.pe_of_block(bx, by, 0);
-      for (uint32_t k = 0; k < cols; ++k)
-        img.set(bx * L.sub[0] + k % L.sub[0], by * L.sub[1] + k / L.sub[0], col[p][k].c, col[p][k].a);
+      for (uint32_t k = 0; k < cols; ++k) {
+        const uint32_t x = bx * L.sub[0] + k % L.sub[0], y = by * L.sub[1] + k / L.sub[0];
+        if (x < L.vol[0] && y < L.vol[1]) // padded blocks have columns beyond the image
+          img.set(x, y, col[p][k].c, col[p][k].a);
+      }
     }
   return img;
 }

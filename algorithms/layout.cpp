@@ -27,11 +27,9 @@ Layout make_layout(const Topology& topo, const Dims& vol) {
   l.tiles_y = tiles_y;
   l.blocks = {topo.cols / tiles_x, topo.rows / tiles_y, bz};
   for (int i = 0; i < 3; ++i) {
-    if (vol[i] % l.blocks[i] != 0)
-      throw InputError("volume dims " + std::to_string(vol[0]) + "x" + std::to_string(vol[1]) + "x" +
-                       std::to_string(vol[2]) + " are not divisible by the " + std::to_string(l.blocks[0]) + "x" +
-                       std::to_string(l.blocks[1]) + "x" + std::to_string(l.blocks[2]) + " blocks of this machine");
-    l.sub[i] = vol[i] / l.blocks[i];
+    // Padding: sub rounded up; the last blocks along an axis may hold fewer
+    // voxels, or none (their PEs then own only padding).
+    l.sub[i] = (vol[i] + l.blocks[i] - 1) / l.blocks[i];
   }
   return l;
 }

@@ -25,6 +25,13 @@ struct Layout {
   Topology topo;
 
   uint32_t voxels_per_pe() const { return sub[0] * sub[1] * sub[2]; }
+  // Whether every block is full. When the dims are not divisible by the
+  // block grid, sub is rounded up and the last blocks along an axis hold
+  // fewer voxels: their slots beyond the volume are absent.
+  bool padded() const {
+    return vol[0] % blocks[0] != 0 || vol[1] % blocks[1] != 0 || vol[2] % blocks[2] != 0;
+  }
+  bool present(const std::array<uint32_t, 3>& q) const { return q[0] < vol[0] && q[1] < vol[1] && q[2] < vol[2]; }
   uint32_t pe_of_block(uint32_t bx, uint32_t by, uint32_t bz) const {
     return topo.pe(by + blocks[1] * (bz / tiles_x), bx + blocks[0] * (bz % tiles_x));
   }
@@ -46,7 +53,8 @@ struct Layout {
   }
 };
 
-// InputError if the volume's dims are not divisible by the block grid.
+// The block grid of a machine for a volume. Dims not divisible by the grid
+// are padded (see Layout::padded).
 Layout make_layout(const Topology& topo, const Dims& vol);
 
 } // namespace pwsim

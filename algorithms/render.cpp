@@ -80,6 +80,11 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   FrameResult fr;
   OctreeReport orep;
   const auto octree_variant = find_octree_variant(base_variant);
+  if (octree_variant && layout.padded())
+    throw InputError("variant " + req.variant + " needs volume dims divisible by the machine's " +
+                     std::to_string(layout.blocks[0]) + "x" + std::to_string(layout.blocks[1]) + "x" +
+                     std::to_string(layout.blocks[2]) + " blocks (the octrees are per full block); variant 0 and "
+                     "precomposite take any dims");
   sim.run([&](Machine& m) {
     m.set_fidelity(req.fidelity);
     m.stats().clear(); // the report counts this run only

@@ -27,6 +27,8 @@ std::vector<uint32_t> vp_order(const Layout& L, const Assignment& asg, const std
   used = "natural";
   if (schedule != "coloured")
     return order;
+  if (L.padded())
+    return order; // blocks of unequal sizes: the message graph is not regular
   std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
   for (uint32_t p = 0; p < P; ++p)
     for (uint32_t j = 0; j < V; ++j) {
@@ -86,12 +88,20 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
   std::vector<RouterRequest> send_req(P);
   std::vector<SampleRecord> send_rec(P);
   std::vector<uint32_t> dst_count(P);
-  std::vector<uint8_t> active(P);
+  std::vector<uint8_t> active(P), exists(P, 1);
   std::vector<std::vector<PendingSample>> pending(opt.precomposite ? P : 0);
+  std::vector<RouterRequest> step_req;
+  std::vector<SampleRecord> step_rec;
   for (uint32_t j = 0; j < V; ++j) {
     m.compute_all(cyc_step, {}, "transform");
     for (uint32_t p = 0; p < P; ++p) {
       const auto q = L.point_of(p, order[uint64_t{p} * V + j]);
+      exists[p] = L.present(q);
+      if (!exists[p]) { // padding: no virtual processor here
+        sp[p] = SamplePoint{};
+        active[p] = 0;
+        continue;
+      }
       const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
       const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
       send_req[p] = {p, L.pe_of_point(sx, sy, sz)};
@@ -110,22 +120,29 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
       // A sample whose backward-mapped point is outside the volume is zero
       // by geometry (the rotated cube's corners): it joins no segment.
       for (uint32_t p = 0; p < P; ++p)
-        if (sp[p].inside)
+        if (exists[p] && sp[p].inside)
           pending[p].push_back({send_req[p].dst_pe, send_rec[p].slot, {send_rec[p].opacity, send_rec[p].intensity}});
         else
           ++r.precomposite_geometric_zeros;
       continue;
     }
     // Every virtual processor sends its sample (n^3 sends per PE), zero or not.
+    step_req.clear();
+    step_rec.clear();
+    for (uint32_t p = 0; p < P; ++p)
+      if (exists[p]) {
+        step_req.push_back(send_req[p]);
+        step_rec.push_back(send_rec[p]);
+      }
     const OpCounters sc =
-        m.router_send_data(send_req, bytes_of(send_rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
+        m.router_send_data(step_req, bytes_of(step_rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
     r.sample_sends.add(sc);
     r.collisions_per_step.push_back(sc.collisions);
-    r.ideal_send_passes += conflict_free_passes(topo, send_req);
+    r.ideal_send_passes += conflict_free_passes(topo, step_req);
     std::fill(dst_count.begin(), dst_count.end(), 0u);
-    for (uint32_t p = 0; p < P; ++p) {
-      r.step_destination_conflicts += dst_count[send_req[p].dst_pe]++ > 0;
-      ss[send_req[p].dst_pe][send_rec[p].slot] = send_rec[p];
+    for (size_t k = 0; k < step_req.size(); ++k) {
+      r.step_destination_conflicts += dst_count[step_req[k].dst_pe]++ > 0;
+      ss[step_req[k].dst_pe][step_rec[k].slot] = step_rec[k];
     }
   }
   if (opt.precomposite) {

@@ -51,7 +51,7 @@ def main():
             cases.append(("opacity %s" % a, ["--platform", mp2, "--scene", s]))
         for deg in ("0", "90", "180", "45", "90.000000001", "179.999999999"):
             cases.append(("view %s deg about y" % deg, ["--platform", mp2, "--volume", "box64", "--view", "0,%s,0" % deg]))
-        for dims, value in (((64, 64, 64), 0), ((64, 64, 64), 255), ((64, 32, 128), 200)):
+        for dims, value in (((64, 64, 64), 0), ((64, 64, 64), 255), ((64, 32, 128), 200), ((60, 50, 70), 180)):
             r = raw(tmp, dims, value)
             s = scene(tmp, "raw%d" % value, '[volume]\nsource = "%s"\ndims = [%d, %d, %d]\ntype = "uint8"\n'
                       '[view]\nrotation_deg = [30.0, 20.0, 10.0]\n' % ((r,) + dims))

@@ -226,10 +226,11 @@ TEST(CliRender, BadInputExitsTwo) {
   test::write_text(dir + "/bad.toml", "[volume]\nsource = \"box64\"\n[classification]\nopacity = [[0, -2.0]]\n");
   expect_bad_input("render --platform " + mp2() + " --scene " + dir + "/bad.toml", "bad.toml:4:");
   expect_bad_input("render --platform " + mp2() + " --scene " + dir + "/none.toml", "none.toml");
-  // Dims the machine cannot divide into blocks.
+  // Dims the machine's blocks do not divide: variant 0 pads, the octree
+  // variants refuse.
   test::write_text(dir + "/v.raw", std::string(30 * 30 * 30, '\x10'));
-  expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[30, 30, 30]", "uint8"),
-                   "not divisible");
+  expect_bad_input("render --platform " + mp2() + " --variant 3 --scene " + scene_with_raw(dir, "[30, 30, 30]", "uint8"),
+                   "divisible");
 }
 
 // Every file of the malformed corpus (tests/corpus/make_corpus.py) gives

@@ -299,3 +299,26 @@ TEST(Stability, OnePePlatformAndOneVoxelVolume) {
     EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << d[0];
   }
 }
+
+TEST(Stability, VolumesNotDivisibleByThePeGrid) {
+  // Property: 60 x 50 x 70 on 4096 PEs (16^3 blocks of 4 x 4 x 5, padded;
+  // some blocks hold no voxel) renders like the ray caster within 1e-4, with
+  // and without pre-compositing.
+  const std::string dir = test::temp_dir("nodiv");
+  std::string data(60 * 50 * 70, '\0');
+  for (size_t i = 0; i < data.size(); ++i)
+    data[i] = static_cast<char>((i * 2654435761u) >> 24);
+  test::write_text(dir + "/v.raw", data);
+  test::write_text(dir + "/s.toml", "[volume]\nsource = \"v.raw\"\ndims = [60, 50, 70]\ntype = \"uint8\"\n"
+                                     "[view]\nrotation_deg = [30.0, 20.0, 10.0]\n");
+  for (const char* v : {"0", "precomposite"}) {
+    const auto r = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
+                                     test::source_path("platforms/mp2-4096.xml") + " --variant " + v + " --scene " +
+                                     dir + "/s.toml --report " + dir + "/r.json");
+    ASSERT_EQ(r.exit_status, 0) << r.err;
+    const json rep = json::parse(test::read_text(dir + "/r.json"));
+    EXPECT_EQ(rep["image"]["width"], 60);
+    EXPECT_EQ(rep["image"]["height"], 50);
+    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << v;
+  }
+}
