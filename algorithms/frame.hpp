@@ -18,7 +18,8 @@ struct FrameOptions {
   // "coloured" (step_schedule.hpp: every step a permutation of the PEs).
   std::string schedule = "coloured";
   bool shading = false; // charge the shading cycles in pre-processing
-  bool precomposite = false; // composite locally per destination and column, send ray segments
+  bool precomposite = false;
+  double early_termination = 1.0; // opacity at which a ray stops compositing; 1 = off // composite locally per destination and column, send ray segments
   uint32_t lights = 0;
 };
 

@@ -214,26 +214,40 @@ uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> 
   return std::max(*std::max_element(out.begin(), out.end()), *std::max_element(in.begin(), in.end()));
 }
 
-Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss) {
+Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss,
+                      double termination) {
   const uint32_t P = m.topology().pe_count();
   const uint32_t V = L.voxels_per_pe();
   const uint32_t cols = L.sub[0] * L.sub[1];
+  const bool ert = termination < 1.0;
   std::vector<std::vector<ColumnCA>> col(P, std::vector<ColumnCA>(cols, ColumnCA{0, 0}));
-  m.compute_all(cycles_of(m, "cycles_composite") * V, {}, "composite_local");
-  for (uint32_t p = 0; p < P; ++p)
+  std::vector<uint64_t> work(P, uint64_t{V});
+  for (uint32_t p = 0; p < P; ++p) {
+    uint64_t done = 0;
     for (uint32_t k = 0; k < cols; ++k) {
       float C = 0, A = 0;
       for (uint32_t z = 0; z < L.sub[2]; ++z) {
+        if (ert && A >= termination)
+          break;
         const auto& smp = ss[p][z * cols + k];
         C += (1 - A) * smp.opacity * smp.intensity;
         A += (1 - A) * smp.opacity;
+        ++done;
       }
       col[p][k] = {C, A};
     }
-  return composite_tree(m, L, col);
+    if (ert)
+      work[p] = done;
+  }
+  const uint64_t cyc = cycles_of(m, "cycles_composite");
+  for (auto& w : work)
+    w *= cyc;
+  m.compute(work, "composite_local");
+  return composite_tree(m, L, col, termination);
 }
 
-Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col) {
+Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col, double termination) {
+  const bool ert = termination < 1.0;
   const uint32_t P = m.topology().pe_count();
   const uint32_t cols = L.sub[0] * L.sub[1];
   for (uint32_t span = 1; span < L.blocks[2]; span *= 2) {
@@ -256,6 +270,8 @@ Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<Column
       auto& front = col[req[k].dst_pe];
       for (uint32_t i = 0; i < cols; ++i) {
         const ColumnCA back = rec[k * cols + i];
+        if (ert && front[i].a >= termination)
+          continue; // the ray has terminated in front
         front[i].c += (1 - front[i].a) * back.c;
         front[i].a += (1 - front[i].a) * back.a;
       }
@@ -276,7 +292,8 @@ Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<Column
 
 std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
                                                          std::vector<std::vector<PendingSample>>& pending,
-                                                         PrecompositeReport* rep) {
+                                                         PrecompositeReport* rep, double termination) {
+  const bool ert = termination < 1.0;
   const uint32_t P = m.topology().pe_count();
   const uint32_t cols = L.sub[0] * L.sub[1];
   struct Segment {
@@ -321,6 +338,8 @@ std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layou
       if (!extend)
         list.push_back({s.dst_pe, column, z, {0, 0}});
       ColumnCA& ca = list.back().ca; // front to back within the run
+      if (ert && ca.a >= termination)
+        continue;
       ca.c += (1 - ca.a) * s.value.a * s.value.i;
       ca.a += (1 - ca.a) * s.value.a;
     }
@@ -365,6 +384,8 @@ std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layou
     });
     for (const auto& [key, ca] : g) {
       ColumnCA& front = col[p][key & 0xFFFF];
+      if (ert && front.a >= termination)
+        continue;
       front.c += (1 - front.a) * ca.c;
       front.a += (1 - front.a) * ca.a;
     }

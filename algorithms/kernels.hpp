@@ -90,7 +90,13 @@ uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> 
 // Compositing phase: each PE composites its screen-space block's columns
 // front to back, then a binary tree over the z-blocks combines them in ray
 // order over the router. `ss[p]` holds PE p's V samples by slot.
-Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss);
+//
+// Early ray termination (`termination` < 1): a column stops compositing
+// once its opacity reaches the threshold (locally, and in the tree the
+// back half is not combined into an opaque front); the local compositing
+// step then costs each PE only the samples it composited. 1 = off.
+Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss,
+                      double termination = 1.0);
 
 // Partial composite of a column: intensity and opacity, premultiplied.
 struct ColumnCA {
@@ -98,7 +104,7 @@ struct ColumnCA {
 };
 // The tree over z-blocks, from every PE's composited columns; returns the
 // image read from the roots.
-Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col);
+Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col, double termination = 1.0);
 
 // Pre-compositing (paper, Figure 4.3): instead of one send per sample, each
 // PE groups its samples by destination PE and screen-space column, splits
@@ -127,7 +133,7 @@ struct PrecompositeReport {
 // Sends the pre-composited segments and returns every PE's columns.
 std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
                                                          std::vector<std::vector<PendingSample>>& pending,
-                                                         PrecompositeReport* report);
+                                                         PrecompositeReport* report, double termination = 1.0);
 
 uint64_t cycles_of(const Machine& m, const char* property);
 

@@ -363,7 +363,7 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
     rep.balance.time_s = dyn_time;
   std::vector<std::vector<ColumnCA>> pre_col;
   if (opt.precomposite) {
-    pre_col = precomposite_and_send(m, L, pending, &r.precomposite);
+    pre_col = precomposite_and_send(m, L, pending, &r.precomposite, opt.early_termination);
     r.precomposited = true;
   }
   r.rotation_s = m.now_s() - t_rot - r.precomposite.merge_s;
@@ -391,7 +391,7 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
 
   // ---- Compositing.
   const double t_comp = m.now_s();
-  r.image = opt.precomposite ? composite_tree(m, L, pre_col) : composite_frame(m, L, ss);
+  r.image = opt.precomposite ? composite_tree(m, L, pre_col, opt.early_termination) : composite_frame(m, L, ss, opt.early_termination);
   r.compositing_s = m.now_s() - t_comp + r.precomposite.merge_s;
   if (rep_out)
     *rep_out = std::move(rep);

@@ -15,7 +15,8 @@ double fetch(const Classified& c, const std::vector<float>& f, int64_t x, int64_
 
 } // namespace
 
-Image raycast(const Classified& c, const Vec3& view_deg, const std::string& filter, RaycastStats* stats) {
+Image raycast(const Classified& c, const Vec3& view_deg, const std::string& filter, RaycastStats* stats,
+              double termination) {
   const auto t0 = std::chrono::steady_clock::now();
   const Mat3 r = rotation_matrix(view_deg);
   const Vec3 ctr = volume_centre(c.dims);
@@ -26,6 +27,8 @@ Image raycast(const Classified& c, const Vec3& view_deg, const std::string& filt
     for (uint32_t x = 0; x < c.dims[0]; ++x) {
       double C = 0, A = 0;
       for (uint32_t z = 0; z < c.dims[2]; ++z) {
+        if (termination < 1.0 && A >= termination)
+          break;
         // p = R^T (s - c) + c
         const double dx = x - ctr[0], dy = y - ctr[1], dz = z - ctr[2];
         const double px = r[0][0] * dx + r[1][0] * dy + r[2][0] * dz + ctr[0];

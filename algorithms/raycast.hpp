@@ -17,6 +17,9 @@ struct RaycastStats {
   double samples_per_s = 0;
 };
 
-Image raycast(const Classified& c, const Vec3& view_deg, const std::string& filter, RaycastStats* stats = nullptr);
+// `termination` < 1: stop a ray once its opacity reaches it (early ray
+// termination, as the variants do it); 1 = off.
+Image raycast(const Classified& c, const Vec3& view_deg, const std::string& filter, RaycastStats* stats = nullptr,
+              double termination = 1.0);
 
 } // namespace pwsim

@@ -65,6 +65,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   fo.filter = sc.filter;
   fo.halo = sc.halo;
   fo.schedule = sc.schedule;
+  fo.early_termination = sc.early_termination;
   // "precomposite" is variant 0 with pre-compositing; "precomposite-N" is
   // variant N with it.
   std::string base_variant = req.variant;
@@ -109,6 +110,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   j["threshold"] = sc.threshold;
   j["filter"] = sc.filter;
   j["schedule"] = fr.schedule;
+  j["early_termination"] = sc.early_termination;
   j["layout"] = {{"blocks", layout.blocks}, {"sub_volume", layout.sub}, {"halo", fr.halo_used}};
   if (octree_variant) {
     j["nodes"] = {{"total", orep.nodes_total},
@@ -210,7 +212,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   nlohmann::json img = {{"width", out.image.width()}, {"height", out.image.height()}};
   if (req.compare_with_raycaster) {
     RaycastStats rs;
-    out.reference = raycast(cls, sc.view_deg, sc.filter, &rs);
+    out.reference = raycast(cls, sc.view_deg, sc.filter, &rs, sc.early_termination);
     const ImageComparison cmp = compare_images(out.image, out.reference);
     img["rmse_vs_reference"] = cmp.rmse_8bit;
     img["psnr_db_vs_reference"] = finite_or_null_guard(cmp.psnr_8bit_db);

@@ -167,7 +167,12 @@ Scene load_scene(const std::string& path) {
       s.view_deg = triple(cx, *r, "rotation_deg");
   }
   if (const auto* r = section(cx, root, "render")) {
-    only_keys(cx, *r, "[render]", {"filter", "halo", "schedule", "slack", "dynamic_nodes"});
+    only_keys(cx, *r, "[render]", {"filter", "halo", "schedule", "slack", "dynamic_nodes", "early_termination"});
+    if (const auto* et = r->get("early_termination")) {
+      s.early_termination = number(cx, *et, "early_termination");
+      if (s.early_termination <= 0 || s.early_termination > 1)
+        throw InputError(cx.at(*et) + "early_termination must be in (0, 1] (1 = off)");
+    }
     for (const char* key : {"slack", "dynamic_nodes"})
       if (const auto* k = r->get(key)) {
         const double x = number(cx, *k, key);

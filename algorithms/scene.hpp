@@ -22,6 +22,7 @@ struct Scene {
   std::string filter = "trilinear"; // or "nearest"
   std::optional<Shading> shading;   // present only with a [shading] section
   uint32_t halo = 3;                // [render] halo: voxels of neighbour data each PE keeps
+  double early_termination = 1.0;   // [render] early_termination: opacity that ends a ray; 1 = off
   uint32_t slack = 4;               // [render] slack: static balancing, nodes per move
   uint32_t dynamic_nodes = 2;       // [render] dynamic_nodes: dynamic balancing, nodes per request
   std::string schedule = "coloured"; // [render] schedule: VP order, "natural" or "coloured"

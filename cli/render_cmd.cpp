@@ -23,6 +23,7 @@ struct RenderArgs {
   std::string schedule;
   std::optional<double> threshold;
   std::optional<uint32_t> slack;
+  std::optional<double> early_termination;
   std::string image;
   std::string float_image;
   std::string report;
@@ -54,6 +55,8 @@ int run(const RenderArgs& a) {
     req.scene.threshold = *a.threshold;
   if (a.slack)
     req.scene.slack = *a.slack;
+  if (a.early_termination)
+    req.scene.early_termination = *a.early_termination;
   if (!a.schedule.empty())
     req.scene.schedule = a.schedule;
   req.variant = a.variant;
@@ -113,6 +116,9 @@ Runner add_render(CLI::App& app) {
   app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
   app.add_option("--filter", a->filter, "trilinear or nearest; overrides the scene")
       ->check(CLI::IsMember({"trilinear", "nearest"}));
+  app.add_option("--early-termination", a->early_termination,
+                 "stop a ray once its opacity reaches this (0, 1]; 1 = off; overrides the scene")
+      ->check(CLI::Range(1e-9, 1.0));
   app.add_option("--schedule", a->schedule, "VP order: natural or coloured (every step a PE permutation); overrides the scene")
       ->check(CLI::IsMember({"natural", "coloured"}));
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");

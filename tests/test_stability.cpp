@@ -322,3 +322,38 @@ TEST(Stability, VolumesNotDivisibleByThePeGrid) {
     EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << v;
   }
 }
+
+TEST(Stability, EarlyRayTerminationThresholds) {
+  // Termination is per sub-volume segment (the paper: "adaptive
+  // termination in the subvolume is a straightforward addition"): a
+  // segment stops when its own opacity reaches t, the tree skips what lies
+  // behind an opaque front. Properties, for thresholds 0.5, 0.9 and 0.99 on
+  // an opaque-ish ball: the image differs from the unterminated one, and
+  // from the sequential ray caster terminating at t, by at most 1 - t (what
+  // the skipped samples could still add, intensity <= 1); the compositing
+  // time does not grow.
+  const json out = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    json j = json::array();
+    RenderRequest req;
+    req.scene.volume_source = "ball64";
+    req.scene.opacity.points = {{0, 0.0}, {1, 0.3}, {255, 0.3}};
+    req.scene.view_deg = {30, 20, 10};
+    const auto full = render(sim, req);
+    for (double t : {0.5, 0.9, 0.99}) {
+      req.scene.early_termination = t;
+      const auto ert = render(sim, req);
+      j.push_back({{"t", t}, {"vs_rc", ert.report["image"]["max_abs_diff_float_vs_reference"]},
+                   {"vs_full", compare_images(ert.image, full.image).max_abs_diff_float},
+                   {"comp", ert.report["time_s"]["compositing"]}, {"comp_full", full.report["time_s"]["compositing"]}});
+    }
+    return j.dump();
+  }));
+  for (const auto& r : out) {
+    const double t = r["t"];
+    EXPECT_LE(r["vs_rc"].get<double>(), 1 - t + 1e-6) << t;
+    EXPECT_LE(r["vs_full"].get<double>(), 1 - t + 1e-6) << t;
+    EXPECT_LE(r["comp"].get<double>(), r["comp_full"].get<double>()) << t;
+  }
+  EXPECT_GT(out[0]["vs_full"].get<double>(), 0.0); // termination at 0.5 does change the image
+}
