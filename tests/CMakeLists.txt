@@ -37,3 +37,8 @@ add_test(NAME PaperScalePredictions
 set_tests_properties(PaperScalePredictions PROPERTIES LABELS long ENVIRONMENT "PWSIM=$<TARGET_FILE:pwsim>")
 add_test(NAME PaperScaleViewSweep COMMAND python3 ${PROJECT_SOURCE_DIR}/experiments/view_sweep.py)
 set_tests_properties(PaperScaleViewSweep PROPERTIES LABELS long ENVIRONMENT "PWSIM=$<TARGET_FILE:pwsim>")
+# The long-ray stability case at full size: 256^3 at 45 degrees through
+# opaque material on the 16384-PE MP-2 (about 30 s).
+add_test(NAME PaperScaleLongRays256
+         COMMAND $<TARGET_FILE:test_render> --gtest_filter=StabilityLong.*)
+set_tests_properties(PaperScaleLongRays256 PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)

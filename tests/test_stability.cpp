@@ -1,6 +1,7 @@
 // Numerical stability on stiff and extreme inputs, SimGrid's own precision,
 // and determinism (issue 7). Each case states the property it checks.
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <random>
 
@@ -356,4 +357,20 @@ TEST(Stability, EarlyRayTerminationThresholds) {
     EXPECT_LE(r["comp"].get<double>(), r["comp_full"].get<double>()) << t;
   }
   EXPECT_GT(out[0]["vs_full"].get<double>(), 0.0); // termination at 0.5 does change the image
+}
+
+// Run by the ctest label `long` only (PaperScaleLongRays256 sets
+// PWSIM_LONG=1): the quick suite lists it too and it skips itself there.
+TEST(StabilityLong, Rays256AtFortyFiveDegreesThroughOpaqueMaterial) {
+  if (!std::getenv("PWSIM_LONG"))
+    GTEST_SKIP() << "paper-scale: run with ctest -L long";
+  // Property: as LongRaysThroughOpaqueMaterial, at 256^3 on 16384 PEs
+  // (rays of 362 samples): no NaN or infinity, matches the ray caster.
+  Scene s;
+  s.volume_source = "ball256";
+  s.opacity.points = {{0, 0.0}, {1, 1 - 1e-7}, {255, 1 - 1e-7}};
+  s.view_deg = {45, 0, 0};
+  const json r = check_scene(s, "platforms/mp2-16384.xml");
+  EXPECT_TRUE(r["finite"].get<bool>());
+  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
 }
