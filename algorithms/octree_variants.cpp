@@ -193,7 +193,6 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
         return true;
     return false;
   };
-  const double t_dyn0 = m.now_s();
   double dyn_time = 0;
   while (any_left()) {
     if (variant.balancing == Balancing::dynamic) {
@@ -358,7 +357,6 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
       if (active[p])
         ++next[p];
   }
-  (void)t_dyn0;
   if (variant.balancing == Balancing::dynamic)
     rep.balance.time_s = dyn_time;
   std::vector<std::vector<ColumnCA>> pre_col;

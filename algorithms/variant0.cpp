@@ -148,14 +148,12 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
   if (opt.precomposite) {
     // The segments are the rotation's sends; the merge at the receivers and
     // the tree are compositing (the paper's split: sends in rotation).
-    const double t_seg = m.now_s();
     auto col = precomposite_and_send(m, L, pending, &r.precomposite, opt.early_termination);
     r.precomposited = true;
     r.rotation_s = m.now_s() - t_rot - r.precomposite.merge_s;
     const double t_comp = m.now_s();
     r.image = composite_tree(m, L, col, opt.early_termination);
     r.compositing_s = m.now_s() - t_comp + r.precomposite.merge_s;
-    (void)t_seg;
     return r;
   }
   r.rotation_s = m.now_s() - t_rot;
