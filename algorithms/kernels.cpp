@@ -157,8 +157,7 @@ Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, b
 }
 
 std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
-                                                  const std::vector<SamplePoint>& sp,
-                                                  const std::vector<uint32_t>& holder, bool nearest,
+                                                  const std::vector<SamplePoint>& sp, bool nearest,
                                                   uint64_t* fetched) {
   const size_t n = sp.size();
   std::vector<std::array<Voxel2, 8>> corners(n);
@@ -169,7 +168,7 @@ std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, s
   for (uint32_t k = 0; k < n; ++k) {
     if (!sp[k].inside)
       continue;
-    const uint32_t p = holder[k];
+    const uint32_t p = k; // sample point k belongs to PE k
     for (int c = 0; c < count; ++c) {
       const int64_t x = sp[k].base[0] + (c & 1), y = sp[k].base[1] + ((c >> 1) & 1), z = sp[k].base[2] + ((c >> 2) & 1);
       if (x >= L.vol[0] || y >= L.vol[1] || z >= L.vol[2]) {

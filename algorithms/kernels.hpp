@@ -66,13 +66,12 @@ struct SamplePoint {
 SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest);
 Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest);
 
-// Fetches, for every PE with a sample point, the corners its block does
-// not hold, by router fetch from their owners (one fetch operation per
+// Fetches, for every PE p with a sample point sp[p], the corners its block
+// does not hold, by router fetch from their owners (one fetch operation per
 // corner index that some PE needs), and returns all corners. Counts the
 // fetched values in *fetched.
 std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
-                                                  const std::vector<SamplePoint>& sp,
-                                                  const std::vector<uint32_t>& pe_of_point, bool nearest,
+                                                  const std::vector<SamplePoint>& sp, bool nearest,
                                                   uint64_t* fetched);
 
 // Where the sample of voxel (x, y, z) goes: the PE owning its screen-space

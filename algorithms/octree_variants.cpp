@@ -181,9 +181,6 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
   const uint64_t cyc_sample = cycles_of(m, nearest ? "cycles_nearest_sample" : "cycles_trilinear_sample");
   std::vector<size_t> next(P, 0);
   std::vector<SamplePoint> sp(P);
-  std::vector<uint32_t> holder(P);
-  for (uint32_t p = 0; p < P; ++p)
-    holder[p] = p;
   std::vector<uint8_t> active(P);
   std::vector<Voxel2> value(P);
   std::vector<std::vector<PendingSample>> pending(opt.precomposite ? P : 0);
@@ -291,7 +288,7 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
     for (uint32_t p = 0; p < P; ++p)
       if (active[p] && held[p][next[p]].region.empty())
         own[p] = sp[p];
-    const auto corners = gather_corners(m, L, blk, own, holder, nearest, &r.remote_fetches);
+    const auto corners = gather_corners(m, L, blk, own, nearest, &r.remote_fetches);
     m.compute_all(cyc_sample, active, "resample");
     for (uint32_t p = 0; p < P; ++p) {
       if (!active[p])

@@ -82,9 +82,6 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
   const uint64_t cyc_sample = cycles_of(m, nearest ? "cycles_nearest_sample" : "cycles_trilinear_sample");
 
   std::vector<SamplePoint> sp(P);
-  std::vector<uint32_t> holder(P);
-  for (uint32_t p = 0; p < P; ++p)
-    holder[p] = p;
   std::vector<RouterRequest> send_req(P);
   std::vector<SampleRecord> send_rec(P);
   std::vector<uint32_t> dst_count(P);
@@ -109,7 +106,7 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
       sp[p] = sample_point(L, backward_map(R, ctr, {double(sx), double(sy), double(sz)}), nearest);
       active[p] = sp[p].inside;
     }
-    const auto corners = gather_corners(m, L, blk, sp, holder, nearest, &r.remote_fetches);
+    const auto corners = gather_corners(m, L, blk, sp, nearest, &r.remote_fetches);
     m.compute_all(cyc_sample, active, "resample");
     for (uint32_t p = 0; p < P; ++p) {
       const Voxel2 v = interpolate(sp[p], corners[p], nearest);
