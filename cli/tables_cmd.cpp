@@ -18,6 +18,7 @@
 #include "figures.hpp"
 #include "octree.hpp"
 #include "raycast.hpp"
+#include "machine_kernels.hpp"
 #include "render.hpp"
 
 namespace pwsim::cli {
@@ -147,8 +148,8 @@ int run(const TablesArgs& a) {
           const auto before = out.report["nodes_per_pe"]["before_balancing"].get<std::vector<uint32_t>>();
           const auto after = out.report["nodes_per_pe"]["after_balancing"].get<std::vector<uint32_t>>();
           const uint32_t mx = *std::max_element(before.begin(), before.end());
-          write_heat_map(sim.machine().topology(), before, mx, 4, stem + "-nodes-before.png");
-          write_heat_map(sim.machine().topology(), after, mx, 4, stem + "-nodes-after.png");
+          write_heat_map(grid_of(sim.machine().topology()), before, mx, 4, stem + "-nodes-before.png");
+          write_heat_map(grid_of(sim.machine().topology()), after, mx, 4, stem + "-nodes-after.png");
         }
       }
       last = std::move(out.report);

@@ -1,3 +1,8 @@
+# The base both layers share: the error types that decide the exit status
+# (header only, no SimGrid).
+add_library(pwsim_base INTERFACE)
+target_include_directories(pwsim_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/base)
+
 add_library(pwsim_model
   topology.cpp
   router_schedule.cpp
@@ -10,4 +15,4 @@ add_library(pwsim_model
   netbench.cpp
 )
 target_include_directories(pwsim_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pwsim_model PUBLIC PkgConfig::SIMGRID nlohmann_json::nlohmann_json pugixml::pugixml)
+target_link_libraries(pwsim_model PUBLIC pwsim_base PkgConfig::SIMGRID nlohmann_json::nlohmann_json pugixml::pugixml)

@@ -9,6 +9,7 @@
 
 #include "geometry.hpp"
 #include "layout.hpp"
+#include "machine_kernels.hpp"
 #include "patterns.hpp"
 
 using namespace pwsim;
@@ -28,10 +29,10 @@ bool is_permutation_of_lattice(const Assignment& a) {
 // Per VP step, the messages beyond the first to one destination PE.
 uint64_t step_conflicts(const Layout& L, const Assignment& a) {
   uint64_t conflicts = 0;
-  std::vector<uint32_t> count(L.topo.pe_count());
+  std::vector<uint32_t> count(L.grid.pe_count());
   for (uint32_t j = 0; j < L.voxels_per_pe(); ++j) {
     std::fill(count.begin(), count.end(), 0u);
-    for (uint32_t p = 0; p < L.topo.pe_count(); ++p) {
+    for (uint32_t p = 0; p < L.grid.pe_count(); ++p) {
       const auto q = L.point_of(p, j);
       const uint32_t s = a.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
       const uint32_t d = L.pe_of_point(s % L.vol[0], (s / L.vol[0]) % L.vol[1], s / (L.vol[0] * L.vol[1]));

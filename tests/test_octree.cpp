@@ -3,7 +3,9 @@
 #include <nlohmann/json.hpp>
 
 #include "harness.hpp"
+#include "machine_kernels.hpp"
 #include "layout.hpp"
+#include "variants.hpp"
 #include "octree.hpp"
 #include "octree_variants.hpp"
 #include "render.hpp"

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "harness.hpp"
+#include "machine_kernels.hpp"
 #include "layout.hpp"
 #include "raycast.hpp"
 #include "render.hpp"

@@ -12,7 +12,7 @@
 #include "errors.hpp"
 #include "harness.hpp"
 #include "scene.hpp"
-#include "volume.hpp"
+#include "volume_io.hpp"
 
 using namespace pwsim;
 

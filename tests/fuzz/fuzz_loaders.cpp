@@ -14,7 +14,7 @@
 #include "errors.hpp"
 #include "platform_spec.hpp"
 #include "scene.hpp"
-#include "volume.hpp"
+#include "volume_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1)

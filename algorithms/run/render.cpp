@@ -9,6 +9,8 @@
 #include "raycast.hpp"
 #include "mimd_render.hpp"
 #include "octree_variants.hpp"
+#include "variants.hpp"
+#include "machine_kernels.hpp"
 #include "variant0.hpp"
 
 namespace pwsim {
@@ -141,7 +143,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
     loaded = load_scene_volume(sc);
   const Volume& vol = req.volume ? *req.volume : loaded;
   const bool mimd = sim.mimd();
-  const Layout layout = mimd ? make_mimd_layout(sim.spec(), vol.dims) : make_layout(sim.machine().topology(), vol.dims);
+  const Layout layout = mimd ? make_mimd_layout(sim.spec(), vol.dims) : make_layout(grid_of(sim.machine().topology()), vol.dims);
   const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
 
   FrameOptions fo;

@@ -6,7 +6,7 @@
 
 namespace pwsim {
 
-Layout make_layout(const Topology& topo, const Dims& vol) {
+Layout make_layout(const PeGrid& topo, const Dims& vol) {
   const uint32_t pes = topo.pe_count();
   if (!std::has_single_bit(topo.rows) || !std::has_single_bit(topo.cols))
     throw InputError("the volume layout needs a PE grid whose sides are powers of two");
@@ -21,7 +21,7 @@ Layout make_layout(const Topology& topo, const Dims& vol) {
     tiles_y = bz / tiles_x;
   }
   Layout l;
-  l.topo = topo;
+  l.grid = topo;
   l.vol = vol;
   l.tiles_x = tiles_x;
   l.tiles_y = tiles_y;

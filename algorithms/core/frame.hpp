@@ -5,11 +5,15 @@
 #include <string>
 #include <vector>
 
+#include "compositing.hpp"
 #include "image.hpp"
-#include "kernels.hpp"
-#include "stats.hpp"
 
 namespace pwsim {
+
+// The sends of resampled values, as a frame counts them.
+struct SendCounts {
+  uint64_t messages = 0, bytes = 0, passes = 0;
+};
 
 struct FrameOptions {
   std::string filter = "trilinear";
@@ -18,8 +22,8 @@ struct FrameOptions {
   // "coloured" (step_schedule.hpp: every step a permutation of the PEs).
   std::string schedule = "coloured";
   bool shading = false; // charge the shading cycles in pre-processing
-  bool precomposite = false;
-  double early_termination = 1.0; // opacity at which a ray stops compositing; 1 = off // composite locally per destination and column, send ray segments
+  bool precomposite = false; // composite locally per destination and column, send ray segments
+  double early_termination = 1.0; // opacity at which a ray stops compositing; 1 = off
   uint32_t lights = 0;
 };
 
@@ -27,7 +31,7 @@ struct FrameResult {
   Image image;
   double preprocessing_s = 0, rotation_s = 0, compositing_s = 0;
   uint32_t halo_used = 0;
-  OpCounters sample_sends;        // the sends of resampled values
+  SendCounts sample_sends;        // the sends of resampled values
   uint64_t ideal_send_passes = 0; // conflict-free lower bound of the same sends
   double congestion = 0;          // extra send time over the conflict-free schedule
   uint64_t remote_fetches = 0;    // neighbour values fetched beyond the halo
@@ -39,6 +43,29 @@ struct FrameResult {
   bool precomposited = false;
   PrecompositeReport precomposite;
   uint64_t precomposite_geometric_zeros = 0; // samples outside the volume by geometry, not sent
+};
+
+struct BalanceOptions {
+  uint32_t slack = 4;       // static: nodes moved per step while the difference exceeds it
+  uint32_t dynamic_n = 2;   // dynamic: nodes asked for
+};
+
+struct BalanceReport {
+  uint64_t nodes_moved = 0;
+  uint64_t bytes = 0;
+  uint64_t transfers = 0;  // router sends (static) or X-net shifts with data (dynamic)
+  uint64_t iterations = 0; // static: max/min rounds
+  uint64_t collisions = 0;
+  double time_s = 0;
+};
+
+struct OctreeReport {
+  uint64_t nodes_total = 0;
+  uint32_t max_per_pe_before = 0, max_per_pe_after = 0;
+  std::vector<uint32_t> nodes_per_pe_before, nodes_per_pe_after;
+  uint32_t largest_node_voxels = 0;
+  uint64_t octree_bytes_max = 0; // per PE: nodes + carried voxels
+  BalanceReport balance;
 };
 
 } // namespace pwsim

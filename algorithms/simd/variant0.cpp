@@ -5,7 +5,7 @@
 
 #include "errors.hpp"
 #include "geometry.hpp"
-#include "kernels.hpp"
+#include "machine_kernels.hpp"
 #include "step_schedule.hpp"
 
 namespace pwsim {
@@ -19,7 +19,7 @@ uint32_t pe_of_lattice_index(const Layout& L, uint32_t s) {
 // vp_order[p * V + step] = the slot PE p visits at that step.
 std::vector<uint32_t> vp_order(const Layout& L, const Assignment& asg, const std::string& schedule,
                                std::string& used) {
-  const uint32_t P = L.topo.pe_count(), V = L.voxels_per_pe();
+  const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
   std::vector<uint32_t> order(uint64_t{P} * V);
   for (uint32_t p = 0; p < P; ++p)
     for (uint32_t j = 0; j < V; ++j)
@@ -133,7 +133,9 @@ FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, co
       }
     const OpCounters sc =
         m.router_send_data(step_req, bytes_of(step_rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
-    r.sample_sends.add(sc);
+    r.sample_sends.messages += sc.messages;
+    r.sample_sends.bytes += sc.bytes;
+    r.sample_sends.passes += sc.passes;
     r.collisions_per_step.push_back(sc.collisions);
     r.ideal_send_passes += conflict_free_passes(topo, step_req);
     std::fill(dst_count.begin(), dst_count.end(), 0u);

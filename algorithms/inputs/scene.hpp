@@ -7,7 +7,7 @@
 #include <string>
 
 #include "classify.hpp"
-#include "volume.hpp"
+#include "volume_io.hpp"
 
 namespace pwsim {
 

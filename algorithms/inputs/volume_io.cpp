@@ -1,4 +1,4 @@
-#include "volume.hpp"
+#include "volume_io.hpp"
 
 #include <algorithm>
 #include <cmath>

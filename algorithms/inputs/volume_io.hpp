@@ -1,25 +1,13 @@
-// Volumes: V[x][y][z] with x fastest (conventions.md), values as float.
-// Built-ins and file loaders; every loader error is an InputError naming
-// the file and what is wrong.
+// Volumes from built-ins and files; every loader error is an InputError
+// naming the file and what is wrong.
 #pragma once
 
-#include <cstdint>
 #include <string>
 #include <vector>
 
-#include "geometry.hpp"
+#include "volume.hpp"
 
 namespace pwsim {
-
-struct Volume {
-  Dims dims{0, 0, 0};
-  std::vector<float> v;     // dims[0] * dims[1] * dims[2] values
-  std::string source;       // what it was made from, for the report
-  std::string resampling;   // how it was resampled, "" if not
-
-  uint64_t size() const { return uint64_t{dims[0]} * dims[1] * dims[2]; }
-  float at(uint32_t x, uint32_t y, uint32_t z) const { return v[linear_index(dims, x, y, z)]; }
-};
 
 // Built-ins: "box64", "ball64", "ml64" (Marschner-Lobb), "brain64",
 // and the same at 128 and 256 ("box128", ...). "brain" comes from the

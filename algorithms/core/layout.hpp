@@ -13,16 +13,26 @@
 #include <cstdint>
 
 #include "geometry.hpp"
-#include "topology.hpp"
 
 namespace pwsim {
+
+// The 2-D PE grid a layout is drawn on (PE index = row * cols + col). The
+// machine's own topology (X-net directions, router clusters) belongs to
+// the machine model; a layout needs only the grid's shape.
+struct PeGrid {
+  uint32_t rows = 0, cols = 0;
+  uint32_t pe_count() const { return rows * cols; }
+  uint32_t row(uint32_t pe) const { return pe / cols; }
+  uint32_t col(uint32_t pe) const { return pe % cols; }
+  uint32_t pe(uint32_t r, uint32_t c) const { return r * cols + c; }
+};
 
 struct Layout {
   Dims vol{0, 0, 0};
   Dims blocks{0, 0, 0};
   Dims sub{0, 0, 0};
   uint32_t tiles_x = 0, tiles_y = 0;
-  Topology topo;
+  PeGrid grid;
 
   uint32_t voxels_per_pe() const { return sub[0] * sub[1] * sub[2]; }
   // Whether every block is full. When the dims are not divisible by the
@@ -33,10 +43,10 @@ struct Layout {
   }
   bool present(const std::array<uint32_t, 3>& q) const { return q[0] < vol[0] && q[1] < vol[1] && q[2] < vol[2]; }
   uint32_t pe_of_block(uint32_t bx, uint32_t by, uint32_t bz) const {
-    return topo.pe(by + blocks[1] * (bz / tiles_x), bx + blocks[0] * (bz % tiles_x));
+    return grid.pe(by + blocks[1] * (bz / tiles_x), bx + blocks[0] * (bz % tiles_x));
   }
   std::array<uint32_t, 3> block_of_pe(uint32_t pe) const {
-    const uint32_t r = topo.row(pe), c = topo.col(pe);
+    const uint32_t r = grid.row(pe), c = grid.col(pe);
     return {c % blocks[0], r % blocks[1], (r / blocks[1]) * tiles_x + c / blocks[0]};
   }
   uint32_t pe_of_point(uint32_t x, uint32_t y, uint32_t z) const {
@@ -55,6 +65,6 @@ struct Layout {
 
 // The block grid of a machine for a volume. Dims not divisible by the grid
 // are padded (see Layout::padded).
-Layout make_layout(const Topology& topo, const Dims& vol);
+Layout make_layout(const PeGrid& grid, const Dims& vol);
 
 } // namespace pwsim

@@ -35,7 +35,7 @@
 #include "classify.hpp"
 #include "frame.hpp"
 #include "layout.hpp"
-#include "octree_variants.hpp"
+#include "octree_nodes.hpp"
 #include "simulation.hpp"
 #include "volume.hpp"
 

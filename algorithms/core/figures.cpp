@@ -22,7 +22,7 @@ void write_rgb(const std::string& path, int w, int h, const std::vector<uint8_t>
 
 } // namespace
 
-void write_heat_map(const Topology& t, const std::vector<uint32_t>& values, uint32_t max_value, uint32_t scale,
+void write_heat_map(const PeGrid& t, const std::vector<uint32_t>& values, uint32_t max_value, uint32_t scale,
                     const std::string& path) {
   const int w = static_cast<int>(t.cols * scale), h = static_cast<int>(t.rows * scale);
   std::vector<uint8_t> px(size_t(w) * h * 3);

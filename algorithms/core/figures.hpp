@@ -7,14 +7,14 @@
 #include <vector>
 
 #include "image.hpp"
-#include "topology.hpp"
+#include "layout.hpp"
 
 namespace pwsim {
 
 // values[pe] on the rows x cols grid, each PE drawn as a scale x scale
 // square, black (0) to white (max_value) through a blue-red ramp; the
 // scale's maximum is max_value (pass the same for before/after pairs).
-void write_heat_map(const Topology& t, const std::vector<uint32_t>& values, uint32_t max_value, uint32_t scale,
+void write_heat_map(const PeGrid& t, const std::vector<uint32_t>& values, uint32_t max_value, uint32_t scale,
                     const std::string& path);
 
 // |a - b| on the C channel, multiplied by `gain`, as an 8-bit PNG.

@@ -1,6 +1,4 @@
-#include "kernels.hpp"
-
-#include "errors.hpp"
+#include "machine_kernels.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,105 +6,8 @@
 
 namespace pwsim {
 
-HaloBox halo_send_box(const LocalBlock& b, const Layout& L, int axis, int sign) {
-  HaloBox box;
-  for (int i = 0; i < 3; ++i) {
-    const int64_t n = L.sub[i];
-    box.lo[i] = i < axis ? b.origin[i] - b.h : b.origin[i];
-    box.hi[i] = i < axis ? b.origin[i] + n + b.h : b.origin[i] + n;
-  }
-  if (sign > 0)
-    box.lo[axis] = box.hi[axis] - b.h;
-  else
-    box.hi[axis] = box.lo[axis] + b.h;
-  return box;
-}
-
-LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h) {
-  const auto b = L.block_of_pe(p);
-  LocalBlock lb;
-  lb.origin = {int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
-  lb.h = h;
-  lb.ext = {L.sub[0] + 2 * h, L.sub[1] + 2 * h, L.sub[2] + 2 * h};
-  lb.v.assign(static_cast<size_t>(lb.ext[0] * lb.ext[1] * lb.ext[2]), Voxel2{0, 0});
-  for (uint32_t s = 0; s < L.voxels_per_pe(); ++s) {
-    const auto q = L.point_of(p, s);
-    if (!L.present(q))
-      continue; // padding beyond the volume: stays 0
-    const uint64_t gi = linear_index(c.dims, q[0], q[1], q[2]);
-    lb.at(q[0], q[1], q[2]) = {c.opacity[gi], c.intensity[gi]};
-  }
-  return lb;
-}
-
-std::vector<ColumnCA> composite_columns(const Layout& L, const std::vector<SampleRecord>& ss, double termination,
-                                        uint64_t* composited) {
-  const uint32_t cols = L.sub[0] * L.sub[1];
-  const bool ert = termination < 1.0;
-  std::vector<ColumnCA> col(cols, ColumnCA{0, 0});
-  uint64_t done = 0;
-  for (uint32_t k = 0; k < cols; ++k) {
-    float C = 0, A = 0;
-    for (uint32_t z = 0; z < L.sub[2]; ++z) {
-      if (ert && A >= termination)
-        break;
-      const auto& smp = ss[z * cols + k];
-      C += (1 - A) * smp.opacity * smp.intensity;
-      A += (1 - A) * smp.opacity;
-      ++done;
-    }
-    col[k] = {C, A};
-  }
-  if (composited)
-    *composited = done;
-  return col;
-}
-
-void combine_columns(std::span<ColumnCA> front, std::span<const ColumnCA> back, double termination) {
-  const bool ert = termination < 1.0;
-  for (size_t i = 0; i < front.size(); ++i) {
-    if (ert && front[i].a >= termination)
-      continue; // the ray has terminated in front
-    front[i].c += (1 - front[i].a) * back[i].c;
-    front[i].a += (1 - front[i].a) * back[i].a;
-  }
-}
-
-Image image_from_roots(const Layout& L, const std::vector<std::vector<ColumnCA>>& col) {
-  const uint32_t cols = L.sub[0] * L.sub[1];
-  Image img(L.vol[0], L.vol[1]);
-  for (uint32_t by = 0; by < L.blocks[1]; ++by)
-    for (uint32_t bx = 0; bx < L.blocks[0]; ++bx) {
-      const uint32_t p = L.pe_of_block(bx, by, 0);
-      for (uint32_t k = 0; k < cols; ++k) {
-        const uint32_t x = bx * L.sub[0] + k % L.sub[0], y = by * L.sub[1] + k / L.sub[0];
-        if (x < L.vol[0] && y < L.vol[1]) // padded blocks have columns beyond the image
-          img.set(x, y, col[p][k].c, col[p][k].a);
-      }
-    }
-  return img;
-}
-
-MemoryUse frame_memory(const Layout& L, int64_t h, bool byte_valued, uint64_t extra) {
-  MemoryUse u;
-  const uint64_t ext = uint64_t(L.sub[0] + 2 * h) * (L.sub[1] + 2 * h) * (L.sub[2] + 2 * h);
-  u.block = ext * (byte_valued ? 1 : 4);
-  u.table = byte_valued ? 256 * 8 : 0;
-  u.samples = uint64_t{L.voxels_per_pe()} * 8;
-  u.columns = uint64_t{L.sub[0]} * L.sub[1] * 8;
-  u.extra = extra;
-  return u;
-}
-
 void check_memory(const Machine& m, const MemoryUse& u, const std::string& what) {
-  const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
-  if (u.total() <= mem)
-    return;
-  throw InputError(what + " needs " + std::to_string(u.total()) + " bytes on its fullest PE (block with halo " +
-                   std::to_string(u.block) + ", classification table " + std::to_string(u.table) + ", samples " +
-                   std::to_string(u.samples) + ", columns " + std::to_string(u.columns) + ", octree and pending " +
-                   std::to_string(u.extra) + ") but " + m.spec().file() + " gives pe_memory_bytes = " +
-                   std::to_string(mem) + "; use a smaller volume or [render] halo, or more PEs");
+  check_memory(static_cast<uint64_t>(m.spec().integer("pe_memory_bytes")), m.spec().file(), u, what);
 }
 
 uint64_t cycles_of(const Machine& m, const char* property) {
@@ -167,35 +68,6 @@ std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classif
   return blk;
 }
 
-SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest) {
-  SamplePoint sp;
-  for (int i = 0; i < 3; ++i)
-    if (p[i] < 0 || p[i] > L.vol[i] - 1.0)
-      return sp;
-  sp.inside = true;
-  for (int i = 0; i < 3; ++i) {
-    const double f = nearest ? std::floor(p[i] + 0.5) : std::floor(p[i]);
-    sp.base[i] = static_cast<int64_t>(f);
-    sp.frac[i] = nearest ? 0.0 : p[i] - f;
-  }
-  return sp;
-}
-
-Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest) {
-  if (!sp.inside)
-    return {0, 0};
-  if (nearest)
-    return corner[0];
-  double a = 0, i = 0;
-  for (int k = 0; k < 8; ++k) {
-    const double w = ((k & 1) ? sp.frac[0] : 1 - sp.frac[0]) * (((k >> 1) & 1) ? sp.frac[1] : 1 - sp.frac[1]) *
-                     (((k >> 2) & 1) ? sp.frac[2] : 1 - sp.frac[2]);
-    a += w * corner[k].a;
-    i += w * corner[k].i;
-  }
-  return {static_cast<float>(a), static_cast<float>(i)};
-}
-
 std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
                                                   const std::vector<SamplePoint>& sp, bool nearest,
                                                   uint64_t* fetched) {
@@ -235,13 +107,6 @@ std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, s
       *fetched += rec.size();
   }
   return corners;
-}
-
-ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
-                           uint32_t z) {
-  const uint32_t s = ss_of_voxel[linear_index(L.vol, x, y, z)];
-  const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
-  return {L.pe_of_point(sx, sy, sz), L.slot_of_point(sx, sy, sz)};
 }
 
 uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req) {

@@ -8,7 +8,9 @@
 
 #include "errors.hpp"
 #include "geometry.hpp"
-#include "kernels.hpp"
+#include "compositing.hpp"
+#include "memory.hpp"
+#include "sampling.hpp"
 #include "patterns.hpp"
 
 #include <simgrid/s4u/Comm.hpp>
@@ -34,10 +36,8 @@ Layout make_mimd_layout(const PlatformSpec& spec, const Dims& vol) {
   }
   l.tiles_x = 1;
   l.tiles_y = l.blocks[2];
-  l.topo.cols = l.blocks[0];
-  l.topo.rows = l.blocks[1] * l.blocks[2];
-  l.topo.cluster_rows = 1;
-  l.topo.cluster_cols = 1;
+  l.grid.cols = l.blocks[0];
+  l.grid.rows = l.blocks[1] * l.blocks[2];
   for (int i = 0; i < 3; ++i) {
     if (vol[i] % l.blocks[i] != 0)
       throw InputError("volume dims " + std::to_string(vol[0]) + "x" + std::to_string(vol[1]) + "x" +

@@ -1,0 +1,75 @@
+#include "sampling.hpp"
+
+#include <cmath>
+
+namespace pwsim {
+
+HaloBox halo_send_box(const LocalBlock& b, const Layout& L, int axis, int sign) {
+  HaloBox box;
+  for (int i = 0; i < 3; ++i) {
+    const int64_t n = L.sub[i];
+    box.lo[i] = i < axis ? b.origin[i] - b.h : b.origin[i];
+    box.hi[i] = i < axis ? b.origin[i] + n + b.h : b.origin[i] + n;
+  }
+  if (sign > 0)
+    box.lo[axis] = box.hi[axis] - b.h;
+  else
+    box.hi[axis] = box.lo[axis] + b.h;
+  return box;
+}
+
+LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h) {
+  const auto b = L.block_of_pe(p);
+  LocalBlock lb;
+  lb.origin = {int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
+  lb.h = h;
+  lb.ext = {L.sub[0] + 2 * h, L.sub[1] + 2 * h, L.sub[2] + 2 * h};
+  lb.v.assign(static_cast<size_t>(lb.ext[0] * lb.ext[1] * lb.ext[2]), Voxel2{0, 0});
+  for (uint32_t s = 0; s < L.voxels_per_pe(); ++s) {
+    const auto q = L.point_of(p, s);
+    if (!L.present(q))
+      continue; // padding beyond the volume: stays 0
+    const uint64_t gi = linear_index(c.dims, q[0], q[1], q[2]);
+    lb.at(q[0], q[1], q[2]) = {c.opacity[gi], c.intensity[gi]};
+  }
+  return lb;
+}
+
+SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest) {
+  SamplePoint sp;
+  for (int i = 0; i < 3; ++i)
+    if (p[i] < 0 || p[i] > L.vol[i] - 1.0)
+      return sp;
+  sp.inside = true;
+  for (int i = 0; i < 3; ++i) {
+    const double f = nearest ? std::floor(p[i] + 0.5) : std::floor(p[i]);
+    sp.base[i] = static_cast<int64_t>(f);
+    sp.frac[i] = nearest ? 0.0 : p[i] - f;
+  }
+  return sp;
+}
+
+Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest) {
+  if (!sp.inside)
+    return {0, 0};
+  if (nearest)
+    return corner[0];
+  double a = 0, i = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double w = ((k & 1) ? sp.frac[0] : 1 - sp.frac[0]) * (((k >> 1) & 1) ? sp.frac[1] : 1 - sp.frac[1]) *
+                     (((k >> 2) & 1) ? sp.frac[2] : 1 - sp.frac[2]);
+    a += w * corner[k].a;
+    i += w * corner[k].i;
+  }
+  return {static_cast<float>(a), static_cast<float>(i)};
+}
+
+ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
+                           uint32_t z) {
+  const uint32_t s = ss_of_voxel[linear_index(L.vol, x, y, z)];
+  const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
+  return {L.pe_of_point(sx, sy, sz), L.slot_of_point(sx, sy, sz)};
+}
+
+
+} // namespace pwsim

@@ -1,0 +1,82 @@
+// The pure sampling kernels: the classified voxel pair, the screen-space
+// sample record, a PE's halo'd block of classified data, the trilinear (or
+// nearest) sample and where a voxel's sample goes. No machine model here:
+// the machine-bound parts (the halo exchange, the corner fetches) are in
+// simd/machine_kernels.hpp.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "classify.hpp"
+#include "layout.hpp"
+
+namespace pwsim {
+
+struct Voxel2 {
+  float a, i; // classified opacity and intensity
+};
+
+// What a sample send carries: float32 intensity and opacity, and the
+// screen-space slot in the destination PE's block (16 bits on the wire).
+struct SampleRecord {
+  float intensity;
+  float opacity;
+  uint32_t slot;
+};
+inline constexpr uint32_t sample_wire_bytes = 10;
+
+// A PE's classified block with its halo: (n + 2h)^3 voxels.
+struct LocalBlock {
+  std::array<int64_t, 3> origin; // global coordinates of the block's first voxel
+  std::array<int64_t, 3> ext;    // n + 2h
+  int64_t h;
+  std::vector<Voxel2> v;
+  bool contains(int64_t x, int64_t y, int64_t z) const {
+    return x >= origin[0] - h && x < origin[0] - h + ext[0] && y >= origin[1] - h && y < origin[1] - h + ext[1] &&
+           z >= origin[2] - h && z < origin[2] - h + ext[2];
+  }
+  Voxel2& at(int64_t x, int64_t y, int64_t z) {
+    const int64_t lx = x - origin[0] + h, ly = y - origin[1] + h, lz = z - origin[2] + h;
+    return v[static_cast<size_t>((lz * ext[1] + ly) * ext[0] + lx)];
+  }
+};
+
+template <class T> std::span<std::byte> bytes_of(std::vector<T>& v) {
+  return {reinterpret_cast<std::byte*>(v.data()), v.size() * sizeof(T)};
+}
+
+// PE p's block of `c` with room for an h-voxel halo (filled with 0).
+LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h);
+// The h-thick slab a PE sends in one halo phase: next to face `sign` along
+// `axis`, over the coordinates already filled (earlier axes include their
+// halo). Global coordinates, [lo, hi).
+struct HaloBox {
+  std::array<int64_t, 3> lo, hi;
+  uint64_t count() const { return uint64_t(hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]); }
+};
+HaloBox halo_send_box(const LocalBlock& b, const Layout& L, int axis, int sign);
+
+// Trilinear (or nearest) sample of a PE's halo'd block at p, with the
+// conventions' rule: 0 outside [0, N-1]^3. Corners beyond the halo are
+// taken from `fetch` (a router fetch by the caller); returns false when a
+// corner is missing and `fetch` is null.
+struct SamplePoint {
+  bool inside = false;
+  std::array<int64_t, 3> base{};
+  std::array<double, 3> frac{};
+};
+SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest);
+Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest);
+
+// Where the sample of voxel (x, y, z) goes: the PE owning its screen-space
+// point under the assignment, and the point's slot in that PE's block.
+struct ScreenTarget {
+  uint32_t pe, slot;
+};
+ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
+                           uint32_t z);
+
+} // namespace pwsim

@@ -1,0 +1,65 @@
+// The machine-bound kernels every SIMD variant shares (they live once): the
+// halo exchange over the networks, the corner fetches beyond the halo, the
+// compositing phase and the pre-composited sends. The pure parts they use
+// (sampling, compositing, memory) are in core/.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "compositing.hpp"
+#include "machine.hpp"
+#include "memory.hpp"
+#include "sampling.hpp"
+
+namespace pwsim {
+
+// The PE grid of a machine's topology, and the block layout on it.
+inline PeGrid grid_of(const Topology& t) { return PeGrid{t.rows, t.cols}; }
+inline Layout make_layout(const Topology& t, const Dims& vol) { return make_layout(grid_of(t), vol); }
+
+// Each PE's block of `c`, then `h` voxels of halo from its neighbours:
+// x and y over the X-net (the y phase carries the x halo, so diagonal
+// corners come along), z over the router. Halo outside the volume is 0.
+std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h);
+
+// Fetches, for every PE p with a sample point sp[p], the corners its block
+// does not hold, by router fetch from their owners (one fetch operation per
+// corner index that some PE needs), and returns all corners. Counts the
+// fetched values in *fetched.
+std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
+                                                  const std::vector<SamplePoint>& sp, bool nearest,
+                                                  uint64_t* fetched);
+
+// Ideal (conflict-free) passes for one router step: the busiest channel's
+// messages in or out.
+uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req);
+
+// Compositing phase: each PE composites its screen-space block's columns
+// front to back, then a binary tree over the z-blocks combines them in ray
+// order over the router. `ss[p]` holds PE p's V samples by slot.
+//
+// Early ray termination (`termination` < 1): a column stops compositing
+// once its opacity reaches the threshold (locally, and in the tree the
+// back half is not combined into an opaque front); the local compositing
+// step then costs each PE only the samples it composited. 1 = off.
+Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss,
+                      double termination = 1.0);
+
+// The tree over z-blocks, from every PE's composited columns; returns the
+// image read from the roots.
+Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col, double termination = 1.0);
+
+// Sends the pre-composited segments and returns every PE's columns.
+std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
+                                                         std::vector<std::vector<PendingSample>>& pending,
+                                                         PrecompositeReport* report, double termination = 1.0);
+
+uint64_t cycles_of(const Machine& m, const char* property);
+
+// InputError naming the platform and the parts when `use` exceeds the PE memory.
+void check_memory(const Machine& m, const MemoryUse& use, const std::string& what);
+
+} // namespace pwsim
