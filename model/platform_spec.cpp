@@ -11,6 +11,7 @@
 #include <pugixml.hpp>
 
 #include "errors.hpp"
+#include "kernel_costs.hpp"
 
 namespace pwsim {
 
@@ -18,18 +19,12 @@ namespace {
 
 using Kind = ParamDecl::Kind;
 
-// The rendering kernels' cycle costs, per PE: both machine models read them.
-const std::vector<ParamDecl> kernel_cycle_params = {
-    {"cycles_vp_loop_iteration", Kind::real, "cycles", "one virtual-processor loop iteration, per PE"},
-    {"cycles_transform", Kind::real, "cycles", "one 3-D point transform, per PE"},
-    {"cycles_trilinear_sample", Kind::real, "cycles", "one trilinear sample of opacity and intensity (7 lerps each), per PE"},
-    {"cycles_nearest_sample", Kind::real, "cycles", "one nearest-neighbour sample, per PE"},
-    {"cycles_classify", Kind::real, "cycles", "classification of one voxel, per PE"},
-    {"cycles_shade", Kind::real, "cycles", "shading of one voxel per light (gradient, Lambert), per PE"},
-    {"cycles_composite", Kind::real, "cycles", "one over-operator step, per PE"},
-    {"cycles_octree_node_visit", Kind::real, "cycles", "one linear-octree node visit, per PE"},
-    {"cycles_memory_word", Kind::real, "cycles", "one 32-bit PE memory access"},
-};
+// The rendering kernels' cycle costs, per PE (kernel_costs.hpp): both
+// machine models read them.
+#define PWSIM_COST_DECL(name, meaning) {"cycles_" #name, Kind::real, "cycles", meaning},
+const std::vector<ParamDecl> kernel_cycle_params = {PWSIM_KERNEL_COSTS(PWSIM_COST_DECL)};
+const std::vector<ParamDecl> mimd_kernel_cycle_params = {PWSIM_MIMD_KERNEL_COSTS(PWSIM_COST_DECL)};
+#undef PWSIM_COST_DECL
 
 std::vector<ParamDecl> with_kernel_costs(std::vector<ParamDecl> head, const std::vector<ParamDecl>& tail) {
   head.insert(head.end(), kernel_cycle_params.begin(), kernel_cycle_params.end());
@@ -83,7 +78,7 @@ const std::vector<ParamDecl> mimd_params = with_kernel_costs({
     {"message_overhead_cycles", Kind::real, "cycles", "software start-up of one message, at the sender"},
     {"remote_request_bytes", Kind::integer, "bytes", "what a remote get or atomic request carries"},
     {"barrier_cycles", Kind::real, "cycles", "one global barrier"},
-}, {{"cycles_atomic_local", Kind::real, "cycles", "fetch-and-increment on the PE's own work counter"}});
+}, mimd_kernel_cycle_params);
 
 std::string read_file(const std::string& path) {
   std::error_code ec;
@@ -448,6 +443,22 @@ Topology PlatformSpec::topology() const {
   t.cluster_rows = static_cast<uint32_t>(integer("router_cluster_rows"));
   t.cluster_cols = static_cast<uint32_t>(integer("router_cluster_cols"));
   return t;
+}
+
+KernelCosts KernelCosts::from(const PlatformSpec& spec) {
+  KernelCosts k;
+  const auto read = [&](const char* prop, bool present_in_simd) -> uint64_t {
+    if (!present_in_simd && !spec.mimd())
+      return 0;
+    return static_cast<uint64_t>(std::llround(spec.real(prop)));
+  };
+#define PWSIM_COST_READ(name, meaning) k.name = read("cycles_" #name, true);
+  PWSIM_KERNEL_COSTS(PWSIM_COST_READ)
+#undef PWSIM_COST_READ
+#define PWSIM_COST_READ(name, meaning) k.name = read("cycles_" #name, false);
+  PWSIM_MIMD_KERNEL_COSTS(PWSIM_COST_READ)
+#undef PWSIM_COST_READ
+  return k;
 }
 
 } // namespace pwsim
