@@ -11,11 +11,14 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "variants.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"pwsim: the MasPar MP-1/MP-2 on SimGrid, for permutation-warping volume rendering"};
   app.set_version_flag("--version", pwsim::cli::version());
   app.require_subcommand(1);
+  app.footer("Variants (--variant of render, --variants of tables): " + pwsim::variant_names() +
+             ".\n`pwsim variants` describes each.");
   std::vector<std::pair<CLI::App*, pwsim::cli::Runner>> subs;
   {
     CLI::App& nb = *app.add_subcommand("netbench", "X-net and router micro-benchmarks on a platform");
@@ -26,6 +29,8 @@ int main(int argc, char** argv) {
     subs.emplace_back(&tb, pwsim::cli::add_tables(tb));
     CLI::App& pl = *app.add_subcommand("platform", "check a platform file and print its machine parameters");
     subs.emplace_back(&pl, pwsim::cli::add_platform(pl));
+    CLI::App& vr = *app.add_subcommand("variants", "list the algorithm variants: name, description, machine models");
+    subs.emplace_back(&vr, pwsim::cli::add_variants(vr));
   }
   try {
     app.parse(argc, argv);

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "errors.hpp"
 #include "render.hpp"
+#include "variants.hpp"
 
 namespace pwsim::cli {
 
@@ -38,8 +39,7 @@ std::string replace_ext(const std::string& path, const std::string& ext) {
   return std::filesystem::path(path).replace_extension(ext).string();
 }
 
-int run(const RenderArgs& a) {
-  const auto wall0 = std::chrono::steady_clock::now();
+RenderRequest make_request(const RenderArgs& a) {
   RenderRequest req;
   if (!a.scene.empty())
     req.scene = load_scene(a.scene);
@@ -66,7 +66,42 @@ int run(const RenderArgs& a) {
   req.compare_with_raycaster = !a.no_reference;
   req.mimd = a.mimd;
   req.mimd.balance_by_work = a.balance_by == "work";
+  return req;
+}
 
+// The summary on stdout.
+void print_summary(const RenderArgs& a, const RenderOutcome& r) {
+  const Vec3& view = r.scene.view_deg;
+  std::printf("pwsim %s render: %s on %s (%" PRId64 " PEs), variant %s, view %g,%g,%g, %s, %s\n", version(),
+              r.volume_source.c_str(), r.platform.file.c_str(), r.platform.pes, r.variant->name.c_str(), view[0],
+              view[1], view[2], r.scene.filter.c_str(),
+              r.platform.mimd ? ("MIMD, seed " + std::to_string(a.mimd.seed)).c_str()
+                              : ("fidelity " + a.fidelity).c_str());
+  std::printf("  simulated: rotation %.6f s, compositing %.6f s, total %.6f s (pre-processing %.6f s, apart)\n",
+              r.frame.rotation_s, r.frame.compositing_s, r.total_s(), r.frame.preprocessing_s);
+  if (r.platform.mimd) {
+    const MimdReport& m = r.mimd;
+    std::printf("  network: %" PRIu64 " messages, %" PRIu64 " bytes (samples: %" PRIu64 " messages); rotation busy "
+                "max/mean %.3f; steals %" PRIu64 " (%" PRIu64 " failed probes)\n",
+                r.traffic.network_messages, r.traffic.network_bytes, m.sample_messages,
+                m.busy_mean_s > 0 ? m.busy_max_s / m.busy_mean_s : 1.0, m.steals, m.failed_probes);
+  } else {
+    std::printf("  router: %" PRIu64 " messages, %" PRIu64 " collisions, congestion %.1f %% over conflict-free; "
+                "x-net: %" PRIu64 " messages\n",
+                r.traffic.router_messages, r.traffic.router_collisions, 100 * r.frame.congestion,
+                r.traffic.xnet_messages);
+  }
+  if (r.check)
+    std::printf("  vs ray caster: max |diff| %.3g, RMSE(8-bit) %.4f, PSNR %.1f dB; ray caster %.3g samples/s\n",
+                r.check->vs_reference.max_abs_diff_float, r.check->vs_reference.rmse_8bit,
+                r.report["image"]["psnr_db_vs_reference"].get<double>(), r.check->raycaster.samples_per_s);
+  std::printf("  wall %.3f s, peak memory %.1f MB\n", r.report["wall_s"].get<double>(),
+              static_cast<double>(peak_rss_bytes()) / 1e6);
+}
+
+int run(const RenderArgs& a) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const RenderRequest req = make_request(a);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   Simulation sim(a.platform, so);
@@ -82,37 +117,7 @@ int run(const RenderArgs& a) {
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
-
-  const auto& t = j["time_s"];
-  std::printf("pwsim %s render: %s on %s (%u PEs), variant %s, view %g,%g,%g, %s, %s\n", version(),
-              j["volume"]["source"].get<std::string>().c_str(), sim.spec().file().c_str(),
-              j["platform"]["pes"].get<uint32_t>(), req.variant.c_str(), req.scene.view_deg[0], req.scene.view_deg[1],
-              req.scene.view_deg[2], req.scene.filter.c_str(),
-              sim.mimd() ? ("MIMD, seed " + std::to_string(a.mimd.seed)).c_str() : ("fidelity " + a.fidelity).c_str());
-  std::printf("  simulated: rotation %.6f s, compositing %.6f s, total %.6f s (pre-processing %.6f s, apart)\n",
-              t["rotation"].get<double>(), t["compositing"].get<double>(), t["total"].get<double>(),
-              t["preprocessing"].get<double>());
-  if (sim.mimd()) {
-    const auto& n = j["network"];
-    const auto& lb = j["load_balancing"];
-    std::printf("  network: %" PRIu64 " messages, %" PRIu64 " bytes (samples: %" PRIu64 " messages); rotation busy "
-                "max/mean %.3f; steals %" PRIu64 " (%" PRIu64 " failed probes)\n",
-                n["messages"].get<uint64_t>(), n["bytes"].get<uint64_t>(), n["sample_messages"].get<uint64_t>(),
-                j["mimd"]["rotation_imbalance"].get<double>(), lb["steals"].get<uint64_t>(),
-                lb["failed_probes"].get<uint64_t>());
-  } else {
-    std::printf("  router: %" PRIu64 " messages, %" PRIu64 " collisions, congestion %.1f %% over conflict-free; "
-                "x-net: %" PRIu64 " messages\n",
-                j["router"]["messages"].get<uint64_t>(), j["router"]["collisions"].get<uint64_t>(),
-                100 * j["router"]["congestion"].get<double>(), j["xnet"]["messages"].get<uint64_t>());
-  }
-  if (req.compare_with_raycaster)
-    std::printf("  vs ray caster: max |diff| %.3g, RMSE(8-bit) %.4f, PSNR %.1f dB; ray caster %.3g samples/s\n",
-                j["image"]["max_abs_diff_float_vs_reference"].get<double>(),
-                j["image"]["rmse_vs_reference"].get<double>(), j["image"]["psnr_db_vs_reference"].get<double>(),
-                j["raycaster"]["samples_per_s"].get<double>());
-  std::printf("  wall %.3f s, peak memory %.1f MB\n", j["wall_s"].get<double>(),
-              static_cast<double>(peak_rss_bytes()) / 1e6);
+  print_summary(a, out);
   return 0;
 }
 
@@ -123,7 +128,7 @@ Runner add_render(CLI::App& app) {
   app.add_option("--platform", a->platform, "platform XML file")->required();
   app.add_option("--scene", a->scene, "scene file (TOML)");
   app.add_option("--volume", a->volume, "volume: a built-in (box64, ball64, ml64, brain64, ...) or a file; overrides the scene");
-  app.add_option("--variant", a->variant, "algorithm variant: 0-5 (the paper's Table 4.1) or dynamic")
+  app.add_option("--variant", a->variant, "algorithm variant: " + variant_names() + " (pwsim variants)")
       ->capture_default_str();
   app.add_option("--threshold", a->threshold, "empty-voxel threshold; overrides the scene");
   app.add_option("--slack", a->slack, "static balancing slack (nodes per move); overrides the scene")

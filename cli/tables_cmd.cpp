@@ -20,6 +20,7 @@
 #include "raycast.hpp"
 #include "machine_kernels.hpp"
 #include "render.hpp"
+#include "variants.hpp"
 
 namespace pwsim::cli {
 
@@ -73,135 +74,157 @@ std::string fmt(double x, int prec = 6) {
   return b;
 }
 
-int run(const TablesArgs& a) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  Simulation sim(a.platform);
-  if (sim.mimd())
-    throw InputError(a.platform + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
-                     "this is a MIMD platform: use render, or experiments/mimd_balancing.py");
+// The scene every row of the table renders: the volume, and the threshold
+// (a number, or "auto": the one that gives variant 3 the target node count).
+Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
   Scene scene;
   scene.volume_source = a.volume;
   scene.slack = a.slack;
-  const Volume vol = load_scene_volume(scene);
-  std::string threshold_note;
   if (a.threshold == "auto") {
     uint64_t count = 0;
     scene.threshold = auto_threshold(vol, a.auto_nodes, &count);
-    threshold_note = "threshold " + fmt(scene.threshold, 0) + " chosen so that variant 3 has " + std::to_string(count) +
-                     " nodes (target " + std::to_string(a.auto_nodes) + ")";
+    *note = "threshold " + fmt(scene.threshold, 0) + " chosen so that variant 3 has " + std::to_string(count) +
+            " nodes (target " + std::to_string(a.auto_nodes) + ")";
   } else {
     try {
       scene.threshold = std::stod(a.threshold);
     } catch (const std::exception&) {
       throw InputError("--threshold '" + a.threshold + "' is not a number or auto");
     }
-    threshold_note = "threshold " + a.threshold;
+    *note = "threshold " + a.threshold;
   }
   if (scene.threshold > 0) {
     // "Empty" should mean transparent: opacity 0 up to the threshold, then
     // the default ramp (0.1 at 255), so empty removal drops only voxels
     // that contribute nothing and the image error is the octree's own.
     scene.opacity.points = {{0, 0.0}, {scene.threshold, 0.0}, {255, 0.1}};
-    threshold_note += "; opacity 0 up to the threshold, 0.1 at 255";
+    *note += "; opacity 0 up to the threshold, 0.1 at 255";
   }
+  return scene;
+}
+
+std::vector<Vec3> table_views(const std::string& text) {
   std::vector<Vec3> views;
-  for (const auto& v : split(a.views, ';'))
+  for (const auto& v : split(text, ';'))
     views.push_back(parse_view(v, "--views"));
   if (views.empty())
     throw InputError("--views: give at least one view RX,RY,RZ");
-  const auto variants = split(a.variants, ',');
-  const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
-  std::vector<Image> reference, base;
-  for (const auto& v : views)
-    reference.push_back(raycast(cls, v, scene.filter));
+  return views;
+}
 
-  nlohmann::json rows = nlohmann::json::array();
-  for (const auto& variant : variants) {
-    double rot = 0, comp = 0, rmse0 = 0, rmser = 0, msgs = 0, coll = 0, wall = 0;
-    nlohmann::json last;
-    for (size_t k = 0; k < views.size(); ++k) {
-      const auto t0 = std::chrono::steady_clock::now();
-      RenderRequest req;
-      req.scene = scene;
-      req.scene.view_deg = views[k];
-      req.variant = variant;
-      req.compare_with_raycaster = false;
-      req.volume = &vol;
-      RenderOutcome out = render(sim, req);
-      wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      rot += out.report["time_s"]["rotation"].get<double>();
-      comp += out.report["time_s"]["compositing"].get<double>();
-      msgs += out.report["router"]["messages"].get<double>();
-      coll += out.report["router"]["collisions"].get<double>();
-      if (variant == "0" && base.size() < views.size())
-        base.push_back(out.image);
-      if (!base.empty() && k < base.size())
-        rmse0 += compare_images(out.image, base[k]).rmse_8bit;
-      rmser += compare_images(out.image, reference[k]).rmse_8bit;
-      if (!a.figures.empty() && k == 0) {
-        std::filesystem::create_directories(a.figures);
-        const std::string stem = a.figures + "/" + a.volume + "-v" + variant;
-        write_image(out.image, stem + ".png");
-        if (!base.empty())
-          write_difference(out.image, base[0], 8.0, stem + "-diff-x8.png");
-        if (out.report.contains("nodes_per_pe")) {
-          const auto before = out.report["nodes_per_pe"]["before_balancing"].get<std::vector<uint32_t>>();
-          const auto after = out.report["nodes_per_pe"]["after_balancing"].get<std::vector<uint32_t>>();
-          const uint32_t mx = *std::max_element(before.begin(), before.end());
-          write_heat_map(grid_of(sim.machine().topology()), before, mx, 4, stem + "-nodes-before.png");
-          write_heat_map(grid_of(sim.machine().topology()), after, mx, 4, stem + "-nodes-after.png");
-        }
-      }
-      last = std::move(out.report);
-    }
-    const double n = static_cast<double>(views.size());
-    const auto psnr = [](double rmse) { return rmse > 0 ? 20 * std::log10(255.0 / rmse) : 999.0; };
-    nlohmann::json row = {
-        {"variant", variant},
-        {"nodes", last["nodes"]["total"]},
-        {"max_nodes_per_pe", last["nodes"]["max_per_pe"]},
-        {"max_nodes_per_pe_before_balancing", last["nodes"]["max_per_pe_before_balancing"]},
-        {"condensation", last.contains("octree") ? last["octree"]["condensation"] : nlohmann::json("-")},
-        {"empty_removed", last.contains("octree") ? last["octree"]["empty_removed"] : nlohmann::json(false)},
-        {"balancing", last.contains("octree") ? last["octree"]["balancing"] : nlohmann::json("-")},
-        {"rotation_s", rot / n},
-        {"compositing_s", comp / n},
-        {"total_s", (rot + comp) / n},
-        {"rmse_vs_variant0", base.empty() ? 0.0 : rmse0 / n},
-        {"psnr_db_vs_variant0", base.empty() ? 999.0 : psnr(rmse0 / n)},
-        {"rmse_vs_raycaster", rmser / n},
-        {"psnr_db_vs_raycaster", psnr(rmser / n)},
-        {"router_messages", msgs / n},
-        {"collisions", coll / n},
-        {"balancing_transfers", last["load_balancing"]["transfers"]},
-        {"balancing_nodes_moved", last["load_balancing"]["nodes_moved"]},
-        {"balancing_bytes", last["load_balancing"]["bytes"]},
-        {"balancing_s", last["load_balancing"]["time_s"]},
-        {"largest_node_voxels", last["nodes"].value("largest_node_voxels", 1)},
-        {"wall_s", wall}};
-    rows.push_back(row);
-  }
+// What the table needs of the runs, shared by every variant.
+struct TableContext {
+  const TablesArgs& args;
+  Simulation& sim;
+  const Scene& scene;
+  const Volume& vol;
+  const std::vector<Vec3>& views;
+  std::vector<Image> reference; // the ray caster's, per view
+  std::vector<Image> base;      // variant 0's, per view, once it has run
+};
 
-  nlohmann::json paper = nlohmann::json::object();
-  if (!a.paper.empty()) {
-    std::ifstream in(a.paper);
-    if (!in)
-      throw InputError("cannot read '" + a.paper + "'");
-    try {
-      paper = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception& e) {
-      throw InputError(a.paper + ": " + e.what());
-    }
+// One row: the variant's figures averaged over the views.
+struct Row {
+  std::string variant;
+  RenderOutcome last; // the last view's run: counts that do not depend on the view
+  double rotation_s = 0, compositing_s = 0, rmse_vs_v0 = 0, rmse_vs_raycaster = 0;
+  double router_messages = 0, collisions = 0, wall_s = 0;
+};
+
+void write_figures(const TableContext& t, const std::string& variant, const RunResult& r) {
+  std::filesystem::create_directories(t.args.figures);
+  const std::string stem = t.args.figures + "/" + t.args.volume + "-v" + variant;
+  write_image(r.image, stem + ".png");
+  if (!t.base.empty())
+    write_difference(r.image, t.base[0], 8.0, stem + "-diff-x8.png");
+  if (!r.octree_variant())
+    return;
+  const auto& before = r.nodes_per_pe_before();
+  const uint32_t mx = *std::max_element(before.begin(), before.end());
+  write_heat_map(grid_of(t.sim.machine().topology()), before, mx, 4, stem + "-nodes-before.png");
+  write_heat_map(grid_of(t.sim.machine().topology()), r.nodes_per_pe_after(), mx, 4, stem + "-nodes-after.png");
+}
+
+Row run_row(TableContext& t, const std::string& variant) {
+  Row row{variant, {}};
+  for (size_t k = 0; k < t.views.size(); ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RenderRequest req;
+    req.scene = t.scene;
+    req.scene.view_deg = t.views[k];
+    req.variant = variant;
+    req.compare_with_raycaster = false;
+    req.volume = &t.vol;
+    RenderOutcome out = render(t.sim, req);
+    row.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    row.rotation_s += out.frame.rotation_s;
+    row.compositing_s += out.frame.compositing_s;
+    row.router_messages += static_cast<double>(out.traffic.router_messages);
+    row.collisions += static_cast<double>(out.traffic.router_collisions);
+    if (variant == "0" && t.base.size() < t.views.size())
+      t.base.push_back(out.image);
+    if (!t.base.empty() && k < t.base.size())
+      row.rmse_vs_v0 += compare_images(out.image, t.base[k]).rmse_8bit;
+    row.rmse_vs_raycaster += compare_images(out.image, t.reference[k]).rmse_8bit;
+    if (!t.args.figures.empty() && k == 0)
+      write_figures(t, variant, out);
+    row.last = std::move(out);
   }
+  return row;
+}
+
+nlohmann::json row_json(const Row& row, size_t views, bool have_base) {
+  const double n = static_cast<double>(views);
+  const auto psnr = [](double rmse) { return rmse > 0 ? 20 * std::log10(255.0 / rmse) : 999.0; };
+  const RunResult& r = row.last;
+  const auto& oct = r.variant->octree;
+  return {{"variant", row.variant},
+          {"nodes", r.nodes_total()},
+          {"max_nodes_per_pe", r.max_nodes_per_pe()},
+          {"max_nodes_per_pe_before_balancing", r.max_nodes_per_pe_before()},
+          {"condensation", oct ? condensation_name(oct->condensation) : "-"},
+          {"empty_removed", oct ? oct->remove_empty : false},
+          {"balancing", oct ? balancing_name(oct->balancing) : "-"},
+          {"rotation_s", row.rotation_s / n},
+          {"compositing_s", row.compositing_s / n},
+          {"total_s", (row.rotation_s + row.compositing_s) / n},
+          {"rmse_vs_variant0", have_base ? row.rmse_vs_v0 / n : 0.0},
+          {"psnr_db_vs_variant0", have_base ? psnr(row.rmse_vs_v0 / n) : 999.0},
+          {"rmse_vs_raycaster", row.rmse_vs_raycaster / n},
+          {"psnr_db_vs_raycaster", psnr(row.rmse_vs_raycaster / n)},
+          {"router_messages", row.router_messages / n},
+          {"collisions", row.collisions / n},
+          {"balancing_transfers", r.balancing_transfers()},
+          {"balancing_nodes_moved", r.balancing_nodes_moved()},
+          {"balancing_bytes", r.balancing_bytes()},
+          {"balancing_s", r.balancing_s()},
+          {"largest_node_voxels", oct ? r.octree.largest_node_voxels : 1u},
+          {"wall_s", row.wall_s}};
+}
+
+nlohmann::json read_paper(const std::string& path) {
+  if (path.empty())
+    return nlohmann::json::object();
+  std::ifstream in(path);
+  if (!in)
+    throw InputError("cannot read '" + path + "'");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": " + e.what());
+  }
+}
+
+// The table as Markdown and CSV, with the published figures beside ours.
+void format_table(const TablesArgs& a, const std::string& note, const nlohmann::json& rows, const nlohmann::json& paper,
+                  std::ostringstream& md, std::ostringstream& csv) {
   const auto published = [&](const std::string& variant, const char* key) -> std::string {
     if (paper.contains(a.volume) && paper[a.volume].contains(variant) && paper[a.volume][variant].contains(key))
       return paper[a.volume][variant][key].dump();
     return "";
   };
-
-  std::ostringstream md, csv;
-  md << "<!-- pwsim " << version() << " tables: " << a.volume << " on " << a.platform << ", " << threshold_note
-     << ", views " << a.views << ", slack " << a.slack << " -->\n";
+  md << "<!-- pwsim " << version() << " tables: " << a.volume << " on " << a.platform << ", " << note << ", views "
+     << a.views << ", slack " << a.slack << " -->\n";
   md << "| Version | Number of Nodes | Max. Nodes per PE | (before balancing) | Condensation | Removing Empty Voxels | "
         "Load Balancing | Avg. Rotation Time | Avg. Compositing Time | Tot. Run Time | paper: Nodes | paper: Max. "
         "Nodes | paper: Tot. Run Time | RMSE vs v0 | PSNR vs v0 (dB) | RMSE vs ray caster | PSNR vs ray caster (dB) | "
@@ -216,28 +239,15 @@ int run(const TablesArgs& a) {
          "balancing_s,wall_s\n";
   for (const auto& r : rows) {
     const std::string v = r["variant"];
-    const std::string cells[] = {v,
-                                 r["nodes"].dump(),
-                                 r["max_nodes_per_pe"].dump(),
-                                 r["max_nodes_per_pe_before_balancing"].dump(),
-                                 r["condensation"].get<std::string>(),
-                                 r["empty_removed"].get<bool>() ? "Yes" : "No",
-                                 r["balancing"].get<std::string>(),
-                                 fmt(r["rotation_s"]),
-                                 fmt(r["compositing_s"]),
-                                 fmt(r["total_s"]),
-                                 published(v, "nodes"),
-                                 published(v, "max_nodes_per_pe"),
-                                 published(v, "total_s"),
-                                 fmt(r["rmse_vs_variant0"], 3),
-                                 fmt(r["psnr_db_vs_variant0"], 1),
-                                 fmt(r["rmse_vs_raycaster"], 3),
-                                 fmt(r["psnr_db_vs_raycaster"], 1),
-                                 fmt(r["router_messages"], 0),
-                                 fmt(r["collisions"], 0),
-                                 r["balancing_transfers"].dump(),
-                                 fmt(r["balancing_s"], 3),
-                                 fmt(r["wall_s"], 2)};
+    const std::string cells[] = {v, r["nodes"].dump(), r["max_nodes_per_pe"].dump(),
+                                 r["max_nodes_per_pe_before_balancing"].dump(), r["condensation"].get<std::string>(),
+                                 r["empty_removed"].get<bool>() ? "Yes" : "No", r["balancing"].get<std::string>(),
+                                 fmt(r["rotation_s"]), fmt(r["compositing_s"]), fmt(r["total_s"]),
+                                 published(v, "nodes"), published(v, "max_nodes_per_pe"), published(v, "total_s"),
+                                 fmt(r["rmse_vs_variant0"], 3), fmt(r["psnr_db_vs_variant0"], 1),
+                                 fmt(r["rmse_vs_raycaster"], 3), fmt(r["psnr_db_vs_raycaster"], 1),
+                                 fmt(r["router_messages"], 0), fmt(r["collisions"], 0),
+                                 r["balancing_transfers"].dump(), fmt(r["balancing_s"], 3), fmt(r["wall_s"], 2)};
     md << "|";
     for (size_t i = 0; i < std::size(cells); ++i) {
       md << " " << cells[i] << " |";
@@ -246,22 +256,45 @@ int run(const TablesArgs& a) {
     md << "\n";
     csv << "\n";
   }
+}
+
+int run(const TablesArgs& a) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  Simulation sim(a.platform);
+  if (sim.mimd())
+    throw InputError(a.platform + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
+                     "this is a MIMD platform: use render, or experiments/mimd_balancing.py");
+  Scene probe;
+  probe.volume_source = a.volume;
+  const Volume vol = load_scene_volume(probe);
+  std::string note;
+  const Scene scene = table_scene(a, vol, &note);
+  const std::vector<Vec3> views = table_views(a.views);
+  const auto variants = split(a.variants, ',');
+  const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
+  TableContext t{a, sim, scene, vol, views, {}, {}};
+  for (const auto& v : views)
+    t.reference.push_back(raycast(cls, v, scene.filter));
+
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& variant : variants) {
+    const Row row = run_row(t, variant);
+    rows.push_back(row_json(row, views.size(), !t.base.empty()));
+  }
+  std::ostringstream md, csv;
+  format_table(a, note, rows, read_paper(a.paper), md, csv);
   std::fputs(md.str().c_str(), stdout);
-  std::printf("# %s; wall %.2f s in all\n", threshold_note.c_str(),
+  std::printf("# %s; wall %.2f s in all\n", note.c_str(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
   if (!a.markdown.empty())
     write_file_atomically(a.markdown, md.str());
   if (!a.csv.empty())
     write_file_atomically(a.csv, csv.str());
   if (!a.json.empty())
-    write_file_atomically(a.json, nlohmann::json{{"volume", a.volume},
-                                                 {"platform", a.platform},
-                                                 {"threshold", scene.threshold},
-                                                 {"threshold_note", threshold_note},
-                                                 {"views", a.views},
-                                                 {"rows", rows}}
-                                          .dump(2) +
-                                      "\n");
+    write_file_atomically(a.json, nlohmann::json{{"volume", a.volume}, {"platform", a.platform},
+                                                 {"threshold", scene.threshold}, {"threshold_note", note},
+                                                 {"views", a.views}, {"rows", rows}}
+                                          .dump(2) + "\n");
   return 0;
 }
 

@@ -1,3 +1,4 @@
+#include <sstream>
 // pwsim end to end: usage, bad input (exit status 2 and one line naming the
 // file or value), JSON output, and the platform file as the only source of
 // machine parameters (edit a copy, the times follow the formula).
@@ -72,6 +73,33 @@ TEST(Cli, HelpListsSubcommands) {
   const auto n = test::run_command(pwsim_cmd("netbench --help"));
   EXPECT_EQ(n.exit_status, 0);
   EXPECT_NE(n.out.find("--fidelity"), std::string::npos);
+}
+
+// `pwsim variants` lists the registry: one line per variant, its name
+// first, then its description and machine models; the help and the error
+// for an unknown variant name the same variants.
+TEST(Cli, VariantsListsTheRegistry) {
+  const auto r = test::run_command(pwsim_cmd("variants"));
+  ASSERT_EQ(r.exit_status, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::vector<std::string> names;
+  for (std::string line; std::getline(lines, line);)
+    names.push_back(line.substr(0, line.find(' ')));
+  const std::vector<std::string> want{"0", "1", "2", "3", "4", "5", "dynamic", "precomposite", "precomposite-1",
+                                      "precomposite-2", "precomposite-3", "precomposite-4", "precomposite-5",
+                                      "precomposite-dynamic"};
+  EXPECT_EQ(names, want);
+  EXPECT_NE(r.out.find("5                     octree fully condensed, empty space removed, static balancing [simd, mimd]"),
+            std::string::npos);
+  EXPECT_NE(r.out.find("precomposite-3        variant 3 with pre-compositing"), std::string::npos);
+  EXPECT_NE(r.out.find("[simd]\n"), std::string::npos);
+  const auto help = test::run_command(pwsim_cmd("--help"));
+  EXPECT_NE(help.out.find("precomposite-dynamic"), std::string::npos);
+  const auto bad = test::run_command(pwsim_cmd("render --platform " + test::source_path("platforms/mp2-4096.xml") +
+                                               " --volume box64 --variant 6"));
+  EXPECT_EQ(bad.exit_status, 2);
+  EXPECT_NE(bad.err.find("variant '6'"), std::string::npos);
+  EXPECT_NE(bad.err.find("precomposite-5, precomposite-dynamic"), std::string::npos);
 }
 
 TEST(Cli, UsageErrorsExitTwo) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "errors.hpp"
 #include "harness.hpp"
 #include "machine_kernels.hpp"
 #include "layout.hpp"
@@ -110,10 +111,23 @@ TEST(Box64, StaticBalancingReachesThePapersMaximum) {
   }
 }
 
-TEST(OctreeVariants, NamesAndSemantics) {
-  EXPECT_TRUE(find_octree_variant("1").has_value());
-  EXPECT_EQ(find_octree_variant("4")->balancing, Balancing::none);
-  EXPECT_EQ(find_octree_variant("dynamic")->balancing, Balancing::dynamic);
-  EXPECT_FALSE(find_octree_variant("0").has_value());
-  EXPECT_FALSE(find_octree_variant("6").has_value());
+TEST(VariantRegistry, NamesAndSemantics) {
+  EXPECT_TRUE(find_variant("1").octree.has_value());
+  EXPECT_EQ(find_variant("4").octree->balancing, Balancing::none);
+  EXPECT_EQ(find_variant("dynamic").octree->balancing, Balancing::dynamic);
+  EXPECT_FALSE(find_variant("0").octree.has_value());
+  EXPECT_THROW(find_variant("6"), InputError);
+  // The pre-compositing twins are made from the base rows: variant 3's has
+  // its octree settings, runs on SIMD only, and says why not on MIMD.
+  const VariantInfo& p3 = find_variant("precomposite-3");
+  EXPECT_TRUE(p3.precomposite);
+  EXPECT_EQ(p3.octree->condensation, Condensation::none);
+  EXPECT_EQ(p3.octree->balancing, Balancing::static_slack);
+  EXPECT_EQ(p3.machine_models(), "simd");
+  EXPECT_NE(p3.why_not_mimd.find("SIMD variant"), std::string::npos);
+  EXPECT_FALSE(find_variant("precomposite").octree.has_value());
+  EXPECT_EQ(find_variant("5").machine_models(), "simd, mimd");
+  // The same 14 names as before the registry, in the same order.
+  EXPECT_EQ(variant_names(), "0, 1, 2, 3, 4, 5, dynamic, precomposite, precomposite-1, precomposite-2, "
+                             "precomposite-3, precomposite-4, precomposite-5, precomposite-dynamic");
 }

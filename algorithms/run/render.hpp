@@ -1,14 +1,15 @@
-// One render run: scene -> volume -> classification -> the variant on the
-// simulated machine -> image, checked against the sequential ray caster,
-// with the run report (conventions.md "The run report").
+// One render run: scene -> volume -> classification -> the variant's
+// program on the simulated machine -> image, checked against the
+// sequential ray caster, with the run report. The steps are the registry
+// look-up (variants.hpp), the frame inputs, the program, the image check
+// and the report (report.hpp).
 #pragma once
 
 #include <string>
 
 #include <nlohmann/json.hpp>
 
-#include "image.hpp"
-#include "mimd_render.hpp"
+#include "run_result.hpp"
 #include "scene.hpp"
 #include "simulation.hpp"
 
@@ -23,18 +24,14 @@ struct RenderRequest {
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
 };
 
-struct RenderOutcome {
-  Image image;
-  Image reference; // the ray caster's, when compared
+// The typed result and its JSON report.
+struct RenderOutcome : RunResult {
   nlohmann::json report;
 };
 
-// The variants this build runs; others are refused with an InputError.
-const std::vector<std::string>& available_variants();
-
 Volume load_scene_volume(const Scene& s);
 
-// Runs inside `sim` (calls Simulation::run). InputError on bad input.
+// Runs inside `sim` (calls Simulation::run or run_mimd). InputError on bad input.
 RenderOutcome render(Simulation& sim, const RenderRequest& req);
 
 } // namespace pwsim

@@ -1,7 +1,69 @@
+// The variant registry: one row per variant, the only place that names
+// them. `pwsim --help`, `pwsim variants`, the error for an unknown variant
+// and the pre-compositing names all come from it.
+//
+// Adding a variant is one row in variants.cpp plus its program (a SIMD
+// program, a MIMD program, or both). Every base row a SIMD program runs
+// gets a pre-compositing twin, "precomposite-<name>" ("precomposite" for
+// variant 0), made from the row, not written out.
 #pragma once
+
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
+
+#include "frame.hpp"
+#include "layout.hpp"
+#include "mimd_render.hpp"
 #include "octree_nodes.hpp"
+
 namespace pwsim {
-std::optional<OctreeVariant> find_octree_variant(const std::string& name);
-}
+
+class Machine;
+class Simulation;
+
+// What a variant's program takes for one frame.
+struct FrameInputs {
+  const Layout& layout;
+  const Volume& volume;
+  const Classified& classified;
+  Vec3 view_deg;
+  FrameOptions options;
+  std::optional<OctreeVariant> octree; // nullopt: every voxel is a virtual processor (variant 0)
+  double threshold = 0;
+  BalanceOptions balance;
+  MimdOptions mimd;
+};
+
+// A SIMD program runs inside Simulation::run on the lock-step machine; a
+// MIMD program starts its own per-PE actors (Simulation::run_mimd).
+using SimdProgram = FrameResult (*)(Machine& m, const FrameInputs& in, OctreeReport* octree);
+using MimdProgram = FrameResult (*)(Simulation& sim, const FrameInputs& in, MimdReport* report);
+
+struct VariantInfo {
+  std::string name;
+  std::string description; // one line
+  std::optional<OctreeVariant> octree;
+  bool precomposite = false;
+  SimdProgram simd = nullptr;
+  MimdProgram mimd = nullptr; // nullptr: not on MIMD platforms (why_not_mimd says why)
+  std::string why_not_mimd;
+
+  // "simd", "mimd" or "simd, mimd".
+  std::string machine_models() const;
+};
+
+// Every variant, in the order the help lists them.
+const std::vector<VariantInfo>& variant_registry();
+// The row of `name`; InputError listing the names for an unknown one.
+const VariantInfo& find_variant(std::string_view name);
+// The report's names of the octree settings: "none", "1 level", "full";
+// "none", "static", "dynamic".
+const char* condensation_name(Condensation c);
+const char* balancing_name(Balancing b);
+
+// "0, 1, ..., precomposite-dynamic".
+std::string variant_names();
+
+} // namespace pwsim

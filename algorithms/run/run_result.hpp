@@ -1,0 +1,90 @@
+// One typed run result for both machine models: what ran, what the frame
+// measured, and the image checks. The report writer (report.hpp) turns it
+// into the JSON run report; `tables` reads its fields directly.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "frame.hpp"
+#include "image.hpp"
+#include "layout.hpp"
+#include "machine.hpp"
+#include "mimd_render.hpp"
+#include "raycast.hpp"
+#include "scene.hpp"
+#include "stats.hpp"
+#include "variants.hpp"
+
+namespace pwsim {
+
+// The platform as the report names it.
+struct PlatformFacts {
+  std::string file;
+  int64_t pes = 0;
+  std::string machine;
+  bool mimd = false;
+  int64_t pe_memory_bytes = 0;
+  // MIMD only.
+  bool fat_tree = false;
+  uint32_t pes_per_node = 1;
+};
+
+// The machine's operation counters, summed the SIMD way: X-net shifts
+// (halo x/y, dynamic balancing) and router operations (everything else).
+struct TrafficTotals {
+  uint64_t xnet_messages = 0;
+  uint64_t router_messages = 0, router_collisions = 0, router_passes = 0;
+  // MIMD: every message of the network.
+  uint64_t network_messages = 0, network_bytes = 0, network_message_hops = 0;
+};
+
+struct ImageCheck {
+  ImageComparison vs_reference;
+  RaycastStats raycaster;
+};
+
+struct RunResult {
+  const VariantInfo* variant = nullptr;
+  PlatformFacts platform;
+  Scene scene;
+  std::string volume_source, volume_resampling;
+  Dims volume_dims{0, 0, 0};
+  uint64_t volume_voxels = 0;
+  Layout layout;
+  Fidelity fidelity = Fidelity::fast;
+  MimdOptions mimd_options;
+
+  FrameResult frame;
+  OctreeReport octree;   // SIMD octree variants
+  MimdReport mimd;       // MIMD platforms
+  std::map<std::string, OpCounters, std::less<>> per_op;
+  TrafficTotals traffic;
+
+  Image image;
+  Image reference;                  // the ray caster's, when compared
+  std::optional<ImageCheck> check;  // nullopt with --no-reference
+  double wall_s = 0;
+
+  // Frame time as the paper's tables give it: rotation + compositing.
+  double total_s() const { return frame.rotation_s + frame.compositing_s; }
+  bool octree_variant() const { return variant && variant->octree.has_value(); }
+  Balancing balancing() const { return octree_variant() ? variant->octree->balancing : Balancing::none; }
+  // Nodes (voxels for variant 0), the largest per PE after and before balancing.
+  uint64_t nodes_total() const;
+  uint32_t max_nodes_per_pe() const;
+  uint32_t max_nodes_per_pe_before() const;
+  // Load-balancing figures as the report's load_balancing section gives them.
+  uint64_t balancing_transfers() const;
+  uint64_t balancing_nodes_moved() const;
+  uint64_t balancing_bytes() const;
+  double balancing_s() const;
+  // Per-PE node counts (empty for SIMD variant 0).
+  const std::vector<uint32_t>& nodes_per_pe_before() const;
+  const std::vector<uint32_t>& nodes_per_pe_after() const;
+};
+
+} // namespace pwsim
