@@ -14,34 +14,22 @@ Exit status 0 when every target is met, 1 otherwise. Wall times vary from
 run to run (about 25 % on this kind of machine); simulated times do not.
 """
 import argparse
-import json
-import os
 import re
-import subprocess
 import sys
-import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import settings
+from pwsim_run import guard, netbench, platform
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--platform", default=os.path.join(ROOT, "platforms", "mp2-4096.xml"))
-    ap.add_argument("--pwsim", default=os.path.join(ROOT, "build", "cli", "pwsim"))
+    ap.add_argument("--platform", default=platform(settings.PAPER_MACHINE))
+    ap.add_argument("--pwsim", help="the pwsim binary (default: $PWSIM, else build/cli/pwsim)")
     ap.add_argument("--seed", default="1")
     args = ap.parse_args()
 
-    with tempfile.TemporaryDirectory() as tmp:
-        out_json = os.path.join(tmp, "rows.json")
-        cmd = [args.pwsim, "netbench", "--platform", args.platform, "--fidelity", "both",
-               "--repeats", "64", "--seed", args.seed, "--json", out_json]
-        print("$", " ".join(cmd), flush=True)
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        sys.stdout.write(proc.stdout)
-        if proc.returncode != 0:
-            sys.stderr.write(proc.stderr)
-            return 1
-        rows = json.load(open(out_json))
+    rows, proc = netbench(args.platform, ["--fidelity", "both", "--repeats", "64", "--seed", args.seed],
+                          binary=args.pwsim, show=True)
 
     ref = [r for r in rows if r["fidelity"] == "reference"]
     fast = [r for r in rows if r["fidelity"] == "fast"]
@@ -69,4 +57,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

@@ -16,13 +16,14 @@ import sys
 import tempfile
 import time
 
-from common import platform, render
+import settings
+from pwsim_run import guard, platform, render
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--volume", default="box64")
-    ap.add_argument("--view", default="30,20,0")
+    ap.add_argument("--view", default=settings.VIEW)
     args = ap.parse_args()
     print("# one %s frame, variant 0, view %s, mp2-4096" % (args.volume, args.view))
     print("%-10s %12s %12s %12s %14s" % ("fidelity", "simulated_s", "render_wall_s", "process_wall_s", "peak_memory_MB"))
@@ -31,7 +32,7 @@ def main():
         for fid in ("fast", "reference"):
             before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
             t0 = time.monotonic()
-            rep, out = render(["--platform", platform("mp2-4096"), "--volume", args.volume, "--view", args.view,
+            rep, _ = render(["--platform", platform(settings.PAPER_MACHINE), "--volume", args.volume, "--view", args.view,
                                "--no-reference", "--fidelity", fid, "--image", os.path.join(tmp, fid + ".png")])
             wall = time.monotonic() - t0
             peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
@@ -51,4 +52,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

@@ -11,32 +11,34 @@ variant-0 frame per (N, machine), to show how it grows.
 Usage: experiments/bench_large.py [--skip-reference]
 """
 import argparse
-import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
-from common import PWSIM, platform
+import settings
+from pwsim_run import PwsimError, guard, platform, render
 
 
 def frame(machine, vol, variant, fidelity, timeout=None):
-    with tempfile.TemporaryDirectory() as tmp:
-        rep = os.path.join(tmp, "r.json")
-        cmd = ["/usr/bin/time", "-f", "%M", PWSIM, "render", "--platform", platform(machine), "--volume", vol,
-               "--variant", variant, "--view", "30,20,0", "--no-reference", "--fidelity", fidelity, "--report", rep]
-        t0 = time.monotonic()
-        try:
-            p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-        except subprocess.TimeoutExpired:
-            return None
-        wall = time.monotonic() - t0
-        if p.returncode != 0:
-            return {"error": p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"}
-        peak_mb = int(p.stderr.strip().splitlines()[-1]) / 1024.0
-        r = json.load(open(rep))
-        return {"simulated_s": r["time_s"]["total"], "wall_s": wall, "peak_mb": peak_mb}
+    """One frame under /usr/bin/time: simulated and wall seconds, peak MB;
+    {"error": ...} when pwsim fails, None when the timeout ends it."""
+    t0 = time.monotonic()
+    try:
+        r, p = render(["--platform", platform(machine), "--volume", vol, "--variant", variant, "--view",
+                       settings.VIEW, "--no-reference", "--fidelity", fidelity],
+                      prefix=["/usr/bin/time", "-f", "%M"], timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None
+    except PwsimError as e:
+        if e.status == 127:
+            raise
+        # stderr ends with /usr/bin/time's lines (its status note, then %M): pwsim's message is before them
+        lines = [l for l in e.stderr.strip().splitlines()[:-1] if not l.startswith("Command exited with")]
+        return {"error": lines[-1] if lines else "failed"}
+    wall = time.monotonic() - t0
+    peak_mb = int(p.stderr.strip().splitlines()[-1]) / 1024.0
+    return {"simulated_s": r["time_s"]["total"], "wall_s": wall, "peak_mb": peak_mb}
 
 
 def main():
@@ -47,6 +49,7 @@ def main():
         print("this benchmark needs /usr/bin/time (Debian package 'time') for peak memory")
         return 1
     ok = True
+    big = settings.LARGE_MACHINE
     print("%-10s %-8s %-8s %-10s %12s %10s %10s" % ("machine", "volume", "variant", "fidelity", "simulated_s",
                                                     "wall_s", "peak_MB"))
     runs = [("box256", "0", "fast"), ("box256", "5", "fast"), ("box128", "0", "fast"), ("box128", "0", "reference"),
@@ -54,24 +57,24 @@ def main():
     for vol, variant, fid in runs:
             if fid == "reference" and args.skip_reference:
                 continue
-            r = frame("mp2-16384", vol, variant, fid, timeout=600 if fid == "reference" else None)
+            r = frame(big, vol, variant, fid, timeout=600 if fid == "reference" else None)
             if r is None:
-                print("%-10s %-8s %-8s %-10s did not finish in 10 minutes" % ("mp2-16384", vol, variant, fid))
+                print("%-10s %-8s %-8s %-10s did not finish in 10 minutes" % (big, vol, variant, fid))
                 continue
             if "error" in r:
-                print("%-10s %-8s %-8s %-10s %s" % ("mp2-16384", vol, variant, fid, r["error"]))
+                print("%-10s %-8s %-8s %-10s %s" % (big, vol, variant, fid, r["error"]))
                 ok = False
                 continue
-            print("%-10s %-8s %-8s %-10s %12.6f %10.1f %10.0f" % ("mp2-16384", vol, variant, fid,
+            print("%-10s %-8s %-8s %-10s %12.6f %10.1f %10.0f" % (big, vol, variant, fid,
                                                                 r["simulated_s"], r["wall_s"], r["peak_mb"]), flush=True)
             if fid == "fast" and vol == "box256":
                 good = r["wall_s"] <= 60 and r["peak_mb"] <= 4096
                 ok &= good
                 print("  target <= 60 s and <= 4 GB: %s" % ("met" if good else "MISSED"))
     print("\nwall time of one fast variant-0 frame against N and PEs:")
-    for machine in ("mp1-1024", "mp2-4096", "mp2-16384"):
+    for machine, _ in settings.SWEEP_MACHINES:
         line = []
-        for n in (64, 128, 256):
+        for n in settings.SWEEP_SIZES:
             r = frame(machine, "box%d" % n, "0", "fast")
             line.append("N=%d: %s" % (n, ("%.1f s" % r["wall_s"]) if r and "error" not in r else "does not fit"))
         print("  %-10s %s" % (machine, ", ".join(line)))
@@ -79,4 +82,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

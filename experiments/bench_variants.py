@@ -7,30 +7,22 @@ of the per-variant wall times and the processes' total.
 
 Usage: experiments/bench_variants.py
 """
-import json
-import os
-import subprocess
 import sys
-import tempfile
 import time
 
-from common import PWSIM, platform
+import settings
+from pwsim_run import guard, platform, tables
 
 
 def main():
     total_frames = 0.0
     t0 = time.monotonic()
-    with tempfile.TemporaryDirectory() as tmp:
-        for vol, variants, thr in (("box64", "0,1,2,3,4,5,dynamic", "0"), ("brain64", "0,1,2,3,4,5,dynamic", "auto")):
-            out = os.path.join(tmp, vol + ".json")
-            cmd = [PWSIM, "tables", "--platform", platform("mp2-4096"), "--volume", vol, "--variants", variants,
-                   "--threshold", thr, "--views", "30,20,0", "--json", out]
-            if subprocess.run(cmd, stdout=subprocess.DEVNULL).returncode != 0:
-                return 1
-            rows = json.load(open(out))["rows"]
-            for r in rows:
-                print("%-8s variant %-8s total %.6f s simulated, wall %.3f s" % (vol, r["variant"], r["total_s"], r["wall_s"]))
-                total_frames += r["wall_s"]
+    for vol in settings.VOLUMES:
+        rows = tables(platform(settings.PAPER_MACHINE), vol, settings.ALL_VARIANTS, settings.TABLE_THRESHOLD[vol],
+                      settings.VIEW)["rows"]
+        for r in rows:
+            print("%-8s variant %-8s total %.6f s simulated, wall %.3f s" % (vol, r["variant"], r["total_s"], r["wall_s"]))
+            total_frames += r["wall_s"]
     whole = time.monotonic() - t0
     ok = total_frames <= 5.0
     print("all variants, both volumes: %.2f s of frame wall time (%.2f s with process start, volume loading and "
@@ -39,4 +31,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

@@ -24,7 +24,8 @@ import subprocess
 import sys
 import tempfile
 
-from common import PWSIM, ROOT, platform
+import settings
+from pwsim_run import ROOT, guard, platform, tables
 
 GROUPS = {"per_vp": ["vp_loop_iteration", "transform", "trilinear_sample", "nearest_sample"],
           "node_visit": ["octree_node_visit"],
@@ -45,28 +46,15 @@ def scaled_platform(base_xml, scales, path):
         f.write(text)
 
 
-def measure(xml, views, tmp):
-    out = os.path.join(tmp, "t.json")
-    cmd = [PWSIM, "tables", "--platform", xml, "--volume", "box64", "--variants", "0,1", "--views", views,
-           "--json", out]
-    if subprocess.run(cmd, stdout=subprocess.DEVNULL).returncode != 0:
-        raise SystemExit("calibrate: pwsim tables failed")
-    rows = {r["variant"]: r for r in json.load(open(out))["rows"]}
+def measure(xml, views):
+    t = tables(xml, settings.CALIBRATION_VOLUME, settings.CALIBRATION_VARIANTS, None, views)
+    rows = {r["variant"]: r for r in t["rows"]}
     return {"v0_rotation": rows["0"]["rotation_s"], "v1_rotation": rows["1"]["rotation_s"],
             "compositing": (rows["0"]["compositing_s"] + rows["1"]["compositing_s"]) / 2}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--views", default="30,20,0;45,30,15;10,60,5")
-    ap.add_argument("--dry-run", action="store_true", help="print the fit, write nothing")
-    args = ap.parse_args()
-    cal_path = os.path.join(ROOT, "platforms", "calibration.json")
-    if os.path.exists(cal_path) and not args.dry_run:
-        os.remove(cal_path)  # fit from the estimates, not from a previous fit
-        subprocess.run([sys.executable, os.path.join(ROOT, "platforms", "gen_platforms.py")], check=True,
-                       stdout=subprocess.DEVNULL)
-    base = platform("mp2-4096")
+def fit_scales(base, views):
+    """The three scales, each from two runs, and the runs at the fitted scales."""
     scales = {"per_vp": 1.0, "node_visit": 1.0, "compositing": 1.0}
     with tempfile.TemporaryDirectory() as tmp:
         xml = os.path.join(tmp, "p.xml")
@@ -75,7 +63,7 @@ def main():
             s = dict(scales)
             s.update(kw)
             scaled_platform(base, s, xml)
-            return measure(xml, args.views, tmp)
+            return measure(xml, views)
 
         def fit(group, key):
             t1 = at(**{group: 1.0})[key]
@@ -93,7 +81,23 @@ def main():
         fit("per_vp", "v0_rotation")
         fit("node_visit", "v1_rotation")
         fit("compositing", "compositing")
-        check = at()
+        return scales, at()
+
+
+def regenerate_platforms(**kw):
+    subprocess.run([sys.executable, os.path.join(ROOT, "platforms", "gen_platforms.py")], check=True, **kw)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--views", default=settings.views_arg())
+    ap.add_argument("--dry-run", action="store_true", help="print the fit, write nothing")
+    args = ap.parse_args()
+    cal_path = os.path.join(ROOT, "platforms", "calibration.json")
+    if os.path.exists(cal_path) and not args.dry_run:
+        os.remove(cal_path)  # fit from the estimates, not from a previous fit
+        regenerate_platforms(stdout=subprocess.DEVNULL)
+    scales, check = fit_scales(platform(settings.PAPER_MACHINE), args.views)
     print("fitted: " + ", ".join("%s x %.4f" % kv for kv in scales.items()))
     for k, v in check.items():
         print("  %-12s model %.6f s, paper %.6f s (%+.2f %%)" % (k, v, TARGET[k], 100 * (v - TARGET[k]) / TARGET[k]))
@@ -107,9 +111,9 @@ def main():
     with open(cal_path, "w") as f:
         json.dump(cal, f, indent=2)
         f.write("\n")
-    subprocess.run([sys.executable, os.path.join(ROOT, "platforms", "gen_platforms.py")], check=True)
+    regenerate_platforms()
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

@@ -20,7 +20,8 @@ import os
 import sys
 import xml.etree.ElementTree as ET
 
-from common import render
+import settings
+from pwsim_run import UsageError, guard, render
 
 
 def machine(path):
@@ -28,10 +29,10 @@ def machine(path):
     try:
         root = ET.parse(path).getroot()
     except (OSError, ET.ParseError) as e:
-        raise SystemExit("compare: %s: %s" % (path, e))
+        raise UsageError("%s: %s" % (path, e))
     zone = root.find("zone")
     if zone is None:
-        raise SystemExit("compare: %s: no top <zone>" % path)
+        raise UsageError("%s: no top <zone>" % path)
     p = {"zone id": zone.get("id")}
     for prop in zone.findall("prop"):
         p[prop.get("id")] = prop.get("value")
@@ -48,19 +49,7 @@ def machine(path):
     return p
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("platforms", nargs="+")
-    ap.add_argument("--volume", default="box64")
-    ap.add_argument("--variant", default="0")
-    ap.add_argument("--view", default="30,20,0")
-    ap.add_argument("--scene")
-    ap.add_argument("--threshold", help="empty-voxel threshold (overrides the scene's)")
-    args = ap.parse_args()
-    if len(args.platforms) < 2:
-        ap.error("give at least two platform files")
-    names = [os.path.basename(p) for p in args.platforms]
-    params = [machine(p) for p in args.platforms]
+def print_machines(names, params):
     keys = sorted(set().union(*params))
     w = max(max(len(n) for n in names), 20) + 2
     print("# machine parameters that differ")
@@ -69,8 +58,11 @@ def main():
         vals = [p.get(k, "-") for p in params]
         if len(set(vals)) > 1:
             print("%-34s" % k[:34] + "".join("%*s" % (w, v[:w - 2]) for v in vals))
-    print("\n# one frame: %s, variant %s, view %s%s" % (args.scene or args.volume, args.variant, args.view,
-                                                   ", threshold " + args.threshold if args.threshold else ""))
+    return w
+
+
+def frames(args):
+    """One frame on each platform: the reports."""
     rows = []
     for p in args.platforms:
         cmd = ["--platform", p, "--variant", args.variant, "--view", args.view, "--no-reference"]
@@ -78,34 +70,60 @@ def main():
         cmd += ["--threshold", args.threshold] if args.threshold is not None else []
         rep, _ = render(cmd)
         rows.append(rep)
-    def mimd(r):
-        return r["platform"].get("model") == "mimd"
+    return rows
 
-    def simd_only(f):
-        return lambda r: "-" if mimd(r) else f(r)
 
-    def mimd_only(f):
-        return lambda r: f(r) if mimd(r) else "-"
+def mimd(r):
+    return r["platform"].get("model") == "mimd"
 
-    metrics = [("model", lambda r: r["platform"].get("model", "simd"), "%s"),
-               ("PEs", lambda r: r["platform"]["pes"], "%d"),
-               ("rotation_s", lambda r: r["time_s"]["rotation"], "%.6f"),
-               ("compositing_s", lambda r: r["time_s"]["compositing"], "%.6f"),
-               ("total_s", lambda r: r["time_s"]["total"], "%.6f"),
-               ("preprocessing_s", lambda r: r["time_s"]["preprocessing"], "%.6f"),
-               ("load balancing (apart) s", lambda r: r["time_s"]["load_balancing"], "%.6f"),
-               ("router messages", simd_only(lambda r: r["router"]["messages"]), "%d"),
-               ("router collisions", simd_only(lambda r: r["router"]["collisions"]), "%d"),
-               ("congestion", simd_only(lambda r: r["router"]["congestion"]), "%.3f"),
-               ("x-net messages", simd_only(lambda r: r["xnet"]["messages"]), "%d"),
-               ("network messages", mimd_only(lambda r: r["network"]["messages"]), "%d"),
-               ("network bytes", mimd_only(lambda r: r["network"]["bytes"]), "%d"),
-               ("rotation busy max/mean", mimd_only(lambda r: r["mimd"]["rotation_imbalance"]), "%.3f"),
-               ("steals (failed probes)", mimd_only(lambda r: "%d (%d)" % (r["load_balancing"]["steals"],
-                                                                         r["load_balancing"]["failed_probes"])), "%s"),
-               ("speed-up vs first", lambda r: rows[0]["time_s"]["total"] / r["time_s"]["total"], "%.3f")]
+
+def simd_only(f):
+    return lambda r: "-" if mimd(r) else f(r)
+
+
+def mimd_only(f):
+    return lambda r: f(r) if mimd(r) else "-"
+
+
+def metrics(first):
+    """(name, value of a report, format); first: the first file's report."""
+    return [("model", lambda r: r["platform"].get("model", "simd"), "%s"),
+            ("PEs", lambda r: r["platform"]["pes"], "%d"),
+            ("rotation_s", lambda r: r["time_s"]["rotation"], "%.6f"),
+            ("compositing_s", lambda r: r["time_s"]["compositing"], "%.6f"),
+            ("total_s", lambda r: r["time_s"]["total"], "%.6f"),
+            ("preprocessing_s", lambda r: r["time_s"]["preprocessing"], "%.6f"),
+            ("load balancing (apart) s", lambda r: r["time_s"]["load_balancing"], "%.6f"),
+            ("router messages", simd_only(lambda r: r["router"]["messages"]), "%d"),
+            ("router collisions", simd_only(lambda r: r["router"]["collisions"]), "%d"),
+            ("congestion", simd_only(lambda r: r["router"]["congestion"]), "%.3f"),
+            ("x-net messages", simd_only(lambda r: r["xnet"]["messages"]), "%d"),
+            ("network messages", mimd_only(lambda r: r["network"]["messages"]), "%d"),
+            ("network bytes", mimd_only(lambda r: r["network"]["bytes"]), "%d"),
+            ("rotation busy max/mean", mimd_only(lambda r: r["mimd"]["rotation_imbalance"]), "%.3f"),
+            ("steals (failed probes)", mimd_only(lambda r: "%d (%d)" % (r["load_balancing"]["steals"],
+                                                                      r["load_balancing"]["failed_probes"])), "%s"),
+            ("speed-up vs first", lambda r: first["time_s"]["total"] / r["time_s"]["total"], "%.3f")]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("platforms", nargs="+")
+    ap.add_argument("--volume", default="box64")
+    ap.add_argument("--variant", default="0")
+    ap.add_argument("--view", default=settings.VIEW)
+    ap.add_argument("--scene")
+    ap.add_argument("--threshold", help="empty-voxel threshold (overrides the scene's)")
+    args = ap.parse_args()
+    if len(args.platforms) < 2:
+        ap.error("give at least two platform files")
+    names = [os.path.basename(p) for p in args.platforms]
+    w = print_machines(names, [machine(p) for p in args.platforms])
+    print("\n# one frame: %s, variant %s, view %s%s" % (args.scene or args.volume, args.variant, args.view,
+                                                   ", threshold " + args.threshold if args.threshold else ""))
+    rows = frames(args)
     print("%-34s" % "result" + "".join("%*s" % (w, n) for n in names))
-    for name, f, fmt in metrics:
+    for name, f, fmt in metrics(rows[0]):
         cells = []
         for r in rows:
             v = f(r)
@@ -115,4 +133,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

@@ -26,57 +26,54 @@ import json
 import os
 import sys
 
-from common import platform, render
-
-MACHINES = [("mp2-4096", "SIMD MP-2, 4096 PEs"), ("t3d-256", "MIMD T3D-like torus, 256 PEs"),
-            ("cs2-256", "MIMD CS-2-like fat tree, 256 PEs")]
-VOLUMES = [("box64", "0"), ("brain64", "97")]
-POLICIES = [("4", "none", []), ("5", "static", []), ("5", "static by work", ["--balance-by", "work"]),
-            ("dynamic", "dynamic", [])]
+import settings
+from pwsim_run import ROOT, guard, platform, render
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results"))
-    ap.add_argument("--views", default="30,20,0;45,30,15;10,60,5")
-    ap.add_argument("--seed", type=int, default=1, help="work-stealing victim choice on the MIMD machine (printed)")
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    views = [v for v in args.views.split(";") if v]
-    print("mimd_balancing: views %s, seed %d" % (args.views, args.seed), flush=True)
+def policy_row(mname, vol, variant, policy, extra, views, seed):
+    """One machine, volume and policy, over the views (frame time their mean)."""
+    thr = settings.RENDER_THRESHOLD[vol]
+    tot = lb = imb = 0.0
+    steals = probes = 0
+    for view in views:
+        rep, _ = render(["--platform", platform(mname), "--volume", vol, "--threshold", thr,
+                         "--variant", variant, "--view", view, "--no-reference", "--seed", str(seed)] + extra)
+        tot += rep["time_s"]["total"]
+        lb = rep["time_s"]["load_balancing"]  # per data set, the same for every view
+        if "mimd" in rep:
+            imb += rep["mimd"]["rotation_imbalance"]
+            steals += rep["load_balancing"]["steals"]
+            probes += rep["load_balancing"]["failed_probes"]
+    n = len(views)
+    is_mimd = rep["platform"].get("model") == "mimd"
+    return {"machine": mname, "model": "mimd" if is_mimd else "simd", "volume": vol,
+            "threshold": float(thr), "variant": variant, "balancing": policy, "frame_s": tot / n,
+            "static_balancing_s": lb, "frame_plus_balancing_s": tot / n + lb,
+            "rotation_imbalance": imb / n if is_mimd else None,
+            "steals": steals // n if is_mimd else None,
+            "failed_probes": probes // n if is_mimd else None}
+
+
+def measure(views, seed):
     rows = []
-    for mname, mtitle in MACHINES:
-        for vol, thr in VOLUMES:
+    for mname, _ in settings.BALANCING_MACHINES:
+        for vol in settings.VOLUMES:
             base = None
-            for variant, policy, extra in POLICIES:
+            for variant, policy, extra in settings.BALANCING_POLICIES:
                 if extra and mname.startswith("mp"):
                     continue  # balancing by work is a MIMD option
-                tot = lb = imb = 0.0
-                steals = probes = 0
-                for view in views:
-                    rep, _ = render(["--platform", platform(mname), "--volume", vol, "--threshold", thr,
-                                     "--variant", variant, "--view", view, "--no-reference", "--seed", str(args.seed)]
-                                    + extra)
-                    tot += rep["time_s"]["total"]
-                    lb = rep["time_s"]["load_balancing"]  # per data set, the same for every view
-                    if "mimd" in rep:
-                        imb += rep["mimd"]["rotation_imbalance"]
-                        steals += rep["load_balancing"]["steals"]
-                        probes += rep["load_balancing"]["failed_probes"]
-                n = len(views)
-                is_mimd = rep["platform"].get("model") == "mimd"
-                row = {"machine": mname, "model": "mimd" if is_mimd else "simd", "volume": vol,
-                       "threshold": float(thr), "variant": variant, "balancing": policy, "frame_s": tot / n,
-                       "static_balancing_s": lb, "frame_plus_balancing_s": tot / n + lb,
-                       "rotation_imbalance": imb / n if is_mimd else None,
-                       "steals": steals // n if is_mimd else None,
-                       "failed_probes": probes // n if is_mimd else None}
+                row = policy_row(mname, vol, variant, policy, extra, views, seed)
                 if policy == "none":
                     base = row["frame_s"]
                 row["speedup_vs_none"] = base / row["frame_s"]
                 rows.append(row)
                 print("  %-9s %-8s %-8s frame %.6f s  balancing %.6f s  x%.2f vs none" %
-                      (mname, vol, policy, row["frame_s"], lb, row["speedup_vs_none"]), flush=True)
+                      (mname, vol, policy, row["frame_s"], row["static_balancing_s"], row["speedup_vs_none"]),
+                      flush=True)
+    return rows
+
+
+def markdown(rows, views, seed):
     md = ["| machine | volume | balancing | frame (s) | static balancing, apart (s) | frame + balancing (s) | "
           "speed-up of the frame vs none | rotation busiest / mean PE | steals per frame (failed probes) |",
           "|---|---|---|---|---|---|---|---|---|"]
@@ -87,23 +84,40 @@ def main():
             "%.2f" % r["rotation_imbalance"] if r["rotation_imbalance"] is not None else "-",
             "%d (%d)" % (r["steals"], r["failed_probes"]) if r["steals"] is not None else "-"))
     md.append("")
-    md.append("Views %s; work-stealing seed %d; brain64 threshold 97, box64 0. The MIMD files' cycle costs "
+    md.append("Views %s; work-stealing seed %d; brain64 threshold %s, box64 %s. The MIMD files' cycle costs "
               "are uncalibrated estimates (platforms/gen_platforms.py): compare policies on one machine." %
-              (args.views, args.seed))
-    tmp = os.path.join(args.out, "mimd_balancing.md.tmp")
-    with open(tmp, "w") as f:
+              (views, seed, settings.RENDER_THRESHOLD["brain64"], settings.RENDER_THRESHOLD["box64"]))
+    return md
+
+
+def write(out, md, views, seed, rows):
+    with open(os.path.join(out, "mimd_balancing.md.tmp"), "w") as f:
         f.write("\n".join(md) + "\n")
-    with open(os.path.join(args.out, "mimd_balancing.json.tmp"), "w") as f:
-        json.dump({"views": args.views, "seed": args.seed, "rows": rows}, f, indent=1)
-    with open(os.path.join(args.out, "mimd_balancing.csv.tmp"), "w", newline="") as f:
+    with open(os.path.join(out, "mimd_balancing.json.tmp"), "w") as f:
+        json.dump({"views": views, "seed": seed, "rows": rows}, f, indent=1)
+    with open(os.path.join(out, "mimd_balancing.csv.tmp"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
         w.writerows(rows)
     for ext in ("json", "csv", "md"):  # the .md last: the workflow's output
-        os.replace(os.path.join(args.out, "mimd_balancing.%s.tmp" % ext), os.path.join(args.out, "mimd_balancing." + ext))
+        os.replace(os.path.join(out, "mimd_balancing.%s.tmp" % ext), os.path.join(out, "mimd_balancing." + ext))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
+    ap.add_argument("--views", default=settings.views_arg())
+    ap.add_argument("--seed", type=int, default=1, help="work-stealing victim choice on the MIMD machine (printed)")
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    views = [v for v in args.views.split(";") if v]
+    print("mimd_balancing: views %s, seed %d" % (args.views, args.seed), flush=True)
+    rows = measure(views, args.seed)
+    md = markdown(rows, args.views, args.seed)
+    write(args.out, md, args.views, args.seed, rows)
     print("\n".join(md))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

@@ -7,31 +7,30 @@ Usage: experiments/one_run.py MACHINE VOLUME VARIANT OUT [--view RX,RY,RZ]
 """
 import json
 import os
-import subprocess
 import sys
 
-from common import PWSIM, platform
+import settings
+from pwsim_run import PwsimError, UsageError, guard, platform, run
 
 
 def main():
     if len(sys.argv) < 5:
-        print(__doc__)
-        return 2
+        raise UsageError("usage: one_run.py MACHINE VOLUME VARIANT OUT [--view RX,RY,RZ]")
     machine, vol, variant, out = sys.argv[1:5]
-    view = sys.argv[6] if len(sys.argv) > 6 and sys.argv[5] == "--view" else "30,20,0"
+    view = sys.argv[6] if len(sys.argv) > 6 and sys.argv[5] == "--view" else settings.VIEW
     tmp = out + ".tmp"
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    p = subprocess.run([PWSIM, "render", "--platform", platform(machine), "--volume", vol, "--variant", variant,
-                        "--view", view, "--no-reference", "--report", tmp], capture_output=True, text=True)
-    if p.returncode == 2:
+    try:
+        run(["render", "--platform", platform(machine), "--volume", vol, "--variant", variant, "--view", view,
+             "--no-reference", "--report", tmp])
+    except PwsimError as e:
+        if e.status != 2:
+            raise
         with open(tmp, "w") as f:
-            json.dump({"error": p.stderr.strip()}, f)
-    elif p.returncode != 0:
-        sys.stderr.write(p.stderr)
-        return p.returncode
+            json.dump({"error": e.stderr.strip()}, f)
     os.replace(tmp, out)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

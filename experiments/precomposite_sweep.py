@@ -22,36 +22,99 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
-import tempfile
 
-from common import PWSIM, ROOT, platform
+import settings
+from pwsim_run import ROOT, PwsimError, guard, platform, render
 
-MACHINES = [("mp1-1024", 1024), ("mp2-4096", 4096), ("mp2-16384", 16384)]
-VARIANTS = ["0", "5", "precomposite"]
-VIEW = "30,20,0"
-
+MACHINES = settings.SWEEP_MACHINES
+VARIANTS = settings.SWEEP_VARIANTS
+PUB = settings.PUBLISHED
 
 RUNS_DIR = None  # set by --from-runs: read the runs the workflow made instead of running them
 
 
 def run(machine, vol, variant, extra=()):
+    """One frame's report, or {"error": message} when pwsim refuses the
+    configuration (exit status 2: it does not fit)."""
     if RUNS_DIR:
         path = os.path.join(RUNS_DIR, machine, vol, variant + ".json")
         r = json.load(open(path))
         return r
-    with tempfile.TemporaryDirectory() as tmp:
-        rep = os.path.join(tmp, "r.json")
-        cmd = [PWSIM, "render", "--platform", platform(machine), "--volume", vol, "--variant", variant,
-               "--view", VIEW, "--no-reference", "--report", rep] + list(extra)
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        if p.returncode == 2:
-            return {"error": p.stderr.strip()}
-        if p.returncode != 0:
-            sys.stderr.write(p.stderr)
-            raise SystemExit(1)
-        return json.load(open(rep))
+    try:
+        rep, _ = render(["--platform", platform(machine), "--volume", vol, "--variant", variant,
+                         "--view", settings.VIEW, "--no-reference"] + list(extra))
+    except PwsimError as e:
+        if e.status != 2:
+            raise
+        return {"error": e.stderr.strip()}
+    return rep
+
+
+def sweep_row(machine, pes, n, variant):
+    """Runs (or reads) one cell and prints its line."""
+    r = run(machine, "box%d" % n, variant)
+    row = {"machine": machine, "pes": pes, "N": n, "variant": variant}
+    if "error" in r:
+        row["fits"] = False
+        row["error"] = r["error"]
+        print("%-10s %5d %-13s does not fit: %s" % (machine, n, variant, r["error"][:90]))
+        return row
+    pc = r["precompositing"]
+    row.update({"fits": True, "rotation_s": r["time_s"]["rotation"],
+                "compositing_s": r["time_s"]["compositing"], "total_s": r["time_s"]["total"],
+                "sends": pc["sends"], "sends_without": pc["sends_without"],
+                "pieces_max": pc.get("pieces_max", ""), "pieces_mean": pc.get("pieces_mean", ""),
+                "worst_saved": pc.get("worst_pe_saved", ""),
+                "worst_formula": pc.get("worst_pe_formula_n3_minus_m_n2", ""),
+                "sub_volume": r["layout"]["sub_volume"], "wall_s": r["wall_s"]})
+    print("%-10s %5d %-13s %10.6f %10.6f %10.6f %9d %9d %6s %7s %10s %10s %8.1f" % (
+        machine, n, variant, row["rotation_s"], row["compositing_s"], row["total_s"], row["sends"],
+        row["sends_without"], row["pieces_max"],
+        ("%.1f" % row["pieces_mean"]) if row["pieces_mean"] != "" else "", row["worst_saved"],
+        row["worst_formula"], row["wall_s"]), flush=True)
+    return row
+
+
+def print_break_even(rows, sizes):
+    for machine, _ in MACHINES:
+        be = None
+        for n in sizes:
+            v0 = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == "0" and r["fits"]]
+            pc = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == "precomposite"
+                  and r["fits"]]
+            if v0 and pc and pc[0]["total_s"] < v0[0]["total_s"] and be is None:
+                be = (n, pc[0]["sub_volume"])
+        print("%-10s break-even: %s" % (machine, ("N = %d (sub-volume %s)" % be) if be else
+                                        "pre-compositing never faster here"))
+
+
+def print_predictions(rows):
+    print("predictions (cycle costs as calibrated in the platform files) against published figures:")
+    pub = [(settings.LARGE_MACHINE, 128, "5", PUB["mp2_16k_128_v5_s"], "16K MP-2 octree, 128^3"),
+           (settings.LARGE_MACHINE, 256, "5", PUB["mp2_16k_256_v5_s"], "16K MP-2 octree, 256^3")]
+    for machine, n, v, t, what in pub:
+        got = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == v and r["fits"]]
+        if got:
+            print("  %-28s model %.4f s, published %.3f s, %+.0f %%" % (what, got[0]["total_s"], t,
+                                                                     100 * (got[0]["total_s"] - t) / t))
+        else:
+            print("  %-28s not run (or does not fit)" % what)
+    mp1 = run(settings.MP1_LARGE, settings.MP1_VOLUME, settings.MP1_VARIANT)
+    if "error" not in mp1:
+        t = mp1["time_s"]["total"]
+        fps = PUB["mp1_16k_128_frames_per_s"]
+        print("  %-28s model %.4f s (%.1f frames/s), published %g s (%g frames/s), %+.0f %%" % (
+            "16K MP-1 variant 0, 128^3", t, 1 / t, 1 / fps, fps, 100 * (t - 1 / fps) / (1 / fps)))
+
+
+def write_rows(rows, out):
+    with open(os.path.join(out, "precomposite_sweep.json"), "w") as f:
+        json.dump(rows, f, indent=2)
+    with open(os.path.join(out, "precomposite_sweep.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
+        w.writeheader()
+        w.writerows(rows)
 
 
 def main():
@@ -67,69 +130,16 @@ def main():
     if args.plot_only:
         rows = json.load(open(os.path.join(args.out, "precomposite_sweep.json")))
         return plot(rows, args.out)
-    sizes = [64, 128] if args.quick else [64, 128, 256]
-    rows = []
+    sizes = settings.sweep_sizes(args.quick)
     print("%-10s %5s %-13s %10s %10s %10s %9s %9s %6s %7s %10s %10s %8s" % (
         "machine", "N", "variant", "rotation_s", "compose_s", "total_s", "sends", "without", "m_max", "m_mean",
         "saved_wst", "n3-mn2", "wall_s"))
-    for machine, pes in MACHINES:
-        for n in sizes:
-            for variant in VARIANTS:
-                r = run(machine, "box%d" % n, variant)
-                row = {"machine": machine, "pes": pes, "N": n, "variant": variant}
-                if "error" in r:
-                    row["fits"] = False
-                    row["error"] = r["error"]
-                    print("%-10s %5d %-13s does not fit: %s" % (machine, n, variant, r["error"][:90]))
-                    rows.append(row)
-                    continue
-                pc = r["precompositing"]
-                row.update({"fits": True, "rotation_s": r["time_s"]["rotation"],
-                            "compositing_s": r["time_s"]["compositing"], "total_s": r["time_s"]["total"],
-                            "sends": pc["sends"], "sends_without": pc["sends_without"],
-                            "pieces_max": pc.get("pieces_max", ""), "pieces_mean": pc.get("pieces_mean", ""),
-                            "worst_saved": pc.get("worst_pe_saved", ""),
-                            "worst_formula": pc.get("worst_pe_formula_n3_minus_m_n2", ""),
-                            "sub_volume": r["layout"]["sub_volume"], "wall_s": r["wall_s"]})
-                rows.append(row)
-                print("%-10s %5d %-13s %10.6f %10.6f %10.6f %9d %9d %6s %7s %10s %10s %8.1f" % (
-                    machine, n, variant, row["rotation_s"], row["compositing_s"], row["total_s"], row["sends"],
-                    row["sends_without"], row["pieces_max"],
-                    ("%.1f" % row["pieces_mean"]) if row["pieces_mean"] != "" else "", row["worst_saved"],
-                    row["worst_formula"], row["wall_s"]), flush=True)
+    rows = [sweep_row(machine, pes, n, variant) for machine, pes in MACHINES for n in sizes for variant in VARIANTS]
     print()
-    for machine, _ in MACHINES:
-        be = None
-        for n in sizes:
-            v0 = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == "0" and r["fits"]]
-            pc = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == "precomposite"
-                  and r["fits"]]
-            if v0 and pc and pc[0]["total_s"] < v0[0]["total_s"] and be is None:
-                be = (n, pc[0]["sub_volume"])
-        print("%-10s break-even: %s" % (machine, ("N = %d (sub-volume %s)" % be) if be else
-                                        "pre-compositing never faster here"))
+    print_break_even(rows, sizes)
     print()
-    print("predictions (cycle costs as calibrated in the platform files) against published figures:")
-    pub = [("mp2-16384", 128, "5", 0.073, "16K MP-2 octree, 128^3"),
-           ("mp2-16384", 256, "5", 0.427, "16K MP-2 octree, 256^3")]
-    for machine, n, v, t, what in pub:
-        got = [r for r in rows if r["machine"] == machine and r["N"] == n and r["variant"] == v and r["fits"]]
-        if got:
-            print("  %-28s model %.4f s, published %.3f s, %+.0f %%" % (what, got[0]["total_s"], t,
-                                                                     100 * (got[0]["total_s"] - t) / t))
-        else:
-            print("  %-28s not run (or does not fit)" % what)
-    mp1 = run("mp1-16384", "box128", "0")
-    if "error" not in mp1:
-        t = mp1["time_s"]["total"]
-        print("  %-28s model %.4f s (%.1f frames/s), published 0.5 s (2 frames/s), %+.0f %%" % (
-            "16K MP-1 variant 0, 128^3", t, 1 / t, 100 * (t - 0.5) / 0.5))
-    with open(os.path.join(args.out, "precomposite_sweep.json"), "w") as f:
-        json.dump(rows, f, indent=2)
-    with open(os.path.join(args.out, "precomposite_sweep.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
-        w.writeheader()
-        w.writerows(rows)
+    print_predictions(rows)
+    write_rows(rows, args.out)
     return plot(rows, args.out)
 
 
@@ -161,4 +171,4 @@ def plot(rows, out):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

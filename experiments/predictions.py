@@ -17,36 +17,29 @@ Usage: experiments/predictions.py [--views "RX,RY,RZ;..."] [--skip-large]
 import argparse
 import json
 import os
-import subprocess
 import sys
-import tempfile
 
-from common import PWSIM, ROOT, platform, render
+import settings
+from pwsim_run import ROOT, guard, platform, render, tables
 
 PAPER = json.load(open(os.path.join(ROOT, "experiments", "paper_tables.json")))
+PUB = settings.PUBLISHED
 
 
-def tables(vol, variants, threshold, views, tmp):
-    out = os.path.join(tmp, vol + ".json")
-    cmd = [PWSIM, "tables", "--platform", platform("mp2-4096"), "--volume", vol, "--variants", variants,
-           "--threshold", threshold, "--views", views, "--json", out]
-    if subprocess.run(cmd, stdout=subprocess.DEVNULL).returncode != 0:
-        raise SystemExit("predictions: pwsim tables failed")
-    return {r["variant"]: r for r in json.load(open(out))["rows"]}
+def table_rows(vol, views):
+    """The rows of Table 4.1 or 4.2 the calibration did not use, by variant."""
+    t = tables(platform(settings.PAPER_MACHINE), vol, settings.PREDICTED_TABLE_VARIANTS[vol],
+               settings.TABLE_THRESHOLD[vol], views)
+    return {r["variant"]: r for r in t["rows"]}
 
 
 def total(machine, vol, variant):
-    rep, _ = render(["--platform", platform(machine), "--volume", vol, "--variant", variant, "--view", "30,20,0",
+    rep, _ = render(["--platform", platform(machine), "--volume", vol, "--variant", variant, "--view", settings.VIEW,
                      "--no-reference"])
     return rep["time_s"]["total"]
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--views", default="30,20,0;45,30,15;10,60,5")
-    ap.add_argument("--skip-large", action="store_true", help="skip the 256^3 run on 16K PEs")
-    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
-    args = ap.parse_args()
+def predict(views, skip_large):
     rows = []
 
     def add(what, model, published, unit="s", table=False):
@@ -54,21 +47,27 @@ def main():
         rows.append({"what": what, "model": model, "published": published, "unit": unit, "error_pct": err,
                      "target_15pct": table, "met": (abs(err) <= 15) if table else None})
 
-    with tempfile.TemporaryDirectory() as tmp:
-        t41 = tables("box64", "2,3,4,5", "0", args.views, tmp)
-        for v in "2345":
-            add("Table 4.1 variant %s total" % v, t41[v]["total_s"], PAPER["box64"][v]["total_s"], table=True)
-        t42 = tables("brain64", "0,1,3,5", "auto", args.views, tmp)
-        for v in "0135":
-            add("Table 4.2 variant %s total" % v, t42[v]["total_s"], PAPER["brain64"][v]["total_s"], table=True)
-    t1k = total("mp1-1024", "box128", "0")
-    t16k = total("mp1-16384", "box128", "0")
-    add("MP-1 speedup 1K -> 16K PEs (128^3, variant 0)", t1k / t16k, 15.7, unit="x")
-    add("MP-1 16K, 128^3, variant 0: frames/s", 1.0 / t16k, 2.0, unit="frames/s")
-    add("MP-2 16K, 128^3, variant 5", total("mp2-16384", "box128", "5"), 0.073)
-    if not args.skip_large:
-        add("MP-2 16K, 256^3, variant 5", total("mp2-16384", "box256", "5"), 0.427)
+    for vol, name in zip(settings.VOLUMES, ("Table 4.1", "Table 4.2")):
+        got = table_rows(vol, views)
+        for v in settings.PREDICTED_TABLE_VARIANTS[vol].split(","):
+            add("%s variant %s total" % (name, v), got[v]["total_s"], PAPER[vol][v]["total_s"], table=True)
+    t1k = total(settings.MP1_SMALL, settings.MP1_VOLUME, settings.MP1_VARIANT)
+    t16k = total(settings.MP1_LARGE, settings.MP1_VOLUME, settings.MP1_VARIANT)
+    add("MP-1 speedup 1K -> 16K PEs (128^3, variant 0)", t1k / t16k, PUB["mp1_speedup_1k_16k"], unit="x")
+    add("MP-1 16K, 128^3, variant 0: frames/s", 1.0 / t16k, PUB["mp1_16k_128_frames_per_s"], unit="frames/s")
+    add("MP-2 16K, 128^3, variant 5", total(settings.LARGE_MACHINE, "box128", "5"), PUB["mp2_16k_128_v5_s"])
+    if not skip_large:
+        add("MP-2 16K, 256^3, variant 5", total(settings.LARGE_MACHINE, "box256", "5"), PUB["mp2_16k_256_v5_s"])
+    return rows
 
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--views", default=settings.views_arg())
+    ap.add_argument("--skip-large", action="store_true", help="skip the 256^3 run on 16K PEs")
+    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
+    args = ap.parse_args()
+    rows = predict(args.views, args.skip_large)
     lines = ["| prediction | model | published | error |", "|---|---|---|---|"]
     for r in rows:
         lines.append("| %s | %.4g %s | %.4g %s | %+.1f %%%s |" % (
@@ -85,4 +84,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

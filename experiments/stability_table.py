@@ -8,13 +8,12 @@ the same properties. Exit status 1 if one fails.
 
 Usage: experiments/stability_table.py
 """
-import json
 import os
-import subprocess
 import sys
 import tempfile
 
-from common import PWSIM, platform
+import settings
+from pwsim_run import PwsimError, guard, platform, render
 
 
 def scene(tmp, name, body):
@@ -32,45 +31,51 @@ def raw(tmp, dims, value):
 
 
 def run(args, tmp):
-    rep = os.path.join(tmp, "r.json")
-    img = os.path.join(tmp, "i.png")
-    p = subprocess.run([PWSIM, "render"] + args + ["--image", img, "--report", rep], capture_output=True, text=True)
-    if p.returncode != 0:
-        return None, p.stderr.strip()
-    return json.load(open(rep)), ""
+    """(report, "") or, when pwsim fails on the case, (None, its stderr)."""
+    try:
+        rep, _ = render(args + ["--image", os.path.join(tmp, "i.png")])
+    except PwsimError as e:
+        if e.status == 127:  # no binary: not a property of the case
+            raise
+        return None, e.stderr.strip()
+    return rep, ""
+
+
+def cases(tmp):
+    """(name, render arguments) of every case."""
+    mp2 = platform(settings.PAPER_MACHINE)
+    cases = []
+    for a in ("0.0", "1e-7", "0.9999999", "1.0"):
+        s = scene(tmp, "op" + a, '[volume]\nsource = "ball64"\n[classification]\nopacity = [[0, 0.0], [1, %s], [255, %s]]\n'
+                  '[view]\nrotation_deg = [45.0, 45.0, 0.0]\n' % (a, a))
+        cases.append(("opacity %s" % a, ["--platform", mp2, "--scene", s]))
+    for deg in ("0", "90", "180", "45", "90.000000001", "179.999999999"):
+        cases.append(("view %s deg about y" % deg, ["--platform", mp2, "--volume", "box64", "--view", "0,%s,0" % deg]))
+    for dims, value in (((64, 64, 64), 0), ((64, 64, 64), 255), ((64, 32, 128), 200), ((60, 50, 70), 180)):
+        r = raw(tmp, dims, value)
+        s = scene(tmp, "raw%d" % value, '[volume]\nsource = "%s"\ndims = [%d, %d, %d]\ntype = "uint8"\n'
+                  '[view]\nrotation_deg = [30.0, 20.0, 10.0]\n' % ((r,) + dims))
+        cases.append(("volume %dx%dx%d all %d" % (dims + (value,)), ["--platform", mp2, "--scene", s]))
+    one = raw(tmp, (1, 1, 1), 128)
+    cases.append(("one PE, one voxel", ["--platform", platform("test-1pe"), "--scene",
+                  scene(tmp, "one", '[volume]\nsource = "%s"\ndims = [1, 1, 1]\ntype = "uint8"\n'
+                        '[classification]\nopacity = [[0, 0.0], [255, 0.5]]\n' % one)]))
+    cases.append(("largest platform (16384 PEs)", ["--platform", platform(settings.LARGE_MACHINE), "--volume", "ml64",
+                                                   "--view", "30,20,10"]))
+    cases.append(("long rays, 128^3 at 45 deg, opaque", ["--platform", mp2, "--scene",
+                  scene(tmp, "long", '[volume]\nsource = "ball128"\n[classification]\nopacity = [[0, 0.0], [1, 0.9999999], [255, 0.9999999]]\n[view]\nrotation_deg = [45.0, 0.0, 0.0]\n')]))
+    cases.append(("SimGrid default precision", ["--platform", mp2, "--volume", "box64", "--view", settings.VIEW]))
+    cases.append(("SimGrid precision x100 tighter", ["--platform", mp2, "--volume", "box64", "--view", settings.VIEW,
+                  "--cfg", "maxmin/precision:1e-7", "--cfg", "surf/precision:1e-11"]))
+    return cases
 
 
 def main():
-    rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        mp2 = platform("mp2-4096")
-        cases = []
-        for a in ("0.0", "1e-7", "0.9999999", "1.0"):
-            s = scene(tmp, "op" + a, '[volume]\nsource = "ball64"\n[classification]\nopacity = [[0, 0.0], [1, %s], [255, %s]]\n'
-                      '[view]\nrotation_deg = [45.0, 45.0, 0.0]\n' % (a, a))
-            cases.append(("opacity %s" % a, ["--platform", mp2, "--scene", s]))
-        for deg in ("0", "90", "180", "45", "90.000000001", "179.999999999"):
-            cases.append(("view %s deg about y" % deg, ["--platform", mp2, "--volume", "box64", "--view", "0,%s,0" % deg]))
-        for dims, value in (((64, 64, 64), 0), ((64, 64, 64), 255), ((64, 32, 128), 200), ((60, 50, 70), 180)):
-            r = raw(tmp, dims, value)
-            s = scene(tmp, "raw%d" % value, '[volume]\nsource = "%s"\ndims = [%d, %d, %d]\ntype = "uint8"\n'
-                      '[view]\nrotation_deg = [30.0, 20.0, 10.0]\n' % ((r,) + dims))
-            cases.append(("volume %dx%dx%d all %d" % (dims + (value,)), ["--platform", mp2, "--scene", s]))
-        one = raw(tmp, (1, 1, 1), 128)
-        cases.append(("one PE, one voxel", ["--platform", platform("test-1pe"), "--scene",
-                      scene(tmp, "one", '[volume]\nsource = "%s"\ndims = [1, 1, 1]\ntype = "uint8"\n'
-                            '[classification]\nopacity = [[0, 0.0], [255, 0.5]]\n' % one)]))
-        cases.append(("largest platform (16384 PEs)", ["--platform", platform("mp2-16384"), "--volume", "ml64",
-                                                       "--view", "30,20,10"]))
-        cases.append(("long rays, 128^3 at 45 deg, opaque", ["--platform", mp2, "--scene",
-                      scene(tmp, "long", '[volume]\nsource = "ball128"\n[classification]\nopacity = [[0, 0.0], [1, 0.9999999], [255, 0.9999999]]\n[view]\nrotation_deg = [45.0, 0.0, 0.0]\n')]))
-        cases.append(("SimGrid default precision", ["--platform", mp2, "--volume", "box64", "--view", "30,20,0"]))
-        cases.append(("SimGrid precision x100 tighter", ["--platform", mp2, "--volume", "box64", "--view", "30,20,0",
-                      "--cfg", "maxmin/precision:1e-7", "--cfg", "surf/precision:1e-11"]))
         base_time = None
         print("%-40s %-36s %-22s %s" % ("case", "property", "measured", "held"))
         ok_all = True
-        for name, args in cases:
+        for name, args in cases(tmp):
             rep, err = run(args, tmp)
             if rep is None:
                 print("%-40s %-36s %-22s %s" % (name, "renders", err[:22], "NO"))
@@ -92,4 +97,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

@@ -11,43 +11,39 @@ results/ (or --out):
                               balancing (Figure 4.1), each variant's image and
                               its difference from variant 0 x 8 (Figure 4.2)
 The published values are printed beside ours (experiments/paper_tables.json).
+Volumes, variants, thresholds and views: experiments/settings.py.
 
 Usage: experiments/tables.py [--out DIR] [--views "RX,RY,RZ;..."] [--platform NAME]
 """
 import argparse
+import json
 import os
-import subprocess
 import sys
 
-from common import PWSIM, ROOT, platform
+import settings
+from pwsim_run import ROOT, guard, platform, tables
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
-    ap.add_argument("--views", default="30,20,0;45,30,15;10,60,5")
-    ap.add_argument("--platform", default="mp2-4096")
+    ap.add_argument("--views", default=settings.views_arg())
+    ap.add_argument("--platform", default=settings.PAPER_MACHINE)
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     figures = os.path.join(args.out, "figures")
     paper = os.path.join(ROOT, "experiments", "paper_tables.json")
-    runs = [("table_4_1", "box64", "0,1,2,3,4,5,dynamic", "0"),
-            ("table_4_2", "brain64", "0,1,3,5,dynamic", "auto")]
-    for name, vol, variants, threshold in runs:
+    for name, vol, variants in settings.TABLES:
         stem = os.path.join(args.out, name)
-        cmd = [PWSIM, "tables", "--platform", platform(args.platform), "--volume", vol, "--variants", variants,
-               "--threshold", threshold, "--views", args.views, "--paper", paper, "--figures", figures,
-               "--markdown", stem + ".md", "--csv", stem + ".csv", "--json", stem + ".json"]
-        print("$", " ".join(cmd), flush=True)
-        if subprocess.run(cmd).returncode != 0:
-            return 1
+        tables(platform(args.platform), vol, variants, settings.TABLE_THRESHOLD[vol], args.views,
+               extra=["--paper", paper, "--figures", figures, "--markdown", stem + ".md", "--csv", stem + ".csv"],
+               json_path=stem + ".json", show=True)
     return plot_error_vs_time(args.out)
 
 
 def plot_error_vs_time(out):
     """Image error (RMSE against the ray caster, 8-bit) against simulated
     frame time, every variant, both volumes: results/error_vs_time.png."""
-    import json
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -56,7 +52,7 @@ def plot_error_vs_time(out):
         print("(matplotlib is not available to %s: no error-vs-time plot)" % sys.executable)
         return 0
     fig, ax = plt.subplots(figsize=(6, 4))
-    for name, marker in (("table_4_1", "o"), ("table_4_2", "s")):
+    for (name, _, _), marker in zip(settings.TABLES, ("o", "s")):
         t = json.load(open(os.path.join(out, name + ".json")))
         xs = [r["total_s"] for r in t["rows"]]
         ys = [r["rmse_vs_raycaster"] for r in t["rows"]]
@@ -76,4 +72,4 @@ def plot_error_vs_time(out):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

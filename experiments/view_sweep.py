@@ -12,43 +12,50 @@ Usage: experiments/view_sweep.py [--axis x|y|z] [--platform NAME] [--schedule na
 import argparse
 import sys
 
-from common import platform, render
+import settings
+from pwsim_run import guard, platform, render
+
+ANGLES = list(range(5, 76, 10))
+
+
+def sweep(args, vol):
+    """Prints the sweep of one volume; True when every frame is within 5 %."""
+    rows = []
+    for a in ANGLES:
+        view = [0, 0, 0]
+        view["xyz".index(args.axis)] = a
+        rep, _ = render(["--platform", platform(args.platform), "--volume", vol, "--no-reference",
+                         "--schedule", args.schedule, "--view", ",".join(str(v) for v in view)])
+        rows.append((a, rep))
+    mean = sum(r["time_s"]["total"] for _, r in rows) / len(rows)
+    worst = 0
+    for a, r in rows:
+        t = r["time_s"]
+        dev = 100 * (t["total"] - mean) / mean
+        worst = max(worst, abs(dev))
+        print("%-8s %6d %12.6f %12.6f %12.6f %+8.2f %10d %9.1f%%" % (
+            vol, a, t["rotation"], t["compositing"], t["total"], dev, r["router"]["sample_send_passes"],
+            100 * r["router"]["congestion"]))
+    good = worst <= 5.0
+    print("%-8s mean %.6f s, largest deviation %.2f %%: %s" % (vol, mean, worst, "within 5 %" if good else "MISSED"))
+    return good
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--axis", default="y", choices=["x", "y", "z"])
-    ap.add_argument("--platform", default="mp2-4096")
+    ap.add_argument("--platform", default=settings.PAPER_MACHINE)
     ap.add_argument("--schedule", default="coloured", choices=["natural", "coloured"])
-    ap.add_argument("--volumes", default="box64,brain64")
+    ap.add_argument("--volumes", default=",".join(settings.VOLUMES))
     args = ap.parse_args()
-    angles = list(range(5, 76, 10))
-    ok = True
     print("# variant 0 on %s, rotation about %s, schedule %s" % (args.platform, args.axis, args.schedule))
     print("%-8s %6s %12s %12s %12s %8s %10s %10s" % ("volume", "deg", "rotation_s", "compositing_s", "total_s",
                                                      "dev_%", "passes", "congestion"))
+    ok = True
     for vol in args.volumes.split(","):
-        rows = []
-        for a in angles:
-            view = [0, 0, 0]
-            view["xyz".index(args.axis)] = a
-            rep, _ = render(["--platform", platform(args.platform), "--volume", vol, "--no-reference",
-                             "--schedule", args.schedule, "--view", ",".join(str(v) for v in view)])
-            rows.append((a, rep))
-        mean = sum(r["time_s"]["total"] for _, r in rows) / len(rows)
-        worst = 0
-        for a, r in rows:
-            t = r["time_s"]
-            dev = 100 * (t["total"] - mean) / mean
-            worst = max(worst, abs(dev))
-            print("%-8s %6d %12.6f %12.6f %12.6f %+8.2f %10d %9.1f%%" % (
-                vol, a, t["rotation"], t["compositing"], t["total"], dev, r["router"]["sample_send_passes"],
-                100 * r["router"]["congestion"]))
-        good = worst <= 5.0
-        ok &= good
-        print("%-8s mean %.6f s, largest deviation %.2f %%: %s" % (vol, mean, worst, "within 5 %" if good else "MISSED"))
+        ok &= sweep(args, vol)
     return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

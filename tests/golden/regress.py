@@ -19,12 +19,12 @@ same commit, and say why. Never edit golden.json by hand.
 import argparse
 import json
 import os
-import subprocess
 import sys
-import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(ROOT, "experiments"))
+from pwsim_run import guard, netbench, platform, render, tables  # noqa: E402
 GOLDEN = os.path.join(HERE, "golden.json")
 EXACT = ["nodes", "max_nodes_per_pe", "max_nodes_per_pe_before_balancing", "router_messages", "collisions",
          "balancing_transfers", "messages", "passes", "torus_messages", "torus_bytes", "sample_records", "steals",
@@ -35,41 +35,31 @@ REL_TOL = 1e-9
 
 def collect(pwsim):
     out = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for key, vol, variants, thr in (("table_4_1", "box64", "0,1,2,3,4,5,dynamic", "0"),
-                                        ("table_4_2", "brain64", "0,1,3,5", "auto")):
-            js = os.path.join(tmp, key + ".json")
-            subprocess.run([pwsim, "tables", "--platform", os.path.join(ROOT, "platforms", "mp2-4096.xml"),
-                            "--volume", vol, "--variants", variants, "--threshold", thr, "--views", "30,20,0",
-                            "--json", js], check=True, stdout=subprocess.DEVNULL)
-            rows = json.load(open(js))["rows"]
-            out[key] = {r["variant"]: {k: r[k] for k in EXACT + TIMES if k in r} for r in rows}
-        js = os.path.join(tmp, "nb.json")
-        subprocess.run([pwsim, "netbench", "--platform", os.path.join(ROOT, "platforms", "mp1-1024.xml"),
-                        "--max-distance", "1", "--repeats", "4", "--json", js], check=True, stdout=subprocess.DEVNULL)
-        out["netbench_mp1_1024"] = {r["pattern"]: {k: r[k] for k in EXACT + TIMES if k in r} for r in json.load(open(js))}
-        for plat in ("t3d-256", "cs2-256"):
-            key = "mimd_%s_brain64" % plat.replace("-", "_")
-            out[key] = {}
-            for v in ("4", "5", "dynamic"):
-                js = os.path.join(tmp, "mimd-%s-%s.json" % (plat, v))
-                subprocess.run([pwsim, "render", "--platform", os.path.join(ROOT, "platforms", plat + ".xml"),
-                                "--volume", "brain64", "--threshold", "97", "--variant", v, "--view", "30,20,0",
-                                "--seed", "1", "--no-reference", "--report", js], check=True, stdout=subprocess.DEVNULL)
-                r = json.load(open(js))
-                out[key][v] = {
-                    "nodes": r["nodes"]["total"], "max_nodes_per_pe": r["nodes"]["max_per_pe"],
-                    "torus_messages": r["network"]["messages"], "torus_bytes": r["network"]["bytes"],
-                    "sample_records": r["network"]["sample_records"], "steals": r["load_balancing"]["steals"],
-                    "failed_probes": r["load_balancing"]["failed_probes"], "rotation_s": r["time_s"]["rotation"],
-                    "compositing_s": r["time_s"]["compositing"], "total_s": r["time_s"]["total"]}
+    for key, vol, variants, thr in (("table_4_1", "box64", "0,1,2,3,4,5,dynamic", "0"),
+                                    ("table_4_2", "brain64", "0,1,3,5", "auto")):
+        rows = tables(platform("mp2-4096"), vol, variants, thr, "30,20,0", binary=pwsim)["rows"]
+        out[key] = {r["variant"]: {k: r[k] for k in EXACT + TIMES if k in r} for r in rows}
+    rows, _ = netbench(platform("mp1-1024"), ["--max-distance", "1", "--repeats", "4"], binary=pwsim)
+    out["netbench_mp1_1024"] = {r["pattern"]: {k: r[k] for k in EXACT + TIMES if k in r} for r in rows}
+    for plat in ("t3d-256", "cs2-256"):
+        key = "mimd_%s_brain64" % plat.replace("-", "_")
+        out[key] = {}
+        for v in ("4", "5", "dynamic"):
+            r, _ = render(["--platform", platform(plat), "--volume", "brain64", "--threshold", "97", "--variant", v,
+                           "--view", "30,20,0", "--seed", "1", "--no-reference"], binary=pwsim)
+            out[key][v] = {
+                "nodes": r["nodes"]["total"], "max_nodes_per_pe": r["nodes"]["max_per_pe"],
+                "torus_messages": r["network"]["messages"], "torus_bytes": r["network"]["bytes"],
+                "sample_records": r["network"]["sample_records"], "steals": r["load_balancing"]["steals"],
+                "failed_probes": r["load_balancing"]["failed_probes"], "rotation_s": r["time_s"]["rotation"],
+                "compositing_s": r["time_s"]["compositing"], "total_s": r["time_s"]["total"]}
     return out
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--make", action="store_true")
-    ap.add_argument("--pwsim", default=os.path.join(ROOT, "build", "cli", "pwsim"))
+    ap.add_argument("--pwsim", help="the pwsim binary (default: $PWSIM, else build/cli/pwsim)")
     args = ap.parse_args()
     got = collect(args.pwsim)
     if args.make:
@@ -96,4 +86,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guard(main))

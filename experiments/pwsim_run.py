@@ -1,0 +1,125 @@
+"""Finding and running pwsim, for every experiment script.
+
+  pwsim_path()   $PWSIM if set, else build/cli/pwsim under the repository root
+  run(args)      runs `pwsim ARGS`, returns the finished process (stdout, stderr)
+  render(args)   `pwsim render ARGS --report TMP`: (report dict, process)
+  tables(...)    `pwsim tables ... --json F`: the parsed JSON
+  netbench(...)  `pwsim netbench ... --json F`: (rows, process)
+  guard(main)    runs a script's main(): exit status 1 and one line on stderr
+                 for a failed pwsim run, 2 for bad usage of the script
+
+One error convention: a pwsim run that exits non-zero (or a binary that is
+not there) raises PwsimError, carrying the command line, the exit status
+and stderr. A script that expects pwsim to refuse some configurations
+(exit status 2, "does not fit") catches it and looks at .status.
+Standard library only (any python3 runs it).
+"""
+import json
+import os
+import shlex
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class PwsimError(Exception):
+    """A pwsim run that failed: .cmd (list), .status (int), .stderr (str)."""
+
+    def __init__(self, cmd, status, stderr):
+        self.cmd, self.status, self.stderr = list(cmd), status, stderr or ""
+        super().__init__(self.line())
+
+    def reason(self):
+        lines = [l.strip() for l in self.stderr.splitlines() if l.strip()]
+        return lines[-1] if lines else "no message on stderr"
+
+    def line(self):
+        return "pwsim exited with status %s: %s (command: %s)" % (self.status, self.reason(), shlex.join(self.cmd))
+
+
+class UsageError(Exception):
+    """Bad usage of an experiment script itself (exit status 2)."""
+
+
+def pwsim_path():
+    return os.environ.get("PWSIM") or os.path.join(ROOT, "build", "cli", "pwsim")
+
+
+def find_pwsim(binary=None):
+    """The pwsim binary to run; PwsimError (status 127) when it is not there."""
+    path = binary or pwsim_path()
+    if not (os.path.isfile(path) and os.access(path, os.X_OK)):
+        how = "--pwsim" if binary else ("$PWSIM" if os.environ.get("PWSIM") else "$PWSIM or build it (tools/main.sh)")
+        raise PwsimError([path], 127, "no pwsim executable at %s: set %s" % (path, how))
+    return path
+
+
+def platform(name):
+    """platforms/NAME.xml; a path (with / or .xml) is returned as it is."""
+    if os.sep in name or name.endswith(".xml"):
+        return name
+    return os.path.join(ROOT, "platforms", name + ".xml")
+
+
+def run(args, show=False, binary=None, prefix=(), timeout=None):
+    """Runs `pwsim ARGS` and returns the finished process (.stdout, .stderr).
+    show: print the command line first and pwsim's stdout and stderr after.
+    prefix: a wrapper command (e.g. /usr/bin/time). timeout: seconds;
+    subprocess.TimeoutExpired propagates."""
+    cmd = list(prefix) + [find_pwsim(binary)] + [str(a) for a in args]
+    if show:
+        print("$ " + shlex.join(cmd), flush=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    if show:
+        sys.stdout.write(proc.stdout)
+        sys.stdout.flush()
+    if proc.returncode != 0:
+        raise PwsimError(cmd, proc.returncode, proc.stderr)
+    if show and proc.stderr:
+        sys.stderr.write(proc.stderr)
+    return proc
+
+
+def _with_json(args, flag, path, **kw):
+    """Runs pwsim with FLAG PATH (a temporary file when PATH is None) and
+    returns (parsed JSON, process)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = path or os.path.join(tmp, "out.json")
+        proc = run(list(args) + [flag, out], **kw)
+        with open(out) as f:
+            return json.load(f), proc
+
+
+def render(args, **kw):
+    """`pwsim render ARGS --report TMP`: (report, process)."""
+    return _with_json(["render"] + list(args), "--report", None, **kw)
+
+
+def tables(platform_xml, volume, variants, threshold, views, extra=(), json_path=None, **kw):
+    """`pwsim tables`: the parsed JSON (its "rows" are the table's rows).
+    threshold None leaves pwsim's default."""
+    args = ["tables", "--platform", platform_xml, "--volume", volume, "--variants", variants]
+    args += ["--threshold", threshold] if threshold is not None else []
+    args += ["--views", views] + list(extra)
+    return _with_json(args, "--json", json_path, **kw)[0]
+
+
+def netbench(platform_xml, extra=(), **kw):
+    """`pwsim netbench --platform F EXTRA --json TMP`: (rows, process)."""
+    return _with_json(["netbench", "--platform", platform_xml] + list(extra), "--json", None, **kw)
+
+
+def guard(main):
+    """Runs main() and returns its exit status; a PwsimError becomes one line
+    on stderr and status 1, a UsageError one line and status 2."""
+    prog = os.path.basename(sys.argv[0])
+    try:
+        return main()
+    except PwsimError as e:
+        print("%s: %s" % (prog, e.line()), file=sys.stderr)
+        return 1
+    except UsageError as e:
+        print("%s: %s" % (prog, e), file=sys.stderr)
+        return 2

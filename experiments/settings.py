@@ -1,0 +1,73 @@
+"""What the experiments run on: views, volumes, variants, thresholds, machines
+and the published figures they are compared with. Every experiment script
+and experiments/Snakefile reads these names; none repeats the literals.
+Standard library only, no side effects on import.
+
+(Named `settings`, not `config`: inside a Snakefile `config` is Snakemake's
+own dictionary of --config values.)
+"""
+
+# Views, as pwsim's --view / --views take them. The first is the one view of
+# every single-frame run and of --quick.
+VIEW = "30,20,0"
+VIEWS = [VIEW, "45,30,15", "10,60,5"]
+QUICK_VIEWS = [VIEW]
+
+
+def views_arg(quick=False):
+    """The view list as one --views argument: "RX,RY,RZ;..."."""
+    return ";".join(QUICK_VIEWS if quick else VIEWS)
+
+
+# The paper's two 64^3 volumes.
+VOLUMES = ["box64", "brain64"]
+
+# Empty-voxel thresholds. Tables 4.1 and 4.2 (`pwsim tables`): box64 at 0,
+# brain64 at the threshold that puts variant 3 nearest the paper's 28360
+# nodes ("auto"). Single renders (balancing, platform comparison, MIMD
+# golden cells) fix brain64 at 97.
+TABLE_THRESHOLD = {"box64": "0", "brain64": "auto"}
+RENDER_THRESHOLD = {"box64": "0", "brain64": "97"}
+
+# Variants.
+ALL_VARIANTS = "0,1,2,3,4,5,dynamic"
+# Tables 4.1 and 4.2: (output stem, volume, variants).
+TABLES = [("table_4_1", "box64", ALL_VARIANTS),
+          ("table_4_2", "brain64", "0,1,3,5,dynamic")]
+# The rows of the tables the calibration did not use (predictions.py).
+PREDICTED_TABLE_VARIANTS = {"box64": "2,3,4,5", "brain64": "0,1,3,5"}
+# Fitted by calibrate.py (Table 4.1 rows 0 and 1 only).
+CALIBRATION_VOLUME = "box64"
+CALIBRATION_VARIANTS = "0,1"
+
+# Machines (names of platforms/NAME.xml).
+PAPER_MACHINE = "mp2-4096"            # the paper's 4096-PE MP-2: the tables
+LARGE_MACHINE = "mp2-16384"
+MIMD_MACHINES = ["t3d-256", "cs2-256"]
+# The pre-compositing sweep: (machine, PEs), volume sides, variants.
+SWEEP_MACHINES = [("mp1-1024", 1024), ("mp2-4096", 4096), ("mp2-16384", 16384)]
+SWEEP_SIZES = [64, 128, 256]
+QUICK_SWEEP_SIZES = [64, 128]
+SWEEP_VARIANTS = ["0", "5", "precomposite"]
+# The MP-1 speed-up and frame rate (variant 0, 128^3): 1K against 16K PEs.
+MP1_SMALL, MP1_LARGE = "mp1-1024", "mp1-16384"
+MP1_VOLUME, MP1_VARIANT = "box128", "0"
+# SIMD against the two MIMD machines (mimd_balancing.py, compare_platforms).
+BALANCING_MACHINES = [("mp2-4096", "SIMD MP-2, 4096 PEs"), ("t3d-256", "MIMD T3D-like torus, 256 PEs"),
+                      ("cs2-256", "MIMD CS-2-like fat tree, 256 PEs")]
+# (variant, policy, extra render options)
+BALANCING_POLICIES = [("4", "none", []), ("5", "static", []), ("5", "static by work", ["--balance-by", "work"]),
+                      ("dynamic", "dynamic", [])]
+COMPARE_VOLUME, COMPARE_VARIANT = "brain64", "dynamic"
+# Bytes every PE sends at once in the MIMD network micro-benchmarks.
+MIMD_NETBENCH_BYTES = 65536
+
+# Published figures the model predicts (never fitted), seconds unless noted.
+PUBLISHED = {"mp1_speedup_1k_16k": 15.7,        # x, 128^3, variant 0
+             "mp1_16k_128_frames_per_s": 2.0,   # 128^3, variant 0
+             "mp2_16k_128_v5_s": 0.073,         # octree optimisations
+             "mp2_16k_256_v5_s": 0.427}
+
+
+def sweep_sizes(quick=False):
+    return QUICK_SWEEP_SIZES if quick else SWEEP_SIZES
