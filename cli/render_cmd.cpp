@@ -22,6 +22,7 @@ struct RenderArgs {
   std::string view;
   std::string filter;
   std::string schedule;
+  std::string node_sampling, node_order;
   std::optional<double> threshold;
   std::optional<uint32_t> slack;
   std::optional<double> early_termination;
@@ -61,6 +62,10 @@ RenderRequest make_request(const RenderArgs& a) {
     req.scene.early_termination = *a.early_termination;
   if (!a.schedule.empty())
     req.scene.schedule = a.schedule;
+  if (!a.node_sampling.empty())
+    req.scene.node_sampling = a.node_sampling;
+  if (!a.node_order.empty())
+    req.scene.node_order = a.node_order;
   req.variant = a.variant;
   req.fidelity = a.fidelity == "reference" ? Fidelity::reference : Fidelity::fast;
   req.compare_with_raycaster = !a.no_reference;
@@ -141,6 +146,13 @@ Runner add_render(CLI::App& app) {
       ->check(CLI::Range(1e-9, 1.0));
   app.add_option("--schedule", a->schedule, "VP order: natural or coloured (every step a PE permutation); overrides the scene")
       ->check(CLI::IsMember({"natural", "coloured"}));
+  app.add_option("--node-sampling", a->node_sampling,
+                 "octree variants: centre (one sample per node, the paper's) or exact (every destination point its "
+                 "own value); overrides the scene")
+      ->check(CLI::IsMember({"centre", "exact"}));
+  app.add_option("--node-order", a->node_order,
+                 "octree variants: the order a PE visits its nodes, given or size (largest first); overrides the scene")
+      ->check(CLI::IsMember({"given", "size"}));
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
   app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C and A channels");
   app.add_option("--report", a->report, "write the JSON run report");

@@ -1,4 +1,4 @@
-// Classification (conventions.md): piecewise-linear opacity and intensity
+// Classification (docs/conventions.md): piecewise-linear opacity and intensity
 // of the voxel value, then optional shading. Shading needs gradients and
 // lights, and is computed only when the scene has a [shading] section.
 #pragma once

@@ -15,16 +15,25 @@ struct SendCounts {
   uint64_t messages = 0, bytes = 0, passes = 0;
 };
 
+// How a frame runs, made from the scene and the variant's registry row
+// (frame_options in run/render.cpp).
 struct FrameOptions {
-  std::string filter = "trilinear";
-  uint32_t halo = 3;
-  // VP order for variant 0: "natural" (slot order, x fastest) or
+  std::string filter = "trilinear"; // or "nearest"
+  uint32_t halo = 3; // voxels of neighbour data each PE receives; capped at the smallest sub-volume side
+  // VP order of SIMD variant 0: "natural" (slot order, x fastest) or
   // "coloured" (step_schedule.hpp: every step a permutation of the PEs).
+  // The octree variants and the MIMD programs have their own order.
   std::string schedule = "coloured";
-  bool shading = false; // charge the shading cycles in pre-processing
-  bool precomposite = false; // composite locally per destination and column, send ray segments
+  // Charge the shading cycles in pre-processing (the shaded intensities
+  // themselves are computed by classify, before the frame).
+  bool shading = false;
+  // SIMD only: composite locally per destination PE and column, send ray
+  // segments (a MIMD program refuses it).
+  bool precomposite = false;
   double early_termination = 1.0; // opacity at which a ray stops compositing; 1 = off
-  uint32_t lights = 0;
+  uint32_t lights = 0;            // lights of the scene's [shading]: shading cycles are per light (at least 1)
+  bool exact_node_sampling = false; // [render] node_sampling = "exact"
+  bool nodes_by_size = false;       // [render] node_order = "size": a PE visits its largest nodes first
 };
 
 struct FrameResult {

@@ -1,4 +1,4 @@
-// View geometry (conventions.md): R = Rz(rz) Ry(ry) Rx(rx) about the volume
+// View geometry (docs/conventions.md): R = Rz(rz) Ry(ry) Rx(rx) about the volume
 // centre c; screen-space point s is sampled at p = R^T (s - c) + c.
 // And the processor assignment: the one-to-one map from object-space
 // voxels (virtual processors) to the screen-space points they compute.
@@ -29,7 +29,8 @@ inline uint64_t linear_index(const Dims& d, uint32_t x, uint32_t y, uint32_t z) 
 // The processor assignment: assignment[q] = s (linear indices into the
 // lattice of dims d), a permutation.
 //
-// Our reading of the paper (algorithm.md): a rotation is a product of
+// Our reading of the paper (docs/algorithms.md, "Variant 0, the base
+// algorithm"): a rotation is a product of
 // shears, and a rounded shear (u += round(k * v), v centred) is a bijection
 // of the integer lattice Z^3. Each planar rotation is three shears
 // (Paeth), so R = Rz Ry Rx is nine; angles beyond 90 degrees take an exact

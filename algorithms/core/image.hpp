@@ -1,4 +1,4 @@
-// Images (conventions.md): pixel (x, y) = screen-space column (x, y), row 0
+// Images (docs/conventions.md): pixel (x, y) = screen-space column (x, y), row 0
 // at the top of the file. Channel C (composited intensity) and A (opacity).
 #pragma once
 
@@ -30,9 +30,13 @@ private:
 // 8-bit value of a pixel: round(255 * clamp(C, 0, 1)).
 uint8_t to_8bit(float c);
 
-// PNG (8-bit grey of C) or, by extension, .exr / .tif / .tiff (float, C in
-// channel 0, A in channel 1). InputError if it cannot be written.
+// PNG (8-bit grey of C) or, by extension, .exr / .tif / .tiff (float,
+// channels named "C" and "A", written in that order). OpenEXR keeps the
+// channels sorted by name, so an .exr holds A first: read it by channel
+// name (docs/conventions.md). InputError if it cannot be written.
 void write_image(const Image& img, const std::string& path);
+// Reads the first two channels by position as C, A: right for the .tif this
+// program writes; for an .exr it returns A as C and C as A.
 Image read_float_image(const std::string& path);
 
 struct ImageComparison {

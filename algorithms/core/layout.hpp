@@ -1,12 +1,13 @@
 // How a volume (and screen space, laid out the same way) is distributed
-// over the PE grid (algorithm.md "Data layout"). The volume is cut into
+// over the PE grid (docs/algorithms.md, "Data layout"). The volume is cut into
 // Bx x By x Bz blocks of n = (Nx/Bx, Ny/By, Nz/Bz) voxels, one per PE.
 // The 2-D PE grid holds the blocks as tiles_x x tiles_y tiles of Bx x By PEs,
 // one tile per z-layer of blocks: block (bx, by, bz) is PE (row, col) =
 // (by + By (bz / tiles_x), bx + Bx (bz mod tiles_x)). Blocks that are x or
 // y neighbours are X-net neighbours (diagonals too); z neighbours are a
 // tile apart and use the router. The paper does not say how its code
-// mapped 3-D sub-volumes to the 2-D grid (machine.md); this is our choice.
+// mapped 3-D sub-volumes to the 2-D grid (docs/machine-facts.md, "What no
+// source gives"); this is our choice.
 #pragma once
 
 #include <array>

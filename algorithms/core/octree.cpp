@@ -34,16 +34,20 @@ struct Builder {
 
   bool present(uint32_t x, uint32_t y, uint32_t z) const { return x < sub[0] && y < sub[1] && z < sub[2]; }
   uint8_t at(uint32_t x, uint32_t y, uint32_t z) const { return v[(size_t(z) * sub[1] + y) * sub[0] + x]; }
+  bool kept(uint32_t x, uint32_t y, uint32_t z) const {
+    return opt.keep && (*opt.keep)[(size_t(z) * sub[1] + y) * sub[0] + x] != 0;
+  }
 
   // Is the cube all present and of one value?
   bool uniform(uint32_t x0, uint32_t y0, uint32_t z0, uint32_t s, uint8_t& value) const {
     if (!present(x0 + s - 1, y0 + s - 1, z0 + s - 1))
       return false;
     value = at(x0, y0, z0);
+    const bool k = kept(x0, y0, z0);
     for (uint32_t z = z0; z < z0 + s; ++z)
       for (uint32_t y = y0; y < y0 + s; ++y)
         for (uint32_t x = x0; x < x0 + s; ++x)
-          if (at(x, y, z) != value)
+          if (at(x, y, z) != value || kept(x, y, z) != k)
             return false;
     return true;
   }
@@ -62,7 +66,7 @@ struct Builder {
       n.value = value;
       n.origin = {uint8_t(x0), uint8_t(y0), uint8_t(z0)};
       n.size = static_cast<uint8_t>(size);
-      if (!(opt.remove_empty && value <= opt.threshold))
+      if (!(opt.remove_empty && value <= opt.threshold && !kept(x0, y0, z0)))
         out.push_back(n);
       return;
     }

@@ -37,6 +37,11 @@ struct OctreeOptions {
   Condensation condensation = Condensation::none;
   bool remove_empty = false;
   double threshold = 0; // a node whose value is <= threshold is empty
+  // If set (one flag per voxel of the block, x fastest): a voxel whose flag
+  // is 1 is never empty, whatever its value (exact node sampling keeps the
+  // voxels a reconstruction reads). Voxels of different flags never share a
+  // node.
+  const std::vector<uint8_t>* keep = nullptr;
 };
 
 // values: the block's voxels, x fastest, dims sub (each 1..256).

@@ -45,6 +45,83 @@ SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, c
   return sample_point(L, backward_map(R, ctr, sn), nearest);
 }
 
+SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const std::vector<uint32_t>& ss_of_voxel,
+                              const HeldNode& hn, bool nearest) {
+  if (hn.node.voxels() != 1)
+    return node_sample_point(L, R, ctr, hn, nearest);
+  const auto& q = hn.origin;
+  const uint32_t s = ss_of_voxel[linear_index(L.vol, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))];
+  return destination_sample_point(L, R, ctr, s, nearest);
+}
+
+SamplePoint node_voxel_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr,
+                                    const std::vector<uint32_t>& ss_of_voxel, const HeldNode& hn, uint32_t v,
+                                    bool nearest) {
+  const auto q = node_voxel(hn, v);
+  return destination_sample_point(L, R, ctr, ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])], nearest);
+}
+
+namespace {
+
+// Calls f(x, y, z) for each voxel the sample at sp reads; stops at the
+// first for which f returns false, and returns false then.
+template <class F> bool each_corner(const SamplePoint& sp, bool nearest, F f) {
+  for (int k = 0; k < (nearest ? 1 : 8); ++k)
+    if (!f(sp.base[0] + (k & 1), sp.base[1] + ((k >> 1) & 1), sp.base[2] + ((k >> 2) & 1)))
+      return false;
+  return true;
+}
+
+} // namespace
+
+bool reads_only_node(const SamplePoint& sp, const HeldNode& hn, bool nearest) {
+  if (!sp.inside)
+    return false;
+  const int64_t s = hn.node.size;
+  return each_corner(sp, nearest, [&](int64_t x, int64_t y, int64_t z) {
+    return x >= hn.origin[0] && x < hn.origin[0] + s && y >= hn.origin[1] && y < hn.origin[1] + s &&
+           z >= hn.origin[2] && z < hn.origin[2] + s;
+  });
+}
+
+bool region_holds(const HeldNode& hn, const SamplePoint& sp, bool nearest, const Dims& vol) {
+  if (!sp.inside)
+    return true;
+  const int64_t lo[3] = {hn.origin[0] - 1, hn.origin[1] - 1, hn.origin[2] - 1};
+  const int64_t e = hn.node.size + 2;
+  return each_corner(sp, nearest, [&](int64_t x, int64_t y, int64_t z) {
+    if (x >= vol[0] || y >= vol[1] || z >= vol[2])
+      return true; // beyond the far face: weight 0, reads nothing
+    return x >= lo[0] && x < lo[0] + e && y >= lo[1] && y < lo[1] + e && z >= lo[2] && z < lo[2] + e;
+  });
+}
+
+Voxel2 node_value(const Classified& c, const HeldNode& hn) {
+  const uint64_t gi = linear_index(c.dims, uint32_t(hn.origin[0]), uint32_t(hn.origin[1]), uint32_t(hn.origin[2]));
+  return {c.opacity[gi], c.intensity[gi]};
+}
+
+std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, const Mat3& R, const Vec3& ctr,
+                                      const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, bool nearest) {
+  std::vector<uint8_t> keep(L.voxels_per_pe(), 0);
+  for (uint32_t slot = 0; slot < keep.size(); ++slot) {
+    const auto q = L.point_of(pe, slot);
+    if (!L.present(q))
+      continue;
+    const uint32_t s = ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
+    const SamplePoint sp = destination_sample_point(L, R, ctr, s, nearest);
+    if (!sp.inside)
+      continue;
+    const bool all_clear = each_corner(sp, nearest, [&](int64_t x, int64_t y, int64_t z) {
+      if (x >= L.vol[0] || y >= L.vol[1] || z >= L.vol[2])
+        return true;
+      return c.opacity[linear_index(c.dims, uint32_t(x), uint32_t(y), uint32_t(z))] == 0.0f;
+    });
+    keep[slot] = all_clear ? 0 : 1;
+  }
+  return keep;
+}
+
 Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, bool nearest) {
   std::array<Voxel2, 8> cr{};
   if (sp.inside) {

@@ -37,8 +37,41 @@ struct HeldNode {
 uint32_t region_bytes_raw(const OctreeNode& n);
 // The voxels around a node, read from the classified volume (its owner's halo'd block holds them).
 std::vector<Voxel2> cut_region(const Classified& c, const HeldNode& h);
-// The node's sample point (the rule at the top of this file).
+// The node's sample point: its centre c_n goes to screen space and is rounded,
+// s_n = round(R (c_n - c) + c), and the node is sampled at s_n's
+// backward-mapped point R^T (s_n - c) + c (simd/octree_variants.hpp).
 SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const HeldNode& hn, bool nearest);
+// The same, except that a node of one voxel q is sampled where variant 0
+// samples q: at the reconstruction point of its own destination P(q)
+// (`ss_of_voxel`, the assignment), so that it gets variant 0's value.
+SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const std::vector<uint32_t>& ss_of_voxel,
+                              const HeldNode& hn, bool nearest);
+
+// Exact node sampling ([render] node_sampling = "exact"): every destination
+// point of a node gets its own value.
+//
+// The sample point of the destination of the node's v-th voxel.
+SamplePoint node_voxel_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr,
+                                    const std::vector<uint32_t>& ss_of_voxel, const HeldNode& hn, uint32_t v,
+                                    bool nearest);
+// Whether every voxel the sample at `sp` reads (8 corners, 1 for nearest)
+// lies inside the node: its value is then the node's, without
+// interpolation (the paper: "we do not need to interpolate").
+bool reads_only_node(const SamplePoint& sp, const HeldNode& hn, bool nearest);
+// Whether the voxels a moved node carries hold every voxel `sp` reads
+// (corners beyond the volume read 0 and need nothing).
+bool region_holds(const HeldNode& hn, const SamplePoint& sp, bool nearest, const Dims& vol);
+// The node's value as sampling uses it: the classified value of its first
+// voxel (every voxel of a node has the node's 1-byte value; on 8-bit
+// volumes they are all this value).
+Voxel2 node_value(const Classified& c, const HeldNode& hn);
+// One flag per voxel of PE pe's block: 1 where removing the voxel would
+// lose a sample, because its destination's reconstruction reads a voxel of
+// non-zero opacity. Empty-space removal keeps flagged voxels under exact
+// sampling (OctreeOptions::keep).
+std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, const Mat3& R, const Vec3& ctr,
+                                      const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, bool nearest);
+
 // Its sample from the voxels it carries (a moved node).
 Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, bool nearest);
 // Global coordinates of the node's v-th voxel, x fastest.

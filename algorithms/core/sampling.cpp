@@ -64,6 +64,11 @@ Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, b
   return {static_cast<float>(a), static_cast<float>(i)};
 }
 
+SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, bool nearest) {
+  const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
+  return sample_point(L, backward_map(R, ctr, {double(sx), double(sy), double(sz)}), nearest);
+}
+
 ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
                            uint32_t z) {
   const uint32_t s = ss_of_voxel[linear_index(L.vol, x, y, z)];

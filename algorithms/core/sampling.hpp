@@ -70,6 +70,10 @@ struct SamplePoint {
 };
 SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest);
 Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest);
+// The sample point of screen-space lattice point `s` (its lattice index,
+// x fastest): its reconstruction point p = R^T (s - c) + c. Variant 0
+// samples every voxel q at the point of its destination s = P(q).
+SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, bool nearest);
 
 // Where the sample of voxel (x, y, z) goes: the PE owning its screen-space
 // point under the assignment, and the point's slot in that PE's block.

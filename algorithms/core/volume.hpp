@@ -1,4 +1,4 @@
-// Volumes: V[x][y][z] with x fastest (conventions.md), values as float.
+// Volumes: V[x][y][z] with x fastest (docs/conventions.md), values as float.
 // The loaders and built-ins are in inputs/volume_io.hpp.
 #pragma once
 

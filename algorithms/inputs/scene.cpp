@@ -113,21 +113,21 @@ Vec3 parse_view(const std::string& t, const std::string& what) {
   return v;
 }
 
-Scene load_scene(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw InputError("cannot read scene file '" + path + "'");
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
-  const Ctx cx{path};
-  Scene s;
-  s.file = path;
-  only_keys(cx, root, "the scene", {"volume", "classification", "view", "render", "shading"});
+namespace {
 
+// A text value that must be one of `choices`; InputError naming the line.
+std::string choice(const Ctx& cx, const toml::node& n, const char* key, std::initializer_list<const char*> choices) {
+  const std::string v = text(cx, n, key);
+  std::string list;
+  for (const char* c : choices) {
+    if (v == c)
+      return v;
+    list += (list.empty() ? "" : " or ") + std::string(c);
+  }
+  throw InputError(cx.at(n) + key + " '" + v + "' is not " + list);
+}
+
+void read_volume(const Ctx& cx, const toml::table& root, const std::string& path, Scene& s) {
   const auto* vol = section(cx, root, "volume");
   if (!vol)
     throw InputError(path + ": the scene has no [volume] section");
@@ -153,7 +153,9 @@ Scene load_scene(const std::string& path) {
   }
   if (const auto* t = vol->get("threshold"))
     s.threshold = number(cx, *t, "threshold");
+}
 
+void read_classification_and_view(const Ctx& cx, const toml::table& root, Scene& s) {
   if (const auto* cl = section(cx, root, "classification")) {
     only_keys(cx, *cl, "[classification]", {"opacity", "intensity"});
     if (const auto* o = cl->get("opacity"))
@@ -166,63 +168,94 @@ Scene load_scene(const std::string& path) {
     if (const auto* r = v->get("rotation_deg"))
       s.view_deg = triple(cx, *r, "rotation_deg");
   }
-  if (const auto* r = section(cx, root, "render")) {
-    only_keys(cx, *r, "[render]", {"filter", "halo", "schedule", "slack", "dynamic_nodes", "early_termination"});
-    if (const auto* et = r->get("early_termination")) {
-      s.early_termination = number(cx, *et, "early_termination");
-      if (s.early_termination <= 0 || s.early_termination > 1)
-        throw InputError(cx.at(*et) + "early_termination must be in (0, 1] (1 = off)");
-    }
-    for (const char* key : {"slack", "dynamic_nodes"})
-      if (const auto* k = r->get(key)) {
-        const double x = number(cx, *k, key);
-        if (x < 1 || x > 1e6 || x != std::floor(x))
-          throw InputError(cx.at(*k) + key + " must be a whole number from 1 to 1000000");
-        (std::string(key) == "slack" ? s.slack : s.dynamic_nodes) = static_cast<uint32_t>(x);
-      }
-    if (const auto* sch = r->get("schedule")) {
-      s.schedule = text(cx, *sch, "schedule");
-      if (s.schedule != "natural" && s.schedule != "coloured")
-        throw InputError(cx.at(*sch) + "schedule '" + s.schedule + "' is not natural or coloured");
-    }
-    if (const auto* f = r->get("filter")) {
-      s.filter = text(cx, *f, "filter");
-      if (s.filter != "trilinear" && s.filter != "nearest")
-        throw InputError(cx.at(*f) + "filter '" + s.filter + "' is not trilinear or nearest");
-    }
-    if (const auto* h = r->get("halo")) {
-      const double x = number(cx, *h, "halo");
-      if (x < 1 || x > 16 || x != std::floor(x))
-        throw InputError(cx.at(*h) + "halo must be a whole number from 1 to 16");
-      s.halo = static_cast<uint32_t>(x);
-    }
+}
+
+uint32_t whole(const Ctx& cx, const toml::node& n, const char* key, double lo, double hi) {
+  const double x = number(cx, n, key);
+  if (x < lo || x > hi || x != std::floor(x))
+    throw InputError(cx.at(n) + key + " must be a whole number from " + std::to_string(uint64_t(lo)) + " to " +
+                     std::to_string(uint64_t(hi)));
+  return static_cast<uint32_t>(x);
+}
+
+void read_render(const Ctx& cx, const toml::table& root, Scene& s) {
+  const auto* r = section(cx, root, "render");
+  if (!r)
+    return;
+  only_keys(cx, *r, "[render]",
+            {"filter", "halo", "schedule", "slack", "dynamic_nodes", "early_termination", "node_sampling",
+             "node_order"});
+  if (const auto* et = r->get("early_termination")) {
+    s.early_termination = number(cx, *et, "early_termination");
+    if (s.early_termination <= 0 || s.early_termination > 1)
+      throw InputError(cx.at(*et) + "early_termination must be in (0, 1] (1 = off)");
   }
-  if (const auto* sh = section(cx, root, "shading")) {
-    only_keys(cx, *sh, "[shading]", {"ambient", "diffuse", "lights"});
-    Shading shade;
-    if (const auto* a = sh->get("ambient"))
-      shade.ambient = number(cx, *a, "ambient");
-    if (const auto* d = sh->get("diffuse"))
-      shade.diffuse = number(cx, *d, "diffuse");
-    const auto* lights = sh->get("lights");
-    if (!lights || !lights->as_array() || lights->as_array()->empty())
-      throw InputError(cx.at(*root.get("shading")) + "[shading] needs lights = [{direction = [x, y, z]}, ...]");
-    for (const auto& l : *lights->as_array()) {
-      const auto* lt = l.as_table();
-      if (!lt)
-        throw InputError(cx.at(l) + "a light is a table {direction = [x, y, z], intensity = 1.0}");
-      only_keys(cx, *lt, "a light", {"direction", "intensity"});
-      Light light;
-      if (const auto* dir = lt->get("direction"))
-        light.direction = triple(cx, *dir, "direction");
-      if (light.direction[0] == 0 && light.direction[1] == 0 && light.direction[2] == 0)
-        throw InputError(cx.at(l) + "a light's direction must not be zero");
-      if (const auto* in = lt->get("intensity"))
-        light.intensity = number(cx, *in, "intensity");
-      shade.lights.push_back(light);
-    }
-    s.shading = shade;
+  if (const auto* k = r->get("slack"))
+    s.slack = whole(cx, *k, "slack", 1, 1e6);
+  if (const auto* k = r->get("dynamic_nodes"))
+    s.dynamic_nodes = whole(cx, *k, "dynamic_nodes", 1, 1e6);
+  if (const auto* sch = r->get("schedule"))
+    s.schedule = choice(cx, *sch, "schedule", {"natural", "coloured"});
+  if (const auto* f = r->get("filter"))
+    s.filter = choice(cx, *f, "filter", {"trilinear", "nearest"});
+  if (const auto* h = r->get("halo"))
+    s.halo = whole(cx, *h, "halo", 1, 16);
+  if (const auto* n = r->get("node_sampling"))
+    s.node_sampling = choice(cx, *n, "node_sampling", {"centre", "exact"});
+  if (const auto* n = r->get("node_order"))
+    s.node_order = choice(cx, *n, "node_order", {"given", "size"});
+}
+
+void read_shading(const Ctx& cx, const toml::table& root, Scene& s) {
+  const auto* sh = section(cx, root, "shading");
+  if (!sh)
+    return;
+  only_keys(cx, *sh, "[shading]", {"ambient", "diffuse", "lights"});
+  Shading shade;
+  if (const auto* a = sh->get("ambient"))
+    shade.ambient = number(cx, *a, "ambient");
+  if (const auto* d = sh->get("diffuse"))
+    shade.diffuse = number(cx, *d, "diffuse");
+  const auto* lights = sh->get("lights");
+  if (!lights || !lights->as_array() || lights->as_array()->empty())
+    throw InputError(cx.at(*root.get("shading")) + "[shading] needs lights = [{direction = [x, y, z]}, ...]");
+  for (const auto& l : *lights->as_array()) {
+    const auto* lt = l.as_table();
+    if (!lt)
+      throw InputError(cx.at(l) + "a light is a table {direction = [x, y, z], intensity = 1.0}");
+    only_keys(cx, *lt, "a light", {"direction", "intensity"});
+    Light light;
+    if (const auto* dir = lt->get("direction"))
+      light.direction = triple(cx, *dir, "direction");
+    if (light.direction[0] == 0 && light.direction[1] == 0 && light.direction[2] == 0)
+      throw InputError(cx.at(l) + "a light's direction must not be zero");
+    if (const auto* in = lt->get("intensity"))
+      light.intensity = number(cx, *in, "intensity");
+    shade.lights.push_back(light);
   }
+  s.shading = shade;
+}
+
+} // namespace
+
+Scene load_scene(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InputError("cannot read scene file '" + path + "'");
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  const Ctx cx{path};
+  Scene s;
+  s.file = path;
+  only_keys(cx, root, "the scene", {"volume", "classification", "view", "render", "shading"});
+  read_volume(cx, root, path, s);
+  read_classification_and_view(cx, root, s);
+  read_render(cx, root, s);
+  read_shading(cx, root, s);
   return s;
 }
 

@@ -1,4 +1,4 @@
-// A scene file (TOML, conventions.md "The scene file"): volume,
+// A scene file (TOML, docs/conventions.md "The scene file"): volume,
 // classification, view, filter, optional shading. Unknown or misspelt keys
 // and out-of-range values are InputErrors naming the file and line.
 #pragma once
@@ -26,6 +26,13 @@ struct Scene {
   uint32_t slack = 4;               // [render] slack: static balancing, nodes per move
   uint32_t dynamic_nodes = 2;       // [render] dynamic_nodes: dynamic balancing, nodes per request
   std::string schedule = "coloured"; // [render] schedule: VP order, "natural" or "coloured"
+  // [render] node_sampling: "centre", one sample per octree node (the
+  // paper's, lossy for condensed nodes), or "exact", every destination
+  // point of a node its own value.
+  std::string node_sampling = "centre";
+  // [render] node_order: the order a PE visits its nodes in, "given" (the
+  // octree's) or "size" (decreasing node size, the paper's proposal).
+  std::string node_order = "given";
 };
 
 Scene load_scene(const std::string& path);

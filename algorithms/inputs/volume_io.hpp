@@ -40,7 +40,7 @@ Volume load_volume_file(const std::string& path, const RawFormat& raw);
 // weighted by overlap. Separable, in double.
 Volume downsample_to_cube(const Volume& in, uint32_t n);
 
-// Writes a volume as raw float32 or NRRD (for users and tests).
+// Writes a volume as raw float32, x fastest, no header (for users and tests).
 void save_volume_raw_float(const Volume& vol, const std::string& path);
 
 } // namespace pwsim

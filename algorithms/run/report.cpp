@@ -33,6 +33,8 @@ void header_section(json& j, const RunResult& r) {
   j["filter"] = sc.filter;
   j["schedule"] = r.frame.schedule;
   j["early_termination"] = sc.early_termination;
+  j["node_sampling"] = sc.node_sampling;
+  j["node_order"] = sc.node_order;
   j["layout"] = {{"blocks", r.layout.blocks}, {"sub_volume", r.layout.sub}, {"halo", r.frame.halo_used}};
   j["fidelity"] = r.platform.mimd ? std::string("mimd (one actor per PE)") : std::string(fidelity_name(r.fidelity));
 }
@@ -180,7 +182,7 @@ void mimd_section(json& j, const RunResult& r) {
                {"seed", m.seed}};
 }
 
-// What the run did not compute, and why (the brief: only the work the scene needs).
+// What the run did not compute, and why (a run does only the work its scene needs).
 void skipped_section(json& j, const RunResult& r) {
   json skipped = json::array();
   const auto skip = [&](const std::string& stage, const std::string& why) {
