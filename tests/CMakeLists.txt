@@ -42,3 +42,9 @@ set_tests_properties(PaperScaleViewSweep PROPERTIES LABELS long ENVIRONMENT "PWS
 add_test(NAME PaperScaleLongRays256
          COMMAND $<TARGET_FILE:test_render> --gtest_filter=StabilityLong.*)
 set_tests_properties(PaperScaleLongRays256 PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
+
+# The pure load-balancing planners (core only: no machine model, no SimGrid).
+add_executable(test_core test_balance_plan.cpp)
+target_link_libraries(test_core PRIVATE pwsim_core GTest::gtest_main)
+gtest_discover_tests(test_core PROPERTIES LABELS quick)
+
