@@ -48,3 +48,8 @@ add_executable(test_core test_balance_plan.cpp)
 target_link_libraries(test_core PRIVATE pwsim_core GTest::gtest_main)
 gtest_discover_tests(test_core PROPERTIES LABELS quick)
 
+# The SIMD octree program against its pure parts (memory check, balancing).
+add_executable(test_simd test_simd.cpp harness.cpp)
+target_link_libraries(test_simd PRIVATE pwsim_algorithms GTest::gtest_main)
+target_compile_definitions(test_simd PRIVATE ${PWSIM_TEST_DEFS})
+gtest_discover_tests(test_simd PROPERTIES LABELS quick)

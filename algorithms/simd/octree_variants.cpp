@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
+#include <stdexcept>
 
-#include "errors.hpp"
+#include "balance_plan.hpp"
 #include "geometry.hpp"
+#include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
 
 namespace pwsim {
@@ -35,289 +36,413 @@ Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count,
   return p;
 }
 
+// One PE's nodes in a frame: the list it holds and the one it runs next.
+// Balancing takes nodes only from beyond `next`, so held[i] is final once
+// node step i has run it.
+struct PeNodes {
+  std::vector<HeldNode> held;
+  size_t next = 0;
+  bool has_node() const { return next < held.size(); }
+  uint32_t left() const { return static_cast<uint32_t>(held.size() - next); }
+  const HeldNode& current() const { return held[next]; }
+};
+
+// What a PE holds once the frame's node steps are done, for the memory
+// check: the octree (nodes and the voxels moved nodes carry) and the
+// voxels of its nodes (one pending sample each when pre-compositing).
+struct Holding {
+  uint64_t octree_bytes = 0, voxels = 0;
+  void add(const HeldNode& n, bool carries_region) {
+    octree_bytes += octree_node_bytes + (carries_region ? region_bytes_raw(n.node) : 0);
+    voxels += n.node.voxels();
+  }
+};
+constexpr uint64_t pending_sample_bytes = 12; // PendingSample: destination, slot, value
+
+// One frame of an octree variant, one method per step of the SIMD program:
+// render_octree_variant calls them in order.
+class OctreeFrame {
+public:
+  OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
+              const FrameOptions& opt, const OctreeVariant& variant, double threshold, const BalanceOptions& bal);
+  // Classification (and shading), the halo exchange, every PE's octree.
+  void preprocess();
+  // Static balancing: the plan of balance_plan.hpp, carried out.
+  void balance_static();
+  // The PE memory the frame will need, checked before the rotation.
+  void check_memory_before_rotation();
+  // The node steps (each after a dynamic-balancing step when the variant
+  // balances dynamically), then the pre-composited sends.
+  void rotate();
+  // The report and the compositing phase.
+  FrameResult finish(OctreeReport* rep_out);
+
+private:
+  void build_octrees();
+  void move_static(const NodeMove& mv);
+  std::vector<Holding> final_holdings() const;
+  void dynamic_step();
+  void carry_gives(int dir, const std::vector<NodeGive>& gives);
+  void node_step();
+  std::vector<Voxel2> sample_nodes(uint32_t* max_k);
+  void queue_pending(const std::vector<Voxel2>& value);
+  void send_samples(const std::vector<Voxel2>& value, uint32_t max_k);
+  void report_nodes();
+
+  Machine& m_;
+  const Topology& topo_;
+  const Layout& L_;
+  const Volume& vol_;
+  const Classified& c_;
+  const Vec3 view_deg_;
+  const FrameOptions& opt_;
+  const OctreeVariant& variant_;
+  const double threshold_;
+  const BalanceOptions bal_;
+  const KernelCosts k_;
+  const uint32_t P_, V_;
+  const int64_t h_;
+  const bool nearest_;
+  const NeighbourFn nb_;
+
+  FrameResult r_;
+  OctreeReport rep_;
+  std::vector<LocalBlock> blk_;
+  std::vector<PeNodes> pe_;
+  uint64_t expected_octree_bytes_ = 0, expected_pending_bytes_ = 0; // from the memory check
+
+  // The rotation's state.
+  Assignment asg_;
+  Mat3 R_{};
+  Vec3 ctr_{};
+  uint64_t cyc_step_ = 0;
+  std::vector<uint8_t> active_;                      // PEs that run a node this step
+  std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
+  std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
+  std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns
+  double dyn_time_ = 0;
+};
+
+OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
+                         const FrameOptions& opt, const OctreeVariant& variant, double threshold,
+                         const BalanceOptions& bal)
+    : m_(m), topo_(m.topology()), L_(L), vol_(vol), c_(c), view_deg_(view_deg), opt_(opt), variant_(variant),
+      threshold_(threshold), bal_(bal), k_(KernelCosts::from(m.spec())), P_(topo_.pe_count()),
+      V_(L.voxels_per_pe()), h_(std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}))),
+      nearest_(opt.filter == "nearest"),
+      nb_([this](uint32_t p, int d) { return topo_.neighbour(p, all_dirs[static_cast<size_t>(d)]); }),
+      pe_(P_), active_(P_) {
+  r_.halo_used = static_cast<uint32_t>(h_);
+  r_.schedule = "node order";
+}
+
+void OctreeFrame::preprocess() {
+  const double t_pre = m_.now_s();
+  m_.compute_all(k_.classify * V_, {}, "classify");
+  if (opt_.shading)
+    m_.compute_all(k_.shade * V_ * std::max<uint32_t>(1, opt_.lights), {}, "shade");
+  blk_ = exchange_halo(m_, L_, c_, h_);
+  build_octrees();
+  // Building visits every voxel once (the sort and merge of the paper).
+  m_.compute_all(k_.octree_node_visit * V_, {}, "octree_build");
+  rep_.nodes_per_pe_before.resize(P_);
+  for (uint32_t p = 0; p < P_; ++p)
+    rep_.nodes_per_pe_before[p] = static_cast<uint32_t>(pe_[p].held.size());
+  rep_.max_per_pe_before = *std::max_element(rep_.nodes_per_pe_before.begin(), rep_.nodes_per_pe_before.end());
+  r_.preprocessing_s = m_.now_s() - t_pre;
+}
+
+void OctreeFrame::build_octrees() {
+  OctreeOptions oo;
+  oo.condensation = variant_.condensation;
+  oo.remove_empty = variant_.remove_empty;
+  oo.threshold = threshold_;
+  for (uint32_t p = 0; p < P_; ++p) {
+    const auto b = L_.block_of_pe(p);
+    const std::array<int64_t, 3> base{int64_t(b[0]) * L_.sub[0], int64_t(b[1]) * L_.sub[1],
+                                      int64_t(b[2]) * L_.sub[2]};
+    for (const auto& n : build_octree(quantise_block(vol_, L_, p), L_.sub, oo))
+      pe_[p].held.push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
+    rep_.nodes_total += pe_[p].held.size();
+  }
+}
+
+void OctreeFrame::balance_static() {
+  const double t_lb = m_.now_s();
+  std::vector<uint32_t> counts(P_);
+  for (uint32_t p = 0; p < P_; ++p)
+    counts[p] = static_cast<uint32_t>(pe_[p].held.size());
+  const StaticPlan plan = plan_static_balance(std::move(counts), bal_.slack);
+  for (uint64_t i = 0; i < plan.iterations; ++i) {
+    m_.acu_reduce(1, "lb_reduce"); // the PE with the most nodes
+    m_.acu_reduce(1, "lb_reduce"); // and the one with the fewest
+    if (i < plan.moves.size())
+      move_static(plan.moves[i]);
+  }
+  rep_.balance.iterations = plan.iterations;
+  rep_.balance.time_s = m_.now_s() - t_lb;
+}
+
+// One move by router send, each node with the voxels around it that
+// sampling needs; the receiver classifies the voxels that came.
+void OctreeFrame::move_static(const NodeMove& mv) {
+  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, c_);
+  std::vector<std::byte> wire(pk.wire_bytes);
+  const RouterRequest req{mv.from, mv.to};
+  const OpCounters oc = m_.router_send_data({&req, 1}, wire, pk.wire_bytes, pk.wire_bytes, "lb_static");
+  rep_.balance.collisions += oc.collisions;
+  rep_.balance.nodes_moved += pk.nodes.size();
+  rep_.balance.bytes += pk.wire_bytes;
+  ++rep_.balance.transfers;
+  std::vector<uint64_t> unpack(P_, 0);
+  unpack[mv.to] = k_.classify * pk.wire_bytes;
+  m_.compute(unpack, "lb_unpack");
+  for (auto& n : pk.nodes)
+    pe_[mv.to].held.push_back(std::move(n));
+}
+
+// Every PE's nodes once the node steps are done. Without dynamic balancing
+// they are the nodes it holds now; with it, the balancing is played on the
+// node counts first (balance_plan.hpp): it depends on nothing else.
+std::vector<Holding> OctreeFrame::final_holdings() const {
+  std::vector<Holding> hold(P_);
+  if (variant_.balancing != Balancing::dynamic) {
+    for (uint32_t p = 0; p < P_; ++p)
+      for (const HeldNode& hn : pe_[p].held)
+        hold[p].add(hn, !hn.region.empty());
+    return hold;
+  }
+  std::vector<uint32_t> counts(P_);
+  std::vector<const HeldNode*> by_id;
+  for (uint32_t p = 0; p < P_; ++p) {
+    counts[p] = static_cast<uint32_t>(pe_[p].held.size());
+    for (const HeldNode& hn : pe_[p].held)
+      by_id.push_back(&hn);
+  }
+  const DynamicOutcome out = play_dynamic_balance(counts, nb_, bal_.dynamic_n);
+  for (uint32_t p = 0; p < P_; ++p)
+    for (uint32_t id : out.nodes[p])
+      hold[p].add(*by_id[id], out.moved[id] || !by_id[id]->region.empty());
+  return hold;
+}
+
+void OctreeFrame::check_memory_before_rotation() {
+  for (const Holding& ho : final_holdings()) {
+    expected_octree_bytes_ = std::max(expected_octree_bytes_, ho.octree_bytes);
+    if (opt_.precomposite)
+      expected_pending_bytes_ = std::max(expected_pending_bytes_, ho.voxels * pending_sample_bytes);
+  }
+  const MemoryUse mu = frame_memory(L_, h_, c_.byte_valued, expected_octree_bytes_ + expected_pending_bytes_);
+  r_.pe_memory_bytes = mu.total();
+  check_memory(m_, mu, "variant " + variant_.name + (opt_.precomposite ? " with pre-compositing" : ""));
+}
+
+void OctreeFrame::rotate() {
+  const double t_rot = m_.now_s();
+  asg_ = make_assignment(L_.vol, view_deg_);
+  r_.paired_voxels = asg_.paired;
+  R_ = rotation_matrix(view_deg_);
+  ctr_ = volume_centre(L_.vol);
+  ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
+  pending_.resize(opt_.precomposite ? P_ : 0);
+  cyc_step_ = k_.vp_loop_iteration + k_.transform + k_.octree_node_visit;
+  const auto any_left = [&] {
+    return std::any_of(pe_.begin(), pe_.end(), [](const PeNodes& n) { return n.has_node(); });
+  };
+  while (any_left()) {
+    if (variant_.balancing == Balancing::dynamic)
+      dynamic_step();
+    node_step();
+  }
+  if (variant_.balancing == Balancing::dynamic)
+    rep_.balance.time_s = dyn_time_;
+  if (opt_.precomposite) {
+    uint64_t pending_max = 0;
+    for (const auto& l : pending_)
+      pending_max = std::max<uint64_t>(pending_max, l.size() * pending_sample_bytes);
+    if (pending_max != expected_pending_bytes_)
+      throw std::logic_error("octree frame: pending samples differ from the memory check's");
+    pre_col_ = precomposite_and_send(m_, L_, pending_, &r_.precomposite, opt_.early_termination);
+    r_.precomposited = true;
+  }
+  r_.rotation_s = m_.now_s() - t_rot - r_.precomposite.merge_s;
+  r_.congestion =
+      r_.ideal_send_passes > 0 ? double(r_.sample_sends.passes) / double(r_.ideal_send_passes) - 1.0 : 0.0;
+}
+
+// Before a node step: one reduction finds whether any PE is idle; if so
+// the counts cross the X-net (8 shifts), the idle PEs ask and the donors
+// serve, direction by direction.
+void OctreeFrame::dynamic_step() {
+  const double t0 = m_.now_s();
+  m_.acu_reduce(1, "lb_dynamic_any_idle");
+  std::vector<uint32_t> left(P_);
+  for (uint32_t p = 0; p < P_; ++p)
+    left[p] = pe_[p].left();
+  const DynamicStep step = plan_dynamic_step(left, nb_, bal_.dynamic_n);
+  if (step.idle) {
+    for (Dir d : all_dirs)
+      m_.xnet_shift(d, 1, 4, {}, "lb_dynamic_counts");
+    for (int d = 0; d < x_net_dirs; ++d) {
+      const ServeResult& s = step.served[static_cast<size_t>(d)];
+      rep_.balance.collisions += s.collisions;
+      if (!s.gives.empty())
+        carry_gives(d, s.gives);
+    }
+  }
+  dyn_time_ += m_.now_s() - t0;
+}
+
+// The donors of direction `dir` send their nodes in one X-net shift back
+// towards the requesters (the opposite direction), each record as long as
+// the longest.
+void OctreeFrame::carry_gives(int dir, const std::vector<NodeGive>& gives) {
+  std::vector<uint8_t> sending(P_, 0);
+  std::vector<std::pair<uint32_t, Packed>> moves;
+  uint32_t wire = 1;
+  for (const NodeGive& g : gives) {
+    sending[g.donor] = 1;
+    PeNodes& donor = pe_[g.donor];
+    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, c_);
+    wire = std::max(wire, pk.wire_bytes);
+    moves.push_back({g.requester, std::move(pk)});
+  }
+  const Dir back = all_dirs[static_cast<size_t>((dir + 4) % x_net_dirs)];
+  std::vector<std::byte> rec(uint64_t{gives.size()} * wire);
+  m_.xnet_shift_data(back, 1, sending, rec, wire, wire, "lb_dynamic");
+  ++rep_.balance.transfers;
+  for (auto& [req, pk] : moves) {
+    rep_.balance.nodes_moved += pk.nodes.size();
+    rep_.balance.bytes += pk.wire_bytes;
+    for (auto& n : pk.nodes)
+      pe_[req].held.push_back(std::move(n));
+  }
+}
+
+// Node step: every PE with a node left samples its next node, then sends
+// the sample to all the node's voxels' screen-space points (or keeps them
+// for pre-compositing).
+void OctreeFrame::node_step() {
+  uint32_t max_k = 0;
+  const std::vector<Voxel2> value = sample_nodes(&max_k);
+  if (opt_.precomposite)
+    queue_pending(value); // no per-step sends
+  else
+    send_samples(value, max_k);
+  for (uint32_t p = 0; p < P_; ++p)
+    if (active_[p])
+      ++pe_[p].next;
+}
+
+// The samples of the active PEs' nodes; *max_k = the largest node's voxels.
+std::vector<Voxel2> OctreeFrame::sample_nodes(uint32_t* max_k) {
+  std::vector<SamplePoint> sp(P_);
+  // Own nodes sample from the halo'd block (fetching beyond it); moved
+  // nodes from the voxels they brought.
+  std::vector<SamplePoint> own(P_);
+  for (uint32_t p = 0; p < P_; ++p) {
+    active_[p] = pe_[p].has_node();
+    if (!active_[p])
+      continue;
+    const HeldNode& hn = pe_[p].current();
+    sp[p] = node_sample_point(L_, R_, ctr_, hn, nearest_);
+    *max_k = std::max(*max_k, hn.node.voxels());
+    if (hn.region.empty())
+      own[p] = sp[p];
+  }
+  m_.compute_all(cyc_step_, active_, "node_visit");
+  const auto corners = gather_corners(m_, L_, blk_, own, nearest_, &r_.remote_fetches);
+  m_.compute_all(k_.sample(nearest_), active_, "resample");
+  std::vector<Voxel2> value(P_);
+  for (uint32_t p = 0; p < P_; ++p) {
+    if (!active_[p])
+      continue;
+    const HeldNode& hn = pe_[p].current();
+    value[p] = hn.region.empty() ? interpolate(sp[p], corners[p], nearest_) : sample_region(hn, sp[p], nearest_);
+  }
+  return value;
+}
+
+void OctreeFrame::queue_pending(const std::vector<Voxel2>& value) {
+  for (uint32_t p = 0; p < P_; ++p) {
+    if (!active_[p])
+      continue;
+    const HeldNode& hn = pe_[p].current();
+    for (uint32_t v = 0; v < hn.node.voxels(); ++v) {
+      const auto q = node_voxel(hn, v);
+      const ScreenTarget t = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
+      pending_[p].push_back({t.pe, t.slot, value[p]});
+    }
+  }
+}
+
+// The sends: voxel v of every active PE's node, for v < the largest node.
+void OctreeFrame::send_samples(const std::vector<Voxel2>& value, uint32_t max_k) {
+  for (uint32_t v = 0; v < max_k; ++v) {
+    std::vector<RouterRequest> req;
+    std::vector<SampleRecord> rec;
+    for (uint32_t p = 0; p < P_; ++p) {
+      if (!active_[p])
+        continue;
+      const HeldNode& hn = pe_[p].current();
+      if (v >= hn.node.voxels())
+        continue;
+      const auto q = node_voxel(hn, v);
+      const ScreenTarget t = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
+      req.push_back({p, t.pe});
+      rec.push_back({value[p].i, value[p].a, t.slot});
+    }
+    const OpCounters sc =
+        m_.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
+    r_.sample_sends.messages += sc.messages;
+    r_.sample_sends.bytes += sc.bytes;
+    r_.sample_sends.passes += sc.passes;
+    r_.ideal_send_passes += conflict_free_passes(topo_, req);
+    for (size_t k = 0; k < req.size(); ++k)
+      ss_[req[k].dst_pe][rec[k].slot] = rec[k];
+  }
+}
+
+void OctreeFrame::report_nodes() {
+  rep_.nodes_per_pe_after.resize(P_);
+  for (uint32_t p = 0; p < P_; ++p) {
+    const auto& held = pe_[p].held;
+    rep_.nodes_per_pe_after[p] = static_cast<uint32_t>(held.size());
+    uint64_t bytes = uint64_t{octree_node_bytes} * held.size();
+    for (const auto& hn : held) {
+      rep_.largest_node_voxels = std::max(rep_.largest_node_voxels, hn.node.voxels());
+      bytes += hn.region.empty() ? 0 : region_bytes_raw(hn.node);
+    }
+    rep_.octree_bytes_max = std::max(rep_.octree_bytes_max, bytes);
+  }
+  rep_.max_per_pe_after = *std::max_element(rep_.nodes_per_pe_after.begin(), rep_.nodes_per_pe_after.end());
+  if (rep_.octree_bytes_max != expected_octree_bytes_)
+    throw std::logic_error("octree frame: octree bytes differ from the memory check's");
+}
+
+FrameResult OctreeFrame::finish(OctreeReport* rep_out) {
+  report_nodes();
+  const double t_comp = m_.now_s();
+  r_.image = opt_.precomposite ? composite_tree(m_, L_, pre_col_, opt_.early_termination)
+                               : composite_frame(m_, L_, ss_, opt_.early_termination);
+  r_.compositing_s = m_.now_s() - t_comp + r_.precomposite.merge_s;
+  if (rep_out)
+    *rep_out = std::move(rep_);
+  return std::move(r_);
+}
+
 } // namespace
 
 FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol, const Classified& c,
                                   const Vec3& view_deg, const FrameOptions& opt, const OctreeVariant& variant,
                                   double threshold, const BalanceOptions& bal, OctreeReport* rep_out) {
-  const Topology& topo = m.topology();
-  const uint32_t P = topo.pe_count();
-  const uint32_t V = L.voxels_per_pe();
-  FrameResult r;
-  OctreeReport rep;
-  const int64_t h = std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}));
-  r.halo_used = static_cast<uint32_t>(h);
-  r.schedule = "node order";
-  const bool nearest = opt.filter == "nearest";
-
-  // ---- Pre-processing: classification, halo, octree building.
-  const double t_pre = m.now_s();
-  m.compute_all(cycles_of(m, "cycles_classify") * V, {}, "classify");
-  if (opt.shading)
-    m.compute_all(cycles_of(m, "cycles_shade") * V * std::max<uint32_t>(1, opt.lights), {}, "shade");
-  std::vector<LocalBlock> blk = exchange_halo(m, L, c, h);
-  std::vector<std::vector<HeldNode>> held(P);
-  OctreeOptions oo;
-  oo.condensation = variant.condensation;
-  oo.remove_empty = variant.remove_empty;
-  oo.threshold = threshold;
-  for (uint32_t p = 0; p < P; ++p) {
-    const auto b = L.block_of_pe(p);
-    const std::array<int64_t, 3> base{int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
-    for (const auto& n : build_octree(quantise_block(vol, L, p), L.sub, oo))
-      held[p].push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
-    rep.nodes_total += held[p].size();
-  }
-  // Building visits every voxel once (the sort and merge of the paper).
-  m.compute_all(cycles_of(m, "cycles_octree_node_visit") * V, {}, "octree_build");
-  rep.nodes_per_pe_before.resize(P);
-  for (uint32_t p = 0; p < P; ++p)
-    rep.nodes_per_pe_before[p] = static_cast<uint32_t>(held[p].size());
-  rep.max_per_pe_before = *std::max_element(rep.nodes_per_pe_before.begin(), rep.nodes_per_pe_before.end());
-  r.preprocessing_s = m.now_s() - t_pre;
-
-  // ---- Static load balancing (apart from the frame, as in the paper).
-  if (variant.balancing == Balancing::static_slack) {
-    const double t_lb = m.now_s();
-    const double target = static_cast<double>(rep.nodes_total) / P;
-    const auto cap = static_cast<size_t>(std::ceil(target));
-    for (;;) {
-      m.acu_reduce(1, "lb_reduce"); // the PE with the most nodes
-      m.acu_reduce(1, "lb_reduce"); // and the one with the fewest
-      size_t pmax = 0, pmin = 0;
-      for (uint32_t p = 1; p < P; ++p) {
-        if (held[p].size() > held[pmax].size())
-          pmax = p;
-        if (held[p].size() < held[pmin].size())
-          pmin = p;
-      }
-      const size_t most = held[pmax].size(), fewest = held[pmin].size();
-      ++rep.balance.iterations;
-      if (most <= cap || most - fewest <= 1)
-        break; // the maximum cannot drop further
-      const size_t diff = most - fewest;
-      size_t amount = diff > bal.slack ? bal.slack : static_cast<size_t>(std::floor(most - target));
-      amount = std::clamp<size_t>(amount, 1, diff / 2);
-      Packed pk = take_nodes(held[pmax], 0, static_cast<uint32_t>(amount), c);
-      std::vector<std::byte> wire(pk.wire_bytes);
-      const RouterRequest req{static_cast<uint32_t>(pmax), static_cast<uint32_t>(pmin)};
-      const OpCounters oc = m.router_send_data({&req, 1}, wire, pk.wire_bytes, pk.wire_bytes, "lb_static");
-      rep.balance.collisions += oc.collisions;
-      rep.balance.nodes_moved += pk.nodes.size();
-      rep.balance.bytes += pk.wire_bytes;
-      ++rep.balance.transfers;
-      std::vector<uint64_t> unpack(P, 0); // the receiver classifies the voxels that came with the nodes
-      unpack[pmin] = cycles_of(m, "cycles_classify") * pk.wire_bytes;
-      m.compute(unpack, "lb_unpack");
-      for (auto& n : pk.nodes)
-        held[pmin].push_back(std::move(n));
-    }
-    rep.balance.time_s = m.now_s() - t_lb;
-  }
-
-  // ---- Rotation: node steps.
-  const double t_rot = m.now_s();
-  const Assignment asg = make_assignment(L.vol, view_deg);
-  r.paired_voxels = asg.paired;
-  const Mat3 R = rotation_matrix(view_deg);
-  const Vec3 ctr = volume_centre(L.vol);
-  std::vector<std::vector<SampleRecord>> ss(P, std::vector<SampleRecord>(V, SampleRecord{0, 0, 0}));
-  const uint64_t cyc_step =
-      cycles_of(m, "cycles_vp_loop_iteration") + cycles_of(m, "cycles_transform") + cycles_of(m, "cycles_octree_node_visit");
-  const uint64_t cyc_sample = cycles_of(m, nearest ? "cycles_nearest_sample" : "cycles_trilinear_sample");
-  std::vector<size_t> next(P, 0);
-  std::vector<SamplePoint> sp(P);
-  std::vector<uint8_t> active(P);
-  std::vector<Voxel2> value(P);
-  std::vector<std::vector<PendingSample>> pending(opt.precomposite ? P : 0);
-  const auto any_left = [&] {
-    for (uint32_t p = 0; p < P; ++p)
-      if (next[p] < held[p].size())
-        return true;
-    return false;
-  };
-  double dyn_time = 0;
-  while (any_left()) {
-    if (variant.balancing == Balancing::dynamic) {
-      const double t0 = m.now_s();
-      m.acu_reduce(1, "lb_dynamic_any_idle");
-      std::vector<uint32_t> left(P);
-      bool idle = false;
-      for (uint32_t p = 0; p < P; ++p) {
-        left[p] = static_cast<uint32_t>(held[p].size() - next[p]);
-        idle |= left[p] == 0;
-      }
-      if (idle) {
-        for (Dir d : all_dirs)
-          m.xnet_shift(d, 1, 4, {}, "lb_dynamic_counts");
-        // Each idle PE picks its neighbour with the most nodes left.
-        std::array<std::vector<std::pair<uint32_t, uint32_t>>, 8> asks; // per direction of the donor: (requester, want)
-        for (uint32_t p = 0; p < P; ++p) {
-          if (left[p] != 0)
-            continue;
-          int best = -1;
-          uint32_t most = 1;
-          for (int d = 0; d < 8; ++d) {
-            const uint32_t q = topo.neighbour(p, all_dirs[d]);
-            if (left[q] > most) {
-              most = left[q];
-              best = d;
-            }
-          }
-          if (best < 0)
-            continue;
-          asks[best].push_back({p, std::min(bal.dynamic_n, most - 1)});
-        }
-        // Donors serve in direction order; data moves over the X-net from
-        // the donor back towards the requester (the opposite direction).
-        for (int d = 0; d < 8; ++d) {
-          if (asks[d].empty())
-            continue;
-          std::vector<uint8_t> sending(P, 0);
-          std::vector<std::pair<uint32_t, Packed>> moves;
-          uint32_t wire = 1;
-          for (const auto& [req, want] : asks[d]) {
-            const uint32_t donor = topo.neighbour(req, all_dirs[d]);
-            const uint32_t can = static_cast<uint32_t>(held[donor].size() - next[donor]);
-            const uint32_t give = std::min(want, can > 1 ? can - 1 : 0u);
-            if (give < want)
-              ++rep.balance.collisions; // drained by an earlier requester this step
-            if (give == 0 || sending[donor])
-              continue;
-            sending[donor] = 1;
-            Packed pk = take_nodes(held[donor], next[donor] + 1, give, c);
-            wire = std::max(wire, pk.wire_bytes);
-            moves.push_back({req, std::move(pk)});
-          }
-          if (moves.empty())
-            continue;
-          const Dir back = all_dirs[(d + 4) % 8];
-          std::vector<std::byte> rec;
-          uint32_t senders = 0;
-          for (uint32_t p = 0; p < P; ++p)
-            senders += sending[p];
-          rec.resize(uint64_t{senders} * wire);
-          m.xnet_shift_data(back, 1, sending, rec, wire, wire, "lb_dynamic");
-          ++rep.balance.transfers;
-          for (auto& [req, pk] : moves) {
-            rep.balance.nodes_moved += pk.nodes.size();
-            rep.balance.bytes += pk.wire_bytes;
-            for (auto& n : pk.nodes)
-              held[req].push_back(std::move(n));
-          }
-        }
-      }
-      dyn_time += m.now_s() - t0;
-    }
-    // One node step.
-    uint32_t max_k = 0;
-    std::vector<uint32_t> local;
-    for (uint32_t p = 0; p < P; ++p) {
-      active[p] = next[p] < held[p].size();
-      sp[p] = SamplePoint{};
-      if (!active[p])
-        continue;
-      const HeldNode& hn = held[p][next[p]];
-      sp[p] = node_sample_point(L, R, ctr, hn, nearest);
-      max_k = std::max(max_k, hn.node.voxels());
-    }
-    m.compute_all(cyc_step, active, "node_visit");
-    // Own nodes sample from the halo'd block (fetching beyond it); moved
-    // nodes from the voxels they brought.
-    std::vector<SamplePoint> own(P);
-    for (uint32_t p = 0; p < P; ++p)
-      if (active[p] && held[p][next[p]].region.empty())
-        own[p] = sp[p];
-    const auto corners = gather_corners(m, L, blk, own, nearest, &r.remote_fetches);
-    m.compute_all(cyc_sample, active, "resample");
-    for (uint32_t p = 0; p < P; ++p) {
-      if (!active[p])
-        continue;
-      const HeldNode& hn = held[p][next[p]];
-      if (hn.region.empty()) {
-        value[p] = interpolate(sp[p], corners[p], nearest);
-        continue;
-      }
-      value[p] = sample_region(hn, sp[p], nearest);
-    }
-    if (opt.precomposite) {
-      for (uint32_t p = 0; p < P; ++p) {
-        if (!active[p])
-          continue;
-        const HeldNode& hn = held[p][next[p]];
-        for (uint32_t v = 0; v < hn.node.voxels(); ++v) {
-          const auto q = node_voxel(hn, v);
-          const ScreenTarget t = screen_target(L, asg.ss_of_voxel, q[0], q[1], q[2]);
-          pending[p].push_back({t.pe, t.slot, value[p]});
-        }
-      }
-      max_k = 0; // no per-step sends
-    }
-    // The sends: voxel v of every active PE's node, for v < the largest node.
-    for (uint32_t v = 0; v < max_k; ++v) {
-      std::vector<RouterRequest> req;
-      std::vector<SampleRecord> rec;
-      for (uint32_t p = 0; p < P; ++p) {
-        if (!active[p])
-          continue;
-        const HeldNode& hn = held[p][next[p]];
-        if (v >= hn.node.voxels())
-          continue;
-        const auto q = node_voxel(hn, v);
-        const ScreenTarget t = screen_target(L, asg.ss_of_voxel, q[0], q[1], q[2]);
-        req.push_back({p, t.pe});
-        rec.push_back({value[p].i, value[p].a, t.slot});
-      }
-      const OpCounters sc =
-          m.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
-      r.sample_sends.messages += sc.messages;
-      r.sample_sends.bytes += sc.bytes;
-      r.sample_sends.passes += sc.passes;
-      r.ideal_send_passes += conflict_free_passes(topo, req);
-      for (size_t k = 0; k < req.size(); ++k)
-        ss[req[k].dst_pe][rec[k].slot] = rec[k];
-    }
-    for (uint32_t p = 0; p < P; ++p)
-      if (active[p])
-        ++next[p];
-  }
-  if (variant.balancing == Balancing::dynamic)
-    rep.balance.time_s = dyn_time;
-  std::vector<std::vector<ColumnCA>> pre_col;
-  if (opt.precomposite) {
-    pre_col = precomposite_and_send(m, L, pending, &r.precomposite, opt.early_termination);
-    r.precomposited = true;
-  }
-  r.rotation_s = m.now_s() - t_rot - r.precomposite.merge_s;
-  r.congestion = r.ideal_send_passes > 0 ? double(r.sample_sends.passes) / double(r.ideal_send_passes) - 1.0 : 0.0;
-
-  rep.nodes_per_pe_after.resize(P);
-  for (uint32_t p = 0; p < P; ++p) {
-    rep.nodes_per_pe_after[p] = static_cast<uint32_t>(held[p].size());
-    uint64_t bytes = uint64_t{octree_node_bytes} * held[p].size();
-    for (const auto& hn : held[p]) {
-      rep.largest_node_voxels = std::max(rep.largest_node_voxels, hn.node.voxels());
-      bytes += hn.region.empty() ? 0 : region_bytes_raw(hn.node);
-    }
-    rep.octree_bytes_max = std::max(rep.octree_bytes_max, bytes);
-  }
-  rep.max_per_pe_after = *std::max_element(rep.nodes_per_pe_after.begin(), rep.nodes_per_pe_after.end());
-  {
-    uint64_t pending_max = 0;
-    for (const auto& l : pending)
-      pending_max = std::max<uint64_t>(pending_max, l.size() * 12);
-    const MemoryUse mu = frame_memory(L, h, c.byte_valued, rep.octree_bytes_max + pending_max);
-    r.pe_memory_bytes = mu.total();
-    check_memory(m, mu, "variant " + variant.name + (opt.precomposite ? " with pre-compositing" : ""));
-  }
-
-  // ---- Compositing.
-  const double t_comp = m.now_s();
-  r.image = opt.precomposite ? composite_tree(m, L, pre_col, opt.early_termination) : composite_frame(m, L, ss, opt.early_termination);
-  r.compositing_s = m.now_s() - t_comp + r.precomposite.merge_s;
-  if (rep_out)
-    *rep_out = std::move(rep);
-  return r;
+  OctreeFrame f(m, L, vol, c, view_deg, opt, variant, threshold, bal);
+  f.preprocess();                                  // apart from the frame, as in the paper
+  if (variant.balancing == Balancing::static_slack)
+    f.balance_static();                            // apart from the frame, as in the paper
+  f.check_memory_before_rotation();
+  f.rotate();
+  return f.finish(rep_out);
 }
 
 } // namespace pwsim

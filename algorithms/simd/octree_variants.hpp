@@ -15,10 +15,11 @@
 // Static balancing (done once per data set and classification, reported
 // apart): repeat: find the PEs with the most and the fewest nodes (two ACU
 // reductions); stop when the most is at most ceil(total / PEs), the
-// optimum; else move min(slack, half the difference) nodes if the
-// difference exceeds the slack, or the most's excess over total / PEs,
-// from the first to the second by router send, each node with the voxels
-// around it that sampling needs (its (size + 2)^3 raw bytes).
+// optimum, or the two differ by at most 1; else move min(slack, half the
+// difference) nodes if the difference exceeds the slack, or the most's
+// excess over total / PEs, from the first to the second by router send,
+// each node with the voxels around it that sampling needs (its
+// (size + 2)^3 raw bytes).
 //
 // Dynamic balancing (per frame, in the frame time): before a node step,
 // every PE with no node left reads its 8 X-net neighbours' counts (8
@@ -26,6 +27,12 @@
 // has fewer than N + 1: a donor keeps one). Donors serve requests in
 // direction order N, NE, ... while they can; a request that finds its
 // donor already drained is a collision. Nodes travel over the X-net.
+//
+// Both balancings decide on node counts alone (core/balance_plan.hpp, pure
+// functions); this program carries the decisions out on the machine. So
+// the PE memory the frame needs (memory.hpp: the octree after balancing,
+// and with pre-compositing one pending sample per voxel of the PE's
+// nodes) is known, and checked, before the rotation starts.
 #pragma once
 
 #include "frame.hpp"

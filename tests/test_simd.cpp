@@ -1,0 +1,108 @@
+// The SIMD octree program against its pure parts: the PE memory check
+// before the rotation, and the balancing plans (core/balance_plan.hpp) as
+// the machine carries them out.
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "balance_plan.hpp"
+#include "errors.hpp"
+#include "harness.hpp"
+#include "render.hpp"
+#include "topology.hpp"
+
+using namespace pwsim;
+using nlohmann::json;
+
+namespace {
+
+// Renders box64 with `variant` on `platform`; returns the report's memory,
+// times and balancing, or the error and the simulated time it came at.
+json render_box(const std::string& platform, const std::string& variant) {
+  return json::parse(test::run_isolated([&] {
+    Simulation sim(platform);
+    RenderRequest req;
+    req.scene.volume_source = "box64";
+    req.scene.view_deg = {30, 20, 0};
+    req.variant = variant;
+    req.compare_with_raycaster = false;
+    json j;
+    try {
+      const json rep = render(sim, req).report;
+      j["used"] = rep["memory"]["pe_bytes_used"];
+      j["before_rotation_s"] =
+          rep["time_s"]["preprocessing"].get<double>() + rep["time_s"]["load_balancing"].get<double>();
+      j["nodes_per_pe"] = rep["nodes_per_pe"];
+      j["load_balancing"] = rep["load_balancing"];
+    } catch (const InputError& e) {
+      j["error"] = e.what();
+      j["refused_at_s"] = sim.machine().now_s();
+    }
+    return j.dump();
+  }));
+}
+
+// A copy of the MP-2 platform with less PE memory.
+std::string mp2_with_memory(uint64_t bytes) {
+  std::string xml = test::read_text(test::source_path("platforms/mp2-4096.xml"));
+  const std::string prop = "<prop id=\"pe_memory_bytes\" value=\"65536\"/>";
+  const size_t at = xml.find(prop);
+  if (at == std::string::npos)
+    throw std::runtime_error("mp2-4096.xml: no pe_memory_bytes of 65536");
+  xml.replace(at, prop.size(), "<prop id=\"pe_memory_bytes\" value=\"" + std::to_string(bytes) + "\"/>");
+  const std::string file = test::temp_dir("simd-memory-" + std::to_string(bytes)) + "/mp2-small.xml";
+  test::write_text(file, xml);
+  return file;
+}
+
+} // namespace
+
+// Property: a frame that does not fit in PE memory is refused before its
+// rotation is simulated (at the end of pre-processing and static
+// balancing), naming the bytes the whole frame needs: the same number a
+// frame that fits reports. With dynamic balancing that number counts the
+// nodes that arrive during the frame (box64: 396 octree bytes on the
+// fullest PE, where the nodes held before the frame take at most 198).
+TEST(SimdMemory, OverMemoryFrameRefusedBeforeTheRotation) {
+  for (const std::string v : {"3", "dynamic", "precomposite-dynamic"}) {
+    const json fits = render_box(test::source_path("platforms/mp2-4096.xml"), v);
+    ASSERT_FALSE(fits.contains("error")) << v << ": " << fits.dump();
+    const uint64_t used = fits["used"].get<uint64_t>();
+    const json refused = render_box(mp2_with_memory(used - 1), v);
+    ASSERT_TRUE(refused.contains("error")) << v << ": " << refused.dump();
+    const std::string msg = refused["error"].get<std::string>();
+    const std::string what = v == "precomposite-dynamic" ? "variant dynamic with pre-compositing" : "variant " + v;
+    EXPECT_EQ(msg.rfind(what + " needs " + std::to_string(used) + " bytes on its fullest PE", 0), 0u) << msg;
+    EXPECT_NE(msg.find("gives pe_memory_bytes = " + std::to_string(used - 1) + ";"), std::string::npos) << msg;
+    EXPECT_NEAR(refused["refused_at_s"].get<double>(), fits["before_rotation_s"].get<double>(), 1e-12) << v;
+  }
+}
+
+// Property: the static balancing on the machine is the plan of the node
+// counts: the same rounds, nodes moved and transfers, and the counts after.
+TEST(SimdBalancing, StaticBalancingCarriesOutThePlan) {
+  const json out = render_box(test::source_path("platforms/mp2-4096.xml"), "3");
+  ASSERT_FALSE(out.contains("error")) << out.dump();
+  std::vector<uint32_t> counts = out["nodes_per_pe"]["before_balancing"].get<std::vector<uint32_t>>();
+  const StaticPlan plan = plan_static_balance(counts, 4); // the scene's default slack
+  uint64_t moved = 0;
+  for (const NodeMove& mv : plan.moves) {
+    counts[mv.from] -= mv.count;
+    counts[mv.to] += mv.count;
+    moved += mv.count;
+  }
+  EXPECT_EQ(out["load_balancing"]["iterations"].get<uint64_t>(), plan.iterations);
+  EXPECT_EQ(out["load_balancing"]["transfers"].get<uint64_t>(), plan.moves.size());
+  EXPECT_EQ(out["load_balancing"]["nodes_moved"].get<uint64_t>(), moved);
+  EXPECT_EQ(out["nodes_per_pe"]["after_balancing"].get<std::vector<uint32_t>>(), counts);
+}
+
+// Property: the pure torus of balance_plan.hpp is the machine's X-net.
+TEST(SimdBalancing, TorusNeighbourIsTheXnet) {
+  const Topology t{4, 8, 2, 2};
+  for (uint32_t p = 0; p < t.pe_count(); ++p)
+    for (int d = 0; d < x_net_dirs; ++d)
+      EXPECT_EQ(torus_neighbour(PeGrid{t.rows, t.cols}, p, d), t.neighbour(p, all_dirs[static_cast<size_t>(d)]))
+          << p << " " << d;
+}
