@@ -1,17 +1,14 @@
 #include "machine_kernels.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <string>
+
+#include "kernel_costs.hpp"
 
 namespace pwsim {
 
 void check_memory(const Machine& m, const MemoryUse& u, const std::string& what) {
   check_memory(static_cast<uint64_t>(m.spec().integer("pe_memory_bytes")), m.spec().file(), u, what);
-}
-
-uint64_t cycles_of(const Machine& m, const char* property) {
-  return static_cast<uint64_t>(std::llround(m.spec().real(property)));
 }
 
 std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h) {
@@ -129,7 +126,7 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
     if (termination < 1.0)
       work[p] = done;
   }
-  const uint64_t cyc = cycles_of(m, "cycles_composite");
+  const uint64_t cyc = KernelCosts::from(m.spec()).composite;
   for (auto& w : work)
     w *= cyc;
   m.compute(work, "composite_local");
@@ -137,6 +134,7 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
 }
 
 Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col, double termination) {
+  const uint64_t cyc = KernelCosts::from(m.spec()).composite;
   const uint32_t P = m.topology().pe_count();
   const uint32_t cols = L.sub[0] * L.sub[1];
   for (uint32_t span = 1; span < L.blocks[2]; span *= 2) {
@@ -154,83 +152,77 @@ Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<Column
     }
     const auto bytes = static_cast<uint32_t>(cols * sizeof(ColumnCA));
     m.router_send_data(req, bytes_of(rec), bytes, bytes, "composite_tree");
-    m.compute_all(cycles_of(m, "cycles_composite") * cols, receivers, "composite_tree");
+    m.compute_all(cyc * cols, receivers, "composite_tree");
     for (size_t k = 0; k < req.size(); ++k)
       combine_columns(col[req[k].dst_pe], std::span<const ColumnCA>(rec).subspan(k * cols, cols), termination);
   }
   return image_from_roots(L, col);
 }
 
-std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
-                                                         std::vector<std::vector<PendingSample>>& pending,
-                                                         PrecompositeReport* rep, double termination) {
+namespace {
+
+// A run of one column's consecutive z to one destination, composited.
+struct Segment {
+  uint32_t dst_pe;
+  uint32_t column;
+  uint32_t z0;
+  ColumnCA ca;
+};
+struct SegmentRecord {
+  float c, a;
+  uint32_t column_and_z; // column (16 bits) | z0 << 16
+};
+constexpr uint32_t segment_wire_bytes = 11; // two float32, a 16-bit column, an 8-bit z
+
+// PE p's samples sorted by destination, column and z, cut into segments
+// and composited front to back; counts its pieces and sends in *r.
+std::vector<Segment> group_segments(std::vector<PendingSample>& pend, uint32_t cols, double termination, uint32_t p,
+                                    PrecompositeReport* r) {
   const bool ert = termination < 1.0;
-  const uint32_t P = m.topology().pe_count();
-  const uint32_t cols = L.sub[0] * L.sub[1];
-  struct Segment {
-    uint32_t dst_pe;
-    uint32_t column;
-    uint32_t z0;
-    ColumnCA ca;
-  };
-  struct SegmentRecord {
-    float c, a;
-    uint32_t column_and_z; // column (16 bits) | z0 << 16
-  };
-  constexpr uint32_t segment_wire_bytes = 11; // two float32, a 16-bit column, an 8-bit z
-  PrecompositeReport r;
-  r.pieces_per_pe.assign(P, 0);
-  r.sends_per_pe.assign(P, 0);
-  r.sends_without_per_pe.assign(P, 0);
-  std::vector<std::vector<Segment>> seg(P);
-  std::vector<uint64_t> local_cycles(P, 0);
-  for (uint32_t p = 0; p < P; ++p) {
-    auto& pend = pending[p];
-    std::sort(pend.begin(), pend.end(), [&](const PendingSample& x, const PendingSample& y) {
-      const uint32_t cx = x.slot % cols, cy = y.slot % cols;
-      if (x.dst_pe != y.dst_pe)
-        return x.dst_pe < y.dst_pe;
-      if (cx != cy)
-        return cx < cy;
-      return x.slot / cols < y.slot / cols;
-    });
-    uint32_t last_dst = UINT32_MAX;
-    for (size_t k = 0; k < pend.size(); ++k) {
-      const auto& s = pend[k];
-      const uint32_t column = s.slot % cols, z = s.slot / cols;
-      if (s.dst_pe != last_dst) {
-        ++r.pieces_per_pe[p];
-        last_dst = s.dst_pe;
-      }
-      auto& list = seg[p];
-      const bool extend = !list.empty() && list.back().dst_pe == s.dst_pe && list.back().column == column &&
-                          k > 0 && pend[k - 1].slot / cols + 1 == z && pend[k - 1].dst_pe == s.dst_pe &&
-                          pend[k - 1].slot % cols == column;
-      if (!extend)
-        list.push_back({s.dst_pe, column, z, {0, 0}});
-      ColumnCA& ca = list.back().ca; // front to back within the run
-      if (ert && ca.a >= termination)
-        continue;
-      ca.c += (1 - ca.a) * s.value.a * s.value.i;
-      ca.a += (1 - ca.a) * s.value.a;
+  std::sort(pend.begin(), pend.end(), [&](const PendingSample& x, const PendingSample& y) {
+    const uint32_t cx = x.slot % cols, cy = y.slot % cols;
+    if (x.dst_pe != y.dst_pe)
+      return x.dst_pe < y.dst_pe;
+    if (cx != cy)
+      return cx < cy;
+    return x.slot / cols < y.slot / cols;
+  });
+  std::vector<Segment> list;
+  uint32_t last_dst = UINT32_MAX;
+  for (size_t k = 0; k < pend.size(); ++k) {
+    const auto& s = pend[k];
+    const uint32_t column = s.slot % cols, z = s.slot / cols;
+    if (s.dst_pe != last_dst) {
+      ++r->pieces_per_pe[p];
+      last_dst = s.dst_pe;
     }
-    r.sends_without_per_pe[p] = static_cast<uint32_t>(pend.size());
-    r.sends_per_pe[p] = static_cast<uint32_t>(seg[p].size());
-    r.sends_without += pend.size();
-    r.sends += seg[p].size();
-    // Grouping (a visit per sample) and compositing every sample locally.
-    local_cycles[p] = (cycles_of(m, "cycles_vp_loop_iteration") + cycles_of(m, "cycles_composite")) * pend.size();
+    const bool extend = !list.empty() && list.back().dst_pe == s.dst_pe && list.back().column == column && k > 0 &&
+                        pend[k - 1].slot / cols + 1 == z && pend[k - 1].dst_pe == s.dst_pe &&
+                        pend[k - 1].slot % cols == column;
+    if (!extend)
+      list.push_back({s.dst_pe, column, z, {0, 0}});
+    ColumnCA& ca = list.back().ca; // front to back within the run
+    if (ert && ca.a >= termination)
+      continue;
+    ca.c += (1 - ca.a) * s.value.a * s.value.i;
+    ca.a += (1 - ca.a) * s.value.a;
   }
-  {
-    const double t0 = m.now_s();
-    m.compute(local_cycles, "precomposite_local");
-    r.local_compositing_s = m.now_s() - t0;
-  }
-  // SIMD sends: step k carries every PE's k-th segment.
+  r->sends_without_per_pe[p] = static_cast<uint32_t>(pend.size());
+  r->sends_per_pe[p] = static_cast<uint32_t>(list.size());
+  r->sends_without += pend.size();
+  r->sends += list.size();
+  return list;
+}
+
+// SIMD sends: step k carries every PE's k-th segment. Returns per
+// receiver: (column | z0 << 16, CA).
+std::vector<std::vector<std::pair<uint32_t, ColumnCA>>> send_segments(Machine& m,
+                                                                      const std::vector<std::vector<Segment>>& seg) {
+  const auto P = static_cast<uint32_t>(seg.size());
   size_t steps = 0;
   for (const auto& l : seg)
     steps = std::max(steps, l.size());
-  std::vector<std::vector<std::pair<uint32_t, ColumnCA>>> got(P); // per receiver: (column | z0 << 16, CA)
+  std::vector<std::vector<std::pair<uint32_t, ColumnCA>>> got(P);
   for (size_t k = 0; k < steps; ++k) {
     std::vector<RouterRequest> req;
     std::vector<SegmentRecord> rec;
@@ -244,30 +236,31 @@ std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layou
     for (size_t i = 0; i < req.size(); ++i)
       got[req[i].dst_pe].push_back({rec[i].column_and_z, {rec[i].c, rec[i].a}});
   }
-  // Receivers merge each column's segments in z order.
-  std::vector<std::vector<ColumnCA>> col(P, std::vector<ColumnCA>(cols, ColumnCA{0, 0}));
-  std::vector<uint64_t> merge_cycles(P, 0);
-  for (uint32_t p = 0; p < P; ++p) {
-    auto& g = got[p];
-    std::sort(g.begin(), g.end(), [](const auto& x, const auto& y) {
-      const uint32_t cx = x.first & 0xFFFF, cy = y.first & 0xFFFF;
-      return cx != cy ? cx < cy : (x.first >> 16) < (y.first >> 16);
-    });
-    for (const auto& [key, ca] : g) {
-      ColumnCA& front = col[p][key & 0xFFFF];
-      if (ert && front.a >= termination)
-        continue;
-      front.c += (1 - front.a) * ca.c;
-      front.a += (1 - front.a) * ca.a;
-    }
-    merge_cycles[p] = cycles_of(m, "cycles_composite") * g.size();
+  return got;
+}
+
+// A receiver merges each column's segments in z order.
+std::vector<ColumnCA> merge_segments(std::vector<std::pair<uint32_t, ColumnCA>>& g, uint32_t cols,
+                                     double termination) {
+  const bool ert = termination < 1.0;
+  std::vector<ColumnCA> col(cols, ColumnCA{0, 0});
+  std::sort(g.begin(), g.end(), [](const auto& x, const auto& y) {
+    const uint32_t cx = x.first & 0xFFFF, cy = y.first & 0xFFFF;
+    return cx != cy ? cx < cy : (x.first >> 16) < (y.first >> 16);
+  });
+  for (const auto& [key, ca] : g) {
+    ColumnCA& front = col[key & 0xFFFF];
+    if (ert && front.a >= termination)
+      continue;
+    front.c += (1 - front.a) * ca.c;
+    front.a += (1 - front.a) * ca.a;
   }
-  {
-    const double t0 = m.now_s();
-    m.compute(merge_cycles, "precomposite_merge");
-    r.merge_s = m.now_s() - t0;
-  }
-  // The paper's count for the PE with the most pieces.
+  return col;
+}
+
+// The paper's count for the PE with the most pieces, and the maxima.
+void summarise_pieces(const Layout& L, PrecompositeReport& r) {
+  const auto P = static_cast<uint32_t>(r.pieces_per_pe.size());
   uint64_t piece_sum = 0;
   for (uint32_t p = 0; p < P; ++p) {
     piece_sum += r.pieces_per_pe[p];
@@ -283,6 +276,45 @@ std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layou
   r.worst_saved = r.sends_without_per_pe[w] - r.sends_per_pe[w];
   const int64_t face = int64_t{L.sub[0]} * L.sub[1];
   r.worst_formula = int64_t{r.sends_without_per_pe[w]} - int64_t{r.max_pieces} * face;
+}
+
+} // namespace
+
+std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
+                                                         std::vector<std::vector<PendingSample>>& pending,
+                                                         PrecompositeReport* rep, double termination) {
+  const KernelCosts k = KernelCosts::from(m.spec());
+  const uint32_t P = m.topology().pe_count();
+  const uint32_t cols = L.sub[0] * L.sub[1];
+  PrecompositeReport r;
+  r.pieces_per_pe.assign(P, 0);
+  r.sends_per_pe.assign(P, 0);
+  r.sends_without_per_pe.assign(P, 0);
+  std::vector<std::vector<Segment>> seg(P);
+  std::vector<uint64_t> local_cycles(P, 0);
+  for (uint32_t p = 0; p < P; ++p) {
+    seg[p] = group_segments(pending[p], cols, termination, p, &r);
+    // Grouping (a visit per sample) and compositing every sample locally.
+    local_cycles[p] = (k.vp_loop_iteration + k.composite) * pending[p].size();
+  }
+  {
+    const double t0 = m.now_s();
+    m.compute(local_cycles, "precomposite_local");
+    r.local_compositing_s = m.now_s() - t0;
+  }
+  auto got = send_segments(m, seg);
+  std::vector<std::vector<ColumnCA>> col(P);
+  std::vector<uint64_t> merge_cycles(P, 0);
+  for (uint32_t p = 0; p < P; ++p) {
+    col[p] = merge_segments(got[p], cols, termination);
+    merge_cycles[p] = k.composite * got[p].size();
+  }
+  {
+    const double t0 = m.now_s();
+    m.compute(merge_cycles, "precomposite_merge");
+    r.merge_s = m.now_s() - t0;
+  }
+  summarise_pieces(L, r);
   if (rep)
     *rep = std::move(r);
   return col;

@@ -52,12 +52,14 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
 // image read from the roots.
 Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col, double termination = 1.0);
 
-// Sends the pre-composited segments and returns every PE's columns.
+// Pre-compositing (compositing.hpp): every PE groups its pending samples
+// (sorting `pending`) into segments composited locally, the segments cross
+// the router one per PE a step, and each receiver merges its columns'
+// segments in z order. Returns every PE's columns; *report gets the counts
+// and the local and merge times (the caller books the merge in compositing).
 std::vector<std::vector<ColumnCA>> precomposite_and_send(Machine& m, const Layout& L,
                                                          std::vector<std::vector<PendingSample>>& pending,
                                                          PrecompositeReport* report, double termination = 1.0);
-
-uint64_t cycles_of(const Machine& m, const char* property);
 
 // InputError naming the platform and the parts when `use` exceeds the PE memory.
 void check_memory(const Machine& m, const MemoryUse& use, const std::string& what);

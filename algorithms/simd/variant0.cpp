@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "errors.hpp"
 #include "geometry.hpp"
+#include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
 #include "step_schedule.hpp"
 
@@ -45,124 +45,191 @@ std::vector<uint32_t> vp_order(const Layout& L, const Assignment& asg, const std
   return order;
 }
 
+// One frame of variant 0, one method per phase of the SIMD program.
+class Variant0Frame {
+public:
+  Variant0Frame(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg, const FrameOptions& opt);
+  // Classification (and shading), the halo exchange, the memory check.
+  void preprocess();
+  // Every virtual processor in lock-step: transform, resample, send.
+  void rotate();
+  // Compositing (with pre-compositing: the segment sends, booked in the
+  // rotation, first).
+  FrameResult finish();
+
+private:
+  void vp_step(uint32_t j);
+  void locate(uint32_t j);
+  void keep_pending();
+  void send_samples();
+
+  // Virtual processor j of one PE: where its sample goes, and the sample.
+  struct Vp {
+    RouterRequest to{};
+    SampleRecord rec{};
+    uint8_t exists = 1; // 0: padding, no virtual processor here
+  };
+
+  Machine& m_;
+  const Topology& topo_;
+  const Layout& L_;
+  const Classified& c_;
+  const Vec3 view_deg_;
+  const FrameOptions& opt_;
+  const KernelCosts k_;
+  const uint32_t P_, V_;
+  const int64_t h_;
+  const bool nearest_;
+
+  FrameResult r_;
+  std::vector<LocalBlock> blk_;
+  double t_rot_ = 0;
+  Assignment asg_;
+  std::vector<uint32_t> order_;
+  Mat3 R_{};
+  Vec3 ctr_{};
+  std::vector<Vp> vp_;                               // per PE, this step's
+  std::vector<SamplePoint> sp_;                      // per PE, this step's backward-mapped point
+  std::vector<uint8_t> active_;                      // per PE: its point is inside the volume
+  std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
+  std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
+  std::vector<uint32_t> dst_count_;
+};
+
+Variant0Frame::Variant0Frame(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg,
+                             const FrameOptions& opt)
+    : m_(m), topo_(m.topology()), L_(L), c_(c), view_deg_(view_deg), opt_(opt), k_(KernelCosts::from(m.spec())),
+      P_(topo_.pe_count()), V_(L.voxels_per_pe()),
+      h_(std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}))), nearest_(opt.filter == "nearest"),
+      vp_(P_), sp_(P_), active_(P_), dst_count_(P_) {
+  r_.halo_used = static_cast<uint32_t>(h_);
+}
+
+void Variant0Frame::preprocess() {
+  const double t_pre = m_.now_s();
+  m_.compute_all(k_.classify * V_, {}, "classify");
+  if (opt_.shading)
+    m_.compute_all(k_.shade * V_ * std::max<uint32_t>(1, opt_.lights), {}, "shade");
+  blk_ = exchange_halo(m_, L_, c_, h_);
+  r_.preprocessing_s = m_.now_s() - t_pre;
+  const MemoryUse mu = frame_memory(L_, h_, c_.byte_valued, opt_.precomposite ? uint64_t{V_} * 12 : 0);
+  r_.pe_memory_bytes = mu.total();
+  check_memory(m_, mu, std::string("variant ") + (opt_.precomposite ? "precomposite" : "0"));
+}
+
+void Variant0Frame::rotate() {
+  t_rot_ = m_.now_s();
+  asg_ = make_assignment(L_.vol, view_deg_);
+  r_.paired_voxels = asg_.paired;
+  order_ = vp_order(L_, asg_, opt_.schedule, r_.schedule);
+  R_ = rotation_matrix(view_deg_);
+  ctr_ = volume_centre(L_.vol);
+  ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
+  pending_.resize(opt_.precomposite ? P_ : 0);
+  for (uint32_t j = 0; j < V_; ++j)
+    vp_step(j);
+}
+
+void Variant0Frame::vp_step(uint32_t j) {
+  m_.compute_all(k_.vp_loop_iteration + k_.transform, {}, "transform");
+  locate(j);
+  const auto corners = gather_corners(m_, L_, blk_, sp_, nearest_, &r_.remote_fetches);
+  m_.compute_all(k_.sample(nearest_), active_, "resample");
+  for (uint32_t p = 0; p < P_; ++p) {
+    const Voxel2 v = interpolate(sp_[p], corners[p], nearest_);
+    vp_[p].rec.opacity = v.a;
+    vp_[p].rec.intensity = v.i;
+  }
+  if (opt_.precomposite)
+    keep_pending();
+  else
+    send_samples();
+}
+
+// Every PE's j-th virtual processor (in the schedule's order): its voxel's
+// screen-space point s, where s's sample goes, and s's backward-mapped point.
+void Variant0Frame::locate(uint32_t j) {
+  for (uint32_t p = 0; p < P_; ++p) {
+    const auto q = L_.point_of(p, order_[uint64_t{p} * V_ + j]);
+    Vp& vp = vp_[p];
+    vp.exists = L_.present(q);
+    if (!vp.exists) {
+      sp_[p] = SamplePoint{};
+      active_[p] = 0;
+      continue;
+    }
+    const uint32_t s = asg_.ss_of_voxel[linear_index(L_.vol, q[0], q[1], q[2])];
+    const uint32_t sx = s % L_.vol[0], sy = (s / L_.vol[0]) % L_.vol[1], sz = s / (L_.vol[0] * L_.vol[1]);
+    vp.to = {p, L_.pe_of_point(sx, sy, sz)};
+    vp.rec = {0, 0, L_.slot_of_point(sx, sy, sz)};
+    sp_[p] = sample_point(L_, backward_map(R_, ctr_, {double(sx), double(sy), double(sz)}), nearest_);
+    active_[p] = sp_[p].inside;
+  }
+}
+
+// A sample whose backward-mapped point is outside the volume is zero by
+// geometry (the rotated cube's corners): it joins no segment.
+void Variant0Frame::keep_pending() {
+  for (uint32_t p = 0; p < P_; ++p) {
+    const Vp& vp = vp_[p];
+    if (vp.exists && sp_[p].inside)
+      pending_[p].push_back({vp.to.dst_pe, vp.rec.slot, {vp.rec.opacity, vp.rec.intensity}});
+    else
+      ++r_.precomposite_geometric_zeros;
+  }
+}
+
+// Every virtual processor sends its sample (n^3 sends per PE), zero or not.
+void Variant0Frame::send_samples() {
+  std::vector<RouterRequest> req;
+  std::vector<SampleRecord> rec;
+  for (uint32_t p = 0; p < P_; ++p)
+    if (vp_[p].exists) {
+      req.push_back(vp_[p].to);
+      rec.push_back(vp_[p].rec);
+    }
+  const OpCounters sc = m_.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
+  r_.sample_sends.messages += sc.messages;
+  r_.sample_sends.bytes += sc.bytes;
+  r_.sample_sends.passes += sc.passes;
+  r_.collisions_per_step.push_back(sc.collisions);
+  r_.ideal_send_passes += conflict_free_passes(topo_, req);
+  std::fill(dst_count_.begin(), dst_count_.end(), 0u);
+  for (size_t k = 0; k < req.size(); ++k) {
+    r_.step_destination_conflicts += dst_count_[req[k].dst_pe]++ > 0;
+    ss_[req[k].dst_pe][rec[k].slot] = rec[k];
+  }
+}
+
+FrameResult Variant0Frame::finish() {
+  if (opt_.precomposite) {
+    // The segments are the rotation's sends; the merge at the receivers and
+    // the tree are compositing (the paper's split: sends in rotation).
+    auto col = precomposite_and_send(m_, L_, pending_, &r_.precomposite, opt_.early_termination);
+    r_.precomposited = true;
+    r_.rotation_s = m_.now_s() - t_rot_ - r_.precomposite.merge_s;
+    const double t_comp = m_.now_s();
+    r_.image = composite_tree(m_, L_, col, opt_.early_termination);
+    r_.compositing_s = m_.now_s() - t_comp + r_.precomposite.merge_s;
+    return std::move(r_);
+  }
+  r_.rotation_s = m_.now_s() - t_rot_;
+  r_.congestion =
+      r_.ideal_send_passes > 0 ? double(r_.sample_sends.passes) / double(r_.ideal_send_passes) - 1.0 : 0.0;
+  const double t_comp = m_.now_s();
+  r_.image = composite_frame(m_, L_, ss_, opt_.early_termination);
+  r_.compositing_s = m_.now_s() - t_comp;
+  return std::move(r_);
+}
+
 } // namespace
 
 FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg,
                             const FrameOptions& opt) {
-  const Topology& topo = m.topology();
-  const uint32_t P = topo.pe_count();
-  const uint32_t V = L.voxels_per_pe();
-  FrameResult r;
-  const int64_t h = std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}));
-  r.halo_used = static_cast<uint32_t>(h);
-
-  // ---- Pre-processing.
-  const double t_pre = m.now_s();
-  m.compute_all(cycles_of(m, "cycles_classify") * V, {}, "classify");
-  if (opt.shading)
-    m.compute_all(cycles_of(m, "cycles_shade") * V * std::max<uint32_t>(1, opt.lights), {}, "shade");
-  std::vector<LocalBlock> blk = exchange_halo(m, L, c, h);
-  r.preprocessing_s = m.now_s() - t_pre;
-  {
-    const MemoryUse mu = frame_memory(L, h, c.byte_valued, opt.precomposite ? uint64_t{V} * 12 : 0);
-    r.pe_memory_bytes = mu.total();
-    check_memory(m, mu, std::string("variant ") + (opt.precomposite ? "precomposite" : "0"));
-  }
-
-  // ---- Rotation: transform, resample, send.
-  const double t_rot = m.now_s();
-  const Assignment asg = make_assignment(L.vol, view_deg);
-  r.paired_voxels = asg.paired;
-  const std::vector<uint32_t> order = vp_order(L, asg, opt.schedule, r.schedule);
-  const Mat3 R = rotation_matrix(view_deg);
-  const Vec3 ctr = volume_centre(L.vol);
-  const bool nearest = opt.filter == "nearest";
-  std::vector<std::vector<SampleRecord>> ss(P, std::vector<SampleRecord>(V, SampleRecord{0, 0, 0}));
-  const uint64_t cyc_step = cycles_of(m, "cycles_vp_loop_iteration") + cycles_of(m, "cycles_transform");
-  const uint64_t cyc_sample = cycles_of(m, nearest ? "cycles_nearest_sample" : "cycles_trilinear_sample");
-
-  std::vector<SamplePoint> sp(P);
-  std::vector<RouterRequest> send_req(P);
-  std::vector<SampleRecord> send_rec(P);
-  std::vector<uint32_t> dst_count(P);
-  std::vector<uint8_t> active(P), exists(P, 1);
-  std::vector<std::vector<PendingSample>> pending(opt.precomposite ? P : 0);
-  std::vector<RouterRequest> step_req;
-  std::vector<SampleRecord> step_rec;
-  for (uint32_t j = 0; j < V; ++j) {
-    m.compute_all(cyc_step, {}, "transform");
-    for (uint32_t p = 0; p < P; ++p) {
-      const auto q = L.point_of(p, order[uint64_t{p} * V + j]);
-      exists[p] = L.present(q);
-      if (!exists[p]) { // padding: no virtual processor here
-        sp[p] = SamplePoint{};
-        active[p] = 0;
-        continue;
-      }
-      const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
-      const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
-      send_req[p] = {p, L.pe_of_point(sx, sy, sz)};
-      send_rec[p] = {0, 0, L.slot_of_point(sx, sy, sz)};
-      sp[p] = sample_point(L, backward_map(R, ctr, {double(sx), double(sy), double(sz)}), nearest);
-      active[p] = sp[p].inside;
-    }
-    const auto corners = gather_corners(m, L, blk, sp, nearest, &r.remote_fetches);
-    m.compute_all(cyc_sample, active, "resample");
-    for (uint32_t p = 0; p < P; ++p) {
-      const Voxel2 v = interpolate(sp[p], corners[p], nearest);
-      send_rec[p].opacity = v.a;
-      send_rec[p].intensity = v.i;
-    }
-    if (opt.precomposite) {
-      // A sample whose backward-mapped point is outside the volume is zero
-      // by geometry (the rotated cube's corners): it joins no segment.
-      for (uint32_t p = 0; p < P; ++p)
-        if (exists[p] && sp[p].inside)
-          pending[p].push_back({send_req[p].dst_pe, send_rec[p].slot, {send_rec[p].opacity, send_rec[p].intensity}});
-        else
-          ++r.precomposite_geometric_zeros;
-      continue;
-    }
-    // Every virtual processor sends its sample (n^3 sends per PE), zero or not.
-    step_req.clear();
-    step_rec.clear();
-    for (uint32_t p = 0; p < P; ++p)
-      if (exists[p]) {
-        step_req.push_back(send_req[p]);
-        step_rec.push_back(send_rec[p]);
-      }
-    const OpCounters sc =
-        m.router_send_data(step_req, bytes_of(step_rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
-    r.sample_sends.messages += sc.messages;
-    r.sample_sends.bytes += sc.bytes;
-    r.sample_sends.passes += sc.passes;
-    r.collisions_per_step.push_back(sc.collisions);
-    r.ideal_send_passes += conflict_free_passes(topo, step_req);
-    std::fill(dst_count.begin(), dst_count.end(), 0u);
-    for (size_t k = 0; k < step_req.size(); ++k) {
-      r.step_destination_conflicts += dst_count[step_req[k].dst_pe]++ > 0;
-      ss[step_req[k].dst_pe][step_rec[k].slot] = step_rec[k];
-    }
-  }
-  if (opt.precomposite) {
-    // The segments are the rotation's sends; the merge at the receivers and
-    // the tree are compositing (the paper's split: sends in rotation).
-    auto col = precomposite_and_send(m, L, pending, &r.precomposite, opt.early_termination);
-    r.precomposited = true;
-    r.rotation_s = m.now_s() - t_rot - r.precomposite.merge_s;
-    const double t_comp = m.now_s();
-    r.image = composite_tree(m, L, col, opt.early_termination);
-    r.compositing_s = m.now_s() - t_comp + r.precomposite.merge_s;
-    return r;
-  }
-  r.rotation_s = m.now_s() - t_rot;
-  r.congestion = r.ideal_send_passes > 0 ? double(r.sample_sends.passes) / double(r.ideal_send_passes) - 1.0 : 0.0;
-
-  // ---- Compositing.
-  const double t_comp = m.now_s();
-  r.image = composite_frame(m, L, ss, opt.early_termination);
-  r.compositing_s = m.now_s() - t_comp;
-  return r;
+  Variant0Frame f(m, L, c, view_deg, opt);
+  f.preprocess(); // reported apart
+  f.rotate();
+  return f.finish();
 }
 
 } // namespace pwsim

@@ -2,14 +2,15 @@
 // the machine model (docs/algorithms.md). Call from the controller actor
 // (Simulation::run).
 //
-// Pre-processing (reported apart): classification (and shading) cost and
-// the halo exchange (kernels.hpp). Rotation: for every virtual processor
-// (voxel q) in lock-step, its screen-space point s (geometry.hpp), the
-// backward-mapped point p, the 8 (or 1) neighbours of p from the halo'd
-// block or by router fetch beyond it, the sample, and a router send of
-// (intensity, opacity, slot) to the PE that owns s. Compositing: local
-// columns, then a binary tree over z-blocks (kernels.hpp). The image is
-// read from the tree's roots: made of the values that crossed the networks.
+// Pre-processing (reported apart): classification (and shading) cost, the
+// halo exchange (machine_kernels.hpp) and the PE memory check. Rotation:
+// for every virtual processor (voxel q) in lock-step, its screen-space
+// point s (geometry.hpp), the backward-mapped point p, the 8 (or 1)
+// neighbours of p from the halo'd block or by router fetch beyond it, the
+// sample, and a router send of (intensity, opacity, slot) to the PE that
+// owns s. Compositing: local columns, then a binary tree over z-blocks
+// (machine_kernels.hpp). The image is read from the tree's roots: made of
+// the values that crossed the networks.
 #pragma once
 
 #include "classify.hpp"
