@@ -4,9 +4,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <utility>
 
 #include <pugixml.hpp>
 
@@ -161,257 +163,347 @@ double parse_speed_flops(std::string_view text) {
   return parse_with_units(text, u, "speed");
 }
 
-PlatformSpec PlatformSpec::load(const std::string& path) {
-  const std::string buf = read_file(path);
-  pugi::xml_document doc;
-  const auto res = doc.load_buffer(buf.data(), buf.size(), pugi::parse_default, pugi::encoding_utf8);
+namespace {
+
+// The file being read, for messages naming it and a line, and the line of
+// each of the top zone's <prop>s (a later <prop> with the same id wins).
+struct Source {
+  const std::string& path;
+  const std::string& buf;
+  std::map<std::string, int> prop_line;
+
+  int line(const pugi::xml_node& n) const { return line_of(buf, n.offset_debug()); }
+  // "FILE:LINE: "
+  std::string at_line(int line) const { return path + ":" + std::to_string(line) + ": "; }
+  std::string at(const pugi::xml_node& n) const { return at_line(line(n)); }
+  // "FILE:LINE: property 'NAME' = 'VALUE' "
+  std::string at_prop(const PlatformSpec& s, const std::string& name) const {
+    const auto l = prop_line.find(name);
+    return at_line(l == prop_line.end() ? 0 : l->second) + "property '" + name + "' = '" + s.text(name) + "' ";
+  }
+};
+
+// The document's <platform> element, once the text parses as XML.
+pugi::xml_node parse_platform(const Source& src, pugi::xml_document& doc) {
+  const auto res = doc.load_buffer(src.buf.data(), src.buf.size(), pugi::parse_default, pugi::encoding_utf8);
   if (!res)
-    throw InputError(path + ":" + std::to_string(line_of(buf, res.offset)) + ": malformed XML: " +
-                     res.description());
-
-  const auto where = [&](const pugi::xml_node& n) {
-    return path + ":" + std::to_string(line_of(buf, n.offset_debug())) + ": ";
-  };
-
-  PlatformSpec s;
-  s.file_ = path;
+    throw InputError(src.at_line(line_of(src.buf, res.offset)) + "malformed XML: " + res.description());
   const auto platform = doc.child("platform");
   if (!platform)
-    throw InputError(path + ": not a SimGrid platform (no <platform> element)");
+    throw InputError(src.path + ": not a SimGrid platform (no <platform> element)");
+  return platform;
+}
 
+// SimGrid's settings: every <config>'s <prop>s, unchecked (SimGrid reads them).
+std::map<std::string, std::string> read_config(const pugi::xml_node& platform) {
+  std::map<std::string, std::string> config;
   for (const auto& cfg : platform.children("config"))
     for (const auto& p : cfg.children("prop"))
-      s.config_[p.attribute("id").value()] = p.attribute("value").value();
+      config[p.attribute("id").value()] = p.attribute("value").value();
+  return config;
+}
 
+pugi::xml_node top_zone(const Source& src, const pugi::xml_node& platform) {
   const auto zone = platform.child("zone");
   if (!zone)
-    throw InputError(where(platform) + "the platform has no <zone>: pwsim needs one top zone holding the machine");
-  s.zone_id_ = zone.attribute("id").value();
+    throw InputError(src.at(platform) + "the platform has no <zone>: pwsim needs one top zone holding the machine");
+  return zone;
+}
 
-  std::map<std::string, int> prop_line;
+// The top zone's <prop>s, each with an id and a value; records their lines.
+std::map<std::string, std::string> read_props(Source& src, const pugi::xml_node& zone) {
+  std::map<std::string, std::string> props;
   for (const auto& p : zone.children("prop")) {
     const std::string id = p.attribute("id").value();
     if (id.empty() || !p.attribute("value"))
-      throw InputError(where(p) + "a <prop> needs both id and value");
-    s.props_[id] = p.attribute("value").value();
-    prop_line[id] = line_of(buf, p.offset_debug());
+      throw InputError(src.at(p) + "a <prop> needs both id and value");
+    props[id] = p.attribute("value").value();
+    src.prop_line[id] = src.line(p);
   }
+  return props;
+}
 
-  const auto prop_where = [&](const std::string& name) {
-    return path + ":" + std::to_string(prop_line[name]) + ": property '" + name + "' = '" + s.props_.at(name) + "' ";
-  };
-  if (s.props_.count("machine_model")) {
-    const std::string& mm = s.props_.at("machine_model");
-    if (mm != "simd" && mm != "mimd")
-      throw InputError(path + ":" + std::to_string(prop_line["machine_model"]) + ": property 'machine_model' = '" + mm +
-                       "' is not a machine model pwsim has (simd, mimd)");
-    s.mimd_ = mm == "mimd";
-  }
+// machine_model: absent or "simd" is the SIMD model, "mimd" the MIMD one.
+bool read_machine_model(const Source& src, const PlatformSpec& s) {
+  if (!s.props().count("machine_model"))
+    return false;
+  const std::string& mm = s.text("machine_model");
+  if (mm != "simd" && mm != "mimd")
+    throw InputError(src.at_prop(s, "machine_model") + "is not a machine model pwsim has (simd, mimd)");
+  return mm == "mimd";
+}
+
+// Every property the model declares (s.params()) is present and of its
+// kind; the format is 1 and the clock runs.
+void check_params(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
   for (const auto& d : s.params()) {
     const std::string name(d.name);
-    if ((name == "torus_dims" || name == "fat_tree_parameters") && !s.props_.count(name))
-      continue; // required by the network_topology that names it (below)
-    if (!s.props_.count(name))
-      throw InputError(where(zone) + "zone '" + s.zone_id_ + "' lacks the property '" + name +
+    if ((name == "torus_dims" || name == "fat_tree_parameters") && !s.props().count(name))
+      continue; // required by the network_topology that names it (check_mimd_network)
+    if (!s.props().count(name))
+      throw InputError(src.at(zone) + "zone '" + s.zone_id() + "' lacks the property '" + name +
                        "' that the model needs (" + std::string(d.meaning) + ")");
-    const std::string& v = s.props_.at(name);
+    const std::string& v = s.text(name);
     if (d.kind == Kind::integer) {
       int64_t x = 0;
       const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
       if (ec != std::errc() || ptr != v.data() + v.size() || x <= 0)
-        throw InputError(prop_where(name) + "is not a positive integer");
+        throw InputError(src.at_prop(s, name) + "is not a positive integer");
     } else if (d.kind == Kind::real) {
       double x = 0;
       const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
       if (ec != std::errc() || ptr != v.data() + v.size() || !std::isfinite(x) || x < 0)
-        throw InputError(prop_where(name) + "is not a finite number >= 0");
+        throw InputError(src.at_prop(s, name) + "is not a finite number >= 0");
     } else if (v.empty()) {
-      throw InputError(prop_where(name) + "is empty");
+      throw InputError(src.at_prop(s, name) + "is empty");
     }
   }
   if (s.integer("pwsim_platform_format") != 1)
-    throw InputError(prop_where("pwsim_platform_format") + "is not a format this pwsim reads (1)");
+    throw InputError(src.at_prop(s, "pwsim_platform_format") + "is not a format this pwsim reads (1)");
   if (s.real("clock_hz") <= 0)
-    throw InputError(prop_where("clock_hz") + "must be > 0");
-  if (s.mimd_) {
-    const std::string& topo = s.text("network_topology");
-    if (topo != "torus" && topo != "fat-tree")
-      throw InputError(prop_where("network_topology") + "is not a network pwsim models (torus, fat-tree)");
-    const bool torus = topo == "torus";
-    const std::string topo_prop = torus ? "torus_dims" : "fat_tree_parameters";
-    if (!s.props_.count(topo_prop))
-      throw InputError(where(zone) + "zone '" + s.zone_id_ + "' has network_topology " + topo +
-                       " but lacks the property '" + topo_prop + "'");
-    uint64_t nodes = 1;
-    if (torus) {
-      // torus_dims: three integers.
-      const std::string& t = s.text("torus_dims");
-      size_t i = 0;
-      for (int k = 0; k < 3; ++k) {
-        const size_t j = k < 2 ? t.find(',', i) : t.size();
-        uint32_t v = 0;
-        const char* b = t.data() + i;
-        const char* e = t.data() + (j == std::string::npos ? t.size() : j);
-        const auto [ptr, ec] = std::from_chars(b, e, v);
-        if (j == std::string::npos || ec != std::errc() || ptr != e || v < 2 || v > 1024)
-          throw InputError(prop_where("torus_dims") +
-                           "is not three integers x,y,z from 2 to 1024 (SimGrid's TORUS cluster cannot close a ring "
-                           "of one node)");
-        s.torus_dims_[k] = v;
-        nodes *= v;
-        i = j + 1;
-      }
-    } else {
-      // levels;down;up;count, each list `levels` positive integers.
-      const std::string& t = s.text("fat_tree_parameters");
-      std::vector<std::string> part;
-      for (size_t i = 0;;) {
-        const size_t j = t.find(';', i);
-        part.push_back(t.substr(i, j == std::string::npos ? std::string::npos : j - i));
-        if (j == std::string::npos)
-          break;
-        i = j + 1;
-      }
-      const auto bad = [&] {
-        return InputError(prop_where("fat_tree_parameters") +
-                          "is not LEVELS;DOWN;UP;COUNT with LEVELS from 1 to 8 and three comma lists of LEVELS "
-                          "integers from 1 to 64");
-      };
-      uint32_t levels = 0;
-      if (part.size() != 4 || std::from_chars(part[0].data(), part[0].data() + part[0].size(), levels).ptr !=
-                                  part[0].data() + part[0].size() || levels < 1 || levels > 8)
-        throw bad();
-      std::array<std::vector<uint32_t>, 3> lists;
-      for (int k = 0; k < 3; ++k) {
-        const std::string& l = part[k + 1];
-        for (size_t i = 0;;) {
-          const size_t j = l.find(',', i);
-          const char* b = l.data() + i;
-          const char* e = l.data() + (j == std::string::npos ? l.size() : j);
-          uint32_t v = 0;
-          const auto [ptr, ec] = std::from_chars(b, e, v);
-          if (ec != std::errc() || ptr != e || v < 1 || v > 64)
-            throw bad();
-          lists[k].push_back(v);
-          if (j == std::string::npos)
-            break;
-          i = j + 1;
-        }
-        if (lists[k].size() != levels)
-          throw bad();
-      }
-      for (uint32_t d : lists[0])
-        nodes *= d;
-      s.fat_tree_down_ = lists[0];
+    throw InputError(src.at_prop(s, "clock_hz") + "must be > 0");
+}
+
+// "FILE:LINE: cluster 'ID': "
+std::string cluster_at(const Source& src, const ClusterSpec& c) {
+  return src.at_line(c.line) + "cluster '" + c.id + "': ";
+}
+
+// The zone's <cluster id=ID> (the last one, if several), with its id, line,
+// prefix and sharing policy (default_policy when absent) read; refuses a
+// missing cluster, naming who needs it ("... that WHO needs"), and a suffix.
+std::pair<pugi::xml_node, ClusterSpec> find_cluster(const Source& src, const pugi::xml_node& zone,
+                                                    const PlatformSpec& s, const std::string& id,
+                                                    const char* default_policy, const std::string& who) {
+  pugi::xml_node node;
+  for (const auto& n : zone.children("cluster"))
+    if (std::string_view(n.attribute("id").value()) == id)
+      node = n;
+  if (!node)
+    throw InputError(src.at(zone) + "zone '" + s.zone_id() + "' lacks the <cluster id=\"" + id + "\"> that " + who +
+                     " needs");
+  ClusterSpec c;
+  c.id = id;
+  c.line = src.line(node);
+  c.prefix = node.attribute("prefix").value();
+  c.sharing_policy = node.attribute("sharing_policy").as_string(default_policy);
+  if (std::string_view(node.attribute("suffix").value()) != "")
+    throw InputError(cluster_at(src, c) + "suffix must be empty");
+  return {node, c};
+}
+
+// A cluster's speed, bw and lat, in SimGrid's units; speed and bw > 0.
+void read_rates(const std::string& at, const pugi::xml_node& node, ClusterSpec& c) {
+  const auto attr = [&](const char* a, double (*parse)(std::string_view)) {
+    const std::string v = node.attribute(a).value();
+    try {
+      return parse(v);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(at + a + "='" + v + "': " + e.what());
     }
-    if (nodes * static_cast<uint64_t>(s.integer("pes_per_node")) != static_cast<uint64_t>(s.integer("pe_count")))
-      throw InputError(prop_where("pe_count") + "is not the network's nodes x pes_per_node");
-    if (s.integer("pes_per_node") > 64)
-      throw InputError(prop_where("pes_per_node") + "is more than 64");
-    const std::string cluster_id = torus ? "torus" : "fattree";
-    pugi::xml_node node;
-    for (const auto& n : zone.children("cluster"))
-      if (std::string_view(n.attribute("id").value()) == cluster_id)
-        node = n;
-    if (!node)
-      throw InputError(where(zone) + "zone '" + s.zone_id_ + "' lacks the <cluster id=\"" + cluster_id +
-                       "\"> that a MIMD " + topo + " needs");
-    ClusterSpec& c = s.torus_;
-    c.id = cluster_id;
-    c.line = line_of(buf, node.offset_debug());
-    c.prefix = node.attribute("prefix").value();
-    c.sharing_policy = node.attribute("sharing_policy").as_string("SHARED");
-    c.count = static_cast<uint32_t>(nodes);
-    const std::string at = path + ":" + std::to_string(c.line) + ": cluster '" + cluster_id + "': ";
-    if (std::string_view(node.attribute("suffix").value()) != "")
-      throw InputError(at + "suffix must be empty");
-    if (std::string_view(node.attribute("topology").value()) != (torus ? "TORUS" : "FAT_TREE"))
-      throw InputError(at + "topology must be " + (torus ? "TORUS" : "FAT_TREE"));
-    if (std::string_view(node.attribute("topo_parameters").value()) != s.text(topo_prop))
-      throw InputError(at + "topo_parameters '" + node.attribute("topo_parameters").value() + "' differs from " +
-                       topo_prop + " '" + s.text(topo_prop) + "'");
-    if (std::string(node.attribute("radical").value()) != "0-" + std::to_string(nodes - 1))
-      throw InputError(at + "radical '" + node.attribute("radical").value() + "' should be '0-" +
-                       std::to_string(nodes - 1) + "'");
-    if (node.attribute("core").as_llong(1) != s.integer("pes_per_node"))
-      throw InputError(at + "core='" + node.attribute("core").as_string("1") + "' differs from pes_per_node");
-    if (c.sharing_policy != "SPLITDUPLEX")
-      throw InputError(at + "sharing_policy must be SPLITDUPLEX (one link each way per network link)");
-    const auto attr = [&](const char* a, double (*parse)(std::string_view)) {
-      const std::string v = node.attribute(a).value();
-      try {
-        return parse(v);
-      } catch (const std::invalid_argument& e) {
-        throw InputError(at + a + "='" + v + "': " + e.what());
-      }
-    };
-    c.speed_flops = attr("speed", parse_speed_flops);
-    c.bw_Bps = attr("bw", parse_bandwidth_Bps);
-    c.lat_s = attr("lat", parse_time_s);
-    if (c.speed_flops <= 0 || c.bw_Bps <= 0)
-      throw InputError(at + "speed and bw must be > 0");
-    const auto close = [](double a, double b) { return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b)); };
-    if (!close(c.speed_flops, s.real("clock_hz")))
-      throw InputError(at + "speed differs from clock_hz (1 flop is 1 cycle)");
-    if (!close(c.bw_Bps, s.real("link_bandwidth_Bps")))
-      throw InputError(at + "bw differs from link_bandwidth_Bps");
-    if (!close(c.lat_s, s.real("hop_latency_cycles") / s.real("clock_hz")))
-      throw InputError(at + "lat differs from hop_latency_cycles / clock_hz");
-    return s;
-  }
+  };
+  c.speed_flops = attr("speed", parse_speed_flops);
+  c.bw_Bps = attr("bw", parse_bandwidth_Bps);
+  c.lat_s = attr("lat", parse_time_s);
+  if (c.speed_flops <= 0 || c.bw_Bps <= 0)
+    throw InputError(at + "speed and bw must be > 0");
+}
+
+// SIMD: the X-net and router rules are known ones and the PE grid, the
+// router clusters and the channels agree.
+void check_simd_grid(const Source& src, const PlatformSpec& s) {
   if (s.text("xnet_topology") != "torus-8")
-    throw InputError(prop_where("xnet_topology") + "is not a known X-net rule (torus-8)");
+    throw InputError(src.at_prop(s, "xnet_topology") + "is not a known X-net rule (torus-8)");
   if (s.text("router_arbitration") != "fifo-rotating")
-    throw InputError(prop_where("router_arbitration") + "is not a known arbitration (fifo-rotating)");
+    throw InputError(src.at_prop(s, "router_arbitration") + "is not a known arbitration (fifo-rotating)");
   const int64_t rows = s.integer("pe_rows"), cols = s.integer("pe_cols");
   if (rows > 65536 || cols > 65536 || rows * cols != s.integer("pe_count"))
-    throw InputError(prop_where("pe_count") + "is not pe_rows x pe_cols");
+    throw InputError(src.at_prop(s, "pe_count") + "is not pe_rows x pe_cols");
   const int64_t crows = s.integer("router_cluster_rows"), ccols = s.integer("router_cluster_cols");
   if (rows % crows != 0 || cols % ccols != 0)
-    throw InputError(prop_where("router_cluster_rows") + "and router_cluster_cols must divide pe_rows and pe_cols");
+    throw InputError(src.at_prop(s, "router_cluster_rows") + "and router_cluster_cols must divide pe_rows and pe_cols");
   if ((rows / crows) * (cols / ccols) != s.integer("router_channels"))
-    throw InputError(prop_where("router_channels") + "is not the number of router clusters");
+    throw InputError(src.at_prop(s, "router_channels") + "is not the number of router clusters");
+}
 
-  // The three clusters.
-  const auto read_cluster = [&](const char* id, ClusterSpec& c, int64_t expected) {
-    pugi::xml_node node;
-    for (const auto& n : zone.children("cluster"))
-      if (std::string_view(n.attribute("id").value()) == id)
-        node = n;
-    if (!node)
-      throw InputError(where(zone) + "zone '" + s.zone_id_ + "' lacks the <cluster id=\"" + id +
-                       "\"> that the model needs");
-    c.id = id;
-    c.line = line_of(buf, node.offset_debug());
-    c.prefix = node.attribute("prefix").value();
-    c.sharing_policy = node.attribute("sharing_policy").as_string("SPLITDUPLEX");
-    const std::string at = path + ":" + std::to_string(c.line) + ": cluster '" + id + "': ";
-    if (std::string_view(node.attribute("suffix").value()) != "")
-      throw InputError(at + "suffix must be empty");
-    if (!std::string_view(node.attribute("topology").as_string("FLAT")).starts_with("FLAT"))
-      throw InputError(at + "topology must be FLAT (the star of private links)");
-    const std::string radical = node.attribute("radical").value();
-    const std::string want = "0-" + std::to_string(expected - 1);
-    if (radical != want)
-      throw InputError(at + "radical '" + radical + "' should be '" + want + "'");
-    c.count = static_cast<uint32_t>(expected);
-    const auto attr = [&](const char* a, double (*parse)(std::string_view)) {
-      const std::string v = node.attribute(a).value();
-      try {
-        return parse(v);
-      } catch (const std::invalid_argument& e) {
-        throw InputError(at + a + "='" + v + "': " + e.what());
-      }
-    };
-    c.speed_flops = attr("speed", parse_speed_flops);
-    c.bw_Bps = attr("bw", parse_bandwidth_Bps);
-    c.lat_s = attr("lat", parse_time_s);
-    if (c.speed_flops <= 0 || c.bw_Bps <= 0)
-      throw InputError(at + "speed and bw must be > 0");
-  };
-  read_cluster("xnet", s.xnet_, s.integer("pe_count"));
-  read_cluster("router", s.router_, s.integer("router_channels"));
-  read_cluster("acu", s.acu_, 1);
+// SIMD: one of the three FLAT clusters (xnet, router, acu), of `expected` hosts.
+ClusterSpec read_simd_cluster(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s, const char* id,
+                              int64_t expected) {
+  auto [node, c] = find_cluster(src, zone, s, id, "SPLITDUPLEX", "the model");
+  const std::string at = cluster_at(src, c);
+  if (!std::string_view(node.attribute("topology").as_string("FLAT")).starts_with("FLAT"))
+    throw InputError(at + "topology must be FLAT (the star of private links)");
+  const std::string radical = node.attribute("radical").value();
+  const std::string want = "0-" + std::to_string(expected - 1);
+  if (radical != want)
+    throw InputError(at + "radical '" + radical + "' should be '" + want + "'");
+  c.count = static_cast<uint32_t>(expected);
+  read_rates(at, node, c);
+  return c;
+}
+
+// torus_dims: three integers x,y,z from 2 to 1024; nothing if it is not.
+std::optional<std::array<uint32_t, 3>> parse_torus_dims(const std::string& t) {
+  std::array<uint32_t, 3> dims{0, 0, 0};
+  size_t i = 0;
+  for (int k = 0; k < 3; ++k) {
+    const size_t j = k < 2 ? t.find(',', i) : t.size();
+    uint32_t v = 0;
+    const char* b = t.data() + i;
+    const char* e = t.data() + (j == std::string::npos ? t.size() : j);
+    const auto [ptr, ec] = std::from_chars(b, e, v);
+    if (j == std::string::npos || ec != std::errc() || ptr != e || v < 2 || v > 1024)
+      return std::nullopt;
+    dims[k] = v;
+    i = j + 1;
+  }
+  return dims;
+}
+
+// fat_tree_parameters: LEVELS;DOWN;UP;COUNT, LEVELS from 1 to 8, each list
+// LEVELS integers from 1 to 64. The DOWN list, or nothing if it is not.
+std::optional<std::vector<uint32_t>> parse_fat_tree_down(const std::string& t) {
+  std::vector<std::string> part;
+  for (size_t i = 0;;) {
+    const size_t j = t.find(';', i);
+    part.push_back(t.substr(i, j == std::string::npos ? std::string::npos : j - i));
+    if (j == std::string::npos)
+      break;
+    i = j + 1;
+  }
+  uint32_t levels = 0;
+  if (part.size() != 4 || std::from_chars(part[0].data(), part[0].data() + part[0].size(), levels).ptr !=
+                              part[0].data() + part[0].size() || levels < 1 || levels > 8)
+    return std::nullopt;
+  std::array<std::vector<uint32_t>, 3> lists;
+  for (int k = 0; k < 3; ++k) {
+    const std::string& l = part[k + 1];
+    for (size_t i = 0;;) {
+      const size_t j = l.find(',', i);
+      const char* b = l.data() + i;
+      const char* e = l.data() + (j == std::string::npos ? l.size() : j);
+      uint32_t v = 0;
+      const auto [ptr, ec] = std::from_chars(b, e, v);
+      if (ec != std::errc() || ptr != e || v < 1 || v > 64)
+        return std::nullopt;
+      lists[k].push_back(v);
+      if (j == std::string::npos)
+        break;
+      i = j + 1;
+    }
+    if (lists[k].size() != levels)
+      return std::nullopt;
+  }
+  return lists[0];
+}
+
+// The MIMD network as its properties describe it.
+struct Network {
+  bool torus = true;
+  std::string topology; // network_topology
+  std::string prop;     // torus_dims or fat_tree_parameters
+  std::array<uint32_t, 3> torus_dims{0, 0, 0};
+  std::vector<uint32_t> fat_tree_down;
+  uint64_t nodes = 1;
+};
+
+// MIMD: a known network, its shape property well formed, and pe_count =
+// nodes x pes_per_node (at most 64).
+Network check_mimd_network(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
+  Network net;
+  net.topology = s.text("network_topology");
+  if (net.topology != "torus" && net.topology != "fat-tree")
+    throw InputError(src.at_prop(s, "network_topology") + "is not a network pwsim models (torus, fat-tree)");
+  net.torus = net.topology == "torus";
+  net.prop = net.torus ? "torus_dims" : "fat_tree_parameters";
+  if (!s.props().count(net.prop))
+    throw InputError(src.at(zone) + "zone '" + s.zone_id() + "' has network_topology " + net.topology +
+                     " but lacks the property '" + net.prop + "'");
+  if (net.torus) {
+    const auto dims = parse_torus_dims(s.text("torus_dims"));
+    if (!dims)
+      throw InputError(src.at_prop(s, "torus_dims") +
+                       "is not three integers x,y,z from 2 to 1024 (SimGrid's TORUS cluster cannot close a ring "
+                       "of one node)");
+    net.torus_dims = *dims;
+    for (uint32_t d : net.torus_dims)
+      net.nodes *= d;
+  } else {
+    const auto down = parse_fat_tree_down(s.text("fat_tree_parameters"));
+    if (!down)
+      throw InputError(src.at_prop(s, "fat_tree_parameters") +
+                       "is not LEVELS;DOWN;UP;COUNT with LEVELS from 1 to 8 and three comma lists of LEVELS "
+                       "integers from 1 to 64");
+    net.fat_tree_down = *down;
+    for (uint32_t d : net.fat_tree_down)
+      net.nodes *= d;
+  }
+  if (net.nodes * static_cast<uint64_t>(s.integer("pes_per_node")) != static_cast<uint64_t>(s.integer("pe_count")))
+    throw InputError(src.at_prop(s, "pe_count") + "is not the network's nodes x pes_per_node");
+  if (s.integer("pes_per_node") > 64)
+    throw InputError(src.at_prop(s, "pes_per_node") + "is more than 64");
+  return net;
+}
+
+// MIMD: the network's cluster ("torus" or "fattree"), one host per node,
+// agreeing with the properties.
+ClusterSpec read_mimd_cluster(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s,
+                              const Network& net) {
+  auto [node, c] = find_cluster(src, zone, s, net.torus ? "torus" : "fattree", "SHARED", "a MIMD " + net.topology);
+  c.count = static_cast<uint32_t>(net.nodes);
+  const std::string at = cluster_at(src, c);
+  const char* topology = net.torus ? "TORUS" : "FAT_TREE";
+  if (std::string_view(node.attribute("topology").value()) != topology)
+    throw InputError(at + "topology must be " + topology);
+  if (std::string_view(node.attribute("topo_parameters").value()) != s.text(net.prop))
+    throw InputError(at + "topo_parameters '" + node.attribute("topo_parameters").value() + "' differs from " +
+                     net.prop + " '" + s.text(net.prop) + "'");
+  if (std::string(node.attribute("radical").value()) != "0-" + std::to_string(net.nodes - 1))
+    throw InputError(at + "radical '" + node.attribute("radical").value() + "' should be '0-" +
+                     std::to_string(net.nodes - 1) + "'");
+  if (node.attribute("core").as_llong(1) != s.integer("pes_per_node"))
+    throw InputError(at + "core='" + node.attribute("core").as_string("1") + "' differs from pes_per_node");
+  if (c.sharing_policy != "SPLITDUPLEX")
+    throw InputError(at + "sharing_policy must be SPLITDUPLEX (one link each way per network link)");
+  read_rates(at, node, c);
+  const auto close = [](double a, double b) { return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b)); };
+  if (!close(c.speed_flops, s.real("clock_hz")))
+    throw InputError(at + "speed differs from clock_hz (1 flop is 1 cycle)");
+  if (!close(c.bw_Bps, s.real("link_bandwidth_Bps")))
+    throw InputError(at + "bw differs from link_bandwidth_Bps");
+  if (!close(c.lat_s, s.real("hop_latency_cycles") / s.real("clock_hz")))
+    throw InputError(at + "lat differs from hop_latency_cycles / clock_hz");
+  return c;
+}
+
+} // namespace
+
+PlatformSpec PlatformSpec::load(const std::string& path) {
+  const std::string buf = read_file(path);
+  Source src{path, buf, {}};
+  pugi::xml_document doc;
+  const auto platform = parse_platform(src, doc);
+
+  PlatformSpec s;
+  s.file_ = path;
+  s.config_ = read_config(platform);
+  const auto zone = top_zone(src, platform);
+  s.zone_id_ = zone.attribute("id").value();
+  s.props_ = read_props(src, zone);
+  s.mimd_ = read_machine_model(src, s);
+  check_params(src, zone, s);
+
+  if (s.mimd_) {
+    const Network net = check_mimd_network(src, zone, s);
+    s.torus_dims_ = net.torus_dims;
+    s.fat_tree_down_ = net.fat_tree_down;
+    s.torus_ = read_mimd_cluster(src, zone, s, net);
+    return s;
+  }
+  check_simd_grid(src, s);
+  s.xnet_ = read_simd_cluster(src, zone, s, "xnet", s.integer("pe_count"));
+  s.router_ = read_simd_cluster(src, zone, s, "router", s.integer("router_channels"));
+  s.acu_ = read_simd_cluster(src, zone, s, "acu", 1);
   if (s.xnet_.sharing_policy != "SPLITDUPLEX" || s.router_.sharing_policy != "SPLITDUPLEX")
     throw InputError(path + ": clusters 'xnet' and 'router' must be SPLITDUPLEX (one link each way per PE/channel)");
   return s;
