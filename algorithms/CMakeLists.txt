@@ -27,6 +27,7 @@ add_library(pwsim_core
   core/raycast.cpp
   core/image.cpp
   core/figures.cpp
+  core/mimd_balance_plan.cpp
 )
 target_include_directories(pwsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_link_libraries(pwsim_core PUBLIC pwsim_base PRIVATE PkgConfig::OIIO)

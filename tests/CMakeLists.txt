@@ -27,6 +27,11 @@ target_compile_definitions(test_render PRIVATE ${PWSIM_TEST_DEFS})
 add_dependencies(test_render pwsim)
 gtest_discover_tests(test_render PROPERTIES LABELS quick)
 
+# The pure MIMD static balance plan (algorithms/core): no SimGrid.
+add_executable(test_core_mimd test_mimd_balance_plan.cpp)
+target_link_libraries(test_core_mimd PRIVATE pwsim_core GTest::gtest_main)
+gtest_discover_tests(test_core_mimd PROPERTIES LABELS quick)
+
 # Golden regression of the key numbers (tests/golden/regress.py).
 add_test(NAME GoldenRegression COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/golden/regress.py --pwsim $<TARGET_FILE:pwsim>)
 set_tests_properties(GoldenRegression PROPERTIES LABELS quick)
