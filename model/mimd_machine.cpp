@@ -12,37 +12,70 @@ namespace sg4 = simgrid::s4u;
 
 namespace pwsim {
 
-const std::vector<std::string>& MimdMachine::mailbox_names() {
-  static const std::vector<std::string> names{"halo0", "halo1", "halo2", "samples", "tree", "balance", "image"};
-  return names;
-}
+struct PendingSends::Impl {
+  std::vector<sg4::CommPtr> comms;
+};
 
-MimdMachine::MimdMachine(const PlatformSpec& spec, sg4::Engine& engine)
+PendingSends::PendingSends() : impl_(std::make_unique<Impl>()) {}
+PendingSends::~PendingSends() = default;
+PendingSends::PendingSends(PendingSends&&) noexcept = default;
+PendingSends& PendingSends::operator=(PendingSends&&) noexcept = default;
+size_t PendingSends::size() const { return impl_ ? impl_->comms.size() : 0; }
+
+struct MimdMachine::Impl {
+  std::vector<sg4::Host*> hosts;                   // one a node
+  std::vector<std::vector<sg4::Mailbox*>> boxes;   // [pe][box index]
+  sg4::BarrierPtr barrier;
+
+  sg4::Host* host_of(const MimdMachine& m, uint32_t pe) const { return hosts[m.node_of(pe)]; }
+};
+
+MimdMachine::MimdMachine(const PlatformSpec& spec)
     : spec_(spec), pes_(static_cast<uint32_t>(spec.integer("pe_count"))),
       per_node_(static_cast<uint32_t>(spec.integer("pes_per_node"))), dims_(spec.torus_dims()),
       clock_hz_(spec.real("clock_hz")),
       overhead_cycles_(static_cast<uint64_t>(std::llround(spec.real("message_overhead_cycles")))),
       request_bytes_(static_cast<uint64_t>(spec.integer("remote_request_bytes"))),
-      barrier_cycles_(static_cast<uint64_t>(std::llround(spec.real("barrier_cycles")))), pe_(pes_) {
+      barrier_cycles_(static_cast<uint64_t>(std::llround(spec.real("barrier_cycles")))),
+      impl_(std::make_unique<Impl>()), pe_(pes_) {
+  const sg4::Engine* engine = sg4::Engine::get_instance();
   const uint32_t nodes = pes_ / per_node_;
   for (uint32_t n = 0; n < nodes; ++n) {
     const std::string name = spec.network().prefix + std::to_string(n);
-    sg4::Host* h = engine.host_by_name_or_null(name);
+    sg4::Host* h = engine->host_by_name_or_null(name);
     if (!h)
       throw InputError(spec.file() + ": SimGrid loaded no host named '" + name + "'");
     if (h->get_core_count() != static_cast<int>(per_node_))
       throw InputError(spec.file() + ": host '" + name + "' has " + std::to_string(h->get_core_count()) +
                        " cores, not pes_per_node");
-    hosts_.push_back(h);
+    impl_->hosts.push_back(h);
   }
-  boxes_.resize(pes_);
-  for (uint32_t p = 0; p < pes_; ++p)
-    for (const auto& b : mailbox_names())
-      boxes_[p].push_back(sg4::Mailbox::by_name("pe" + std::to_string(p) + "/" + b));
-  barrier_ = sg4::Barrier::create(pes_);
+  impl_->boxes.resize(pes_);
+  impl_->barrier = sg4::Barrier::create(pes_);
 }
 
 MimdMachine::~MimdMachine() = default;
+
+void MimdMachine::set_mailboxes(const std::vector<std::string>& names) {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), names[i]) !=
+        names.begin() + static_cast<std::ptrdiff_t>(i))
+      throw std::invalid_argument("MIMD model: mailbox '" + names[i] + "' named twice");
+  box_names_ = names;
+  for (uint32_t p = 0; p < pes_; ++p) {
+    auto& boxes = impl_->boxes[p];
+    boxes.clear();
+    for (const auto& b : names)
+      boxes.push_back(sg4::Mailbox::by_name("pe" + std::to_string(p) + "/" + b));
+  }
+}
+
+uint32_t MimdMachine::mailbox(std::string_view name) const {
+  const auto it = std::find(box_names_.begin(), box_names_.end(), name);
+  if (it == box_names_.end())
+    throw std::invalid_argument("MIMD model: no mailbox named '" + std::string(name) + "'");
+  return static_cast<uint32_t>(it - box_names_.begin());
+}
 
 std::array<uint32_t, 3> MimdMachine::node_coords(uint32_t node) const {
   return {node % dims_[0], (node / dims_[0]) % dims_[1], node / (dims_[0] * dims_[1])};
@@ -55,7 +88,7 @@ uint32_t MimdMachine::hops(uint32_t a, uint32_t b) const {
     // Up to the nearest common switch and down again: the links SimGrid routes.
     std::vector<sg4::Link*> links;
     double lat = 0;
-    host_of(a)->route_to(host_of(b), links, &lat);
+    impl_->host_of(*this, a)->route_to(impl_->host_of(*this, b), links, &lat);
     return static_cast<uint32_t>(links.size());
   }
   const auto ca = node_coords(node_of(a)), cb = node_coords(node_of(b));
@@ -68,18 +101,6 @@ uint32_t MimdMachine::hops(uint32_t a, uint32_t b) const {
 }
 
 double MimdMachine::now_s() const { return sg4::Engine::get_clock(); }
-
-uint64_t MimdMachine::cycles(std::string_view property) const {
-  return static_cast<uint64_t>(std::llround(spec_.real(property)));
-}
-
-sg4::Mailbox* MimdMachine::mailbox(uint32_t pe, std::string_view box) const {
-  const auto& names = mailbox_names();
-  const auto it = std::find(names.begin(), names.end(), box);
-  if (it == names.end())
-    throw std::invalid_argument("MIMD model: no mailbox named '" + std::string(box) + "'");
-  return boxes_.at(pe)[static_cast<size_t>(it - names.begin())];
-}
 
 void MimdMachine::compute(uint32_t pe, uint64_t cyc, std::string_view label) {
   if (cyc == 0)
@@ -94,16 +115,20 @@ void MimdMachine::compute(uint32_t pe, uint64_t cyc, std::string_view label) {
   stats_.record(label, c);
 }
 
-sg4::CommPtr MimdMachine::put(uint32_t pe, uint32_t dst, std::string_view box, std::unique_ptr<Packet> packet,
-                              uint64_t wire_bytes, std::string_view label) {
+void MimdMachine::put(uint32_t pe, uint32_t dst, uint32_t box, std::unique_ptr<Packet> packet, uint64_t wire_bytes,
+                      std::string_view label, PendingSends& sends) {
   if (dst >= pes_)
     throw std::out_of_range("MIMD put: destination PE outside the machine");
   if (wire_bytes == 0)
     throw std::invalid_argument("MIMD put: a message carries at least 1 byte");
+  if (box >= box_names_.size())
+    throw std::out_of_range("MIMD put: no mailbox " + std::to_string(box));
   compute(pe, overhead_cycles_, "message_overhead");
   packet->src = pe;
   Packet* raw = packet.release(); // the receiver's get() takes it back
-  sg4::CommPtr c = mailbox(dst, box)->put_async(raw, wire_bytes);
+  if (!sends.impl_) // moved from
+    sends.impl_ = std::make_unique<PendingSends::Impl>();
+  sends.impl_->comms.push_back(impl_->boxes[dst][box]->put_async(raw, wire_bytes));
   pe_[pe].messages += 1;
   pe_[pe].bytes += wire_bytes;
   OpCounters oc;
@@ -111,31 +136,34 @@ sg4::CommPtr MimdMachine::put(uint32_t pe, uint32_t dst, std::string_view box, s
   oc.bytes = wire_bytes;
   oc.hop_transfers = hops(pe, dst);
   stats_.record(label, oc);
-  return c;
 }
 
-void MimdMachine::wait_sends(uint32_t pe, std::vector<sg4::CommPtr>& sends) {
+void MimdMachine::wait_sends(uint32_t pe, PendingSends& sends) {
   const double t0 = now_s();
-  for (auto& c : sends)
-    c->wait();
-  sends.clear();
+  if (sends.impl_) {
+    for (auto& c : sends.impl_->comms)
+      c->wait();
+    sends.impl_->comms.clear();
+  }
   pe_[pe].send_wait_s += now_s() - t0;
 }
 
-std::unique_ptr<Packet> MimdMachine::get(uint32_t pe, std::string_view box) {
-  return std::unique_ptr<Packet>(mailbox(pe, box)->get<Packet>());
+std::unique_ptr<Packet> MimdMachine::get(uint32_t pe, uint32_t box) {
+  return std::unique_ptr<Packet>(impl_->boxes.at(pe).at(box)->get<Packet>());
 }
 
-bool MimdMachine::ready(uint32_t pe, std::string_view box) const { return mailbox(pe, box)->ready(); }
+bool MimdMachine::ready(uint32_t pe, uint32_t box) const { return impl_->boxes.at(pe).at(box)->ready(); }
 
 void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, const std::function<void()>& at_target,
                              std::string_view label) {
   compute(pe, overhead_cycles_, "message_overhead");
   const double t0 = now_s();
-  sg4::Comm::sendto_async(host_of(pe), host_of(dst), request_bytes_)->wait();
+  sg4::Host* const here = impl_->host_of(*this, pe);
+  sg4::Host* const there = impl_->host_of(*this, dst);
+  sg4::Comm::sendto_async(here, there, request_bytes_)->wait();
   if (at_target)
     at_target();
-  sg4::Comm::sendto_async(host_of(dst), host_of(pe), std::max<uint64_t>(reply_bytes, 1))->wait();
+  sg4::Comm::sendto_async(there, here, std::max<uint64_t>(reply_bytes, 1))->wait();
   pe_[pe].round_trip_s += now_s() - t0;
   pe_[pe].round_trips += 1;
   pe_[pe].messages += 2;
@@ -150,20 +178,37 @@ void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, co
 
 void MimdMachine::barrier(uint32_t pe) {
   const double t0 = now_s();
-  barrier_->wait();
+  impl_->barrier->wait();
   sg4::this_actor::execute(static_cast<double>(barrier_cycles_));
   pe_[pe].barrier_wait_s += now_s() - t0;
 }
 
 void MimdMachine::become_receiver(uint32_t pe) {
-  for (auto* mb : boxes_.at(pe))
+  for (auto* mb : impl_->boxes.at(pe))
     mb->set_receiver(sg4::Actor::self());
 }
 
 void MimdMachine::finished(uint32_t pe) {
   pe_[pe].finish_s = now_s();
-  for (auto* mb : boxes_.at(pe))
+  for (auto* mb : impl_->boxes.at(pe))
     mb->set_receiver(nullptr);
+}
+
+void MimdMachine::start_pes(const Program& program, std::exception_ptr& failure) {
+  for (uint32_t pe = 0; pe < pes_; ++pe)
+    sg4::Actor::create("pe" + std::to_string(pe), impl_->host_of(*this, pe), [this, &program, &failure, pe] {
+      become_receiver(pe);
+      try {
+        program(*this, pe);
+      } catch (...) {
+        if (!failure)
+          failure = std::current_exception();
+        finished(pe);
+        sg4::Actor::kill_all(); // the others may wait for this one forever
+        return;
+      }
+      finished(pe);
+    });
 }
 
 void MimdMachine::clear_stats() {

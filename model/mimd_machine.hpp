@@ -11,23 +11,24 @@
 // sharing link bandwidth with whatever else is in flight: contention is
 // SimGrid's max-min sharing, not a pass schedule.
 //
-// A put is eager (the receiver is a permanent receiver of its mailboxes, as
-// a one-sided put into remote memory): it starts flowing at once and the
-// receiver finds it in its mailbox. A remote round trip (a get, or an atomic
-// fetch-and-increment on another PE's memory) runs `at_target` when the
-// request arrives, which makes the atomics ordered by simulated time.
+// The program names the mailboxes every PE has (set_mailboxes) and refers
+// to them by index. A put is eager (the receiver is a permanent receiver of
+// its mailboxes, as a one-sided put into remote memory): it starts flowing
+// at once and the receiver finds it in its mailbox. A remote round trip (a
+// get, or an atomic fetch-and-increment on another PE's memory) runs
+// `at_target` when the request arrives, which makes the atomics ordered by
+// simulated time.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <simgrid/forward.h>
 
 #include "platform_spec.hpp"
 #include "stats.hpp"
@@ -52,9 +53,33 @@ struct MimdPeStats {
   double finish_s = 0;     // when the PE's program returned
 };
 
+// The puts one PE has in flight, waited for together (MimdMachine::wait_sends).
+// Opaque: it holds the SimGrid communications. A moved-from one is empty.
+class PendingSends {
+public:
+  PendingSends();
+  ~PendingSends();
+  PendingSends(PendingSends&&) noexcept;
+  PendingSends& operator=(PendingSends&&) noexcept;
+  PendingSends(const PendingSends&) = delete;
+  PendingSends& operator=(const PendingSends&) = delete;
+
+  size_t size() const;
+  bool empty() const { return size() == 0; }
+
+private:
+  friend class MimdMachine;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 class MimdMachine {
 public:
-  MimdMachine(const PlatformSpec& spec, simgrid::s4u::Engine& engine);
+  // A PE program: run by PE pe's actor (Simulation::run_mimd).
+  using Program = std::function<void(MimdMachine&, uint32_t pe)>;
+
+  // The platform must be loaded into SimGrid's engine (Simulation does so).
+  explicit MimdMachine(const PlatformSpec& spec);
   ~MimdMachine();
   MimdMachine(const MimdMachine&) = delete;
   MimdMachine& operator=(const MimdMachine&) = delete;
@@ -68,50 +93,57 @@ public:
   uint32_t hops(uint32_t pe_a, uint32_t pe_b) const;
   double clock_hz() const { return clock_hz_; }
   double now_s() const;
-  uint64_t cycles(std::string_view property) const;
-  simgrid::s4u::Host* host_of(uint32_t pe) const { return hosts_[node_of(pe)]; }
+
+  // The mailboxes every PE has, replacing any earlier set; box i of the
+  // operations below is names[i]. Call it outside a run (before run_mimd).
+  void set_mailboxes(const std::vector<std::string>& names);
+  const std::vector<std::string>& mailboxes() const { return box_names_; }
+  // The index of the mailbox `name` (std::invalid_argument if there is none).
+  uint32_t mailbox(std::string_view name) const;
 
   // Called by PE pe's actor.
   void compute(uint32_t pe, uint64_t cycles, std::string_view label);
   // Sends `packet` to dst's mailbox `box` (the sender pays the message
-  // start-up first); `wire_bytes` cross the network. Wait on the result
-  // (wait_sends) before the data may be assumed delivered.
-  simgrid::s4u::CommPtr put(uint32_t pe, uint32_t dst, std::string_view box, std::unique_ptr<Packet> packet,
-                            uint64_t wire_bytes, std::string_view label);
-  void wait_sends(uint32_t pe, std::vector<simgrid::s4u::CommPtr>& sends);
+  // start-up first); `wire_bytes` cross the network. The put joins `sends`:
+  // wait on them (wait_sends) before the data may be assumed delivered.
+  void put(uint32_t pe, uint32_t dst, uint32_t box, std::unique_ptr<Packet> packet, uint64_t wire_bytes,
+           std::string_view label, PendingSends& sends);
+  // Waits for every put in `sends` (in the order they were made); empties it.
+  void wait_sends(uint32_t pe, PendingSends& sends);
   // The next packet in PE pe's mailbox `box` (blocks until one arrives).
-  std::unique_ptr<Packet> get(uint32_t pe, std::string_view box);
+  std::unique_ptr<Packet> get(uint32_t pe, uint32_t box);
   // Whether a delivered packet waits in PE pe's mailbox `box`.
-  bool ready(uint32_t pe, std::string_view box) const;
+  bool ready(uint32_t pe, uint32_t box) const;
   // A request of remote_request_bytes to dst, `at_target` there, then
   // `reply_bytes` back.
   void round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, const std::function<void()>& at_target,
                   std::string_view label);
   // All PEs meet; then the barrier network's barrier_cycles.
   void barrier(uint32_t pe);
-  // PE pe's actor declares itself the receiver of its mailboxes (run_mimd
-  // does this before the program starts).
-  void become_receiver(uint32_t pe);
-  void finished(uint32_t pe);
+
+  // Creates one actor per PE, each on its node's host, running `program`;
+  // the caller then runs the engine (Simulation::run_mimd). Each actor first
+  // becomes the receiver of its PE's mailboxes. The first exception a PE
+  // throws is stored in `failure` and kills every actor.
+  void start_pes(const Program& program, std::exception_ptr& failure);
 
   Stats& stats() { return stats_; }
   const Stats& stats() const { return stats_; }
   const std::vector<MimdPeStats>& pe_stats() const { return pe_; }
   void clear_stats();
 
-  static const std::vector<std::string>& mailbox_names();
-
 private:
-  simgrid::s4u::Mailbox* mailbox(uint32_t pe, std::string_view box) const;
+  struct Impl; // SimGrid's hosts, mailboxes and barrier
+  void become_receiver(uint32_t pe);
+  void finished(uint32_t pe);
 
   const PlatformSpec& spec_;
   uint32_t pes_ = 0, per_node_ = 1;
   std::array<uint32_t, 3> dims_{};
   double clock_hz_ = 0;
   uint64_t overhead_cycles_ = 0, request_bytes_ = 0, barrier_cycles_ = 0;
-  std::vector<simgrid::s4u::Host*> hosts_;
-  std::vector<std::vector<simgrid::s4u::Mailbox*>> boxes_; // [pe][box index]
-  simgrid::s4u::BarrierPtr barrier_;
+  std::vector<std::string> box_names_;
+  std::unique_ptr<Impl> impl_;
   Stats stats_;
   std::vector<MimdPeStats> pe_;
 };

@@ -8,8 +8,6 @@
 #include "patterns.hpp"
 #include "simulation.hpp"
 
-#include <simgrid/s4u/Comm.hpp>
-
 namespace pwsim {
 
 namespace {
@@ -106,6 +104,8 @@ std::vector<BenchRow> run_mimd_netbench(Simulation& sim, const NetbenchOptions& 
   pats.emplace_back("random", random_permutation(P, o.seed));
   pats.emplace_back("all-to-one", std::vector<uint32_t>(P, 0));
   const std::string network = m.spec().fat_tree() ? "fat-tree" : "torus";
+  m.set_mailboxes({"netbench"});
+  constexpr uint32_t box = 0;
   std::vector<BenchRow> rows;
   for (const auto& [name, dst] : pats) {
     std::vector<uint32_t> incoming(P, 0);
@@ -119,11 +119,11 @@ std::vector<BenchRow> run_mimd_netbench(Simulation& sim, const NetbenchOptions& 
     const double t0 = m.now_s();
     const auto w0 = std::chrono::steady_clock::now();
     sim.run_mimd([&](MimdMachine& mm, uint32_t pe) {
-      std::vector<simgrid::s4u::CommPtr> sends;
+      PendingSends sends;
       if (dst[pe] != pe)
-        sends.push_back(mm.put(pe, dst[pe], "samples", std::make_unique<Packet>(), o.bytes_per_pe, "netbench"));
+        mm.put(pe, dst[pe], box, std::make_unique<Packet>(), o.bytes_per_pe, "netbench", sends);
       for (uint32_t k = 0; k < incoming[pe]; ++k)
-        mm.get(pe, "samples");
+        mm.get(pe, box);
       mm.wait_sends(pe, sends);
     });
     double end = t0;

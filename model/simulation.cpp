@@ -34,7 +34,7 @@ Simulation::Simulation(const std::string& platform_file, const SimulationOptions
     throw InputError(platform_file + ": SimGrid refused the platform: " + e.what());
   }
   if (spec_->mimd())
-    mimd_ = std::make_unique<MimdMachine>(*spec_, *engine_);
+    mimd_ = std::make_unique<MimdMachine>(*spec_);
   else
     machine_ = std::make_unique<Machine>(*spec_, *engine_);
 }
@@ -52,22 +52,8 @@ MimdMachine& Simulation::mimd_machine() {
 }
 
 void Simulation::run_mimd(const std::function<void(MimdMachine&, uint32_t)>& program) {
-  MimdMachine& m = mimd_machine();
   std::exception_ptr failure;
-  for (uint32_t pe = 0; pe < m.pe_count(); ++pe)
-    sg4::Actor::create("pe" + std::to_string(pe), m.host_of(pe), [&m, &program, &failure, pe] {
-      m.become_receiver(pe);
-      try {
-        program(m, pe);
-      } catch (...) {
-        if (!failure)
-          failure = std::current_exception();
-        m.finished(pe);
-        sg4::Actor::kill_all(); // the others may wait for this one forever
-        return;
-      }
-      m.finished(pe);
-    });
+  mimd_machine().start_pes(program, failure);
   engine_->run();
   if (failure)
     std::rethrow_exception(failure);

@@ -48,8 +48,9 @@ public:
   // program is rethrown here.
   void run(const std::function<void(Machine&)>& program);
   // MIMD: runs `program(machine, pe)` as one actor per PE, each on its
-  // node's host, until all return. The first exception thrown by any PE
-  // kills the others and is rethrown here.
+  // node's host, until all return (MimdMachine::start_pes); the program's
+  // mailboxes are named beforehand (MimdMachine::set_mailboxes). The first
+  // exception thrown by any PE kills the others and is rethrown here.
   void run_mimd(const std::function<void(MimdMachine&, uint32_t)>& program);
 
 private:

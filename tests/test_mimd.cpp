@@ -2,10 +2,10 @@
 // programs on it.
 #include <cmath>
 #include <fstream>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <simgrid/s4u/Comm.hpp>
 
 #include "errors.hpp"
 #include "harness.hpp"
@@ -107,17 +107,19 @@ TEST(MimdMachine, FatTreeRoutesAndTimes) {
   const json t = json::parse(test::run_isolated([] {
     Simulation sim(t3d("cs2-256"));
     json out;
+    sim.mimd_machine().set_mailboxes({"in"});
     sim.run_mimd([&](MimdMachine& m, uint32_t pe) {
       if (pe == 0) {
         out["h1"] = m.hops(0, 1);
         out["h255"] = m.hops(0, 255);
         out["h16"] = m.hops(0, 16);
-        std::vector<simgrid::s4u::CommPtr> s{m.put(0, 255, "samples", std::make_unique<Packet>(), 1'000'000, "t")};
+        PendingSends s;
+        m.put(0, 255, 0, std::make_unique<Packet>(), 1'000'000, "t", s);
         m.wait_sends(0, s);
         out["t"] = m.now_s();
       }
       if (pe == 255)
-        m.get(255, "samples");
+        m.get(255, 0);
     });
     return out.dump();
   }));
@@ -125,6 +127,58 @@ TEST(MimdMachine, FatTreeRoutesAndTimes) {
   EXPECT_EQ(t["h16"].get<int>(), 6);
   EXPECT_EQ(t["h255"].get<int>(), 8);
   EXPECT_NEAR(t["t"].get<double>(), 100 / 50e6 + 8 * 100e-9 + 1e6 / 50e6, 1e-8);
+}
+
+// The program names its mailboxes; operations take their index. A put joins
+// the sender's PendingSends until wait_sends empties it.
+TEST(MimdMachine, ProgramNamesItsMailboxes) {
+  const json t = json::parse(test::run_isolated([] {
+    Simulation sim(t3d("t3d-16"));
+    MimdMachine& mm = sim.mimd_machine();
+    json out;
+    mm.set_mailboxes({"a", "b"});
+    out["a"] = mm.mailbox("a");
+    out["b"] = mm.mailbox("b");
+    out["names"] = mm.mailboxes();
+    try {
+      mm.mailbox("c");
+    } catch (const std::invalid_argument& e) {
+      out["unknown"] = e.what();
+    }
+    try {
+      mm.set_mailboxes({"x", "y", "x"});
+    } catch (const std::invalid_argument& e) {
+      out["twice"] = e.what();
+    }
+    sim.run_mimd([&](MimdMachine& m, uint32_t pe) {
+      if (pe == 0) {
+        PendingSends s;
+        auto pk = std::make_unique<Packet>();
+        pk->tag = 7;
+        m.put(0, 1, m.mailbox("b"), std::move(pk), 100, "t", s);
+        out["pending"] = s.size();
+        m.wait_sends(0, s);
+        out["after_wait"] = s.size();
+      }
+      if (pe == 1) {
+        const auto pk = m.get(1, 1);
+        out["src"] = pk->src;
+        out["tag"] = pk->tag;
+        out["a_empty"] = !m.ready(1, 0);
+      }
+    });
+    return out.dump();
+  }));
+  EXPECT_EQ(t["a"].get<int>(), 0);
+  EXPECT_EQ(t["b"].get<int>(), 1);
+  EXPECT_EQ(t["names"], json({"a", "b"}));
+  EXPECT_NE(t["unknown"].get<std::string>().find("no mailbox named 'c'"), std::string::npos);
+  EXPECT_NE(t["twice"].get<std::string>().find("mailbox 'x' named twice"), std::string::npos);
+  EXPECT_EQ(t["pending"].get<int>(), 1);
+  EXPECT_EQ(t["after_wait"].get<int>(), 0);
+  EXPECT_EQ(t["src"].get<int>(), 0);
+  EXPECT_EQ(t["tag"].get<int>(), 7);
+  EXPECT_TRUE(t["a_empty"].get<bool>());
 }
 
 TEST(MimdPlatform, RefusesInconsistentFilesNamingTheLine) {
@@ -153,8 +207,10 @@ TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {
     Simulation sim(t3d("t3d-16"));
     json out;
     const uint64_t B = 3'000'000;
+    sim.mimd_machine().set_mailboxes({"in"});
     const auto put_from = [&](MimdMachine& m, uint32_t src, uint32_t dst, const char* key) {
-      std::vector<simgrid::s4u::CommPtr> s{m.put(src, dst, "samples", std::make_unique<Packet>(), B, "t")};
+      PendingSends s;
+      m.put(src, dst, 0, std::make_unique<Packet>(), B, "t", s);
       m.wait_sends(src, s);
       out[key] = m.now_s();
     };
@@ -163,7 +219,7 @@ TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {
       if (pe == 0)
         put_from(m, 0, 2, "one_hop");
       if (pe == 2)
-        m.get(2, "samples");
+        m.get(2, 0);
     });
     const double t1 = sim.mimd_machine().now_s();
     // 2 hops (node 0 -> node 3 = (1, 1, 0)), alone.
@@ -171,7 +227,7 @@ TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {
       if (pe == 0)
         put_from(m, 0, 6, "two_hops");
       if (pe == 6)
-        m.get(6, "samples");
+        m.get(6, 0);
     });
     const double t2 = sim.mimd_machine().now_s();
     // Both PEs of node 0 to node 1 at once: one link.
@@ -181,7 +237,7 @@ TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {
       if (pe == 1)
         put_from(m, 1, 3, "shared_b");
       if (pe == 2 || pe == 3)
-        m.get(pe, "samples");
+        m.get(pe, 0);
     });
     out["t1"] = t1;
     out["t2"] = t2;

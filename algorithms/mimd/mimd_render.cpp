@@ -5,15 +5,17 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <string>
+#include <utility>
 
+#include "compositing.hpp"
 #include "errors.hpp"
 #include "geometry.hpp"
-#include "compositing.hpp"
+#include "kernel_costs.hpp"
 #include "memory.hpp"
-#include "sampling.hpp"
+#include "mimd_balance_plan.hpp"
 #include "patterns.hpp"
-
-#include <simgrid/s4u/Comm.hpp>
+#include "sampling.hpp"
 
 namespace pwsim {
 
@@ -67,480 +69,590 @@ struct MovedNode {
   std::array<int64_t, 3> origin;
 };
 
-// Everything the PEs of one frame share: what lives in each PE's memory
-// (indexed by PE) and the frame's constants. Only PE p's actor touches
-// entry p, except through the machine's messages and remote operations.
+// The frame's mailboxes on every PE (MimdMachine::set_mailboxes), by index:
+// one per halo phase, the samples, the compositing tree, static balancing.
+enum Box : uint32_t { box_halo_x, box_halo_y, box_halo_z, box_samples, box_tree, box_balance };
+const std::vector<std::string>& box_names() {
+  static const std::vector<std::string> names{"halo0", "halo1", "halo2", "samples", "tree", "balance"};
+  return names;
+}
+
+// The tag of a static-balancing transfer (the all-gather's packets carry their round).
+constexpr uint32_t transfer_tag = 1u << 30;
+
+// What lives in one PE's memory during the frame.
+struct PeState {
+  LocalBlock block;                 // its block of the classified volume, with the halo
+  std::vector<HeldNode> work;       // the work list: voxels as 1-voxel nodes (variant 0) or octree nodes
+  uint32_t head = 0, tail = 0;      // work[head, tail) not yet taken: the owner takes at head, thieves at tail
+  std::vector<SampleRecord> samples; // its screen block, by slot: the samples sent to it
+  std::vector<ColumnCA> columns;    // its composited columns (after the tree: the image's, on the front PEs)
+  std::vector<std::unique_ptr<Packet>> stash; // packets that came before the one waited for
+  double busy_s = 0;                // compute during the rotation
+  double done_at_s = 0;             // when its rotation work ended (simulated clock)
+  uint32_t items_done = 0;          // work items it sampled (its own and stolen ones)
+  uint32_t nodes_before = 0;        // octree nodes it built, before balancing
+};
+
+// A PE's rotation output: one sample buffer per destination PE, and its puts in flight.
+struct Outbox {
+  std::vector<std::vector<SampleRecord>> buffers;
+  PendingSends sends;
+};
+
+// Everything the PEs of one frame share: each PE's memory (pe[p]) and the
+// frame's constants. Only PE p's actor touches pe[p], except through the
+// machine's messages and remote operations (a thief reserves items at its
+// victim's tail in a round trip's at_target, then reads them as its remote get).
 struct Frame {
-  Frame(MimdMachine& mm, const Layout& l, const Volume& v, const Classified& cl, const Vec3& view,
-        const FrameOptions& o, const std::optional<OctreeVariant>& var, double thr, const MimdOptions& opts)
-      : m(mm), L(l), vol(v), c(cl), opt(o), variant(var), threshold(thr), mo(opts), P(mm.pe_count()),
-        V(l.voxels_per_pe()), R(rotation_matrix(view)), ctr(volume_centre(l.vol)), asg(make_assignment(l.vol, view)),
-        nearest(o.filter == "nearest"),
-        cost{mm.cycles("cycles_classify"), mm.cycles("cycles_shade"), mm.cycles("cycles_octree_node_visit"),
-             mm.cycles("cycles_memory_word"), mm.cycles("cycles_vp_loop_iteration"), mm.cycles("cycles_transform"),
-             mm.cycles(nearest ? "cycles_nearest_sample" : "cycles_trilinear_sample"), mm.cycles("cycles_atomic_local"),
-             mm.cycles("cycles_composite"), static_cast<uint64_t>(mm.spec().integer("remote_request_bytes"))},
-        blk(P), items(P), head(P, 0), tail(P, 0), ss(P), col(P), stash(P),
-        busy(P, 0), done_at(P, 0), items_done(P, 0), nodes_before(P, 0) {
-    h = std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}));
-  }
+  Frame(MimdMachine& m, const Layout& l, const Volume& v, const Classified& cl, const Vec3& view,
+        const FrameOptions& o, const std::optional<OctreeVariant>& var, double thr, const MimdOptions& mo)
+      : machine(m), layout(l), volume(v), classified(cl), options(o), variant(var), threshold(thr), mimd(mo),
+        pes(m.pe_count()), voxels_per_pe(l.voxels_per_pe()), rotation(rotation_matrix(view)),
+        centre(volume_centre(l.vol)), assignment(make_assignment(l.vol, view)), nearest(o.filter == "nearest"),
+        halo(std::min<int64_t>(o.halo, std::min({l.sub[0], l.sub[1], l.sub[2]}))), cost(KernelCosts::from(m.spec())),
+        sample_cycles(cost.sample(nearest)),
+        request_bytes(static_cast<uint64_t>(m.spec().integer("remote_request_bytes"))), pe(pes) {}
 
-  MimdMachine& m;
-  const Layout& L;
-  const Volume& vol;
-  const Classified& c;
-  const FrameOptions& opt;
+  MimdMachine& machine;
+  const Layout& layout;
+  const Volume& volume;
+  const Classified& classified;
+  const FrameOptions& options;
   const std::optional<OctreeVariant>& variant;
-  double threshold;
-  const MimdOptions& mo;
-  const uint32_t P, V;
-  const Mat3 R;
-  const Vec3 ctr;
-  const Assignment asg;
+  const double threshold;
+  const MimdOptions& mimd;
+  const uint32_t pes, voxels_per_pe;
+  const Mat3 rotation;
+  const Vec3 centre;
+  const Assignment assignment;
   const bool nearest;
-  int64_t h = 0;
+  const int64_t halo; // the halo width used: the option, at most a block's smallest side
   // The platform's cycle costs, read once (the work loop uses them per item).
-  struct Costs {
-    uint64_t classify, shade, node_visit, memory_word, loop, transform, sample, atomic_local, composite,
-        request_bytes;
-  };
-  const Costs cost;
+  const KernelCosts cost;
+  const uint64_t sample_cycles; // one sample with the frame's filter
+  const uint64_t request_bytes; // a remote request's bytes (the steal's reservation)
 
-  std::vector<LocalBlock> blk;
-  std::vector<std::vector<HeldNode>> items; // the work list: voxels as 1-voxel nodes (variant 0) or octree nodes
-  std::vector<uint32_t> head, tail;         // [head, tail) not yet taken: the owner takes at head, thieves at tail
-  std::vector<std::vector<SampleRecord>> ss;
-  std::vector<std::vector<ColumnCA>> col;
-  std::vector<std::vector<std::unique_ptr<Packet>>> stash; // packets that came before the one waited for
-  std::vector<double> busy, done_at;
-  std::vector<uint32_t> items_done;
-  double t_pre = 0, t_frame0 = 0, t_rot_end = 0, t_lb0 = 0;
-  MimdReport rep;
-  std::vector<uint32_t> nodes_before;
+  std::vector<PeState> pe;
+  // Simulated times of the phase boundaries (PE 0 records them after the barriers).
+  double t_preprocessed = 0, t_balance_start = 0, t_rotation_start = 0, t_rotation_end = 0;
+  MimdReport report;
 
   bool octree() const { return variant.has_value(); }
+  bool balancing(Balancing b) const { return octree() && variant->balancing == b; }
   // A moved node brings its raw voxels; its one sample classifies only the
   // corners it reads (8, or 1 for nearest), not the whole region.
   uint64_t classify_moved_cycles() const { return cost.classify * (nearest ? 1 : 8); }
 
   // The next packet in `box` that `want` accepts; others wait in the stash.
-  template <class Pred> std::unique_ptr<Packet> get_matching(uint32_t p, std::string_view box, Pred want) {
-    auto& st = stash[p];
-    for (auto it = st.begin(); it != st.end(); ++it)
+  template <class Pred> std::unique_ptr<Packet> get_matching(uint32_t p, uint32_t box, Pred want) {
+    auto& stash = pe[p].stash;
+    for (auto it = stash.begin(); it != stash.end(); ++it)
       if (want(**it)) {
         auto pk = std::move(*it);
-        st.erase(it);
+        stash.erase(it);
         return pk;
       }
     for (;;) {
-      auto pk = m.get(p, box);
+      auto pk = machine.get(p, box);
       if (want(*pk))
         return pk;
-      st.push_back(std::move(pk));
+      stash.push_back(std::move(pk));
     }
   }
 
   void program(uint32_t p);
   void preprocess(uint32_t p);
-  void halo(uint32_t p);
+  void build_work_list(uint32_t p);
+  void exchange_halo(uint32_t p);
   void balance_static(uint32_t p);
+  // The all-gather of every PE's load (`own` is p's) in `word`-byte words.
+  std::vector<uint64_t> gather_loads(uint32_t p, uint64_t own, uint32_t word);
+  // p's moves as donor: its last nodes, as many as nodes_per_move says.
+  void send_nodes(uint32_t p, const std::vector<BalanceMove>& plan, const std::vector<uint64_t>& weights,
+                  PendingSends& sends);
+  void receive_nodes(uint32_t p, uint32_t transfers);
   void rotate(uint32_t p);
-  void composite(uint32_t p);
+  void take_own_work(uint32_t p, Outbox& out);
+  void steal_work(uint32_t p, Outbox& out);
+  // A remote fetch-and-add on victim v's tail: the [from, to) reserved (empty: none).
+  std::pair<uint32_t, uint32_t> reserve_steal(uint32_t p, uint32_t v);
+  // A remote get of v's items [from, to) with their voxels.
+  std::vector<HeldNode> fetch_stolen(uint32_t p, uint32_t v, uint32_t from, uint32_t to);
+  // Samples list[from, to) and sends the buffers that reached flush_records.
+  void run_items(uint32_t p, const std::vector<HeldNode>& list, uint32_t from, uint32_t to, Outbox& out);
   // The cycles the rotation charges for an item (remote fetches apart).
   uint64_t item_cycles(const HeldNode& it) const;
   // Samples item `it` held by p and appends its records; returns the cycles.
   uint64_t process(uint32_t p, const HeldNode& it, std::vector<std::vector<SampleRecord>>& out);
-  void flush(uint32_t p, uint32_t dst, std::vector<SampleRecord>& buf, std::vector<simgrid::s4u::CommPtr>& sends);
+  // The item's sample at `sp` from p's block, remote gets beyond it.
+  Voxel2 sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp);
+  void flush(uint32_t p, uint32_t dst, Outbox& out);
+  void composite(uint32_t p);
+  void receive_samples(uint32_t p);
+  FrameResult result(double t0);
 };
 
 void Frame::program(uint32_t p) {
   preprocess(p);
-  m.barrier(p);
+  machine.barrier(p);
   if (p == 0)
-    t_pre = m.now_s();
-  if (octree() && variant->balancing == Balancing::static_slack) {
+    t_preprocessed = machine.now_s();
+  if (balancing(Balancing::static_slack)) {
     if (p == 0)
-      t_lb0 = m.now_s();
+      t_balance_start = machine.now_s();
     balance_static(p);
-    m.barrier(p);
+    machine.barrier(p);
   }
   if (p == 0)
-    t_frame0 = m.now_s();
+    t_rotation_start = machine.now_s();
   rotate(p);
-  m.barrier(p); // every PE has waited for its puts: all samples are delivered
+  machine.barrier(p); // every PE has waited for its puts: all samples are delivered
   if (p == 0)
-    t_rot_end = m.now_s();
+    t_rotation_end = machine.now_s();
   composite(p);
 }
 
 void Frame::preprocess(uint32_t p) {
-  m.compute(p, cost.classify * V, "classify");
-  if (opt.shading)
-    m.compute(p, cost.shade * V * std::max<uint32_t>(1, opt.lights), "shade");
-  blk[p] = own_block(L, c, p, h);
-  halo(p);
-  const auto b = L.block_of_pe(p);
-  const std::array<int64_t, 3> base{int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
-  if (octree()) {
-    OctreeOptions oo;
-    oo.condensation = variant->condensation;
-    oo.remove_empty = variant->remove_empty;
-    oo.threshold = threshold;
-    for (const auto& n : build_octree(quantise_block(vol, L, p), L.sub, oo))
-      items[p].push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
-    m.compute(p, cost.node_visit * V, "octree_build");
-    nodes_before[p] = static_cast<uint32_t>(items[p].size());
-  } else {
-    items[p].reserve(V);
-    for (uint32_t s = 0; s < V; ++s) {
-      const auto q = L.point_of(p, s);
-      OctreeNode n;
-      n.size = 1;
-      items[p].push_back({n, {int64_t(q[0]), int64_t(q[1]), int64_t(q[2])}, {}});
-    }
-  }
-  tail[p] = static_cast<uint32_t>(items[p].size());
-  ss[p].assign(V, SampleRecord{0, 0, 0});
+  machine.compute(p, cost.classify * voxels_per_pe, "classify");
+  if (options.shading)
+    machine.compute(p, cost.shade * voxels_per_pe * std::max<uint32_t>(1, options.lights), "shade");
+  pe[p].block = own_block(layout, classified, p, halo);
+  exchange_halo(p);
+  build_work_list(p);
+  pe[p].tail = static_cast<uint32_t>(pe[p].work.size());
+  pe[p].samples.assign(voxels_per_pe, SampleRecord{0, 0, 0});
 }
 
-void Frame::halo(uint32_t p) {
-  LocalBlock& lb = blk[p];
+void Frame::build_work_list(uint32_t p) {
+  auto& work = pe[p].work;
+  if (!octree()) {
+    work.reserve(voxels_per_pe);
+    for (uint32_t s = 0; s < voxels_per_pe; ++s) {
+      const auto q = layout.point_of(p, s);
+      OctreeNode n;
+      n.size = 1;
+      work.push_back({n, {int64_t(q[0]), int64_t(q[1]), int64_t(q[2])}, {}});
+    }
+    return;
+  }
+  const auto b = layout.block_of_pe(p);
+  const std::array<int64_t, 3> base{int64_t(b[0]) * layout.sub[0], int64_t(b[1]) * layout.sub[1],
+                                    int64_t(b[2]) * layout.sub[2]};
+  OctreeOptions oo;
+  oo.condensation = variant->condensation;
+  oo.remove_empty = variant->remove_empty;
+  oo.threshold = threshold;
+  for (const auto& n : build_octree(quantise_block(volume, layout, p), layout.sub, oo))
+    work.push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
+  machine.compute(p, cost.octree_node_visit * voxels_per_pe, "octree_build");
+  pe[p].nodes_before = static_cast<uint32_t>(work.size());
+}
+
+void Frame::exchange_halo(uint32_t p) {
+  LocalBlock& lb = pe[p].block;
   for (int axis = 0; axis < 3; ++axis) {
-    std::vector<simgrid::s4u::CommPtr> sends;
+    PendingSends sends;
     uint32_t expected = 0;
-    const std::string box = "halo" + std::to_string(axis);
+    const uint32_t box = box_halo_x + static_cast<uint32_t>(axis);
     for (int sign : {+1, -1}) {
-      auto b = L.block_of_pe(p);
+      auto b = layout.block_of_pe(p);
       const int64_t nb = int64_t(b[axis]) + sign;
-      if (nb < 0 || nb >= L.blocks[axis])
+      if (nb < 0 || nb >= layout.blocks[axis])
         continue; // the volume's face: the halo stays 0
       ++expected;
       b[axis] = static_cast<uint32_t>(nb);
-      const uint32_t dst = L.pe_of_block(b[0], b[1], b[2]);
-      const HaloBox hb = halo_send_box(lb, L, axis, sign);
+      const uint32_t dst = layout.pe_of_block(b[0], b[1], b[2]);
+      const HaloBox hb = halo_send_box(lb, layout, axis, sign);
       auto pk = std::make_unique<Packet>();
       append_pod(pk->data, hb);
       for (int64_t z = hb.lo[2]; z < hb.hi[2]; ++z)
         for (int64_t y = hb.lo[1]; y < hb.hi[1]; ++y)
           for (int64_t x = hb.lo[0]; x < hb.hi[0]; ++x)
             append_pod(pk->data, lb.at(x, y, z));
-      m.compute(p, cost.memory_word * 2 * hb.count(), "halo_pack");
+      machine.compute(p, cost.memory_word * 2 * hb.count(), "halo_pack");
       const uint64_t bytes = hb.count() * sizeof(Voxel2);
-      rep.halo_messages += 1;
-      rep.halo_bytes += bytes;
-      sends.push_back(m.put(p, dst, box, std::move(pk), bytes, std::string("halo_") + "xyz"[axis]));
+      report.halo_messages += 1;
+      report.halo_bytes += bytes;
+      machine.put(p, dst, box, std::move(pk), bytes, std::string("halo_") + "xyz"[axis], sends);
     }
     for (uint32_t k = 0; k < expected; ++k) {
-      auto pk = m.get(p, box);
+      auto pk = machine.get(p, box);
       size_t off = 0;
       const auto hb = read_pod<HaloBox>(pk->data, off);
       for (int64_t z = hb.lo[2]; z < hb.hi[2]; ++z)
         for (int64_t y = hb.lo[1]; y < hb.hi[1]; ++y)
           for (int64_t x = hb.lo[0]; x < hb.hi[0]; ++x)
             lb.at(x, y, z) = read_pod<Voxel2>(pk->data, off);
-      m.compute(p, cost.memory_word * 2 * hb.count(), "halo_unpack");
+      machine.compute(p, cost.memory_word * 2 * hb.count(), "halo_unpack");
     }
-    m.wait_sends(p, sends);
+    machine.wait_sends(p, sends);
   }
 }
-
-constexpr uint32_t transfer_tag = 1u << 30;
 
 void Frame::balance_static(uint32_t p) {
   // What is balanced: node counts (the paper's criterion, 32-bit words), or
   // the work the rotation will charge for the nodes (64-bit words).
-  const bool by_work = mo.balance_by_work;
-  const uint32_t word = by_work ? 8 : 4;
-  const auto weight = [&](const HeldNode& hn) { return by_work ? item_cycles(hn) : uint64_t{1}; };
-  // All-gather of the loads by recursive doubling: in round r, PE p and
-  // PE p ^ 2^r swap the 2^r loads each holds.
-  std::vector<uint64_t> load(P, 0);
-  for (const auto& hn : items[p])
-    load[p] += weight(hn);
-  if (by_work)
-    m.compute(p, cost.loop * items[p].size(), "lb_weigh");
-  for (uint32_t r = 0; (1u << r) < P; ++r) {
+  auto& work = pe[p].work;
+  std::vector<uint64_t> weights(work.size(), 1);
+  if (mimd.balance_by_work)
+    std::transform(work.begin(), work.end(), weights.begin(), [&](const HeldNode& hn) { return item_cycles(hn); });
+  const uint64_t own = std::accumulate(weights.begin(), weights.end(), uint64_t{0});
+  if (mimd.balance_by_work)
+    machine.compute(p, cost.vp_loop_iteration * work.size(), "lb_weigh");
+  const std::vector<uint64_t> load = gather_loads(p, own, mimd.balance_by_work ? 8 : 4);
+  // Every PE computes the same plan (core/mimd_balance_plan.hpp).
+  machine.compute(p, cost.vp_loop_iteration * pes, "lb_plan");
+  const std::vector<BalanceMove> plan = plan_balance(load);
+  PendingSends sends;
+  send_nodes(p, plan, weights, sends);
+  receive_nodes(p, static_cast<uint32_t>(
+                       std::count_if(plan.begin(), plan.end(), [p](const BalanceMove& mv) { return mv.to == p; })));
+  machine.wait_sends(p, sends);
+  pe[p].tail = static_cast<uint32_t>(work.size());
+}
+
+std::vector<uint64_t> Frame::gather_loads(uint32_t p, uint64_t own, uint32_t word) {
+  // Recursive doubling: in round r, PE p and PE p ^ 2^r swap the 2^r loads
+  // each holds (those of its aligned block of 2^r PEs).
+  std::vector<uint64_t> load(pes, 0);
+  load[p] = own;
+  for (uint32_t r = 0; (1u << r) < pes; ++r) {
     const uint32_t partner = p ^ (1u << r);
     const uint32_t lo = p & ~((1u << r) - 1);
     auto pk = std::make_unique<Packet>();
     pk->tag = r;
     for (uint32_t k = 0; k < (1u << r); ++k)
       append_pod(pk->data, load[lo + k]);
-    std::vector<simgrid::s4u::CommPtr> sends;
-    rep.balance_messages += 1;
-    rep.balance_bytes += uint64_t{word} << r;
-    sends.push_back(m.put(p, partner, "balance", std::move(pk), uint64_t{word} << r, "lb_allgather"));
-    auto in = get_matching(p, "balance", [&](const Packet& x) { return x.tag == r && x.src == partner; });
+    const uint64_t bytes = uint64_t{word} << r;
+    PendingSends sends;
+    report.balance_messages += 1;
+    report.balance_bytes += bytes;
+    machine.put(p, partner, box_balance, std::move(pk), bytes, "lb_allgather", sends);
+    auto in = get_matching(p, box_balance, [&](const Packet& x) { return x.tag == r && x.src == partner; });
     size_t off = 0;
-    const uint32_t plo = partner & ~((1u << r) - 1);
+    const uint32_t partner_lo = partner & ~((1u << r) - 1);
     for (uint32_t k = 0; k < (1u << r); ++k)
-      load[plo + k] = read_pod<uint64_t>(in->data, off);
-    m.wait_sends(p, sends);
+      load[partner_lo + k] = read_pod<uint64_t>(in->data, off);
+    machine.wait_sends(p, sends);
   }
-  // Every PE computes the same plan: load above the cap goes to the PEs
-  // below it, matched in PE order.
-  const uint64_t total = std::accumulate(load.begin(), load.end(), uint64_t{0});
-  const uint64_t cap = (total + P - 1) / P;
-  m.compute(p, cost.loop * P, "lb_plan");
-  struct Move {
-    uint32_t from, to;
-    uint64_t amount;
-  };
-  std::vector<Move> plan;
-  {
-    uint32_t r = 0;
-    std::vector<uint64_t> have(load);
-    for (uint32_t d = 0; d < P; ++d)
-      while (have[d] > cap) {
-        while (r < P && have[r] >= cap)
-          ++r;
-        if (r >= P)
-          break;
-        const uint64_t k = std::min(have[d] - cap, cap - have[r]);
-        plan.push_back({d, r, k});
-        have[d] -= k;
-        have[r] += k;
-      }
-  }
-  std::vector<simgrid::s4u::CommPtr> sends;
-  uint32_t incoming = 0;
-  for (const auto& mv : plan) {
-    if (mv.to == p)
-      ++incoming;
-    if (mv.from != p)
-      continue;
-    // The donor's last nodes, as long as taking the next one overshoots the
-    // amount by less than stopping would fall short (by count: exactly).
+  return load;
+}
+
+void Frame::send_nodes(uint32_t p, const std::vector<BalanceMove>& plan, const std::vector<uint64_t>& weights,
+                       PendingSends& sends) {
+  std::vector<uint32_t> to;
+  std::vector<uint64_t> amounts;
+  for (const auto& mv : plan)
+    if (mv.from == p) {
+      to.push_back(mv.to);
+      amounts.push_back(mv.amount);
+    }
+  const std::vector<uint32_t> nodes = nodes_per_move(weights, amounts);
+  auto& work = pe[p].work;
+  for (size_t i = 0; i < to.size(); ++i) {
     auto pk = std::make_unique<Packet>();
     pk->tag = transfer_tag;
-    uint64_t wire = 0, sent = 0, moved = 0;
-    while (!items[p].empty() && sent < mv.amount) {
-      const uint64_t w = weight(items[p].back());
-      if (sent + w > mv.amount && sent + w - mv.amount >= mv.amount - sent)
-        break;
-      HeldNode hn = std::move(items[p].back());
-      items[p].pop_back();
+    uint64_t wire = 0;
+    for (uint32_t k = 0; k < nodes[i]; ++k) {
+      HeldNode hn = std::move(work.back());
+      work.pop_back();
       append_pod(pk->data, MovedNode{hn.node, hn.origin});
       wire += octree_node_bytes + region_bytes_raw(hn.node);
-      sent += w;
-      ++moved;
     }
-    rep.nodes_moved += moved;
-    rep.balance_messages += 1;
-    rep.balance_bytes += std::max<uint64_t>(wire, 1);
-    sends.push_back(m.put(p, mv.to, "balance", std::move(pk), std::max<uint64_t>(wire, 1), "lb_static"));
+    wire = std::max<uint64_t>(wire, 1);
+    report.nodes_moved += nodes[i];
+    report.balance_messages += 1;
+    report.balance_bytes += wire;
+    machine.put(p, to[i], box_balance, std::move(pk), wire, "lb_static", sends);
   }
-  for (uint32_t k = 0; k < incoming; ++k) {
-    auto in = get_matching(p, "balance", [](const Packet& x) { return x.tag == transfer_tag; });
+}
+
+void Frame::receive_nodes(uint32_t p, uint32_t transfers) {
+  for (uint32_t k = 0; k < transfers; ++k) {
+    auto in = get_matching(p, box_balance, [](const Packet& x) { return x.tag == transfer_tag; });
     size_t off = 0;
     uint64_t nodes = 0;
     while (off < in->data.size()) {
       const auto mn = read_pod<MovedNode>(in->data, off);
       HeldNode hn{mn.node, mn.origin, {}};
-      hn.region = cut_region(c, hn); // the voxels that came with it (the sender's halo'd block)
+      hn.region = cut_region(classified, hn); // the voxels that came with it (the sender's halo'd block)
       ++nodes;
-      items[p].push_back(std::move(hn));
+      pe[p].work.push_back(std::move(hn));
     }
-    m.compute(p, classify_moved_cycles() * nodes, "lb_unpack");
+    machine.compute(p, classify_moved_cycles() * nodes, "lb_unpack");
   }
-  m.wait_sends(p, sends);
-  tail[p] = static_cast<uint32_t>(items[p].size());
 }
 
 uint64_t Frame::item_cycles(const HeldNode& it) const {
-  const uint64_t base = cost.loop + cost.transform + cost.sample + 3 * cost.memory_word;
+  const uint64_t base = cost.vp_loop_iteration + cost.transform + sample_cycles + 3 * cost.memory_word;
   if (!octree())
     return base; // a voxel: its screen point, its sample, its record
   // A node: its visit and sample, then each voxel's screen point and record.
-  return base - 3 * cost.memory_word + cost.node_visit +
+  return base - 3 * cost.memory_word + cost.octree_node_visit +
          uint64_t{it.node.voxels()} * (cost.transform + 3 * cost.memory_word);
 }
 
 uint64_t Frame::process(uint32_t p, const HeldNode& it, std::vector<std::vector<SampleRecord>>& out) {
   const uint64_t cyc = item_cycles(it);
-  SamplePoint sp;
-  ScreenTarget only{};
   if (!octree()) {
     // Variant 0: the voxel computes its assigned screen point.
     const auto q = it.origin;
-    const uint32_t s = asg.ss_of_voxel[linear_index(L.vol, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))];
-    const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
-    only = {L.pe_of_point(sx, sy, sz), L.slot_of_point(sx, sy, sz)};
-    sp = sample_point(L, backward_map(R, ctr, {double(sx), double(sy), double(sz)}), nearest);
-  } else {
-    sp = node_sample_point(L, R, ctr, it, nearest);
-  }
-  Voxel2 v{0, 0};
-  if (!it.region.empty()) {
-    v = sample_region(it, sp, nearest);
-  } else if (sp.inside) {
-    std::array<Voxel2, 8> corner{};
-    for (int k = 0; k < (nearest ? 1 : 8); ++k) {
-      const int64_t x = sp.base[0] + (k & 1), y = sp.base[1] + ((k >> 1) & 1), z = sp.base[2] + ((k >> 2) & 1);
-      if (x >= L.vol[0] || y >= L.vol[1] || z >= L.vol[2])
-        continue; // beyond the far face: weight 0
-      if (blk[p].contains(x, y, z)) {
-        corner[k] = blk[p].at(x, y, z);
-        continue;
-      }
-      // Beyond the halo: a remote get from the owner.
-      const uint64_t gi = linear_index(c.dims, uint32_t(x), uint32_t(y), uint32_t(z));
-      m.round_trip(p, L.pe_of_point(uint32_t(x), uint32_t(y), uint32_t(z)), sizeof(Voxel2), nullptr,
-                   "neighbour_fetch");
-      corner[k] = {c.opacity[gi], c.intensity[gi]};
-      ++rep.remote_fetches;
-    }
-    v = interpolate(sp, corner, nearest);
-  }
-  if (!octree()) {
+    const Dims& dims = layout.vol;
+    const uint32_t s = assignment.ss_of_voxel[linear_index(dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))];
+    const uint32_t sx = s % dims[0], sy = (s / dims[0]) % dims[1], sz = s / (dims[0] * dims[1]);
+    const ScreenTarget only{layout.pe_of_point(sx, sy, sz), layout.slot_of_point(sx, sy, sz)};
+    const SamplePoint sp =
+        sample_point(layout, backward_map(rotation, centre, {double(sx), double(sy), double(sz)}), nearest);
+    const Voxel2 v = sample_held(p, it, sp);
     out[only.pe].push_back({v.i, v.a, only.slot});
     return cyc;
   }
+  const Voxel2 v = sample_held(p, it, node_sample_point(layout, rotation, centre, it, nearest));
   for (uint32_t k = 0; k < it.node.voxels(); ++k) {
     const auto q = node_voxel(it, k);
-    const ScreenTarget t = screen_target(L, asg.ss_of_voxel, q[0], q[1], q[2]);
+    const ScreenTarget t = screen_target(layout, assignment.ss_of_voxel, q[0], q[1], q[2]);
     out[t.pe].push_back({v.i, v.a, t.slot});
   }
   return cyc;
 }
 
-void Frame::flush(uint32_t p, uint32_t dst, std::vector<SampleRecord>& buf,
-                  std::vector<simgrid::s4u::CommPtr>& sends) {
+Voxel2 Frame::sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp) {
+  if (!it.region.empty())
+    return sample_region(it, sp, nearest);
+  if (!sp.inside)
+    return {0, 0};
+  const Dims& dims = layout.vol;
+  std::array<Voxel2, 8> corner{};
+  for (int k = 0; k < (nearest ? 1 : 8); ++k) {
+    const int64_t x = sp.base[0] + (k & 1), y = sp.base[1] + ((k >> 1) & 1), z = sp.base[2] + ((k >> 2) & 1);
+    if (x >= dims[0] || y >= dims[1] || z >= dims[2])
+      continue; // beyond the far face: weight 0
+    if (pe[p].block.contains(x, y, z)) {
+      corner[k] = pe[p].block.at(x, y, z);
+      continue;
+    }
+    // Beyond the halo: a remote get from the owner.
+    const uint64_t gi = linear_index(classified.dims, uint32_t(x), uint32_t(y), uint32_t(z));
+    machine.round_trip(p, layout.pe_of_point(uint32_t(x), uint32_t(y), uint32_t(z)), sizeof(Voxel2), nullptr,
+                       "neighbour_fetch");
+    corner[k] = {classified.opacity[gi], classified.intensity[gi]};
+    ++report.remote_fetches;
+  }
+  return interpolate(sp, corner, nearest);
+}
+
+void Frame::flush(uint32_t p, uint32_t dst, Outbox& out) {
+  auto& buf = out.buffers[dst];
   if (buf.empty())
     return;
   auto pk = std::make_unique<Packet>();
   pk->data.resize(buf.size() * sizeof(SampleRecord));
   std::memcpy(pk->data.data(), buf.data(), pk->data.size());
   const uint64_t wire = buf.size() * uint64_t{sample_wire_bytes};
-  rep.sample_messages += 1;
-  rep.sample_bytes += wire;
-  rep.sample_records += buf.size();
-  sends.push_back(m.put(p, dst, "samples", std::move(pk), wire, "sample_send"));
+  report.sample_messages += 1;
+  report.sample_bytes += wire;
+  report.sample_records += buf.size();
+  machine.put(p, dst, box_samples, std::move(pk), wire, "sample_send", out.sends);
   buf.clear();
 }
 
-void Frame::rotate(uint32_t p) {
-  const double busy0 = m.pe_stats()[p].compute_s;
-  std::vector<std::vector<SampleRecord>> out(P);
-  std::vector<simgrid::s4u::CommPtr> sends;
-  const auto run_items = [&](const std::vector<HeldNode>& list, uint32_t from, uint32_t to) {
-    uint64_t cyc = 0;
-    for (uint32_t i = from; i < to; ++i) {
-      cyc += process(p, list[i], out);
-      ++items_done[p];
-    }
-    m.compute(p, cyc, "rotation");
-    for (uint32_t d = 0; d < P; ++d)
-      if (out[d].size() >= mo.flush_records)
-        flush(p, d, out[d], sends);
-  };
-  // Own work, own_chunk items per local fetch-and-increment.
-  for (;;) {
-    m.compute(p, cost.atomic_local, "work_counter");
-    const uint32_t from = head[p];
-    const uint32_t to = std::min(tail[p], from + std::max<uint32_t>(1, mo.own_chunk));
-    if (from >= to)
-      break;
-    head[p] = to;
-    run_items(items[p], from, to);
+void Frame::run_items(uint32_t p, const std::vector<HeldNode>& list, uint32_t from, uint32_t to, Outbox& out) {
+  uint64_t cyc = 0;
+  for (uint32_t i = from; i < to; ++i) {
+    cyc += process(p, list[i], out.buffers);
+    ++pe[p].items_done;
   }
-  // Stealing.
-  if (octree() && variant->balancing == Balancing::dynamic && P > 1) {
-    SplitMix64 rng(mo.seed * 0x9E3779B97F4A7C15ull + p);
-    uint32_t failures = 0;
-    int64_t last_victim = -1;
-    while (failures < mo.steal_attempts) {
-      uint32_t v = last_victim >= 0 ? static_cast<uint32_t>(last_victim) : static_cast<uint32_t>(rng.below(P - 1));
-      if (last_victim < 0 && v >= p)
-        ++v; // anyone but itself
-      uint32_t from = 0, to = 0;
-      m.round_trip(p, v, cost.request_bytes,
-                   [&] {
-                     const uint32_t avail = tail[v] > head[v] ? tail[v] - head[v] : 0;
-                     if (avail < 2)
-                       return; // the victim keeps its last item
-                     const uint32_t k = std::min(mo.steal_chunk, avail / 2);
-                     to = tail[v];
-                     from = to - k;
-                     tail[v] = from;
-                   },
-                   "steal_reserve");
-      if (from == to) {
-        ++failures;
-        ++rep.failed_probes;
-        last_victim = -1;
-        continue;
-      }
-      failures = 0;
-      last_victim = v;
-      std::vector<HeldNode> got;
-      uint64_t wire = 0;
-      for (uint32_t i = from; i < to; ++i) {
-        HeldNode hn = items[v][i];
-        hn.region = cut_region(c, hn); // read from the victim's halo'd block
-        wire += octree_node_bytes + region_bytes_raw(hn.node);
-        got.push_back(std::move(hn));
-      }
-      m.round_trip(p, v, wire, nullptr, "steal_get");
-      m.compute(p, classify_moved_cycles() * got.size(), "steal_unpack");
-      ++rep.steals;
-      rep.items_stolen += got.size();
-      rep.steal_bytes += wire;
-      run_items(got, 0, static_cast<uint32_t>(got.size()));
-    }
-  }
-  for (uint32_t d = 0; d < P; ++d)
-    flush(p, d, out[d], sends);
-  busy[p] = m.pe_stats()[p].compute_s - busy0;
-  done_at[p] = m.now_s();
-  m.wait_sends(p, sends);
+  machine.compute(p, cyc, "rotation");
+  for (uint32_t d = 0; d < pes; ++d)
+    if (out.buffers[d].size() >= mimd.flush_records)
+      flush(p, d, out);
 }
 
-void Frame::composite(uint32_t p) {
-  // The samples that reached this PE (all delivered: the barrier came after every PE's sends).
-  while (m.ready(p, "samples")) {
-    auto pk = m.get(p, "samples");
+void Frame::rotate(uint32_t p) {
+  const double busy0 = machine.pe_stats()[p].compute_s;
+  Outbox out{std::vector<std::vector<SampleRecord>>(pes), PendingSends{}};
+  take_own_work(p, out);
+  if (balancing(Balancing::dynamic) && pes > 1)
+    steal_work(p, out);
+  for (uint32_t d = 0; d < pes; ++d)
+    flush(p, d, out);
+  pe[p].busy_s = machine.pe_stats()[p].compute_s - busy0;
+  pe[p].done_at_s = machine.now_s();
+  machine.wait_sends(p, out.sends);
+}
+
+void Frame::take_own_work(uint32_t p, Outbox& out) {
+  // own_chunk items per local fetch-and-increment.
+  for (;;) {
+    machine.compute(p, cost.atomic_local, "work_counter");
+    const uint32_t from = pe[p].head;
+    const uint32_t to = std::min(pe[p].tail, from + std::max<uint32_t>(1, mimd.own_chunk));
+    if (from >= to)
+      break;
+    pe[p].head = to;
+    run_items(p, pe[p].work, from, to, out);
+  }
+}
+
+void Frame::steal_work(uint32_t p, Outbox& out) {
+  SplitMix64 rng(mimd.seed * 0x9E3779B97F4A7C15ull + p);
+  uint32_t failures = 0;
+  int64_t last_victim = -1; // a successful victim is probed again first
+  while (failures < mimd.steal_attempts) {
+    uint32_t v = last_victim >= 0 ? static_cast<uint32_t>(last_victim) : static_cast<uint32_t>(rng.below(pes - 1));
+    if (last_victim < 0 && v >= p)
+      ++v; // anyone but itself
+    const auto [from, to] = reserve_steal(p, v);
+    if (from == to) {
+      ++failures;
+      ++report.failed_probes;
+      last_victim = -1;
+      continue;
+    }
+    failures = 0;
+    last_victim = v;
+    const std::vector<HeldNode> got = fetch_stolen(p, v, from, to);
+    run_items(p, got, 0, static_cast<uint32_t>(got.size()), out);
+  }
+}
+
+std::pair<uint32_t, uint32_t> Frame::reserve_steal(uint32_t p, uint32_t v) {
+  uint32_t from = 0, to = 0;
+  machine.round_trip(p, v, request_bytes,
+                     [&] {
+                       PeState& victim = pe[v];
+                       const uint32_t avail = victim.tail > victim.head ? victim.tail - victim.head : 0;
+                       if (avail < 2)
+                         return; // the victim keeps its last item
+                       const uint32_t k = std::min(mimd.steal_chunk, avail / 2);
+                       to = victim.tail;
+                       from = to - k;
+                       victim.tail = from;
+                     },
+                     "steal_reserve");
+  return {from, to};
+}
+
+std::vector<HeldNode> Frame::fetch_stolen(uint32_t p, uint32_t v, uint32_t from, uint32_t to) {
+  std::vector<HeldNode> got;
+  uint64_t wire = 0;
+  for (uint32_t i = from; i < to; ++i) {
+    HeldNode hn = pe[v].work[i];
+    hn.region = cut_region(classified, hn); // read from the victim's halo'd block
+    wire += octree_node_bytes + region_bytes_raw(hn.node);
+    got.push_back(std::move(hn));
+  }
+  machine.round_trip(p, v, wire, nullptr, "steal_get");
+  machine.compute(p, classify_moved_cycles() * got.size(), "steal_unpack");
+  ++report.steals;
+  report.items_stolen += got.size();
+  report.steal_bytes += wire;
+  return got;
+}
+
+void Frame::receive_samples(uint32_t p) {
+  // All delivered: the barrier came after every PE's sends.
+  while (machine.ready(p, box_samples)) {
+    auto pk = machine.get(p, box_samples);
     const size_t n = pk->data.size() / sizeof(SampleRecord);
     std::vector<SampleRecord> rec(n);
     std::memcpy(rec.data(), pk->data.data(), pk->data.size());
     for (const auto& r : rec)
-      ss[p][r.slot] = r;
-    m.compute(p, cost.memory_word * 3 * n, "sample_unpack");
+      pe[p].samples[r.slot] = r;
+    machine.compute(p, cost.memory_word * 3 * n, "sample_unpack");
   }
+}
+
+void Frame::composite(uint32_t p) {
+  receive_samples(p);
+  auto& columns = pe[p].columns;
   uint64_t done = 0;
-  col[p] = composite_columns(L, ss[p], opt.early_termination, &done);
-  m.compute(p, cost.composite * (opt.early_termination < 1.0 ? done : uint64_t{V}), "composite_local");
-  const uint32_t cols = L.sub[0] * L.sub[1];
-  const auto b = L.block_of_pe(p);
-  for (uint32_t span = 1; span < L.blocks[2]; span *= 2) {
+  columns = composite_columns(layout, pe[p].samples, options.early_termination, &done);
+  machine.compute(p, cost.composite * (options.early_termination < 1.0 ? done : uint64_t{voxels_per_pe}),
+                  "composite_local");
+  // The binary tree over the z-blocks: at span s, a block at an odd multiple
+  // of s sends its columns to the block s in front and is done.
+  const uint32_t cols = layout.sub[0] * layout.sub[1];
+  const auto b = layout.block_of_pe(p);
+  for (uint32_t span = 1; span < layout.blocks[2]; span *= 2) {
     if (b[2] % (2 * span) == span) {
-      const uint32_t front = L.pe_of_block(b[0], b[1], b[2] - span);
+      const uint32_t front = layout.pe_of_block(b[0], b[1], b[2] - span);
       auto pk = std::make_unique<Packet>();
       pk->tag = span;
       pk->data.resize(cols * sizeof(ColumnCA));
-      std::memcpy(pk->data.data(), col[p].data(), pk->data.size());
-      std::vector<simgrid::s4u::CommPtr> sends{
-          m.put(p, front, "tree", std::move(pk), cols * sizeof(ColumnCA), "composite_tree")};
-      m.wait_sends(p, sends);
+      std::memcpy(pk->data.data(), columns.data(), pk->data.size());
+      PendingSends sends;
+      machine.put(p, front, box_tree, std::move(pk), cols * sizeof(ColumnCA), "composite_tree", sends);
+      machine.wait_sends(p, sends);
       return; // its columns are in front now
     }
-    if (b[2] % (2 * span) == 0 && b[2] + span < L.blocks[2]) {
-      const uint32_t back = L.pe_of_block(b[0], b[1], b[2] + span);
-      auto pk = get_matching(p, "tree", [&](const Packet& x) { return x.src == back && x.tag == span; });
-      std::vector<ColumnCA> bc(cols);
-      std::memcpy(bc.data(), pk->data.data(), pk->data.size());
-      combine_columns(col[p], bc, opt.early_termination);
-      m.compute(p, cost.composite * cols, "composite_tree");
+    if (b[2] % (2 * span) == 0 && b[2] + span < layout.blocks[2]) {
+      const uint32_t back = layout.pe_of_block(b[0], b[1], b[2] + span);
+      auto pk = get_matching(p, box_tree, [&](const Packet& x) { return x.src == back && x.tag == span; });
+      std::vector<ColumnCA> back_columns(cols);
+      std::memcpy(back_columns.data(), pk->data.data(), pk->data.size());
+      combine_columns(columns, back_columns, options.early_termination);
+      machine.compute(p, cost.composite * cols, "composite_tree");
     }
   }
 }
 
-} // namespace
+// The frame's result and the MIMD report, after the run (`t0`: its start).
+FrameResult Frame::result(double t0) {
+  double t_end = t0;
+  for (const auto& s : machine.pe_stats())
+    t_end = std::max(t_end, s.finish_s);
+  FrameResult r;
+  r.halo_used = static_cast<uint32_t>(halo);
+  r.schedule = balancing(Balancing::dynamic) ? "work list + stealing" : "work list";
+  r.preprocessing_s = t_preprocessed - t0;
+  r.rotation_s = t_rotation_end - t_rotation_start;
+  r.compositing_s = t_end - t_rotation_end;
+  std::vector<std::vector<ColumnCA>> columns(pes);
+  for (uint32_t p = 0; p < pes; ++p)
+    columns[p] = std::move(pe[p].columns);
+  r.image = image_from_roots(layout, columns);
+  r.sample_sends.messages = report.sample_messages;
+  r.sample_sends.bytes = report.sample_bytes;
+  r.remote_fetches = report.remote_fetches;
+  r.pe_memory_bytes =
+      frame_memory(layout, halo, classified.byte_valued, uint64_t{voxels_per_pe} * sizeof(SampleRecord)).total();
 
-FrameResult render_mimd(Simulation& sim, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
-                        const FrameOptions& opt, const std::optional<OctreeVariant>& variant, double threshold,
-                        const MimdOptions& mo, MimdReport* report) {
-  MimdMachine& m = sim.mimd_machine();
+  MimdReport& rep = report;
+  rep.octree = octree();
+  rep.seed = mimd.seed;
+  rep.static_balance_s = balancing(Balancing::static_slack) ? t_rotation_start - t_balance_start : 0.0;
+  std::vector<uint32_t> nodes_before(pes);
+  rep.rotation_busy_s.resize(pes);
+  rep.rotation_done_s.resize(pes);
+  rep.items_done.resize(pes);
+  for (uint32_t p = 0; p < pes; ++p) {
+    rep.rotation_busy_s[p] = pe[p].busy_s;
+    rep.rotation_done_s[p] = pe[p].done_at_s - t_rotation_start;
+    rep.items_done[p] = pe[p].items_done;
+    rep.items_total += pe[p].items_done;
+    nodes_before[p] = pe[p].nodes_before;
+  }
+  const auto& busy = rep.rotation_busy_s;
+  rep.busy_max_s = *std::max_element(busy.begin(), busy.end());
+  rep.busy_mean_s = std::accumulate(busy.begin(), busy.end(), 0.0) / pes;
+  rep.done_min_s = *std::min_element(rep.rotation_done_s.begin(), rep.rotation_done_s.end());
+  rep.done_max_s = *std::max_element(rep.rotation_done_s.begin(), rep.rotation_done_s.end());
+  if (octree()) {
+    auto& n = rep.nodes;
+    n.nodes_per_pe_before = nodes_before;
+    n.nodes_per_pe_after = rep.items_done;
+    n.nodes_total = std::accumulate(nodes_before.begin(), nodes_before.end(), uint64_t{0});
+    n.max_per_pe_before = *std::max_element(nodes_before.begin(), nodes_before.end());
+    n.max_per_pe_after = *std::max_element(rep.items_done.begin(), rep.items_done.end());
+  }
+  return r;
+}
+
+// What the MIMD frame refuses before it starts (InputError).
+void check_request(const MimdMachine& m, const FrameOptions& opt, const std::optional<OctreeVariant>& variant,
+                   const MimdOptions& mo) {
   if (opt.precomposite)
     throw InputError("pre-compositing is a SIMD variant; on a MIMD platform every PE already sends one message per "
                      "destination (use variant 0-5 or dynamic)");
@@ -548,59 +660,34 @@ FrameResult render_mimd(Simulation& sim, const Layout& L, const Volume& vol, con
     throw InputError("static balancing on a MIMD platform needs a power-of-two PE count (recursive doubling)");
   if (mo.flush_records == 0 || mo.steal_chunk == 0)
     throw InputError("MIMD options: flush_records and steal_chunk must be at least 1");
-  Frame f(m, L, vol, c, view_deg, opt, variant, threshold, mo);
-  {
-    uint64_t pending = uint64_t{L.voxels_per_pe()} * sizeof(SampleRecord);
-    const MemoryUse mu = frame_memory(L, f.h, c.byte_valued, pending);
-    const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
-    if (mu.total() > mem)
-      throw InputError("the frame needs " + std::to_string(mu.total()) + " bytes on a PE but " + m.spec().file() +
-                       " gives pe_memory_bytes = " + std::to_string(mem));
-  }
+}
+
+// The frame's memory on a PE against the platform's (InputError if it does not fit).
+void check_memory(const MimdMachine& m, const Layout& layout, const Classified& classified, int64_t halo) {
+  const uint64_t pending = uint64_t{layout.voxels_per_pe()} * sizeof(SampleRecord);
+  const MemoryUse mu = frame_memory(layout, halo, classified.byte_valued, pending);
+  const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
+  if (mu.total() > mem)
+    throw InputError("the frame needs " + std::to_string(mu.total()) + " bytes on a PE but " + m.spec().file() +
+                     " gives pe_memory_bytes = " + std::to_string(mem));
+}
+
+} // namespace
+
+FrameResult render_mimd(Simulation& sim, const Layout& layout, const Volume& vol, const Classified& classified,
+                        const Vec3& view_deg, const FrameOptions& opt, const std::optional<OctreeVariant>& variant,
+                        double threshold, const MimdOptions& mimd_options, MimdReport* report) {
+  MimdMachine& m = sim.mimd_machine();
+  check_request(m, opt, variant, mimd_options);
+  Frame f(m, layout, vol, classified, view_deg, opt, variant, threshold, mimd_options);
+  check_memory(m, layout, classified, f.halo);
+  m.set_mailboxes(box_names());
   m.clear_stats();
   const double t0 = m.now_s();
   sim.run_mimd([&f](MimdMachine&, uint32_t pe) { f.program(pe); });
-  double t_end = t0;
-  for (const auto& s : m.pe_stats())
-    t_end = std::max(t_end, s.finish_s);
-
-  FrameResult r;
-  r.halo_used = static_cast<uint32_t>(f.h);
-  r.schedule = variant && variant->balancing == Balancing::dynamic ? "work list + stealing" : "work list";
-  r.preprocessing_s = f.t_pre - t0;
-  r.rotation_s = f.t_rot_end - f.t_frame0;
-  r.compositing_s = t_end - f.t_rot_end;
-  r.image = image_from_roots(L, f.col);
-  r.sample_sends.messages = f.rep.sample_messages;
-  r.sample_sends.bytes = f.rep.sample_bytes;
-  r.remote_fetches = f.rep.remote_fetches;
-  r.pe_memory_bytes = frame_memory(L, f.h, c.byte_valued, uint64_t{L.voxels_per_pe()} * sizeof(SampleRecord)).total();
-
-  MimdReport& rep = f.rep;
-  rep.octree = variant.has_value();
-  rep.seed = mo.seed;
-  rep.static_balance_s = variant && variant->balancing == Balancing::static_slack ? f.t_frame0 - f.t_lb0 : 0.0;
-  rep.rotation_busy_s = f.busy;
-  rep.items_done = f.items_done;
-  rep.rotation_done_s.resize(f.P);
-  for (uint32_t p = 0; p < f.P; ++p)
-    rep.rotation_done_s[p] = f.done_at[p] - f.t_frame0;
-  rep.busy_max_s = *std::max_element(f.busy.begin(), f.busy.end());
-  rep.busy_mean_s = std::accumulate(f.busy.begin(), f.busy.end(), 0.0) / f.P;
-  rep.done_min_s = *std::min_element(rep.rotation_done_s.begin(), rep.rotation_done_s.end());
-  rep.done_max_s = *std::max_element(rep.rotation_done_s.begin(), rep.rotation_done_s.end());
-  for (uint32_t p = 0; p < f.P; ++p)
-    rep.items_total += f.items_done[p];
-  if (variant) {
-    auto& n = rep.nodes;
-    n.nodes_per_pe_before = f.nodes_before;
-    n.nodes_per_pe_after = f.items_done;
-    n.nodes_total = std::accumulate(f.nodes_before.begin(), f.nodes_before.end(), uint64_t{0});
-    n.max_per_pe_before = *std::max_element(f.nodes_before.begin(), f.nodes_before.end());
-    n.max_per_pe_after = *std::max_element(f.items_done.begin(), f.items_done.end());
-  }
+  FrameResult r = f.result(t0);
   if (report)
-    *report = std::move(rep);
+    *report = std::move(f.report);
   return r;
 }
 

@@ -10,7 +10,8 @@
 //  2. static balancing (variants 2, 3, 5; reported apart from the frame, as
 //     in the paper): an all-gather of node counts by recursive doubling, then
 //     every PE above ceil(total / PEs) sends its excess nodes, with the voxels
-//     around them, to PEs below it, matched in PE order. With
+//     around them, to PEs below it, matched in PE order (the plan:
+//     core/mimd_balance_plan.hpp, the same on every PE). With
 //     balance_by_work the load is the cycles the rotation will charge for
 //     the nodes instead of their number (whole nodes move: the donor sends
 //     its last nodes while that comes nearer the planned amount);
@@ -77,8 +78,8 @@ struct MimdReport {
 Layout make_mimd_layout(const PlatformSpec& spec, const Dims& vol);
 
 // Runs the frame (Simulation::run_mimd). `variant` nullopt = variant 0.
-FrameResult render_mimd(Simulation& sim, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
-                        const FrameOptions& opt, const std::optional<OctreeVariant>& variant, double threshold,
-                        const MimdOptions& mo, MimdReport* report);
+FrameResult render_mimd(Simulation& sim, const Layout& layout, const Volume& vol, const Classified& classified,
+                        const Vec3& view_deg, const FrameOptions& opt, const std::optional<OctreeVariant>& variant,
+                        double threshold, const MimdOptions& mimd_options, MimdReport* report);
 
 } // namespace pwsim
