@@ -1,10 +1,13 @@
 // The platform loader refuses bad files with one message naming the file,
 // the line where it can, and what is wrong. (Exit status 2 is checked
 // end to end in test_cli.cpp.)
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -47,6 +50,41 @@ std::string replace_once(std::string s, const std::string& from, const std::stri
   if (i != std::string::npos)
     s.replace(i, from.size(), to);
   return s;
+}
+
+std::string platform_text(const char* name) {
+  return slurp(std::string(PWSIM_SOURCE_DIR) + "/platforms/" + name + ".xml");
+}
+
+// The 1-based line of text where `anchor` first occurs (0 if it does not).
+int line_of_anchor(const std::string& text, const std::string& anchor) {
+  const auto i = text.find(anchor);
+  EXPECT_NE(i, std::string::npos) << anchor;
+  if (i == std::string::npos)
+    return 0;
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<ptrdiff_t>(i), '\n'));
+}
+
+// A committed platform edited by `edits` (each applied once, in order) must
+// be refused with a message that begins "FILE:LINE: ", LINE being the line
+// of `anchor` in the edited text, and contains `says` (which names the
+// property or cluster).
+struct Refusal {
+  const char* platform;
+  std::vector<std::pair<std::string, std::string>> edits;
+  std::string anchor;
+  std::string says;
+};
+
+void expect_refused(const Refusal& r) {
+  std::string text = platform_text(r.platform);
+  for (const auto& [from, to] : r.edits)
+    text = replace_once(text, from, to);
+  std::string path;
+  const auto err = load_error(text, &path);
+  const std::string at = path + ":" + std::to_string(line_of_anchor(text, r.anchor)) + ": ";
+  EXPECT_EQ(err.rfind(at, 0), 0u) << "want the message to begin '" << at << "': " << err;
+  EXPECT_NE(err.find(r.says), std::string::npos) << "want '" << r.says << "' in: " << err;
 }
 
 } // namespace
@@ -125,6 +163,100 @@ TEST(PlatformSpec, BadUnitIsNamed) {
 TEST(PlatformSpec, NotAPlatform) {
   EXPECT_NE(load_error("<html/>").find("no <platform>"), std::string::npos);
   EXPECT_NE(load_error("").find("malformed XML"), std::string::npos);
+}
+
+// Refusals of the property checks that no other test reaches.
+TEST(PlatformSpec, RefusesBadPropertiesNamingFileLineAndProperty) {
+  const std::vector<Refusal> cases = {
+      {"mp1-1024", {{"<prop id=\"machine_family\" value=\"MP-1\"/>", "<prop id=\"machine_family\"/>"}},
+       "<prop id=\"machine_family\"/>", "a <prop> needs both id and value"},
+      {"mp1-1024", {{"<prop id=\"pe_alu_bits\" value=\"4\"/>", "<prop id=\"pe_alu_bits\" value=\"4.5\"/>"}},
+       "<prop id=\"pe_alu_bits\"", "property 'pe_alu_bits' = '4.5' is not a positive integer"},
+      {"mp1-1024", {{"<prop id=\"pe_memory_bytes\" value=\"65536\"/>", "<prop id=\"pe_memory_bytes\" value=\"0\"/>"}},
+       "<prop id=\"pe_memory_bytes\"", "property 'pe_memory_bytes' = '0' is not a positive integer"},
+      {"mp1-1024", {{"<prop id=\"machine\" value=\"MasPar MP-1101 (1024 PEs)\"/>", "<prop id=\"machine\" value=\"\"/>"}},
+       "<prop id=\"machine\"", "property 'machine' = '' is empty"},
+      {"mp1-1024", {{"<prop id=\"pwsim_platform_format\" value=\"1\"/>", "<prop id=\"pwsim_platform_format\" value=\"2\"/>"}},
+       "<prop id=\"pwsim_platform_format\"", "property 'pwsim_platform_format' = '2' is not a format this pwsim reads (1)"},
+      {"mp1-1024", {{"<prop id=\"clock_hz\" value=\"12048192.7711\"/>", "<prop id=\"clock_hz\" value=\"0\"/>"}},
+       "<prop id=\"clock_hz\"", "property 'clock_hz' = '0' must be > 0"},
+      {"mp1-1024", {{"value=\"torus-8\"", "value=\"mesh-4\""}}, "<prop id=\"xnet_topology\"",
+       "property 'xnet_topology' = 'mesh-4' is not a known X-net rule (torus-8)"},
+      {"mp1-1024", {{"value=\"fifo-rotating\"", "value=\"random\""}}, "<prop id=\"router_arbitration\"",
+       "property 'router_arbitration' = 'random' is not a known arbitration (fifo-rotating)"},
+      {"mp1-1024", {{"<prop id=\"router_cluster_rows\" value=\"4\"/>", "<prop id=\"router_cluster_rows\" value=\"5\"/>"}},
+       "<prop id=\"router_cluster_rows\"",
+       "property 'router_cluster_rows' = '5' and router_cluster_cols must divide pe_rows and pe_cols"},
+      {"mp1-1024", {{"<prop id=\"router_channels\" value=\"64\"/>", "<prop id=\"router_channels\" value=\"63\"/>"}},
+       "<prop id=\"router_channels\"", "property 'router_channels' = '63' is not the number of router clusters"},
+      {"t3d-16", {{"<prop id=\"torus_dims\" value=\"2,2,2\"/>", ""}}, "<zone id=\"t3d-16\"",
+       "zone 't3d-16' has network_topology torus but lacks the property 'torus_dims'"},
+      {"cs2-256", {{"<prop id=\"fat_tree_parameters\" value=\"4;4,4,4,4;1,4,4,4;1,1,1,1\"/>", ""}},
+       "<zone id=\"cs2-256\"", "zone 'cs2-256' has network_topology fat-tree but lacks the property 'fat_tree_parameters'"},
+      {"t3d-16", {{"<prop id=\"pe_count\" value=\"16\"/>", "<prop id=\"pe_count\" value=\"17\"/>"}},
+       "<prop id=\"pe_count\"", "property 'pe_count' = '17' is not the network's nodes x pes_per_node"},
+      {"t3d-16",
+       {{"<prop id=\"pe_count\" value=\"16\"/>", "<prop id=\"pe_count\" value=\"520\"/>"},
+        {"<prop id=\"pes_per_node\" value=\"2\"/>", "<prop id=\"pes_per_node\" value=\"65\"/>"}},
+       "<prop id=\"pes_per_node\"", "property 'pes_per_node' = '65' is more than 64"},
+  };
+  for (const auto& r : cases) {
+    SCOPED_TRACE(r.says);
+    expect_refused(r);
+  }
+}
+
+// Refusals of the cluster checks (SIMD and MIMD) that no other test reaches.
+TEST(PlatformSpec, RefusesBadClustersNamingFileLineAndCluster) {
+  const std::string xnet = "<cluster id=\"xnet\"", router = "<cluster id=\"router\"", acu = "<cluster id=\"acu\"";
+  const std::string torus = "<cluster id=\"torus\"", fattree = "<cluster id=\"fattree\"";
+  const std::vector<Refusal> cases = {
+      {"mp1-1024", {{"<cluster id=\"xnet\" prefix=\"pe-\" suffix=\"\"", "<cluster id=\"xnet\" prefix=\"pe-\" suffix=\".x\""}},
+       xnet, "cluster 'xnet': suffix must be empty"},
+      {"mp1-1024", {{router, router + " topology=\"TORUS\""}}, router,
+       "cluster 'router': topology must be FLAT (the star of private links)"},
+      {"mp1-1024", {{"prefix=\"acu\" suffix=\"\" radical=\"0-0\"", "prefix=\"acu\" suffix=\"\" radical=\"0-1\""}}, acu,
+       "cluster 'acu': radical '0-1' should be '0-0'"},
+      {"mp1-1024", {{"radical=\"0-1023\" speed=\"12048192.7711f\"", "radical=\"0-1023\" speed=\"12GHz\""}}, xnet,
+       "cluster 'xnet': speed='12GHz': unknown or missing speed unit 'GHz'"},
+      {"mp1-1024", {{"lat=\"2.905e-07s\"", "lat=\"80\""}}, router,
+       "cluster 'router': lat='80': unknown or missing time unit ''"},
+      {"mp1-1024", {{"radical=\"0-0\" speed=\"12048192.7711f\"", "radical=\"0-0\" speed=\"0f\""}}, acu,
+       "cluster 'acu': speed and bw must be > 0"},
+      {"mp1-1024",
+       {{"<cluster id=\"acu\" prefix=\"acu\" suffix=\"\" radical=\"0-0\" speed=\"12048192.7711f\" "
+         "bw=\"12048192.7711bps\" lat=\"0s\"/>",
+         ""}}, "<zone id=\"mp1-1024\"",
+       "zone 'mp1-1024' lacks the <cluster id=\"acu\"> that the model needs"},
+      {"t3d-16", {{torus, "<cluster id=\"ring\""}}, "<zone id=\"t3d-16\"",
+       "zone 't3d-16' lacks the <cluster id=\"torus\"> that a MIMD torus needs"},
+      {"t3d-16", {{"<cluster id=\"torus\" prefix=\"node-\" suffix=\"\"", "<cluster id=\"torus\" prefix=\"node-\" suffix=\"n\""}},
+       torus, "cluster 'torus': suffix must be empty"},
+      {"cs2-256", {{"topology=\"FAT_TREE\"", "topology=\"FLAT\""}}, fattree, "cluster 'fattree': topology must be FAT_TREE"},
+      {"t3d-16", {{"radical=\"0-7\"", "radical=\"0-3\""}}, torus, "cluster 'torus': radical '0-3' should be '0-7'"},
+      {"t3d-16", {{"sharing_policy=\"SPLITDUPLEX\"", "sharing_policy=\"SHARED\""}}, torus,
+       "cluster 'torus': sharing_policy must be SPLITDUPLEX (one link each way per network link)"},
+      {"t3d-16", {{"bw=\"300000000Bps\"", "bw=\"1Xbps\""}}, torus,
+       "cluster 'torus': bw='1Xbps': unknown or missing bandwidth unit 'Xbps'"},
+      {"cs2-256", {{"speed=\"50000000f\"", "speed=\"1Mf\""}}, fattree,
+       "cluster 'fattree': speed differs from clock_hz (1 flop is 1 cycle)"},
+      {"t3d-16", {{"lat=\"1.33333333333e-08s\"", "lat=\"1s\""}}, torus,
+       "cluster 'torus': lat differs from hop_latency_cycles / clock_hz"},
+  };
+  for (const auto& r : cases) {
+    SCOPED_TRACE(r.says);
+    expect_refused(r);
+  }
+}
+
+// xnet and router must be SPLITDUPLEX; the message names the file (the
+// check spans two clusters, so it gives no line).
+TEST(PlatformSpec, SharedRouterIsRefusedNamingTheFile) {
+  std::string path;
+  const auto err = load_error(replace_once(base_platform(), "lat=\"2.905e-07s\" sharing_policy=\"SPLITDUPLEX\"",
+                                           "lat=\"2.905e-07s\" sharing_policy=\"SHARED\""),
+                              &path);
+  EXPECT_EQ(err, path + ": clusters 'xnet' and 'router' must be SPLITDUPLEX (one link each way per PE/channel)");
 }
 
 TEST(Units, SimGridSyntax) {
