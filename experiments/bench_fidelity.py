@@ -3,7 +3,7 @@
 
 Runs every micro-benchmark and 64 consecutive random permutations with both
 fidelities in one process, prints both simulated times, their relative
-difference and both wall times, and checks the targets of issue 2:
+difference and both wall times, and checks its targets:
 
   * fast within 1 % of reference on every row,
   * 64 consecutive 4096-PE random permutations in at most 0.15 s of wall time,

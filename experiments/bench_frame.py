@@ -2,7 +2,7 @@
 """Benchmark: one 64^3 frame of variant 0 on the 4096-PE MP-2.
 
 Prints both fidelities' wall times and simulated times side by side, the
-process's peak memory, and checks the targets of issue 3: the fast
+process's peak memory, and checks its targets: the fast
 fidelity renders a frame, image included, in at most 1 s of wall time and
 1 GB of memory. The ray caster's comparison is not part of the frame
 (--no-reference); the PNG and EXR are written.

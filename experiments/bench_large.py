@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmark: one 256^3 frame on the 16384-PE MP-2, variants 0 and 5.
 
-Targets (issue 5): at most 60 s of wall time and 4 GB of memory each with
+Targets: at most 60 s of wall time and 4 GB of memory each with
 the fast fidelity. The reference fidelity is run where it finishes within
 10 minutes (a timeout ends it otherwise; --skip-reference skips it): on
 the 256^3 frames, and on a 128^3 variant-0 frame for a pair that surely

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmark: every variant on box64 and brain64, one frame each, 4096-PE MP-2.
 
-Target (issue 4): all of them together in at most 5 s of wall time. Runs
+Target: all of them together in at most 5 s of wall time. Runs
 `pwsim tables` with one view (one process per volume) and reports the sum
 of the per-variant wall times and the processes' total.
 

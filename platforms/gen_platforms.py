@@ -30,7 +30,7 @@ import argparse
 import os
 
 # --- the machines --------------------------------------------------------
-# Facts (shared/notes/machine.md):
+# Facts (docs/machine-facts.md, with their sources):
 #   MP-2: 12.5 MHz clock (80 ns), 64 KB PE memory, 32-bit PE ALU;
 #         4096-PE X-net 5.75 GB/s, router 325 MB/s aggregate.
 #   MP-1: 83 ns clock (netlib table), 4-bit PE ALU, 16-64 KB PE memory
@@ -43,7 +43,8 @@ import os
 #   pass takes 32 bit-times plus router_setup_cycles = 7. These two figures
 #   are the only free parameters and were chosen so that the published
 #   aggregate bandwidths above are met within 2 % on all five machines.
-# Estimates (no source; issue 6 calibrates them against Table 4.1 rows 0-1):
+# Estimates (no source; experiments/calibrate.py fits three scales on some of
+#   them to Table 4.1 rows 0-1 only, into platforms/calibration.json):
 #   the cycle costs of the rendering kernels and of the ACU operations.
 
 MP2 = dict(
@@ -76,7 +77,7 @@ MP1 = dict(
     acu_broadcast_cycles=4,
     acu_reduce_cycles_per_level=8,
     # The MP-1's 4-bit ALU needs at least 8 cycles per 32-bit ALU op
-    # (machine.md); float work is about 4 times the MP-2's in cycles.
+    # (docs/machine-facts.md); float work is about 4 times the MP-2's in cycles.
     cycles=dict(
         vp_loop_iteration=80,
         transform=800,

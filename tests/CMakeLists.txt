@@ -28,9 +28,6 @@ add_dependencies(test_render pwsim)
 gtest_discover_tests(test_render PROPERTIES LABELS quick)
 
 # The pure MIMD static balance plan (algorithms/core): no SimGrid.
-add_executable(test_core_mimd test_mimd_balance_plan.cpp)
-target_link_libraries(test_core_mimd PRIVATE pwsim_core GTest::gtest_main)
-gtest_discover_tests(test_core_mimd PROPERTIES LABELS quick)
 
 # Golden regression of the key numbers (tests/golden/regress.py).
 add_test(NAME GoldenRegression COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/golden/regress.py --pwsim $<TARGET_FILE:pwsim>)
@@ -49,7 +46,8 @@ add_test(NAME PaperScaleLongRays256
 set_tests_properties(PaperScaleLongRays256 PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
 
 # The pure load-balancing planners (core only: no machine model, no SimGrid).
-add_executable(test_core test_balance_plan.cpp)
+# The pure core (algorithms/core): no SimGrid, no machine model.
+add_executable(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp)
 target_link_libraries(test_core PRIVATE pwsim_core GTest::gtest_main)
 gtest_discover_tests(test_core PROPERTIES LABELS quick)
 

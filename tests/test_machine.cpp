@@ -113,8 +113,8 @@ json two_rows(const std::string& platform) {
 
 } // namespace
 
-// Published aggregate bandwidths (shared/notes/machine.md), 32-bit
-// transfers from every PE, within 5 % as the issue asks.
+// Published aggregate bandwidths (docs/machine-facts.md), 32-bit
+// transfers from every PE, within 5 %.
 TEST(PublishedBandwidth, Mp2_4096) {
   const json rows = two_rows("platforms/mp2-4096.xml");
   EXPECT_NEAR(row(rows, "shift-1-E")["aggregate_bytes_per_s"].get<double>(), 5.75e9, 0.05 * 5.75e9);

@@ -59,8 +59,8 @@ void expect_matches(const json& rows, const std::string& what) {
   ASSERT_EQ(rows.size(), ten_views.size());
   for (const auto& r : rows) {
     // Float images: samples travel as float32 and are composited in float,
-    // the ray caster works in double; 1e-4 is the bound and about
-    // 800 float epsilons of a value below 1.
+    // the ray caster works in double; 1e-4 is the bound docs/stability.md
+    // states, about 800 float epsilons of a value below 1.
     EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << what << " view " << r["view"].dump();
     EXPECT_GE(r["psnr"].get<double>(), 60.0) << what << " view " << r["view"].dump();
     // The image is not trivially empty (a blank frame would match too).

@@ -1,5 +1,5 @@
 // Numerical stability on stiff and extreme inputs, SimGrid's own precision,
-// and determinism (issue 7). Each case states the property it checks.
+// and determinism (docs/stability.md). Each case states the property it checks.
 #include <cmath>
 #include <cstdlib>
 #include <limits>

@@ -82,11 +82,15 @@ Image read_float_image(const std::string& path) {
   std::vector<float> px(uint64_t(spec.width) * spec.height * spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
     throw InputError("cannot read image '" + path + "': " + in->geterror());
+  // Channels by name: OpenEXR keeps them sorted by name (A before C), so a
+  // file pwsim wrote reads back as A, C. Files without the names: C first.
+  const int ci = spec.channelindex("C") >= 0 ? spec.channelindex("C") : 0;
+  const int ai = spec.channelindex("A") >= 0 ? spec.channelindex("A") : (spec.nchannels > 1 && ci == 0 ? 1 : -1);
   Image img(spec.width, spec.height);
   for (int y = 0; y < spec.height; ++y)
     for (int x = 0; x < spec.width; ++x) {
       const uint64_t i = (uint64_t(y) * spec.width + x) * spec.nchannels;
-      img.set(x, y, px[i], spec.nchannels > 1 ? px[i + 1] : 0.0f);
+      img.set(x, y, px[i + ci], ai >= 0 ? px[i + ai] : 0.0f);
     }
   return img;
 }

@@ -1,4 +1,5 @@
-// Error kinds that decide pwsim's exit status (conventions.md):
+// Error kinds that decide pwsim's exit status (docs/conventions.md, "The
+// command line"):
 // InputError -> 2 (bad input or usage; the message names the file, line or
 // value), anything else -> 1 (an internal error).
 #pragma once
