@@ -122,6 +122,11 @@ std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, cons
   return keep;
 }
 
+void order_by_size(std::vector<HeldNode>& nodes) {
+  std::stable_sort(nodes.begin(), nodes.end(),
+                   [](const HeldNode& a, const HeldNode& b) { return a.node.voxels() > b.node.voxels(); });
+}
+
 Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, bool nearest) {
   std::array<Voxel2, 8> cr{};
   if (sp.inside) {

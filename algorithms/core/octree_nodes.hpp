@@ -72,6 +72,12 @@ Voxel2 node_value(const Classified& c, const HeldNode& hn);
 std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, const Mat3& R, const Vec3& ctr,
                                       const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, bool nearest);
 
+// [render] node_order = "size": a PE's nodes by decreasing size (the
+// paper's "sort the array of nodes in decreasing size of its region for
+// each processor so that the idling time is decreased"); ties keep their
+// order, so the result is deterministic.
+void order_by_size(std::vector<HeldNode>& nodes);
+
 // Its sample from the voxels it carries (a moved node).
 Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, bool nearest);
 // Global coordinates of the node's v-th voxel, x fastest.
