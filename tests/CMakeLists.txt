@@ -20,7 +20,7 @@ target_compile_definitions(test_cli PRIVATE ${PWSIM_TEST_DEFS})
 add_dependencies(test_cli pwsim)
 gtest_discover_tests(test_cli PROPERTIES LABELS quick)
 
-add_executable(test_render test_render.cpp test_assignment.cpp test_scene_volume.cpp test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp harness.cpp)
+add_executable(test_render test_render.cpp test_node_sampling.cpp test_assignment.cpp test_scene_volume.cpp test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp harness.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms GTest::gtest_main ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY})
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)
 target_compile_definitions(test_render PRIVATE ${PWSIM_TEST_DEFS})
@@ -56,3 +56,7 @@ add_executable(test_simd test_simd.cpp harness.cpp)
 target_link_libraries(test_simd PRIVATE pwsim_algorithms GTest::gtest_main)
 target_compile_definitions(test_simd PRIVATE ${PWSIM_TEST_DEFS})
 gtest_discover_tests(test_simd PROPERTIES LABELS quick)
+# Variant 1 against variant 0 at every view of the stability suite on every
+# volume and machine model (the quick suite runs a subset of the views).
+add_test(NAME PaperScaleNodeSampling COMMAND $<TARGET_FILE:test_render> --gtest_filter=NodeSampling.*)
+set_tests_properties(PaperScaleNodeSampling PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)

@@ -408,7 +408,7 @@ uint64_t Frame::process(uint32_t p, const HeldNode& it, std::vector<std::vector<
     out[only.pe].push_back({v.i, v.a, only.slot});
     return cyc;
   }
-  const Voxel2 v = sample_held(p, it, node_sample_point(layout, rotation, centre, it, nearest));
+  const Voxel2 v = sample_held(p, it, node_sample_point(layout, rotation, centre, assignment.ss_of_voxel, it, nearest));
   for (uint32_t k = 0; k < it.node.voxels(); ++k) {
     const auto q = node_voxel(it, k);
     const ScreenTarget t = screen_target(layout, assignment.ss_of_voxel, q[0], q[1], q[2]);

@@ -345,7 +345,7 @@ std::vector<Voxel2> OctreeFrame::sample_nodes(uint32_t* max_k) {
     if (!active_[p])
       continue;
     const HeldNode& hn = pe_[p].current();
-    sp[p] = node_sample_point(L_, R_, ctr_, hn, nearest_);
+    sp[p] = node_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, nearest_);
     *max_k = std::max(*max_k, hn.node.voxels());
     if (hn.region.empty())
       own[p] = sp[p];
