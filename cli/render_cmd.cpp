@@ -22,7 +22,7 @@ struct RenderArgs {
   std::string view;
   std::string filter;
   std::string schedule;
-  std::string node_sampling, node_order;
+  std::string node_sampling, node_order, surrounding_voxels;
   std::optional<double> threshold;
   std::optional<uint32_t> slack;
   std::optional<double> early_termination;
@@ -66,6 +66,8 @@ RenderRequest make_request(const RenderArgs& a) {
     req.scene.node_sampling = a.node_sampling;
   if (!a.node_order.empty())
     req.scene.node_order = a.node_order;
+  if (!a.surrounding_voxels.empty())
+    req.scene.surrounding_voxels = a.surrounding_voxels;
   req.variant = a.variant;
   req.fidelity = a.fidelity == "reference" ? Fidelity::reference : Fidelity::fast;
   req.compare_with_raycaster = !a.no_reference;
@@ -112,11 +114,17 @@ int run(const RenderArgs& a) {
   Simulation sim(a.platform, so);
   RenderOutcome out = render(sim, req);
   auto& j = out.report;
+  // --image writes the PNG and the float image beside it; --float-image
+  // alone writes only the float image.
   if (!a.image.empty()) {
-    const std::string fimg = a.float_image.empty() ? replace_ext(a.image, ".exr") : a.float_image;
     write_image(out.image, a.image);
-    write_image(out.image, fimg);
     j["image"]["file"] = a.image;
+  }
+  const std::string fimg = !a.float_image.empty() ? a.float_image
+                           : !a.image.empty()      ? replace_ext(a.image, ".exr")
+                                                   : std::string();
+  if (!fimg.empty()) {
+    write_image(out.image, fimg);
     j["image"]["float_file"] = fimg;
   }
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -153,6 +161,10 @@ Runner add_render(CLI::App& app) {
   app.add_option("--node-order", a->node_order,
                  "octree variants: the order a PE visits its nodes, given or size (largest first); overrides the scene")
       ->check(CLI::IsMember({"given", "size"}));
+  app.add_option("--surrounding-voxels", a->surrounding_voxels,
+                 "octree variants: a moved node's surrounding voxels stored with it, or fetched when a sample needs "
+                 "them; overrides the scene")
+      ->check(CLI::IsMember({"stored", "fetched"}));
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
   app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C and A channels");
   app.add_option("--report", a->report, "write the JSON run report");

@@ -34,6 +34,26 @@ struct FrameOptions {
   uint32_t lights = 0;            // lights of the scene's [shading]: shading cycles are per light (at least 1)
   bool exact_node_sampling = false; // [render] node_sampling = "exact"
   bool nodes_by_size = false;       // [render] node_order = "size": a PE visits its largest nodes first
+  // [render] surrounding_voxels = "fetched": a moved node carries no voxels
+  // (the paper's "simple extension": what a sample needs beyond the PE's
+  // halo'd block is fetched from the PEs holding it); "stored" (false): it
+  // carries the (size + 2)^3 voxels around it.
+  bool fetch_surrounding = false;
+};
+
+// Exact node sampling: how the destination points of the nodes were
+// sampled, beside the paper's estimate of the fetches' cost, 4 x epsilon x c.
+struct ExactSamplingReport {
+  uint64_t points_without_interpolation = 0; // every voxel read lies in the node: the node's value
+  uint64_t points_interpolated = 0;          // trilinear over the surrounding voxels
+  uint64_t points_fetching = 0;              // of those, points with a voxel fetched from another PE
+  uint64_t voxels_fetched = 0;
+  uint64_t fetch_operations = 0;             // router fetch operations (one per corner index and step)
+  double fetch_s = 0;                        // their simulated time
+  uint64_t epsilon = 0;                      // most points of one PE not within their node
+  double c_s = 0;                            // mean time of one fetch operation
+  double estimate_4_epsilon_c_s = 0;
+  uint64_t nodes_threshold_rule = 0;         // nodes had empty removal used the threshold alone
 };
 
 struct FrameResult {
@@ -75,6 +95,8 @@ struct OctreeReport {
   uint32_t largest_node_voxels = 0;
   uint64_t octree_bytes_max = 0; // per PE: nodes + carried voxels
   BalanceReport balance;
+  bool exact = false;
+  ExactSamplingReport exact_sampling;
 };
 
 } // namespace pwsim

@@ -184,7 +184,7 @@ void read_render(const Ctx& cx, const toml::table& root, Scene& s) {
     return;
   only_keys(cx, *r, "[render]",
             {"filter", "halo", "schedule", "slack", "dynamic_nodes", "early_termination", "node_sampling",
-             "node_order"});
+             "node_order", "surrounding_voxels"});
   if (const auto* et = r->get("early_termination")) {
     s.early_termination = number(cx, *et, "early_termination");
     if (s.early_termination <= 0 || s.early_termination > 1)
@@ -204,6 +204,8 @@ void read_render(const Ctx& cx, const toml::table& root, Scene& s) {
     s.node_sampling = choice(cx, *n, "node_sampling", {"centre", "exact"});
   if (const auto* n = r->get("node_order"))
     s.node_order = choice(cx, *n, "node_order", {"given", "size"});
+  if (const auto* n = r->get("surrounding_voxels"))
+    s.surrounding_voxels = choice(cx, *n, "surrounding_voxels", {"stored", "fetched"});
 }
 
 void read_shading(const Ctx& cx, const toml::table& root, Scene& s) {

@@ -33,6 +33,10 @@ struct Scene {
   // [render] node_order: the order a PE visits its nodes in, "given" (the
   // octree's) or "size" (decreasing node size, the paper's proposal).
   std::string node_order = "given";
+  // [render] surrounding_voxels: what a moved node's samples read beyond
+  // the node: "stored" (the voxels around it travel and stay with it) or
+  // "fetched" (fetched from the PEs holding them when a point needs them).
+  std::string surrounding_voxels = "stored";
 };
 
 Scene load_scene(const std::string& path);

@@ -25,6 +25,7 @@ FrameOptions frame_options(const Scene& sc, const VariantInfo& v) {
   fo.precomposite = v.precomposite;
   fo.exact_node_sampling = sc.node_sampling == "exact";
   fo.nodes_by_size = sc.node_order == "size";
+  fo.fetch_surrounding = sc.surrounding_voxels == "fetched";
   fo.shading = sc.shading.has_value();
   fo.lights = sc.shading ? static_cast<uint32_t>(sc.shading->lights.size()) : 0;
   return fo;
@@ -48,9 +49,11 @@ void refuse_what_cannot_run(const RunResult& r, const std::string& name) {
                      "precomposite take any dims");
   if (r.platform.mimd && !r.variant->mimd)
     throw InputError(r.variant->why_not_mimd);
-  if (r.scene.node_sampling != "centre" || r.scene.node_order != "given")
-    throw InputError("node_sampling = \"" + r.scene.node_sampling + "\" and node_order = \"" + r.scene.node_order +
-                     "\": only centre and given run in this build");
+  const Scene& sc = r.scene;
+  if (r.platform.mimd && (sc.node_sampling != "centre" || sc.node_order != "given" || sc.surrounding_voxels != "stored"))
+    throw InputError("node_sampling = \"" + sc.node_sampling + "\", node_order = \"" + sc.node_order +
+                     "\", surrounding_voxels = \"" + sc.surrounding_voxels +
+                     "\": on a MIMD platform only centre, given and stored run in this build");
 }
 
 // SIMD: the program as the controller actor; the machine's counters summed

@@ -35,6 +35,7 @@ void header_section(json& j, const RunResult& r) {
   j["early_termination"] = sc.early_termination;
   j["node_sampling"] = sc.node_sampling;
   j["node_order"] = sc.node_order;
+  j["surrounding_voxels"] = sc.surrounding_voxels;
   j["layout"] = {{"blocks", r.layout.blocks}, {"sub_volume", r.layout.sub}, {"halo", r.frame.halo_used}};
   j["fidelity"] = r.platform.mimd ? std::string("mimd (one actor per PE)") : std::string(fidelity_name(r.fidelity));
 }
@@ -60,6 +61,19 @@ void nodes_section(json& j, const RunResult& r) {
   j["octree"]["slack"] = r.scene.slack;
   j["octree"]["dynamic_nodes"] = r.scene.dynamic_nodes;
   j["nodes_per_pe"] = {{"before_balancing", r.nodes_per_pe_before()}, {"after_balancing", r.nodes_per_pe_after()}};
+  if (!r.octree.exact)
+    return;
+  const ExactSamplingReport& ex = r.octree.exact_sampling;
+  j["nodes"]["total_threshold_rule"] = ex.nodes_threshold_rule;
+  j["exact_sampling"] = {{"points_without_interpolation", ex.points_without_interpolation},
+                         {"points_interpolated", ex.points_interpolated},
+                         {"points_fetching", ex.points_fetching},
+                         {"voxels_fetched", ex.voxels_fetched},
+                         {"fetch_operations", ex.fetch_operations},
+                         {"fetch_s", ex.fetch_s},
+                         {"epsilon", ex.epsilon},
+                         {"c_s", ex.c_s},
+                         {"paper_estimate_4_epsilon_c_s", ex.estimate_4_epsilon_c_s}};
 }
 
 void time_section(json& j, const RunResult& r) {

@@ -22,14 +22,14 @@ struct Packed {
   uint32_t wire_bytes = 0;
 };
 
-Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, const Classified& c) {
+Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, const Classified& c, bool carry) {
   Packed p;
   while (count > 0 && from.size() > keep_from) {
     HeldNode h = std::move(from.back());
     from.pop_back();
-    if (h.region.empty())
+    if (h.region.empty() && carry)
       h.region = cut_region(c, h); // the donor reads the voxels around it from its halo'd block
-    p.wire_bytes += octree_node_bytes + region_bytes_raw(h.node);
+    p.wire_bytes += octree_node_bytes + (carry ? region_bytes_raw(h.node) : 0);
     p.nodes.push_back(std::move(h));
     --count;
   }
@@ -84,9 +84,21 @@ private:
   void dynamic_step();
   void carry_gives(int dir, const std::vector<NodeGive>& gives);
   void node_step();
-  std::vector<Voxel2> sample_nodes(uint32_t* max_k);
-  void queue_pending(const std::vector<Voxel2>& value);
-  void send_samples(const std::vector<Voxel2>& value, uint32_t max_k);
+  // Per active PE, the values of its node's voxels' destination points: one
+  // value for the whole node (centre sampling) or one per voxel (exact).
+  using NodeValues = std::vector<std::vector<Voxel2>>;
+  NodeValues sample_nodes(uint32_t* max_k);
+  NodeValues sample_exact(uint32_t max_k);
+  void sample_exact_point(uint32_t v, NodeValues& value);
+  void queue_pending(const NodeValues& value);
+  void send_samples(const NodeValues& value, uint32_t max_k);
+  void finish_exact_report();
+
+public:
+  // node_order = "size": every PE's nodes by decreasing size, before the rotation.
+  void order_nodes();
+
+private:
   void report_nodes();
 
   Machine& m_;
@@ -121,6 +133,9 @@ private:
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns
   double dyn_time_ = 0;
+  std::vector<uint64_t> not_within_; // exact sampling: per PE, points not within their node
+  bool corners_local(uint32_t p, const SamplePoint& sp) const;
+  uint64_t fetch_ops() const;
 };
 
 OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
@@ -131,9 +146,16 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
       V_(L.voxels_per_pe()), h_(std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}))),
       nearest_(opt.filter == "nearest"),
       nb_([this](uint32_t p, int d) { return topo_.neighbour(p, all_dirs[static_cast<size_t>(d)]); }),
-      pe_(P_), active_(P_) {
+      pe_(P_), active_(P_), not_within_(P_, 0) {
   r_.halo_used = static_cast<uint32_t>(h_);
-  r_.schedule = "node order";
+  r_.schedule = opt.nodes_by_size ? "node order, largest first" : "node order";
+  // The view's assignment (host work: no simulated time); exact sampling
+  // needs it before the octrees are built.
+  asg_ = make_assignment(L_.vol, view_deg_);
+  r_.paired_voxels = asg_.paired;
+  R_ = rotation_matrix(view_deg_);
+  ctr_ = volume_centre(L_.vol);
+  rep_.exact = opt.exact_node_sampling;
 }
 
 void OctreeFrame::preprocess() {
@@ -157,11 +179,25 @@ void OctreeFrame::build_octrees() {
   oo.condensation = variant_.condensation;
   oo.remove_empty = variant_.remove_empty;
   oo.threshold = threshold_;
+  // Exact sampling keeps every voxel whose destination's reconstruction
+  // reads a voxel of non-zero opacity (each PE: one transform and 8 reads a voxel).
+  const bool keep = opt_.exact_node_sampling && variant_.remove_empty;
+  if (keep)
+    m_.compute_all((k_.transform + 8 * k_.memory_word) * V_, {}, "exact_keep_flags");
+  std::vector<uint8_t> flags;
   for (uint32_t p = 0; p < P_; ++p) {
     const auto b = L_.block_of_pe(p);
     const std::array<int64_t, 3> base{int64_t(b[0]) * L_.sub[0], int64_t(b[1]) * L_.sub[1],
                                       int64_t(b[2]) * L_.sub[2]};
-    for (const auto& n : build_octree(quantise_block(vol_, L_, p), L_.sub, oo))
+    const std::vector<uint8_t> values = quantise_block(vol_, L_, p);
+    if (keep) {
+      OctreeOptions threshold_rule = oo;
+      threshold_rule.keep = nullptr;
+      rep_.exact_sampling.nodes_threshold_rule += build_octree(values, L_.sub, threshold_rule).size();
+      flags = exact_keep_flags(L_, c_, R_, ctr_, asg_.ss_of_voxel, p, nearest_);
+      oo.keep = &flags;
+    }
+    for (const auto& n : build_octree(values, L_.sub, oo))
       pe_[p].held.push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
     rep_.nodes_total += pe_[p].held.size();
   }
@@ -186,7 +222,7 @@ void OctreeFrame::balance_static() {
 // One move by router send, each node with the voxels around it that
 // sampling needs; the receiver classifies the voxels that came.
 void OctreeFrame::move_static(const NodeMove& mv) {
-  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, c_);
+  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, c_, !opt_.fetch_surrounding);
   std::vector<std::byte> wire(pk.wire_bytes);
   const RouterRequest req{mv.from, mv.to};
   const OpCounters oc = m_.router_send_data({&req, 1}, wire, pk.wire_bytes, pk.wire_bytes, "lb_static");
@@ -222,7 +258,7 @@ std::vector<Holding> OctreeFrame::final_holdings() const {
   const DynamicOutcome out = play_dynamic_balance(counts, nb_, bal_.dynamic_n);
   for (uint32_t p = 0; p < P_; ++p)
     for (uint32_t id : out.nodes[p])
-      hold[p].add(*by_id[id], out.moved[id] || !by_id[id]->region.empty());
+      hold[p].add(*by_id[id], (out.moved[id] && !opt_.fetch_surrounding) || !by_id[id]->region.empty());
   return hold;
 }
 
@@ -239,10 +275,6 @@ void OctreeFrame::check_memory_before_rotation() {
 
 void OctreeFrame::rotate() {
   const double t_rot = m_.now_s();
-  asg_ = make_assignment(L_.vol, view_deg_);
-  r_.paired_voxels = asg_.paired;
-  R_ = rotation_matrix(view_deg_);
-  ctr_ = volume_centre(L_.vol);
   ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
   pending_.resize(opt_.precomposite ? P_ : 0);
   cyc_step_ = k_.vp_loop_iteration + k_.transform + k_.octree_node_visit;
@@ -303,7 +335,7 @@ void OctreeFrame::carry_gives(int dir, const std::vector<NodeGive>& gives) {
   for (const NodeGive& g : gives) {
     sending[g.donor] = 1;
     PeNodes& donor = pe_[g.donor];
-    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, c_);
+    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, c_, !opt_.fetch_surrounding);
     wire = std::max(wire, pk.wire_bytes);
     moves.push_back({g.requester, std::move(pk)});
   }
@@ -324,7 +356,9 @@ void OctreeFrame::carry_gives(int dir, const std::vector<NodeGive>& gives) {
 // for pre-compositing).
 void OctreeFrame::node_step() {
   uint32_t max_k = 0;
-  const std::vector<Voxel2> value = sample_nodes(&max_k);
+  NodeValues value = sample_nodes(&max_k);
+  if (opt_.exact_node_sampling)
+    value = sample_exact(max_k);
   if (opt_.precomposite)
     queue_pending(value); // no per-step sends
   else
@@ -335,7 +369,7 @@ void OctreeFrame::node_step() {
 }
 
 // The samples of the active PEs' nodes; *max_k = the largest node's voxels.
-std::vector<Voxel2> OctreeFrame::sample_nodes(uint32_t* max_k) {
+OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
   std::vector<SamplePoint> sp(P_);
   // Own nodes sample from the halo'd block (fetching beyond it); moved
   // nodes from the voxels they brought.
@@ -351,19 +385,21 @@ std::vector<Voxel2> OctreeFrame::sample_nodes(uint32_t* max_k) {
       own[p] = sp[p];
   }
   m_.compute_all(cyc_step_, active_, "node_visit");
+  NodeValues value(P_);
+  if (opt_.exact_node_sampling)
+    return value; // sample_exact samples every destination point
   const auto corners = gather_corners(m_, L_, blk_, own, nearest_, &r_.remote_fetches);
   m_.compute_all(k_.sample(nearest_), active_, "resample");
-  std::vector<Voxel2> value(P_);
   for (uint32_t p = 0; p < P_; ++p) {
     if (!active_[p])
       continue;
     const HeldNode& hn = pe_[p].current();
-    value[p] = hn.region.empty() ? interpolate(sp[p], corners[p], nearest_) : sample_region(hn, sp[p], nearest_);
+    value[p] = {hn.region.empty() ? interpolate(sp[p], corners[p], nearest_) : sample_region(hn, sp[p], nearest_)};
   }
   return value;
 }
 
-void OctreeFrame::queue_pending(const std::vector<Voxel2>& value) {
+void OctreeFrame::queue_pending(const NodeValues& value) {
   for (uint32_t p = 0; p < P_; ++p) {
     if (!active_[p])
       continue;
@@ -371,13 +407,13 @@ void OctreeFrame::queue_pending(const std::vector<Voxel2>& value) {
     for (uint32_t v = 0; v < hn.node.voxels(); ++v) {
       const auto q = node_voxel(hn, v);
       const ScreenTarget t = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
-      pending_[p].push_back({t.pe, t.slot, value[p]});
+      pending_[p].push_back({t.pe, t.slot, value[p].size() == 1 ? value[p][0] : value[p][v]});
     }
   }
 }
 
 // The sends: voxel v of every active PE's node, for v < the largest node.
-void OctreeFrame::send_samples(const std::vector<Voxel2>& value, uint32_t max_k) {
+void OctreeFrame::send_samples(const NodeValues& value, uint32_t max_k) {
   for (uint32_t v = 0; v < max_k; ++v) {
     std::vector<RouterRequest> req;
     std::vector<SampleRecord> rec;
@@ -390,7 +426,8 @@ void OctreeFrame::send_samples(const std::vector<Voxel2>& value, uint32_t max_k)
       const auto q = node_voxel(hn, v);
       const ScreenTarget t = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
       req.push_back({p, t.pe});
-      rec.push_back({value[p].i, value[p].a, t.slot});
+      const Voxel2& x = value[p].size() == 1 ? value[p][0] : value[p][v];
+      rec.push_back({x.i, x.a, t.slot});
     }
     const OpCounters sc =
         m_.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
@@ -401,6 +438,96 @@ void OctreeFrame::send_samples(const std::vector<Voxel2>& value, uint32_t max_k)
     for (size_t k = 0; k < req.size(); ++k)
       ss_[req[k].dst_pe][rec[k].slot] = rec[k];
   }
+}
+
+// Exact sampling: voxel step v of every active PE's node computes the
+// reconstruction point of its v-th voxel's destination; a point whose
+// voxels all lie in the node takes the node's value, any other is
+// interpolated from the surrounding voxels (the halo'd block or the voxels
+// a moved node carries, else fetched from the PEs holding them).
+OctreeFrame::NodeValues OctreeFrame::sample_exact(uint32_t max_k) {
+  NodeValues value(P_);
+  for (uint32_t p = 0; p < P_; ++p)
+    if (active_[p])
+      value[p].assign(pe_[p].current().node.voxels(), Voxel2{0, 0});
+  for (uint32_t v = 0; v < max_k; ++v)
+    sample_exact_point(v, value);
+  return value;
+}
+
+void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
+  std::vector<uint8_t> on(P_, 0), interp(P_, 0), homog(P_, 0);
+  std::vector<SamplePoint> sp(P_), need(P_);
+  ExactSamplingReport& ex = rep_.exact_sampling;
+  for (uint32_t p = 0; p < P_; ++p) {
+    if (!active_[p] || v >= value[p].size())
+      continue;
+    const HeldNode& hn = pe_[p].current();
+    on[p] = 1;
+    sp[p] = node_voxel_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, v, nearest_);
+    if (!sp[p].inside || reads_only_node(sp[p], hn, nearest_)) {
+      homog[p] = sp[p].inside;
+      value[p][v] = sp[p].inside ? node_value(c_, hn) : Voxel2{0, 0};
+      ex.points_without_interpolation += homog[p];
+      continue;
+    }
+    interp[p] = 1;
+    ++ex.points_interpolated;
+    ++not_within_[p];
+    if (!hn.region.empty() && region_holds(hn, sp[p], nearest_, L_.vol))
+      value[p][v] = sample_region(hn, sp[p], nearest_);
+    else
+      need[p] = sp[p];
+  }
+  m_.compute_all(k_.transform, on, "exact_point");
+  for (uint32_t p = 0; p < P_; ++p)
+    if (need[p].inside && !corners_local(p, need[p]))
+      ++ex.points_fetching;
+  const double t0 = m_.now_s();
+  const uint64_t ops0 = fetch_ops();
+  uint64_t fetched = 0;
+  const auto corners = gather_corners(m_, L_, blk_, need, nearest_, &fetched);
+  ex.fetch_s += m_.now_s() - t0;
+  ex.fetch_operations += fetch_ops() - ops0;
+  ex.voxels_fetched += fetched;
+  r_.remote_fetches += fetched;
+  if (std::any_of(interp.begin(), interp.end(), [](uint8_t x) { return x != 0; }))
+    m_.compute_all(k_.sample(nearest_), interp, "resample");
+  if (std::any_of(homog.begin(), homog.end(), [](uint8_t x) { return x != 0; }))
+    m_.compute_all(k_.memory_word, homog, "node_value");
+  for (uint32_t p = 0; p < P_; ++p)
+    if (need[p].inside)
+      value[p][v] = interpolate(need[p], corners[p], nearest_);
+}
+
+// Whether PE p's halo'd block holds every voxel the sample at sp reads.
+bool OctreeFrame::corners_local(uint32_t p, const SamplePoint& sp) const {
+  for (int k = 0; k < (nearest_ ? 1 : 8); ++k) {
+    const int64_t x = sp.base[0] + (k & 1), y = sp.base[1] + ((k >> 1) & 1), z = sp.base[2] + ((k >> 2) & 1);
+    if (x < L_.vol[0] && y < L_.vol[1] && z < L_.vol[2] && !blk_[p].contains(x, y, z))
+      return false;
+  }
+  return true;
+}
+
+uint64_t OctreeFrame::fetch_ops() const {
+  const auto& ops = m_.stats().per_op();
+  const auto it = ops.find("neighbour_fetch");
+  return it == ops.end() ? 0 : it->second.ops;
+}
+
+void OctreeFrame::finish_exact_report() {
+  ExactSamplingReport& ex = rep_.exact_sampling;
+  ex.epsilon = not_within_.empty() ? 0 : *std::max_element(not_within_.begin(), not_within_.end());
+  ex.c_s = ex.fetch_operations ? ex.fetch_s / double(ex.fetch_operations) : 0.0;
+  ex.estimate_4_epsilon_c_s = 4.0 * double(ex.epsilon) * ex.c_s;
+}
+
+void OctreeFrame::order_nodes() {
+  if (!opt_.nodes_by_size)
+    return;
+  for (PeNodes& n : pe_)
+    order_by_size(n.held);
 }
 
 void OctreeFrame::report_nodes() {
@@ -422,6 +549,8 @@ void OctreeFrame::report_nodes() {
 
 FrameResult OctreeFrame::finish(OctreeReport* rep_out) {
   report_nodes();
+  if (opt_.exact_node_sampling)
+    finish_exact_report();
   const double t_comp = m_.now_s();
   r_.image = opt_.precomposite ? composite_tree(m_, L_, pre_col_, opt_.early_termination)
                                : composite_frame(m_, L_, ss_, opt_.early_termination);
@@ -440,7 +569,7 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
   f.preprocess();                                  // apart from the frame, as in the paper
   if (variant.balancing == Balancing::static_slack)
     f.balance_static();                            // apart from the frame, as in the paper
-  f.check_memory_before_rotation();
+  f.order_nodes();  f.check_memory_before_rotation();
   f.rotate();
   return f.finish(rep_out);
 }
