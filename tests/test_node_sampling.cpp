@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "harness.hpp"
+#include "image.hpp"
 #include "render.hpp"
 
 using namespace pwsim;
@@ -88,3 +89,111 @@ TEST(NodeSampling, Variant1IsVariant0BitForBitSimdBall64) { expect_bit_for_bit("
 TEST(NodeSampling, Variant1IsVariant0BitForBitSimdMarschnerLobb64) { expect_bit_for_bit("mp2-4096", "ml64", 3); }
 TEST(NodeSampling, Variant1IsVariant0BitForBitMimdTorusBrain64) { expect_bit_for_bit("t3d-256", "brain64", 3); }
 TEST(NodeSampling, Variant1IsVariant0BitForBitMimdFatTreeBox64) { expect_bit_for_bit("cs2-256", "box64", 1); }
+
+namespace {
+
+struct ExactCase {
+  std::string variant;
+  std::string surrounding = "stored";
+  std::string node_order = "given";
+};
+
+// Variant 0's float image against exact node sampling's, per case, with
+// the report's figures: max |dC|, max |dA|, 8-bit PSNR against variant 0.
+json exact_vs_variant0(const std::string& volume, const Vec3& view, const std::vector<ExactCase>& cases) {
+  return json::parse(test::run_isolated([=] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    RenderRequest req;
+    req.scene.volume_source = volume;
+    req.scene.view_deg = view;
+    req.compare_with_raycaster = false;
+    const Image base = render(sim, req).image;
+    json out = json::array();
+    for (const ExactCase& c : cases) {
+      req.variant = c.variant;
+      req.scene.node_sampling = "exact";
+      req.scene.surrounding_voxels = c.surrounding;
+      req.scene.node_order = c.node_order;
+      const RenderOutcome o = render(sim, req);
+      double dc = 0, da = 0;
+      for (uint32_t y = 0; y < base.height(); ++y)
+        for (uint32_t x = 0; x < base.width(); ++x) {
+          dc = std::max(dc, double(std::fabs(base.c(x, y) - o.image.c(x, y))));
+          da = std::max(da, double(std::fabs(base.a(x, y) - o.image.a(x, y))));
+        }
+      out.push_back({{"variant", c.variant}, {"max_abs_c", dc}, {"max_abs_a", da},
+                     {"psnr_8bit", std::min(999.0, compare_images(base, o.image).psnr_8bit_db)}, {"report", o.report}});
+    }
+    return out.dump();
+  }));
+}
+
+} // namespace
+
+// box64 holds 8-bit values: a node's voxels all have its value, so every
+// variant with exact sampling renders variant 0's image bit for bit
+// (tolerance 0), and static balancing with fetched surrounding voxels too.
+TEST(ExactNodeSampling, EveryOctreeVariantIsVariant0BitForBitOnBox64) {
+  for (const Vec3& view : {Vec3{30, 20, 0}, Vec3{0, 90 + 1e-9, 0}}) {
+    const json rows = exact_vs_variant0("box64", view,
+                                        {{"2"}, {"3"}, {"4"}, {"5"}, {"dynamic"}, {"3", "fetched"}, {"5", "fetched", "size"}});
+    for (const auto& r : rows) {
+      EXPECT_EQ(r["max_abs_c"].get<double>(), 0.0) << r["variant"] << " " << view[0] << "," << view[1];
+      EXPECT_EQ(r["max_abs_a"].get<double>(), 0.0) << r["variant"] << " " << view[0] << "," << view[1];
+      const json& ex = r["report"]["exact_sampling"];
+      EXPECT_GT(ex["points_interpolated"].get<uint64_t>(), 0u);
+      // Exact sampling keeps the voxels a reconstruction reads: more nodes
+      // than the threshold alone leaves.
+      EXPECT_GE(r["report"]["nodes"]["total"].get<uint64_t>(),
+                r["report"]["nodes"]["total_threshold_rule"].get<uint64_t>());
+    }
+    // Condensed nodes have points inside them that need no interpolation.
+    EXPECT_GT(rows[2]["report"]["exact_sampling"]["points_without_interpolation"].get<uint64_t>(), 0u);
+    // Fetched: a moved node is its 9-byte record alone on the wire, and its
+    // samples fetch voxels from other PEs.
+    const json& fetched = rows[5]["report"];
+    EXPECT_EQ(fetched["load_balancing"]["bytes"].get<uint64_t>(), 9 * fetched["load_balancing"]["nodes_moved"].get<uint64_t>());
+    EXPECT_GT(fetched["exact_sampling"]["voxels_fetched"].get<uint64_t>(), 0u);
+    EXPECT_GT(fetched["exact_sampling"]["fetch_s"].get<double>(), 0.0);
+    EXPECT_EQ(rows[6]["report"]["schedule"], "node order, largest first");
+  }
+}
+
+// brain64 is resampled (float values): variant 3 (every node one voxel) is
+// still bit for bit; condensed nodes give every point inside them the
+// node's one value, which differs from its voxels' own values by less than
+// one unit of the 1-byte value the octree stores: opacity at most 0.1/255
+// per unit on the default ramp, so the images agree to 8 bits (PSNR >= 60 dB)
+// and within 1e-3 in float.
+TEST(ExactNodeSampling, FloatValuedBrain64WithinTheOctreesOneByteValues) {
+  const json rows = exact_vs_variant0("brain64", {30, 20, 0}, {{"3"}, {"2"}, {"4"}, {"5"}, {"dynamic"}});
+  EXPECT_EQ(rows[0]["max_abs_c"].get<double>(), 0.0);
+  EXPECT_EQ(rows[0]["max_abs_a"].get<double>(), 0.0);
+  for (const auto& r : rows) {
+    EXPECT_GE(r["psnr_8bit"].get<double>(), 60.0) << r["variant"];
+    EXPECT_LE(r["max_abs_c"].get<double>(), 1e-3) << r["variant"];
+    EXPECT_LE(r["max_abs_a"].get<double>(), 1e-3) << r["variant"];
+  }
+}
+
+// Bad values: one line naming the value (exit 2 on the command line).
+TEST(ExactNodeSampling, BadValuesAndMimdAreRefusedInOneLine) {
+  const std::string dir = test::temp_dir("node-sampling");
+  const std::string scene = dir + "/s.toml";
+  test::write_text(scene, "[volume]\nsource = \"box64\"\n[render]\nnode_sampling = \"exactly\"\n");
+  const auto bad = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
+                                     test::source_path("platforms/mp2-4096.xml") + " --scene " + scene);
+  EXPECT_EQ(bad.exit_status, 2);
+  EXPECT_NE(bad.err.find(scene + ":4"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("'exactly' is not centre or exact"), std::string::npos) << bad.err;
+  for (const char* opt : {"--node-sampling middle", "--node-order random", "--surrounding-voxels maybe"}) {
+    const auto r = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
+                                     test::source_path("platforms/mp2-4096.xml") + " --volume box64 " + opt);
+    EXPECT_EQ(r.exit_status, 2) << opt;
+  }
+  const auto mimd = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
+                                      test::source_path("platforms/t3d-16.xml") +
+                                      " --volume box64 --variant 3 --node-sampling exact");
+  EXPECT_EQ(mimd.exit_status, 2);
+  EXPECT_NE(mimd.err.find("MIMD platform"), std::string::npos) << mimd.err;
+}
