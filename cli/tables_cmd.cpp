@@ -36,6 +36,10 @@ struct TablesArgs {
   std::string csv, markdown, json, figures;
   std::string paper; // optional JSON of published rows
   uint32_t slack = 4;
+  // The paper's tables sample each node once at its centre; "exact" gives
+  // every destination point its own value.
+  std::string node_sampling = "centre";
+  std::string filter = "trilinear";
 };
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -80,6 +84,8 @@ Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
   Scene scene;
   scene.volume_source = a.volume;
   scene.slack = a.slack;
+  scene.node_sampling = a.node_sampling;
+  scene.filter = a.filter;
   if (a.threshold == "auto") {
     uint64_t count = 0;
     scene.threshold = auto_threshold(vol, a.auto_nodes, &count);
@@ -224,7 +230,8 @@ void format_table(const TablesArgs& a, const std::string& note, const nlohmann::
     return "";
   };
   md << "<!-- pwsim " << version() << " tables: " << a.volume << " on " << a.platform << ", " << note << ", views "
-     << a.views << ", slack " << a.slack << " -->\n";
+     << a.views << ", slack " << a.slack << ", node sampling " << a.node_sampling << ", filter " << a.filter
+     << " -->\n";
   md << "| Version | Number of Nodes | Max. Nodes per PE | (before balancing) | Condensation | Removing Empty Voxels | "
         "Load Balancing | Avg. Rotation Time | Avg. Compositing Time | Tot. Run Time | paper: Nodes | paper: Max. "
         "Nodes | paper: Tot. Run Time | RMSE vs v0 | PSNR vs v0 (dB) | RMSE vs ray caster | PSNR vs ray caster (dB) | "
@@ -293,7 +300,8 @@ int run(const TablesArgs& a) {
   if (!a.json.empty())
     write_file_atomically(a.json, nlohmann::json{{"volume", a.volume}, {"platform", a.platform},
                                                  {"threshold", scene.threshold}, {"threshold_note", note},
-                                                 {"views", a.views}, {"rows", rows}}
+                                                 {"views", a.views}, {"node_sampling", a.node_sampling},
+                                                 {"filter", a.filter}, {"rows", rows}}
                                           .dump(2) + "\n");
   return 0;
 }
@@ -311,6 +319,13 @@ Runner add_tables(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--views", a->views, "views to average over, RX,RY,RZ separated by ;")->capture_default_str();
   app.add_option("--slack", a->slack, "static balancing slack")->check(CLI::Range(1u, 1000000u))->capture_default_str();
+  app.add_option("--node-sampling", a->node_sampling,
+                 "centre (one sample per node: the paper's tables) or exact (every destination point its own value)")
+      ->check(CLI::IsMember({"centre", "exact"}))
+      ->capture_default_str();
+  app.add_option("--filter", a->filter, "trilinear (the paper's) or nearest; the ray caster uses the same")
+      ->check(CLI::IsMember({"trilinear", "nearest"}))
+      ->capture_default_str();
   app.add_option("--markdown", a->markdown, "write the table as Markdown");
   app.add_option("--csv", a->csv, "write the table as CSV");
   app.add_option("--json", a->json, "write the rows as JSON");

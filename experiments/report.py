@@ -25,7 +25,11 @@ def tables_part(out, quick):
             "## Table 4.1 (box64)", "", read(os.path.join(out, "table_4_1.md")),
             "## Table 4.2 (brain64)", "", read(os.path.join(out, "table_4_2.md")),
             "## Predictions against every other published figure", "", read(os.path.join(out, "predictions.md")),
-            "## Image error against simulated run time", "", "![](error_vs_time.png)", ""]
+            "## Image error against simulated run time", "",
+            "Every variant x node sampling (centre: the paper's one sample per node; exact: every destination "
+            "point its own value) x filter, each error against the ray caster with the same filter; the Pareto "
+            "front (no point both faster and more accurate):", "",
+            read(os.path.join(out, "error_vs_time.md")), "![](error_vs_time.png)", ""]
 
 
 def figures_part(out):

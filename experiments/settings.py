@@ -29,6 +29,11 @@ VOLUMES = ["box64", "brain64"]
 TABLE_THRESHOLD = {"box64": "0", "brain64": "auto"}
 RENDER_THRESHOLD = {"box64": "0", "brain64": "97"}
 
+# Node sampling and filters of the error-against-run-time figure
+# (error_vs_time.py); the tables keep the paper's centre sampling.
+NODE_SAMPLINGS = ["centre", "exact"]
+FILTERS = ["trilinear", "nearest"]
+
 # Variants.
 ALL_VARIANTS = "0,1,2,3,4,5,dynamic"
 # Tables 4.1 and 4.2: (output stem, volume, variants).

@@ -16,7 +16,6 @@ Volumes, variants, thresholds and views: experiments/settings.py.
 Usage: experiments/tables.py [--out DIR] [--views "RX,RY,RZ;..."] [--platform NAME]
 """
 import argparse
-import json
 import os
 import sys
 
@@ -38,36 +37,6 @@ def main():
         tables(platform(args.platform), vol, variants, settings.TABLE_THRESHOLD[vol], args.views,
                extra=["--paper", paper, "--figures", figures, "--markdown", stem + ".md", "--csv", stem + ".csv"],
                json_path=stem + ".json", show=True)
-    return plot_error_vs_time(args.out)
-
-
-def plot_error_vs_time(out):
-    """Image error (RMSE against the ray caster, 8-bit) against simulated
-    frame time, every variant, both volumes: results/error_vs_time.png."""
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("(matplotlib is not available to %s: no error-vs-time plot)" % sys.executable)
-        return 0
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for (name, _, _), marker in zip(settings.TABLES, ("o", "s")):
-        t = json.load(open(os.path.join(out, name + ".json")))
-        xs = [r["total_s"] for r in t["rows"]]
-        ys = [r["rmse_vs_raycaster"] for r in t["rows"]]
-        ax.scatter(xs, ys, marker=marker, label=t["volume"])
-        for r in t["rows"]:
-            ax.annotate(r["variant"], (r["total_s"], r["rmse_vs_raycaster"]), textcoords="offset points",
-                        xytext=(4, 3), fontsize=8)
-    ax.set_xlabel("simulated frame time (s)")
-    ax.set_ylabel("RMSE against the ray caster (8-bit)")
-    ax.set_title("Image error against run time, 4096-PE MP-2")
-    ax.legend()
-    fig.tight_layout()
-    path = os.path.join(out, "error_vs_time.png")
-    fig.savefig(path, dpi=120)
-    print("wrote", path)
     return 0
 
 
