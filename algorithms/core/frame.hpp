@@ -1,12 +1,14 @@
 // What every variant takes and gives back for one frame.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "compositing.hpp"
 #include "image.hpp"
+#include "layout.hpp"
 
 namespace pwsim {
 
@@ -55,6 +57,11 @@ struct ExactSamplingReport {
   double estimate_4_epsilon_c_s = 0;
   uint64_t nodes_threshold_rule = 0;         // nodes had empty removal used the threshold alone
 };
+
+// The halo a frame uses: the scene's, at most the sub-volume's smallest side.
+inline int64_t frame_halo(const FrameOptions& o, const Layout& l) {
+  return std::min<int64_t>(o.halo, std::min({l.sub[0], l.sub[1], l.sub[2]}));
+}
 
 struct FrameResult {
   Image image;

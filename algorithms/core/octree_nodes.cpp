@@ -35,6 +35,16 @@ std::vector<Voxel2> cut_region(const Classified& c, const HeldNode& h) {
   return r;
 }
 
+std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Layout& L, uint32_t pe) {
+  const auto b = L.block_of_pe(pe);
+  const std::array<int64_t, 3> base{int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
+  std::vector<HeldNode> out;
+  out.reserve(nodes.size());
+  for (const auto& n : nodes)
+    out.push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
+  return out;
+}
+
 SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const HeldNode& hn, bool nearest) {
   const double half = (hn.node.size - 1) / 2.0;
   const Vec3 cn{hn.origin[0] + half, hn.origin[1] + half, hn.origin[2] + half};

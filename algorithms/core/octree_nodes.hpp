@@ -33,6 +33,8 @@ struct HeldNode {
   std::array<int64_t, 3> origin; // global
   std::vector<Voxel2> region;    // (size + 2)^3 around the node; empty for a node of the PE's own block
 };
+// PE pe's octree nodes as it holds them (origins made global).
+std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Layout& L, uint32_t pe);
 // Bytes of the voxels that travel with a moved node (1 byte a voxel).
 uint32_t region_bytes_raw(const OctreeNode& n);
 // The voxels around a node, read from the classified volume (its owner's halo'd block holds them).

@@ -64,16 +64,21 @@ Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, b
   return {static_cast<float>(a), static_cast<float>(i)};
 }
 
+std::array<uint32_t, 3> lattice_point(const Dims& d, uint32_t s) { return {s % d[0], (s / d[0]) % d[1], s / (d[0] * d[1])}; }
+
+ScreenTarget target_of_point(const Layout& L, uint32_t s) {
+  const auto p = lattice_point(L.vol, s);
+  return {L.pe_of_point(p[0], p[1], p[2]), L.slot_of_point(p[0], p[1], p[2])};
+}
+
 SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, bool nearest) {
-  const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
-  return sample_point(L, backward_map(R, ctr, {double(sx), double(sy), double(sz)}), nearest);
+  const auto p = lattice_point(L.vol, s);
+  return sample_point(L, backward_map(R, ctr, {double(p[0]), double(p[1]), double(p[2])}), nearest);
 }
 
 ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
                            uint32_t z) {
-  const uint32_t s = ss_of_voxel[linear_index(L.vol, x, y, z)];
-  const uint32_t sx = s % L.vol[0], sy = (s / L.vol[0]) % L.vol[1], sz = s / (L.vol[0] * L.vol[1]);
-  return {L.pe_of_point(sx, sy, sz), L.slot_of_point(sx, sy, sz)};
+  return target_of_point(L, ss_of_voxel[linear_index(L.vol, x, y, z)]);
 }
 
 

@@ -73,6 +73,8 @@ Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, b
 // The sample point of screen-space lattice point `s` (its lattice index,
 // x fastest): its reconstruction point p = R^T (s - c) + c. Variant 0
 // samples every voxel q at the point of its destination s = P(q).
+// The coordinates of screen-space lattice index s (x fastest).
+std::array<uint32_t, 3> lattice_point(const Dims& d, uint32_t s);
 SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, bool nearest);
 
 // Where the sample of voxel (x, y, z) goes: the PE owning its screen-space
@@ -80,6 +82,8 @@ SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3&
 struct ScreenTarget {
   uint32_t pe, slot;
 };
+// Where the sample for screen-space lattice index s goes: its PE and slot.
+ScreenTarget target_of_point(const Layout& L, uint32_t s);
 ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,
                            uint32_t z);
 

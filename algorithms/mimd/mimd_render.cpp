@@ -110,7 +110,7 @@ struct Frame {
       : machine(m), layout(l), volume(v), classified(cl), options(o), variant(var), threshold(thr), mimd(mo),
         pes(m.pe_count()), voxels_per_pe(l.voxels_per_pe()), rotation(rotation_matrix(view)),
         centre(volume_centre(l.vol)), assignment(make_assignment(l.vol, view)), nearest(o.filter == "nearest"),
-        halo(std::min<int64_t>(o.halo, std::min({l.sub[0], l.sub[1], l.sub[2]}))), cost(KernelCosts::from(m.spec())),
+        halo(frame_halo(o, l)), cost(KernelCosts::from(m.spec())),
         sample_cycles(cost.sample(nearest)),
         request_bytes(static_cast<uint64_t>(m.spec().integer("remote_request_bytes"))), pe(pes) {}
 
@@ -243,8 +243,8 @@ void Frame::build_work_list(uint32_t p) {
   oo.condensation = variant->condensation;
   oo.remove_empty = variant->remove_empty;
   oo.threshold = threshold;
-  for (const auto& n : build_octree(quantise_block(volume, layout, p), layout.sub, oo))
-    work.push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
+  for (HeldNode& n : held_nodes(build_octree(quantise_block(volume, layout, p), layout.sub, oo), layout, p))
+    work.push_back(std::move(n));
   machine.compute(p, cost.octree_node_visit * voxels_per_pe, "octree_build");
   pe[p].nodes_before = static_cast<uint32_t>(work.size());
 }
@@ -400,10 +400,8 @@ uint64_t Frame::process(uint32_t p, const HeldNode& it, std::vector<std::vector<
     const auto q = it.origin;
     const Dims& dims = layout.vol;
     const uint32_t s = assignment.ss_of_voxel[linear_index(dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))];
-    const uint32_t sx = s % dims[0], sy = (s / dims[0]) % dims[1], sz = s / (dims[0] * dims[1]);
-    const ScreenTarget only{layout.pe_of_point(sx, sy, sz), layout.slot_of_point(sx, sy, sz)};
-    const SamplePoint sp =
-        sample_point(layout, backward_map(rotation, centre, {double(sx), double(sy), double(sz)}), nearest);
+    const ScreenTarget only = target_of_point(layout, s);
+    const SamplePoint sp = destination_sample_point(layout, rotation, centre, s, nearest);
     const Voxel2 v = sample_held(p, it, sp);
     out[only.pe].push_back({v.i, v.a, only.slot});
     return cyc;
@@ -418,7 +416,9 @@ uint64_t Frame::process(uint32_t p, const HeldNode& it, std::vector<std::vector<
 }
 
 Voxel2 Frame::sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp) {
-  if (!it.region.empty())
+  // A moved node reads the voxels it carries; what they lack (a one-voxel
+  // node's destination may lie further out) as an own node does.
+  if (!it.region.empty() && region_holds(it, sp, nearest, layout.vol))
     return sample_region(it, sp, nearest);
   if (!sp.inside)
     return {0, 0};

@@ -11,6 +11,15 @@ void check_memory(const Machine& m, const MemoryUse& u, const std::string& what)
   check_memory(static_cast<uint64_t>(m.spec().integer("pe_memory_bytes")), m.spec().file(), u, what);
 }
 
+std::vector<LocalBlock> classify_and_exchange(Machine& m, const Layout& L, const Classified& c, const KernelCosts& k,
+                                              const FrameOptions& opt, int64_t h) {
+  const uint64_t V = L.voxels_per_pe();
+  m.compute_all(k.classify * V, {}, "classify");
+  if (opt.shading)
+    m.compute_all(k.shade * V * std::max<uint32_t>(1, opt.lights), {}, "shade");
+  return exchange_halo(m, L, c, h);
+}
+
 std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h) {
   const uint32_t P = m.topology().pe_count();
   std::vector<LocalBlock> blk;

@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "compositing.hpp"
+#include "frame.hpp"
+#include "kernel_costs.hpp"
 #include "machine.hpp"
 #include "memory.hpp"
 #include "sampling.hpp"
@@ -19,6 +21,11 @@ namespace pwsim {
 // The PE grid of a machine's topology, and the block layout on it.
 inline PeGrid grid_of(const Topology& t) { return PeGrid{t.rows, t.cols}; }
 inline Layout make_layout(const Topology& t, const Dims& vol) { return make_layout(grid_of(t), vol); }
+
+// Pre-processing every SIMD variant shares: the classification (and the
+// shading per light) charged per voxel, then the halo exchange below.
+std::vector<LocalBlock> classify_and_exchange(Machine& m, const Layout& L, const Classified& c, const KernelCosts& k,
+                                              const FrameOptions& opt, int64_t h);
 
 // Each PE's block of `c`, then `h` voxels of halo from its neighbours:
 // x and y over the X-net (the y phase carries the x halo, so diagonal

@@ -135,6 +135,11 @@ private:
   double dyn_time_ = 0;
   std::vector<uint64_t> not_within_; // exact sampling: per PE, points not within their node
   bool corners_local(uint32_t p, const SamplePoint& sp) const;
+  // Whether a moved node's carried voxels hold what the sample reads (else
+  // it reads the PE's halo'd block and fetches the rest, as an own node).
+  bool carried_holds(const HeldNode& hn, const SamplePoint& sp) const {
+    return !hn.region.empty() && region_holds(hn, sp, nearest_, L_.vol);
+  }
   uint64_t fetch_ops() const;
 };
 
@@ -143,7 +148,7 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
                          const BalanceOptions& bal)
     : m_(m), topo_(m.topology()), L_(L), vol_(vol), c_(c), view_deg_(view_deg), opt_(opt), variant_(variant),
       threshold_(threshold), bal_(bal), k_(KernelCosts::from(m.spec())), P_(topo_.pe_count()),
-      V_(L.voxels_per_pe()), h_(std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}))),
+      V_(L.voxels_per_pe()), h_(frame_halo(opt, L)),
       nearest_(opt.filter == "nearest"),
       nb_([this](uint32_t p, int d) { return topo_.neighbour(p, all_dirs[static_cast<size_t>(d)]); }),
       pe_(P_), active_(P_), not_within_(P_, 0) {
@@ -160,10 +165,7 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
 
 void OctreeFrame::preprocess() {
   const double t_pre = m_.now_s();
-  m_.compute_all(k_.classify * V_, {}, "classify");
-  if (opt_.shading)
-    m_.compute_all(k_.shade * V_ * std::max<uint32_t>(1, opt_.lights), {}, "shade");
-  blk_ = exchange_halo(m_, L_, c_, h_);
+  blk_ = classify_and_exchange(m_, L_, c_, k_, opt_, h_);
   build_octrees();
   // Building visits every voxel once (the sort and merge of the paper).
   m_.compute_all(k_.octree_node_visit * V_, {}, "octree_build");
@@ -197,8 +199,7 @@ void OctreeFrame::build_octrees() {
       flags = exact_keep_flags(L_, c_, R_, ctr_, asg_.ss_of_voxel, p, nearest_);
       oo.keep = &flags;
     }
-    for (const auto& n : build_octree(values, L_.sub, oo))
-      pe_[p].held.push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
+    pe_[p].held = held_nodes(build_octree(values, L_.sub, oo), L_, p);
     rep_.nodes_total += pe_[p].held.size();
   }
 }
@@ -372,7 +373,8 @@ void OctreeFrame::node_step() {
 OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
   std::vector<SamplePoint> sp(P_);
   // Own nodes sample from the halo'd block (fetching beyond it); moved
-  // nodes from the voxels they brought.
+  // nodes from the voxels they brought where those suffice, else as own
+  // nodes do.
   std::vector<SamplePoint> own(P_);
   for (uint32_t p = 0; p < P_; ++p) {
     active_[p] = pe_[p].has_node();
@@ -381,7 +383,7 @@ OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
     const HeldNode& hn = pe_[p].current();
     sp[p] = node_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, nearest_);
     *max_k = std::max(*max_k, hn.node.voxels());
-    if (hn.region.empty())
+    if (!carried_holds(hn, sp[p]))
       own[p] = sp[p];
   }
   m_.compute_all(cyc_step_, active_, "node_visit");
@@ -394,7 +396,7 @@ OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
     if (!active_[p])
       continue;
     const HeldNode& hn = pe_[p].current();
-    value[p] = {hn.region.empty() ? interpolate(sp[p], corners[p], nearest_) : sample_region(hn, sp[p], nearest_)};
+    value[p] = {carried_holds(hn, sp[p]) ? sample_region(hn, sp[p], nearest_) : interpolate(sp[p], corners[p], nearest_)};
   }
   return value;
 }

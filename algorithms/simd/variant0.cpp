@@ -13,7 +13,7 @@ namespace pwsim {
 namespace {
 
 uint32_t pe_of_lattice_index(const Layout& L, uint32_t s) {
-  return L.pe_of_point(s % L.vol[0], (s / L.vol[0]) % L.vol[1], s / (L.vol[0] * L.vol[1]));
+  return target_of_point(L, s).pe;
 }
 
 // vp_order[p * V + step] = the slot PE p visits at that step.
@@ -100,17 +100,14 @@ Variant0Frame::Variant0Frame(Machine& m, const Layout& L, const Classified& c, c
                              const FrameOptions& opt)
     : m_(m), topo_(m.topology()), L_(L), c_(c), view_deg_(view_deg), opt_(opt), k_(KernelCosts::from(m.spec())),
       P_(topo_.pe_count()), V_(L.voxels_per_pe()),
-      h_(std::min<int64_t>(opt.halo, std::min({L.sub[0], L.sub[1], L.sub[2]}))), nearest_(opt.filter == "nearest"),
+      h_(frame_halo(opt, L)), nearest_(opt.filter == "nearest"),
       vp_(P_), sp_(P_), active_(P_), dst_count_(P_) {
   r_.halo_used = static_cast<uint32_t>(h_);
 }
 
 void Variant0Frame::preprocess() {
   const double t_pre = m_.now_s();
-  m_.compute_all(k_.classify * V_, {}, "classify");
-  if (opt_.shading)
-    m_.compute_all(k_.shade * V_ * std::max<uint32_t>(1, opt_.lights), {}, "shade");
-  blk_ = exchange_halo(m_, L_, c_, h_);
+  blk_ = classify_and_exchange(m_, L_, c_, k_, opt_, h_);
   r_.preprocessing_s = m_.now_s() - t_pre;
   const MemoryUse mu = frame_memory(L_, h_, c_.byte_valued, opt_.precomposite ? uint64_t{V_} * 12 : 0);
   r_.pe_memory_bytes = mu.total();
@@ -159,10 +156,10 @@ void Variant0Frame::locate(uint32_t j) {
       continue;
     }
     const uint32_t s = asg_.ss_of_voxel[linear_index(L_.vol, q[0], q[1], q[2])];
-    const uint32_t sx = s % L_.vol[0], sy = (s / L_.vol[0]) % L_.vol[1], sz = s / (L_.vol[0] * L_.vol[1]);
-    vp.to = {p, L_.pe_of_point(sx, sy, sz)};
-    vp.rec = {0, 0, L_.slot_of_point(sx, sy, sz)};
-    sp_[p] = sample_point(L_, backward_map(R_, ctr_, {double(sx), double(sy), double(sz)}), nearest_);
+    const ScreenTarget t = target_of_point(L_, s);
+    vp.to = {p, t.pe};
+    vp.rec = {0, 0, t.slot};
+    sp_[p] = destination_sample_point(L_, R_, ctr_, s, nearest_);
     active_[p] = sp_[p].inside;
   }
 }
