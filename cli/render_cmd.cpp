@@ -176,7 +176,8 @@ Runner add_render(CLI::App& app) {
   app.add_option("--seed", a->mimd.seed, "MIMD platforms: seed of the work-stealing victim choice (printed, in the report)")
       ->capture_default_str();
   app.add_option("--balance-by", a->balance_by,
-                 "MIMD platforms, static balancing: nodes (the paper's criterion) or work (the rotation's cycles)")
+                 "static balancing: nodes (the paper's criterion) or work (the rotation's predicted cycles; on SIMD "
+                 "platforms resampling plus sends from the platform's cycle costs)")
       ->check(CLI::IsMember({"nodes", "work"}))
       ->capture_default_str();
   app.add_option("--flush-records", a->mimd.flush_records,

@@ -58,5 +58,5 @@ target_compile_definitions(test_simd PRIVATE ${PWSIM_TEST_DEFS})
 gtest_discover_tests(test_simd PROPERTIES LABELS quick)
 # Variant 1 against variant 0 at every view of the stability suite on every
 # volume and machine model (the quick suite runs a subset of the views).
-add_test(NAME PaperScaleNodeSampling COMMAND $<TARGET_FILE:test_render> --gtest_filter=NodeSampling.*)
+add_test(NAME PaperScaleNodeSampling COMMAND $<TARGET_FILE:test_render> --gtest_filter=NodeSampling.*:ExactNodeSampling.*)
 set_tests_properties(PaperScaleNodeSampling PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)

@@ -79,8 +79,9 @@ void expect_bit_for_bit(const std::string& platform, const std::string& volume, 
 
 } // namespace
 
+// The quick suite: box64 at every view, brain64 at three (all with PWSIM_LONG=1).
 TEST(NodeSampling, Variant1IsVariant0BitForBitSimdBox64) { expect_bit_for_bit("mp2-4096", "box64"); }
-TEST(NodeSampling, Variant1IsVariant0BitForBitSimdBrain64) { expect_bit_for_bit("mp2-4096", "brain64"); }
+TEST(NodeSampling, Variant1IsVariant0BitForBitSimdBrain64) { expect_bit_for_bit("mp2-4096", "brain64", 3); }
 TEST(NodeSampling, Variant1IsVariant0BitForBitSimdBrainsmall64) { expect_bit_for_bit("mp2-4096", "brainsmall64", 3); }
 // Values finer than 8 bits: the samples come from the classified float
 // field in both variants (the octree's 1-byte values only shape the
@@ -134,7 +135,11 @@ json exact_vs_variant0(const std::string& volume, const Vec3& view, const std::v
 // variant with exact sampling renders variant 0's image bit for bit
 // (tolerance 0), and static balancing with fetched surrounding voxels too.
 TEST(ExactNodeSampling, EveryOctreeVariantIsVariant0BitForBitOnBox64) {
-  for (const Vec3& view : {Vec3{30, 20, 0}, Vec3{0, 90 + 1e-9, 0}}) {
+  // Two views with PWSIM_LONG=1 (ctest -L long), one in the quick suite.
+  std::vector<Vec3> views{{30, 20, 0}};
+  if (std::getenv("PWSIM_LONG"))
+    views.push_back({0, 90 + 1e-9, 0});
+  for (const Vec3& view : views) {
     const json rows = exact_vs_variant0("box64", view,
                                         {{"2"}, {"3"}, {"4"}, {"5"}, {"dynamic"}, {"3", "fetched"}, {"5", "fetched", "size"}});
     for (const auto& r : rows) {

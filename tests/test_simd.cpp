@@ -106,3 +106,35 @@ TEST(SimdBalancing, TorusNeighbourIsTheXnet) {
       EXPECT_EQ(torus_neighbour(PeGrid{t.rows, t.cols}, p, d), t.neighbour(p, all_dirs[static_cast<size_t>(d)]))
           << p << " " << d;
 }
+
+// Static balancing by predicted cost (--balance-by work): the same nodes,
+// placed by the cycles the rotation is predicted to charge for them; the
+// image stays (balancing moves work, not samples: tolerance 0), the report
+// says which criterion ran, and nodes move.
+TEST(SimdBalancing, ByPredictedCostKeepsTheImage) {
+  const json r = json::parse(test::run_isolated([] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    json out = json::array();
+    for (bool by_work : {false, true}) {
+      RenderRequest req;
+      req.scene.volume_source = "brain64";
+      req.scene.threshold = 97;
+      req.scene.view_deg = {30, 20, 0};
+      req.variant = "5";
+      req.compare_with_raycaster = false;
+      req.mimd.balance_by_work = by_work;
+      const RenderOutcome o = render(sim, req);
+      std::vector<float> c;
+      for (uint32_t y = 0; y < o.image.height(); ++y)
+        for (uint32_t x = 0; x < o.image.width(); ++x)
+          c.push_back(o.image.c(x, y));
+      out.push_back({{"c", c}, {"lb", o.report["load_balancing"]}, {"max", o.report["nodes"]["max_per_pe"]}});
+    }
+    return out.dump();
+  }));
+  EXPECT_EQ(r[0]["c"], r[1]["c"]);
+  EXPECT_EQ(r[0]["lb"]["balance_by"], "nodes");
+  EXPECT_EQ(r[1]["lb"]["balance_by"], "work");
+  EXPECT_GT(r[1]["lb"]["nodes_moved"].get<uint64_t>(), 0u);
+  EXPECT_NE(r[0]["lb"]["nodes_moved"], r[1]["lb"]["nodes_moved"]);
+}

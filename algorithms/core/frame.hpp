@@ -41,6 +41,10 @@ struct FrameOptions {
   // halo'd block is fetched from the PEs holding it); "stored" (false): it
   // carries the (size + 2)^3 voxels around it.
   bool fetch_surrounding = false;
+  // Static balancing by predicted cost (--balance-by work) instead of node
+  // count: the paper's "analytical model of communication time and
+  // re-sampling" (simd/octree_variants.hpp).
+  bool balance_by_work = false;
 };
 
 // Exact node sampling: how the destination points of the nodes were
@@ -91,6 +95,7 @@ struct BalanceReport {
   uint64_t bytes = 0;
   uint64_t transfers = 0;  // router sends (static) or X-net shifts with data (dynamic)
   uint64_t iterations = 0; // static: max/min rounds
+  bool by_work = false;     // static: balanced by predicted cost, not node count
   uint64_t collisions = 0;
   double time_s = 0;
 };

@@ -236,9 +236,6 @@ void Frame::build_work_list(uint32_t p) {
     }
     return;
   }
-  const auto b = layout.block_of_pe(p);
-  const std::array<int64_t, 3> base{int64_t(b[0]) * layout.sub[0], int64_t(b[1]) * layout.sub[1],
-                                    int64_t(b[2]) * layout.sub[2]};
   OctreeOptions oo;
   oo.condensation = variant->condensation;
   oo.remove_empty = variant->remove_empty;

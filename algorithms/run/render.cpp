@@ -117,7 +117,9 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   refuse_what_cannot_run(out, req.variant);
   const Classified cls = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
 
-  const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, frame_options(req.scene, *out.variant),
+  FrameOptions fo = frame_options(req.scene, *out.variant);
+  fo.balance_by_work = req.mimd.balance_by_work;
+  const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{req.scene.slack, req.scene.dynamic_nodes},
                        req.mimd};
   if (out.platform.mimd)

@@ -149,7 +149,9 @@ void balancing_section(json& j, const RunResult& r) {
                                 {"seed", r.mimd.seed}});
     return;
   }
-  j["load_balancing"].update({{"iterations", r.octree.balance.iterations}, {"collisions", r.octree.balance.collisions}});
+  j["load_balancing"].update({{"iterations", r.octree.balance.iterations},
+                              {"collisions", r.octree.balance.collisions},
+                              {"balance_by", r.octree.balance.by_work ? "work" : "nodes"}});
 }
 
 void precompositing_section(json& j, const RunResult& r) {

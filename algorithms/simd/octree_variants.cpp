@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "balance_plan.hpp"
+#include "mimd_balance_plan.hpp"
 #include "geometry.hpp"
 #include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
@@ -69,6 +70,9 @@ public:
   void preprocess();
   // Static balancing: the plan of balance_plan.hpp, carried out.
   void balance_static();
+  // Static balancing by predicted cost: the MIMD plan (core/mimd_balance_plan)
+  // on predicted cycles, carried out by router sends.
+  void balance_static_by_work();
   // The PE memory the frame will need, checked before the rotation.
   void check_memory_before_rotation();
   // The node steps (each after a dynamic-balancing step when the variant
@@ -80,6 +84,7 @@ public:
 private:
   void build_octrees();
   void move_static(const NodeMove& mv);
+  uint64_t predicted_cycles(const HeldNode& hn) const;
   std::vector<Holding> final_holdings() const;
   void dynamic_step();
   void carry_gives(int dir, const std::vector<NodeGive>& gives);
@@ -127,7 +132,7 @@ private:
   Assignment asg_;
   Mat3 R_{};
   Vec3 ctr_{};
-  uint64_t cyc_step_ = 0;
+  uint64_t cyc_step_ = 0, send_cycles_ = 0;
   std::vector<uint8_t> active_;                      // PEs that run a node this step
   std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
@@ -161,6 +166,11 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
   R_ = rotation_matrix(view_deg_);
   ctr_ = volume_centre(L_.vol);
   rep_.exact = opt.exact_node_sampling;
+  cyc_step_ = k_.vp_loop_iteration + k_.transform + k_.octree_node_visit;
+  // A send step of the SIMD router: every cluster's channel serves its PEs
+  // in turn, each pass a circuit set-up and the record bit-serially.
+  send_cycles_ = uint64_t{topo_.pes_per_cluster()} *
+                 (static_cast<uint64_t>(std::llround(m.spec().real("router_setup_cycles"))) + 8 * sample_wire_bytes);
 }
 
 void OctreeFrame::preprocess() {
@@ -188,9 +198,6 @@ void OctreeFrame::build_octrees() {
     m_.compute_all((k_.transform + 8 * k_.memory_word) * V_, {}, "exact_keep_flags");
   std::vector<uint8_t> flags;
   for (uint32_t p = 0; p < P_; ++p) {
-    const auto b = L_.block_of_pe(p);
-    const std::array<int64_t, 3> base{int64_t(b[0]) * L_.sub[0], int64_t(b[1]) * L_.sub[1],
-                                      int64_t(b[2]) * L_.sub[2]};
     const std::vector<uint8_t> values = quantise_block(vol_, L_, p);
     if (keep) {
       OctreeOptions threshold_rule = oo;
@@ -217,6 +224,44 @@ void OctreeFrame::balance_static() {
       move_static(plan.moves[i]);
   }
   rep_.balance.iterations = plan.iterations;
+  rep_.balance.time_s = m_.now_s() - t_lb;
+}
+
+// The rotation's predicted cycles for a node: its node step (loop,
+// transform, visit, one sample) and one router send step per voxel.
+uint64_t OctreeFrame::predicted_cycles(const HeldNode& hn) const {
+  return cyc_step_ + k_.sample(nearest_) + uint64_t{hn.node.voxels()} * send_cycles_;
+}
+
+void OctreeFrame::balance_static_by_work() {
+  const double t_lb = m_.now_s();
+  std::vector<uint64_t> load(P_, 0);
+  std::vector<std::vector<uint64_t>> weights(P_);
+  for (uint32_t p = 0; p < P_; ++p)
+    for (const HeldNode& hn : pe_[p].held) {
+      weights[p].push_back(predicted_cycles(hn));
+      load[p] += weights[p].back();
+    }
+  m_.compute_all(k_.memory_word * V_, {}, "lb_predict"); // each PE sums its nodes' predicted cycles
+  m_.acu_reduce(P_, "lb_gather");                         // the ACU reads every PE's load
+  const std::vector<BalanceMove> plan = plan_balance(load);
+  for (uint32_t p = 0; p < P_; ++p) {
+    std::vector<uint64_t> amounts;
+    std::vector<uint32_t> to;
+    for (const BalanceMove& mv : plan)
+      if (mv.from == p) {
+        amounts.push_back(mv.amount);
+        to.push_back(mv.to);
+      }
+    if (to.empty())
+      continue;
+    const std::vector<uint32_t> nodes = nodes_per_move(weights[p], amounts);
+    for (size_t i = 0; i < to.size(); ++i)
+      if (nodes[i] > 0)
+        move_static(NodeMove{p, to[i], nodes[i]});
+  }
+  rep_.balance.iterations = plan.size();
+  rep_.balance.by_work = true;
   rep_.balance.time_s = m_.now_s() - t_lb;
 }
 
@@ -278,7 +323,6 @@ void OctreeFrame::rotate() {
   const double t_rot = m_.now_s();
   ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
   pending_.resize(opt_.precomposite ? P_ : 0);
-  cyc_step_ = k_.vp_loop_iteration + k_.transform + k_.octree_node_visit;
   const auto any_left = [&] {
     return std::any_of(pe_.begin(), pe_.end(), [](const PeNodes& n) { return n.has_node(); });
   };
@@ -569,8 +613,12 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
                                   double threshold, const BalanceOptions& bal, OctreeReport* rep_out) {
   OctreeFrame f(m, L, vol, c, view_deg, opt, variant, threshold, bal);
   f.preprocess();                                  // apart from the frame, as in the paper
-  if (variant.balancing == Balancing::static_slack)
-    f.balance_static();                            // apart from the frame, as in the paper
+  if (variant.balancing == Balancing::static_slack) { // apart from the frame, as in the paper
+    if (opt.balance_by_work)
+      f.balance_static_by_work();
+    else
+      f.balance_static();
+  }
   f.order_nodes();  f.check_memory_before_rotation();
   f.rotate();
   return f.finish(rep_out);
