@@ -29,6 +29,10 @@ gtest_discover_tests(test_render PROPERTIES LABELS quick)
 
 # The pure MIMD static balance plan (algorithms/core): no SimGrid.
 
+# The experiment scripts compile and their JSON data parse.
+add_test(NAME ExperimentScripts COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_experiments.py)
+set_tests_properties(ExperimentScripts PROPERTIES LABELS quick)
+
 # Golden regression of the key numbers (tests/golden/regress.py).
 add_test(NAME GoldenRegression COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/golden/regress.py --pwsim $<TARGET_FILE:pwsim>)
 set_tests_properties(GoldenRegression PROPERTIES LABELS quick)

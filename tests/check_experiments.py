@@ -1,0 +1,32 @@
+#!/usr/bin/python3
+"""The experiment scripts compile and their data files parse (a broken
+paper_tables.json once stopped the main job's predictions step)."""
+import glob
+import json
+import os
+import py_compile
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def main():
+    bad = 0
+    for path in sorted(glob.glob(os.path.join(ROOT, "experiments", "*.py"))):
+        try:
+            py_compile.compile(path, cfile=os.devnull, doraise=True)
+        except py_compile.PyCompileError as e:
+            print("does not compile:", e.msg)
+            bad += 1
+    for path in sorted(glob.glob(os.path.join(ROOT, "experiments", "*.json"))):
+        try:
+            json.load(open(path))
+        except ValueError as e:
+            print("%s: %s" % (path, e))
+            bad += 1
+    print("%d problems" % bad)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
