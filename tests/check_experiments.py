@@ -4,7 +4,6 @@ paper_tables.json once stopped the main job's predictions step)."""
 import glob
 import json
 import os
-import py_compile
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -14,9 +13,9 @@ def main():
     bad = 0
     for path in sorted(glob.glob(os.path.join(ROOT, "experiments", "*.py"))):
         try:
-            py_compile.compile(path, cfile=os.devnull, doraise=True)
-        except py_compile.PyCompileError as e:
-            print("does not compile:", e.msg)
+            compile(open(path).read(), path, "exec")
+        except SyntaxError as e:
+            print("does not compile: %s: %s" % (path, e))
             bad += 1
     for path in sorted(glob.glob(os.path.join(ROOT, "experiments", "*.json"))):
         try:
