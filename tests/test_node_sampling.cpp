@@ -198,7 +198,39 @@ TEST(ExactNodeSampling, BadValuesAndMimdAreRefusedInOneLine) {
   }
   const auto mimd = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
                                       test::source_path("platforms/t3d-16.xml") +
-                                      " --volume box64 --variant 3 --node-sampling exact");
+                                      " --volume box64 --variant 3 --node-sampling exact --surrounding-voxels fetched");
   EXPECT_EQ(mimd.exit_status, 2);
   EXPECT_NE(mimd.err.find("MIMD platform"), std::string::npos) << mimd.err;
+}
+
+// The MIMD programs sample exactly too: box64 on the T3D-like torus,
+// variants 3, 5 and dynamic (balanced, moved nodes and stolen items) give
+// variant 0's float image bit for bit, and nodes by size run.
+TEST(ExactNodeSampling, MimdTorusIsVariant0BitForBitOnBox64) {
+  const json r = json::parse(test::run_isolated([] {
+    Simulation sim(test::source_path("platforms/t3d-256.xml"));
+    RenderRequest req;
+    req.scene.volume_source = "box64";
+    req.scene.view_deg = {30, 20, 0};
+    req.compare_with_raycaster = false;
+    const Image base = render(sim, req).image;
+    json out = json::array();
+    for (const char* v : {"3", "5", "dynamic"}) {
+      req.variant = v;
+      req.scene.node_sampling = "exact";
+      req.scene.node_order = std::string(v) == "5" ? "size" : "given";
+      const RenderOutcome o = render(sim, req);
+      double d = 0;
+      for (uint32_t y = 0; y < base.height(); ++y)
+        for (uint32_t x = 0; x < base.width(); ++x)
+          d = std::max({d, double(std::fabs(base.c(x, y) - o.image.c(x, y))),
+                        double(std::fabs(base.a(x, y) - o.image.a(x, y)))});
+      out.push_back({{"variant", v}, {"max_abs", d}, {"exact", o.report["exact_sampling"]}});
+    }
+    return out.dump();
+  }));
+  for (const auto& row : r) {
+    EXPECT_EQ(row["max_abs"].get<double>(), 0.0) << row["variant"];
+    EXPECT_GT(row["exact"]["points_interpolated"].get<uint64_t>(), 0u) << row["variant"];
+  }
 }

@@ -92,6 +92,7 @@ struct PeState {
   double done_at_s = 0;             // when its rotation work ended (simulated clock)
   uint32_t items_done = 0;          // work items it sampled (its own and stolen ones)
   uint32_t nodes_before = 0;        // octree nodes it built, before balancing
+  uint64_t not_within = 0;          // exact sampling: its points not within their node
 };
 
 // A PE's rotation output: one sample buffer per destination PE, and its puts in flight.
@@ -185,6 +186,10 @@ struct Frame {
   uint64_t item_cycles(const HeldNode& it) const;
   // Samples item `it` held by p and appends its records; returns the cycles.
   uint64_t process(uint32_t p, const HeldNode& it, std::vector<std::vector<SampleRecord>>& out);
+  // Exact node sampling: every destination point of the node its own value.
+  uint64_t process_exact(uint32_t p, const HeldNode& it, std::vector<std::vector<SampleRecord>>& out);
+  // The octree options of this frame's variant for PE p (exact sampling's keep flags in `flags`).
+  OctreeOptions octree_options(uint32_t p, std::vector<uint8_t>& flags);
   // The item's sample at `sp` from p's block, remote gets beyond it.
   Voxel2 sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp);
   void flush(uint32_t p, uint32_t dst, Outbox& out);
@@ -204,6 +209,8 @@ void Frame::program(uint32_t p) {
     balance_static(p);
     machine.barrier(p);
   }
+  if (options.nodes_by_size && octree())
+    order_by_size(pe[p].work); // its own list, before anyone steals from it
   if (p == 0)
     t_rotation_start = machine.now_s();
   rotate(p);
@@ -236,14 +243,28 @@ void Frame::build_work_list(uint32_t p) {
     }
     return;
   }
-  OctreeOptions oo;
-  oo.condensation = variant->condensation;
-  oo.remove_empty = variant->remove_empty;
-  oo.threshold = threshold;
+  std::vector<uint8_t> flags;
+  const OctreeOptions oo = octree_options(p, flags);
   for (HeldNode& n : held_nodes(build_octree(quantise_block(volume, layout, p), layout.sub, oo), layout, p))
     work.push_back(std::move(n));
   machine.compute(p, cost.octree_node_visit * voxels_per_pe, "octree_build");
   pe[p].nodes_before = static_cast<uint32_t>(work.size());
+}
+
+OctreeOptions Frame::octree_options(uint32_t p, std::vector<uint8_t>& flags) {
+  OctreeOptions oo;
+  oo.condensation = variant->condensation;
+  oo.remove_empty = variant->remove_empty;
+  oo.threshold = threshold;
+  if (!options.exact_node_sampling || !variant->remove_empty)
+    return oo;
+  // Exact sampling keeps every voxel whose destination's reconstruction
+  // reads a voxel of non-zero opacity: a transform and 8 reads a voxel.
+  report.nodes.exact_sampling.nodes_threshold_rule += build_octree(quantise_block(volume, layout, p), layout.sub, oo).size();
+  flags = exact_keep_flags(layout, classified, rotation, centre, assignment.ss_of_voxel, p, nearest);
+  machine.compute(p, (cost.transform + 8 * cost.memory_word) * voxels_per_pe, "exact_keep_flags");
+  oo.keep = &flags;
+  return oo;
 }
 
 void Frame::exchange_halo(uint32_t p) {
@@ -385,6 +406,9 @@ uint64_t Frame::item_cycles(const HeldNode& it) const {
   const uint64_t base = cost.vp_loop_iteration + cost.transform + sample_cycles + 3 * cost.memory_word;
   if (!octree())
     return base; // a voxel: its screen point, its sample, its record
+  if (options.exact_node_sampling) // at most: every voxel's point interpolated
+    return cost.vp_loop_iteration + cost.octree_node_visit +
+           uint64_t{it.node.voxels()} * (cost.transform + sample_cycles + 3 * cost.memory_word);
   // A node: its visit and sample, then each voxel's screen point and record.
   return base - 3 * cost.memory_word + cost.octree_node_visit +
          uint64_t{it.node.voxels()} * (cost.transform + 3 * cost.memory_word);
@@ -403,8 +427,42 @@ uint64_t Frame::process(uint32_t p, const HeldNode& it, std::vector<std::vector<
     out[only.pe].push_back({v.i, v.a, only.slot});
     return cyc;
   }
+  if (options.exact_node_sampling)
+    return process_exact(p, it, out);
   const Voxel2 v = sample_held(p, it, node_sample_point(layout, rotation, centre, assignment.ss_of_voxel, it, nearest));
   for (uint32_t k = 0; k < it.node.voxels(); ++k) {
+    const auto q = node_voxel(it, k);
+    const ScreenTarget t = screen_target(layout, assignment.ss_of_voxel, q[0], q[1], q[2]);
+    out[t.pe].push_back({v.i, v.a, t.slot});
+  }
+  return cyc;
+}
+
+uint64_t Frame::process_exact(uint32_t p, const HeldNode& it, std::vector<std::vector<SampleRecord>>& out) {
+  ExactSamplingReport& ex = report.nodes.exact_sampling;
+  uint64_t cyc = cost.vp_loop_iteration + cost.octree_node_visit;
+  for (uint32_t k = 0; k < it.node.voxels(); ++k) {
+    const SamplePoint sp = node_voxel_sample_point(layout, rotation, centre, assignment.ss_of_voxel, it, k, nearest);
+    cyc += cost.transform + 3 * cost.memory_word; // its point, then its record
+    Voxel2 v{0, 0};
+    if (sp.inside && reads_only_node(sp, it, nearest)) {
+      v = node_value(classified, it);
+      cyc += cost.memory_word;
+      ++ex.points_without_interpolation;
+    } else if (sp.inside) {
+      const uint64_t fetched0 = report.remote_fetches;
+      const double t0 = machine.now_s();
+      v = sample_held(p, it, sp);
+      cyc += sample_cycles;
+      ++ex.points_interpolated;
+      ++pe[p].not_within;
+      if (report.remote_fetches > fetched0) {
+        ++ex.points_fetching;
+        ex.voxels_fetched += report.remote_fetches - fetched0;
+        ex.fetch_operations += report.remote_fetches - fetched0; // one remote get a voxel
+        ex.fetch_s += machine.now_s() - t0;
+      }
+    }
     const auto q = node_voxel(it, k);
     const ScreenTarget t = screen_target(layout, assignment.ss_of_voxel, q[0], q[1], q[2]);
     out[t.pe].push_back({v.i, v.a, t.slot});
@@ -618,6 +676,14 @@ FrameResult Frame::result(double t0) {
 
   MimdReport& rep = report;
   rep.octree = octree();
+  rep.nodes.exact = options.exact_node_sampling && octree();
+  if (rep.nodes.exact) {
+    ExactSamplingReport& ex = rep.nodes.exact_sampling;
+    for (uint32_t p = 0; p < pes; ++p)
+      ex.epsilon = std::max(ex.epsilon, pe[p].not_within);
+    ex.c_s = ex.fetch_operations ? ex.fetch_s / double(ex.fetch_operations) : 0.0;
+    ex.estimate_4_epsilon_c_s = 4.0 * double(ex.epsilon) * ex.c_s;
+  }
   rep.seed = mimd.seed;
   rep.static_balance_s = balancing(Balancing::static_slack) ? t_rotation_start - t_balance_start : 0.0;
   std::vector<uint32_t> nodes_before(pes);

@@ -50,10 +50,9 @@ void refuse_what_cannot_run(const RunResult& r, const std::string& name) {
   if (r.platform.mimd && !r.variant->mimd)
     throw InputError(r.variant->why_not_mimd);
   const Scene& sc = r.scene;
-  if (r.platform.mimd && (sc.node_sampling != "centre" || sc.node_order != "given" || sc.surrounding_voxels != "stored"))
-    throw InputError("node_sampling = \"" + sc.node_sampling + "\", node_order = \"" + sc.node_order +
-                     "\", surrounding_voxels = \"" + sc.surrounding_voxels +
-                     "\": on a MIMD platform only centre, given and stored run in this build");
+  if (r.platform.mimd && sc.surrounding_voxels != "stored")
+    throw InputError("surrounding_voxels = \"" + sc.surrounding_voxels +
+                     "\": on a MIMD platform a moved node carries its surrounding voxels (stored) in this build");
 }
 
 // SIMD: the program as the controller actor; the machine's counters summed

@@ -40,6 +40,8 @@ void header_section(json& j, const RunResult& r) {
   j["fidelity"] = r.platform.mimd ? std::string("mimd (one actor per PE)") : std::string(fidelity_name(r.fidelity));
 }
 
+void exact_section(json& j, const OctreeReport& o);
+
 void nodes_section(json& j, const RunResult& r) {
   j["nodes"] = {{"total", r.nodes_total()},
                 {"max_per_pe", r.max_nodes_per_pe()},
@@ -52,6 +54,7 @@ void nodes_section(json& j, const RunResult& r) {
   }
   if (r.platform.mimd) {
     j["nodes_per_pe"] = {{"before_balancing", r.nodes_per_pe_before()}, {"after_balancing", r.nodes_per_pe_after()}};
+    exact_section(j, r.mimd.nodes);
     return;
   }
   if (!r.octree_variant())
@@ -61,9 +64,13 @@ void nodes_section(json& j, const RunResult& r) {
   j["octree"]["slack"] = r.scene.slack;
   j["octree"]["dynamic_nodes"] = r.scene.dynamic_nodes;
   j["nodes_per_pe"] = {{"before_balancing", r.nodes_per_pe_before()}, {"after_balancing", r.nodes_per_pe_after()}};
-  if (!r.octree.exact)
+  exact_section(j, r.octree);
+}
+
+void exact_section(json& j, const OctreeReport& o) {
+  if (!o.exact)
     return;
-  const ExactSamplingReport& ex = r.octree.exact_sampling;
+  const ExactSamplingReport& ex = o.exact_sampling;
   j["nodes"]["total_threshold_rule"] = ex.nodes_threshold_rule;
   j["exact_sampling"] = {{"points_without_interpolation", ex.points_without_interpolation},
                          {"points_interpolated", ex.points_interpolated},
