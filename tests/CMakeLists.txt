@@ -4,30 +4,43 @@ set(PWSIM_TEST_DEFS
   PWSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PWSIM_BINARY="$<TARGET_FILE:pwsim>")
 
-add_executable(test_pure test_topology.cpp test_router_schedule.cpp test_platform_spec.cpp)
-target_link_libraries(test_pure PRIVATE pwsim_model GTest::gtest_main)
+# The tests' own code only drives the libraries (built -O2): -O1 compiles
+# it faster. The harness (child processes, commands, files) is built once.
+add_library(pwsim_test_harness STATIC harness.cpp)
+target_compile_definitions(pwsim_test_harness PUBLIC ${PWSIM_TEST_DEFS})
+target_compile_options(pwsim_test_harness PRIVATE -O1)
+
+function(pwsim_test name)
+  add_executable(${name} ${ARGN})
+  target_compile_options(${name} PRIVATE -O1)
+  target_link_libraries(${name} PRIVATE GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS quick)
+endfunction()
+
+# The pure core (algorithms/core): no SimGrid, no machine model.
+pwsim_test(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp)
+target_link_libraries(test_core PRIVATE pwsim_core)
+
+# The machine model's pure parts: topology, router schedule, platform files.
+pwsim_test(test_pure test_topology.cpp test_router_schedule.cpp test_platform_spec.cpp)
+target_link_libraries(test_pure PRIVATE pwsim_model)
 target_compile_definitions(test_pure PRIVATE ${PWSIM_TEST_DEFS})
-gtest_discover_tests(test_pure PROPERTIES LABELS quick)
 
-add_executable(test_machine test_machine.cpp harness.cpp)
-target_link_libraries(test_machine PRIVATE pwsim_model GTest::gtest_main)
-target_compile_definitions(test_machine PRIVATE ${PWSIM_TEST_DEFS})
-gtest_discover_tests(test_machine PROPERTIES LABELS quick)
+pwsim_test(test_machine test_machine.cpp)
+target_link_libraries(test_machine PRIVATE pwsim_model pwsim_test_harness)
 
-add_executable(test_cli test_cli.cpp harness.cpp)
-target_link_libraries(test_cli PRIVATE pwsim_model GTest::gtest_main)
-target_compile_definitions(test_cli PRIVATE ${PWSIM_TEST_DEFS})
+pwsim_test(test_cli test_cli.cpp)
+target_link_libraries(test_cli PRIVATE pwsim_model pwsim_test_harness)
 add_dependencies(test_cli pwsim)
-gtest_discover_tests(test_cli PROPERTIES LABELS quick)
 
-add_executable(test_render test_render.cpp test_node_sampling.cpp test_assignment.cpp test_scene_volume.cpp test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp harness.cpp)
-target_link_libraries(test_render PRIVATE pwsim_algorithms GTest::gtest_main ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY})
+# The programs on the machine models: SIMD and MIMD variants, node
+# sampling, stability, scenes and volumes.
+pwsim_test(test_render test_render.cpp test_simd.cpp test_node_sampling.cpp test_assignment.cpp test_scene_volume.cpp
+           test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp)
+target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
+                      ${TEEM_LIBRARY})
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)
-target_compile_definitions(test_render PRIVATE ${PWSIM_TEST_DEFS})
 add_dependencies(test_render pwsim)
-gtest_discover_tests(test_render PROPERTIES LABELS quick)
-
-# The pure MIMD static balance plan (algorithms/core): no SimGrid.
 
 # The experiment scripts compile and their JSON data parse.
 add_test(NAME ExperimentScripts COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_experiments.py)
@@ -48,19 +61,8 @@ set_tests_properties(PaperScaleViewSweep PROPERTIES LABELS long ENVIRONMENT "PWS
 add_test(NAME PaperScaleLongRays256
          COMMAND $<TARGET_FILE:test_render> --gtest_filter=StabilityLong.*)
 set_tests_properties(PaperScaleLongRays256 PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
-
-# The pure load-balancing planners (core only: no machine model, no SimGrid).
-# The pure core (algorithms/core): no SimGrid, no machine model.
-add_executable(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp)
-target_link_libraries(test_core PRIVATE pwsim_core GTest::gtest_main)
-gtest_discover_tests(test_core PROPERTIES LABELS quick)
-
-# The SIMD octree program against its pure parts (memory check, balancing).
-add_executable(test_simd test_simd.cpp harness.cpp)
-target_link_libraries(test_simd PRIVATE pwsim_algorithms GTest::gtest_main)
-target_compile_definitions(test_simd PRIVATE ${PWSIM_TEST_DEFS})
-gtest_discover_tests(test_simd PROPERTIES LABELS quick)
-# Variant 1 against variant 0 at every view of the stability suite on every
-# volume and machine model (the quick suite runs a subset of the views).
+# Variant 1 and exact sampling against variant 0 at every view of the
+# stability suite on every volume and machine model (the quick suite runs
+# a subset of the views).
 add_test(NAME PaperScaleNodeSampling COMMAND $<TARGET_FILE:test_render> --gtest_filter=NodeSampling.*:ExactNodeSampling.*)
 set_tests_properties(PaperScaleNodeSampling PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)

@@ -48,4 +48,16 @@ std::vector<uint32_t> nodes_per_move(const std::vector<uint64_t>& weights, const
   return taken;
 }
 
+DonorMoves donor_moves(const std::vector<BalanceMove>& plan, uint32_t p, const std::vector<uint64_t>& weights) {
+  DonorMoves d;
+  std::vector<uint64_t> amounts;
+  for (const BalanceMove& mv : plan)
+    if (mv.from == p) {
+      d.to.push_back(mv.to);
+      amounts.push_back(mv.amount);
+    }
+  d.nodes = nodes_per_move(weights, amounts);
+  return d;
+}
+
 } // namespace pwsim

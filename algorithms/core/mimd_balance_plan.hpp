@@ -32,4 +32,11 @@ std::vector<BalanceMove> plan_balance(const std::vector<uint64_t>& load);
 // (while nodes last).
 std::vector<uint32_t> nodes_per_move(const std::vector<uint64_t>& weights, const std::vector<uint64_t>& amounts);
 
+// PE p's moves as a donor in `plan`: the receivers, and how many of its
+// last nodes (loads `weights`, in list order) each takes (nodes_per_move).
+struct DonorMoves {
+  std::vector<uint32_t> to, nodes;
+};
+DonorMoves donor_moves(const std::vector<BalanceMove>& plan, uint32_t p, const std::vector<uint64_t>& weights);
+
 } // namespace pwsim

@@ -359,14 +359,9 @@ std::vector<uint64_t> Frame::gather_loads(uint32_t p, uint64_t own, uint32_t wor
 
 void Frame::send_nodes(uint32_t p, const std::vector<BalanceMove>& plan, const std::vector<uint64_t>& weights,
                        PendingSends& sends) {
-  std::vector<uint32_t> to;
-  std::vector<uint64_t> amounts;
-  for (const auto& mv : plan)
-    if (mv.from == p) {
-      to.push_back(mv.to);
-      amounts.push_back(mv.amount);
-    }
-  const std::vector<uint32_t> nodes = nodes_per_move(weights, amounts);
+  const DonorMoves moves = donor_moves(plan, p, weights);
+  const std::vector<uint32_t>& to = moves.to;
+  const std::vector<uint32_t>& nodes = moves.nodes;
   auto& work = pe[p].work;
   for (size_t i = 0; i < to.size(); ++i) {
     auto pk = std::make_unique<Packet>();

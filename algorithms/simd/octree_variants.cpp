@@ -246,19 +246,10 @@ void OctreeFrame::balance_static_by_work() {
   m_.acu_reduce(P_, "lb_gather");                         // the ACU reads every PE's load
   const std::vector<BalanceMove> plan = plan_balance(load);
   for (uint32_t p = 0; p < P_; ++p) {
-    std::vector<uint64_t> amounts;
-    std::vector<uint32_t> to;
-    for (const BalanceMove& mv : plan)
-      if (mv.from == p) {
-        amounts.push_back(mv.amount);
-        to.push_back(mv.to);
-      }
-    if (to.empty())
-      continue;
-    const std::vector<uint32_t> nodes = nodes_per_move(weights[p], amounts);
-    for (size_t i = 0; i < to.size(); ++i)
-      if (nodes[i] > 0)
-        move_static(NodeMove{p, to[i], nodes[i]});
+    const DonorMoves moves = donor_moves(plan, p, weights[p]);
+    for (size_t i = 0; i < moves.to.size(); ++i)
+      if (moves.nodes[i] > 0)
+        move_static(NodeMove{p, moves.to[i], moves.nodes[i]});
   }
   rep_.balance.iterations = plan.size();
   rep_.balance.by_work = true;
