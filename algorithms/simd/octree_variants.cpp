@@ -168,9 +168,11 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
   rep_.exact = opt.exact_node_sampling;
   cyc_step_ = k_.vp_loop_iteration + k_.transform + k_.octree_node_visit;
   // A send step of the SIMD router: every cluster's channel serves its PEs
-  // in turn, each pass a circuit set-up and the record bit-serially.
+  // in turn, each pass a circuit set-up and the record at the channel's
+  // bandwidth (both from the platform file).
+  const double record_cycles = m.clock_hz() * sample_wire_bytes / m.channel_out(0).bandwidth_Bps;
   send_cycles_ = uint64_t{topo_.pes_per_cluster()} *
-                 (static_cast<uint64_t>(std::llround(m.spec().real("router_setup_cycles"))) + 8 * sample_wire_bytes);
+                 static_cast<uint64_t>(std::llround(m.spec().real("router_setup_cycles") + record_cycles));
 }
 
 void OctreeFrame::preprocess() {
