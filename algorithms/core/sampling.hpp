@@ -59,10 +59,11 @@ struct HaloBox {
 };
 HaloBox halo_send_box(const LocalBlock& b, const Layout& L, int axis, int sign);
 
-// Trilinear (or nearest) sample of a PE's halo'd block at p, with the
-// conventions' rule: 0 outside [0, N-1]^3. Corners beyond the halo are
-// taken from `fetch` (a router fetch by the caller); returns false when a
-// corner is missing and `fetch` is null.
+// A sample point: whether p lies in [0, N-1]^3 (outside, the sample is 0:
+// docs/conventions.md), the lattice voxel at or below it (nearest: the
+// voxel nearest it, round half up) and the fractions. interpolate() takes
+// the 8 corners (corner k at base + (k & 1, k >> 1 & 1, k >> 2 & 1); for
+// nearest only corner 0), which the caller reads from its block or fetches.
 struct SamplePoint {
   bool inside = false;
   std::array<int64_t, 3> base{};
