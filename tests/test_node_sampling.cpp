@@ -234,3 +234,17 @@ TEST(ExactNodeSampling, MimdTorusIsVariant0BitForBitOnBox64) {
     EXPECT_GT(row["exact"]["points_interpolated"].get<uint64_t>(), 0u) << row["variant"];
   }
 }
+
+// Pre-compositing with exact sampling: the same samples, composited in
+// segments before the sends; over is associative, so the image differs
+// from variant 0's only by float rounding (1e-6: a few ulps of values at
+// most 1, after about 64 compositing steps a ray), and the sends shrink.
+TEST(ExactNodeSampling, PrecompositedOnBox64WithinRounding) {
+  const json rows = exact_vs_variant0("box64", {30, 20, 0}, {{"precomposite-3"}, {"precomposite-5"}});
+  for (const auto& r : rows) {
+    EXPECT_LE(r["max_abs_c"].get<double>(), 1e-6) << r["variant"];
+    EXPECT_LE(r["max_abs_a"].get<double>(), 1e-6) << r["variant"];
+    EXPECT_LT(r["report"]["precompositing"]["sends"].get<uint64_t>(),
+              r["report"]["precompositing"]["sends_without"].get<uint64_t>());
+  }
+}
