@@ -189,7 +189,7 @@ struct Frame {
   // Exact node sampling: every destination point of the node its own value.
   uint64_t process_exact(uint32_t p, const HeldNode& it, std::vector<std::vector<SampleRecord>>& out);
   // The octree options of this frame's variant for PE p (exact sampling's keep flags in `flags`).
-  OctreeOptions octree_options(uint32_t p, std::vector<uint8_t>& flags);
+  OctreeOptions octree_options(uint32_t p, const std::vector<uint8_t>& values, std::vector<uint8_t>& flags);
   // The item's sample at `sp` from p's block, remote gets beyond it.
   Voxel2 sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp);
   void flush(uint32_t p, uint32_t dst, Outbox& out);
@@ -243,15 +243,16 @@ void Frame::build_work_list(uint32_t p) {
     }
     return;
   }
+  const std::vector<uint8_t> values = quantise_block(volume, layout, p);
   std::vector<uint8_t> flags;
-  const OctreeOptions oo = octree_options(p, flags);
-  for (HeldNode& n : held_nodes(build_octree(quantise_block(volume, layout, p), layout.sub, oo), layout, p))
+  const OctreeOptions oo = octree_options(p, values, flags);
+  for (HeldNode& n : held_nodes(build_octree(values, layout.sub, oo), layout, p))
     work.push_back(std::move(n));
   machine.compute(p, cost.octree_node_visit * voxels_per_pe, "octree_build");
   pe[p].nodes_before = static_cast<uint32_t>(work.size());
 }
 
-OctreeOptions Frame::octree_options(uint32_t p, std::vector<uint8_t>& flags) {
+OctreeOptions Frame::octree_options(uint32_t p, const std::vector<uint8_t>& values, std::vector<uint8_t>& flags) {
   OctreeOptions oo;
   oo.condensation = variant->condensation;
   oo.remove_empty = variant->remove_empty;
@@ -260,7 +261,7 @@ OctreeOptions Frame::octree_options(uint32_t p, std::vector<uint8_t>& flags) {
     return oo;
   // Exact sampling keeps every voxel whose destination's reconstruction
   // reads a voxel of non-zero opacity: a transform and 8 reads a voxel.
-  report.nodes.exact_sampling.nodes_threshold_rule += build_octree(quantise_block(volume, layout, p), layout.sub, oo).size();
+  report.nodes.exact_sampling.nodes_threshold_rule += build_octree(values, layout.sub, oo).size();
   flags = exact_keep_flags(layout, classified, rotation, centre, assignment.ss_of_voxel, p, nearest);
   machine.compute(p, (cost.transform + 8 * cost.memory_word) * voxels_per_pe, "exact_keep_flags");
   oo.keep = &flags;
