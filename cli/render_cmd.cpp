@@ -147,8 +147,8 @@ Runner add_render(CLI::App& app) {
   app.add_option("--slack", a->slack, "static balancing slack (nodes per move); overrides the scene")
       ->check(CLI::Range(1u, 1000000u));
   app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
-  app.add_option("--filter", a->filter, "trilinear or nearest; overrides the scene")
-      ->check(CLI::IsMember({"trilinear", "nearest"}));
+  app.add_option("--filter", a->filter, "trilinear, nearest or tricubic (cubic B-spline); overrides the scene")
+      ->check(CLI::IsMember({"trilinear", "nearest", "tricubic"}));
   app.add_option("--early-termination", a->early_termination,
                  "stop a ray once its opacity reaches this (0, 1]; 1 = off; overrides the scene")
       ->check(CLI::Range(1e-9, 1.0));

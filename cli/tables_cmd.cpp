@@ -323,8 +323,8 @@ Runner add_tables(CLI::App& app) {
                  "centre (one sample per node: the paper's tables) or exact (every destination point its own value)")
       ->check(CLI::IsMember({"centre", "exact"}))
       ->capture_default_str();
-  app.add_option("--filter", a->filter, "trilinear (the paper's) or nearest; the ray caster uses the same")
-      ->check(CLI::IsMember({"trilinear", "nearest"}))
+  app.add_option("--filter", a->filter, "trilinear (the paper's), nearest or tricubic; the ray caster uses the same")
+      ->check(CLI::IsMember({"trilinear", "nearest", "tricubic"}))
       ->capture_default_str();
   app.add_option("--markdown", a->markdown, "write the table as Markdown");
   app.add_option("--csv", a->csv, "write the table as CSV");

@@ -4,7 +4,10 @@
 Fitted to the paper's Table 4.1 rows for variants 0 and 1 (box64, 4096-PE
 MP-2) and to nothing else. Three scales on the generator's estimates:
   per_vp      cycles_vp_loop_iteration, cycles_transform, cycles_trilinear_sample,
-              cycles_nearest_sample          <- variant 0's rotation time (0.12918 s)
+              cycles_nearest_sample, cycles_tricubic_sample, cycles_shade_lookup
+                                             <- variant 0's rotation time (0.12918 s)
+              (the last two are not in that frame: they scale with the
+              per-sample work they belong to, and do not change the fit)
   node_visit  cycles_octree_node_visit       <- variant 1's rotation time (0.188704 s)
   compositing cycles_composite               <- the compositing time of rows 0 and 1 (0.01038 s)
 Simulated time is linear in each cycle cost (lock-step compute adds), so
@@ -27,7 +30,8 @@ import tempfile
 import settings
 from pwsim_run import ROOT, guard, platform, tables
 
-GROUPS = {"per_vp": ["vp_loop_iteration", "transform", "trilinear_sample", "nearest_sample"],
+GROUPS = {"per_vp": ["vp_loop_iteration", "transform", "trilinear_sample", "nearest_sample", "tricubic_sample",
+                     "shade_lookup"],
           "node_visit": ["octree_node_visit"],
           "compositing": ["composite"]}
 TARGET = {"v0_rotation": 0.12918, "v1_rotation": 0.188704, "compositing": (0.0103816 + 0.0103834) / 2}

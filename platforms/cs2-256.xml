@@ -52,9 +52,17 @@
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_nearest_sample" value="25"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_tricubic_sample" value="1575"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_classify" value="25"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_shade" value="251"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_quantise_normal" value="138"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_shade_table_entry" value="45"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_shade_lookup" value="10"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_composite" value="19"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->

@@ -47,6 +47,23 @@ import os
 #   them to Table 4.1 rows 0-1 only, into platforms/calibration.json):
 #   the cycle costs of the rendering kernels and of the ACU operations.
 
+# The filters and table shading beyond the paper's trilinear kernel
+# (estimates by operation count against trilinear_sample, whose estimate the
+# calibration scales; no published figure):
+#   tricubic_sample: the cubic B-spline over 4x4x4 taps, separable: 12
+#     weights (36 flops), then per channel 16 + 4 + 1 four-tap sums (147
+#     flops): 330 flops and 128 loads, against trilinear's 42 flops and 16
+#     loads, so 330 / 42 = 7.86 times trilinear_sample.
+#   quantise_normal (per voxel, once): central-difference gradient, its norm
+#     and the octahedral normal index, about 30 flops (shade, gradient and
+#     Lambert for one light, is about 25).
+#   shade_table_entry (per entry and light, every frame): dot product, max,
+#     multiply-add against the entry's stored normal: 8 flops and 3 loads.
+#   shade_lookup (per filter tap): the voxel's 16-bit index, the PE-indexed
+#     table read (MasPar PEs address their memory indirectly), one multiply.
+# The MP-1's are 4 times the MP-2's, as its other float costs are.
+TRICUBIC_OVER_TRILINEAR = 330 / 42
+
 MP2 = dict(
     family="MP-2",
     clock_hz=12.5e6,
@@ -61,8 +78,12 @@ MP2 = dict(
         transform=200,
         trilinear_sample=700,
         nearest_sample=60,
+        tricubic_sample=round(700 * TRICUBIC_OVER_TRILINEAR),
         classify=120,
         shade=400,
+        quantise_normal=500,
+        shade_table_entry=140,
+        shade_lookup=30,
         composite=130,
         octree_node_visit=90,
         memory_word=4,
@@ -83,8 +104,12 @@ MP1 = dict(
         transform=800,
         trilinear_sample=2800,
         nearest_sample=120,
+        tricubic_sample=round(2800 * TRICUBIC_OVER_TRILINEAR),
         classify=300,
         shade=1600,
+        quantise_normal=2000,
+        shade_table_entry=560,
+        shade_lookup=120,
         composite=520,
         octree_node_visit=200,
         memory_word=8,
@@ -257,8 +282,12 @@ T3D = dict(
         transform=68,              # 18 flops x 3.75
         trilinear_sample=160,      # 42 flops of 14 lerps + 16 loads
         nearest_sample=20,
+        tricubic_sample=round(160 * TRICUBIC_OVER_TRILINEAR),
         classify=20,               # a table look-up
         shade=200,                 # central-difference gradient and Lambert
+        quantise_normal=110,       # gradient, norm, octahedral index: about 30 flops
+        shade_table_entry=36,      # a dot product, max, multiply-add: 8 flops and 3 loads
+        shade_lookup=8,            # the tap's index, the table entry, a multiply
         composite=15,              # 4 flops
         octree_node_visit=40,
         memory_word=2,

@@ -64,10 +64,18 @@
     <prop id="cycles_trilinear_sample" value="63515"/>
     <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
     <prop id="cycles_nearest_sample" value="2722"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_tricubic_sample" value="499046"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_classify" value="300"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_shade" value="1600"/>
+    <!-- per active PE (estimate, uncalibrated) -->
+    <prop id="cycles_quantise_normal" value="2000"/>
+    <!-- per active PE (estimate, uncalibrated) -->
+    <prop id="cycles_shade_table_entry" value="560"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_shade_lookup" value="2722"/>
     <!-- per active PE: estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing) -->
     <prop id="cycles_composite" value="1994"/>
     <!-- per active PE: estimate x 135.41, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit) -->

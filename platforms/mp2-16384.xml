@@ -64,10 +64,18 @@
     <prop id="cycles_trilinear_sample" value="15879"/>
     <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
     <prop id="cycles_nearest_sample" value="1361"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_tricubic_sample" value="124762"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_classify" value="120"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_shade" value="400"/>
+    <!-- per active PE (estimate, uncalibrated) -->
+    <prop id="cycles_quantise_normal" value="500"/>
+    <!-- per active PE (estimate, uncalibrated) -->
+    <prop id="cycles_shade_table_entry" value="140"/>
+    <!-- per active PE: estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <prop id="cycles_shade_lookup" value="681"/>
     <!-- per active PE: estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing) -->
     <prop id="cycles_composite" value="498"/>
     <!-- per active PE: estimate x 135.41, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit) -->

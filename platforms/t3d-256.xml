@@ -52,9 +52,17 @@
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_nearest_sample" value="20"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_tricubic_sample" value="1257"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_classify" value="20"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_shade" value="200"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_quantise_normal" value="110"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_shade_table_entry" value="36"/>
+    <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
+    <prop id="cycles_shade_lookup" value="8"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->
     <prop id="cycles_composite" value="15"/>
     <!-- per PE (estimate, uncalibrated: no published T3D figure to fit) -->

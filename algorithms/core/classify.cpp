@@ -21,6 +21,110 @@ double TransferFunction::operator()(double value) const {
   return y0 + (y1 - y0) * (value - x0) / (x1 - x0);
 }
 
+namespace {
+
+Vec3 unit(const Vec3& v) {
+  const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  return {v[0] / n, v[1] / n, v[2] / n};
+}
+
+// The Lambert factor of gradient g (|g| = gn > 0): ambient + diffuse sum_l
+// I_l max(0, n . L_l) with n = -g / |g|.
+struct Lambert {
+  double ambient, diffuse;
+  std::vector<Vec3> dirs;
+  std::vector<double> power;
+  explicit Lambert(const Shading& s) : ambient(s.ambient), diffuse(s.diffuse) {
+    for (const auto& l : s.lights) {
+      dirs.push_back(unit(l.direction));
+      power.push_back(l.intensity);
+    }
+  }
+  double operator()(const Vec3& g, double gn) const {
+    double lit = ambient;
+    for (size_t l = 0; l < dirs.size(); ++l) {
+      const double ndl = -(g[0] * dirs[l][0] + g[1] * dirs[l][1] + g[2] * dirs[l][2]) / gn;
+      lit += diffuse * power[l] * std::max(0.0, ndl);
+    }
+    return lit;
+  }
+};
+
+// The lighting table of table shading: one factor per normal index, the
+// last entry for a zero gradient (ambient only).
+std::vector<double> lighting_table(const Shading& s, const Lambert& lambert) {
+  const uint32_t side = 1u << (s.normal_bits / 2);
+  std::vector<double> t(s.table_entries());
+  for (uint32_t k = 0; k + 1 < t.size(); ++k) {
+    const Vec3 n = normal_of_index(k, side);
+    t[k] = lambert({-n[0], -n[1], -n[2]}, 1.0);
+  }
+  t.back() = s.ambient;
+  return t;
+}
+
+// Central-difference gradient of the voxel value at (x, y, z), edges clamped.
+Vec3 gradient(const Volume& v, uint32_t x, uint32_t y, uint32_t z) {
+  const auto& d = v.dims;
+  const auto val = [&](int64_t a, int64_t b, int64_t c) {
+    a = std::clamp<int64_t>(a, 0, d[0] - 1);
+    b = std::clamp<int64_t>(b, 0, d[1] - 1);
+    c = std::clamp<int64_t>(c, 0, d[2] - 1);
+    return static_cast<double>(v.at(static_cast<uint32_t>(a), static_cast<uint32_t>(b), static_cast<uint32_t>(c)));
+  };
+  return {(val(x + 1, y, z) - val(int64_t{x} - 1, y, z)) / 2, (val(x, y + 1, z) - val(x, int64_t{y} - 1, z)) / 2,
+          (val(x, y, z + 1) - val(x, y, int64_t{z} - 1)) / 2};
+}
+
+void shade(const Volume& v, const Shading& s, Classified& c) {
+  const Lambert lambert(s);
+  const std::vector<double> table = s.table() ? lighting_table(s, lambert) : std::vector<double>{};
+  const uint32_t side = 1u << (s.normal_bits / 2);
+  const auto& d = v.dims;
+  for (uint32_t z = 0; z < d[2]; ++z)
+    for (uint32_t y = 0; y < d[1]; ++y)
+      for (uint32_t x = 0; x < d[0]; ++x) {
+        const Vec3 g = gradient(v, x, y, z);
+        const double gn = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+        double lit = s.ambient;
+        if (s.table())
+          lit = gn > 0 ? table[normal_index({-g[0] / gn, -g[1] / gn, -g[2] / gn}, side)] : table.back();
+        else if (gn > 0)
+          lit = lambert(g, gn);
+        const uint64_t i = linear_index(d, x, y, z);
+        c.intensity[i] = static_cast<float>(c.intensity[i] * lit);
+      }
+}
+
+} // namespace
+
+uint32_t normal_index(const Vec3& n, uint32_t side) {
+  // Octahedral map: project onto |x| + |y| + |z| = 1, fold the lower half
+  // over the upper, then cells of the square [-1, 1]^2.
+  const double l1 = std::abs(n[0]) + std::abs(n[1]) + std::abs(n[2]);
+  double u = n[0] / l1, w = n[1] / l1;
+  if (n[2] < 0) {
+    const double fu = (1 - std::abs(w)) * (u >= 0 ? 1 : -1), fw = (1 - std::abs(u)) * (w >= 0 ? 1 : -1);
+    u = fu;
+    w = fw;
+  }
+  const auto cell = [side](double t) {
+    return std::min<uint32_t>(side - 1, static_cast<uint32_t>(std::max(0.0, (t + 1) / 2 * side)));
+  };
+  return cell(w) * side + cell(u);
+}
+
+Vec3 normal_of_index(uint32_t index, uint32_t side) {
+  const double u = (index % side + 0.5) / side * 2 - 1, w = (index / side + 0.5) / side * 2 - 1;
+  const double z = 1 - std::abs(u) - std::abs(w);
+  Vec3 n{u, w, z};
+  if (z < 0) {
+    n[0] = (1 - std::abs(w)) * (u >= 0 ? 1 : -1);
+    n[1] = (1 - std::abs(u)) * (w >= 0 ? 1 : -1);
+  }
+  return unit(n);
+}
+
 Classified classify(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity,
                     const std::optional<Shading>& shading) {
   Classified c;
@@ -32,38 +136,8 @@ Classified classify(const Volume& v, const TransferFunction& opacity, const Tran
     c.opacity[i] = static_cast<float>(opacity(v.v[i]));
     c.intensity[i] = static_cast<float>(intensity(v.v[i]));
   }
-  if (!shading)
-    return c;
-  std::vector<Vec3> dirs;
-  std::vector<double> power;
-  for (const auto& l : shading->lights) {
-    const double n = std::sqrt(l.direction[0] * l.direction[0] + l.direction[1] * l.direction[1] +
-                               l.direction[2] * l.direction[2]);
-    dirs.push_back({l.direction[0] / n, l.direction[1] / n, l.direction[2] / n});
-    power.push_back(l.intensity);
-  }
-  const auto& d = v.dims;
-  const auto val = [&](int64_t x, int64_t y, int64_t z) {
-    x = std::clamp<int64_t>(x, 0, d[0] - 1);
-    y = std::clamp<int64_t>(y, 0, d[1] - 1);
-    z = std::clamp<int64_t>(z, 0, d[2] - 1);
-    return static_cast<double>(v.at(static_cast<uint32_t>(x), static_cast<uint32_t>(y), static_cast<uint32_t>(z)));
-  };
-  for (uint32_t z = 0; z < d[2]; ++z)
-    for (uint32_t y = 0; y < d[1]; ++y)
-      for (uint32_t x = 0; x < d[0]; ++x) {
-        const Vec3 g{(val(x + 1, y, z) - val(int64_t{x} - 1, y, z)) / 2, (val(x, y + 1, z) - val(x, int64_t{y} - 1, z)) / 2,
-                     (val(x, y, z + 1) - val(x, y, int64_t{z} - 1)) / 2};
-        const double gn = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-        double lit = shading->ambient;
-        if (gn > 0)
-          for (size_t l = 0; l < dirs.size(); ++l) {
-            const double ndl = -(g[0] * dirs[l][0] + g[1] * dirs[l][1] + g[2] * dirs[l][2]) / gn;
-            lit += shading->diffuse * power[l] * std::max(0.0, ndl);
-          }
-        const uint64_t i = linear_index(d, x, y, z);
-        c.intensity[i] = static_cast<float>(c.intensity[i] * lit);
-      }
+  if (shading)
+    shade(v, *shading, c);
   return c;
 }
 

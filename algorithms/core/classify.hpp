@@ -27,11 +27,29 @@ struct Light {
 // Lambert shading of the classified intensity with central-difference
 // gradients of the voxel value: i' = i * (ambient + diffuse * sum_l I_l
 // max(0, n . L_l)), n = -grad / |grad| (0 where |grad| = 0).
+//
+// mode "pre" shades every voxel once with its own normal, before the frames
+// (charged to pre-processing). mode "table" is the look-up-table shading the
+// paper names: each voxel's normal is quantised once to an index
+// (normal_bits: the octahedral map of the sphere, 2^(bits/2) cells a side),
+// every frame rebuilds a lighting table of one entry per index (plus one
+// for a zero gradient: ambient only) and every sample tap looks its voxel's
+// index up. Its image is the pre-shaded one with quantised normals.
 struct Shading {
   double ambient = 0.2;
   double diffuse = 0.8;
   std::vector<Light> lights;
+  std::string mode = "pre"; // or "table"
+  uint32_t normal_bits = 8; // table: even, 4..16
+  bool table() const { return mode == "table"; }
+  // Entries of the lighting table: 2^normal_bits, plus the zero-gradient one.
+  uint32_t table_entries() const { return (1u << normal_bits) + 1; }
 };
+
+// Table shading's normal quantisation: the index of unit normal n, and the
+// normal an index stands for (the centre of its cell). `side` = 2^(bits/2).
+uint32_t normal_index(const Vec3& n, uint32_t side);
+Vec3 normal_of_index(uint32_t index, uint32_t side);
 
 struct Classified {
   Dims dims{0, 0, 0};

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "compositing.hpp"
+#include "filter.hpp"
 #include "image.hpp"
 #include "layout.hpp"
 
@@ -20,15 +21,21 @@ struct SendCounts {
 // How a frame runs, made from the scene and the variant's registry row
 // (frame_options in run/render.cpp).
 struct FrameOptions {
-  std::string filter = "trilinear"; // or "nearest"
-  uint32_t halo = 3; // voxels of neighbour data each PE receives; capped at the smallest sub-volume side
+  Filter filter = Filter::trilinear;
+  // Voxels of neighbour data each PE receives, plus the filter's reach
+  // (frame_halo); capped at the smallest sub-volume side.
+  uint32_t halo = 3;
   // VP order of SIMD variant 0: "natural" (slot order, x fastest) or
   // "coloured" (step_schedule.hpp: every step a permutation of the PEs).
   // The octree variants and the MIMD programs have their own order.
   std::string schedule = "coloured";
-  // Charge the shading cycles in pre-processing (the shaded intensities
-  // themselves are computed by classify, before the frame).
+  // Charge the shading cycles (the shaded intensities themselves are
+  // computed by classify, before the frame): "pre" in pre-processing;
+  // "table" (table_shading) the normal quantisation in pre-processing, the
+  // lighting table every frame and a look-up per sample tap.
   bool shading = false;
+  bool table_shading = false;
+  uint32_t shading_table_entries = 0; // table shading: entries of the lighting table
   // SIMD only: composite locally per destination PE and column, send ray
   // segments (a MIMD program refuses it).
   bool precomposite = false;
@@ -62,9 +69,19 @@ struct ExactSamplingReport {
   uint64_t nodes_threshold_rule = 0;         // nodes had empty removal used the threshold alone
 };
 
-// The halo a frame uses: the scene's, at most the sub-volume's smallest side.
+// The halo a frame uses: the scene's plus the filter's reach (the tricubic
+// filter reads one voxel further on each side), at most the sub-volume's
+// smallest side.
 inline int64_t frame_halo(const FrameOptions& o, const Layout& l) {
-  return std::min<int64_t>(o.halo, std::min({l.sub[0], l.sub[1], l.sub[2]}));
+  return std::min<int64_t>(int64_t{o.halo} + filter_reach(o.filter), std::min({l.sub[0], l.sub[1], l.sub[2]}));
+}
+// The PE memory table shading adds: the lighting table (a float32 an entry)
+// and a 16-bit normal index a voxel of the halo'd block.
+inline uint64_t shading_memory(const FrameOptions& o, const Layout& l, int64_t halo) {
+  if (!o.table_shading)
+    return 0;
+  const uint64_t block = uint64_t(l.sub[0] + 2 * halo) * (l.sub[1] + 2 * halo) * (l.sub[2] + 2 * halo);
+  return uint64_t{o.shading_table_entries} * 4 + block * 2;
 }
 
 struct FrameResult {

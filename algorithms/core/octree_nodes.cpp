@@ -15,21 +15,22 @@ std::vector<uint8_t> quantise_block(const Volume& vol, const Layout& L, uint32_t
   return out;
 }
 
-uint32_t region_bytes_raw(const OctreeNode& n) {
-  const uint32_t e = n.size + 2u;
+uint32_t region_bytes_raw(const OctreeNode& n, Filter f) {
+  const auto e = static_cast<uint32_t>(n.size + 2 * region_margin(f));
   return e * e * e; // one byte per voxel on the wire (the octree's 1-byte values)
 }
 
-std::vector<Voxel2> cut_region(const Classified& c, const HeldNode& h) {
-  const int64_t e = h.node.size + 2;
+std::vector<Voxel2> cut_region(const Classified& c, HeldNode& h, Filter f) {
+  h.margin = region_margin(f);
+  const int64_t m = h.margin, e = h.node.size + 2 * m;
   std::vector<Voxel2> r(static_cast<size_t>(e * e * e), Voxel2{0, 0});
   for (int64_t z = 0; z < e; ++z)
     for (int64_t y = 0; y < e; ++y)
       for (int64_t x = 0; x < e; ++x) {
-        const int64_t gx = h.origin[0] - 1 + x, gy = h.origin[1] - 1 + y, gz = h.origin[2] - 1 + z;
-        if (gx < 0 || gy < 0 || gz < 0 || gx >= c.dims[0] || gy >= c.dims[1] || gz >= c.dims[2])
+        const std::array<int64_t, 3> g{h.origin[0] - m + x, h.origin[1] - m + y, h.origin[2] - m + z};
+        if (!in_volume(c.dims, g))
           continue;
-        const uint64_t gi = linear_index(c.dims, uint32_t(gx), uint32_t(gy), uint32_t(gz));
+        const uint64_t gi = linear_index(c.dims, uint32_t(g[0]), uint32_t(g[1]), uint32_t(g[2]));
         r[static_cast<size_t>((z * e + y) * e + x)] = {c.opacity[gi], c.intensity[gi]};
       }
   return r;
@@ -45,63 +46,67 @@ std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Lay
   return out;
 }
 
-SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const HeldNode& hn, bool nearest) {
+SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const HeldNode& hn, Filter f) {
   const double half = (hn.node.size - 1) / 2.0;
   const Vec3 cn{hn.origin[0] + half, hn.origin[1] + half, hn.origin[2] + half};
   // s_n = round(R (c_n - c) + c), then p_n = R^T (s_n - c) + c.
   Vec3 sn{};
   for (int i = 0; i < 3; ++i)
     sn[i] = std::round(R[i][0] * (cn[0] - ctr[0]) + R[i][1] * (cn[1] - ctr[1]) + R[i][2] * (cn[2] - ctr[2]) + ctr[i]);
-  return sample_point(L, backward_map(R, ctr, sn), nearest);
+  return sample_point(L, backward_map(R, ctr, sn), f);
 }
 
 SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const std::vector<uint32_t>& ss_of_voxel,
-                              const HeldNode& hn, bool nearest) {
+                              const HeldNode& hn, Filter f) {
   if (hn.node.voxels() != 1)
-    return node_sample_point(L, R, ctr, hn, nearest);
+    return node_sample_point(L, R, ctr, hn, f);
   const auto& q = hn.origin;
   const uint32_t s = ss_of_voxel[linear_index(L.vol, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))];
-  return destination_sample_point(L, R, ctr, s, nearest);
+  return destination_sample_point(L, R, ctr, s, f);
 }
 
 SamplePoint node_voxel_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr,
                                     const std::vector<uint32_t>& ss_of_voxel, const HeldNode& hn, uint32_t v,
-                                    bool nearest) {
+                                    Filter f) {
   const auto q = node_voxel(hn, v);
-  return destination_sample_point(L, R, ctr, ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])], nearest);
+  return destination_sample_point(L, R, ctr, ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])], f);
 }
 
 namespace {
 
 // Calls f(x, y, z) for each voxel the sample at sp reads; stops at the
 // first for which f returns false, and returns false then.
-template <class F> bool each_corner(const SamplePoint& sp, bool nearest, F f) {
-  for (int k = 0; k < (nearest ? 1 : 8); ++k)
-    if (!f(sp.base[0] + (k & 1), sp.base[1] + ((k >> 1) & 1), sp.base[2] + ((k >> 2) & 1)))
+template <class F> bool each_tap(const SamplePoint& sp, Filter filter, F f) {
+  for (int k = 0; k < tap_count(filter); ++k) {
+    const auto q = tap_voxel(sp, filter, k);
+    if (!f(q[0], q[1], q[2]))
       return false;
+  }
   return true;
 }
 
+bool beyond_volume(const Dims& vol, int64_t x, int64_t y, int64_t z) { return !in_volume(vol, {x, y, z}); }
+
 } // namespace
 
-bool reads_only_node(const SamplePoint& sp, const HeldNode& hn, bool nearest) {
+bool reads_only_node(const SamplePoint& sp, const HeldNode& hn, Filter f) {
   if (!sp.inside)
     return false;
   const int64_t s = hn.node.size;
-  return each_corner(sp, nearest, [&](int64_t x, int64_t y, int64_t z) {
+  return each_tap(sp, f, [&](int64_t x, int64_t y, int64_t z) {
     return x >= hn.origin[0] && x < hn.origin[0] + s && y >= hn.origin[1] && y < hn.origin[1] + s &&
            z >= hn.origin[2] && z < hn.origin[2] + s;
   });
 }
 
-bool region_holds(const HeldNode& hn, const SamplePoint& sp, bool nearest, const Dims& vol) {
+bool region_holds(const HeldNode& hn, const SamplePoint& sp, Filter f, const Dims& vol) {
   if (!sp.inside)
     return true;
-  const int64_t lo[3] = {hn.origin[0] - 1, hn.origin[1] - 1, hn.origin[2] - 1};
-  const int64_t e = hn.node.size + 2;
-  return each_corner(sp, nearest, [&](int64_t x, int64_t y, int64_t z) {
-    if (x >= vol[0] || y >= vol[1] || z >= vol[2])
-      return true; // beyond the far face: weight 0, reads nothing
+  const int64_t m = hn.margin, e = hn.node.size + 2 * m;
+  const int64_t lo[3] = {hn.origin[0] - m, hn.origin[1] - m, hn.origin[2] - m};
+  return each_tap(sp, f, [&](int64_t x, int64_t y, int64_t z) {
+    if (beyond_volume(vol, x, y, z))
+      return true; // outside the volume: reads 0, needs nothing
     return x >= lo[0] && x < lo[0] + e && y >= lo[1] && y < lo[1] + e && z >= lo[2] && z < lo[2] + e;
   });
 }
@@ -112,18 +117,18 @@ Voxel2 node_value(const Classified& c, const HeldNode& hn) {
 }
 
 std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, const Mat3& R, const Vec3& ctr,
-                                      const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, bool nearest) {
+                                      const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, Filter f) {
   std::vector<uint8_t> keep(L.voxels_per_pe(), 0);
   for (uint32_t slot = 0; slot < keep.size(); ++slot) {
     const auto q = L.point_of(pe, slot);
     if (!L.present(q))
       continue;
     const uint32_t s = ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])];
-    const SamplePoint sp = destination_sample_point(L, R, ctr, s, nearest);
+    const SamplePoint sp = destination_sample_point(L, R, ctr, s, f);
     if (!sp.inside)
       continue;
-    const bool all_clear = each_corner(sp, nearest, [&](int64_t x, int64_t y, int64_t z) {
-      if (x >= L.vol[0] || y >= L.vol[1] || z >= L.vol[2])
+    const bool all_clear = each_tap(sp, f, [&](int64_t x, int64_t y, int64_t z) {
+      if (beyond_volume(L.vol, x, y, z))
         return true;
       return c.opacity[linear_index(c.dims, uint32_t(x), uint32_t(y), uint32_t(z))] == 0.0f;
     });
@@ -137,19 +142,18 @@ void order_by_size(std::vector<HeldNode>& nodes) {
                    [](const HeldNode& a, const HeldNode& b) { return a.node.voxels() > b.node.voxels(); });
 }
 
-Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, bool nearest) {
-  std::array<Voxel2, 8> cr{};
+Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, Filter f) {
+  std::array<Voxel2, max_taps> taps{};
   if (sp.inside) {
-    const int64_t e = hn.node.size + 2;
-    for (int k = 0; k < (nearest ? 1 : 8); ++k) {
-      const int64_t x = sp.base[0] + (k & 1) - (hn.origin[0] - 1);
-      const int64_t y = sp.base[1] + ((k >> 1) & 1) - (hn.origin[1] - 1);
-      const int64_t z = sp.base[2] + ((k >> 2) & 1) - (hn.origin[2] - 1);
+    const int64_t m = hn.margin, e = hn.node.size + 2 * m;
+    for (int k = 0; k < tap_count(f); ++k) {
+      const auto q = tap_voxel(sp, f, k);
+      const int64_t x = q[0] - (hn.origin[0] - m), y = q[1] - (hn.origin[1] - m), z = q[2] - (hn.origin[2] - m);
       if (x >= 0 && y >= 0 && z >= 0 && x < e && y < e && z < e)
-        cr[k] = hn.region[static_cast<size_t>((z * e + y) * e + x)];
+        taps[k] = hn.region[static_cast<size_t>((z * e + y) * e + x)];
     }
   }
-  return interpolate(sp, cr, nearest);
+  return interpolate(sp, taps, f);
 }
 
 std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v) {

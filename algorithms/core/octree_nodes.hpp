@@ -31,23 +31,29 @@ struct OctreeVariant {
 struct HeldNode {
   OctreeNode node;
   std::array<int64_t, 3> origin; // global
-  std::vector<Voxel2> region;    // (size + 2)^3 around the node; empty for a node of the PE's own block
+  std::vector<Voxel2> region;    // (size + 2 margin)^3 around the node; empty for a node of the PE's own block
+  int64_t margin = 1;            // voxels of the region beyond each face (region_margin)
 };
+// How far beyond a node's faces its samples read: 1 voxel (the paper: "the
+// re-sample points are guaranteed to be within 1 voxel distance from the
+// given octree node"), plus the filter's reach (tricubic: 1 more).
+inline int64_t region_margin(Filter f) { return 1 + filter_reach(f); }
 // PE pe's octree nodes as it holds them (origins made global).
 std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Layout& L, uint32_t pe);
 // Bytes of the voxels that travel with a moved node (1 byte a voxel).
-uint32_t region_bytes_raw(const OctreeNode& n);
-// The voxels around a node, read from the classified volume (its owner's halo'd block holds them).
-std::vector<Voxel2> cut_region(const Classified& c, const HeldNode& h);
+uint32_t region_bytes_raw(const OctreeNode& n, Filter f);
+// The voxels around a node, read from the classified volume (its owner's
+// halo'd block holds them); sets h.margin to the filter's.
+std::vector<Voxel2> cut_region(const Classified& c, HeldNode& h, Filter f);
 // The node's sample point: its centre c_n goes to screen space and is rounded,
 // s_n = round(R (c_n - c) + c), and the node is sampled at s_n's
 // backward-mapped point R^T (s_n - c) + c (simd/octree_variants.hpp).
-SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const HeldNode& hn, bool nearest);
+SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const HeldNode& hn, Filter f);
 // The same, except that a node of one voxel q is sampled where variant 0
 // samples q: at the reconstruction point of its own destination P(q)
 // (`ss_of_voxel`, the assignment), so that it gets variant 0's value.
 SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, const std::vector<uint32_t>& ss_of_voxel,
-                              const HeldNode& hn, bool nearest);
+                              const HeldNode& hn, Filter f);
 
 // Exact node sampling ([render] node_sampling = "exact"): every destination
 // point of a node gets its own value.
@@ -55,14 +61,14 @@ SamplePoint node_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, c
 // The sample point of the destination of the node's v-th voxel.
 SamplePoint node_voxel_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr,
                                     const std::vector<uint32_t>& ss_of_voxel, const HeldNode& hn, uint32_t v,
-                                    bool nearest);
-// Whether every voxel the sample at `sp` reads (8 corners, 1 for nearest)
+                                    Filter f);
+// Whether every voxel the sample at `sp` reads (its filter's taps)
 // lies inside the node: its value is then the node's, without
 // interpolation (the paper: "we do not need to interpolate").
-bool reads_only_node(const SamplePoint& sp, const HeldNode& hn, bool nearest);
+bool reads_only_node(const SamplePoint& sp, const HeldNode& hn, Filter f);
 // Whether the voxels a moved node carries hold every voxel `sp` reads
 // (corners beyond the volume read 0 and need nothing).
-bool region_holds(const HeldNode& hn, const SamplePoint& sp, bool nearest, const Dims& vol);
+bool region_holds(const HeldNode& hn, const SamplePoint& sp, Filter f, const Dims& vol);
 // The node's value as sampling uses it: the classified value of its first
 // voxel (every voxel of a node has the node's 1-byte value; on 8-bit
 // volumes they are all this value).
@@ -72,7 +78,7 @@ Voxel2 node_value(const Classified& c, const HeldNode& hn);
 // non-zero opacity. Empty-space removal keeps flagged voxels under exact
 // sampling (OctreeOptions::keep).
 std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, const Mat3& R, const Vec3& ctr,
-                                      const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, bool nearest);
+                                      const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, Filter f);
 
 // [render] node_order = "size": a PE's nodes by decreasing size (the
 // paper's "sort the array of nodes in decreasing size of its region for
@@ -81,7 +87,7 @@ std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, cons
 void order_by_size(std::vector<HeldNode>& nodes);
 
 // Its sample from the voxels it carries (a moved node).
-Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, bool nearest);
+Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, Filter f);
 // Global coordinates of the node's v-th voxel, x fastest.
 std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v);
 

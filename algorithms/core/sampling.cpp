@@ -35,25 +35,31 @@ LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h
   return lb;
 }
 
-SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest) {
+SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, Filter f) {
   SamplePoint sp;
   for (int i = 0; i < 3; ++i)
     if (p[i] < 0 || p[i] > L.vol[i] - 1.0)
       return sp;
   sp.inside = true;
+  const bool nearest = f == Filter::nearest;
   for (int i = 0; i < 3; ++i) {
-    const double f = nearest ? std::floor(p[i] + 0.5) : std::floor(p[i]);
-    sp.base[i] = static_cast<int64_t>(f);
-    sp.frac[i] = nearest ? 0.0 : p[i] - f;
+    const double b = nearest ? std::floor(p[i] + 0.5) : std::floor(p[i]);
+    sp.base[i] = static_cast<int64_t>(b);
+    sp.frac[i] = nearest ? 0.0 : p[i] - b;
   }
   return sp;
 }
 
-Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest) {
-  if (!sp.inside)
-    return {0, 0};
-  if (nearest)
-    return corner[0];
+namespace {
+
+// The uniform cubic B-spline's weights at fraction t for the taps at
+// -1, 0, 1, 2: non-negative, summing to 1.
+std::array<double, 4> bspline_weights(double t) {
+  const double t2 = t * t, t3 = t2 * t, u = 1 - t;
+  return {u * u * u / 6, (3 * t3 - 6 * t2 + 4) / 6, (-3 * t3 + 3 * t2 + 3 * t + 1) / 6, t3 / 6};
+}
+
+Voxel2 trilinear(const SamplePoint& sp, std::span<const Voxel2> corner) {
   double a = 0, i = 0;
   for (int k = 0; k < 8; ++k) {
     const double w = ((k & 1) ? sp.frac[0] : 1 - sp.frac[0]) * (((k >> 1) & 1) ? sp.frac[1] : 1 - sp.frac[1]) *
@@ -64,6 +70,33 @@ Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, b
   return {static_cast<float>(a), static_cast<float>(i)};
 }
 
+Voxel2 tricubic(const SamplePoint& sp, std::span<const Voxel2> tap) {
+  const auto wx = bspline_weights(sp.frac[0]), wy = bspline_weights(sp.frac[1]), wz = bspline_weights(sp.frac[2]);
+  double a = 0, i = 0;
+  for (int k = 0; k < 64; ++k) {
+    const double w = wx[k & 3] * wy[(k >> 2) & 3] * wz[k >> 4];
+    a += w * tap[k].a;
+    i += w * tap[k].i;
+  }
+  return {static_cast<float>(a), static_cast<float>(i)};
+}
+
+} // namespace
+
+Voxel2 interpolate(const SamplePoint& sp, std::span<const Voxel2> taps, Filter f) {
+  if (!sp.inside)
+    return {0, 0};
+  switch (f) {
+  case Filter::nearest:
+    return taps[0];
+  case Filter::trilinear:
+    return trilinear(sp, taps);
+  case Filter::tricubic:
+    return tricubic(sp, taps);
+  }
+  return {0, 0};
+}
+
 std::array<uint32_t, 3> lattice_point(const Dims& d, uint32_t s) { return {s % d[0], (s / d[0]) % d[1], s / (d[0] * d[1])}; }
 
 ScreenTarget target_of_point(const Layout& L, uint32_t s) {
@@ -71,9 +104,9 @@ ScreenTarget target_of_point(const Layout& L, uint32_t s) {
   return {L.pe_of_point(p[0], p[1], p[2]), L.slot_of_point(p[0], p[1], p[2])};
 }
 
-SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, bool nearest) {
+SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, Filter f) {
   const auto p = lattice_point(L.vol, s);
-  return sample_point(L, backward_map(R, ctr, {double(p[0]), double(p[1]), double(p[2])}), nearest);
+  return sample_point(L, backward_map(R, ctr, {double(p[0]), double(p[1]), double(p[2])}), f);
 }
 
 ScreenTarget screen_target(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t x, uint32_t y,

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "classify.hpp"
+#include "filter.hpp"
 #include "layout.hpp"
 
 namespace pwsim {
@@ -61,22 +62,40 @@ HaloBox halo_send_box(const LocalBlock& b, const Layout& L, int axis, int sign);
 
 // A sample point: whether p lies in [0, N-1]^3 (outside, the sample is 0:
 // docs/conventions.md), the lattice voxel at or below it (nearest: the
-// voxel nearest it, round half up) and the fractions. interpolate() takes
-// the 8 corners (corner k at base + (k & 1, k >> 1 & 1, k >> 2 & 1); for
-// nearest only corner 0), which the caller reads from its block or fetches.
+// voxel nearest it, round half up) and the fractions. The sample reads
+// tap_count(f) voxels, tap k at base + tap_offset(f, k) (filter.hpp);
+// interpolate() takes them in that order, as the caller read them from its
+// block or fetched them. Taps outside the volume read 0 (the trilinear
+// filter gives them weight 0; the tricubic one reads the zero padding).
 struct SamplePoint {
   bool inside = false;
   std::array<int64_t, 3> base{};
   std::array<double, 3> frac{};
 };
-SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, bool nearest);
-Voxel2 interpolate(const SamplePoint& sp, const std::array<Voxel2, 8>& corner, bool nearest);
+SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, Filter f);
+Voxel2 interpolate(const SamplePoint& sp, std::span<const Voxel2> taps, Filter f);
+// The global coordinates of tap k of a sample.
+inline std::array<int64_t, 3> tap_voxel(const SamplePoint& sp, Filter f, int k) {
+  const auto o = tap_offset(f, k);
+  return {sp.base[0] + o[0], sp.base[1] + o[1], sp.base[2] + o[2]};
+}
+inline bool in_volume(const Dims& d, const std::array<int64_t, 3>& q) {
+  return q[0] >= 0 && q[1] >= 0 && q[2] >= 0 && q[0] < d[0] && q[1] < d[1] && q[2] < d[2];
+}
+// The taps of many samples, tap_count(f) per sample, sample after sample.
+struct TapBlock {
+  Filter filter = Filter::trilinear;
+  std::vector<Voxel2> v;
+  TapBlock(Filter f, size_t samples) : filter(f), v(samples * tap_count(f), Voxel2{0, 0}) {}
+  std::span<const Voxel2> of(size_t k) const { return {v.data() + k * tap_count(filter), size_t(tap_count(filter))}; }
+  Voxel2& at(size_t k, int tap) { return v[k * tap_count(filter) + tap]; }
+};
 // The sample point of screen-space lattice point `s` (its lattice index,
 // x fastest): its reconstruction point p = R^T (s - c) + c. Variant 0
 // samples every voxel q at the point of its destination s = P(q).
 // The coordinates of screen-space lattice index s (x fastest).
 std::array<uint32_t, 3> lattice_point(const Dims& d, uint32_t s);
-SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, bool nearest);
+SamplePoint destination_sample_point(const Layout& L, const Mat3& R, const Vec3& ctr, uint32_t s, Filter f);
 
 // Where the sample of voxel (x, y, z) goes: the PE owning its screen-space
 // point under the assignment, and the point's slot in that PE's block.

@@ -197,7 +197,7 @@ void read_render(const Ctx& cx, const toml::table& root, Scene& s) {
   if (const auto* sch = r->get("schedule"))
     s.schedule = choice(cx, *sch, "schedule", {"natural", "coloured"});
   if (const auto* f = r->get("filter"))
-    s.filter = choice(cx, *f, "filter", {"trilinear", "nearest"});
+    s.filter = choice(cx, *f, "filter", {"trilinear", "nearest", "tricubic"});
   if (const auto* h = r->get("halo"))
     s.halo = whole(cx, *h, "halo", 1, 16);
   if (const auto* n = r->get("node_sampling"))
@@ -212,8 +212,16 @@ void read_shading(const Ctx& cx, const toml::table& root, Scene& s) {
   const auto* sh = section(cx, root, "shading");
   if (!sh)
     return;
-  only_keys(cx, *sh, "[shading]", {"ambient", "diffuse", "lights"});
+  only_keys(cx, *sh, "[shading]", {"ambient", "diffuse", "lights", "mode", "normal_bits"});
   Shading shade;
+  if (const auto* m = sh->get("mode"))
+    shade.mode = choice(cx, *m, "mode", {"pre", "table"});
+  if (const auto* b = sh->get("normal_bits")) {
+    shade.normal_bits = whole(cx, *b, "normal_bits", 4, 16);
+    if (shade.normal_bits % 2 != 0)
+      throw InputError(cx.at(*b) + "normal_bits must be even (half of them index each axis of the normal map), not " +
+                       std::to_string(shade.normal_bits));
+  }
   if (const auto* a = sh->get("ambient"))
     shade.ambient = number(cx, *a, "ambient");
   if (const auto* d = sh->get("diffuse"))

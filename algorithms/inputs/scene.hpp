@@ -19,7 +19,7 @@ struct Scene {
   TransferFunction opacity{{{0, 0.0}, {255, 0.1}}};
   TransferFunction intensity{{{0, 0.0}, {255, 1.0}}};
   Vec3 view_deg{0, 0, 0};
-  std::string filter = "trilinear"; // or "nearest"
+  std::string filter = "trilinear"; // or "nearest", "tricubic" (model/base/filter.hpp)
   std::optional<Shading> shading;   // present only with a [shading] section
   uint32_t halo = 3;                // [render] halo: voxels of neighbour data each PE keeps
   double early_termination = 1.0;   // [render] early_termination: opacity that ends a ray; 1 = off

@@ -110,9 +110,9 @@ struct Frame {
         const FrameOptions& o, const std::optional<OctreeVariant>& var, double thr, const MimdOptions& mo)
       : machine(m), layout(l), volume(v), classified(cl), options(o), variant(var), threshold(thr), mimd(mo),
         pes(m.pe_count()), voxels_per_pe(l.voxels_per_pe()), rotation(rotation_matrix(view)),
-        centre(volume_centre(l.vol)), assignment(make_assignment(l.vol, view)), nearest(o.filter == "nearest"),
+        centre(volume_centre(l.vol)), assignment(make_assignment(l.vol, view)), filter(o.filter),
         halo(frame_halo(o, l)), cost(KernelCosts::from(m.spec())),
-        sample_cycles(cost.sample(nearest)),
+        sample_cycles(cost.sample(o.filter)),
         request_bytes(static_cast<uint64_t>(m.spec().integer("remote_request_bytes"))), pe(pes) {}
 
   MimdMachine& machine;
@@ -127,7 +127,7 @@ struct Frame {
   const Mat3 rotation;
   const Vec3 centre;
   const Assignment assignment;
-  const bool nearest;
+  const Filter filter;
   const int64_t halo; // the halo width used: the option, at most a block's smallest side
   // The platform's cycle costs, read once (the work loop uses them per item).
   const KernelCosts cost;
@@ -142,8 +142,8 @@ struct Frame {
   bool octree() const { return variant.has_value(); }
   bool balancing(Balancing b) const { return octree() && variant->balancing == b; }
   // A moved node brings its raw voxels; its one sample classifies only the
-  // corners it reads (8, or 1 for nearest), not the whole region.
-  uint64_t classify_moved_cycles() const { return cost.classify * (nearest ? 1 : 8); }
+  // voxels it reads (its filter's taps), not the whole region.
+  uint64_t classify_moved_cycles() const { return cost.classify * tap_count(filter); }
 
   // The next packet in `box` that `want` accepts; others wait in the stash.
   template <class Pred> std::unique_ptr<Packet> get_matching(uint32_t p, uint32_t box, Pred want) {
@@ -222,7 +222,9 @@ void Frame::program(uint32_t p) {
 
 void Frame::preprocess(uint32_t p) {
   machine.compute(p, cost.classify * voxels_per_pe, "classify");
-  if (options.shading)
+  if (options.table_shading)
+    machine.compute(p, cost.quantise_normal * voxels_per_pe, "quantise_normal");
+  else if (options.shading)
     machine.compute(p, cost.shade * voxels_per_pe * std::max<uint32_t>(1, options.lights), "shade");
   pe[p].block = own_block(layout, classified, p, halo);
   exchange_halo(p);
@@ -262,8 +264,8 @@ OctreeOptions Frame::octree_options(uint32_t p, const std::vector<uint8_t>& valu
   // Exact sampling keeps every voxel whose destination's reconstruction
   // reads a voxel of non-zero opacity: a transform and 8 reads a voxel.
   report.nodes.exact_sampling.nodes_threshold_rule += build_octree(values, layout.sub, oo).size();
-  flags = exact_keep_flags(layout, classified, rotation, centre, assignment.ss_of_voxel, p, nearest);
-  machine.compute(p, (cost.transform + 8 * cost.memory_word) * voxels_per_pe, "exact_keep_flags");
+  flags = exact_keep_flags(layout, classified, rotation, centre, assignment.ss_of_voxel, p, filter);
+  machine.compute(p, (cost.transform + uint64_t(tap_count(filter)) * cost.memory_word) * voxels_per_pe, "exact_keep_flags");
   oo.keep = &flags;
   return oo;
 }
@@ -290,7 +292,8 @@ void Frame::exchange_halo(uint32_t p) {
           for (int64_t x = hb.lo[0]; x < hb.hi[0]; ++x)
             append_pod(pk->data, lb.at(x, y, z));
       machine.compute(p, cost.memory_word * 2 * hb.count(), "halo_pack");
-      const uint64_t bytes = hb.count() * sizeof(Voxel2);
+      // With table shading each voxel's 16-bit normal index travels beside its values.
+      const uint64_t bytes = hb.count() * (sizeof(Voxel2) + (options.table_shading ? 2 : 0));
       report.halo_messages += 1;
       report.halo_bytes += bytes;
       machine.put(p, dst, box, std::move(pk), bytes, std::string("halo_") + "xyz"[axis], sends);
@@ -372,7 +375,7 @@ void Frame::send_nodes(uint32_t p, const std::vector<BalanceMove>& plan, const s
       HeldNode hn = std::move(work.back());
       work.pop_back();
       append_pod(pk->data, MovedNode{hn.node, hn.origin});
-      wire += octree_node_bytes + region_bytes_raw(hn.node);
+      wire += octree_node_bytes + region_bytes_raw(hn.node, filter);
     }
     wire = std::max<uint64_t>(wire, 1);
     report.nodes_moved += nodes[i];
@@ -390,7 +393,7 @@ void Frame::receive_nodes(uint32_t p, uint32_t transfers) {
     while (off < in->data.size()) {
       const auto mn = read_pod<MovedNode>(in->data, off);
       HeldNode hn{mn.node, mn.origin, {}};
-      hn.region = cut_region(classified, hn); // the voxels that came with it (the sender's halo'd block)
+      hn.region = cut_region(classified, hn, filter); // the voxels that came with it (the sender's halo'd block)
       ++nodes;
       pe[p].work.push_back(std::move(hn));
     }
@@ -418,14 +421,14 @@ uint64_t Frame::process(uint32_t p, const HeldNode& it, std::vector<std::vector<
     const Dims& dims = layout.vol;
     const uint32_t s = assignment.ss_of_voxel[linear_index(dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))];
     const ScreenTarget only = target_of_point(layout, s);
-    const SamplePoint sp = destination_sample_point(layout, rotation, centre, s, nearest);
+    const SamplePoint sp = destination_sample_point(layout, rotation, centre, s, filter);
     const Voxel2 v = sample_held(p, it, sp);
     out[only.pe].push_back({v.i, v.a, only.slot});
     return cyc;
   }
   if (options.exact_node_sampling)
     return process_exact(p, it, out);
-  const Voxel2 v = sample_held(p, it, node_sample_point(layout, rotation, centre, assignment.ss_of_voxel, it, nearest));
+  const Voxel2 v = sample_held(p, it, node_sample_point(layout, rotation, centre, assignment.ss_of_voxel, it, filter));
   for (uint32_t k = 0; k < it.node.voxels(); ++k) {
     const auto q = node_voxel(it, k);
     const ScreenTarget t = screen_target(layout, assignment.ss_of_voxel, q[0], q[1], q[2]);
@@ -438,10 +441,10 @@ uint64_t Frame::process_exact(uint32_t p, const HeldNode& it, std::vector<std::v
   ExactSamplingReport& ex = report.nodes.exact_sampling;
   uint64_t cyc = cost.vp_loop_iteration + cost.octree_node_visit;
   for (uint32_t k = 0; k < it.node.voxels(); ++k) {
-    const SamplePoint sp = node_voxel_sample_point(layout, rotation, centre, assignment.ss_of_voxel, it, k, nearest);
+    const SamplePoint sp = node_voxel_sample_point(layout, rotation, centre, assignment.ss_of_voxel, it, k, filter);
     cyc += cost.transform + 3 * cost.memory_word; // its point, then its record
     Voxel2 v{0, 0};
-    if (sp.inside && reads_only_node(sp, it, nearest)) {
+    if (sp.inside && reads_only_node(sp, it, filter)) {
       v = node_value(classified, it);
       cyc += cost.memory_word;
       ++ex.points_without_interpolation;
@@ -469,16 +472,17 @@ uint64_t Frame::process_exact(uint32_t p, const HeldNode& it, std::vector<std::v
 Voxel2 Frame::sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp) {
   // A moved node reads the voxels it carries; what they lack (a one-voxel
   // node's destination may lie further out) as an own node does.
-  if (!it.region.empty() && region_holds(it, sp, nearest, layout.vol))
-    return sample_region(it, sp, nearest);
+  if (!it.region.empty() && region_holds(it, sp, filter, layout.vol))
+    return sample_region(it, sp, filter);
   if (!sp.inside)
     return {0, 0};
   const Dims& dims = layout.vol;
-  std::array<Voxel2, 8> corner{};
-  for (int k = 0; k < (nearest ? 1 : 8); ++k) {
-    const int64_t x = sp.base[0] + (k & 1), y = sp.base[1] + ((k >> 1) & 1), z = sp.base[2] + ((k >> 2) & 1);
-    if (x >= dims[0] || y >= dims[1] || z >= dims[2])
-      continue; // beyond the far face: weight 0
+  std::array<Voxel2, max_taps> corner{};
+  for (int k = 0; k < tap_count(filter); ++k) {
+    const auto q = tap_voxel(sp, filter, k);
+    if (!in_volume(dims, q))
+      continue; // outside the volume: reads 0
+    const int64_t x = q[0], y = q[1], z = q[2];
     if (pe[p].block.contains(x, y, z)) {
       corner[k] = pe[p].block.at(x, y, z);
       continue;
@@ -490,7 +494,7 @@ Voxel2 Frame::sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp)
     corner[k] = {classified.opacity[gi], classified.intensity[gi]};
     ++report.remote_fetches;
   }
-  return interpolate(sp, corner, nearest);
+  return interpolate(sp, corner, filter);
 }
 
 void Frame::flush(uint32_t p, uint32_t dst, Outbox& out) {
@@ -521,6 +525,9 @@ void Frame::run_items(uint32_t p, const std::vector<HeldNode>& list, uint32_t fr
 }
 
 void Frame::rotate(uint32_t p) {
+  if (options.table_shading) // every PE builds the frame's lighting table
+    machine.compute(p, cost.shade_table_entry * options.shading_table_entries * std::max<uint32_t>(1, options.lights),
+                    "shading_table");
   const double busy0 = machine.pe_stats()[p].compute_s;
   Outbox out{std::vector<std::vector<SampleRecord>>(pes), PendingSends{}};
   take_own_work(p, out);
@@ -590,8 +597,8 @@ std::vector<HeldNode> Frame::fetch_stolen(uint32_t p, uint32_t v, uint32_t from,
   uint64_t wire = 0;
   for (uint32_t i = from; i < to; ++i) {
     HeldNode hn = pe[v].work[i];
-    hn.region = cut_region(classified, hn); // read from the victim's halo'd block
-    wire += octree_node_bytes + region_bytes_raw(hn.node);
+    hn.region = cut_region(classified, hn, filter); // read from the victim's halo'd block
+    wire += octree_node_bytes + region_bytes_raw(hn.node, filter);
     got.push_back(std::move(hn));
   }
   machine.round_trip(p, v, wire, nullptr, "steal_get");
@@ -667,8 +674,9 @@ FrameResult Frame::result(double t0) {
   r.sample_sends.messages = report.sample_messages;
   r.sample_sends.bytes = report.sample_bytes;
   r.remote_fetches = report.remote_fetches;
-  r.pe_memory_bytes =
-      frame_memory(layout, halo, classified.byte_valued, uint64_t{voxels_per_pe} * sizeof(SampleRecord)).total();
+  r.pe_memory_bytes = frame_memory(layout, halo, classified.byte_valued,
+                                   uint64_t{voxels_per_pe} * sizeof(SampleRecord) + shading_memory(options, layout, halo))
+                          .total();
 
   MimdReport& rep = report;
   rep.octree = octree();
@@ -722,8 +730,9 @@ void check_request(const MimdMachine& m, const FrameOptions& opt, const std::opt
 }
 
 // The frame's memory on a PE against the platform's (InputError if it does not fit).
-void check_memory(const MimdMachine& m, const Layout& layout, const Classified& classified, int64_t halo) {
-  const uint64_t pending = uint64_t{layout.voxels_per_pe()} * sizeof(SampleRecord);
+void check_memory(const MimdMachine& m, const Layout& layout, const Classified& classified, int64_t halo,
+                  const FrameOptions& opt) {
+  const uint64_t pending = uint64_t{layout.voxels_per_pe()} * sizeof(SampleRecord) + shading_memory(opt, layout, halo);
   const MemoryUse mu = frame_memory(layout, halo, classified.byte_valued, pending);
   const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
   if (mu.total() > mem)
@@ -739,7 +748,7 @@ FrameResult render_mimd(Simulation& sim, const Layout& layout, const Volume& vol
   MimdMachine& m = sim.mimd_machine();
   check_request(m, opt, variant, mimd_options);
   Frame f(m, layout, vol, classified, view_deg, opt, variant, threshold, mimd_options);
-  check_memory(m, layout, classified, f.halo);
+  check_memory(m, layout, classified, f.halo, opt);
   m.set_mailboxes(box_names());
   m.clear_stats();
   const double t0 = m.now_s();

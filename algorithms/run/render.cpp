@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "errors.hpp"
+#include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
 #include "report.hpp"
 
@@ -18,7 +19,8 @@ namespace {
 
 FrameOptions frame_options(const Scene& sc, const VariantInfo& v) {
   FrameOptions fo;
-  fo.filter = sc.filter;
+  if (!parse_filter(sc.filter, fo.filter))
+    throw InputError("unknown filter \"" + sc.filter + "\" (trilinear, nearest or tricubic)");
   fo.halo = sc.halo;
   fo.schedule = sc.schedule;
   fo.early_termination = sc.early_termination;
@@ -28,6 +30,8 @@ FrameOptions frame_options(const Scene& sc, const VariantInfo& v) {
   fo.fetch_surrounding = sc.surrounding_voxels == "fetched";
   fo.shading = sc.shading.has_value();
   fo.lights = sc.shading ? static_cast<uint32_t>(sc.shading->lights.size()) : 0;
+  fo.table_shading = sc.shading && sc.shading->table();
+  fo.shading_table_entries = fo.table_shading ? sc.shading->table_entries() : 0;
   return fo;
 }
 
@@ -118,6 +122,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
 
   FrameOptions fo = frame_options(req.scene, *out.variant);
   fo.balance_by_work = req.mimd.balance_by_work;
+  out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{req.scene.slack, req.scene.dynamic_nodes},
                        req.mimd};

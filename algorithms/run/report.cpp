@@ -31,6 +31,17 @@ void header_section(json& j, const RunResult& r) {
   j["view_deg"] = sc.view_deg;
   j["threshold"] = sc.threshold;
   j["filter"] = sc.filter;
+  // What one sample costs: the filter's taps, the shading it carries
+  // ("table": a look-up per tap), its cycles on this platform.
+  Filter f = Filter::trilinear;
+  parse_filter(sc.filter, f);
+  j["resampling"] = {{"filter", sc.filter},
+                     {"taps", tap_count(f)},
+                     {"shading", sc.shading ? sc.shading->mode : std::string("none")},
+                     {"cycles_per_sample", r.sample_cycles}};
+  if (sc.shading && sc.shading->table())
+    j["resampling"]["shading_table"] = {{"normal_bits", sc.shading->normal_bits},
+                                        {"entries", sc.shading->table_entries()}};
   j["schedule"] = r.frame.schedule;
   j["early_termination"] = sc.early_termination;
   j["node_sampling"] = sc.node_sampling;

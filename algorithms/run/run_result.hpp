@@ -57,6 +57,7 @@ struct RunResult {
   Layout layout;
   Fidelity fidelity = Fidelity::fast;
   MimdOptions mimd_options;
+  uint64_t sample_cycles = 0; // one sample with the scene's filter and shading, on this platform
 
   FrameResult frame;
   OctreeReport octree;   // SIMD octree variants

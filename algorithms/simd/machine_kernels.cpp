@@ -15,12 +15,21 @@ std::vector<LocalBlock> classify_and_exchange(Machine& m, const Layout& L, const
                                               const FrameOptions& opt, int64_t h) {
   const uint64_t V = L.voxels_per_pe();
   m.compute_all(k.classify * V, {}, "classify");
-  if (opt.shading)
+  if (opt.table_shading)
+    m.compute_all(k.quantise_normal * V, {}, "quantise_normal");
+  else if (opt.shading)
     m.compute_all(k.shade * V * std::max<uint32_t>(1, opt.lights), {}, "shade");
-  return exchange_halo(m, L, c, h);
+  return exchange_halo(m, L, c, h, opt.table_shading ? 2 : 0);
 }
 
-std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h) {
+void build_shading_table(Machine& m, const KernelCosts& k, const FrameOptions& opt) {
+  if (opt.table_shading)
+    m.compute_all(k.shade_table_entry * opt.shading_table_entries * std::max<uint32_t>(1, opt.lights), {},
+                  "shading_table");
+}
+
+std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h,
+                                      uint32_t extra_wire_bytes_per_voxel) {
   const uint32_t P = m.topology().pe_count();
   std::vector<LocalBlock> blk;
   blk.reserve(P);
@@ -53,13 +62,14 @@ std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classif
               records[o++] = lb.at(x, y, z);
       }
       const auto bytes = static_cast<uint32_t>(count * sizeof(Voxel2));
+      const auto wire = static_cast<uint32_t>(count * (sizeof(Voxel2) + extra_wire_bytes_per_voxel));
       const std::string label = std::string("halo_") + "xyz"[axis] + (sign > 0 ? "+" : "-");
       if (axis < 2) {
         const Dir d = axis == 0 ? (sign > 0 ? Dir::E : Dir::W) : (sign > 0 ? Dir::S : Dir::N);
         // On the grid the x/y neighbour block is the X-net neighbour.
-        m.xnet_shift_data(d, 1, active, bytes_of(records), bytes, bytes, label);
+        m.xnet_shift_data(d, 1, active, bytes_of(records), bytes, wire, label);
       } else {
-        m.router_send_data(req, bytes_of(records), bytes, bytes, label);
+        m.router_send_data(req, bytes_of(records), bytes, wire, label);
       }
       for (size_t k = 0; k < req.size(); ++k) {
         const HaloBox box = halo_send_box(blk[req[k].src_pe], L, axis, sign);
@@ -74,33 +84,32 @@ std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classif
   return blk;
 }
 
-std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
-                                                  const std::vector<SamplePoint>& sp, bool nearest,
-                                                  uint64_t* fetched) {
+TapBlock gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk, const std::vector<SamplePoint>& sp,
+                        Filter f, uint64_t* fetched) {
   const size_t n = sp.size();
-  std::vector<std::array<Voxel2, 8>> corners(n);
-  std::array<std::vector<RouterRequest>, 8> req;
-  std::array<std::vector<uint32_t>, 8> who;
-  std::array<std::vector<std::array<int64_t, 3>>, 8> where;
-  const int count = nearest ? 1 : 8;
+  const int count = tap_count(f);
+  TapBlock taps(f, n);
+  std::array<std::vector<RouterRequest>, max_taps> req;
+  std::array<std::vector<uint32_t>, max_taps> who;
+  std::array<std::vector<std::array<int64_t, 3>>, max_taps> where;
   for (uint32_t k = 0; k < n; ++k) {
     if (!sp[k].inside)
       continue;
     const uint32_t p = k; // sample point k belongs to PE k
     for (int c = 0; c < count; ++c) {
-      const int64_t x = sp[k].base[0] + (c & 1), y = sp[k].base[1] + ((c >> 1) & 1), z = sp[k].base[2] + ((c >> 2) & 1);
-      if (x >= L.vol[0] || y >= L.vol[1] || z >= L.vol[2]) {
-        corners[k][c] = {0, 0}; // beyond the far face: weight 0
-      } else if (blk[p].contains(x, y, z)) {
-        corners[k][c] = blk[p].at(x, y, z);
+      const auto q = tap_voxel(sp[k], f, c);
+      if (!in_volume(L.vol, q))
+        continue; // outside the volume: reads 0
+      if (blk[p].contains(q[0], q[1], q[2])) {
+        taps.at(k, c) = blk[p].at(q[0], q[1], q[2]);
       } else {
-        req[c].push_back({p, L.pe_of_point(uint32_t(x), uint32_t(y), uint32_t(z))});
+        req[c].push_back({p, L.pe_of_point(uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))});
         who[c].push_back(k);
-        where[c].push_back({x, y, z});
+        where[c].push_back(q);
       }
     }
   }
-  for (int c = 0; c < 8; ++c) {
+  for (int c = 0; c < count; ++c) {
     if (req[c].empty())
       continue;
     std::vector<Voxel2> rec(req[c].size());
@@ -108,11 +117,11 @@ std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, s
       rec[i] = blk[req[c][i].dst_pe].at(where[c][i][0], where[c][i][1], where[c][i][2]); // the owner's voxel
     m.router_fetch_data(req[c], bytes_of(rec), sizeof(Voxel2), sizeof(Voxel2), "neighbour_fetch");
     for (size_t i = 0; i < rec.size(); ++i)
-      corners[who[c][i]][c] = rec[i];
+      taps.at(who[c][i], c) = rec[i];
     if (fetched)
       *fetched += rec.size();
   }
-  return corners;
+  return taps;
 }
 
 uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req) {

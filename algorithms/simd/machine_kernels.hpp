@@ -23,21 +23,31 @@ inline PeGrid grid_of(const Topology& t) { return PeGrid{t.rows, t.cols}; }
 inline Layout make_layout(const Topology& t, const Dims& vol) { return make_layout(grid_of(t), vol); }
 
 // Pre-processing every SIMD variant shares: the classification (and the
-// shading per light) charged per voxel, then the halo exchange below.
+// shading per light, or table shading's normal quantisation) charged per
+// voxel, then the halo exchange below (with table shading each voxel's
+// 16-bit normal index travels beside its values).
 std::vector<LocalBlock> classify_and_exchange(Machine& m, const Layout& L, const Classified& c, const KernelCosts& k,
                                               const FrameOptions& opt, int64_t h);
 
 // Each PE's block of `c`, then `h` voxels of halo from its neighbours:
 // x and y over the X-net (the y phase carries the x halo, so diagonal
 // corners come along), z over the router. Halo outside the volume is 0.
-std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h);
+std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h,
+                                      uint32_t extra_wire_bytes_per_voxel = 0);
+// Table shading, every frame: each PE builds the lighting table (entries x
+// lights), as the ACU would and broadcast (the same time in this model).
+void build_shading_table(Machine& m, const KernelCosts& k, const FrameOptions& opt);
+// Cycles of one sample with the frame's filter and shading.
+inline uint64_t sample_cycles(const KernelCosts& k, const FrameOptions& opt) {
+  return k.sample(opt.filter, opt.table_shading);
+}
 
 // Fetches, for every PE p with a sample point sp[p], the corners its block
 // does not hold, by router fetch from their owners (one fetch operation per
 // corner index that some PE needs), and returns all corners. Counts the
 // fetched values in *fetched.
-std::vector<std::array<Voxel2, 8>> gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk,
-                                                  const std::vector<SamplePoint>& sp, bool nearest,
+TapBlock gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk, const std::vector<SamplePoint>& sp,
+                        Filter f,
                                                   uint64_t* fetched);
 
 // Ideal (conflict-free) passes for one router step: the busiest channel's

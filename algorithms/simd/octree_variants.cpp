@@ -23,14 +23,15 @@ struct Packed {
   uint32_t wire_bytes = 0;
 };
 
-Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, const Classified& c, bool carry) {
+Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, const Classified& c, bool carry,
+                  Filter f) {
   Packed p;
   while (count > 0 && from.size() > keep_from) {
     HeldNode h = std::move(from.back());
     from.pop_back();
     if (h.region.empty() && carry)
-      h.region = cut_region(c, h); // the donor reads the voxels around it from its halo'd block
-    p.wire_bytes += octree_node_bytes + (carry ? region_bytes_raw(h.node) : 0);
+      h.region = cut_region(c, h, f); // the donor reads the voxels around it from its halo'd block
+    p.wire_bytes += octree_node_bytes + (carry ? region_bytes_raw(h.node, f) : 0);
     p.nodes.push_back(std::move(h));
     --count;
   }
@@ -53,8 +54,8 @@ struct PeNodes {
 // voxels of its nodes (one pending sample each when pre-compositing).
 struct Holding {
   uint64_t octree_bytes = 0, voxels = 0;
-  void add(const HeldNode& n, bool carries_region) {
-    octree_bytes += octree_node_bytes + (carries_region ? region_bytes_raw(n.node) : 0);
+  void add(const HeldNode& n, bool carries_region, Filter f) {
+    octree_bytes += octree_node_bytes + (carries_region ? region_bytes_raw(n.node, f) : 0);
     voxels += n.node.voxels();
   }
 };
@@ -119,7 +120,7 @@ private:
   const KernelCosts k_;
   const uint32_t P_, V_;
   const int64_t h_;
-  const bool nearest_;
+  const Filter filter_;
   const NeighbourFn nb_;
 
   FrameResult r_;
@@ -143,7 +144,7 @@ private:
   // Whether a moved node's carried voxels hold what the sample reads (else
   // it reads the PE's halo'd block and fetches the rest, as an own node).
   bool carried_holds(const HeldNode& hn, const SamplePoint& sp) const {
-    return !hn.region.empty() && region_holds(hn, sp, nearest_, L_.vol);
+    return !hn.region.empty() && region_holds(hn, sp, filter_, L_.vol);
   }
   uint64_t fetch_ops() const;
 };
@@ -154,7 +155,7 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
     : m_(m), topo_(m.topology()), L_(L), vol_(vol), c_(c), view_deg_(view_deg), opt_(opt), variant_(variant),
       threshold_(threshold), bal_(bal), k_(KernelCosts::from(m.spec())), P_(topo_.pe_count()),
       V_(L.voxels_per_pe()), h_(frame_halo(opt, L)),
-      nearest_(opt.filter == "nearest"),
+      filter_(opt.filter),
       nb_([this](uint32_t p, int d) { return topo_.neighbour(p, all_dirs[static_cast<size_t>(d)]); }),
       pe_(P_), active_(P_), not_within_(P_, 0) {
   r_.halo_used = static_cast<uint32_t>(h_);
@@ -194,10 +195,10 @@ void OctreeFrame::build_octrees() {
   oo.remove_empty = variant_.remove_empty;
   oo.threshold = threshold_;
   // Exact sampling keeps every voxel whose destination's reconstruction
-  // reads a voxel of non-zero opacity (each PE: one transform and 8 reads a voxel).
+  // reads a voxel of non-zero opacity (each PE: one transform and a read per filter tap, a voxel).
   const bool keep = opt_.exact_node_sampling && variant_.remove_empty;
   if (keep)
-    m_.compute_all((k_.transform + 8 * k_.memory_word) * V_, {}, "exact_keep_flags");
+    m_.compute_all((k_.transform + uint64_t(tap_count(filter_)) * k_.memory_word) * V_, {}, "exact_keep_flags");
   std::vector<uint8_t> flags;
   for (uint32_t p = 0; p < P_; ++p) {
     const std::vector<uint8_t> values = quantise_block(vol_, L_, p);
@@ -205,7 +206,7 @@ void OctreeFrame::build_octrees() {
       OctreeOptions threshold_rule = oo;
       threshold_rule.keep = nullptr;
       rep_.exact_sampling.nodes_threshold_rule += build_octree(values, L_.sub, threshold_rule).size();
-      flags = exact_keep_flags(L_, c_, R_, ctr_, asg_.ss_of_voxel, p, nearest_);
+      flags = exact_keep_flags(L_, c_, R_, ctr_, asg_.ss_of_voxel, p, filter_);
       oo.keep = &flags;
     }
     pe_[p].held = held_nodes(build_octree(values, L_.sub, oo), L_, p);
@@ -232,7 +233,7 @@ void OctreeFrame::balance_static() {
 // The rotation's predicted cycles for a node: its node step (loop,
 // transform, visit, one sample) and one router send step per voxel.
 uint64_t OctreeFrame::predicted_cycles(const HeldNode& hn) const {
-  return cyc_step_ + k_.sample(nearest_) + uint64_t{hn.node.voxels()} * send_cycles_;
+  return cyc_step_ + sample_cycles(k_, opt_) + uint64_t{hn.node.voxels()} * send_cycles_;
 }
 
 void OctreeFrame::balance_static_by_work() {
@@ -261,7 +262,7 @@ void OctreeFrame::balance_static_by_work() {
 // One move by router send, each node with the voxels around it that
 // sampling needs; the receiver classifies the voxels that came.
 void OctreeFrame::move_static(const NodeMove& mv) {
-  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, c_, !opt_.fetch_surrounding);
+  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, c_, !opt_.fetch_surrounding, filter_);
   std::vector<std::byte> wire(pk.wire_bytes);
   const RouterRequest req{mv.from, mv.to};
   const OpCounters oc = m_.router_send_data({&req, 1}, wire, pk.wire_bytes, pk.wire_bytes, "lb_static");
@@ -284,7 +285,7 @@ std::vector<Holding> OctreeFrame::final_holdings() const {
   if (variant_.balancing != Balancing::dynamic) {
     for (uint32_t p = 0; p < P_; ++p)
       for (const HeldNode& hn : pe_[p].held)
-        hold[p].add(hn, !hn.region.empty());
+        hold[p].add(hn, !hn.region.empty(), filter_);
     return hold;
   }
   std::vector<uint32_t> counts(P_);
@@ -297,7 +298,7 @@ std::vector<Holding> OctreeFrame::final_holdings() const {
   const DynamicOutcome out = play_dynamic_balance(counts, nb_, bal_.dynamic_n);
   for (uint32_t p = 0; p < P_; ++p)
     for (uint32_t id : out.nodes[p])
-      hold[p].add(*by_id[id], (out.moved[id] && !opt_.fetch_surrounding) || !by_id[id]->region.empty());
+      hold[p].add(*by_id[id], (out.moved[id] && !opt_.fetch_surrounding) || !by_id[id]->region.empty(), filter_);
   return hold;
 }
 
@@ -307,13 +308,15 @@ void OctreeFrame::check_memory_before_rotation() {
     if (opt_.precomposite)
       expected_pending_bytes_ = std::max(expected_pending_bytes_, ho.voxels * pending_sample_bytes);
   }
-  const MemoryUse mu = frame_memory(L_, h_, c_.byte_valued, expected_octree_bytes_ + expected_pending_bytes_);
+  const MemoryUse mu = frame_memory(L_, h_, c_.byte_valued,
+                                    expected_octree_bytes_ + expected_pending_bytes_ + shading_memory(opt_, L_, h_));
   r_.pe_memory_bytes = mu.total();
   check_memory(m_, mu, "variant " + variant_.name + (opt_.precomposite ? " with pre-compositing" : ""));
 }
 
 void OctreeFrame::rotate() {
   const double t_rot = m_.now_s();
+  build_shading_table(m_, k_, opt_);
   ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
   pending_.resize(opt_.precomposite ? P_ : 0);
   const auto any_left = [&] {
@@ -373,7 +376,7 @@ void OctreeFrame::carry_gives(int dir, const std::vector<NodeGive>& gives) {
   for (const NodeGive& g : gives) {
     sending[g.donor] = 1;
     PeNodes& donor = pe_[g.donor];
-    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, c_, !opt_.fetch_surrounding);
+    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, c_, !opt_.fetch_surrounding, filter_);
     wire = std::max(wire, pk.wire_bytes);
     moves.push_back({g.requester, std::move(pk)});
   }
@@ -418,7 +421,7 @@ OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
     if (!active_[p])
       continue;
     const HeldNode& hn = pe_[p].current();
-    sp[p] = node_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, nearest_);
+    sp[p] = node_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, filter_);
     *max_k = std::max(*max_k, hn.node.voxels());
     if (!carried_holds(hn, sp[p]))
       own[p] = sp[p];
@@ -427,13 +430,13 @@ OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
   NodeValues value(P_);
   if (opt_.exact_node_sampling)
     return value; // sample_exact samples every destination point
-  const auto corners = gather_corners(m_, L_, blk_, own, nearest_, &r_.remote_fetches);
-  m_.compute_all(k_.sample(nearest_), active_, "resample");
+  const TapBlock taps = gather_corners(m_, L_, blk_, own, filter_, &r_.remote_fetches);
+  m_.compute_all(sample_cycles(k_, opt_), active_, "resample");
   for (uint32_t p = 0; p < P_; ++p) {
     if (!active_[p])
       continue;
     const HeldNode& hn = pe_[p].current();
-    value[p] = {carried_holds(hn, sp[p]) ? sample_region(hn, sp[p], nearest_) : interpolate(sp[p], corners[p], nearest_)};
+    value[p] = {carried_holds(hn, sp[p]) ? sample_region(hn, sp[p], filter_) : interpolate(sp[p], taps.of(p), filter_)};
   }
   return value;
 }
@@ -503,8 +506,8 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
       continue;
     const HeldNode& hn = pe_[p].current();
     on[p] = 1;
-    sp[p] = node_voxel_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, v, nearest_);
-    if (!sp[p].inside || reads_only_node(sp[p], hn, nearest_)) {
+    sp[p] = node_voxel_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, v, filter_);
+    if (!sp[p].inside || reads_only_node(sp[p], hn, filter_)) {
       homog[p] = sp[p].inside;
       value[p][v] = sp[p].inside ? node_value(c_, hn) : Voxel2{0, 0};
       ex.points_without_interpolation += homog[p];
@@ -513,8 +516,8 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
     interp[p] = 1;
     ++ex.points_interpolated;
     ++not_within_[p];
-    if (!hn.region.empty() && region_holds(hn, sp[p], nearest_, L_.vol))
-      value[p][v] = sample_region(hn, sp[p], nearest_);
+    if (!hn.region.empty() && region_holds(hn, sp[p], filter_, L_.vol))
+      value[p][v] = sample_region(hn, sp[p], filter_);
     else
       need[p] = sp[p];
   }
@@ -525,25 +528,25 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
   const double t0 = m_.now_s();
   const uint64_t ops0 = fetch_ops();
   uint64_t fetched = 0;
-  const auto corners = gather_corners(m_, L_, blk_, need, nearest_, &fetched);
+  const TapBlock taps = gather_corners(m_, L_, blk_, need, filter_, &fetched);
   ex.fetch_s += m_.now_s() - t0;
   ex.fetch_operations += fetch_ops() - ops0;
   ex.voxels_fetched += fetched;
   r_.remote_fetches += fetched;
   if (std::any_of(interp.begin(), interp.end(), [](uint8_t x) { return x != 0; }))
-    m_.compute_all(k_.sample(nearest_), interp, "resample");
+    m_.compute_all(sample_cycles(k_, opt_), interp, "resample");
   if (std::any_of(homog.begin(), homog.end(), [](uint8_t x) { return x != 0; }))
     m_.compute_all(k_.memory_word, homog, "node_value");
   for (uint32_t p = 0; p < P_; ++p)
     if (need[p].inside)
-      value[p][v] = interpolate(need[p], corners[p], nearest_);
+      value[p][v] = interpolate(need[p], taps.of(p), filter_);
 }
 
 // Whether PE p's halo'd block holds every voxel the sample at sp reads.
 bool OctreeFrame::corners_local(uint32_t p, const SamplePoint& sp) const {
-  for (int k = 0; k < (nearest_ ? 1 : 8); ++k) {
-    const int64_t x = sp.base[0] + (k & 1), y = sp.base[1] + ((k >> 1) & 1), z = sp.base[2] + ((k >> 2) & 1);
-    if (x < L_.vol[0] && y < L_.vol[1] && z < L_.vol[2] && !blk_[p].contains(x, y, z))
+  for (int k = 0; k < tap_count(filter_); ++k) {
+    const auto q = tap_voxel(sp, filter_, k);
+    if (in_volume(L_.vol, q) && !blk_[p].contains(q[0], q[1], q[2]))
       return false;
   }
   return true;
@@ -577,7 +580,7 @@ void OctreeFrame::report_nodes() {
     uint64_t bytes = uint64_t{octree_node_bytes} * held.size();
     for (const auto& hn : held) {
       rep_.largest_node_voxels = std::max(rep_.largest_node_voxels, hn.node.voxels());
-      bytes += hn.region.empty() ? 0 : region_bytes_raw(hn.node);
+      bytes += hn.region.empty() ? 0 : region_bytes_raw(hn.node, filter_);
     }
     rep_.octree_bytes_max = std::max(rep_.octree_bytes_max, bytes);
   }

@@ -79,7 +79,7 @@ private:
   const KernelCosts k_;
   const uint32_t P_, V_;
   const int64_t h_;
-  const bool nearest_;
+  const Filter filter_;
 
   FrameResult r_;
   std::vector<LocalBlock> blk_;
@@ -100,7 +100,7 @@ Variant0Frame::Variant0Frame(Machine& m, const Layout& L, const Classified& c, c
                              const FrameOptions& opt)
     : m_(m), topo_(m.topology()), L_(L), c_(c), view_deg_(view_deg), opt_(opt), k_(KernelCosts::from(m.spec())),
       P_(topo_.pe_count()), V_(L.voxels_per_pe()),
-      h_(frame_halo(opt, L)), nearest_(opt.filter == "nearest"),
+      h_(frame_halo(opt, L)), filter_(opt.filter),
       vp_(P_), sp_(P_), active_(P_), dst_count_(P_) {
   r_.halo_used = static_cast<uint32_t>(h_);
 }
@@ -109,13 +109,15 @@ void Variant0Frame::preprocess() {
   const double t_pre = m_.now_s();
   blk_ = classify_and_exchange(m_, L_, c_, k_, opt_, h_);
   r_.preprocessing_s = m_.now_s() - t_pre;
-  const MemoryUse mu = frame_memory(L_, h_, c_.byte_valued, opt_.precomposite ? uint64_t{V_} * 12 : 0);
+  const MemoryUse mu =
+      frame_memory(L_, h_, c_.byte_valued, (opt_.precomposite ? uint64_t{V_} * 12 : 0) + shading_memory(opt_, L_, h_));
   r_.pe_memory_bytes = mu.total();
   check_memory(m_, mu, std::string("variant ") + (opt_.precomposite ? "precomposite" : "0"));
 }
 
 void Variant0Frame::rotate() {
   t_rot_ = m_.now_s();
+  build_shading_table(m_, k_, opt_);
   asg_ = make_assignment(L_.vol, view_deg_);
   r_.paired_voxels = asg_.paired;
   order_ = vp_order(L_, asg_, opt_.schedule, r_.schedule);
@@ -130,10 +132,10 @@ void Variant0Frame::rotate() {
 void Variant0Frame::vp_step(uint32_t j) {
   m_.compute_all(k_.vp_loop_iteration + k_.transform, {}, "transform");
   locate(j);
-  const auto corners = gather_corners(m_, L_, blk_, sp_, nearest_, &r_.remote_fetches);
-  m_.compute_all(k_.sample(nearest_), active_, "resample");
+  const TapBlock taps = gather_corners(m_, L_, blk_, sp_, filter_, &r_.remote_fetches);
+  m_.compute_all(sample_cycles(k_, opt_), active_, "resample");
   for (uint32_t p = 0; p < P_; ++p) {
-    const Voxel2 v = interpolate(sp_[p], corners[p], nearest_);
+    const Voxel2 v = interpolate(sp_[p], taps.of(p), filter_);
     vp_[p].rec.opacity = v.a;
     vp_[p].rec.intensity = v.i;
   }
@@ -159,7 +161,7 @@ void Variant0Frame::locate(uint32_t j) {
     const ScreenTarget t = target_of_point(L_, s);
     vp.to = {p, t.pe};
     vp.rec = {0, 0, t.slot};
-    sp_[p] = destination_sample_point(L_, R_, ctr_, s, nearest_);
+    sp_[p] = destination_sample_point(L_, R_, ctr_, s, filter_);
     active_[p] = sp_[p].inside;
   }
 }
