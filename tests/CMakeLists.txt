@@ -18,7 +18,7 @@ function(pwsim_test name)
 endfunction()
 
 # The pure core (algorithms/core): no SimGrid, no machine model.
-pwsim_test(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp)
+pwsim_test(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp test_filter_math.cpp)
 target_link_libraries(test_core PRIVATE pwsim_core)
 
 # The machine model's pure parts: topology, router schedule, platform files.
@@ -35,7 +35,7 @@ add_dependencies(test_cli pwsim)
 
 # The programs on the machine models: SIMD and MIMD variants, node
 # sampling, stability, scenes and volumes.
-pwsim_test(test_render test_render.cpp test_simd.cpp test_node_sampling.cpp test_assignment.cpp test_scene_volume.cpp
+pwsim_test(test_render test_render.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
            test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
                       ${TEEM_LIBRARY})
