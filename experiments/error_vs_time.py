@@ -69,7 +69,7 @@ def plot(points, front, path):
         return
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     marks = {("centre", "trilinear"): "o", ("exact", "trilinear"): "s", ("centre", "nearest"): "^",
-             ("exact", "nearest"): "D"}
+             ("exact", "nearest"): "D", ("centre", "tricubic"): "v", ("exact", "tricubic"): "P"}
     for ax, (_, vol, _) in zip(axes, settings.TABLES):
         for key, m in marks.items():
             pts = [p for p in points if p["volume"] == vol and (p["node_sampling"], p["filter"]) == key]

@@ -29,7 +29,11 @@ def tables_part(out, quick):
             "Every variant x node sampling (centre: the paper's one sample per node; exact: every destination "
             "point its own value) x filter, each error against the ray caster with the same filter; the Pareto "
             "front (no point both faster and more accurate):", "",
-            read(os.path.join(out, "error_vs_time.md")), "![](error_vs_time.png)", ""]
+            read(os.path.join(out, "error_vs_time.md")), "![](error_vs_time.png)", "",
+            "## The 10x claim: speedup as resampling grows dearer", "",
+            "The paper expects the gain to \"converge to 900 % (or 10 times speedup) without losing image quality\" "
+            "as shading and higher-order filters make resampling dearer (`experiments/resampling_speedup.py`):", "",
+            read(os.path.join(out, "resampling_speedup.md")), "![](resampling_speedup.png)", ""]
 
 
 def figures_part(out):

@@ -32,7 +32,7 @@ RENDER_THRESHOLD = {"box64": "0", "brain64": "97"}
 # Node sampling and filters of the error-against-run-time figure
 # (error_vs_time.py); the tables keep the paper's centre sampling.
 NODE_SAMPLINGS = ["centre", "exact"]
-FILTERS = ["trilinear", "nearest"]
+FILTERS = ["trilinear", "nearest", "tricubic"]
 
 # Variants.
 ALL_VARIANTS = "0,1,2,3,4,5,dynamic"

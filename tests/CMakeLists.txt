@@ -66,3 +66,8 @@ set_tests_properties(PaperScaleLongRays256 PROPERTIES LABELS long ENVIRONMENT PW
 # a subset of the views).
 add_test(NAME PaperScaleNodeSampling COMMAND $<TARGET_FILE:test_render> --gtest_filter=NodeSampling.*:ExactNodeSampling.*)
 set_tests_properties(PaperScaleNodeSampling PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
+
+# The 10x-claim experiment end to end on its quick set (about 25 s on 2 cores):
+# what it concludes (tests/check_resampling_speedup.py).
+add_test(NAME ResamplingSpeedupQuick COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_resampling_speedup.py $<TARGET_FILE:pwsim>)
+set_tests_properties(ResamplingSpeedupQuick PROPERTIES LABELS quick)

@@ -1,6 +1,7 @@
 #include "image.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include <OpenImageIO/imagebuf.h>
@@ -109,6 +110,24 @@ ImageComparison compare_images(const Image& a, const Image& b) {
   // PSNR of 8-bit images, peak 255.
   r.psnr_8bit_db = ce.rms_error > 0 ? 20.0 * std::log10(255.0 / ce.rms_error) : std::numeric_limits<double>::infinity();
   return r;
+}
+
+std::string image_digest(const Image& img) {
+  uint64_t h = 1469598103934665603ull;
+  const auto eat = [&h](const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= b[i];
+      h *= 1099511628211ull;
+    }
+  };
+  const uint32_t wh[2] = {img.width(), img.height()};
+  eat(wh, sizeof wh);
+  eat(img.c_plane().data(), img.c_plane().size() * sizeof(float));
+  eat(img.a_plane().data(), img.a_plane().size() * sizeof(float));
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
 }
 
 } // namespace pwsim

@@ -21,6 +21,7 @@ public:
     a_[uint64_t{y} * w_ + x] = a;
   }
   const std::vector<float>& c_plane() const { return c_; }
+  const std::vector<float>& a_plane() const { return a_; }
 
 private:
   uint32_t w_ = 0, h_ = 0;
@@ -47,5 +48,10 @@ struct ImageComparison {
 };
 // Compares the C channels with OpenImageIO's ImageBufAlgo::compare.
 ImageComparison compare_images(const Image& a, const Image& b);
+// A 64-bit FNV-1a digest of the float image (width, height, then every C
+// and every A value's bytes, row by row), as 16 hex digits: two images
+// have the same digest when they are equal bit for bit (barring a
+// collision), so reports say whether two runs drew the same image.
+std::string image_digest(const Image& img);
 
 } // namespace pwsim

@@ -241,7 +241,7 @@ void skipped_section(json& j, const RunResult& r) {
 }
 
 void image_section(json& j, const RunResult& r) {
-  json img = {{"width", r.image.width()}, {"height", r.image.height()}};
+  json img = {{"width", r.image.width()}, {"height", r.image.height()}, {"float_digest", image_digest(r.image)}};
   if (r.check) {
     const ImageComparison& cmp = r.check->vs_reference;
     img["rmse_vs_reference"] = cmp.rmse_8bit;
