@@ -96,6 +96,8 @@ def one_run(job):
             "digest": report["image"]["float_digest"],
             "rmse_vs_raycaster": report["image"]["rmse_vs_reference"],
             "max_nodes_per_pe": report["nodes"]["max_per_pe"], "voxels_per_pe": sub[0] * sub[1] * sub[2],
+            "nodes_total": report["nodes"]["total"], "pes": report["platform"]["pes"],
+            "voxels": report["volume"]["dims"][0] * report["volume"]["dims"][1] * report["volume"]["dims"][2],
             "condensed": report.get("octree", {}).get("condensation", "none") != "none"}
 
 
@@ -137,7 +139,8 @@ def analyse(runs, volumes, machines, costs):
                     # One-voxel nodes: one resample step a node. A condensed
                     # node takes a step per destination point (exact sampling).
                     "bound": None if r["condensed"] else r["voxels_per_pe"] / max(1, r["max_nodes_per_pe"]),
-                    "max_nodes_per_pe": r["max_nodes_per_pe"], "resample_steps": r["resample_steps"]}
+                    "max_nodes_per_pe": r["max_nodes_per_pe"], "resample_steps": r["resample_steps"],
+                    "kept": r["nodes_total"] / r["voxels"], "even_share": math.ceil(r["nodes_total"] / r["pes"])}
             out.append({"volume": vol, "machine": m, "voxels_per_pe": rows[0]["voxels_per_pe"], "dearest": dearest,
                         "v0_resample_steps": b["resample_steps"], "costs": per_cost, "limits": limits})
     return out
@@ -159,14 +162,16 @@ def markdown(result, args, sparse_fraction):
     md += ["", "What the speedup converges to at the dearest resampling (%s) as every sample grows k times "
            "dearer: the ratio of variant 0's resample steps to the variant's, against the bound V / (largest "
            "nodes per PE after balancing):" % result[0]["dearest"], "",
-           "| volume | machine | variant | lossless | k = 1 | k = 10 | k = 100 | limit | bound | V | largest nodes per PE |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "| volume | machine | variant | lossless | k = 1 | k = 10 | k = 100 | limit | bound | V | largest nodes per PE "
+           "| even share | nodes kept |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for g in result:
         for v, l in sorted(g["limits"].items()):
-            md.append("| %s | %s | %s | %s | %.2fx | %.2fx | %.2fx | %.2fx | %s | %d | %d |" % (
+            md.append("| %s | %s | %s | %s | %.2fx | %.2fx | %.2fx | %.2fx | %s | %d | %d | %d | %.1f %% |" % (
                 g["volume"], g["machine"], v, "yes" if l["lossless"] else "no", l["at_1x_cost"], l["at_10x_cost"],
                 l["at_100x_cost"], l["limit"], "%.2fx" % l["bound"] if l["bound"] else "- (condensed)",
-                g["voxels_per_pe"], l["max_nodes_per_pe"]))
+                g["voxels_per_pe"], l["max_nodes_per_pe"], l["even_share"], 100 * l["kept"]))
+    md += ["", "Even share: ceil(nodes / PEs), the fewest nodes the fullest PE can hold; nodes kept: of the "
+           "volume's voxels (exact sampling keeps every voxel a reconstruction reads)."]
     md += ["", conclusion(result), ""]
     return "\n".join(md) + "\n"
 
@@ -227,7 +232,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     ap.add_argument("--view", default=settings.VIEW)
-    ap.add_argument("--quick", action="store_true", help="the 4096-PE MP-2, box64 and sparse64, two costs")
+    ap.add_argument("--quick", action="store_true",
+                    help="the 4096-PE MP-2, box64 and sparse64, two costs, variants 0 and 3")
     ap.add_argument("--jobs", type=int, default=2, help="pwsim runs at once (default 2)")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
@@ -238,6 +244,7 @@ def main():
     volumes = ["box64", SPARSE] if args.quick else ["box64", "brain64", SPARSE]
     machines = MACHINES[:1] if args.quick else MACHINES
     costs = [COSTS[1], COSTS[3]] if args.quick else COSTS
+    variants = ["0", "3"] if args.quick else VARIANTS
     jobs = []
     for vol in volumes:
         for name, flt, shading in costs:
@@ -245,7 +252,7 @@ def main():
             with open(scene, "w") as f:
                 f.write(scene_text(vol, raw, flt, shading))
             for m in machines:
-                for v in VARIANTS:
+                for v in variants:
                     jobs.append((m, vol, name, v, scene, args.view))
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
         runs = list(ex.map(one_run, jobs))

@@ -182,7 +182,7 @@ TEST(ExactNodeSampling, FloatValuedBrain64WithinTheOctreesOneByteValues) {
 }
 
 // Bad values: one line naming the value (exit 2 on the command line).
-TEST(ExactNodeSampling, BadValuesAndMimdAreRefusedInOneLine) {
+TEST(ExactNodeSampling, BadValuesAreRefusedInOneLine) {
   const std::string dir = test::temp_dir("node-sampling");
   const std::string scene = dir + "/s.toml";
   test::write_text(scene, "[volume]\nsource = \"box64\"\n[render]\nnode_sampling = \"exactly\"\n");
@@ -196,11 +196,6 @@ TEST(ExactNodeSampling, BadValuesAndMimdAreRefusedInOneLine) {
                                      test::source_path("platforms/mp2-4096.xml") + " --volume box64 " + opt);
     EXPECT_EQ(r.exit_status, 2) << opt;
   }
-  const auto mimd = test::run_command(std::string(PWSIM_BINARY) + " render --platform " +
-                                      test::source_path("platforms/t3d-16.xml") +
-                                      " --volume box64 --variant 3 --node-sampling exact --surrounding-voxels fetched");
-  EXPECT_EQ(mimd.exit_status, 2);
-  EXPECT_NE(mimd.err.find("MIMD platform"), std::string::npos) << mimd.err;
 }
 
 // The MIMD programs sample exactly too: box64 on the T3D-like torus,
@@ -215,17 +210,21 @@ TEST(ExactNodeSampling, MimdTorusIsVariant0BitForBitOnBox64) {
     req.compare_with_raycaster = false;
     const Image base = render(sim, req).image;
     json out = json::array();
-    for (const char* v : {"3", "5", "dynamic"}) {
-      req.variant = v;
+    for (const char* v : {"3", "5", "dynamic", "3 fetched", "dynamic fetched"}) {
+      const std::string name = v;
+      const bool fetched = name.ends_with(" fetched");
+      req.variant = name.substr(0, name.find(' '));
       req.scene.node_sampling = "exact";
-      req.scene.node_order = std::string(v) == "5" ? "size" : "given";
+      req.scene.node_order = name == "5" ? "size" : "given";
+      req.scene.surrounding_voxels = fetched ? "fetched" : "stored";
       const RenderOutcome o = render(sim, req);
       double d = 0;
       for (uint32_t y = 0; y < base.height(); ++y)
         for (uint32_t x = 0; x < base.width(); ++x)
           d = std::max({d, double(std::fabs(base.c(x, y) - o.image.c(x, y))),
                         double(std::fabs(base.a(x, y) - o.image.a(x, y)))});
-      out.push_back({{"variant", v}, {"max_abs", d}, {"exact", o.report["exact_sampling"]}});
+      out.push_back({{"variant", v}, {"max_abs", d}, {"exact", o.report["exact_sampling"]},
+                     {"balance", o.report["load_balancing"]}});
     }
     return out.dump();
   }));
@@ -233,6 +232,16 @@ TEST(ExactNodeSampling, MimdTorusIsVariant0BitForBitOnBox64) {
     EXPECT_EQ(row["max_abs"].get<double>(), 0.0) << row["variant"];
     EXPECT_GT(row["exact"]["points_interpolated"].get<uint64_t>(), 0u) << row["variant"];
   }
+  // Fetched surrounding voxels (the paper's "simple extension" on MIMD): a
+  // moved node travels without the (1 + 2)^3 = 27 one-byte voxels around
+  // it (the same plan moves the same nodes; the load all-gather is the
+  // same), and its points fetch voxels by remote get.
+  const json& f = r[3];
+  ASSERT_GT(f["balance"]["nodes_moved"].get<uint64_t>(), 0u);
+  EXPECT_EQ(f["balance"]["nodes_moved"], r[0]["balance"]["nodes_moved"]);
+  EXPECT_EQ(r[0]["balance"]["bytes"].get<uint64_t>() - f["balance"]["bytes"].get<uint64_t>(),
+            27 * f["balance"]["nodes_moved"].get<uint64_t>());
+  EXPECT_GT(f["exact"]["voxels_fetched"].get<uint64_t>(), r[0]["exact"]["voxels_fetched"].get<uint64_t>());
 }
 
 // Pre-compositing with exact sampling: the same samples, composited in

@@ -143,7 +143,22 @@ struct Frame {
   bool balancing(Balancing b) const { return octree() && variant->balancing == b; }
   // A moved node brings its raw voxels; its one sample classifies only the
   // voxels it reads (its filter's taps), not the whole region.
-  uint64_t classify_moved_cycles() const { return cost.classify * tap_count(filter); }
+  // With fetched surrounding voxels it carries none: reading its record
+  // (3 words) is all.
+  uint64_t classify_moved_cycles() const {
+    return options.fetch_surrounding ? 3 * cost.memory_word : cost.classify * tap_count(filter);
+  }
+  // A moved node on the wire: its record, and its surrounding voxels unless
+  // they are fetched when a point needs them ([render] surrounding_voxels).
+  uint64_t moved_node_bytes(const HeldNode& hn) const {
+    return octree_node_bytes + (options.fetch_surrounding ? 0 : region_bytes_raw(hn.node, filter));
+  }
+  // "stored": the voxels travel with the node; "fetched": none do, and its
+  // samples get what the PE's halo'd block lacks by remote get.
+  void carry_region(HeldNode& hn) const {
+    if (!options.fetch_surrounding)
+      hn.region = cut_region(classified, hn, filter);
+  }
 
   // The next packet in `box` that `want` accepts; others wait in the stash.
   template <class Pred> std::unique_ptr<Packet> get_matching(uint32_t p, uint32_t box, Pred want) {
@@ -375,7 +390,7 @@ void Frame::send_nodes(uint32_t p, const std::vector<BalanceMove>& plan, const s
       HeldNode hn = std::move(work.back());
       work.pop_back();
       append_pod(pk->data, MovedNode{hn.node, hn.origin});
-      wire += octree_node_bytes + region_bytes_raw(hn.node, filter);
+      wire += moved_node_bytes(hn);
     }
     wire = std::max<uint64_t>(wire, 1);
     report.nodes_moved += nodes[i];
@@ -393,7 +408,7 @@ void Frame::receive_nodes(uint32_t p, uint32_t transfers) {
     while (off < in->data.size()) {
       const auto mn = read_pod<MovedNode>(in->data, off);
       HeldNode hn{mn.node, mn.origin, {}};
-      hn.region = cut_region(classified, hn, filter); // the voxels that came with it (the sender's halo'd block)
+      carry_region(hn); // the voxels that came with it (the sender's halo'd block)
       ++nodes;
       pe[p].work.push_back(std::move(hn));
     }
@@ -597,8 +612,8 @@ std::vector<HeldNode> Frame::fetch_stolen(uint32_t p, uint32_t v, uint32_t from,
   uint64_t wire = 0;
   for (uint32_t i = from; i < to; ++i) {
     HeldNode hn = pe[v].work[i];
-    hn.region = cut_region(classified, hn, filter); // read from the victim's halo'd block
-    wire += octree_node_bytes + region_bytes_raw(hn.node, filter);
+    carry_region(hn); // read from the victim's halo'd block
+    wire += moved_node_bytes(hn);
     got.push_back(std::move(hn));
   }
   machine.round_trip(p, v, wire, nullptr, "steal_get");

@@ -53,10 +53,6 @@ void refuse_what_cannot_run(const RunResult& r, const std::string& name) {
                      "precomposite take any dims");
   if (r.platform.mimd && !r.variant->mimd)
     throw InputError(r.variant->why_not_mimd);
-  const Scene& sc = r.scene;
-  if (r.platform.mimd && sc.surrounding_voxels != "stored")
-    throw InputError("surrounding_voxels = \"" + sc.surrounding_voxels +
-                     "\": on a MIMD platform a moved node carries its surrounding voxels (stored) in this build");
 }
 
 // SIMD: the program as the controller actor; the machine's counters summed
