@@ -19,11 +19,12 @@ namespace {
 
 // Renders box64 with `variant` on `platform`; returns the report's memory,
 // times and balancing, or the error and the simulated time it came at.
-json render_box(const std::string& platform, const std::string& variant) {
+json render_box(const std::string& platform, const std::string& variant, const std::string& filter = "trilinear") {
   return json::parse(test::run_isolated([&] {
     Simulation sim(platform);
     RenderRequest req;
     req.scene.volume_source = "box64";
+    req.scene.filter = filter;
     req.scene.view_deg = {30, 20, 0};
     req.variant = variant;
     req.compare_with_raycaster = false;
@@ -33,8 +34,8 @@ json render_box(const std::string& platform, const std::string& variant) {
       j["used"] = rep["memory"]["pe_bytes_used"];
       j["before_rotation_s"] =
           rep["time_s"]["preprocessing"].get<double>() + rep["time_s"]["load_balancing"].get<double>();
-      j["nodes_per_pe"] = rep["nodes_per_pe"];
-      j["load_balancing"] = rep["load_balancing"];
+      j["nodes_per_pe"] = rep.value("nodes_per_pe", json()); // octree variants only
+      j["load_balancing"] = rep.value("load_balancing", json());
     } catch (const InputError& e) {
       j["error"] = e.what();
       j["refused_at_s"] = sim.machine().now_s();
@@ -72,11 +73,30 @@ TEST(SimdMemory, OverMemoryFrameRefusedBeforeTheRotation) {
     const json refused = render_box(mp2_with_memory(used - 1), v);
     ASSERT_TRUE(refused.contains("error")) << v << ": " << refused.dump();
     const std::string msg = refused["error"].get<std::string>();
-    const std::string what = v == "precomposite-dynamic" ? "variant dynamic with pre-compositing" : "variant " + v;
+    const std::string what = (v == "precomposite-dynamic" ? "variant dynamic with pre-compositing" : "variant " + v) +
+                             " (trilinear filter, halo 3)";
     EXPECT_EQ(msg.rfind(what + " needs " + std::to_string(used) + " bytes on its fullest PE", 0), 0u) << msg;
     EXPECT_NE(msg.find("gives pe_memory_bytes = " + std::to_string(used - 1) + ";"), std::string::npos) << msg;
     EXPECT_NEAR(refused["refused_at_s"].get<double>(), fits["before_rotation_s"].get<double>(), 1e-12) << v;
   }
+}
+
+// The tricubic filter's wider halo (4 voxels, not 3) on a PE whose memory
+// holds the trilinear frame exactly: refused in one line naming the filter
+// and the halo. box64 on 4096 PEs: 4^3 blocks, (4 + 8)^3 = 1728 one-byte
+// voxels against (4 + 6)^3 = 1000, so the tricubic frame needs 728 bytes more.
+TEST(SimdMemory, TricubicHaloThatDoesNotFitIsRefused) {
+  const json tri = render_box(test::source_path("platforms/mp2-4096.xml"), "0");
+  const json cub = render_box(test::source_path("platforms/mp2-4096.xml"), "0", "tricubic");
+  ASSERT_FALSE(tri.contains("error") || cub.contains("error")) << tri.dump() << cub.dump();
+  EXPECT_EQ(cub["used"].get<uint64_t>() - tri["used"].get<uint64_t>(), 728u);
+  const std::string small = mp2_with_memory(tri["used"].get<uint64_t>());
+  EXPECT_FALSE(render_box(small, "0").contains("error"));
+  const json refused = render_box(small, "0", "tricubic");
+  ASSERT_TRUE(refused.contains("error")) << refused.dump();
+  const std::string msg = refused["error"].get<std::string>();
+  EXPECT_EQ(msg.rfind("variant 0 (tricubic filter, halo 4) needs " + cub["used"].dump() + " bytes", 0), 0u) << msg;
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
 }
 
 // Property: the static balancing on the machine is the plan of the node

@@ -75,6 +75,10 @@ struct ExactSamplingReport {
 inline int64_t frame_halo(const FrameOptions& o, const Layout& l) {
   return std::min<int64_t>(int64_t{o.halo} + filter_reach(o.filter), std::min({l.sub[0], l.sub[1], l.sub[2]}));
 }
+// For a memory refusal: the filter and the halo it took.
+inline std::string filter_and_halo(const FrameOptions& o, int64_t halo) {
+  return " (" + filter_name(o.filter) + " filter, halo " + std::to_string(halo) + ")";
+}
 // The PE memory table shading adds: the lighting table (a float32 an entry)
 // and a 16-bit normal index a voxel of the halo'd block.
 inline uint64_t shading_memory(const FrameOptions& o, const Layout& l, int64_t halo) {

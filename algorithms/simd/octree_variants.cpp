@@ -311,7 +311,8 @@ void OctreeFrame::check_memory_before_rotation() {
   const MemoryUse mu = frame_memory(L_, h_, c_.byte_valued,
                                     expected_octree_bytes_ + expected_pending_bytes_ + shading_memory(opt_, L_, h_));
   r_.pe_memory_bytes = mu.total();
-  check_memory(m_, mu, "variant " + variant_.name + (opt_.precomposite ? " with pre-compositing" : ""));
+  check_memory(m_, mu,
+               "variant " + variant_.name + (opt_.precomposite ? " with pre-compositing" : "") + filter_and_halo(opt_, h_));
 }
 
 void OctreeFrame::rotate() {

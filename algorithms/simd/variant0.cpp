@@ -112,7 +112,7 @@ void Variant0Frame::preprocess() {
   const MemoryUse mu =
       frame_memory(L_, h_, c_.byte_valued, (opt_.precomposite ? uint64_t{V_} * 12 : 0) + shading_memory(opt_, L_, h_));
   r_.pe_memory_bytes = mu.total();
-  check_memory(m_, mu, std::string("variant ") + (opt_.precomposite ? "precomposite" : "0"));
+  check_memory(m_, mu, std::string("variant ") + (opt_.precomposite ? "precomposite" : "0") + filter_and_halo(opt_, h_));
 }
 
 void Variant0Frame::rotate() {
