@@ -47,7 +47,7 @@ add_library(pwsim_mimd mimd/mimd_render.cpp)
 target_include_directories(pwsim_mimd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mimd)
 target_link_libraries(pwsim_mimd PUBLIC pwsim_core pwsim_model)
 
-add_library(pwsim_run run/variants.cpp run/run_result.cpp run/report.cpp run/render.cpp)
+add_library(pwsim_run run/variants.cpp run/run_result.cpp run/report.cpp run/render.cpp run/report_diff.cpp)
 target_include_directories(pwsim_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run)
 target_link_libraries(pwsim_run PUBLIC pwsim_inputs pwsim_simd pwsim_mimd)
 

@@ -11,6 +11,7 @@ namespace pwsim::cli {
 
 using Runner = std::function<int()>;
 
+Runner add_diff(CLI::App& app);
 Runner add_netbench(CLI::App& app);
 Runner add_platform(CLI::App& app);
 Runner add_render(CLI::App& app);

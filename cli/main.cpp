@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
     subs.emplace_back(&pl, pwsim::cli::add_platform(pl));
     CLI::App& vr = *app.add_subcommand("variants", "list the algorithm variants: name, description, machine models");
     subs.emplace_back(&vr, pwsim::cli::add_variants(vr));
+    CLI::App& df = *app.add_subcommand("diff", "two run reports field by field: exit 0 within tolerance, 1 otherwise");
+    subs.emplace_back(&df, pwsim::cli::add_diff(df));
   }
   try {
     app.parse(argc, argv);

@@ -26,6 +26,10 @@ pwsim_test(test_pure test_topology.cpp test_router_schedule.cpp test_platform_sp
 target_link_libraries(test_pure PRIVATE pwsim_model)
 target_compile_definitions(test_pure PRIVATE ${PWSIM_TEST_DEFS})
 
+# The report comparison of `pwsim diff` and the golden regression.
+pwsim_test(test_report_diff test_report_diff.cpp)
+target_link_libraries(test_report_diff PRIVATE pwsim_run)
+
 pwsim_test(test_machine test_machine.cpp)
 target_link_libraries(test_machine PRIVATE pwsim_model pwsim_test_harness)
 
