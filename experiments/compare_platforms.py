@@ -9,19 +9,24 @@ congestion, and the speed-up against the first file. A MIMD platform
 (machine_model mimd, e.g. platforms/t3d-256.xml) compares too: its messages
 are network messages (torus or fat tree), it has no router collisions ("-"), and it reports how
 unequal the PEs' rotation work was and how much work stealing did.
+Last, `pwsim diff` of the first file's run report against each other's:
+every report field that differs, with its relative change (--diff-rel
+sets the tolerance below which a change counts as agreeing).
 
 Usage: experiments/compare_platforms.py A.xml B.xml [...] [--volume box64] [--variant 0]
                                         [--view 30,20,0] [--scene FILE] [--threshold T]
+                                        [--diff-rel TOL]
 Example: experiments/compare_platforms.py platforms/mp1-4096.xml platforms/mp2-4096.xml
          experiments/compare_platforms.py platforms/mp2-4096.xml platforms/t3d-256.xml --variant dynamic
 """
 import argparse
 import os
 import sys
+import tempfile
 import xml.etree.ElementTree as ET
 
 import settings
-from pwsim_run import UsageError, guard, render
+from pwsim_run import UsageError, diff, guard, render
 
 
 def machine(path):
@@ -61,16 +66,25 @@ def print_machines(names, params):
     return w
 
 
-def frames(args):
-    """One frame on each platform: the reports."""
+def frames(args, folder):
+    """One frame on each platform: the reports (also written to FOLDER/<i>.json)."""
     rows = []
-    for p in args.platforms:
+    for i, p in enumerate(args.platforms):
         cmd = ["--platform", p, "--variant", args.variant, "--view", args.view, "--no-reference"]
         cmd += ["--scene", args.scene] if args.scene else ["--volume", args.volume]
         cmd += ["--threshold", args.threshold] if args.threshold is not None else []
-        rep, _ = render(cmd)
+        rep, _ = render(cmd, report_path=os.path.join(folder, "%d.json" % i))
         rows.append(rep)
     return rows
+
+
+def print_diffs(names, folder, rel):
+    """`pwsim diff` of the first report against each other's."""
+    for i in range(1, len(names)):
+        print("\n# pwsim diff %s %s (relative tolerance %s)" % (names[0], names[i], rel))
+        a, b = os.path.join(folder, "0.json"), os.path.join(folder, "%d.json" % i)
+        _, out = diff(a, b, ["--rel", rel])
+        sys.stdout.write(out.replace(a, names[0]).replace(b, names[i]))
 
 
 def mimd(r):
@@ -114,6 +128,7 @@ def main():
     ap.add_argument("--view", default=settings.VIEW)
     ap.add_argument("--scene")
     ap.add_argument("--threshold", help="empty-voxel threshold (overrides the scene's)")
+    ap.add_argument("--diff-rel", default="1e-9", help="relative tolerance of the report diff (default 1e-9)")
     args = ap.parse_args()
     if len(args.platforms) < 2:
         ap.error("give at least two platform files")
@@ -121,14 +136,16 @@ def main():
     w = print_machines(names, [machine(p) for p in args.platforms])
     print("\n# one frame: %s, variant %s, view %s%s" % (args.scene or args.volume, args.variant, args.view,
                                                    ", threshold " + args.threshold if args.threshold else ""))
-    rows = frames(args)
-    print("%-34s" % "result" + "".join("%*s" % (w, n) for n in names))
-    for name, f, fmt in metrics(rows[0]):
-        cells = []
-        for r in rows:
-            v = f(r)
-            cells.append(v if isinstance(v, str) and fmt != "%s" else fmt % v)
-        print("%-34s" % name + "".join("%*s" % (w, c) for c in cells))
+    with tempfile.TemporaryDirectory() as folder:
+        rows = frames(args, folder)
+        print("%-34s" % "result" + "".join("%*s" % (w, n) for n in names))
+        for name, f, fmt in metrics(rows[0]):
+            cells = []
+            for r in rows:
+                v = f(r)
+                cells.append(v if isinstance(v, str) and fmt != "%s" else fmt % v)
+            print("%-34s" % name + "".join("%*s" % (w, c) for c in cells))
+        print_diffs(names, folder, args.diff_rel)
     return 0
 
 

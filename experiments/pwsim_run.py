@@ -5,6 +5,7 @@
   render(args)   `pwsim render ARGS --report TMP`: (report dict, process)
   tables(...)    `pwsim tables ... --json F`: the parsed JSON
   netbench(...)  `pwsim netbench ... --json F`: (rows, process)
+  diff(a, b)     `pwsim diff A B`: (exit status 0 or 1, its output)
   guard(main)    runs a script's main(): exit status 1 and one line on stderr
                  for a failed pwsim run, 2 for bad usage of the script
 
@@ -92,9 +93,10 @@ def _with_json(args, flag, path, **kw):
             return json.load(f), proc
 
 
-def render(args, **kw):
-    """`pwsim render ARGS --report TMP`: (report, process)."""
-    return _with_json(["render"] + list(args), "--report", None, **kw)
+def render(args, report_path=None, **kw):
+    """`pwsim render ARGS --report TMP`: (report, process). report_path:
+    keep the report there instead of in a temporary file."""
+    return _with_json(["render"] + list(args), "--report", report_path, **kw)
 
 
 def tables(platform_xml, volume, variants, threshold, views, extra=(), json_path=None, **kw):
@@ -109,6 +111,16 @@ def tables(platform_xml, volume, variants, threshold, views, extra=(), json_path
 def netbench(platform_xml, extra=(), **kw):
     """`pwsim netbench --platform F EXTRA --json TMP`: (rows, process)."""
     return _with_json(["netbench", "--platform", platform_xml] + list(extra), "--json", None, **kw)
+
+
+def diff(a, b, extra=(), binary=None):
+    """`pwsim diff A B EXTRA`: (0 when they agree within tolerance, 1 when
+    not; its stdout). Bad input (status 2) raises PwsimError."""
+    cmd = [find_pwsim(binary), "diff", str(a), str(b)] + [str(e) for e in extra]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode not in (0, 1):
+        raise PwsimError(cmd, proc.returncode, proc.stderr)
+    return proc.returncode, proc.stdout
 
 
 def guard(main):

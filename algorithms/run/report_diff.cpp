@@ -63,17 +63,21 @@ private:
   const Tolerances& t_;
   ReportDiff& out_;
 
+  // The keys of both in sorted order (a json object keeps its keys sorted).
   void objects(const std::string& path, const json& a, const json& b) {
-    for (const auto& [k, va] : a.items()) {
-      const auto it = b.find(k);
-      if (it == b.end())
-        one_sided(FieldDiff::Kind::only_in_a, key_path(path, k), va);
-      else
-        walk(key_path(path, k), va, *it);
+    auto ia = a.begin(), ib = b.begin();
+    while (ia != a.end() || ib != b.end()) {
+      if (ib == b.end() || (ia != a.end() && ia.key() < ib.key())) {
+        one_sided(FieldDiff::Kind::only_in_a, key_path(path, ia.key()), *ia);
+        ++ia;
+      } else if (ia == a.end() || ib.key() < ia.key()) {
+        one_sided(FieldDiff::Kind::only_in_b, key_path(path, ib.key()), *ib);
+        ++ib;
+      } else {
+        walk(key_path(path, ia.key()), *ia, *ib);
+        ++ia, ++ib;
+      }
     }
-    for (const auto& [k, vb] : b.items())
-      if (!a.contains(k))
-        one_sided(FieldDiff::Kind::only_in_b, key_path(path, k), vb);
   }
 
   void arrays(const std::string& path, const json& a, const json& b) {

@@ -66,7 +66,7 @@ struct FieldDiff {
 };
 
 struct ReportDiff {
-  std::vector<FieldDiff> fields; // in the documents' key order
+  std::vector<FieldDiff> fields; // in path order (keys sorted, array elements by index)
   uint64_t compared = 0;         // fields compared (present in both)
   uint64_t ignored = 0;          // fields skipped by an "ignore" rule
   bool within_tolerance() const;

@@ -15,16 +15,22 @@ times (relative 1e-9: the simulation is deterministic, the tolerance only
 absorbs a compiler's different rounding of the same formulas). A change
 that moves any of them must regenerate the golden file with --make, in the
 same commit, and say why. Never edit golden.json by hand.
+
+The comparison is `pwsim diff --any-json` (algorithms/run/report_diff.hpp,
+the same code that compares two run reports): the golden file against the
+numbers of this run, with tolerance 0 for the EXACT cells and REL_TOL for
+the rest; a cell in one file only fails too.
 """
 import argparse
 import json
 import os
 import sys
+import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(ROOT, "experiments"))
-from pwsim_run import guard, netbench, platform, render, tables  # noqa: E402
+from pwsim_run import diff, guard, netbench, platform, render, tables  # noqa: E402
 GOLDEN = os.path.join(HERE, "golden.json")
 EXACT = ["nodes", "max_nodes_per_pe", "max_nodes_per_pe_before_balancing", "router_messages", "collisions",
          "balancing_transfers", "messages", "passes", "torus_messages", "torus_bytes", "sample_records", "steals",
@@ -68,21 +74,15 @@ def main():
             f.write("\n")
         print("wrote", GOLDEN)
         return 0
-    want = json.load(open(GOLDEN))
-    bad = checked = 0
-    for table, rows in want.items():
-        if table.startswith("_"):
-            continue
-        for row, cells in rows.items():
-            for k, v in cells.items():
-                g = got.get(table, {}).get(row, {}).get(k)
-                checked += 1
-                ok = g is not None and (g == v if k in EXACT else abs(g - v) <= REL_TOL * max(abs(v), 1e-300))
-                if not ok:
-                    bad += 1
-                    print("MISMATCH %s / %s / %s: golden %r, now %r" % (table, row, k, v, g))
-    print("%d passed, %d failed" % (checked - bad, bad))
-    return 1 if bad else 0
+    with tempfile.TemporaryDirectory() as tmp:
+        now, rules = os.path.join(tmp, "now.json"), os.path.join(tmp, "tolerances.json")
+        with open(now, "w") as f:
+            json.dump(got, f)
+        with open(rules, "w") as f:
+            json.dump({"_made_by": "ignore", **{"*." + k: 0 for k in EXACT}}, f)
+        status, out = diff(GOLDEN, now, ["--any-json", "--rel", REL_TOL, "--tolerances", rules], binary=args.pwsim)
+    sys.stdout.write(out)
+    return status
 
 
 if __name__ == "__main__":
