@@ -161,3 +161,12 @@ TEST(ReportDiff, BadToleranceFilesAreInputErrors) {
     EXPECT_NE(std::string(e.what()).find("t.json: the tolerance of 'time_s.*'"), std::string::npos) << e.what();
   }
 }
+
+TEST(ReportDiff, ARuleOnAContainerCoversWhatIsInIt) {
+  const Tolerances t = tol(0, {{"rerun", std::nullopt}, {"time_s", 0.5}});
+  EXPECT_FALSE(t.for_path("rerun.command_line[3]"));
+  EXPECT_FALSE(t.for_path("rerun"));
+  EXPECT_EQ(t.for_path("time_s.total"), 0.5);
+  EXPECT_EQ(t.for_path("rerunning"), 0.0);
+  EXPECT_EQ(t.for_path("time_s_other"), 0.0);
+}

@@ -221,9 +221,15 @@ bool glob_match(const std::string& g, const std::string& s) {
 }
 
 std::optional<double> Tolerances::for_path(const std::string& path) const {
+  // The path and the paths of the objects and arrays it is in.
+  std::vector<std::string> paths{path};
+  for (size_t i = path.size(); i-- > 1;)
+    if (path[i] == '.' || path[i] == '[')
+      paths.push_back(path.substr(0, i));
   for (const auto& r : rules)
-    if (glob_match(r.glob, path))
-      return r.rel;
+    for (const auto& p : paths)
+      if (glob_match(r.glob, p))
+        return r.rel;
   return default_rel;
 }
 

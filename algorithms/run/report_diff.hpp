@@ -24,10 +24,11 @@
 namespace pwsim {
 
 // Relative tolerances by path. Rules are tried in order; the first whose
-// glob matches the whole path gives the tolerance (nullopt: the field is
-// ignored, neither compared nor reported); a path no rule matches gets
-// `default_rel`. Globs: "*" any run of characters (dots and brackets too),
-// "?" one character, anything else itself.
+// glob matches the whole path, or the path of an object or array the field
+// is in, gives the tolerance (nullopt: the field is ignored, neither
+// compared nor reported); a path no rule matches gets `default_rel`.
+// Globs: "*" any run of characters (dots and brackets too), "?" one
+// character, anything else itself.
 struct ToleranceRule {
   std::string glob;
   std::optional<double> rel;
