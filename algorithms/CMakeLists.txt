@@ -36,7 +36,7 @@ target_link_libraries(pwsim_core PUBLIC pwsim_base PRIVATE PkgConfig::OIIO)
 add_library(pwsim_inputs inputs/volume_io.cpp inputs/scene.cpp)
 target_include_directories(pwsim_inputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inputs)
 target_include_directories(pwsim_inputs SYSTEM PRIVATE /usr/include/nifti)
-target_link_libraries(pwsim_inputs PUBLIC pwsim_core
+target_link_libraries(pwsim_inputs PUBLIC pwsim_core nlohmann_json::nlohmann_json
   PRIVATE ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} tomlplusplus::tomlplusplus)
 
 add_library(pwsim_simd simd/machine_kernels.cpp simd/variant0.cpp simd/octree_variants.cpp)
@@ -47,8 +47,38 @@ add_library(pwsim_mimd mimd/mimd_render.cpp)
 target_include_directories(pwsim_mimd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mimd)
 target_link_libraries(pwsim_mimd PUBLIC pwsim_core pwsim_model)
 
-add_library(pwsim_run run/variants.cpp run/run_result.cpp run/report.cpp run/render.cpp run/report_diff.cpp)
-target_include_directories(pwsim_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run)
+# The git commit of the sources, for the run report (run/build_info.hpp):
+# found at configure time, "unknown" when the sources are not the top of a
+# git work tree. CMake configures again when HEAD moves (its reflog
+# changes), so a commit or checkout updates it at the next build.
+set(PWSIM_GIT_COMMIT "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --show-toplevel HEAD --absolute-git-dir
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} RESULT_VARIABLE git_rc OUTPUT_VARIABLE git_out
+                  ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
+  string(REPLACE "\n" ";" git_out "${git_out}")
+  list(LENGTH git_out git_n)
+  if(git_rc EQUAL 0 AND git_n EQUAL 3)
+    list(GET git_out 0 git_top)
+    list(GET git_out 1 git_head)
+    list(GET git_out 2 git_dir)
+    file(REAL_PATH "${PROJECT_SOURCE_DIR}" src_real)
+    file(REAL_PATH "${git_top}" top_real)
+    if(src_real STREQUAL top_real)
+      set(PWSIM_GIT_COMMIT "${git_head}")
+      if(EXISTS "${git_dir}/logs/HEAD")
+        set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${git_dir}/logs/HEAD")
+      endif()
+    endif()
+  endif()
+endif()
+configure_file(run/build_info_values.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info_values.hpp @ONLY)
+
+add_library(pwsim_run run/variants.cpp run/run_result.cpp run/report.cpp run/render.cpp run/report_diff.cpp
+            run/build_info.cpp)
+target_include_directories(pwsim_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run
+                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(pwsim_run PUBLIC pwsim_inputs pwsim_simd pwsim_mimd)
 
 # Everything the program and the tests link.

@@ -1,3 +1,2 @@
 add_executable(pwsim main.cpp netbench_cmd.cpp platform_cmd.cpp render_cmd.cpp tables_cmd.cpp variants_cmd.cpp diff_cmd.cpp output.cpp)
 target_link_libraries(pwsim PRIVATE pwsim_model pwsim_algorithms CLI11::CLI11)
-target_compile_definitions(pwsim PRIVATE PWSIM_VERSION="${PROJECT_VERSION}")

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -26,5 +27,10 @@ void write_file_atomically(const std::string& path, const std::string& text);
 long peak_rss_bytes();
 
 const char* version();
+
+// The program's arguments as main() received them (for the run report's
+// rerun.command_line).
+void set_command_line(int argc, char** argv);
+const std::vector<std::string>& command_line();
 
 } // namespace pwsim::cli

@@ -14,6 +14,7 @@
 #include "variants.hpp"
 
 int main(int argc, char** argv) {
+  pwsim::cli::set_command_line(argc, argv);
   CLI::App app{"pwsim: the MasPar MP-1/MP-2 on SimGrid, for permutation-warping volume rendering"};
   app.set_version_flag("--version", pwsim::cli::version());
   app.require_subcommand(1);

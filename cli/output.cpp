@@ -5,6 +5,7 @@
 
 #include <sys/resource.h>
 
+#include "build_info.hpp"
 #include "commands.hpp"
 #include "errors.hpp"
 
@@ -33,6 +34,17 @@ long peak_rss_bytes() {
   return u.ru_maxrss * 1024L;
 }
 
-const char* version() { return PWSIM_VERSION; }
+const char* version() { return pwsim_version(); }
+
+namespace {
+std::vector<std::string>& args() {
+  static std::vector<std::string> a;
+  return a;
+}
+} // namespace
+
+void set_command_line(int argc, char** argv) { args().assign(argv, argv + argc); }
+
+const std::vector<std::string>& command_line() { return args(); }
 
 } // namespace pwsim::cli

@@ -34,6 +34,8 @@ struct RenderArgs {
   std::vector<std::string> cfg;
   MimdOptions mimd;
   std::string balance_by = "nodes";
+  std::vector<std::string> sets;
+  bool dump_scene = false;
 };
 
 std::string replace_ext(const std::string& path, const std::string& ext) {
@@ -42,14 +44,11 @@ std::string replace_ext(const std::string& path, const std::string& ext) {
 
 RenderRequest make_request(const RenderArgs& a) {
   RenderRequest req;
-  if (!a.scene.empty())
-    req.scene = load_scene(a.scene);
-  else if (!a.volume.empty())
-    req.scene.volume_source = a.volume;
-  else
-    throw InputError("render: give --scene FILE or --volume NAME");
+  req.scene = load_scene(a.scene, a.sets);
   if (!a.volume.empty())
     req.scene.volume_source = a.volume;
+  if (req.scene.volume_source.empty())
+    throw InputError("render: give --scene FILE or --volume NAME (or --set volume.source=NAME)");
   if (!a.view.empty())
     req.scene.view_deg = parse_view(a.view, "--view");
   if (!a.filter.empty())
@@ -73,6 +72,7 @@ RenderRequest make_request(const RenderArgs& a) {
   req.compare_with_raycaster = !a.no_reference;
   req.mimd = a.mimd;
   req.mimd.balance_by_work = a.balance_by == "work";
+  req.command_line = command_line();
   return req;
 }
 
@@ -109,6 +109,12 @@ void print_summary(const RenderArgs& a, const RenderOutcome& r) {
 int run(const RenderArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   const RenderRequest req = make_request(a);
+  if (a.dump_scene) {
+    std::fputs(scene_toml(req.scene).c_str(), stdout);
+    return 0;
+  }
+  if (a.platform.empty())
+    throw InputError("render: --platform FILE is required (only --dump-scene runs without it)");
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   Simulation sim(a.platform, so);
@@ -138,8 +144,14 @@ int run(const RenderArgs& a) {
 
 Runner add_render(CLI::App& app) {
   auto a = std::make_shared<RenderArgs>();
-  app.add_option("--platform", a->platform, "platform XML file")->required();
+  app.add_option("--platform", a->platform, "platform XML file (required unless --dump-scene)");
   app.add_option("--scene", a->scene, "scene file (TOML)");
+  app.add_option("--set", a->sets,
+                 "SECTION.KEY=VALUE: one scene value, as if the scene file said so (repeatable; VALUE is TOML or "
+                 "a plain word: render.slack=8, render.filter=nearest, view.rotation_deg=[30,20,0]); in the "
+                 "report's rerun.set");
+  app.add_flag("--dump-scene", a->dump_scene,
+               "print the resolved scene (every default filled in, the options applied) as TOML and exit");
   app.add_option("--volume", a->volume, "volume: a built-in (box64, ball64, ml64, brain64, ...) or a file; overrides the scene");
   app.add_option("--variant", a->variant, "algorithm variant: " + variant_names() + " (pwsim variants)")
       ->capture_default_str();

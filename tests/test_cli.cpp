@@ -293,3 +293,145 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
   }
   EXPECT_GE(checked, 30);
 }
+
+// `pwsim diff` (algorithms/run/report_diff.hpp) end to end, and what a
+// report carries to rerun it (rerun.*, --set, --dump-scene).
+namespace {
+
+std::string box64_v5(const std::string& report, const std::string& extra = "") {
+  return "render --platform " + mp2() + " --volume box64 --variant 5 --no-reference --report " + report + " " + extra;
+}
+
+json render_report(const std::string& report, const std::string& extra = "") {
+  const auto r = test::run_command(pwsim_cmd(box64_v5(report, extra)));
+  EXPECT_EQ(r.exit_status, 0) << r.err;
+  return json::parse(test::read_text(report));
+}
+
+test::CommandResult diff(const std::string& args) { return test::run_command(pwsim_cmd("diff " + args)); }
+
+} // namespace
+
+TEST(CliDiff, ExitStatusFollowsTheTolerance) {
+  const std::string dir = test::temp_dir("diff");
+  const std::string a = dir + "/a.json", b = dir + "/b.json", c = dir + "/c.json";
+  json rep = render_report(a);
+  render_report(b);
+  // Two runs of the same inputs agree (wall clock, file names ignored).
+  const auto same = diff(a + " " + b);
+  EXPECT_EQ(same.exit_status, 0) << same.out << same.err;
+  EXPECT_NE(same.out.find("agree within tolerance"), std::string::npos) << same.out;
+  // A number 1 % off: beyond the default tolerance, within --rel 0.02 or a rule.
+  rep["time_s"]["total"] = rep["time_s"]["total"].get<double>() * 1.01;
+  test::write_text(c, rep.dump(2));
+  const auto off = diff(a + " " + c);
+  EXPECT_EQ(off.exit_status, 1) << off.out << off.err;
+  EXPECT_NE(off.out.find("! time_s.total: "), std::string::npos) << off.out;
+  EXPECT_NE(off.out.find("relative change +0.0099"), std::string::npos) << off.out;
+  EXPECT_EQ(diff(a + " " + c + " --rel 0.02").exit_status, 0);
+  test::write_text(dir + "/tol.json", R"({"time_s.total": 0.02})");
+  EXPECT_EQ(diff(a + " " + c + " --tolerances " + dir + "/tol.json").exit_status, 0);
+  test::write_text(dir + "/tol.json", R"({"time_s.*": 0.001, "*": 1})");
+  EXPECT_EQ(diff(a + " " + c + " --tolerances " + dir + "/tol.json").exit_status, 1);
+  // A key in one report only.
+  rep = json::parse(test::read_text(a));
+  rep.erase("precompositing");
+  test::write_text(c, rep.dump(2));
+  const auto only = diff(a + " " + c);
+  EXPECT_EQ(only.exit_status, 1);
+  EXPECT_NE(only.out.find("- precompositing: an object of 2 keys (only in " + a + ")"), std::string::npos) << only.out;
+  const auto swapped = diff(c + " " + a);
+  EXPECT_NE(swapped.out.find("+ precompositing: "), std::string::npos) << swapped.out;
+}
+
+TEST(CliDiff, BadInputExitsTwo) {
+  const std::string dir = test::temp_dir("diffbad");
+  const std::string a = dir + "/a.json";
+  render_report(a);
+  test::write_text(dir + "/list.json", "[1, 2]");
+  test::write_text(dir + "/text.json", "not json");
+  test::write_text(dir + "/tol.json", R"({"time_s.*": -1})");
+  expect_bad_input("diff " + a + " " + dir + "/list.json", "list.json: not a pwsim run report");
+  expect_bad_input("diff " + a + " " + dir + "/text.json", "text.json: not JSON");
+  expect_bad_input("diff " + a + " " + dir + "/none.json", "none.json");
+  expect_bad_input("diff " + a + " " + a + " --tolerances " + dir + "/tol.json", "tol.json: the tolerance of 'time_s.*'");
+  expect_bad_input("diff " + a + " " + a + " --tolerances " + dir + "/no-tol.json", "no-tol.json");
+  expect_bad_input("diff " + a, "b");
+  // Any two JSON documents with --any-json.
+  EXPECT_EQ(diff("--any-json " + dir + "/list.json " + dir + "/list.json").exit_status, 0);
+}
+
+TEST(CliRerun, TheReportCarriesWhatRerunsIt) {
+  const std::string dir = test::temp_dir("rerun");
+  const json rep = render_report(dir + "/r.json");
+  const json& re = rep["rerun"];
+  EXPECT_EQ(re["command_line"][1], "render");
+  EXPECT_EQ(re["command_line"].back(), dir + "/r.json");
+  EXPECT_EQ(re["set"], json::array());
+  EXPECT_EQ(re["scene"]["render"]["slack"], 4); // defaults filled in
+  EXPECT_EQ(re["scene"]["render"]["filter"], "trilinear");
+  EXPECT_EQ(re["scene"]["volume"]["source"], "box64");
+  EXPECT_EQ(re["platform"]["props"]["pe_count"], "4096");
+  EXPECT_EQ(re["platform"]["clusters"]["router"]["hosts"], 256);
+  EXPECT_TRUE(re["platform"]["simgrid_config"].is_object());
+  EXPECT_TRUE(std::regex_match(re["simgrid_version"].get<std::string>(), std::regex("[0-9]+\\.[0-9]+\\.[0-9]+")));
+  EXPECT_TRUE(std::regex_match(re["git_commit"].get<std::string>(), std::regex("[0-9a-f]{40}|unknown")));
+  EXPECT_EQ(re["pwsim_version"], rep["pwsim_version"]);
+  // Same inputs, same bytes (but for the wall-clock field).
+  json again = render_report(dir + "/r.json");
+  json first = rep;
+  first.erase("wall_s");
+  again.erase("wall_s");
+  EXPECT_EQ(first.dump(), again.dump());
+}
+
+TEST(CliRerun, SetOverridesAValueAndShowsInTheReport) {
+  const std::string dir = test::temp_dir("set");
+  const json base = render_report(dir + "/base.json");
+  const json set = render_report(dir + "/set.json", "--set render.slack=8");
+  EXPECT_EQ(set["rerun"]["set"], json::array({"render.slack=8"}));
+  EXPECT_EQ(set["rerun"]["scene"]["render"]["slack"], 8);
+  EXPECT_EQ(set["octree"]["slack"], 8);
+  EXPECT_NE(set["load_balancing"]["nodes_moved"], base["load_balancing"]["nodes_moved"]);
+  // The same run as the dedicated option.
+  const json opt = render_report(dir + "/opt.json", "--slack 8");
+  EXPECT_EQ(opt["load_balancing"], set["load_balancing"]);
+  EXPECT_EQ(opt["time_s"], set["time_s"]);
+  // A plain word is a string; a --set names itself in its errors.
+  const json near = render_report(dir + "/near.json", "--set render.filter=nearest");
+  EXPECT_EQ(near["filter"], "nearest");
+  const std::string run = "render --platform " + mp2() + " --volume box64 --no-reference ";
+  expect_bad_input(run + "--set render.no_such_key=1", "--set render.no_such_key=1: unknown key 'no_such_key'");
+  expect_bad_input(run + "--set nosection.slack=1", "unknown section 'nosection'");
+  expect_bad_input(run + "--set render.slack=abc", "--set render.slack=abc: slack must be a number");
+  expect_bad_input(run + "--set render.slack=0", "--set render.slack=0: slack must be a whole number");
+  expect_bad_input(run + "--set render.slack", "expected SECTION.KEY=VALUE");
+  expect_bad_input(run + "--set 'view.rotation_deg=[1,2]'", "rotation_deg must be three numbers");
+}
+
+// Dumping the resolved scene, then loading the dump as a scene, gives the
+// same dump: every value survives, defaults included.
+TEST(CliRerun, DumpSceneRoundTrips) {
+  const std::string dir = test::temp_dir("dump");
+  test::write_text(dir + "/v.raw", std::string(32 * 32 * 32, '\x40'));
+  test::write_text(dir + "/s.toml", "[volume]\nsource = \"v.raw\"\ndims = [32, 32, 32]\ntype = \"uint8\"\n"
+                                    "[classification]\nopacity = [[0, 0.0], [40, 0.0], [255, 0.2]]\n"
+                                    "[shading]\nlights = [{direction = [1, 1, 0]}]\n");
+  const auto first = test::run_command(pwsim_cmd("render --scene " + dir + "/s.toml --view 10,20,30 --set render.halo=2 "
+                                                 "--set volume.threshold=0.3 --dump-scene"));
+  ASSERT_EQ(first.exit_status, 0) << first.err;
+  EXPECT_NE(first.out.find("halo = 2\n"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("slack = 4\n"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("rotation_deg = [10.0, 20.0, 30.0]\n"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("threshold = 0.3\n"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("source = \"" + dir + "/v.raw\"\n"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("ambient = 0.2\n"), std::string::npos) << first.out;
+  // Loaded from another folder: the volume path is absolute.
+  const std::string other = test::temp_dir("dump-other");
+  test::write_text(other + "/dumped.toml", first.out);
+  const auto second = test::run_command(pwsim_cmd("render --scene " + other + "/dumped.toml --dump-scene"));
+  ASSERT_EQ(second.exit_status, 0) << second.err;
+  EXPECT_EQ(second.out, first.out);
+  // And it renders (a platform is needed only to run).
+  expect_bad_input("render --scene " + other + "/dumped.toml", "--platform");
+}

@@ -1,8 +1,10 @@
 #include "scene.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <set>
+#include <charconv>
 #include <sstream>
 
 #include <toml++/toml.h>
@@ -13,12 +15,20 @@ namespace pwsim {
 
 namespace {
 
+// Where a value came from: the scene file (named with its line), or a
+// --set (named as it was given; apply_set parses it with that name).
 struct Ctx {
   std::string file;
+  bool from_set(const toml::node& n) const { return n.source().path && *n.source().path != file; }
   std::string at(const toml::node& n) const {
+    if (from_set(n))
+      return *n.source().path + ": ";
     return file + ":" + std::to_string(n.source().begin.line) + ": ";
   }
 };
+
+// The scene's sections, in the order they are read.
+const std::set<std::string> scene_sections{"volume", "classification", "view", "render", "shading"};
 
 void only_keys(const Ctx& cx, const toml::table& t, const std::string& section, const std::set<std::string>& allowed) {
   for (const auto& [k, v] : t)
@@ -127,16 +137,24 @@ std::string choice(const Ctx& cx, const toml::node& n, const char* key, std::ini
   throw InputError(cx.at(n) + key + " '" + v + "' is not " + list);
 }
 
+// A scene file needs [volume] and its source; without a file (the command
+// line names the volume) both are optional.
 void read_volume(const Ctx& cx, const toml::table& root, const std::string& path, Scene& s) {
   const auto* vol = section(cx, root, "volume");
+  if (!vol && path.empty())
+    return;
   if (!vol)
     throw InputError(path + ": the scene has no [volume] section");
   only_keys(cx, *vol, "[volume]", {"source", "dims", "type", "threshold"});
   const toml::node* src = vol->get("source");
-  if (!src)
+  if (!src && !path.empty())
     throw InputError(cx.at(*root.get("volume")) + "[volume] needs source = \"box64\" or a file path");
-  s.volume_source = text(cx, *src, "source");
-  if (!is_builtin_volume(s.volume_source) && !std::filesystem::path(s.volume_source).is_absolute())
+  if (src)
+    s.volume_source = text(cx, *src, "source");
+  // A file's relative path is relative to the file's folder; a --set one to
+  // the working directory.
+  if (src && !cx.from_set(*src) && !is_builtin_volume(s.volume_source) &&
+      !std::filesystem::path(s.volume_source).is_absolute())
     s.volume_source = (std::filesystem::path(path).parent_path() / s.volume_source).string();
   if (const auto* d = vol->get("dims")) {
     const Vec3 t = triple(cx, *d, "dims");
@@ -240,25 +258,216 @@ void read_shading(const Ctx& cx, const toml::table& root, Scene& s) {
 
 } // namespace
 
-Scene load_scene(const std::string& path) {
+namespace {
+
+toml::table parse_scene_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw InputError("cannot read scene file '" + path + "'");
-  toml::table root;
   try {
-    root = toml::parse_file(path);
+    return toml::parse_file(path);
   } catch (const toml::parse_error& e) {
     throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }
+}
+
+// A TOML basic string.
+std::string quoted(const std::string& s) {
+  std::string q = "\"";
+  for (char c : s) {
+    char esc[8];
+    if (c == '"' || c == '\\')
+      q += std::string("\\") + c;
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      q += (std::snprintf(esc, sizeof esc, "\\u%04x", static_cast<unsigned char>(c)), esc);
+    else
+      q += c;
+  }
+  return q + "\"";
+}
+
+bool is_key(std::string_view k) {
+  return !k.empty() && k.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") ==
+                           std::string_view::npos;
+}
+
+// "[SECTION]\nKEY = VALUE" parsed under the name "--set SET", so that the
+// value's errors name the --set; VALUE is TOML, or else a bare string.
+toml::table parse_set(const std::string& set, const std::string& section, const std::string& key,
+                      const std::string& value) {
+  const std::string name = "--set " + set;
+  for (const std::string& v : {value, quoted(value)}) {
+    try {
+      toml::table t = toml::parse("[" + section + "]\n" + key + " = " + v, name);
+      if (t.size() == 1 && t.get_as<toml::table>(section)->size() == 1)
+        return t;
+    } catch (const toml::parse_error&) {
+    }
+  }
+  throw InputError(name + ": the value is neither TOML nor a plain string");
+}
+
+void apply_set(toml::table& root, const std::string& set) {
+  const auto eq = set.find('=');
+  const auto dot = set.find('.');
+  if (eq == std::string::npos || dot == std::string::npos || dot > eq)
+    throw InputError("--set " + set + ": expected SECTION.KEY=VALUE");
+  const std::string section = set.substr(0, dot), key = set.substr(dot + 1, eq - dot - 1), value = set.substr(eq + 1);
+  if (!scene_sections.count(section)) {
+    std::string list;
+    for (const auto& a : scene_sections)
+      list += (list.empty() ? "" : ", ") + a;
+    throw InputError("--set " + set + ": unknown section '" + section + "' (known: " + list + ")");
+  }
+  if (!is_key(key) || value.empty())
+    throw InputError("--set " + set + ": expected SECTION.KEY=VALUE");
+  toml::table parsed = parse_set(set, section, key, value);
+  toml::node* existing = root.get(section);
+  if (!existing) {
+    root.insert(section, std::move(*parsed.get_as<toml::table>(section)));
+    return;
+  }
+  if (!existing->is_table())
+    throw InputError("--set " + set + ": the scene's " + section + " is not a table");
+  existing->as_table()->insert_or_assign(key, std::move(*parsed.get_as<toml::table>(section)->get(key)));
+}
+
+} // namespace
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& sets) {
+  toml::table root = path.empty() ? toml::table{} : parse_scene_file(path);
+  for (const auto& set : sets)
+    apply_set(root, set);
   const Ctx cx{path};
   Scene s;
   s.file = path;
-  only_keys(cx, root, "the scene", {"volume", "classification", "view", "render", "shading"});
+  s.sets = sets;
+  only_keys(cx, root, "the scene", scene_sections);
   read_volume(cx, root, path, s);
   read_classification_and_view(cx, root, s);
   read_render(cx, root, s);
   read_shading(cx, root, s);
   return s;
 }
+
+namespace {
+
+toml::array numbers(std::initializer_list<double> xs) {
+  toml::array a;
+  for (double x : xs)
+    a.push_back(x);
+  return a;
+}
+
+toml::array points_array(const TransferFunction& tf) {
+  toml::array a;
+  for (const auto& [v, o] : tf.points)
+    a.push_back(numbers({v, o}));
+  return a;
+}
+
+// What load_scene reads, every value filled in: a relative volume path
+// made absolute (a scene file's own paths are relative to its folder).
+toml::table scene_table(const Scene& s) {
+  std::string source = s.volume_source;
+  if (!source.empty() && !is_builtin_volume(source))
+    source = std::filesystem::absolute(source).lexically_normal().string();
+  toml::table vol{{"source", source}, {"threshold", s.threshold}};
+  if (s.raw.dims[0] || s.raw.dims[1] || s.raw.dims[2]) {
+    toml::array dims;
+    for (uint32_t d : s.raw.dims)
+      dims.push_back(int64_t{d});
+    vol.insert("dims", std::move(dims));
+  }
+  if (!s.raw.type.empty())
+    vol.insert("type", s.raw.type);
+  toml::table t{{"volume", std::move(vol)},
+                {"classification", toml::table{{"opacity", points_array(s.opacity)},
+                                               {"intensity", points_array(s.intensity)}}},
+                {"view", toml::table{{"rotation_deg", numbers({s.view_deg[0], s.view_deg[1], s.view_deg[2]})}}},
+                {"render", toml::table{{"filter", s.filter},
+                                       {"halo", int64_t{s.halo}},
+                                       {"early_termination", s.early_termination},
+                                       {"slack", int64_t{s.slack}},
+                                       {"dynamic_nodes", int64_t{s.dynamic_nodes}},
+                                       {"schedule", s.schedule},
+                                       {"node_sampling", s.node_sampling},
+                                       {"node_order", s.node_order},
+                                       {"surrounding_voxels", s.surrounding_voxels}}}};
+  if (s.shading) {
+    toml::array lights;
+    for (const Light& l : s.shading->lights)
+      lights.push_back(toml::table{{"direction", numbers({l.direction[0], l.direction[1], l.direction[2]})},
+                                   {"intensity", l.intensity}});
+    t.insert("shading", toml::table{{"ambient", s.shading->ambient},
+                                    {"diffuse", s.shading->diffuse},
+                                    {"lights", std::move(lights)}});
+  }
+  return t;
+}
+
+// A double as the shortest text that reads back to it (toml++'s own
+// formatter prints 17 digits: 0.10000000000000001), with a decimal point.
+std::string float_text(double x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  std::string t(buf, r.ptr);
+  if (t.find_first_of(".e") == std::string::npos)
+    t += ".0";
+  return t;
+}
+
+// A value of scene_table in TOML: arrays and tables inline.
+std::string toml_text(const toml::node& n) {
+  if (const auto* t = n.as_string())
+    return quoted(t->get());
+  if (const auto* i = n.as_integer())
+    return std::to_string(i->get());
+  if (const auto* f = n.as_floating_point())
+    return float_text(f->get());
+  std::string out;
+  if (const auto* a = n.as_array()) {
+    for (const auto& e : *a)
+      out += (out.empty() ? "" : ", ") + toml_text(e);
+    return "[" + out + "]";
+  }
+  for (const auto& [k, v] : *n.as_table())
+    out += (out.empty() ? "" : ", ") + std::string(k.str()) + " = " + toml_text(v);
+  return "{ " + out + " }";
+}
+
+nlohmann::json json_value(const toml::node& n) {
+  if (const auto* t = n.as_string())
+    return t->get();
+  if (const auto* i = n.as_integer())
+    return i->get();
+  if (const auto* f = n.as_floating_point())
+    return f->get();
+  nlohmann::json out;
+  if (const auto* a = n.as_array()) {
+    out = nlohmann::json::array();
+    for (const auto& e : *a)
+      out.push_back(json_value(e));
+    return out;
+  }
+  out = nlohmann::json::object();
+  for (const auto& [k, v] : *n.as_table())
+    out[std::string(k.str())] = json_value(v);
+  return out;
+}
+
+} // namespace
+
+std::string scene_toml(const Scene& s) {
+  std::string out;
+  for (const auto& [section, t] : scene_table(s)) {
+    out += (out.empty() ? "[" : "\n[") + std::string(section.str()) + "]\n";
+    for (const auto& [k, v] : *t.as_table())
+      out += std::string(k.str()) + " = " + toml_text(v) + "\n";
+  }
+  return out;
+}
+
+nlohmann::json scene_json(const Scene& s) { return json_value(scene_table(s)); }
 
 } // namespace pwsim

@@ -5,6 +5,9 @@
 
 #include <optional>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "classify.hpp"
 #include "volume_io.hpp"
@@ -37,9 +40,21 @@ struct Scene {
   // the node: "stored" (the voxels around it travel and stay with it) or
   // "fetched" (fetched from the PEs holding them when a point needs them).
   std::string surrounding_voxels = "stored";
+  // The --set SECTION.KEY=VALUE overrides load_scene applied, as given.
+  std::vector<std::string> sets;
 };
 
-Scene load_scene(const std::string& path);
+// Reads a scene file ("" for none: the default scene, the volume left to
+// the command line), then applies each `sets` entry "SECTION.KEY=VALUE"
+// as if the file said `KEY = VALUE` in [SECTION] (VALUE is TOML, or a bare
+// string: `render.filter=nearest`, `view.rotation_deg=[30,20,0]`). The
+// same checks as for the file; an error in a --set names it.
+Scene load_scene(const std::string& path, const std::vector<std::string>& sets = {});
+// The resolved scene, every default filled in (a relative volume path made
+// absolute), as TOML that load_scene reads back to the same scene; and the
+// same as JSON (the run report's rerun.scene).
+std::string scene_toml(const Scene& s);
+nlohmann::json scene_json(const Scene& s);
 // Parses "RX,RY,RZ" (degrees); InputError naming `what` if it is not three
 // finite numbers.
 Vec3 parse_view(const std::string& text, const std::string& what);

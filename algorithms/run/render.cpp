@@ -33,11 +33,21 @@ FrameOptions frame_options(const Scene& sc, const VariantInfo& v) {
 
 PlatformFacts platform_facts(Simulation& sim) {
   const PlatformSpec& s = sim.spec();
-  PlatformFacts p{s.file(), s.integer("pe_count"), s.text("machine"), sim.mimd(), s.integer("pe_memory_bytes")};
+  PlatformFacts p;
+  p.file = s.file();
+  p.pes = s.integer("pe_count");
+  p.machine = s.text("machine");
+  p.mimd = sim.mimd();
+  p.pe_memory_bytes = s.integer("pe_memory_bytes");
   if (p.mimd) {
     p.fat_tree = s.fat_tree();
     p.pes_per_node = sim.mimd_machine().pes_per_node();
+    p.clusters = {s.network()};
+  } else {
+    p.clusters = {s.xnet(), s.router(), s.acu()};
   }
+  p.props = s.props();
+  p.simgrid_config = s.simgrid_config();
   return p;
 }
 
@@ -101,6 +111,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.scene = req.scene;
   out.fidelity = req.fidelity;
   out.mimd_options = req.mimd;
+  out.command_line = req.command_line;
   out.platform = platform_facts(sim);
 
   Volume loaded;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -22,6 +23,7 @@ struct RenderRequest {
   bool compare_with_raycaster = true;
   const Volume* volume = nullptr; // if set, used instead of loading the scene's volume
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
+  std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
 };
 
 // The typed result and its JSON report.

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "build_info.hpp"
+
 namespace pwsim {
 
 namespace {
@@ -20,7 +22,7 @@ double psnr_for_json(double db) { return std::isfinite(db) ? db : 999.0; }
 
 void header_section(json& j, const RunResult& r) {
   const Scene& sc = r.scene;
-  j["pwsim_version"] = "0.1.0";
+  j["pwsim_version"] = pwsim_version();
   j["platform"] = {{"file", r.platform.file},
                    {"pes", r.platform.pes},
                    {"machine", r.platform.machine},
@@ -244,6 +246,28 @@ void image_section(json& j, const RunResult& r) {
   j["image"] = img;
 }
 
+json platform_params_json(const PlatformFacts& p) {
+  json clusters = json::object();
+  for (const ClusterSpec& c : p.clusters)
+    clusters[c.id] = {{"hosts", c.count},          {"prefix", c.prefix},
+                      {"speed_flops", c.speed_flops}, {"bw_Bps", c.bw_Bps},
+                      {"lat_s", c.lat_s},           {"sharing_policy", c.sharing_policy}};
+  return {{"file", p.file}, {"props", p.props}, {"clusters", clusters}, {"simgrid_config", p.simgrid_config}};
+}
+
+// What is needed to run it again: the command line, the --set overrides,
+// the resolved scene (every default filled in), every parameter of the
+// platform, and what built this pwsim.
+void rerun_section(json& j, const RunResult& r) {
+  j["rerun"] = {{"command_line", r.command_line},
+                {"set", r.scene.sets},
+                {"scene", scene_json(r.scene)},
+                {"platform", platform_params_json(r.platform)},
+                {"pwsim_version", pwsim_version()},
+                {"git_commit", pwsim_git_commit()},
+                {"simgrid_version", simgrid_version()}};
+}
+
 } // namespace
 
 nlohmann::json report_json(const RunResult& r) {
@@ -262,6 +286,7 @@ nlohmann::json report_json(const RunResult& r) {
     mimd_section(j, r);
   skipped_section(j, r);
   image_section(j, r);
+  rerun_section(j, r);
   j["wall_s"] = r.wall_s;
   return j;
 }

@@ -14,6 +14,7 @@
 #include "layout.hpp"
 #include "machine.hpp"
 #include "mimd_render.hpp"
+#include "platform_spec.hpp"
 #include "raycast.hpp"
 #include "scene.hpp"
 #include "stats.hpp"
@@ -31,6 +32,11 @@ struct PlatformFacts {
   // MIMD only.
   bool fat_tree = false;
   uint32_t pes_per_node = 1;
+  // Every parameter of the file, for the report's rerun.platform: the
+  // top zone's <prop>s as written, its clusters, its SimGrid <config>.
+  std::map<std::string, std::string> props;
+  std::vector<ClusterSpec> clusters;
+  std::map<std::string, std::string> simgrid_config;
 };
 
 // The machine's operation counters, summed the SIMD way: X-net shifts
@@ -57,6 +63,7 @@ struct RunResult {
   Layout layout;
   Fidelity fidelity = Fidelity::fast;
   MimdOptions mimd_options;
+  std::vector<std::string> command_line; // as the report's rerun.command_line gives it
 
   FrameResult frame;
   OctreeReport octree;   // SIMD octree variants
