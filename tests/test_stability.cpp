@@ -174,8 +174,9 @@ TEST(SimGridPrecision, NanosecondAndSecondEventsAddUp) {
 
 TEST(Determinism, SameInputsSameBytes) {
   // Property: two runs give byte-identical PNG and EXR images and reports
-  // that differ only in wall-clock fields. (pwsim has no parallel execution
-  // option: SimGrid's raw contexts, one controller actor.)
+  // that differ only in wall-clock fields and the output files' names
+  // (rerun.command_line). (pwsim has no parallel execution option:
+  // SimGrid's raw contexts, one controller actor.)
   const std::string dir = test::temp_dir("det");
   std::string reports[2];
   for (int i = 0; i < 2; ++i) {
@@ -191,6 +192,7 @@ TEST(Determinism, SameInputsSameBytes) {
     rep["raycaster"].erase("samples_per_s");
     rep["image"].erase("file");
     rep["image"].erase("float_file");
+    rep["rerun"].erase("command_line"); // it names the output files
     reports[i] = rep.dump();
   }
   EXPECT_EQ(reports[0], reports[1]);
