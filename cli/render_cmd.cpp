@@ -178,7 +178,7 @@ Runner add_render(CLI::App& app) {
                  "them; overrides the scene")
       ->check(CLI::IsMember({"stored", "fetched"}));
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
-  app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C and A channels");
+  app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C in channel Y (premultiplied grey) and A");
   app.add_option("--report", a->report, "write the JSON run report");
   app.add_option("--fidelity", a->fidelity, "fast or reference")
       ->check(CLI::IsMember({"fast", "reference"}))

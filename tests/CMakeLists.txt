@@ -19,7 +19,9 @@ endfunction()
 
 # The pure core (algorithms/core): no SimGrid, no machine model.
 pwsim_test(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp)
-target_link_libraries(test_core PRIVATE pwsim_core)
+# OpenImageIO: test_image looks at the files' channels itself.
+pkg_check_modules(OIIO_TESTS REQUIRED IMPORTED_TARGET OpenImageIO)
+target_link_libraries(test_core PRIVATE pwsim_core PkgConfig::OIIO_TESTS)
 
 # The machine model's pure parts: topology, router schedule, platform files.
 pwsim_test(test_pure test_topology.cpp test_router_schedule.cpp test_platform_spec.cpp)

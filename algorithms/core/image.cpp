@@ -1,6 +1,7 @@
 #include "image.hpp"
 
 #include <cmath>
+#include <utility>
 #include <limits>
 
 #include <OpenImageIO/imagebuf.h>
@@ -12,6 +13,28 @@
 namespace pwsim {
 
 namespace {
+
+// The float image's channel names: Y, a grey image's luminance in OpenEXR
+// (pwsim's C, premultiplied), and A; files written before issue 15 name
+// the intensity C.
+constexpr const char* intensity_channel = "Y";
+constexpr const char* alpha_channel = "A";
+constexpr const char* old_intensity_channel = "C";
+
+// The intensity and alpha channels of a file, by name: Y (or an older
+// file's C) and A. A file without those names (a foreign .tif, say):
+// the first channel, and the second as alpha. -1: no alpha channel.
+std::pair<int, int> float_channels(const OIIO::ImageSpec& spec) {
+  int c = spec.channelindex(intensity_channel);
+  if (c < 0)
+    c = spec.channelindex(old_intensity_channel);
+  int a = spec.channelindex(alpha_channel);
+  if (c < 0)
+    c = a == 0 && spec.nchannels > 1 ? 1 : 0;
+  if (a < 0 && spec.nchannels > 1)
+    a = c == 0 ? 1 : 0;
+  return {c, a};
+}
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -55,7 +78,8 @@ void write_image(const Image& img, const std::string& path) {
     ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::UINT8, px.data());
   } else {
     OIIO::ImageSpec spec(w, h, 2, OIIO::TypeDesc::FLOAT);
-    spec.channelnames = {"C", "A"};
+    spec.channelnames = {intensity_channel, alpha_channel};
+    spec.alpha_channel = 1; // C is premultiplied by A (associated alpha), as OpenEXR's Y and A are
     // OpenEXR files get a capture date unless one is given; a fixed one
     // keeps the same inputs giving the same bytes.
     spec.attribute("DateTime", "1970:01:01 00:00:00");
@@ -82,10 +106,8 @@ Image read_float_image(const std::string& path) {
   std::vector<float> px(uint64_t(spec.width) * spec.height * spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
     throw InputError("cannot read image '" + path + "': " + in->geterror());
-  // Channels by name: OpenEXR keeps them sorted by name (A before C), so a
-  // file pwsim wrote reads back as A, C. Files without the names: C first.
-  const int ci = spec.channelindex("C") >= 0 ? spec.channelindex("C") : 0;
-  const int ai = spec.channelindex("A") >= 0 ? spec.channelindex("A") : (spec.nchannels > 1 && ci == 0 ? 1 : -1);
+  // Channels by name: OpenEXR keeps them sorted by name (A before Y).
+  const auto [ci, ai] = float_channels(spec);
   Image img(spec.width, spec.height);
   for (int y = 0; y < spec.height; ++y)
     for (int x = 0; x < spec.width; ++x) {

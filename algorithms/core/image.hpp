@@ -31,12 +31,14 @@ private:
 uint8_t to_8bit(float c);
 
 // PNG (8-bit grey of C) or, by extension, .exr / .tif / .tiff (float,
-// channels named "C" and "A", written in that order). OpenEXR keeps the
-// channels sorted by name, so an .exr holds A first: read it by channel
-// name (docs/conventions.md). InputError if it cannot be written.
+// C in a channel named "Y" and A in "A", the names OpenEXR gives a grey
+// image with premultiplied alpha). OpenEXR keeps the channels sorted by
+// name, so an .exr holds A first: read it by channel name
+// (docs/conventions.md). InputError if it cannot be written.
 void write_image(const Image& img, const std::string& path);
-// Reads the first two channels by position as C, A: right for the .tif this
-// program writes; for an .exr it returns A as C and C as A.
+// Reads a float image by channel name: C from "Y" (or "C", the name before
+// issue 15), A from "A"; a file without those names: the first channel as
+// C and the second as A.
 Image read_float_image(const std::string& path);
 
 struct ImageComparison {
