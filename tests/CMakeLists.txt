@@ -19,12 +19,18 @@ endfunction()
 
 # The pure core (algorithms/core): no SimGrid, no machine model.
 pwsim_test(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp test_filter_math.cpp)
-target_link_libraries(test_core PRIVATE pwsim_core)
+# OpenImageIO: test_image looks at the files' channels itself.
+pkg_check_modules(OIIO_TESTS REQUIRED IMPORTED_TARGET OpenImageIO)
+target_link_libraries(test_core PRIVATE pwsim_core PkgConfig::OIIO_TESTS)
 
 # The machine model's pure parts: topology, router schedule, platform files.
 pwsim_test(test_pure test_topology.cpp test_router_schedule.cpp test_platform_spec.cpp)
 target_link_libraries(test_pure PRIVATE pwsim_model)
 target_compile_definitions(test_pure PRIVATE ${PWSIM_TEST_DEFS})
+
+# The report comparison of `pwsim diff` and the golden regression.
+pwsim_test(test_report_diff test_report_diff.cpp)
+target_link_libraries(test_report_diff PRIVATE pwsim_run)
 
 pwsim_test(test_machine test_machine.cpp)
 target_link_libraries(test_machine PRIVATE pwsim_model pwsim_test_harness)
