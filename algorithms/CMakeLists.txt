@@ -30,8 +30,18 @@ add_library(pwsim_core
   core/balance_plan.cpp
   core/mimd_balance_plan.cpp
 )
-target_include_directories(pwsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
-target_link_libraries(pwsim_core PUBLIC pwsim_base PRIVATE PkgConfig::OIIO)
+target_include_directories(pwsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/imageio)
+target_link_libraries(pwsim_core PUBLIC pwsim_base PRIVATE ${CMAKE_DL_LIBS})
+
+# Image files through OpenImageIO, as a module the core loads only when it
+# reads or writes an image (algorithms/imageio/imageio_module.hpp): a run
+# that writes none does not load OpenImageIO's 260 libraries. Built next to
+# the pwsim program, which also finds it there.
+add_library(pwsim_imageio MODULE imageio/oiio_module.cpp)
+target_link_libraries(pwsim_imageio PRIVATE PkgConfig::OIIO)
+set_target_properties(pwsim_imageio PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/cli)
+target_compile_definitions(pwsim_core PRIVATE PWSIM_IMAGEIO_MODULE_PATH="$<TARGET_FILE:pwsim_imageio>")
+add_dependencies(pwsim_core pwsim_imageio)
 
 add_library(pwsim_inputs inputs/volume_io.cpp inputs/scene.cpp)
 target_include_directories(pwsim_inputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inputs)

@@ -438,3 +438,22 @@ TEST(CliRerun, DumpSceneRoundTrips) {
   // And it renders (a platform is needed only to run).
   expect_bad_input("render --scene " + other + "/dumped.toml", "--platform");
 }
+
+// Start-up: OpenImageIO (about 260 shared libraries) is loaded only by a
+// run that reads or writes an image (algorithms/imageio). The dynamic
+// loader's own log (LD_DEBUG=libs) names every library it loads.
+TEST(CliStartUp, OpenImageIoLoadsOnlyForImages) {
+  const std::string platform = test::source_path("platforms/mp2-4096.xml");
+  const std::string dir = test::temp_dir("startup");
+  const auto loads_oiio = [](const std::string& args) {
+    const auto r = test::run_command("LD_DEBUG=libs " + pwsim_cmd(args));
+    EXPECT_EQ(r.exit_status, 0) << args << "\n" << r.err.substr(r.err.size() > 2000 ? r.err.size() - 2000 : 0);
+    return r.err.find("libOpenImageIO") != std::string::npos;
+  };
+  EXPECT_FALSE(loads_oiio("--version"));
+  EXPECT_FALSE(loads_oiio("platform --platform " + platform));
+  EXPECT_FALSE(loads_oiio("netbench --platform " + test::source_path("platforms/mp1-1024.xml") +
+                          " --only xnet --json " + dir + "/n.json"));
+  EXPECT_FALSE(loads_oiio("render --platform " + platform + " --volume box64 --report " + dir + "/r.json"));
+  EXPECT_TRUE(loads_oiio("render --platform " + platform + " --volume box64 --no-reference --image " + dir + "/i.png"));
+}

@@ -3,21 +3,17 @@
 #include <algorithm>
 #include <cmath>
 
-#include <OpenImageIO/imageio.h>
-
 #include "errors.hpp"
+#include "image_files.hpp"
 
 namespace pwsim {
 
 namespace {
 
 void write_rgb(const std::string& path, int w, int h, const std::vector<uint8_t>& px, int channels) {
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out)
-    throw InputError("cannot write '" + path + "': " + OIIO::geterror());
-  OIIO::ImageSpec spec(w, h, channels, OIIO::TypeDesc::UINT8);
-  if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
-    throw InputError("cannot write '" + path + "': " + out->geterror());
+  const std::string err = image_files().write_u8(path, w, h, channels, px.data());
+  if (!err.empty())
+    throw InputError("cannot write '" + path + "': " + err);
 }
 
 } // namespace

@@ -1,15 +1,21 @@
 #include "image.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <utility>
+#include <cstdlib>
 #include <limits>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+#include <filesystem>
+#include <unistd.h>
 
 #include "errors.hpp"
+#include "image_files.hpp"
+#include "imageio_module.hpp"
 
 namespace pwsim {
 
@@ -25,14 +31,21 @@ constexpr const char* old_intensity_channel = "C";
 // The intensity and alpha channels of a file, by name: Y (or an older
 // file's C) and A. A file without those names (a foreign .tif, say):
 // the first channel, and the second as alpha. -1: no alpha channel.
-std::pair<int, int> float_channels(const OIIO::ImageSpec& spec) {
-  int c = spec.channelindex(intensity_channel);
+std::pair<int, int> float_channels(const std::vector<std::string>& names) {
+  const auto index = [&](const char* n) {
+    for (size_t i = 0; i < names.size(); ++i)
+      if (names[i] == n)
+        return static_cast<int>(i);
+    return -1;
+  };
+  const int nchannels = static_cast<int>(names.size());
+  int c = index(intensity_channel);
   if (c < 0)
-    c = spec.channelindex(old_intensity_channel);
-  int a = spec.channelindex(alpha_channel);
+    c = index(old_intensity_channel);
+  int a = index(alpha_channel);
   if (c < 0)
-    c = a == 0 && spec.nchannels > 1 ? 1 : 0;
-  if (a < 0 && spec.nchannels > 1)
+    c = a == 0 && nchannels > 1 ? 1 : 0;
+  if (a < 0 && nchannels > 1)
     a = c == 0 ? 1 : 0;
   return {c, a};
 }
@@ -41,22 +54,44 @@ bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-OIIO::ImageBuf c_buffer(const Image& img, bool eight_bit) {
-  OIIO::ImageSpec spec(static_cast<int>(img.width()), static_cast<int>(img.height()), 1, OIIO::TypeDesc::FLOAT);
-  OIIO::ImageBuf buf(spec);
-  for (uint32_t y = 0; y < img.height(); ++y)
-    for (uint32_t x = 0; x < img.width(); ++x) {
-      const float v = eight_bit ? static_cast<float>(to_8bit(img.c(x, y))) : img.c(x, y);
-      buf.setpixel(static_cast<int>(x), static_cast<int>(y), &v, 1);
+// The image module (imageio_module.hpp), loaded on first use: from
+// $PWSIM_IMAGEIO_MODULE, else the build's own, else next to the running
+// program. Loaded once per process and never changed after.
+const ImageIoModule* load_module() {
+  std::vector<std::string> tried;
+  if (const char* env = std::getenv("PWSIM_IMAGEIO_MODULE"))
+    tried.push_back(env);
+  tried.push_back(PWSIM_IMAGEIO_MODULE_PATH);
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec)
+    tried.push_back((exe.parent_path() / std::filesystem::path(PWSIM_IMAGEIO_MODULE_PATH).filename()).string());
+  std::string why;
+  for (const auto& path : tried) {
+    if (void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL)) {
+      using Entry = const ImageIoModule* (*)();
+      if (auto entry = reinterpret_cast<Entry>(dlsym(h, "pwsim_imageio_module_v1")))
+        return entry();
+      why += path + ": no pwsim_imageio_module_v1; ";
+    } else {
+      why += std::string(dlerror()) + "; ";
     }
-  return buf;
+  }
+  throw std::runtime_error("cannot load the image module (OpenImageIO): " + why);
 }
+
+const char* const float_channel_names[2] = {intensity_channel, alpha_channel};
 
 } // namespace
 
 uint8_t to_8bit(float c) {
   const float v = std::fmin(1.0f, std::fmax(0.0f, c));
   return static_cast<uint8_t>(std::lround(255.0f * v));
+}
+
+const ImageIoModule& image_files() {
+  static const ImageIoModule* const module = load_module();
+  return *module;
 }
 
 void write_image(const Image& img, const std::string& path) {
@@ -66,71 +101,73 @@ void write_image(const Image& img, const std::string& path) {
     throw InputError(path + ": image name must end in .png, .exr, .tif or .tiff");
   const int w = static_cast<int>(img.width()), h = static_cast<int>(img.height());
   const std::string tmp = path + ".tmp" + (is_png ? ".png" : is_float && ends_with(path, ".exr") ? ".exr" : ".tif");
-  auto out = OIIO::ImageOutput::create(tmp);
-  if (!out)
-    throw InputError("cannot write image '" + path + "': " + OIIO::geterror());
-  bool ok;
+  std::string err;
   if (is_png) {
-    OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::UINT8);
     std::vector<uint8_t> px(uint64_t(w) * h);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)
         px[uint64_t(y) * w + x] = to_8bit(img.c(x, y));
-    ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::UINT8, px.data());
+    err = image_files().write_u8(tmp, w, h, 1, px.data());
   } else {
-    OIIO::ImageSpec spec(w, h, 2, OIIO::TypeDesc::FLOAT);
-    spec.channelnames = {intensity_channel, alpha_channel};
-    spec.alpha_channel = 1; // C is premultiplied by A (associated alpha), as OpenEXR's Y and A are
-    // OpenEXR files get a capture date unless one is given; a fixed one
-    // keeps the same inputs giving the same bytes.
-    spec.attribute("DateTime", "1970:01:01 00:00:00");
     std::vector<float> px(uint64_t(w) * h * 2);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         px[(uint64_t(y) * w + x) * 2] = img.c(x, y);
         px[(uint64_t(y) * w + x) * 2 + 1] = img.a(x, y);
       }
-    ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data());
+    err = image_files().write_f32_pair(tmp, w, h, px.data(), float_channel_names);
   }
-  ok = out->close() && ok;
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (!err.empty() || std::rename(tmp.c_str(), path.c_str()) != 0) {
     std::remove(tmp.c_str());
-    throw InputError("cannot write image '" + path + "': " + out->geterror());
+    throw InputError("cannot write image '" + path + "': " + (err.empty() ? std::string("rename failed") : err));
   }
 }
 
 Image read_float_image(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in)
-    throw InputError("cannot read image '" + path + "': " + OIIO::geterror());
-  const auto& spec = in->spec();
-  std::vector<float> px(uint64_t(spec.width) * spec.height * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
-    throw InputError("cannot read image '" + path + "': " + in->geterror());
+  int w = 0, h = 0;
+  std::vector<std::string> names;
+  std::vector<float> px;
+  const std::string err = image_files().read_f32(path, &w, &h, &names, &px);
+  if (!err.empty())
+    throw InputError("cannot read image '" + path + "': " + err);
   // Channels by name: OpenEXR keeps them sorted by name (A before Y).
-  const auto [ci, ai] = float_channels(spec);
-  Image img(spec.width, spec.height);
-  for (int y = 0; y < spec.height; ++y)
-    for (int x = 0; x < spec.width; ++x) {
-      const uint64_t i = (uint64_t(y) * spec.width + x) * spec.nchannels;
+  const auto [ci, ai] = float_channels(names);
+  const uint64_t n = names.size();
+  Image img(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const uint64_t i = (uint64_t(y) * w + x) * n;
       img.set(x, y, px[i + ci], ai >= 0 ? px[i + ai] : 0.0f);
     }
   return img;
 }
 
+namespace {
+
+// Largest and root-mean-square |a - b| over the C values, each mapped by f.
+template <class F> std::pair<double, double> c_errors(const Image& a, const Image& b, F f) {
+  double worst = 0, sum = 0;
+  for (uint32_t y = 0; y < a.height(); ++y)
+    for (uint32_t x = 0; x < a.width(); ++x) {
+      const double d = std::fabs(double(f(a.c(x, y))) - double(f(b.c(x, y))));
+      worst = std::max(worst, d);
+      sum += d * d;
+    }
+  const double n = double(a.width()) * a.height();
+  return {worst, n > 0 ? std::sqrt(sum / n) : 0.0};
+}
+
+} // namespace
+
 ImageComparison compare_images(const Image& a, const Image& b) {
   ImageComparison r;
   if (a.width() != b.width() || a.height() != b.height())
     throw std::invalid_argument("compare_images: sizes differ");
-  const auto fa = c_buffer(a, false), fb = c_buffer(b, false);
-  const auto cf = OIIO::ImageBufAlgo::compare(fa, fb, 0.0f, 0.0f);
-  r.max_abs_diff_float = cf.maxerror;
-  r.rmse_float = cf.rms_error;
-  const auto ea = c_buffer(a, true), eb = c_buffer(b, true);
-  const auto ce = OIIO::ImageBufAlgo::compare(ea, eb, 0.0f, 0.0f);
-  r.rmse_8bit = ce.rms_error;
+  std::tie(r.max_abs_diff_float, r.rmse_float) = c_errors(a, b, [](float c) { return c; });
+  const double rmse8 = c_errors(a, b, [](float c) { return float(to_8bit(c)); }).second;
+  r.rmse_8bit = rmse8;
   // PSNR of 8-bit images, peak 255.
-  r.psnr_8bit_db = ce.rms_error > 0 ? 20.0 * std::log10(255.0 / ce.rms_error) : std::numeric_limits<double>::infinity();
+  r.psnr_8bit_db = rmse8 > 0 ? 20.0 * std::log10(255.0 / rmse8) : std::numeric_limits<double>::infinity();
   return r;
 }
 

@@ -44,11 +44,14 @@ Image read_float_image(const std::string& path);
 
 struct ImageComparison {
   double max_abs_diff_float = 0; // over C
-  double rmse_8bit = 0;          // OpenImageIO compare of the 8-bit images, in 0..255 units
+  double rmse_8bit = 0;          // of the 8-bit C values (to_8bit), in 0..255 units
   double psnr_8bit_db = 0;       // infinity when identical
   double rmse_float = 0;
 };
-// Compares the C channels with OpenImageIO's ImageBufAlgo::compare.
+// Compares the C channels: the largest and RMS difference of the float
+// values and the RMS difference of their 8-bit values, over all pixels
+// (what OpenImageIO's ImageBufAlgo::compare gives; computed here, so that a
+// run writing no image does not load OpenImageIO).
 ImageComparison compare_images(const Image& a, const Image& b);
 // A 64-bit FNV-1a digest of the float image (width, height, then every C
 // and every A value's bytes, row by row), as 16 hex digits: two images

@@ -250,7 +250,7 @@ void image_section(json& j, const RunResult& r) {
     img["psnr_db_vs_reference"] = psnr_for_json(cmp.psnr_8bit_db);
     img["max_abs_diff_float_vs_reference"] = cmp.max_abs_diff_float;
     img["rmse_float_vs_reference"] = cmp.rmse_float;
-    img["reference"] = "sequential ray caster (algorithms/core/raycast.cpp), 8-bit RMSE and PSNR by OpenImageIO compare";
+    img["reference"] = "sequential ray caster (algorithms/core/raycast.cpp); RMSE and PSNR of the 8-bit C values (core/image.cpp compare_images)";
     const RaycastStats& rs = r.check->raycaster;
     j["raycaster"] = {{"samples", rs.samples}, {"wall_s", rs.wall_s}, {"samples_per_s", rs.samples_per_s}};
   }
