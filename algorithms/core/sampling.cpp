@@ -1,5 +1,6 @@
 #include "sampling.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace pwsim {
@@ -18,21 +19,52 @@ HaloBox halo_send_box(const LocalBlock& b, const Layout& L, int axis, int sign) 
   return box;
 }
 
-LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h) {
+namespace {
+
+// PE p's block geometry (no storage yet).
+LocalBlock block_frame(const Layout& L, uint32_t p, int64_t h) {
   const auto b = L.block_of_pe(p);
   LocalBlock lb;
   lb.origin = {int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
   lb.h = h;
   lb.ext = {L.sub[0] + 2 * h, L.sub[1] + 2 * h, L.sub[2] + 2 * h};
-  lb.v.assign(static_cast<size_t>(lb.ext[0] * lb.ext[1] * lb.ext[2]), Voxel2{0, 0});
-  for (uint32_t s = 0; s < L.voxels_per_pe(); ++s) {
-    const auto q = L.point_of(p, s);
-    if (!L.present(q))
-      continue; // padding beyond the volume: stays 0
-    const uint64_t gi = linear_index(c.dims, q[0], q[1], q[2]);
-    lb.at(q[0], q[1], q[2]) = {c.opacity[gi], c.intensity[gi]};
-  }
   return lb;
+}
+
+// The block's own voxels from `c`, row by row, into zero-filled storage;
+// padding beyond the volume and the halo stay 0.
+void fill_own(LocalBlock& lb, const Layout& L, const Classified& c) {
+  const int64_t x0 = lb.origin[0], nx = std::min<int64_t>(L.sub[0], int64_t{c.dims[0]} - x0);
+  for (int64_t z = lb.origin[2]; z < std::min<int64_t>(lb.origin[2] + L.sub[2], c.dims[2]); ++z)
+    for (int64_t y = lb.origin[1]; y < std::min<int64_t>(lb.origin[1] + L.sub[1], c.dims[1]); ++y) {
+      const uint64_t gi = linear_index(c.dims, uint32_t(x0), uint32_t(y), uint32_t(z));
+      Voxel2* row = &lb.at(x0, y, z);
+      for (int64_t x = 0; x < nx; ++x)
+        row[x] = {c.opacity[gi + x], c.intensity[gi + x]};
+    }
+}
+
+} // namespace
+
+LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h) {
+  LocalBlock lb = block_frame(L, p, h);
+  lb.storage.assign(lb.voxels(), Voxel2{0, 0});
+  lb.data = lb.storage.data();
+  fill_own(lb, L, c);
+  return lb;
+}
+
+PeBlocks::PeBlocks(const Layout& L, const Classified& c, int64_t h) {
+  const uint32_t P = L.blocks[0] * L.blocks[1] * L.blocks[2];
+  const size_t each = block_frame(L, 0, h).voxels();
+  buffer_ = ZeroedBuffer<Voxel2>(each * P);
+  blocks_.reserve(P);
+  for (uint32_t p = 0; p < P; ++p) {
+    LocalBlock lb = block_frame(L, p, h);
+    lb.data = buffer_.data() + each * p;
+    fill_own(lb, L, c);
+    blocks_.push_back(std::move(lb));
+  }
 }
 
 SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, Filter f) {

@@ -13,6 +13,7 @@
 #include "classify.hpp"
 #include "filter.hpp"
 #include "layout.hpp"
+#include "zeroed_buffer.hpp"
 
 namespace pwsim {
 
@@ -29,20 +30,29 @@ struct SampleRecord {
 };
 inline constexpr uint32_t sample_wire_bytes = 10;
 
-// A PE's classified block with its halo: (n + 2h)^3 voxels.
+// A PE's classified block with its halo: (n + 2h)^3 voxels, x fastest,
+// in its own storage (own_block) or in a PeBlocks buffer. Move-only (it
+// may point into its own storage).
 struct LocalBlock {
   std::array<int64_t, 3> origin; // global coordinates of the block's first voxel
   std::array<int64_t, 3> ext;    // n + 2h
   int64_t h;
-  std::vector<Voxel2> v;
+  Voxel2* data = nullptr;
+  std::vector<Voxel2> storage; // own_block's; empty in a PeBlocks
+  LocalBlock() = default;
+  LocalBlock(LocalBlock&&) = default;
+  LocalBlock& operator=(LocalBlock&&) = default;
+  LocalBlock(const LocalBlock&) = delete;
+  LocalBlock& operator=(const LocalBlock&) = delete;
   bool contains(int64_t x, int64_t y, int64_t z) const {
     return x >= origin[0] - h && x < origin[0] - h + ext[0] && y >= origin[1] - h && y < origin[1] - h + ext[1] &&
            z >= origin[2] - h && z < origin[2] - h + ext[2];
   }
   Voxel2& at(int64_t x, int64_t y, int64_t z) {
     const int64_t lx = x - origin[0] + h, ly = y - origin[1] + h, lz = z - origin[2] + h;
-    return v[static_cast<size_t>((lz * ext[1] + ly) * ext[0] + lx)];
+    return data[static_cast<size_t>((lz * ext[1] + ly) * ext[0] + lx)];
   }
+  size_t voxels() const { return static_cast<size_t>(ext[0] * ext[1] * ext[2]); }
 };
 
 template <class T> std::span<std::byte> bytes_of(std::vector<T>& v) {
@@ -51,6 +61,21 @@ template <class T> std::span<std::byte> bytes_of(std::vector<T>& v) {
 
 // PE p's block of `c` with room for an h-voxel halo (filled with 0).
 LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h);
+
+// Every PE's own block of `c` with room for an h-voxel halo, in one
+// zero-filled buffer (core/zeroed_buffer.hpp). Move-only.
+class PeBlocks {
+public:
+  PeBlocks() = default;
+  PeBlocks(const Layout& L, const Classified& c, int64_t h);
+  LocalBlock& operator[](uint32_t p) { return blocks_[p]; }
+  const LocalBlock& operator[](uint32_t p) const { return blocks_[p]; }
+  size_t size() const { return blocks_.size(); }
+
+private:
+  ZeroedBuffer<Voxel2> buffer_;
+  std::vector<LocalBlock> blocks_;
+};
 // The h-thick slab a PE sends in one halo phase: next to face `sign` along
 // `axis`, over the coordinates already filled (earlier axes include their
 // halo). Global coordinates, [lo, hi).
@@ -87,6 +112,11 @@ struct TapBlock {
   Filter filter = Filter::trilinear;
   std::vector<Voxel2> v;
   TapBlock(Filter f, size_t samples) : filter(f), v(samples * tap_count(f), Voxel2{0, 0}) {}
+  // Every tap 0 again for `samples` samples, keeping the buffer.
+  void reset(Filter f, size_t samples) {
+    filter = f;
+    v.assign(samples * tap_count(f), Voxel2{0, 0});
+  }
   std::span<const Voxel2> of(size_t k) const { return {v.data() + k * tap_count(filter), size_t(tap_count(filter))}; }
   Voxel2& at(size_t k, int tap) { return v[k * tap_count(filter) + tap]; }
 };

@@ -11,7 +11,7 @@ void check_memory(const Machine& m, const MemoryUse& u, const std::string& what)
   check_memory(static_cast<uint64_t>(m.spec().integer("pe_memory_bytes")), m.spec().file(), u, what);
 }
 
-std::vector<LocalBlock> classify_and_exchange(Machine& m, const Layout& L, const Classified& c, const KernelCosts& k,
+PeBlocks classify_and_exchange(Machine& m, const Layout& L, const Classified& c, const KernelCosts& k,
                                               const FrameOptions& opt, int64_t h) {
   const uint64_t V = L.voxels_per_pe();
   m.compute_all(k.classify * V, {}, "classify");
@@ -28,13 +28,30 @@ void build_shading_table(Machine& m, const KernelCosts& k, const FrameOptions& o
                   "shading_table");
 }
 
-std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h,
-                                      uint32_t extra_wire_bytes_per_voxel) {
+namespace {
+
+// The voxels of `box` (global coordinates, within b's halo'd extent), x
+// fastest, row by row: out of the block into `records` (pack), or back.
+void copy_box(LocalBlock& b, const HaloBox& box, Voxel2* records, bool pack) {
+  const int64_t nx = box.hi[0] - box.lo[0];
+  for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
+    for (int64_t y = box.lo[1]; y < box.hi[1]; ++y, records += nx) {
+      Voxel2* row = &b.at(box.lo[0], y, z);
+      if (pack)
+        std::copy(row, row + nx, records);
+      else
+        std::copy(records, records + nx, row);
+    }
+}
+
+} // namespace
+
+PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h, uint32_t extra_wire_bytes_per_voxel) {
   const uint32_t P = m.topology().pe_count();
-  std::vector<LocalBlock> blk;
-  blk.reserve(P);
-  for (uint32_t p = 0; p < P; ++p)
-    blk.push_back(own_block(L, c, p, h));
+  PeBlocks blk(L, c, h);
+  // One buffer for every phase's records: the z phase's slab is the largest.
+  const uint64_t most = uint64_t(L.sub[0] + 2 * h) * (L.sub[1] + 2 * h) * h;
+  ZeroedBuffer<Voxel2> buffer(size_t(P) * most);
   for (int axis = 0; axis < 3; ++axis)
     for (int sign : {+1, -1}) {
       std::vector<uint8_t> active(P, 0);
@@ -51,15 +68,10 @@ std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classif
       if (req.empty())
         continue;
       const uint64_t count = halo_send_box(blk[0], L, axis, sign).count();
-      std::vector<Voxel2> records(req.size() * count);
+      const std::span<Voxel2> records(buffer.data(), req.size() * count);
       for (size_t k = 0; k < req.size(); ++k) {
         auto& lb = blk[req[k].src_pe];
-        const HaloBox box = halo_send_box(lb, L, axis, sign);
-        size_t o = k * count;
-        for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
-          for (int64_t y = box.lo[1]; y < box.hi[1]; ++y)
-            for (int64_t x = box.lo[0]; x < box.hi[0]; ++x)
-              records[o++] = lb.at(x, y, z);
+        copy_box(lb, halo_send_box(lb, L, axis, sign), records.data() + k * count, true);
       }
       const auto bytes = static_cast<uint32_t>(count * sizeof(Voxel2));
       const auto wire = static_cast<uint32_t>(count * (sizeof(Voxel2) + extra_wire_bytes_per_voxel));
@@ -67,31 +79,27 @@ std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classif
       if (axis < 2) {
         const Dir d = axis == 0 ? (sign > 0 ? Dir::E : Dir::W) : (sign > 0 ? Dir::S : Dir::N);
         // On the grid the x/y neighbour block is the X-net neighbour.
-        m.xnet_shift_data(d, 1, active, bytes_of(records), bytes, wire, label);
+        m.xnet_shift_data(d, 1, active, std::as_writable_bytes(records), bytes, wire, label);
       } else {
-        m.router_send_data(req, bytes_of(records), bytes, wire, label);
+        m.router_send_data(req, std::as_writable_bytes(records), bytes, wire, label);
       }
-      for (size_t k = 0; k < req.size(); ++k) {
-        const HaloBox box = halo_send_box(blk[req[k].src_pe], L, axis, sign);
-        auto& dst = blk[req[k].dst_pe];
-        size_t o = k * count;
-        for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
-          for (int64_t y = box.lo[1]; y < box.hi[1]; ++y)
-            for (int64_t x = box.lo[0]; x < box.hi[0]; ++x)
-              dst.at(x, y, z) = records[o++];
-      }
+      for (size_t k = 0; k < req.size(); ++k)
+        copy_box(blk[req[k].dst_pe], halo_send_box(blk[req[k].src_pe], L, axis, sign), records.data() + k * count,
+                 false);
     }
   return blk;
 }
 
-TapBlock gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk, const std::vector<SamplePoint>& sp,
-                        Filter f, uint64_t* fetched) {
+const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk,
+                               const std::vector<SamplePoint>& sp, Filter f, uint64_t* fetched, TapGather& g) {
   const size_t n = sp.size();
   const int count = tap_count(f);
-  TapBlock taps(f, n);
-  std::array<std::vector<RouterRequest>, max_taps> req;
-  std::array<std::vector<uint32_t>, max_taps> who;
-  std::array<std::vector<std::array<int64_t, 3>>, max_taps> where;
+  g.taps.reset(f, n);
+  for (int c = 0; c < count; ++c) {
+    g.req[c].clear();
+    g.who[c].clear();
+    g.where[c].clear();
+  }
   for (uint32_t k = 0; k < n; ++k) {
     if (!sp[k].inside)
       continue;
@@ -101,27 +109,27 @@ TapBlock gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& bl
       if (!in_volume(L.vol, q))
         continue; // outside the volume: reads 0
       if (blk[p].contains(q[0], q[1], q[2])) {
-        taps.at(k, c) = blk[p].at(q[0], q[1], q[2]);
+        g.taps.at(k, c) = blk[p].at(q[0], q[1], q[2]);
       } else {
-        req[c].push_back({p, L.pe_of_point(uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))});
-        who[c].push_back(k);
-        where[c].push_back(q);
+        g.req[c].push_back({p, L.pe_of_point(uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))});
+        g.who[c].push_back(k);
+        g.where[c].push_back(q);
       }
     }
   }
   for (int c = 0; c < count; ++c) {
-    if (req[c].empty())
+    if (g.req[c].empty())
       continue;
-    std::vector<Voxel2> rec(req[c].size());
-    for (size_t i = 0; i < rec.size(); ++i)
-      rec[i] = blk[req[c][i].dst_pe].at(where[c][i][0], where[c][i][1], where[c][i][2]); // the owner's voxel
-    m.router_fetch_data(req[c], bytes_of(rec), sizeof(Voxel2), sizeof(Voxel2), "neighbour_fetch");
-    for (size_t i = 0; i < rec.size(); ++i)
-      taps.at(who[c][i], c) = rec[i];
+    g.rec.resize(g.req[c].size());
+    for (size_t i = 0; i < g.rec.size(); ++i)
+      g.rec[i] = blk[g.req[c][i].dst_pe].at(g.where[c][i][0], g.where[c][i][1], g.where[c][i][2]); // the owner's voxel
+    m.router_fetch_data(g.req[c], bytes_of(g.rec), sizeof(Voxel2), sizeof(Voxel2), "neighbour_fetch");
+    for (size_t i = 0; i < g.rec.size(); ++i)
+      g.taps.at(g.who[c][i], c) = g.rec[i];
     if (fetched)
-      *fetched += rec.size();
+      *fetched += g.rec.size();
   }
-  return taps;
+  return g.taps;
 }
 
 uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req) {

@@ -26,14 +26,14 @@ inline Layout make_layout(const Topology& t, const Dims& vol) { return make_layo
 // shading per light, or table shading's normal quantisation) charged per
 // voxel, then the halo exchange below (with table shading each voxel's
 // 16-bit normal index travels beside its values).
-std::vector<LocalBlock> classify_and_exchange(Machine& m, const Layout& L, const Classified& c, const KernelCosts& k,
-                                              const FrameOptions& opt, int64_t h);
+PeBlocks classify_and_exchange(Machine& m, const Layout& L, const Classified& c, const KernelCosts& k,
+                               const FrameOptions& opt, int64_t h);
 
 // Each PE's block of `c`, then `h` voxels of halo from its neighbours:
 // x and y over the X-net (the y phase carries the x halo, so diagonal
 // corners come along), z over the router. Halo outside the volume is 0.
-std::vector<LocalBlock> exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h,
-                                      uint32_t extra_wire_bytes_per_voxel = 0);
+PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h,
+                       uint32_t extra_wire_bytes_per_voxel = 0);
 // Table shading, every frame: each PE builds the lighting table (entries x
 // lights), as the ACU would and broadcast (the same time in this model).
 void build_shading_table(Machine& m, const KernelCosts& k, const FrameOptions& opt);
@@ -42,13 +42,21 @@ inline uint64_t sample_cycles(const KernelCosts& k, const FrameOptions& opt) {
   return k.sample(opt.filter, opt.table_shading);
 }
 
-// Fetches, for every PE p with a sample point sp[p], the corners its block
+// The buffers of gather_corners, kept by a frame and reused every step.
+struct TapGather {
+  TapBlock taps{Filter::trilinear, 0};
+  std::array<std::vector<RouterRequest>, max_taps> req;
+  std::array<std::vector<uint32_t>, max_taps> who;
+  std::array<std::vector<std::array<int64_t, 3>>, max_taps> where;
+  std::vector<Voxel2> rec;
+};
+
+// Fetches, for every PE p with a sample point sp[p], the taps its block
 // does not hold, by router fetch from their owners (one fetch operation per
-// corner index that some PE needs), and returns all corners. Counts the
-// fetched values in *fetched.
-TapBlock gather_corners(Machine& m, const Layout& L, std::vector<LocalBlock>& blk, const std::vector<SamplePoint>& sp,
-                        Filter f,
-                                                  uint64_t* fetched);
+// tap index that some PE needs), and returns all taps (in g.taps). Counts
+// the fetched values in *fetched.
+const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk,
+                               const std::vector<SamplePoint>& sp, Filter f, uint64_t* fetched, TapGather& g);
 
 // Ideal (conflict-free) passes for one router step: the busiest channel's
 // messages in or out.

@@ -121,11 +121,12 @@ private:
   const uint32_t P_, V_;
   const int64_t h_;
   const Filter filter_;
+  TapGather gather_; // gather_corners' buffers, reused every step
   const NeighbourFn nb_;
 
   FrameResult r_;
   OctreeReport rep_;
-  std::vector<LocalBlock> blk_;
+  PeBlocks blk_;
   std::vector<PeNodes> pe_;
   uint64_t expected_octree_bytes_ = 0, expected_pending_bytes_ = 0; // from the memory check
 
@@ -431,7 +432,7 @@ OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
   NodeValues value(P_);
   if (opt_.exact_node_sampling)
     return value; // sample_exact samples every destination point
-  const TapBlock taps = gather_corners(m_, L_, blk_, own, filter_, &r_.remote_fetches);
+  const TapBlock& taps = gather_corners(m_, L_, blk_, own, filter_, &r_.remote_fetches, gather_);
   m_.compute_all(sample_cycles(k_, opt_), active_, "resample");
   for (uint32_t p = 0; p < P_; ++p) {
     if (!active_[p])
@@ -529,7 +530,7 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
   const double t0 = m_.now_s();
   const uint64_t ops0 = fetch_ops();
   uint64_t fetched = 0;
-  const TapBlock taps = gather_corners(m_, L_, blk_, need, filter_, &fetched);
+  const TapBlock& taps = gather_corners(m_, L_, blk_, need, filter_, &fetched, gather_);
   ex.fetch_s += m_.now_s() - t0;
   ex.fetch_operations += fetch_ops() - ops0;
   ex.voxels_fetched += fetched;

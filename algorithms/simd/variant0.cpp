@@ -80,9 +80,10 @@ private:
   const uint32_t P_, V_;
   const int64_t h_;
   const Filter filter_;
+  TapGather gather_; // gather_corners' buffers, reused every step
 
   FrameResult r_;
-  std::vector<LocalBlock> blk_;
+  PeBlocks blk_;
   double t_rot_ = 0;
   Assignment asg_;
   std::vector<uint32_t> order_;
@@ -132,7 +133,7 @@ void Variant0Frame::rotate() {
 void Variant0Frame::vp_step(uint32_t j) {
   m_.compute_all(k_.vp_loop_iteration + k_.transform, {}, "transform");
   locate(j);
-  const TapBlock taps = gather_corners(m_, L_, blk_, sp_, filter_, &r_.remote_fetches);
+  const TapBlock& taps = gather_corners(m_, L_, blk_, sp_, filter_, &r_.remote_fetches, gather_);
   m_.compute_all(sample_cycles(k_, opt_), active_, "resample");
   for (uint32_t p = 0; p < P_; ++p) {
     const Voxel2 v = interpolate(sp_[p], taps.of(p), filter_);

@@ -1,0 +1,54 @@
+// A large zero-filled buffer straight from the kernel (anonymous mmap:
+// its pages are zero without a memset), with transparent huge pages asked
+// for (madvise): a frame's per-PE blocks are tens of megabytes, and faulting
+// them in 4 KiB pages was a fifth of a 64^3 frame's host time. Move-only.
+#pragma once
+
+#include <cstddef>
+#include <new>
+#include <utility>
+
+#include <sys/mman.h>
+
+namespace pwsim {
+
+template <class T> class ZeroedBuffer {
+public:
+  ZeroedBuffer() = default;
+  explicit ZeroedBuffer(size_t count) : count_(count) {
+    if (count == 0)
+      return;
+    bytes_ = (count * sizeof(T) + huge_page - 1) / huge_page * huge_page;
+    void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED)
+      throw std::bad_alloc();
+    madvise(p, bytes_, MADV_HUGEPAGE); // a hint: without huge pages it still works
+    data_ = static_cast<T*>(p);
+  }
+  ZeroedBuffer(ZeroedBuffer&& o) noexcept { swap(o); }
+  ZeroedBuffer& operator=(ZeroedBuffer&& o) noexcept {
+    ZeroedBuffer tmp(std::move(o));
+    swap(tmp);
+    return *this;
+  }
+  ZeroedBuffer(const ZeroedBuffer&) = delete;
+  ZeroedBuffer& operator=(const ZeroedBuffer&) = delete;
+  ~ZeroedBuffer() {
+    if (data_)
+      munmap(data_, bytes_);
+  }
+  T* data() { return data_; }
+  size_t size() const { return count_; }
+
+private:
+  static constexpr size_t huge_page = size_t{2} << 20;
+  void swap(ZeroedBuffer& o) noexcept {
+    std::swap(data_, o.data_);
+    std::swap(count_, o.count_);
+    std::swap(bytes_, o.bytes_);
+  }
+  T* data_ = nullptr;
+  size_t count_ = 0, bytes_ = 0;
+};
+
+} // namespace pwsim
