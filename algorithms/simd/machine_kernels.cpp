@@ -100,10 +100,31 @@ const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk,
     g.who[c].clear();
     g.where[c].clear();
   }
+  // Where every tap lies inside the volume and the PE's block (nearly
+  // always), the taps are read at fixed offsets from the first.
+  const int span = taps_per_axis(f) - 1;
+  std::array<size_t, max_taps> offset{};
+  if (blk.size() > 0) {
+    const auto& e = blk[0].ext;
+    for (int c = 0; c < count; ++c) {
+      const auto o = tap_offset(f, c);
+      const int fo = first_tap(f);
+      offset[c] = size_t((o[2] - fo) * e[1] + (o[1] - fo)) * e[0] + (o[0] - fo);
+    }
+  }
   for (uint32_t k = 0; k < n; ++k) {
     if (!sp[k].inside)
       continue;
     const uint32_t p = k; // sample point k belongs to PE k
+    const auto lo = tap_voxel(sp[k], f, 0);
+    const std::array<int64_t, 3> hi{lo[0] + span, lo[1] + span, lo[2] + span};
+    if (in_volume(L.vol, lo) && in_volume(L.vol, hi) && blk[p].contains(lo[0], lo[1], lo[2]) &&
+        blk[p].contains(hi[0], hi[1], hi[2])) {
+      const Voxel2* first = &blk[p].at(lo[0], lo[1], lo[2]);
+      for (int c = 0; c < count; ++c)
+        g.taps.at(k, c) = first[offset[c]];
+      continue;
+    }
     for (int c = 0; c < count; ++c) {
       const auto q = tap_voxel(sp[k], f, c);
       if (!in_volume(L.vol, q))

@@ -1,0 +1,75 @@
+#!/usr/bin/python3
+"""Benchmark (issue 14, items 1 and 2): whole-process wall time of the
+commands that should start fast, and of one 64^3 variant-0 frame on the
+4096-PE MP-2 against the in-project ray caster on the same frame.
+
+Each command runs --repeats times (default 7) after one warm-up run; the
+median is printed with the fastest and slowest, beside the target:
+  pwsim --version                        <= 0.05 s
+  pwsim platform, netbench (no image)    (no target; OpenImageIO not loaded)
+  render box64 v0 --no-reference         <= 0.2 s and <= 10 x the ray caster
+The ray caster's time is the report's raycaster.wall_s of a run with the
+reference (median over the same repeats). The machine is shared: quote
+medians and ratios.
+
+Usage: experiments/bench_startup.py [--repeats N] [--view RX,RY,RZ]
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import settings
+from pwsim_run import find_pwsim, guard, platform
+
+
+def timed(cmd, repeats):
+    """Median, min and max wall seconds of `cmd` over `repeats` runs (one warm-up)."""
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    walls = []
+    for _ in range(repeats):
+        t0 = time.monotonic()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        walls.append(time.monotonic() - t0)
+    return statistics.median(walls), min(walls), max(walls)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--view", default=settings.VIEW)
+    args = ap.parse_args()
+    pw = find_pwsim()
+    paper = platform(settings.PAPER_MACHINE)
+    with tempfile.TemporaryDirectory() as tmp:
+        frame = [pw, "render", "--platform", paper, "--volume", "box64", "--variant", "0", "--view", args.view]
+        cases = [("pwsim --version", [pw, "--version"], 0.05),
+                 ("pwsim platform", [pw, "platform", "--platform", paper], None),
+                 ("netbench --only xnet (mp1-1024)", [pw, "netbench", "--platform", platform("mp1-1024"), "--only",
+                                                      "xnet", "--json", os.path.join(tmp, "n.json")], None),
+                 ("render box64 v0 --no-reference", frame + ["--no-reference"], 0.2)]
+        print("# %s, median of %d runs (min-max); machine: %s" % (pw, args.repeats, os.uname().nodename))
+        print("%-34s %10s %18s %8s" % ("command", "median_s", "range_s", "target"))
+        med = {}
+        for name, cmd, target in cases:
+            m, lo, hi = timed(cmd, args.repeats)
+            med[name] = m
+            print("%-34s %10.3f %8.3f-%-8.3f %8s" % (name, m, lo, hi, "<= %g" % target if target else "-"))
+        rays = []
+        for _ in range(args.repeats):
+            rep = os.path.join(tmp, "r.json")
+            subprocess.run(frame + ["--report", rep], check=True, stdout=subprocess.DEVNULL)
+            rays.append(json.load(open(rep))["raycaster"]["wall_s"])
+        ray = statistics.median(rays)
+        ratio = med["render box64 v0 --no-reference"] / ray
+        print("%-34s %10.3f %18s %8s" % ("ray caster, same frame (in-run)", ray, "", "-"))
+        print("frame / ray caster: %.1f x (target <= 10 x)" % ratio)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(guard(main))
