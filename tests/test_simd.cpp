@@ -158,3 +158,38 @@ TEST(SimdBalancing, ByPredictedCostKeepsTheImage) {
   EXPECT_GT(r[1]["lb"]["nodes_moved"].get<uint64_t>(), 0u);
   EXPECT_NE(r[0]["lb"]["nodes_moved"], r[1]["lb"]["nodes_moved"]);
 }
+
+// A sub-volume longer in z than the halo'd x-y face (32x32x160 on 4096
+// PEs: blocks of 2x2x10, halo 2): the y phase of the halo exchange sends
+// the largest slab (6 x 10 x 2 voxels), not the z phase (6 x 6 x 2). The
+// records buffer once took its size from the z phase and overran here
+// (caught on a 256^3 frame on 16K PEs). The image must match the ray
+// caster to compositing's rounding (1e-5) and not be blank.
+TEST(SimdHalo, SlabsOfEveryShapeFitTheRecordsBuffer) {
+  const std::string dir = test::temp_dir("halo-shape");
+  std::string raw(32 * 32 * 160, '\0');
+  for (size_t z = 20; z < 140; ++z)
+    for (size_t y = 8; y < 24; ++y)
+      for (size_t x = 8; x < 24; ++x)
+        raw[(z * 32 + y) * 32 + x] = char(200);
+  test::write_text(dir + "/tall.raw", raw);
+  const json r = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    RenderRequest req;
+    req.scene.volume_source = dir + "/tall.raw";
+    req.scene.raw = RawFormat{{32, 32, 160}, "uint8"};
+    req.scene.view_deg = {30, 20, 0};
+    const RenderOutcome o = render(sim, req);
+    double sum = 0;
+    for (uint32_t y = 0; y < o.image.height(); ++y)
+      for (uint32_t x = 0; x < o.image.width(); ++x)
+        sum += o.image.c(x, y);
+    return json{{"sub", o.report["layout"]["sub_volume"]}, {"halo", o.report["layout"]["halo"]},
+                {"max_abs", o.report["image"]["max_abs_diff_float_vs_reference"]}, {"sum", sum}}
+        .dump();
+  }));
+  EXPECT_EQ(r["sub"], json::parse("[2, 2, 10]"));
+  EXPECT_EQ(r["halo"], 2);
+  EXPECT_LE(r["max_abs"].get<double>(), 1e-5);
+  EXPECT_GT(r["sum"].get<double>(), 1.0);
+}

@@ -1,6 +1,7 @@
 #include "machine_kernels.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 #include <string>
 
 #include "kernel_costs.hpp"
@@ -49,8 +50,11 @@ void copy_box(LocalBlock& b, const HaloBox& box, Voxel2* records, bool pack) {
 PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h, uint32_t extra_wire_bytes_per_voxel) {
   const uint32_t P = m.topology().pe_count();
   PeBlocks blk(L, c, h);
-  // One buffer for every phase's records: the z phase's slab is the largest.
-  const uint64_t most = uint64_t(L.sub[0] + 2 * h) * (L.sub[1] + 2 * h) * h;
+  // One buffer for every phase's records, sized for the largest slab (which
+  // phase that is depends on the sub-volume's shape).
+  uint64_t most = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    most = std::max(most, halo_send_box(blk[0], L, axis, +1).count());
   ZeroedBuffer<Voxel2> buffer(size_t(P) * most);
   for (int axis = 0; axis < 3; ++axis)
     for (int sign : {+1, -1}) {
@@ -68,6 +72,8 @@ PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t
       if (req.empty())
         continue;
       const uint64_t count = halo_send_box(blk[0], L, axis, sign).count();
+      if (req.size() * count > buffer.size())
+        throw std::logic_error("exchange_halo: a slab larger than the records buffer");
       const std::span<Voxel2> records(buffer.data(), req.size() * count);
       for (size_t k = 0; k < req.size(); ++k) {
         auto& lb = blk[req[k].src_pe];
