@@ -77,3 +77,8 @@ set_tests_properties(PaperScaleNodeSampling PROPERTIES LABELS long ENVIRONMENT P
 # what it concludes (tests/check_resampling_speedup.py).
 add_test(NAME ResamplingSpeedupQuick COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_resampling_speedup.py $<TARGET_FILE:pwsim>)
 set_tests_properties(ResamplingSpeedupQuick PROPERTIES LABELS quick)
+
+# Interrupted main jobs resume (SIGKILL and SIGINT midway, then a rerun;
+# about three quick main jobs): label workflow, outside the quick suite.
+add_test(NAME WorkflowResumesAfterKill COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_resume.py $<TARGET_FILE:pwsim>)
+set_tests_properties(WorkflowResumesAfterKill PROPERTIES LABELS workflow TIMEOUT 3600)
