@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "progress.hpp"
 #include "errors.hpp"
 #include "render.hpp"
 #include "variants.hpp"
@@ -108,7 +109,7 @@ void print_summary(const RenderArgs& a, const RenderOutcome& r) {
 
 int run(const RenderArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
-  const RenderRequest req = make_request(a);
+  RenderRequest req = make_request(a);
   if (a.dump_scene) {
     std::fputs(scene_toml(req.scene).c_str(), stdout);
     return 0;
@@ -118,7 +119,20 @@ int run(const RenderArgs& a) {
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   Simulation sim(a.platform, so);
+  // A progress line for frames above 128^3 voxels (a VP step a voxel of
+  // every PE), on a terminal (cli/progress.hpp).
+  std::unique_ptr<Progress> progress;
+  const auto pes = static_cast<uint64_t>(sim.spec().integer("pe_count"));
+  if (isatty(STDERR_FILENO) == 1 && !sim.mimd())
+    req.progress = [&progress, pes](uint64_t done, uint64_t total) {
+      if (total * pes <= uint64_t{128} * 128 * 128)
+        return;
+      if (!progress)
+        progress = std::make_unique<Progress>("render", "steps", total);
+      progress->step(done);
+    };
   RenderOutcome out = render(sim, req);
+  progress.reset();
   auto& j = out.report;
   // --image writes the PNG and the float image beside it; --float-image
   // alone writes only the float image.

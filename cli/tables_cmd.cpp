@@ -17,6 +17,7 @@
 #include "errors.hpp"
 #include "figures.hpp"
 #include "octree.hpp"
+#include "progress.hpp"
 #include "raycast.hpp"
 #include "machine_kernels.hpp"
 #include "render.hpp"
@@ -127,6 +128,8 @@ struct TableContext {
   const std::vector<Vec3>& views;
   std::vector<Image> reference; // the ray caster's, per view
   std::vector<Image> base;      // variant 0's, per view, once it has run
+  Progress* progress = nullptr; // frames done, on a terminal
+  uint64_t frames_done = 0;
 };
 
 // One row: the variant's figures averaged over the views.
@@ -162,6 +165,8 @@ Row run_row(TableContext& t, const std::string& variant) {
     req.compare_with_raycaster = false;
     req.volume = &t.vol;
     RenderOutcome out = render(t.sim, req);
+    if (t.progress)
+      t.progress->step(++t.frames_done);
     row.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     row.rotation_s += out.frame.rotation_s;
     row.compositing_s += out.frame.compositing_s;
@@ -284,10 +289,14 @@ int run(const TablesArgs& a) {
     t.reference.push_back(raycast(cls, v, scene.filter));
 
   nlohmann::json rows = nlohmann::json::array();
+  Progress progress("tables", "frames", variants.size() * views.size());
+  t.progress = &progress;
   for (const auto& variant : variants) {
     const Row row = run_row(t, variant);
     rows.push_back(row_json(row, views.size(), !t.base.empty()));
   }
+  t.progress = nullptr;
+  progress.finish();
   std::ostringstream md, csv;
   format_table(a, note, rows, read_paper(a.paper), md, csv);
   std::fputs(md.str().c_str(), stdout);

@@ -457,3 +457,17 @@ TEST(CliStartUp, OpenImageIoLoadsOnlyForImages) {
   EXPECT_FALSE(loads_oiio("render --platform " + platform + " --volume box64 --report " + dir + "/r.json"));
   EXPECT_TRUE(loads_oiio("render --platform " + platform + " --volume box64 --no-reference --image " + dir + "/i.png"));
 }
+
+// Progress on long work: a line on stderr when it is a terminal (here a
+// pseudo-terminal from script(1)), nothing when it is not.
+TEST(CliProgress, TablesShowProgressOnlyOnATerminal) {
+  const std::string args = "tables --platform " + test::source_path("platforms/mp2-4096.xml") +
+                           " --volume box64 --variants 0,1 --views 30,20,0";
+  const auto tty = test::run_command("script -qec '" + pwsim_cmd(args) + "' /dev/null");
+  ASSERT_EQ(tty.exit_status, 0) << tty.err;
+  EXPECT_NE(tty.out.find("tables: 2 of 2 frames, "), std::string::npos) << tty.out;
+  EXPECT_EQ(tty.out.find(" s<!--"), std::string::npos) << tty.out; // the line is ended before the table
+  const auto pipe = test::run_command(pwsim_cmd(args));
+  ASSERT_EQ(pipe.exit_status, 0) << pipe.err;
+  EXPECT_EQ(pipe.err, "");
+}

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,10 @@
 #include "layout.hpp"
 
 namespace pwsim {
+
+// Progress of a frame's rotation, (steps done, steps in all), for a
+// progress line; the programs call it, it changes nothing they compute.
+using FrameProgress = std::function<void(uint64_t, uint64_t)>;
 
 // The sends of resampled values, as a frame counts them.
 struct SendCounts {
@@ -52,6 +57,7 @@ struct FrameOptions {
   // count: the paper's "analytical model of communication time and
   // re-sampling" (simd/octree_variants.hpp).
   bool balance_by_work = false;
+  FrameProgress progress; // empty: none
 };
 
 // Exact node sampling: how the destination points of the nodes were

@@ -24,6 +24,8 @@ struct RenderRequest {
   const Volume* volume = nullptr; // if set, used instead of loading the scene's volume
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
+  // Called as the SIMD rotation goes (steps done, steps in all); empty: not at all.
+  FrameProgress progress;
 };
 
 // The typed result and its JSON report.

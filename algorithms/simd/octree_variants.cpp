@@ -324,10 +324,15 @@ void OctreeFrame::rotate() {
   const auto any_left = [&] {
     return std::any_of(pe_.begin(), pe_.end(), [](const PeNodes& n) { return n.has_node(); });
   };
+  uint64_t steps = 0, most = 0; // node steps; the fullest PE's nodes (dynamic balancing may add some)
+  for (const PeNodes& n : pe_)
+    most = std::max<uint64_t>(most, n.left());
   while (any_left()) {
     if (variant_.balancing == Balancing::dynamic)
       dynamic_step();
     node_step();
+    if (opt_.progress)
+      opt_.progress(++steps, std::max(most, steps));
   }
   if (variant_.balancing == Balancing::dynamic)
     rep_.balance.time_s = dyn_time_;

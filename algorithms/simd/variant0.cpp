@@ -126,8 +126,11 @@ void Variant0Frame::rotate() {
   ctr_ = volume_centre(L_.vol);
   ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
   pending_.resize(opt_.precomposite ? P_ : 0);
-  for (uint32_t j = 0; j < V_; ++j)
+  for (uint32_t j = 0; j < V_; ++j) {
     vp_step(j);
+    if (opt_.progress)
+      opt_.progress(j + 1, V_);
+  }
 }
 
 void Variant0Frame::vp_step(uint32_t j) {
