@@ -53,7 +53,7 @@ def results(out):
 
 
 def main():
-    env = dict(os.environ, PWSIM=sys.argv[1])
+    env = dict(os.environ, PWSIM=os.path.abspath(sys.argv[1])) # the runs start in other folders
     after = float(sys.argv[sys.argv.index("--kill-after") + 1]) if "--kill-after" in sys.argv else 30.0
     bad = []
     with tempfile.TemporaryDirectory() as tmp:
