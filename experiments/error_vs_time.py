@@ -17,7 +17,7 @@ import os
 import sys
 
 import settings
-from pwsim_run import ROOT, guard, platform, tables
+from pwsim_run import ROOT, guard, platform, pyplot, tables, write_atomically
 
 
 def collect(views):
@@ -60,12 +60,8 @@ def markdown(front, views):
 
 
 def plot(points, front, path):
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("(matplotlib is not available to %s: no plot)" % sys.executable)
+    plt = pyplot()
+    if plt is None:
         return
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     marks = {("centre", "trilinear"): "o", ("exact", "trilinear"): "s", ("centre", "nearest"): "^",
@@ -100,12 +96,9 @@ def main():
     points = collect(args.views)
     front = pareto(points)
     stem = os.path.join(args.out, "error_vs_time")
-    with open(stem + ".json.tmp", "w") as f:
-        json.dump({"views": args.views, "points": points, "pareto_front": front}, f, indent=1)
-    os.replace(stem + ".json.tmp", stem + ".json")
-    with open(stem + ".md.tmp", "w") as f:
-        f.write(markdown(front, args.views))
-    os.replace(stem + ".md.tmp", stem + ".md")
+    write_atomically(stem + ".json",
+                     json.dumps({"views": args.views, "points": points, "pareto_front": front}, indent=1))
+    write_atomically(stem + ".md", markdown(front, args.views))
     print(markdown(front, args.views))
     plot(points, front, stem + ".png")
     return 0

@@ -25,7 +25,7 @@ import os
 import sys
 
 import settings
-from pwsim_run import ROOT, PwsimError, guard, platform, render
+from pwsim_run import ROOT, PwsimError, guard, platform, pyplot, render
 
 MACHINES = settings.SWEEP_MACHINES
 VARIANTS = settings.SWEEP_VARIANTS
@@ -144,12 +144,8 @@ def main():
 
 
 def plot(rows, out):
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("(matplotlib is not available to %s: no plot; apt-get install python3-matplotlib)" % sys.executable)
+    plt = pyplot()
+    if plt is None:
         return 0
     fig, axes = plt.subplots(1, len(MACHINES), figsize=(12, 3.6), sharey=True)
     for ax, (machine, pes) in zip(axes, MACHINES):

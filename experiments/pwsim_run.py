@@ -123,6 +123,28 @@ def diff(a, b, extra=(), binary=None):
     return proc.returncode, proc.stdout
 
 
+def pyplot():
+    """matplotlib's pyplot on the Agg backend, or None (said on stdout) when
+    this interpreter lacks matplotlib (Debian's python3-matplotlib belongs
+    to /usr/bin/python3)."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        return plt
+    except ImportError:
+        print("(matplotlib is not available to %s: no plot; apt-get install python3-matplotlib)" % sys.executable)
+        return None
+
+
+def write_atomically(path, text):
+    """Writes `text` to `path` under a temporary name, then renames it: a
+    reader never sees a half-written file."""
+    with open(path + ".tmp", "w") as f:
+        f.write(text)
+    os.replace(path + ".tmp", path)
+
+
 def guard(main):
     """Runs main() and returns its exit status; a PwsimError becomes one line
     on stderr and status 1, a UsageError one line and status 2."""

@@ -42,7 +42,7 @@ import os
 import sys
 
 import settings
-from pwsim_run import ROOT, guard, platform, render
+from pwsim_run import ROOT, guard, platform, pyplot, render, write_atomically
 
 # (name, filter, shading mode or None), cheapest first.
 COSTS = [("nearest", "nearest", None), ("trilinear", "trilinear", None),
@@ -196,12 +196,8 @@ def conclusion(result):
 
 
 def plot(result, path):
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("(matplotlib is not available to %s: no plot)" % sys.executable)
+    plt = pyplot()
+    if plt is None:
         return
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     for g in result:
@@ -258,14 +254,10 @@ def main():
         runs = list(ex.map(one_run, jobs))
     result = analyse(runs, volumes, machines, costs)
     stem = os.path.join(args.out, "resampling_speedup")
-    with open(stem + ".json.tmp", "w") as f:
-        json.dump({"view": args.view, "sparse_fraction": sparse_fraction, "runs": runs, "result": result}, f,
-                  indent=1)
-    os.replace(stem + ".json.tmp", stem + ".json")
+    write_atomically(stem + ".json", json.dumps({"view": args.view, "sparse_fraction": sparse_fraction, "runs": runs,
+                                                 "result": result}, indent=1))
     text = markdown(result, args, sparse_fraction)
-    with open(stem + ".md.tmp", "w") as f:
-        f.write(text)
-    os.replace(stem + ".md.tmp", stem + ".md")
+    write_atomically(stem + ".md", text)
     print(text)
     plot(result, stem + ".png")
     return 0
