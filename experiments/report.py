@@ -24,6 +24,9 @@ def tables_part(out, quick):
             % (" --quick" if quick else ""), "",
             "## Table 4.1 (box64)", "", read(os.path.join(out, "table_4_1.md")),
             "## Table 4.2 (brain64)", "", read(os.path.join(out, "table_4_2.md")),
+            "## Where the time goes", "",
+            "Each variant's simulated frame time by operation kind (`experiments/time_breakdown.py`):", "",
+            read(os.path.join(out, "time_breakdown.md")), "![](time_breakdown.png)", "",
             "## Predictions against every other published figure", "", read(os.path.join(out, "predictions.md")),
             "## Image error against simulated run time", "",
             "Every variant x node sampling (centre: the paper's one sample per node; exact: every destination "

@@ -1,0 +1,148 @@
+#!/usr/bin/python3
+"""Where the simulated time goes: for each variant of Tables 4.1 and 4.2,
+the frame time (rotation + compositing) by operation kind: resampling
+(transforms, node visits, samples), sample sends without collisions and
+the collisions' extra passes, neighbour fetches, balancing within the
+frame, compositing; and the set-up the paper reported apart (halo
+exchange, classification and octree, static balancing).
+
+One frame per variant at the tables' first view, from the report's
+operations (their simulated seconds, which add up to the frame time: the
+script checks that to 1e-9 relative). The collisions' share of the sends is
+their passes beyond the conflict-free schedule's (router.sample_send_passes
+against sample_send_conflict_free_passes). brain64 at threshold 97 (the
+single-render threshold of experiments/settings.py).
+
+Writes, into results/ (or --out): time_breakdown.json, time_breakdown.md
+and time_breakdown.png (stacked bars).
+
+Usage: experiments/time_breakdown.py [--out DIR] [--view RX,RY,RZ]
+"""
+import argparse
+import fnmatch
+import json
+import os
+import sys
+
+import settings
+from pwsim_run import ROOT, guard, platform, pyplot, render, write_atomically
+
+# Frame kinds (rotation and compositing) and set-up kinds, by operation label.
+FRAME = [("resampling", ["transform", "resample", "node_visit", "exact_point", "node_value", "shading_table"]),
+         ("sample sends", ["sample_send"]),
+         ("neighbour fetches", ["neighbour_fetch"]),
+         ("balancing in the frame", ["lb_dynamic*"]),
+         ("compositing", ["composite*", "precomposite*"])]
+SETUP = [("halo exchange", ["halo_*"]),
+         ("classification and octree", ["classify", "shade", "quantise_normal", "octree_build", "exact_keep_flags"]),
+         ("static balancing", ["lb_*"])]
+COLLISIONS = "sample-send collisions"
+
+
+def kind_of(label, kinds):
+    for name, pats in kinds:
+        if any(fnmatch.fnmatchcase(label, p) for p in pats):
+            return name
+    return None
+
+
+def breakdown(report):
+    frame = {name: 0.0 for name, _ in FRAME}
+    frame[COLLISIONS] = 0.0
+    setup = {name: 0.0 for name, _ in SETUP}
+    other = {}
+    for label, op in report["operations"].items():
+        s = op["simulated_s"]
+        k = kind_of(label, FRAME)
+        if k:
+            frame[k] += s
+            continue
+        k = kind_of(label, SETUP)
+        if k:
+            setup[k] += s
+        else:
+            other[label] = s
+    router = report["router"]
+    passes, ideal = router.get("sample_send_passes", 0), router.get("sample_send_conflict_free_passes", 0)
+    if passes > 0 and "sample sends" in frame:
+        extra = frame["sample sends"] * (passes - ideal) / passes
+        frame["sample sends"] -= extra
+        frame[COLLISIONS] = extra
+    return frame, setup, other
+
+
+def collect(view):
+    rows = []
+    for _, vol, variants in settings.TABLES:
+        for v in variants.split(","):
+            rep, _ = render(["--platform", platform(settings.PAPER_MACHINE), "--volume", vol, "--variant", v,
+                             "--view", view, "--threshold", settings.RENDER_THRESHOLD[vol], "--no-reference"])
+            frame, setup, other = breakdown(rep)
+            total = rep["time_s"]["total"]
+            summed = sum(frame.values())
+            rows.append({"volume": vol, "variant": v, "frame": frame, "setup": setup, "other": other,
+                         "total_s": total, "summed_s": summed,
+                         "adds_up": abs(summed - total) <= 1e-9 * max(total, 1e-30)})
+    return rows
+
+
+def markdown(rows, view):
+    kinds = [n for n, _ in FRAME] + [COLLISIONS]
+    md = ["<!-- experiments/time_breakdown.py --view %s -->" % view,
+          "Frame time (rotation + compositing, seconds) by operation kind, 4096-PE MP-2, view %s; set-up "
+          "(reported apart, as the paper did) on the right." % view, "",
+          "| volume | variant | " + " | ".join(kinds) + " | frame total | " + " | ".join(n for n, _ in SETUP) + " |",
+          "|---|---|" + "---|" * (len(kinds) + 1 + len(SETUP))]
+    for r in rows:
+        md.append("| %s | %s | " % (r["volume"], r["variant"]) +
+                  " | ".join("%.5f" % r["frame"][k] for k in kinds) + " | %.5f%s | " % (
+                      r["total_s"], "" if r["adds_up"] else " (parts %.5f)" % r["summed_s"]) +
+                  " | ".join("%.4f" % r["setup"][n] for n, _ in SETUP) + " |")
+    return "\n".join(md) + "\n"
+
+
+def plot(rows, path):
+    plt = pyplot()
+    if plt is None:
+        return
+    kinds = [n for n, _ in FRAME] + [COLLISIONS]
+    vols = [vol for _, vol, _ in settings.TABLES]
+    fig, axes = plt.subplots(1, len(vols), figsize=(11, 4.2))
+    for ax, vol in zip(axes, vols):
+        rs = [r for r in rows if r["volume"] == vol]
+        bottom = [0.0] * len(rs)
+        for k in kinds:
+            vals = [r["frame"][k] for r in rs]
+            ax.bar([r["variant"] for r in rs], vals, bottom=bottom, label=k)
+            bottom = [b + v for b, v in zip(bottom, vals)]
+        ax.set_xlabel("variant")
+        ax.set_ylabel("simulated frame time (s)")
+        ax.set_title("%s, 4096-PE MP-2" % vol)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print("wrote", path)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
+    ap.add_argument("--view", default=settings.VIEW)
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    rows = collect(args.view)
+    stem = os.path.join(args.out, "time_breakdown")
+    write_atomically(stem + ".json", json.dumps({"view": args.view, "rows": rows}, indent=1))
+    text = markdown(rows, args.view)
+    write_atomically(stem + ".md", text)
+    print(text)
+    plot(rows, stem + ".png")
+    bad = [r for r in rows if not r["adds_up"]]
+    for r in bad:
+        print("time_breakdown.py: %s variant %s: the parts add up to %.9f s, the frame is %.9f s" % (
+            r["volume"], r["variant"], r["summed_s"], r["total_s"]), file=sys.stderr)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(guard(main))
