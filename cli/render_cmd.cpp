@@ -21,6 +21,8 @@ struct RenderArgs {
   std::string volume;
   std::string variant = "0";
   std::string view;
+  std::string variants; // --variants V,V,...: several frames in one process
+  std::string views;    // --views "RX,RY,RZ;...": the same
   std::string filter;
   std::string schedule;
   std::string node_sampling, node_order, surrounding_voxels;
@@ -107,6 +109,51 @@ void print_summary(const RenderArgs& a, const RenderOutcome& r) {
               static_cast<double>(peak_rss_bytes()) / 1e6);
 }
 
+std::vector<std::string> split_list(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  size_t from = 0;
+  while (from <= text.size()) {
+    const size_t to = std::min(text.find(sep, from), text.size());
+    if (to > from)
+      out.push_back(text.substr(from, to - from));
+    from = to + 1;
+  }
+  if (out.empty())
+    throw InputError("render: an empty list '" + text + "'");
+  return out;
+}
+
+// The frames of a run: each (variant, view) of --variants x --views, or
+// the one of --variant and --view (or the scene's view).
+std::vector<std::pair<std::string, Vec3>> frames_of(const RenderArgs& a, const Vec3& scene_view) {
+  std::vector<std::string> variants;
+  for (const auto& v : split_list(a.variants.empty() ? a.variant : a.variants, ','))
+    variants.push_back((void(find_variant(v)), v)); // unknown names: one line, exit 2
+  std::vector<Vec3> views;
+  if (a.views.empty())
+    views.push_back(scene_view);
+  else
+    for (const auto& v : split_list(a.views, ';'))
+      views.push_back(parse_view(v, "--views"));
+  std::vector<std::pair<std::string, Vec3>> frames;
+  for (const auto& variant : variants)
+    for (const Vec3& view : views)
+      frames.push_back({variant, view});
+  return frames;
+}
+
+// Image file k of a run of several frames: the stem, then -<variant>-<k>.
+std::string frame_file(const std::string& path, const std::string& variant, size_t k, bool many) {
+  if (!many || path.empty())
+    return path;
+  const std::filesystem::path p(path);
+  return (p.parent_path() / (p.stem().string() + "-" + variant + "-" + std::to_string(k) + p.extension().string()))
+      .string();
+}
+
+int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pair<std::string, Vec3>>& frames,
+               std::chrono::steady_clock::time_point wall0);
+
 int run(const RenderArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   RenderRequest req = make_request(a);
@@ -116,6 +163,9 @@ int run(const RenderArgs& a) {
   }
   if (a.platform.empty())
     throw InputError("render: --platform FILE is required (only --dump-scene runs without it)");
+  const auto frames = frames_of(a, req.scene.view_deg);
+  if (frames.size() > 1)
+    return run_frames(a, req, frames, wall0);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   Simulation sim(a.platform, so);
@@ -154,6 +204,54 @@ int run(const RenderArgs& a) {
   return 0;
 }
 
+// Several frames in one process: the platform loaded, the volume read and
+// classified once (each frame still builds its own assignment and, for
+// the octree variants, its octrees); --report holds {"frames": [...]},
+// one report per frame in order; --image and --float-image get
+// -<variant>-<k> before their extension.
+int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pair<std::string, Vec3>>& frames,
+               std::chrono::steady_clock::time_point wall0) {
+  SimulationOptions so;
+  so.simgrid_cfg = a.cfg;
+  Simulation sim(a.platform, so);
+  const Volume vol = load_scene_volume(req.scene);
+  const Classified cls = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
+  req.volume = &vol;
+  req.classified = &cls;
+  nlohmann::json all = nlohmann::json::array();
+  Progress progress("render", "frames", frames.size());
+  for (size_t k = 0; k < frames.size(); ++k) {
+    req.variant = frames[k].first;
+    req.scene.view_deg = frames[k].second;
+    const auto t0 = std::chrono::steady_clock::now();
+    RenderOutcome out = render(sim, req);
+    const std::string png = frame_file(a.image, req.variant, k, true);
+    const std::string exr = frame_file(!a.float_image.empty() ? a.float_image
+                                       : !a.image.empty()      ? replace_ext(a.image, ".exr")
+                                                               : std::string(),
+                                       req.variant, k, true);
+    if (!png.empty()) {
+      write_image(out.image, png);
+      out.report["image"]["file"] = png;
+    }
+    if (!exr.empty()) {
+      write_image(out.image, exr);
+      out.report["image"]["float_file"] = exr;
+    }
+    out.report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    progress.step(k + 1);
+    all.push_back(std::move(out.report));
+    out.report = all.back();
+    progress.finish();
+    print_summary(a, out);
+  }
+  const nlohmann::json j{{"frames", std::move(all)},
+                         {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()}};
+  if (!a.report.empty())
+    write_file_atomically(a.report, j.dump(2) + "\n");
+  return 0;
+}
+
 } // namespace
 
 Runner add_render(CLI::App& app) {
@@ -167,12 +265,18 @@ Runner add_render(CLI::App& app) {
   app.add_flag("--dump-scene", a->dump_scene,
                "print the resolved scene (every default filled in, the options applied) as TOML and exit");
   app.add_option("--volume", a->volume, "volume: a built-in (box64, ball64, ml64, brain64, ...) or a file; overrides the scene");
-  app.add_option("--variant", a->variant, "algorithm variant: " + variant_names() + " (pwsim variants)")
-      ->capture_default_str();
+  auto* variant = app.add_option("--variant", a->variant, "algorithm variant: " + variant_names() + " (pwsim variants)")
+                      ->capture_default_str();
+  app.add_option("--variants", a->variants, "several variants V,V,...: one frame each (x every --views), in one process")
+      ->excludes(variant);
   app.add_option("--threshold", a->threshold, "empty-voxel threshold; overrides the scene");
   app.add_option("--slack", a->slack, "static balancing slack (nodes per move); overrides the scene")
       ->check(CLI::Range(1u, 1000000u));
-  app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
+  auto* view = app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
+  app.add_option("--views", a->views,
+                 "several views \"RX,RY,RZ;...\": one frame each (x every --variants) in one process, the volume "
+                 "classified once; --report then holds {\"frames\": [...]}")
+      ->excludes(view);
   app.add_option("--filter", a->filter, "trilinear, nearest or tricubic (cubic B-spline); overrides the scene")
       ->check(CLI::IsMember({"trilinear", "nearest", "tricubic"}));
   app.add_option("--early-termination", a->early_termination,

@@ -471,3 +471,36 @@ TEST(CliProgress, TablesShowProgressOnlyOnATerminal) {
   ASSERT_EQ(pipe.exit_status, 0) << pipe.err;
   EXPECT_EQ(pipe.err, "");
 }
+
+// Several frames in one process (--variants x --views): one report per
+// frame in {"frames": [...]}, each the same as the frame run alone (its
+// numbers and its image digest), and the images named per frame.
+TEST(CliRender, ManyFramesInOneProcessMatchSingleRuns) {
+  const std::string dir = test::temp_dir("many-frames");
+  const std::string plat = " --platform " + test::source_path("platforms/mp2-4096.xml") + " --volume box64 ";
+  const auto many = test::run_command(pwsim_cmd("render" + plat + "--variants 0,3 --views '30,20,0;45,30,15' "
+                                                "--no-reference --report " + dir + "/all.json --image " + dir +
+                                                "/f.png"));
+  ASSERT_EQ(many.exit_status, 0) << many.err;
+  const json all = json::parse(test::read_text(dir + "/all.json"));
+  ASSERT_EQ(all["frames"].size(), 4u);
+  const auto one = test::run_command(pwsim_cmd("render" + plat + "--variant 3 --view 45,30,15 --no-reference --report " +
+                                               dir + "/one.json"));
+  ASSERT_EQ(one.exit_status, 0) << one.err;
+  const json single = json::parse(test::read_text(dir + "/one.json"));
+  const json& last = all["frames"][3];
+  EXPECT_EQ(last["variant"], "3");
+  // SimGrid's clock runs on from frame to frame, so a later frame's time is
+  // a difference of larger clock values: equal to a lone run's to rounding
+  // (5e-11 relative seen), 1e-9 relative as the golden regression allows.
+  const double t1 = last["time_s"]["total"].get<double>(), t0 = single["time_s"]["total"].get<double>();
+  EXPECT_NEAR(t1, t0, 1e-9 * t0);
+  EXPECT_EQ(last["router"], single["router"]);
+  EXPECT_EQ(last["image"]["float_digest"], single["image"]["float_digest"]);
+  EXPECT_EQ(last["image"]["file"], dir + "/f-3-3.png");
+  EXPECT_TRUE(std::filesystem::exists(dir + "/f-0-0.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/f-3-3.exr"));
+  expect_bad_input("render" + plat + "--views '30,20;1,2,3'", "--views");
+  expect_bad_input("render" + plat + "--variants 0,7", "7");
+  expect_bad_input("render" + plat + "--view 1,2,3 --views '1,2,3;4,5,6'", "--view");
+}

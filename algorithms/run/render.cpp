@@ -1,6 +1,7 @@
 #include "render.hpp"
 
 #include <chrono>
+#include <optional>
 
 #include "errors.hpp"
 #include "kernel_costs.hpp"
@@ -125,7 +126,10 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.layout = out.platform.mimd ? make_mimd_layout(sim.spec(), vol.dims)
                                  : make_layout(grid_of(sim.machine().topology()), vol.dims);
   refuse_what_cannot_run(out, req.variant);
-  const Classified cls = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
+  std::optional<Classified> own;
+  if (!req.classified)
+    own = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
+  const Classified& cls = req.classified ? *req.classified : *own;
 
   FrameOptions fo = frame_options(req.scene, *out.variant);
   fo.balance_by_work = req.mimd.balance_by_work;

@@ -22,6 +22,10 @@ struct RenderRequest {
   Fidelity fidelity = Fidelity::fast;
   bool compare_with_raycaster = true;
   const Volume* volume = nullptr; // if set, used instead of loading the scene's volume
+  // If set (with `volume`), the volume classified with the scene's
+  // transfer functions and shading, used instead of classifying again: a
+  // run of many frames classifies once.
+  const Classified* classified = nullptr;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
   // Called as the SIMD rotation goes (steps done, steps in all); empty: not at all.
