@@ -54,30 +54,95 @@ TEST(RouterSchedule, AllToOneSerialisesOnTheDestinationChannel) {
   const auto req = requests(*router_pattern(t, "all-to-one", 1));
   const auto s = schedule_router(t, req);
   check_invariants(t, req, s);
+  // By hand: every message wants channel 0, so one grant a pass: 64
+  // passes. While all four channels are busy the rotating priority grants
+  // channel t mod 4 in pass t, so channel c sends in passes c, c+4, ...:
+  // channel 0 sends its 16th in pass 60, channel 1 in 61, 2 in 62, 3 in 63.
+  // A pass refuses (busy channels - 1) offers: 4 busy in passes 0..60, then
+  // 3, 2, 1: 61 x 3 + 2 + 1 + 0 = 186 collisions.
   EXPECT_EQ(s.passes, 64u);
-  // Pass t has min(4, busy channels) offers and one grant. Channels empty
-  // one at a time (rotating priority grants them in turn), so the refused
-  // offers are sum over passes of (busy channels - 1): 16 passes each with
-  // 4, 3, 2 busy channels... counted by hand below.
-  uint64_t expected = 0;
-  {
-    std::vector<int> left{16, 16, 16, 16};
-    for (uint32_t pass = 0; pass < 64; ++pass) {
-      int busy = 0;
-      for (int l : left)
-        busy += l > 0;
-      expected += static_cast<uint64_t>(busy - 1);
-      // the winner: first busy channel at or after pass mod 4
-      for (int i = 0; i < 4; ++i) {
-        const int c = static_cast<int>((pass + static_cast<uint32_t>(i)) % 4);
-        if (left[static_cast<size_t>(c)] > 0) {
-          --left[static_cast<size_t>(c)];
-          break;
-        }
-      }
-    }
+  EXPECT_EQ(s.collisions, 186u);
+}
+
+// Pass counts and collisions by hand (docs/model.md, "The router: passes
+// and collisions"), independent of the implementation: 4 x 4 PE clusters,
+// channel = (row / 4) * (cols / 4) + col / 4, slot = (row % 4) * 4 + col % 4;
+// a channel offers its messages in slot order (FIFO); in pass t the busy
+// channels are considered from channel t mod C on; an offer to a
+// destination channel already granted in the pass is one collision.
+TEST(RouterSchedule, TransposeByHandOn8x8And16x16) {
+  // Transpose (r, c) -> (c, r) maps cluster (R, C) to cluster (C, R) and
+  // keeps a cluster's 16 PEs together, so every destination channel is
+  // wanted by exactly one source channel: never a collision, one pass per
+  // slot: 16 passes, 0 collisions, on 8x8 (4 channels: 0 and 3 to
+  // themselves, 1 <-> 2) and on 16x16 (16 channels) alike.
+  for (uint32_t n : {8u, 16u}) {
+    const Topology t{n, n, 4, 4};
+    const auto req = requests(*router_pattern(t, "transpose", 1));
+    const auto s = schedule_router(t, req);
+    check_invariants(t, req, s);
+    EXPECT_EQ(s.passes, 16u) << n;
+    EXPECT_EQ(s.collisions, 0u) << n;
   }
-  EXPECT_EQ(s.collisions, expected);
+}
+
+TEST(RouterSchedule, BitReversalByHandOn8x8) {
+  // 64 PEs, 6 bits: p = r2 r1 r0 c2 c1 c0 -> c0 c1 c2 r0 r1 r2, so the
+  // destination's row is c0 c1 c2 and its column r0 r1 r2: destination
+  // channel = 2 c0 + r0. Slot s = 8 r1 + 4 r0 + 2 c1 + c0, so every source
+  // channel has the same queue of destination channels, in slot order:
+  //   Q = 0 2 0 2 1 3 1 3 0 2 0 2 1 3 1 3.
+  // Pass by pass (channel:queue index, x = collision; order from t mod 4):
+  //   0: 0:0  1:0x 2:0x 3:0x        3     8: 0:6  1:5  2:4x 3:3    1
+  //   1: 1:0  2:0x 3:0x 0:1         2     9: 1:6  2:4x 3:4x 0:7    2
+  //   2: 2:0  3:0x 0:2x 1:1         2    10: 2:4  3:4x 0:8  1:7    1
+  //   3: 3:0  0:2x 1:2x 2:1         2    11: 3:4  0:9  1:8  2:5    0
+  //   4: 0:2  1:2x 2:2x 3:1         2    12-17: no collision; channel 0
+  //   5: 1:2  2:2x 3:2x 0:3         2      sends its last (index 15) in 17,
+  //   6: 2:2  3:2x 0:4  1:3         1      channel 1 in 18, channel 2 in 21,
+  //   7: 3:2  0:5  1:4  2:3         0      channel 3 in 22.
+  // Passes 0..22: 23 passes; collisions 3+2+2+2+2+2+1+0+1+2+1 = 18.
+  // (A first trace by hand said 24 and 19: it advanced channel 1 after its
+  // collision in pass 3. A separate 30-line script of the rule above gave
+  // 23 and 18, and the corrected trace agrees; so does the implementation.)
+  const Topology t{8, 8, 4, 4};
+  const auto req = requests(*router_pattern(t, "bit-reversal", 1));
+  const auto s = schedule_router(t, req);
+  check_invariants(t, req, s);
+  EXPECT_EQ(s.passes, 23u);
+  EXPECT_EQ(s.collisions, 18u);
+}
+
+TEST(RouterSchedule, BitReversalByHandOn16x16And32x32And64x64) {
+  // 16x16, 8 bits: p = r3 r2 r1 r0 c3 c2 c1 c0 -> c0 c1 c2 c3 r0 r1 r2 r3.
+  // Destination channel = 4 (2 c0 + c1) + (2 r0 + r1), slot s = 8 r1 + 4 r0
+  // + 2 c1 + c0: the destination channel is the 4-bit reversal of the slot,
+  // the same for every source channel, and a permutation of the 16
+  // channels. Identical permutation queues give a staircase: in each pass
+  // the first not-yet-started channel in priority order wins destination
+  // Q[0] and the other unstarted ones collide on it; a started channel is
+  // at a queue index no other has (it started in a pass of its own and
+  // moves one a pass), so it wants a destination no other wants and is
+  // never refused. Channel k (in starting order) starts in pass k and ends
+  // in pass k + 15: passes 0..30 = 31, collisions 15 + 14 + ... + 0 = 120.
+  // 32x32 (MP-1 1024, 64 channels): destination channel = 8 (c0 c1 c2) +
+  // (r0 r1 r2); r2 and c2 are bits of the source channel, so the channels
+  // fall in 4 classes of 16 by (r2, c2), each with its own 16 destinations
+  // and one identical permutation queue: 31 passes, 4 x 120 = 480.
+  // 64x64 (MP-2 4096, 256 channels): 16 classes by (r3 r2, c3 c2): 31
+  // passes, 16 x 120 = 1920.
+  const struct {
+    uint32_t n, passes;
+    uint64_t collisions;
+  } cases[] = {{16, 31, 120}, {32, 31, 480}, {64, 31, 1920}};
+  for (const auto& c : cases) {
+    const Topology t{c.n, c.n, 4, 4};
+    const auto req = requests(*router_pattern(t, "bit-reversal", 1));
+    const auto s = schedule_router(t, req);
+    check_invariants(t, req, s);
+    EXPECT_EQ(s.passes, c.passes) << c.n;
+    EXPECT_EQ(s.collisions, c.collisions) << c.n;
+  }
 }
 
 TEST(RouterSchedule, HandWorkedCollision) {
