@@ -89,11 +89,18 @@ TEST(ClosedForm, EveryMicroBenchmarkOnTheMp1_1024) {
     } else if (p == "all-to-one") {
       EXPECT_EQ(passes, c.pes);
       expect_rel(t, c.pes * c.pass_s, p);
+    } else if (p == "bit-reversal") {
+      // By hand (tests/test_router_schedule.cpp, BitReversalByHand...): on
+      // 32x32 PEs the 64 channels fall in 4 classes of 16 with one
+      // identical permutation queue each: 31 passes, 4 x 120 collisions.
+      EXPECT_EQ(passes, 31u);
+      EXPECT_EQ(r["collisions"], 480u);
+      expect_rel(t, passes * c.pass_s, p);
     } else if (p == "fetch-random") {
       expect_rel(t, passes * c.fetch_pass_s, p);
     } else {
-      // random, bit-reversal, random-xN: the schedule decides the passes,
-      // each pass costs the same.
+      // random, random-xN: the schedule decides the passes (seeded, no
+      // closed form), each pass costs the same.
       EXPECT_GT(passes, c.pes_per_cluster) << p;
       expect_rel(t, passes * c.pass_s, p);
     }
@@ -135,18 +142,24 @@ TEST(PublishedBandwidth, RandomPermutationIsSlowerThanConflictFree) {
   EXPECT_GT(row(rows, "random")["collisions"].get<uint64_t>(), 0u);
 }
 
-TEST(Fidelity, FastWithinOnePercentOfReferenceOn1024Pes) {
+// docs/model.md ("Fidelities"): the fast fidelity is exact on these
+// platforms (no link carries two flows in a step; one activity per link
+// class), measured 1.7e-12 relative on the MP-2. So the times must agree
+// to rel_tol (1e-9: rounding of the event dates only); the old 1 % (33 us
+// on all-to-one) would have let a dropped latency term pass. Passes and
+// collisions are not compared: both fidelities read them from the same
+// schedule_router call, before the fidelity branch, so they cannot differ.
+TEST(Fidelity, FastEqualsReferenceOn1024Pes) {
   NetbenchOptions o;
   o.random_repeats = 16;
   const json ref = netbench_json("platforms/mp1-1024.xml", Fidelity::reference, o);
   const json fast = netbench_json("platforms/mp1-1024.xml", Fidelity::fast, o);
   ASSERT_EQ(ref.size(), fast.size());
   for (size_t i = 0; i < ref.size(); ++i) {
+    ASSERT_EQ(ref[i]["pattern"], fast[i]["pattern"]);
     const double r = ref[i]["simulated_s"], f = fast[i]["simulated_s"];
-    EXPECT_NEAR(f, r, 0.01 * r) << ref[i]["pattern"];
-    // Same schedule, so the counts are identical.
-    EXPECT_EQ(ref[i]["passes"], fast[i]["passes"]);
-    EXPECT_EQ(ref[i]["collisions"], fast[i]["collisions"]);
+    EXPECT_GT(r, 0.0) << ref[i]["pattern"];
+    EXPECT_NEAR(f, r, rel_tol * r) << ref[i]["pattern"];
   }
 }
 

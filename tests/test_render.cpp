@@ -122,6 +122,10 @@ TEST(Variant0, CorruptingOneMessageChangesExactlyItsPixel) {
   EXPECT_EQ(out["changed"][0][1], out["y"]);
 }
 
+// The fast fidelity is exact (docs/model.md, "Fidelities"): a whole frame's
+// phases agree with the reference fidelity to 1e-9 relative (event-date
+// rounding only; the old bound was 1 %, which a dropped per-pass latency
+// would pass). Collisions are not compared: both read the same schedule.
 TEST(Variant0, FidelitiesAgreeOnAFrame) {
   const json out = json::parse(test::run_isolated([&] {
     Simulation sim(test::source_path("platforms/mp1-1024.xml"));
@@ -133,12 +137,15 @@ TEST(Variant0, FidelitiesAgreeOnAFrame) {
     const auto a = render(sim, req).report;
     req.fidelity = Fidelity::fast;
     const auto b = render(sim, req).report;
-    return json{{"ref", a["time_s"]["total"]}, {"fast", b["time_s"]["total"]},
-                {"ref_coll", a["router"]["collisions"]}, {"fast_coll", b["router"]["collisions"]}}
-        .dump();
+    return json{{"ref", a["time_s"]}, {"fast", b["time_s"]}}.dump();
   }));
-  EXPECT_NEAR(out["fast"].get<double>(), out["ref"].get<double>(), 0.01 * out["ref"].get<double>());
-  EXPECT_EQ(out["fast_coll"], out["ref_coll"]);
+  ASSERT_GT(out["ref"]["total"].get<double>(), 0.0);
+  for (const auto& [k, v] : out["ref"].items()) {
+    if (!v.is_number())
+      continue;
+    const double r = v.get<double>();
+    EXPECT_NEAR(out["fast"][k].get<double>(), r, 1e-9 * std::fabs(r)) << k;
+  }
 }
 
 TEST(Variant0, ReportSaysWhatItSkipped) {
