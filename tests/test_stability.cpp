@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "compositing.hpp"
 #include "geometry.hpp"
 #include "harness.hpp"
 #include "raycast.hpp"
@@ -45,25 +46,6 @@ Scene ball(double opacity) {
   return s;
 }
 
-// Front-to-back over, sequential.
-std::pair<double, double> over_sequential(const std::vector<std::pair<float, float>>& s) {
-  float C = 0, A = 0;
-  for (const auto& [a, i] : s) {
-    C += (1 - A) * a * i;
-    A += (1 - A) * a;
-  }
-  return {C, A};
-}
-
-// The same by a binary tree of partial composites, in float.
-std::pair<float, float> over_tree(const std::vector<std::pair<float, float>>& s, size_t lo, size_t hi) {
-  if (hi - lo == 1)
-    return {s[lo].first * s[lo].second, s[lo].first};
-  const size_t mid = (lo + hi) / 2;
-  const auto f = over_tree(s, lo, mid), b = over_tree(s, mid, hi);
-  return {f.first + (1 - f.second) * b.first, f.second + (1 - f.second) * b.second};
-}
-
 } // namespace
 
 TEST(Stability, OpacityAtTheEndsOfItsRange) {
@@ -98,26 +80,73 @@ TEST(Stability, ViewsAtAndNearRightAngles) {
 }
 
 TEST(Stability, TreeAndSequentialCompositingDifferOnlyByRounding) {
-  // Accumulation is in float (the MasPar's 32-bit PEs). Bound: |tree - seq|
-  // <= 4 * eps_float * length for samples in [0, 1] (each over step adds at
-  // most a few roundings of a value <= 1); measured well inside it.
+  // The project's compositing code (algorithms/core/compositing.hpp), as
+  // the SIMD and MIMD programs call it: a ray of `len` samples is cut into
+  // B z-blocks of len / B samples, each block is composited front to back
+  // by composite_columns (one PE's work), then the blocks are combined in
+  // the binary tree of composite_tree (machine_kernels.cpp: at span 1, 2,
+  // 4, ... block b with b mod 2 span = span is combined into b - span with
+  // combine_columns). Against the same samples composited sequentially in
+  // double (the ray caster's accumulation). Bound: |float - double| <= 4 x
+  // eps_float x len for samples in [0, 1] (each over step adds at most a
+  // few roundings of a value <= 1); measured well inside it.
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  double worst = 0;
-  for (int len : {2, 7, 64, 256, 1024}) {
+  const double eps = std::numeric_limits<float>::epsilon();
+  double worst = 0, worst_tree_vs_seq = 0;
+  uint64_t cases = 0;
+  for (uint32_t len : {2u, 8u, 64u, 256u, 1024u}) {
     for (int trial = 0; trial < 50; ++trial) {
-      std::vector<std::pair<float, float>> s(static_cast<size_t>(len));
-      for (auto& x : s)
-        x = {u(rng) * (trial % 2 ? 0.05f : 1.0f), u(rng)};
-      const auto seq = over_sequential(s);
-      const auto tree = over_tree(s, 0, s.size());
-      const double bound = 4.0 * std::numeric_limits<float>::epsilon() * len;
-      EXPECT_LE(std::fabs(seq.first - tree.first), bound) << len;
-      EXPECT_LE(std::fabs(seq.second - tree.second), bound) << len;
-      worst = std::max(worst, std::fabs(seq.first - double(tree.first)) / (std::numeric_limits<float>::epsilon() * len));
+      std::vector<SampleRecord> ray(len);
+      for (uint32_t z = 0; z < len; ++z)
+        ray[z] = {u(rng), u(rng) * (trial % 2 ? 0.05f : 1.0f), z};
+      double dc = 0, da = 0;
+      for (const SampleRecord& smp : ray) {
+        dc += (1 - da) * double(smp.opacity) * double(smp.intensity);
+        da += (1 - da) * double(smp.opacity);
+      }
+      const auto composite = [&](uint32_t blocks) {
+        Layout L;
+        L.sub = {1, 1, len / blocks};
+        std::vector<std::vector<ColumnCA>> col(blocks);
+        for (uint32_t b = 0; b < blocks; ++b) {
+          const std::vector<SampleRecord> part(ray.begin() + b * L.sub[2], ray.begin() + (b + 1) * L.sub[2]);
+          col[b] = composite_columns(L, part, 1.0, nullptr);
+        }
+        for (uint32_t span = 1; span < blocks; span *= 2)
+          for (uint32_t b = span; b < blocks; b += 2 * span)
+            combine_columns(col[b - span], col[b], 1.0);
+        return col[0][0];
+      };
+      const ColumnCA seq = composite(1);
+      const double bound = 4.0 * eps * len;
+      for (uint32_t blocks = 1; blocks <= len && blocks <= 64; blocks *= 2) {
+        const ColumnCA tree = composite(blocks);
+        EXPECT_LE(std::fabs(tree.c - dc), bound) << len << " " << blocks;
+        EXPECT_LE(std::fabs(tree.a - da), bound) << len << " " << blocks;
+        worst = std::max({worst, std::fabs(tree.c - dc) / (eps * len), std::fabs(tree.a - da) / (eps * len)});
+        worst_tree_vs_seq = std::max(worst_tree_vs_seq, std::fabs(double(tree.c) - seq.c) / (eps * len));
+        ++cases;
+      }
+      // Not a vacuous pass: the ray's opacity is over 100 times the bound,
+      // so a black result or a dropped term is far outside it.
+      EXPECT_GT(da, 100 * 4.0 * eps * len) << len;
+      // Early termination at t = 0.5: composite_columns stops once the
+      // column's opacity reaches t, so a ray that ends above t stops at or
+      // above t and not above the whole ray's opacity.
+      Layout L1;
+      L1.sub = {1, 1, len};
+      const ColumnCA ert = composite_columns(L1, ray, 0.5, nullptr)[0];
+      if (da >= 0.5 + bound) {
+        EXPECT_GE(ert.a, 0.5f) << len;
+        EXPECT_LE(ert.a, da + bound) << len;
+      }
     }
   }
-  std::printf("tree vs sequential compositing: worst |diff| = %.3f x eps_float x length\n", worst);
+  EXPECT_GT(cases, 1000u);
+  std::printf("compositing (composite_columns + combine_columns, 1 to 64 blocks) vs double sequential: worst "
+              "|diff| = %.3f x eps_float x length; tree vs float sequential %.3f\n",
+              worst, worst_tree_vs_seq);
 }
 
 TEST(SimGridPrecision, FrameTimeUnchangedWhenPrecisionsAreTightened) {
