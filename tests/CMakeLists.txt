@@ -41,7 +41,7 @@ add_dependencies(test_cli pwsim)
 
 # The programs on the machine models: SIMD and MIMD variants, node
 # sampling, stability, scenes and volumes.
-pwsim_test(test_render test_render.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
+pwsim_test(test_render test_render.cpp test_variant_images.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
            test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
                       ${TEEM_LIBRARY})
@@ -72,6 +72,11 @@ set_tests_properties(PaperScaleLongRays256 PROPERTIES LABELS long ENVIRONMENT PW
 # a subset of the views).
 add_test(NAME PaperScaleNodeSampling COMMAND $<TARGET_FILE:test_render> --gtest_filter=NodeSampling.*:ExactNodeSampling.*)
 set_tests_properties(PaperScaleNodeSampling PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
+
+# Every registry variant's image against variant 0 and the ray caster on
+# both volumes at both views (the quick suite runs one view per volume).
+add_test(NAME PaperScaleVariantImages COMMAND $<TARGET_FILE:test_render> --gtest_filter=Registry/VariantImages.*)
+set_tests_properties(PaperScaleVariantImages PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
 
 # The 10x-claim experiment end to end on its quick set (about 25 s on 2 cores):
 # what it concludes (tests/check_resampling_speedup.py).
