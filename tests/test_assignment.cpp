@@ -70,6 +70,12 @@ TEST(Assignment, IsAPermutationFor1000RandomViews) {
   std::printf("1000 random views, 32^3 on 4096 PEs: destination conflicts per frame mean %.1f, max %llu "
               "(of %u messages); max displacement %.3f\n",
               total / 1000.0, static_cast<unsigned long long>(worst_conflicts), 32 * 32 * 32, worst_disp);
+  // Regression values of this implementation (seed 2024; no closed form):
+  // total 6434700 (mean 6434.7), worst 8962 of 32768 messages, largest
+  // displacement 2.895. Exact: counts of a deterministic computation.
+  EXPECT_EQ(total, 6434700u);
+  EXPECT_EQ(worst_conflicts, 8962u);
+  EXPECT_NEAR(worst_disp, 2.895, 5e-4);
 }
 
 TEST(Assignment, AxisAnd45DegreeViews) {
@@ -84,6 +90,25 @@ TEST(Assignment, AxisAnd45DegreeViews) {
       const uint64_t c = step_conflicts(L, a);
       std::printf("axis %d %6.1f deg: %6llu destination conflicts per frame, %6llu paired voxels\n", axis, deg,
                   static_cast<unsigned long long>(c), static_cast<unsigned long long>(a.paired));
+      // 180 degrees by hand: the rotation maps (x, y, z) to (x, 63 - y,
+      // 63 - z) (or the like for the other axes), which maps block b to a
+      // mirrored block and slot j of every block to one same mirrored slot:
+      // each VP step is a permutation of the PEs, so no conflict and no
+      // paired voxel. The 45 and 90 degree counts are regression values of
+      // this implementation (measured; the shears' rounding sets them):
+      // 45 and -45: 40704 (axes x, z) and 40320 (y), 44800 paired; 90 and
+      // 270: 5376 (x, z) and 5888 (y), 4096 paired.
+      const double m = std::fmod(std::fabs(deg), 180.0);
+      if (m == 0.0) {
+        EXPECT_EQ(c, 0u) << axis << " " << deg;
+        EXPECT_EQ(a.paired, 0u) << axis << " " << deg;
+      } else if (m == 45.0) {
+        EXPECT_EQ(c, axis == 1 ? 40320u : 40704u) << axis << " " << deg;
+        EXPECT_EQ(a.paired, 44800u) << axis << " " << deg;
+      } else {
+        EXPECT_EQ(c, axis == 1 ? 5888u : 5376u) << axis << " " << deg;
+        EXPECT_EQ(a.paired, 4096u) << axis << " " << deg;
+      }
       if (deg == 0.0) {
         // The identity: every VP computes its own point, no conflict.
         EXPECT_EQ(a.paired, 0u);

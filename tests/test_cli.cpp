@@ -4,7 +4,9 @@
 // machine parameters (edit a copy, the times follow the formula).
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <regex>
+#include <set>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -141,9 +143,27 @@ TEST(Cli, JsonRowsHaveTheConventionKeys) {
     for (const char* k : {"network", "pattern", "bytes_per_pe", "simulated_s", "aggregate_bytes_per_s", "passes",
                           "collisions"})
       EXPECT_TRUE(r.contains(k)) << k;
-  EXPECT_NO_THROW(row(rows, "shift-1-E"));
-  EXPECT_NO_THROW(row(rows, "conflict-free"));
-  EXPECT_NO_THROW(row(rows, "random"));
+  // The rows' values, not only their presence: an X-net shift is one step
+  // of 1024 messages without collision; conflict-free takes one pass per
+  // slot of a 16-PE cluster (by hand: every destination channel wanted by
+  // one source channel); bit-reversal on 32x32 PEs 31 passes and 480
+  // collisions (hand count, tests/test_router_schedule.cpp); random (seed
+  // 1) more passes than conflict-free and at least one collision; every
+  // row's aggregate bandwidth is its bytes over its time.
+  const json& shift = row(rows, "shift-1-E");
+  EXPECT_EQ(shift["messages"], 1024);
+  EXPECT_EQ(shift["collisions"], 0);
+  EXPECT_EQ(row(rows, "conflict-free")["passes"], 16);
+  EXPECT_EQ(row(rows, "conflict-free")["collisions"], 0);
+  EXPECT_EQ(row(rows, "bit-reversal")["passes"], 31);
+  EXPECT_EQ(row(rows, "bit-reversal")["collisions"], 480);
+  EXPECT_GT(row(rows, "random")["passes"].get<int>(), 16);
+  EXPECT_GT(row(rows, "random")["collisions"].get<int>(), 0);
+  EXPECT_EQ(row(rows, "random")["seed"], 1);
+  for (const auto& r : rows) {
+    const double want = r["bytes_per_pe"].get<double>() * r["messages"].get<double>() / r["simulated_s"].get<double>();
+    EXPECT_NEAR(r["aggregate_bytes_per_s"].get<double>(), want, 1e-9 * want) << r["pattern"];
+  }
 }
 
 TEST(Cli, SameInputsSameOutputs) {
@@ -226,7 +246,7 @@ TEST(CliRender, WritesImagesReportAndSummary) {
   EXPECT_NE(r.out.find("wall"), std::string::npos);
   const json rep = json::parse(test::read_text(dir + "/ball.json"));
   EXPECT_EQ(rep["image"]["file"], dir + "/ball.png");
-  EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4);
+  EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6);
   EXPECT_TRUE(std::filesystem::exists(dir + "/ball.png"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/ball.exr"));
 }
@@ -262,14 +282,56 @@ TEST(CliRender, BadInputExitsTwo) {
 }
 
 // Every file of the malformed corpus (tests/corpus/make_corpus.py) gives
-// exit status 2 and one line, under a 3 GB address-space limit so that an
-// allocation the size of a bogus header would fail the test, and within
-// a time limit (no hang).
+// exit status 2 and one line that says why (each file's expected reason
+// below; a file without one, or one listed but missing, fails), under a 3
+// GB address-space limit so that an allocation the size of a bogus header
+// would fail the test, and within a time limit (no hang).
 TEST(CliCorpus, EveryMalformedFileExitsTwo) {
+  const std::map<std::string, std::string> reason{
+      {"platform-binary.xml", "platform-binary.xml:5: malformed XML"},
+      {"platform-empty.xml", "platform-empty.xml:1: malformed XML: No document element found"},
+      {"platform-html.xml", "not a SimGrid platform (no <platform> element)"},
+      {"platform-no-props.xml", "lacks the property 'pwsim_platform_format'"},
+      {"platform-no-zone.xml", "the platform has no <zone>"},
+      {"platform-not-xml.xml", "platform-not-xml.xml:1: malformed XML"},
+      {"platform-truncated.xml", "platform-truncated.xml:3: malformed XML: Start-end tags mismatch"},
+      {"scene-binary.toml", "scene-binary.toml:1: Error while parsing root table"},
+      {"scene-empty.toml", "scene-empty.toml: the scene has no [volume] section"},
+      {"scene-filter.toml", "scene-filter.toml:4: filter 'cubic' is not trilinear or nearest or tricubic"},
+      {"scene-halo.toml", "scene-halo.toml:4: halo must be a whole number from 1 to 16"},
+      {"scene-light-zero.toml", "scene-light-zero.toml:4: a light's direction must not be zero"},
+      {"scene-missing-file.toml", "does-not-exist.nrrd': no such file"},
+      {"scene-no-volume.toml", "scene-no-volume.toml: the scene has no [volume] section"},
+      {"scene-not-toml.toml", "scene-not-toml.toml:1: Error while parsing table header"},
+      {"scene-opacity-order.toml", "scene-opacity-order.toml:4: opacity points must be in increasing value order"},
+      {"scene-opacity-range.toml", "scene-opacity-range.toml:4: opacity output 2 is outside [0, 1]"},
+      {"scene-raw-huge-dims.toml", "dims 65536 x 65536 x 65536 exceed the limit of 2^30 voxels"},
+      {"scene-raw-no-dims.toml", "volume-tiny.raw: a dimension is 0"},
+      {"scene-unknown-key.toml", "scene-unknown-key.toml:3: unknown key 'colour' in [volume]"},
+      {"scene-unknown-section.toml", "scene-unknown-section.toml:3: unknown key 'camera' in the scene"},
+      {"scene-view-inf.toml", "scene-view-inf.toml:4: rotation_deg must be finite"},
+      {"scene-view-string.toml", "scene-view-string.toml:4: rotation_deg must be three numbers"},
+      {"scene-view-two.toml", "scene-view-two.toml:4: rotation_deg must be three numbers"},
+      {"volume-2d.nrrd", "volume-2d.nrrd: NRRD has 2 axes; pwsim needs 3"},
+      {"volume-bad-datatype.nii", "volume-bad-datatype.nii: not a readable NIfTI file"},
+      {"volume-bad-magic.nrrd", "volume-bad-magic.nrrd: not a readable NRRD header"},
+      {"volume-bad.den", "volume-bad.den: not a .den file (version word is not 1)"},
+      {"volume-empty.nrrd", "volume-empty.nrrd: not a readable NRRD header"},
+      {"volume-garbage.nii", "volume-garbage.nii: not a readable NIfTI file"},
+      {"volume-huge.nii", "volume-huge.nii: dims 30000 x 30000 x 30000 exceed the limit of 2^30 voxels"},
+      {"volume-huge.nrrd", "volume-huge.nrrd: dims 100000 x 100000 x 100000 exceed the limit of 2^30 voxels"},
+      {"volume-short.den", "volume-short.den: truncated .den data (0 of 27000000 bytes)"},
+      {"volume-short.nii", "volume-short.nii: truncated NIfTI data (1352 of 262496 bytes)"},
+      {"volume-short.nrrd", "volume-short.nrrd: cannot read the NRRD data"},
+      {"volume-tiny.raw", "volume-tiny.raw: a dimension is 0"},
+      {"volume-unknown.xyz", "volume-unknown.xyz: unknown volume file type"},
+  };
   const std::string dir = test::source_path("tests/corpus");
-  int checked = 0;
+  std::set<std::string> seen;
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
+    if (name == "make_corpus.py")
+      continue;
     std::string args;
     if (name.rfind("scene-", 0) == 0)
       args = "render --no-reference --platform " + mp2() + " --scene " + e.path().string();
@@ -277,8 +339,9 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
       args = "netbench --max-distance 1 --repeats 0 --platform " + e.path().string();
     else if (name.rfind("volume-", 0) == 0)
       args = "render --no-reference --platform " + mp2() + " --volume " + e.path().string();
-    else
-      continue;
+    ASSERT_FALSE(args.empty()) << name << ": a corpus file of no known kind";
+    const auto want = reason.find(name);
+    ASSERT_NE(want, reason.end()) << name << ": no expected reason in this test";
 #if defined(__SANITIZE_ADDRESS__)
     // AddressSanitizer reserves terabytes of address space for its shadow:
     // no ulimit under it (it reports oversized allocations itself).
@@ -289,9 +352,10 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
     const auto r = test::run_command(limit + "timeout 60 " + pwsim_cmd(args));
     EXPECT_EQ(r.exit_status, 2) << name << ": " << r.err;
     EXPECT_EQ(line_count(r.err), 1) << name << ": " << r.err;
-    ++checked;
+    EXPECT_NE(r.err.find(want->second), std::string::npos) << name << ": " << r.err;
+    seen.insert(name);
   }
-  EXPECT_GE(checked, 30);
+  EXPECT_EQ(seen.size(), reason.size()); // every listed file exists and was run
 }
 
 // `pwsim diff` (algorithms/run/report_diff.hpp) end to end, and what a

@@ -257,7 +257,7 @@ TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {
 TEST(MimdRender, Variant0MatchesTheRayCaster) {
   const json r = render_json(t3d("t3d-256"), "box64", "0", 0);
   // The same bound as the SIMD variant 0 (float samples, double ray caster).
-  EXPECT_LE(r["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4);
+  EXPECT_LE(r["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6);
   EXPECT_EQ(r["platform"]["model"], "mimd");
   EXPECT_EQ(r["nodes"]["total"].get<uint64_t>(), 262144u);
   // Every voxel's sample crossed the network once.
@@ -333,7 +333,11 @@ TEST(MimdRender, RefusesWhatItCannotDo) {
 // netbench on MIMD files: every PE at once, start-up included. Closed forms:
 // a T3D pair (both PEs of a node, through the switch's loopback) takes
 // 300 / 150e6 + 2 / 150e6 + B / 300e6; on the CS-2 fat tree every PE to PE 0
-// is limited by PE 0's one incoming link: 255 B / 50e6 after the start-up.
+// is limited by PE 0's one incoming link: 255 B / 50e6 after the start-up
+// and the first message's path latency. Both to 1e-9 relative (rounding of
+// event dates; the T3D pair is exact to 3e-20 s here): the old tolerances
+// (1e-8 s on the T3D; 3.3e-5 s on the CS-2, 17 times the 2e-6 s start-up)
+// let a dropped start-up term pass.
 TEST(MimdNetbench, RowsFollowTheClosedForms) {
   const std::string dir = test::temp_dir("mimd-netbench");
   const auto run = [&](const std::string& plat) {
@@ -348,13 +352,21 @@ TEST(MimdNetbench, RowsFollowTheClosedForms) {
   };
   const json t = run("t3d-16");
   const double B = 65536;
-  EXPECT_NEAR(t["pairs"]["simulated_s"].get<double>(), 302 / 150e6 + B / 300e6, 1e-8);
+  const double pairs = 302 / 150e6 + B / 300e6;
+  EXPECT_NEAR(t["pairs"]["simulated_s"].get<double>(), pairs, 1e-9 * pairs);
   EXPECT_EQ(t["pairs"]["messages"].get<int>(), 16);
   // Contention only slows: no pattern beats the pairs' time.
   for (const char* p : {"shift-1", "half", "random", "all-to-one"})
     EXPECT_GE(t[p]["simulated_s"].get<double>(), t["pairs"]["simulated_s"].get<double>() * (1 - 1e-9)) << p;
   const json c = run("cs2-256");
-  EXPECT_NEAR(c["all-to-one"]["simulated_s"].get<double>(), 100 / 50e6 + 255 * B / 50e6, 255 * B / 50e6 * 1e-4);
+  // By hand: start-up 100 cycles at 50 MHz; the first messages (PE 0's
+  // three leaf-switch neighbours) reach PE 0's link after their own up
+  // link and PE 0's down link, 2 x 1e-7 s (the platform's lat); from then
+  // on that link is busy until all 255 B have crossed it at 50e6 B/s (a
+  // lone flow already gets the whole link: every up link is as fast).
+  // The old closed form lacked the 2e-7 s and hid it in its tolerance.
+  const double all_to_one = 100 / 50e6 + 2 * 1e-7 + 255 * B / 50e6;
+  EXPECT_NEAR(c["all-to-one"]["simulated_s"].get<double>(), all_to_one, 1e-9 * all_to_one);
   EXPECT_EQ(c["all-to-one"]["network"], "fat-tree");
 }
 
@@ -391,7 +403,7 @@ TEST(MimdRender, ExtremeInputsHold) {
   for (const Vec3& v : std::vector<Vec3>{{180, 0, 0}, {45 + 1e-9, 0, 0}, {0, 90 - 1e-9, 0}, {-90, 0, 270}}) {
     const json r = one("0", 0, v);
     // The SIMD variant 0's bound against the ray caster.
-    EXPECT_LE(r["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << r["view_deg"].dump();
+    EXPECT_LE(r["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6) << r["view_deg"].dump();
     EXPECT_GT(r["cmax"].get<double>(), 0.05) << r["view_deg"].dump();
   }
 }

@@ -59,9 +59,10 @@ void expect_matches(const json& rows, const std::string& what) {
   ASSERT_EQ(rows.size(), ten_views.size());
   for (const auto& r : rows) {
     // Float images: samples travel as float32 and are composited in float,
-    // the ray caster works in double; 1e-4 is the bound docs/stability.md
-    // states, about 800 float epsilons of a value below 1.
-    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << what << " view " << r["view"].dump();
+    // the ray caster works in double: measured at most 1.2e-7 (10 views,
+    // box64, brain64, Marschner-Lobb; docs/stability.md), bound 1e-6 (was
+    // 1e-4, 800 float epsilons, which a dropped faint sample passed).
+    EXPECT_LE(r["max_abs"].get<double>(), 1e-6) << what << " view " << r["view"].dump();
     EXPECT_GE(r["psnr"].get<double>(), 60.0) << what << " view " << r["view"].dump();
     // The image is not trivially empty (a blank frame would match too).
     EXPECT_GT(r["ref_max"].get<double>(), 0.05) << what << " view " << r["view"].dump();
@@ -185,7 +186,7 @@ TEST(Variant0, ShadingRunsOnlyWhenTheSceneAsksAndStillMatches) {
   for (const auto& s : rep["skipped_stages"])
     EXPECT_NE(s["stage"], "gradients and shading");
   EXPECT_TRUE(rep["operations"].contains("shade"));
-  EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4);
+  EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6);
 }
 
 TEST(Precomposite, CountsWhereMIsKnownByHand) {
@@ -226,6 +227,6 @@ TEST(Precomposite, CountsWhereMIsKnownByHand) {
   EXPECT_GT(out[2]["pc"]["pieces_max"].get<int>(), 1);
   for (const auto& r : out) {
     EXPECT_LE(r["max_abs_vs_v0"].get<double>(), 1e-5);
-    EXPECT_LE(r["max_abs_vs_rc"].get<double>(), 1e-4);
+    EXPECT_LE(r["max_abs_vs_rc"].get<double>(), 1e-6);
   }
 }

@@ -1,5 +1,6 @@
 // Numerical stability on stiff and extreme inputs, SimGrid's own precision,
 // and determinism (docs/stability.md). Each case states the property it checks.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -28,11 +29,19 @@ json check_scene(const Scene& sc, const std::string& platform = "platforms/mp2-4
     req.scene = sc;
     const auto out = render(sim, req);
     bool finite = true;
+    double ref_max = 0, sum_c = 0, ref_sum_c = 0;
     for (uint32_t y = 0; y < out.image.height(); ++y)
-      for (uint32_t x = 0; x < out.image.width(); ++x)
+      for (uint32_t x = 0; x < out.image.width(); ++x) {
         finite &= std::isfinite(out.image.c(x, y)) && std::isfinite(out.image.a(x, y));
+        ref_max = std::max({ref_max, double(out.reference.c(x, y)), double(out.reference.a(x, y))});
+        sum_c += out.image.c(x, y);
+        ref_sum_c += out.reference.c(x, y);
+      }
     return json{{"max_abs", out.report["image"]["max_abs_diff_float_vs_reference"]},
                 {"finite", finite},
+                {"ref_max", ref_max},
+                {"sum_c", sum_c},
+                {"ref_sum_c", ref_sum_c},
                 {"time", out.report["time_s"]["total"]}}
         .dump();
   }));
@@ -46,16 +55,54 @@ Scene ball(double opacity) {
   return s;
 }
 
+// Variant 0 against the ray caster: float against double accumulation,
+// measured at most 1.8e-7 over the stability cases (docs/stability.md), so
+// 1e-6 (was 1e-4, 500 times the measured error); and
+// not a black pair of images: the ray caster's brightest value is above
+// 0.01 and the image sums agree to 1e-5 relative.
+void expect_like_raycaster(const json& r, const std::string& what) {
+  EXPECT_TRUE(r["finite"].get<bool>()) << what;
+  EXPECT_LE(r["max_abs"].get<double>(), 1e-6) << what;
+  EXPECT_GT(r["ref_max"].get<double>(), 0.01) << what;
+  EXPECT_NEAR(r["sum_c"].get<double>(), r["ref_sum_c"].get<double>(), 1e-5 * r["ref_sum_c"].get<double>()) << what;
+}
+
 } // namespace
 
 TEST(Stability, OpacityAtTheEndsOfItsRange) {
-  // Property: matches the ray caster within 1e-4 and no NaN/Inf, for
-  // opacities 0, 1e-7, 1 - 1e-7 and 1 (long products of 1 - a at a = 1 - 1e-7
-  // and exactly 0 transmittance at a = 1).
-  for (double a : {0.0, 1e-7, 1 - 1e-7, 1.0}) {
-    const json r = check_scene(ball(a));
+  // Property: matches the ray caster and no NaN/Inf, for opacities 0,
+  // 1e-7, 1 - 1e-7 and 1 (long products of 1 - a at a = 1 - 1e-7 and
+  // exactly 0 transmittance at a = 1). The bounds are set against each
+  // image's own signal (the old 1e-4 for all four passed a black frame at
+  // 1e-7, where the brightest pixel is 4.3e-6):
+  // - 0: both images exactly black (measured 0, 0);
+  // - 1e-7: the ball is about 43 samples deep, brightest pixel 4.28e-6;
+  //   float against double differs by 4.6e-13 (measured): bound 1e-10,
+  //   4e4 times below the signal; guard: brightest reference pixel > 4e-6;
+  // - 1 - 1e-7 and 1: measured 1.8e-7 and 1.2e-7 (float rounding of
+  //   values up to 1): bound 1e-6; guard: reference image sum > 1000
+  //   (measured 1039), and the image sums agree to 1e-6 relative.
+  struct Case {
+    double opacity, bound, ref_max_at_least;
+  };
+  for (const Case& c : {Case{0.0, 0.0, 0.0}, Case{1e-7, 1e-10, 4e-6}, Case{1 - 1e-7, 1e-6, 0.99}, Case{1.0, 1e-6, 0.99}}) {
+    const json r = check_scene(ball(c.opacity));
+    const double a = c.opacity;
     EXPECT_TRUE(r["finite"].get<bool>()) << a;
-    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << a;
+    std::printf("opacity %.8g: max |diff| %.3g, reference max %.3g, sum C %.6g (reference %.6g)\n", a,
+                r["max_abs"].get<double>(), r["ref_max"].get<double>(), r["sum_c"].get<double>(),
+                r["ref_sum_c"].get<double>());
+    EXPECT_LE(r["max_abs"].get<double>(), c.bound) << a;
+    if (a == 0.0) {
+      EXPECT_EQ(r["ref_max"].get<double>(), 0.0);
+      EXPECT_EQ(r["sum_c"].get<double>(), 0.0);
+      continue;
+    }
+    EXPECT_GT(r["ref_max"].get<double>(), c.ref_max_at_least) << a;
+    if (a > 0.5) {
+      EXPECT_GT(r["ref_sum_c"].get<double>(), 1000.0) << a;
+    }
+    EXPECT_NEAR(r["sum_c"].get<double>(), r["ref_sum_c"].get<double>(), 1e-6 * r["ref_sum_c"].get<double>()) << a;
   }
 }
 
@@ -74,8 +121,7 @@ TEST(Stability, ViewsAtAndNearRightAngles) {
     Scene s = ball(0.1);
     s.volume_source = "box64";
     s.view_deg = {0, deg, 0};
-    const json r = check_scene(s);
-    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << deg;
+    expect_like_raycaster(check_scene(s), "view 0," + std::to_string(deg) + ",0");
   }
 }
 
@@ -280,7 +326,7 @@ TEST(Stability, EmptyFullNonCubicAndThresholdExtremes) {
     if (c.black)
       EXPECT_EQ(cmax, 0.0) << c.variant << " threshold " << c.threshold;
     else if (c.variant == "0")
-      EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << c.dims[2];
+      EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6) << c.dims[2];
     else
       EXPECT_EQ(rep["nodes"]["total"], uint64_t{c.dims[0]} * c.dims[1] * c.dims[2]);
   }
@@ -288,31 +334,28 @@ TEST(Stability, EmptyFullNonCubicAndThresholdExtremes) {
 
 TEST(Stability, LargestPlatformMatchesTheRayCaster) {
   // Property: the 16384-PE MP-2 (2 x 2 x 4 sub-volumes for 64^3, halo 2)
-  // renders the same image as the ray caster within 1e-4.
+  // renders the same image as the ray caster within 1e-6 (float rounding; see expect_like_raycaster).
   Scene s;
   s.volume_source = "ml64";
   s.view_deg = {30, 20, 10};
-  const json r = check_scene(s, "platforms/mp2-16384.xml");
-  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+  expect_like_raycaster(check_scene(s, "platforms/mp2-16384.xml"), "ml64 on 16384 PEs");
 }
 
 TEST(Stability, LongRaysThroughOpaqueMaterial) {
   // Property: 128^3 at 45 degrees (rays of 181 samples) through material of
   // opacity 1 - 1e-7: transmittance 1 - A reaches 0 exactly (A rounds to 1
   // in float) instead of sliding through denormals; no NaN or infinity, and
-  // the image matches the ray caster within 1e-4.
+  // the image matches the ray caster within 1e-6 (float rounding; see expect_like_raycaster).
   Scene s;
   s.volume_source = "ball128";
   s.opacity.points = {{0, 0.0}, {1, 1 - 1e-7}, {255, 1 - 1e-7}};
   s.view_deg = {45, 0, 0};
-  const json r = check_scene(s);
-  EXPECT_TRUE(r["finite"].get<bool>());
-  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+  expect_like_raycaster(check_scene(s), "ball128 at 45 degrees");
 }
 
 TEST(Stability, OnePePlatformAndOneVoxelVolume) {
   // Property: on the one-PE platform (platforms/test-1pe.xml) a one-voxel
-  // volume and a 16^3 volume render like the ray caster within 1e-4.
+  // volume and a 16^3 volume render like the ray caster within 1e-6 (float rounding; see expect_like_raycaster).
   const std::string dir = test::temp_dir("onepe");
   for (const Dims& d : {Dims{1, 1, 1}, Dims{16, 16, 16}}) {
     std::string data(uint64_t{d[0]} * d[1] * d[2], '\0');
@@ -328,13 +371,13 @@ TEST(Stability, OnePePlatformAndOneVoxelVolume) {
     ASSERT_EQ(r.exit_status, 0) << r.err;
     const json rep = json::parse(test::read_text(dir + "/r.json"));
     EXPECT_EQ(rep["platform"]["pes"], 1);
-    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << d[0];
+    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6) << d[0];
   }
 }
 
 TEST(Stability, VolumesNotDivisibleByThePeGrid) {
   // Property: 60 x 50 x 70 on 4096 PEs (16^3 blocks of 4 x 4 x 5, padded;
-  // some blocks hold no voxel) renders like the ray caster within 1e-4, with
+  // some blocks hold no voxel) renders like the ray caster within 1e-6 (float rounding; see expect_like_raycaster), with
   // and without pre-compositing.
   const std::string dir = test::temp_dir("nodiv");
   std::string data(60 * 50 * 70, '\0');
@@ -351,7 +394,7 @@ TEST(Stability, VolumesNotDivisibleByThePeGrid) {
     const json rep = json::parse(test::read_text(dir + "/r.json"));
     EXPECT_EQ(rep["image"]["width"], 60);
     EXPECT_EQ(rep["image"]["height"], 50);
-    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << v;
+    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6) << v;
   }
 }
 
@@ -401,7 +444,5 @@ TEST(StabilityLong, Rays256AtFortyFiveDegreesThroughOpaqueMaterial) {
   s.volume_source = "ball256";
   s.opacity.points = {{0, 0.0}, {1, 1 - 1e-7}, {255, 1 - 1e-7}};
   s.view_deg = {45, 0, 0};
-  const json r = check_scene(s, "platforms/mp2-16384.xml");
-  EXPECT_TRUE(r["finite"].get<bool>());
-  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+  expect_like_raycaster(check_scene(s, "platforms/mp2-16384.xml"), "ball256 at 45 degrees");
 }
