@@ -249,6 +249,43 @@ TEST(PlatformSpec, RefusesBadClustersNamingFileLineAndCluster) {
   }
 }
 
+// The refusals of the MIMD network checks and of the property kinds that
+// the two tests above do not reach (model/platform_spec.cpp).
+TEST(PlatformSpec, RefusesBadMimdNetworksAndPropertyKinds) {
+  const std::string torus = "<cluster id=\"torus\"", fattree = "<cluster id=\"fattree\"";
+  const std::vector<Refusal> cases = {
+      {"t3d-16", {{"<prop id=\"machine_model\" value=\"mimd\"/>", "<prop id=\"machine_model\" value=\"vector\"/>"}},
+       "<prop id=\"machine_model\"", "property 'machine_model' = 'vector' is not a machine model pwsim has (simd, mimd)"},
+      {"t3d-16",
+       {{"<prop id=\"message_overhead_cycles\" value=\"300\"/>", "<prop id=\"message_overhead_cycles\" value=\"-1\"/>"}},
+       "<prop id=\"message_overhead_cycles\"", "property 'message_overhead_cycles' = '-1' is not a finite number >= 0"},
+      {"t3d-16",
+       {{"<prop id=\"message_overhead_cycles\" value=\"300\"/>", "<prop id=\"message_overhead_cycles\" value=\"inf\"/>"}},
+       "<prop id=\"message_overhead_cycles\"", "property 'message_overhead_cycles' = 'inf' is not a finite number >= 0"},
+      {"t3d-16", {{"<prop id=\"network_topology\" value=\"torus\"/>", "<prop id=\"network_topology\" value=\"mesh\"/>"}},
+       "<prop id=\"network_topology\"", "property 'network_topology' = 'mesh' is not a network pwsim models (torus, fat-tree)"},
+      {"t3d-16", {{"<prop id=\"torus_dims\" value=\"2,2,2\"/>", "<prop id=\"torus_dims\" value=\"2,8\"/>"}},
+       "<prop id=\"torus_dims\"", "property 'torus_dims' = '2,8' is not three integers x,y,z from 2 to 1024"},
+      {"t3d-16", {{"<prop id=\"torus_dims\" value=\"2,2,2\"/>", "<prop id=\"torus_dims\" value=\"1,2,4\"/>"}},
+       "<prop id=\"torus_dims\"", "property 'torus_dims' = '1,2,4' is not three integers x,y,z from 2 to 1024"},
+      {"cs2-256",
+       {{"<prop id=\"fat_tree_parameters\" value=\"4;4,4,4,4;1,4,4,4;1,1,1,1\"/>",
+         "<prop id=\"fat_tree_parameters\" value=\"4;4,4,4;1,4,4,4;1,1,1,1\"/>"}},
+       "<prop id=\"fat_tree_parameters\"", "is not LEVELS;DOWN;UP;COUNT with LEVELS from 1 to 8"},
+      {"t3d-16", {{"topo_parameters=\"2,2,2\"", "topo_parameters=\"2,2,4\""}}, torus,
+       "cluster 'torus': topo_parameters '2,2,4' differs from torus_dims '2,2,2'"},
+      {"t3d-16", {{"core=\"2\"", "core=\"1\""}}, torus, "cluster 'torus': core='1' differs from pes_per_node"},
+      {"t3d-16", {{" bw=\"300000000Bps\"", " bw=\"200000000Bps\""}}, torus,
+       "cluster 'torus': bw differs from link_bandwidth_Bps"},
+      {"cs2-256", {{"sharing_policy=\"SPLITDUPLEX\"", "sharing_policy=\"SHARED\""}}, fattree,
+       "cluster 'fattree': sharing_policy must be SPLITDUPLEX"},
+  };
+  for (const auto& r : cases) {
+    SCOPED_TRACE(r.says);
+    expect_refused(r);
+  }
+}
+
 // xnet and router must be SPLITDUPLEX; the message names the file (the
 // check spans two clusters, so it gives no line).
 TEST(PlatformSpec, SharedRouterIsRefusedNamingTheFile) {
