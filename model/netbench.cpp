@@ -107,7 +107,11 @@ std::vector<BenchRow> run_mimd_netbench(Simulation& sim, const NetbenchOptions& 
   m.set_mailboxes({"netbench"});
   constexpr uint32_t box = 0;
   std::vector<BenchRow> rows;
-  for (const auto& [name, dst] : pats) {
+  for (const auto& pat : pats) {
+    // Not a structured binding: clang before 16 cannot capture one in the
+    // lambda below (tools/fuzz.sh builds with clang).
+    const std::string& name = pat.first;
+    const std::vector<uint32_t>& dst = pat.second;
     std::vector<uint32_t> incoming(P, 0);
     uint64_t messages = 0;
     for (uint32_t p = 0; p < P; ++p)
