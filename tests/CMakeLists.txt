@@ -48,6 +48,17 @@ target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)
 add_dependencies(test_render pwsim)
 
+# The fuzz target (tests/fuzz/fuzz_loaders.cpp) without libFuzzer: valid
+# seeds of each loader must load, then the seeds, the malformed corpus and
+# 3 s of random mutants may fail only with InputError (replay_main.cpp).
+# Coverage-guided fuzzing with sanitizers stays in tools/fuzz.sh.
+add_executable(fuzz_replay fuzz/fuzz_loaders.cpp fuzz/replay_main.cpp)
+target_compile_options(fuzz_replay PRIVATE -O1)
+target_link_libraries(fuzz_replay PRIVATE pwsim_algorithms)
+add_test(NAME FuzzLoadersReplay COMMAND fuzz_replay ${PROJECT_SOURCE_DIR}/tests/corpus
+         ${PROJECT_SOURCE_DIR}/platforms/mp1-1024.xml 3 1)
+set_tests_properties(FuzzLoadersReplay PROPERTIES LABELS quick TIMEOUT 120)
+
 # The experiment scripts compile and their JSON data parse.
 add_test(NAME ExperimentScripts COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_experiments.py)
 set_tests_properties(ExperimentScripts PROPERTIES LABELS quick)
