@@ -27,5 +27,6 @@ for p in ("platforms/mp1-1024.xml",):
     open(os.path.join(dst, "seed-platform.xml"), "wb").write(b"\x01" + open(os.path.join(root, p), "rb").read())
 PY
 cd "$ROOT/build-fuzz/findings"
-LSAN_OPTIONS=suppressions="$ROOT/tests/fuzz/lsan.supp" "$ROOT/build-fuzz/tests/fuzz/fuzz_loaders" -max_total_time="$SECONDS_TO_RUN" -rss_limit_mb=2048 -timeout=10 \
+# Full stacks (the slow unwinder): lsan.supp names a frame the fast one misses.
+ASAN_OPTIONS=fast_unwind_on_malloc=0 LSAN_OPTIONS=suppressions="$ROOT/tests/fuzz/lsan.supp" "$ROOT/build-fuzz/tests/fuzz/fuzz_loaders" -max_total_time="$SECONDS_TO_RUN" -rss_limit_mb=2048 -timeout=10 \
   "$ROOT/build-fuzz/corpus"
