@@ -35,18 +35,29 @@ target_link_libraries(test_report_diff PRIVATE pwsim_run)
 pwsim_test(test_machine test_machine.cpp)
 target_link_libraries(test_machine PRIVATE pwsim_model pwsim_test_harness)
 
-pwsim_test(test_cli test_cli.cpp)
+pwsim_test(test_cli test_cli.cpp test_cli_paths.cpp)
 target_link_libraries(test_cli PRIVATE pwsim_model pwsim_test_harness)
 add_dependencies(test_cli pwsim)
 
 # The programs on the machine models: SIMD and MIMD variants, node
 # sampling, stability, scenes and volumes.
-pwsim_test(test_render test_render.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
+pwsim_test(test_render test_render.cpp test_variant_images.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
            test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
                       ${TEEM_LIBRARY})
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)
 add_dependencies(test_render pwsim)
+
+# The fuzz target (tests/fuzz/fuzz_loaders.cpp) without libFuzzer: valid
+# seeds of each loader must load, then the seeds, the malformed corpus and
+# 3 s of random mutants may fail only with InputError (replay_main.cpp).
+# Coverage-guided fuzzing with sanitizers stays in tools/fuzz.sh.
+add_executable(fuzz_replay fuzz/fuzz_loaders.cpp fuzz/replay_main.cpp)
+target_compile_options(fuzz_replay PRIVATE -O1)
+target_link_libraries(fuzz_replay PRIVATE pwsim_algorithms)
+add_test(NAME FuzzLoadersReplay COMMAND fuzz_replay ${PROJECT_SOURCE_DIR}/tests/corpus
+         ${PROJECT_SOURCE_DIR}/platforms/mp1-1024.xml 3 1)
+set_tests_properties(FuzzLoadersReplay PROPERTIES LABELS quick TIMEOUT 120)
 
 # The experiment scripts compile and their JSON data parse.
 add_test(NAME ExperimentScripts COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_experiments.py)
@@ -72,6 +83,11 @@ set_tests_properties(PaperScaleLongRays256 PROPERTIES LABELS long ENVIRONMENT PW
 # a subset of the views).
 add_test(NAME PaperScaleNodeSampling COMMAND $<TARGET_FILE:test_render> --gtest_filter=NodeSampling.*:ExactNodeSampling.*)
 set_tests_properties(PaperScaleNodeSampling PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
+
+# Every registry variant's image against variant 0 and the ray caster on
+# both volumes at both views (the quick suite runs one view per volume).
+add_test(NAME PaperScaleVariantImages COMMAND $<TARGET_FILE:test_render> --gtest_filter=Registry/VariantImages.*)
+set_tests_properties(PaperScaleVariantImages PROPERTIES LABELS long ENVIRONMENT PWSIM_LONG=1)
 
 # The 10x-claim experiment end to end on its quick set (about 25 s on 2 cores):
 # what it concludes (tests/check_resampling_speedup.py).

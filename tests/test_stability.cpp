@@ -1,5 +1,6 @@
 // Numerical stability on stiff and extreme inputs, SimGrid's own precision,
 // and determinism (docs/stability.md). Each case states the property it checks.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -8,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "compositing.hpp"
 #include "geometry.hpp"
 #include "harness.hpp"
 #include "raycast.hpp"
@@ -27,11 +29,19 @@ json check_scene(const Scene& sc, const std::string& platform = "platforms/mp2-4
     req.scene = sc;
     const auto out = render(sim, req);
     bool finite = true;
+    double ref_max = 0, sum_c = 0, ref_sum_c = 0;
     for (uint32_t y = 0; y < out.image.height(); ++y)
-      for (uint32_t x = 0; x < out.image.width(); ++x)
+      for (uint32_t x = 0; x < out.image.width(); ++x) {
         finite &= std::isfinite(out.image.c(x, y)) && std::isfinite(out.image.a(x, y));
+        ref_max = std::max({ref_max, double(out.reference.c(x, y)), double(out.reference.a(x, y))});
+        sum_c += out.image.c(x, y);
+        ref_sum_c += out.reference.c(x, y);
+      }
     return json{{"max_abs", out.report["image"]["max_abs_diff_float_vs_reference"]},
                 {"finite", finite},
+                {"ref_max", ref_max},
+                {"sum_c", sum_c},
+                {"ref_sum_c", ref_sum_c},
                 {"time", out.report["time_s"]["total"]}}
         .dump();
   }));
@@ -45,35 +55,54 @@ Scene ball(double opacity) {
   return s;
 }
 
-// Front-to-back over, sequential.
-std::pair<double, double> over_sequential(const std::vector<std::pair<float, float>>& s) {
-  float C = 0, A = 0;
-  for (const auto& [a, i] : s) {
-    C += (1 - A) * a * i;
-    A += (1 - A) * a;
-  }
-  return {C, A};
-}
-
-// The same by a binary tree of partial composites, in float.
-std::pair<float, float> over_tree(const std::vector<std::pair<float, float>>& s, size_t lo, size_t hi) {
-  if (hi - lo == 1)
-    return {s[lo].first * s[lo].second, s[lo].first};
-  const size_t mid = (lo + hi) / 2;
-  const auto f = over_tree(s, lo, mid), b = over_tree(s, mid, hi);
-  return {f.first + (1 - f.second) * b.first, f.second + (1 - f.second) * b.second};
+// Variant 0 against the ray caster: float against double accumulation,
+// measured at most 1.8e-7 over the stability cases (docs/stability.md), so
+// 1e-6 (was 1e-4, 500 times the measured error); and
+// not a black pair of images: the ray caster's brightest value is above
+// 0.01 and the image sums agree to 1e-5 relative.
+void expect_like_raycaster(const json& r, const std::string& what) {
+  EXPECT_TRUE(r["finite"].get<bool>()) << what;
+  EXPECT_LE(r["max_abs"].get<double>(), 1e-6) << what;
+  EXPECT_GT(r["ref_max"].get<double>(), 0.01) << what;
+  EXPECT_NEAR(r["sum_c"].get<double>(), r["ref_sum_c"].get<double>(), 1e-5 * r["ref_sum_c"].get<double>()) << what;
 }
 
 } // namespace
 
 TEST(Stability, OpacityAtTheEndsOfItsRange) {
-  // Property: matches the ray caster within 1e-4 and no NaN/Inf, for
-  // opacities 0, 1e-7, 1 - 1e-7 and 1 (long products of 1 - a at a = 1 - 1e-7
-  // and exactly 0 transmittance at a = 1).
-  for (double a : {0.0, 1e-7, 1 - 1e-7, 1.0}) {
-    const json r = check_scene(ball(a));
+  // Property: matches the ray caster and no NaN/Inf, for opacities 0,
+  // 1e-7, 1 - 1e-7 and 1 (long products of 1 - a at a = 1 - 1e-7 and
+  // exactly 0 transmittance at a = 1). The bounds are set against each
+  // image's own signal (the old 1e-4 for all four passed a black frame at
+  // 1e-7, where the brightest pixel is 4.3e-6):
+  // - 0: both images exactly black (measured 0, 0);
+  // - 1e-7: the ball is about 43 samples deep, brightest pixel 4.28e-6;
+  //   float against double differs by 4.6e-13 (measured): bound 1e-10,
+  //   4e4 times below the signal; guard: brightest reference pixel > 4e-6;
+  // - 1 - 1e-7 and 1: measured 1.8e-7 and 1.2e-7 (float rounding of
+  //   values up to 1): bound 1e-6; guard: reference image sum > 1000
+  //   (measured 1039), and the image sums agree to 1e-6 relative.
+  struct Case {
+    double opacity, bound, ref_max_at_least;
+  };
+  for (const Case& c : {Case{0.0, 0.0, 0.0}, Case{1e-7, 1e-10, 4e-6}, Case{1 - 1e-7, 1e-6, 0.99}, Case{1.0, 1e-6, 0.99}}) {
+    const json r = check_scene(ball(c.opacity));
+    const double a = c.opacity;
     EXPECT_TRUE(r["finite"].get<bool>()) << a;
-    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << a;
+    std::printf("opacity %.8g: max |diff| %.3g, reference max %.3g, sum C %.6g (reference %.6g)\n", a,
+                r["max_abs"].get<double>(), r["ref_max"].get<double>(), r["sum_c"].get<double>(),
+                r["ref_sum_c"].get<double>());
+    EXPECT_LE(r["max_abs"].get<double>(), c.bound) << a;
+    if (a == 0.0) {
+      EXPECT_EQ(r["ref_max"].get<double>(), 0.0);
+      EXPECT_EQ(r["sum_c"].get<double>(), 0.0);
+      continue;
+    }
+    EXPECT_GT(r["ref_max"].get<double>(), c.ref_max_at_least) << a;
+    if (a > 0.5) {
+      EXPECT_GT(r["ref_sum_c"].get<double>(), 1000.0) << a;
+    }
+    EXPECT_NEAR(r["sum_c"].get<double>(), r["ref_sum_c"].get<double>(), 1e-6 * r["ref_sum_c"].get<double>()) << a;
   }
 }
 
@@ -92,32 +121,78 @@ TEST(Stability, ViewsAtAndNearRightAngles) {
     Scene s = ball(0.1);
     s.volume_source = "box64";
     s.view_deg = {0, deg, 0};
-    const json r = check_scene(s);
-    EXPECT_LE(r["max_abs"].get<double>(), 1e-4) << deg;
+    expect_like_raycaster(check_scene(s), "view 0," + std::to_string(deg) + ",0");
   }
 }
 
 TEST(Stability, TreeAndSequentialCompositingDifferOnlyByRounding) {
-  // Accumulation is in float (the MasPar's 32-bit PEs). Bound: |tree - seq|
-  // <= 4 * eps_float * length for samples in [0, 1] (each over step adds at
-  // most a few roundings of a value <= 1); measured well inside it.
+  // The project's compositing code (algorithms/core/compositing.hpp), as
+  // the SIMD and MIMD programs call it: a ray of `len` samples is cut into
+  // B z-blocks of len / B samples, each block is composited front to back
+  // by composite_columns (one PE's work), then the blocks are combined in
+  // the binary tree of composite_tree (machine_kernels.cpp: at span 1, 2,
+  // 4, ... block b with b mod 2 span = span is combined into b - span with
+  // combine_columns). Against the same samples composited sequentially in
+  // double (the ray caster's accumulation). Bound: |float - double| <= 4 x
+  // eps_float x len for samples in [0, 1] (each over step adds at most a
+  // few roundings of a value <= 1); measured well inside it.
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  double worst = 0;
-  for (int len : {2, 7, 64, 256, 1024}) {
+  const double eps = std::numeric_limits<float>::epsilon();
+  double worst = 0, worst_tree_vs_seq = 0;
+  uint64_t cases = 0;
+  for (uint32_t len : {2u, 8u, 64u, 256u, 1024u}) {
     for (int trial = 0; trial < 50; ++trial) {
-      std::vector<std::pair<float, float>> s(static_cast<size_t>(len));
-      for (auto& x : s)
-        x = {u(rng) * (trial % 2 ? 0.05f : 1.0f), u(rng)};
-      const auto seq = over_sequential(s);
-      const auto tree = over_tree(s, 0, s.size());
-      const double bound = 4.0 * std::numeric_limits<float>::epsilon() * len;
-      EXPECT_LE(std::fabs(seq.first - tree.first), bound) << len;
-      EXPECT_LE(std::fabs(seq.second - tree.second), bound) << len;
-      worst = std::max(worst, std::fabs(seq.first - double(tree.first)) / (std::numeric_limits<float>::epsilon() * len));
+      std::vector<SampleRecord> ray(len);
+      for (uint32_t z = 0; z < len; ++z)
+        ray[z] = {u(rng), u(rng) * (trial % 2 ? 0.05f : 1.0f), z};
+      double dc = 0, da = 0;
+      for (const SampleRecord& smp : ray) {
+        dc += (1 - da) * double(smp.opacity) * double(smp.intensity);
+        da += (1 - da) * double(smp.opacity);
+      }
+      const auto composite = [&](uint32_t blocks) {
+        Layout L;
+        L.sub = {1, 1, len / blocks};
+        std::vector<std::vector<ColumnCA>> col(blocks);
+        for (uint32_t b = 0; b < blocks; ++b) {
+          const std::vector<SampleRecord> part(ray.begin() + b * L.sub[2], ray.begin() + (b + 1) * L.sub[2]);
+          col[b] = composite_columns(L, part, 1.0, nullptr);
+        }
+        for (uint32_t span = 1; span < blocks; span *= 2)
+          for (uint32_t b = span; b < blocks; b += 2 * span)
+            combine_columns(col[b - span], col[b], 1.0);
+        return col[0][0];
+      };
+      const ColumnCA seq = composite(1);
+      const double bound = 4.0 * eps * len;
+      for (uint32_t blocks = 1; blocks <= len && blocks <= 64; blocks *= 2) {
+        const ColumnCA tree = composite(blocks);
+        EXPECT_LE(std::fabs(tree.c - dc), bound) << len << " " << blocks;
+        EXPECT_LE(std::fabs(tree.a - da), bound) << len << " " << blocks;
+        worst = std::max({worst, std::fabs(tree.c - dc) / (eps * len), std::fabs(tree.a - da) / (eps * len)});
+        worst_tree_vs_seq = std::max(worst_tree_vs_seq, std::fabs(double(tree.c) - seq.c) / (eps * len));
+        ++cases;
+      }
+      // Not a vacuous pass: the ray's opacity is over 100 times the bound,
+      // so a black result or a dropped term is far outside it.
+      EXPECT_GT(da, 100 * 4.0 * eps * len) << len;
+      // Early termination at t = 0.5: composite_columns stops once the
+      // column's opacity reaches t, so a ray that ends above t stops at or
+      // above t and not above the whole ray's opacity.
+      Layout L1;
+      L1.sub = {1, 1, len};
+      const ColumnCA ert = composite_columns(L1, ray, 0.5, nullptr)[0];
+      if (da >= 0.5 + bound) {
+        EXPECT_GE(ert.a, 0.5f) << len;
+        EXPECT_LE(ert.a, da + bound) << len;
+      }
     }
   }
-  std::printf("tree vs sequential compositing: worst |diff| = %.3f x eps_float x length\n", worst);
+  EXPECT_GT(cases, 1000u);
+  std::printf("compositing (composite_columns + combine_columns, 1 to 64 blocks) vs double sequential: worst "
+              "|diff| = %.3f x eps_float x length; tree vs float sequential %.3f\n",
+              worst, worst_tree_vs_seq);
 }
 
 TEST(SimGridPrecision, FrameTimeUnchangedWhenPrecisionsAreTightened) {
@@ -251,7 +326,7 @@ TEST(Stability, EmptyFullNonCubicAndThresholdExtremes) {
     if (c.black)
       EXPECT_EQ(cmax, 0.0) << c.variant << " threshold " << c.threshold;
     else if (c.variant == "0")
-      EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << c.dims[2];
+      EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6) << c.dims[2];
     else
       EXPECT_EQ(rep["nodes"]["total"], uint64_t{c.dims[0]} * c.dims[1] * c.dims[2]);
   }
@@ -259,31 +334,28 @@ TEST(Stability, EmptyFullNonCubicAndThresholdExtremes) {
 
 TEST(Stability, LargestPlatformMatchesTheRayCaster) {
   // Property: the 16384-PE MP-2 (2 x 2 x 4 sub-volumes for 64^3, halo 2)
-  // renders the same image as the ray caster within 1e-4.
+  // renders the same image as the ray caster within 1e-6 (float rounding; see expect_like_raycaster).
   Scene s;
   s.volume_source = "ml64";
   s.view_deg = {30, 20, 10};
-  const json r = check_scene(s, "platforms/mp2-16384.xml");
-  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+  expect_like_raycaster(check_scene(s, "platforms/mp2-16384.xml"), "ml64 on 16384 PEs");
 }
 
 TEST(Stability, LongRaysThroughOpaqueMaterial) {
   // Property: 128^3 at 45 degrees (rays of 181 samples) through material of
   // opacity 1 - 1e-7: transmittance 1 - A reaches 0 exactly (A rounds to 1
   // in float) instead of sliding through denormals; no NaN or infinity, and
-  // the image matches the ray caster within 1e-4.
+  // the image matches the ray caster within 1e-6 (float rounding; see expect_like_raycaster).
   Scene s;
   s.volume_source = "ball128";
   s.opacity.points = {{0, 0.0}, {1, 1 - 1e-7}, {255, 1 - 1e-7}};
   s.view_deg = {45, 0, 0};
-  const json r = check_scene(s);
-  EXPECT_TRUE(r["finite"].get<bool>());
-  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+  expect_like_raycaster(check_scene(s), "ball128 at 45 degrees");
 }
 
 TEST(Stability, OnePePlatformAndOneVoxelVolume) {
   // Property: on the one-PE platform (platforms/test-1pe.xml) a one-voxel
-  // volume and a 16^3 volume render like the ray caster within 1e-4.
+  // volume and a 16^3 volume render like the ray caster within 1e-6 (float rounding; see expect_like_raycaster).
   const std::string dir = test::temp_dir("onepe");
   for (const Dims& d : {Dims{1, 1, 1}, Dims{16, 16, 16}}) {
     std::string data(uint64_t{d[0]} * d[1] * d[2], '\0');
@@ -299,13 +371,13 @@ TEST(Stability, OnePePlatformAndOneVoxelVolume) {
     ASSERT_EQ(r.exit_status, 0) << r.err;
     const json rep = json::parse(test::read_text(dir + "/r.json"));
     EXPECT_EQ(rep["platform"]["pes"], 1);
-    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << d[0];
+    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6) << d[0];
   }
 }
 
 TEST(Stability, VolumesNotDivisibleByThePeGrid) {
   // Property: 60 x 50 x 70 on 4096 PEs (16^3 blocks of 4 x 4 x 5, padded;
-  // some blocks hold no voxel) renders like the ray caster within 1e-4, with
+  // some blocks hold no voxel) renders like the ray caster within 1e-6 (float rounding; see expect_like_raycaster), with
   // and without pre-compositing.
   const std::string dir = test::temp_dir("nodiv");
   std::string data(60 * 50 * 70, '\0');
@@ -322,7 +394,7 @@ TEST(Stability, VolumesNotDivisibleByThePeGrid) {
     const json rep = json::parse(test::read_text(dir + "/r.json"));
     EXPECT_EQ(rep["image"]["width"], 60);
     EXPECT_EQ(rep["image"]["height"], 50);
-    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-4) << v;
+    EXPECT_LE(rep["image"]["max_abs_diff_float_vs_reference"].get<double>(), 1e-6) << v;
   }
 }
 
@@ -372,7 +444,5 @@ TEST(StabilityLong, Rays256AtFortyFiveDegreesThroughOpaqueMaterial) {
   s.volume_source = "ball256";
   s.opacity.points = {{0, 0.0}, {1, 1 - 1e-7}, {255, 1 - 1e-7}};
   s.view_deg = {45, 0, 0};
-  const json r = check_scene(s, "platforms/mp2-16384.xml");
-  EXPECT_TRUE(r["finite"].get<bool>());
-  EXPECT_LE(r["max_abs"].get<double>(), 1e-4);
+  expect_like_raycaster(check_scene(s, "platforms/mp2-16384.xml"), "ball256 at 45 degrees");
 }
