@@ -11,13 +11,12 @@ error_vs_time.png.
 
 Usage: experiments/error_vs_time.py [--out DIR] [--views "RX,RY,RZ;..."]
 """
-import argparse
 import json
 import os
 import sys
 
 import settings
-from pwsim_run import ROOT, guard, platform, pyplot, tables, write_atomically
+from pwsim_run import guard, parse_with_out, platform, pyplot, save_figure, tables, write_atomically
 
 
 def collect(views):
@@ -82,17 +81,11 @@ def plot(points, front, path):
         ax.set_ylabel("RMSE against the ray caster (8-bit)")
         ax.set_title("%s, 4096-PE MP-2" % vol)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    print("wrote", path)
+    save_figure(fig, path)
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
-    ap.add_argument("--views", default=settings.views_arg())
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    args = parse_with_out(__doc__, lambda ap: ap.add_argument("--views", default=settings.views_arg()))
     points = collect(args.views)
     front = pareto(points)
     stem = os.path.join(args.out, "error_vs_time")

@@ -137,6 +137,25 @@ def pyplot():
         return None
 
 
+def save_figure(fig, path):
+    """Lays the figure out tight and writes it (120 dpi), saying so."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print("wrote", path)
+
+
+def parse_with_out(doc, add_arguments):
+    """The experiment scripts' command line: --out DIR (default results/,
+    created) and whatever add_arguments(parser) adds. Returns the args."""
+    import argparse
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
+    add_arguments(ap)
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    return args
+
+
 def write_atomically(path, text):
     """Writes `text` to `path` under a temporary name, then renames it: a
     reader never sees a half-written file."""

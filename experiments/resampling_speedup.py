@@ -42,7 +42,7 @@ import os
 import sys
 
 import settings
-from pwsim_run import ROOT, guard, platform, pyplot, render, write_atomically
+from pwsim_run import ROOT, guard, platform, pyplot, render, save_figure, write_atomically
 
 # (name, filter, shading mode or None), cheapest first.
 COSTS = [("nearest", "nearest", None), ("trilinear", "trilinear", None),
@@ -219,9 +219,7 @@ def plot(result, path):
     ax.set_ylabel("speedup of the fastest lossless variant over variant 0")
     ax.set_title("Resampling cost against speedup (dashed: dearer samples; dotted: the limit)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    print("wrote", path)
+    save_figure(fig, path)
 
 
 def main():

@@ -18,14 +18,13 @@ and time_breakdown.png (stacked bars).
 
 Usage: experiments/time_breakdown.py [--out DIR] [--view RX,RY,RZ]
 """
-import argparse
 import fnmatch
 import json
 import os
 import sys
 
 import settings
-from pwsim_run import ROOT, guard, platform, pyplot, render, write_atomically
+from pwsim_run import guard, parse_with_out, platform, pyplot, render, save_figure, write_atomically
 
 # Frame kinds (rotation and compositing) and set-up kinds, by operation label.
 FRAME = [("resampling", ["transform", "resample", "node_visit", "exact_point", "node_value", "shading_table"]),
@@ -119,17 +118,11 @@ def plot(rows, path):
         ax.set_ylabel("simulated frame time (s)")
         ax.set_title("%s, 4096-PE MP-2" % vol)
     axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    print("wrote", path)
+    save_figure(fig, path)
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
-    ap.add_argument("--view", default=settings.VIEW)
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    args = parse_with_out(__doc__, lambda ap: ap.add_argument("--view", default=settings.VIEW))
     rows = collect(args.view)
     stem = os.path.join(args.out, "time_breakdown")
     write_atomically(stem + ".json", json.dumps({"view": args.view, "rows": rows}, indent=1))
