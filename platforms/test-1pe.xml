@@ -78,8 +78,8 @@
     <prop id="cycles_shade_lookup" value="681"/>
     <!-- per active PE: estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing) -->
     <prop id="cycles_composite" value="498"/>
-    <!-- per active PE: estimate x 135.41, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit) -->
-    <prop id="cycles_octree_node_visit" value="12187"/>
+    <!-- per active PE: estimate x 126.498, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit) -->
+    <prop id="cycles_octree_node_visit" value="11385"/>
     <!-- per active PE (estimate, uncalibrated) -->
     <prop id="cycles_memory_word" value="4"/>
     <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial
