@@ -48,9 +48,11 @@ struct LocalBlock {
     return x >= origin[0] - h && x < origin[0] - h + ext[0] && y >= origin[1] - h && y < origin[1] - h + ext[1] &&
            z >= origin[2] - h && z < origin[2] - h + ext[2];
   }
-  Voxel2& at(int64_t x, int64_t y, int64_t z) {
+  Voxel2& at(int64_t x, int64_t y, int64_t z) { return data[index(x, y, z)]; }
+  const Voxel2& at(int64_t x, int64_t y, int64_t z) const { return data[index(x, y, z)]; }
+  size_t index(int64_t x, int64_t y, int64_t z) const {
     const int64_t lx = x - origin[0] + h, ly = y - origin[1] + h, lz = z - origin[2] + h;
-    return data[static_cast<size_t>((lz * ext[1] + ly) * ext[0] + lx)];
+    return static_cast<size_t>((lz * ext[1] + ly) * ext[0] + lx);
   }
   size_t voxels() const { return static_cast<size_t>(ext[0] * ext[1] * ext[2]); }
 };

@@ -2,86 +2,114 @@
 
 #include <algorithm>
 #include <bit>
+#include <span>
 
 namespace pwsim {
 
 namespace {
 
-// Splits the edges `ids` of a d-regular bipartite multigraph (d even) into
-// two d/2-regular halves by alternating along closed walks.
-void euler_split(uint32_t vertices, uint32_t left, std::span<const std::pair<uint32_t, uint32_t>> edges,
-                 const std::vector<uint32_t>& ids, std::vector<uint32_t>& a, std::vector<uint32_t>& b) {
-  // Endpoints of the local edges, contiguous (the walk below is the hot loop).
-  const auto n = static_cast<uint32_t>(ids.size());
-  std::vector<uint32_t> lo(n), hi(n);
-  for (uint32_t k = 0; k < n; ++k) {
-    lo[k] = edges[ids[k]].first;
-    hi[k] = left + edges[ids[k]].second;
+// One edge of the multigraph being split: its endpoints (the right one
+// offset by `left`, so both index one vertex array) and its index in the
+// caller's list.
+struct WalkEdge {
+  uint32_t lo, hi, id;
+};
+
+// An edge as seen from one of its ends: the other end, the edge's index in
+// the caller's list, and where the same edge sits in the other end's list
+// (its twin), with the top bit set once a walk has taken the edge. A walk
+// reads only its current vertex's list and marks the twin in the list it
+// goes to next.
+struct HalfEdge {
+  uint32_t other, id, twin;
+};
+constexpr uint32_t kTaken = 0x80000000u;
+
+// The Euler-split recursion over one array of edges, split in place: a
+// range's first half becomes the edges of one colour class, its second half
+// the other's, each in the order the walks took them. The walks read only
+// the half-edge lists, so they write the halves straight over the range.
+// The lists are sized once and reused by every range.
+class EulerSplitter {
+public:
+  EulerSplitter(uint32_t vertices, size_t edges) : start_(vertices + 1), pos_(vertices) {
+    adj_.reserve(2 * edges);
   }
-  std::vector<uint32_t> start(vertices + 1, 0);
-  for (uint32_t k = 0; k < n; ++k) {
-    ++start[lo[k] + 1];
-    ++start[hi[k] + 1];
+
+  void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::vector<uint32_t>& out) {
+    if (degree == 1) {
+      for (const WalkEdge& e : es)
+        out[e.id] = base;
+      return;
+    }
+    split(es);
+    const size_t h = es.size() / 2;
+    colour(es.first(h), degree / 2, base, out);
+    colour(es.subspan(h), degree / 2, base + degree / 2, out);
   }
-  for (uint32_t v = 0; v < vertices; ++v)
-    start[v + 1] += start[v];
-  std::vector<uint32_t> pos(start.begin(), start.end() - 1);
-  std::vector<uint32_t> adj(start[vertices]); // local edge indices
-  for (uint32_t k = 0; k < n; ++k) {
-    adj[pos[lo[k]]++] = k;
-    adj[pos[hi[k]]++] = k;
-  }
-  std::copy(start.begin(), start.end() - 1, pos.begin());
-  std::vector<uint8_t> used(n, 0);
-  for (uint32_t v0 = 0; v0 < vertices; ++v0) {
-    for (;;) {
-      // A closed walk from v0 (every degree is even, so it returns there).
-      uint32_t cur = v0;
-      int colour = 0;
-      bool moved = false;
+
+private:
+  // Alternates the edges of closed walks (every degree is even, so a walk
+  // returns to where it began) into two halves, each d/2-regular, so each
+  // holds half the edges. Walks start at vertex 0, 1, ... in turn; at a
+  // vertex the lowest-placed edge not yet taken is taken.
+  void split(std::span<WalkEdge> es) {
+    const auto n = static_cast<uint32_t>(es.size());
+    const auto vertices = static_cast<uint32_t>(pos_.size());
+    std::fill(start_.begin(), start_.end(), 0u);
+    for (const WalkEdge& e : es) {
+      ++start_[e.lo + 1];
+      ++start_[e.hi + 1];
+    }
+    for (uint32_t v = 0; v < vertices; ++v)
+      start_[v + 1] += start_[v];
+    std::copy(start_.begin(), start_.end() - 1, pos_.begin());
+    adj_.resize(start_[vertices]);
+    for (const WalkEdge& e : es) {
+      const uint32_t a = pos_[e.lo]++, b = pos_[e.hi]++;
+      adj_[a] = {e.hi, e.id, b};
+      adj_[b] = {e.lo, e.id, a};
+    }
+    std::copy(start_.begin(), start_.end() - 1, pos_.begin());
+    size_t na = 0, nb = n / 2; // the first colour fills [0, n/2), the second [n/2, n)
+    for (uint32_t v0 = 0; v0 < vertices; ++v0) {
       for (;;) {
-        uint32_t p = pos[cur];
-        const uint32_t end = start[cur + 1];
-        while (p < end && used[adj[p]])
-          ++p;
-        pos[cur] = p;
-        if (p == end)
+        uint32_t cur = v0;
+        int colour = 0;
+        bool moved = false;
+        for (;;) {
+          uint32_t p = pos_[cur];
+          const uint32_t end = start_[cur + 1];
+          while (p < end && (adj_[p].twin & kTaken))
+            ++p;
+          if (p == end) {
+            pos_[cur] = p;
+            break;
+          }
+          pos_[cur] = p + 1;
+          const HalfEdge h = adj_[p];
+          adj_[h.twin].twin |= kTaken;
+          es[colour ? nb++ : na++] = {std::min(cur, h.other), std::max(cur, h.other), h.id};
+          colour ^= 1;
+          moved = true;
+          cur = h.other;
+        }
+        if (!moved)
           break;
-        const uint32_t k = adj[p];
-        pos[cur] = p + 1;
-        used[k] = 1;
-        (colour ? b : a).push_back(ids[k]);
-        colour ^= 1;
-        moved = true;
-        cur = cur == lo[k] ? hi[k] : lo[k];
       }
-      if (!moved)
-        break;
     }
   }
-}
 
-void colour_rec(uint32_t vertices, uint32_t left, std::span<const std::pair<uint32_t, uint32_t>> edges,
-                const std::vector<uint32_t>& ids, uint32_t degree, uint32_t base, std::vector<uint32_t>& colour) {
-  if (degree == 1) {
-    for (uint32_t id : ids)
-      colour[id] = base;
-    return;
-  }
-  std::vector<uint32_t> a, b;
-  a.reserve(ids.size() / 2);
-  b.reserve(ids.size() / 2);
-  euler_split(vertices, left, edges, ids, a, b);
-  colour_rec(vertices, left, edges, a, degree / 2, base, colour);
-  colour_rec(vertices, left, edges, b, degree / 2, base + degree / 2, colour);
-}
+  std::vector<uint32_t> start_, pos_;
+  std::vector<HalfEdge> adj_;
+};
 
 } // namespace
 
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
-                                                    std::span<const std::pair<uint32_t, uint32_t>> edges,
+                                                    std::vector<std::pair<uint32_t, uint32_t>> edges,
                                                     uint32_t degree) {
-  if (degree == 0 || !std::has_single_bit(degree))
+  if (degree == 0 || !std::has_single_bit(degree) || edges.size() >= kTaken / 2)
     return {};
   std::vector<uint32_t> dl(left, 0), dr(right, 0);
   for (const auto& [l, r] : edges) {
@@ -96,11 +124,12 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   for (uint32_t d : dr)
     if (d != degree)
       return {};
-  std::vector<uint32_t> ids(edges.size());
-  for (uint32_t i = 0; i < ids.size(); ++i)
-    ids[i] = i;
-  std::vector<uint32_t> colour(edges.size(), 0);
-  colour_rec(left + right, left, edges, ids, degree, 0, colour);
+  std::vector<WalkEdge> es(edges.size());
+  for (uint32_t i = 0; i < es.size(); ++i)
+    es[i] = {edges[i].first, left + edges[i].second, i};
+  edges = {}; // the list is consumed: its memory goes before the half-edge lists'
+  std::vector<uint32_t> colour(es.size(), 0);
+  EulerSplitter(left + right, es.size()).colour(es, degree, 0, colour);
   return colour;
 }
 

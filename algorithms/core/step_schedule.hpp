@@ -12,16 +12,17 @@
 #pragma once
 
 #include <cstdint>
-#include <span>
 #include <utility>
 #include <vector>
 
 namespace pwsim {
 
 // colour[e] in [0, degree) for every edge (left, right); empty when the
-// multigraph is not `degree`-regular or degree is not a power of two.
+// multigraph is not `degree`-regular, degree is not a power of two, or it
+// has 2^30 edges or more. `edges` is taken by value: a caller done with its
+// list moves it in, and its memory is freed before the colouring's own.
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
-                                                    std::span<const std::pair<uint32_t, uint32_t>> edges,
+                                                    std::vector<std::pair<uint32_t, uint32_t>> edges,
                                                     uint32_t degree);
 
 } // namespace pwsim

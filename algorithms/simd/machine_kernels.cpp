@@ -96,8 +96,32 @@ PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t
   return blk;
 }
 
-const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk,
-                               const std::vector<SamplePoint>& sp, Filter f, uint64_t* fetched, TapGather& g) {
+TapOffsets::TapOffsets(const PeBlocks& blk, Filter f) : filter(f) {
+  if (blk.size() == 0)
+    return;
+  const auto& e = blk[0].ext;
+  const int fo = first_tap(f);
+  for (int c = 0; c < tap_count(f); ++c) {
+    const auto o = tap_offset(f, c);
+    offset[c] = size_t((o[2] - fo) * e[1] + (o[1] - fo)) * e[0] + (o[0] - fo);
+  }
+}
+
+bool TapOffsets::read_local(const Layout& L, const LocalBlock& b, const SamplePoint& sp, Voxel2* out) const {
+  const int span = taps_per_axis(filter) - 1;
+  const auto lo = tap_voxel(sp, filter, 0);
+  const std::array<int64_t, 3> hi{lo[0] + span, lo[1] + span, lo[2] + span};
+  if (!(in_volume(L.vol, lo) && in_volume(L.vol, hi) && b.contains(lo[0], lo[1], lo[2]) &&
+        b.contains(hi[0], hi[1], hi[2])))
+    return false;
+  const Voxel2* first = &b.at(lo[0], lo[1], lo[2]);
+  for (int c = 0; c < tap_count(filter); ++c)
+    out[c] = first[offset[c]];
+  return true;
+}
+
+const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk, std::span<const SamplePoint> sp,
+                               std::span<const uint32_t> pes, Filter f, uint64_t* fetched, TapGather& g) {
   const size_t n = sp.size();
   const int count = tap_count(f);
   g.taps.reset(f, n);
@@ -106,31 +130,13 @@ const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk,
     g.who[c].clear();
     g.where[c].clear();
   }
-  // Where every tap lies inside the volume and the PE's block (nearly
-  // always), the taps are read at fixed offsets from the first.
-  const int span = taps_per_axis(f) - 1;
-  std::array<size_t, max_taps> offset{};
-  if (blk.size() > 0) {
-    const auto& e = blk[0].ext;
-    for (int c = 0; c < count; ++c) {
-      const auto o = tap_offset(f, c);
-      const int fo = first_tap(f);
-      offset[c] = size_t((o[2] - fo) * e[1] + (o[1] - fo)) * e[0] + (o[0] - fo);
-    }
-  }
+  const TapOffsets offsets(blk, f);
   for (uint32_t k = 0; k < n; ++k) {
     if (!sp[k].inside)
       continue;
-    const uint32_t p = k; // sample point k belongs to PE k
-    const auto lo = tap_voxel(sp[k], f, 0);
-    const std::array<int64_t, 3> hi{lo[0] + span, lo[1] + span, lo[2] + span};
-    if (in_volume(L.vol, lo) && in_volume(L.vol, hi) && blk[p].contains(lo[0], lo[1], lo[2]) &&
-        blk[p].contains(hi[0], hi[1], hi[2])) {
-      const Voxel2* first = &blk[p].at(lo[0], lo[1], lo[2]);
-      for (int c = 0; c < count; ++c)
-        g.taps.at(k, c) = first[offset[c]];
+    const uint32_t p = pes.empty() ? k : pes[k];
+    if (offsets.read_local(L, blk[p], sp[k], &g.taps.at(k, 0)))
       continue;
-    }
     for (int c = 0; c < count; ++c) {
       const auto q = tap_voxel(sp[k], f, c);
       if (!in_volume(L.vol, q))

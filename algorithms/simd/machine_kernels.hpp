@@ -51,12 +51,30 @@ struct TapGather {
   std::vector<Voxel2> rec;
 };
 
-// Fetches, for every PE p with a sample point sp[p], the taps its block
-// does not hold, by router fetch from their owners (one fetch operation per
-// tap index that some PE needs), and returns all taps (in g.taps). Counts
-// the fetched values in *fetched.
-const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk,
-                               const std::vector<SamplePoint>& sp, Filter f, uint64_t* fetched, TapGather& g);
+// Where a sample's taps lie from its first one in a PE's block: the blocks
+// of a layout all have one extent, so the offsets are the frame's.
+struct TapOffsets {
+  Filter filter = Filter::trilinear;
+  std::array<size_t, max_taps> offset{};
+  TapOffsets() = default;
+  TapOffsets(const PeBlocks& blk, Filter f);
+  // Reads the taps of `sp` (inside the volume) into `out` when they all lie
+  // in the volume and in block `b`, as nearly every sample's do; false, and
+  // nothing read, otherwise.
+  bool read_local(const Layout& L, const LocalBlock& b, const SamplePoint& sp, Voxel2* out) const;
+};
+
+// Fetches, for every sample point sp[k] (of PE pes[k], or of PE k when
+// `pes` is empty; ascending), the taps its PE's block does not hold, by
+// router fetch from their owners (one fetch operation per tap index that
+// some PE needs), and returns all taps (in g.taps). Counts the fetched
+// values in *fetched.
+const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk, std::span<const SamplePoint> sp,
+                               std::span<const uint32_t> pes, Filter f, uint64_t* fetched, TapGather& g);
+inline const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk, const std::vector<SamplePoint>& sp,
+                                      Filter f, uint64_t* fetched, TapGather& g) {
+  return gather_corners(m, L, blk, sp, {}, f, fetched, g);
+}
 
 // Ideal (conflict-free) passes for one router step: the busiest channel's
 // messages in or out.

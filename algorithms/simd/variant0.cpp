@@ -16,33 +16,32 @@ uint32_t pe_of_lattice_index(const Layout& L, uint32_t s) {
   return target_of_point(L, s).pe;
 }
 
-// vp_order[p * V + step] = the slot PE p visits at that step.
-std::vector<uint32_t> vp_order(const Layout& L, const Assignment& asg, const std::string& schedule,
-                               std::string& used) {
+constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at this step
+
+// visits[p * V + step] = the screen-space point of the voxel PE p visits at
+// that step, in the schedule's order (kNoVoxel: padding). `used` names the
+// order: coloured when asked for and the message graph allows it.
+std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
+                                std::string& used) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
-  std::vector<uint32_t> order(uint64_t{P} * V);
+  const auto point_at = [&](uint32_t p, uint32_t slot) {
+    const auto q = L.point_of(p, slot);
+    return L.present(q) ? asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])] : kNoVoxel;
+  };
+  std::vector<uint32_t> colour;
+  if (schedule == "coloured" && !L.padded()) { // padded: blocks of unequal sizes, the message graph is not regular
+    std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
+    for (uint32_t p = 0; p < P; ++p)
+      for (uint32_t j = 0; j < V; ++j)
+        edges[uint64_t{p} * V + j] = {p, pe_of_lattice_index(L, point_at(p, j))};
+    colour = edge_colour_regular_bipartite(P, P, std::move(edges), V); // empty when V is not a power of two
+  }
+  std::vector<uint32_t> visits(uint64_t{P} * V);
+  used = colour.empty() ? "natural" : "coloured";
   for (uint32_t p = 0; p < P; ++p)
     for (uint32_t j = 0; j < V; ++j)
-      order[uint64_t{p} * V + j] = j;
-  used = "natural";
-  if (schedule != "coloured")
-    return order;
-  if (L.padded())
-    return order; // blocks of unequal sizes: the message graph is not regular
-  std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
-  for (uint32_t p = 0; p < P; ++p)
-    for (uint32_t j = 0; j < V; ++j) {
-      const auto q = L.point_of(p, j);
-      edges[uint64_t{p} * V + j] = {p, pe_of_lattice_index(L, asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])])};
-    }
-  const auto colour = edge_colour_regular_bipartite(P, P, edges, V);
-  if (colour.empty())
-    return order; // V not a power of two: the natural order
-  for (uint32_t p = 0; p < P; ++p)
-    for (uint32_t j = 0; j < V; ++j)
-      order[uint64_t{p} * V + colour[uint64_t{p} * V + j]] = j;
-  used = "coloured";
-  return order;
+      visits[uint64_t{p} * V + (colour.empty() ? j : colour[uint64_t{p} * V + j])] = point_at(p, j);
+  return visits;
 }
 
 // One frame of variant 0, one method per phase of the SIMD program.
@@ -58,12 +57,13 @@ public:
   FrameResult finish();
 
 private:
+  struct Vp;
   void vp_step(uint32_t j);
-  void locate(uint32_t j);
-  void keep_pending();
-  void send_samples();
+  void sample_ahead(uint32_t j0);
+  void keep_pending(std::span<const Vp> vp, std::span<const uint8_t> active);
+  void send_samples(std::span<const Vp> vp);
 
-  // Virtual processor j of one PE: where its sample goes, and the sample.
+  // A virtual processor at one step: where its sample goes, and the sample.
   struct Vp {
     RouterRequest to{};
     SampleRecord rec{};
@@ -86,23 +86,31 @@ private:
   PeBlocks blk_;
   double t_rot_ = 0;
   Assignment asg_;
-  std::vector<uint32_t> order_;
+  std::vector<uint32_t> visits_; // vp_visits()
   Mat3 R_{};
   Vec3 ctr_{};
-  std::vector<Vp> vp_;                               // per PE, this step's
-  std::vector<SamplePoint> sp_;                      // per PE, this step's backward-mapped point
-  std::vector<uint8_t> active_;                      // per PE: its point is inside the volume
+  TapOffsets offsets_;
+  // The samples of the steps [ahead_j0_, ahead_j0_ + ahead_steps_), computed
+  // PE by PE ahead of the lock-step (sample_ahead), [(j - ahead_j0_) * P + p]:
+  uint32_t ahead_j0_ = 0, ahead_steps_ = 0;
+  std::vector<Vp> ahead_vp_;
+  std::vector<uint8_t> ahead_active_; // the backward-mapped point is inside the volume
+  // per step of the run: the PEs (ascending) whose taps are not all in their
+  // block, and their points; the step's corner fetches bring their taps
+  std::vector<std::vector<uint32_t>> fetch_pe_;
+  std::vector<std::vector<SamplePoint>> fetch_sp_;
   std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<uint32_t> dst_count_;
+  std::vector<RouterRequest> send_req_; // send_samples' buffers, reused every step
+  std::vector<SampleRecord> send_rec_;
 };
 
 Variant0Frame::Variant0Frame(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg,
                              const FrameOptions& opt)
     : m_(m), topo_(m.topology()), L_(L), c_(c), view_deg_(view_deg), opt_(opt), k_(KernelCosts::from(m.spec())),
       P_(topo_.pe_count()), V_(L.voxels_per_pe()),
-      h_(frame_halo(opt, L)), filter_(opt.filter),
-      vp_(P_), sp_(P_), active_(P_), dst_count_(P_) {
+      h_(frame_halo(opt, L)), filter_(opt.filter), dst_count_(P_) {
   r_.halo_used = static_cast<uint32_t>(h_);
 }
 
@@ -123,9 +131,10 @@ void Variant0Frame::rotate() {
   build_shading_table(m_, k_, opt_);
   asg_ = make_assignment(L_.vol, view_deg_);
   r_.paired_voxels = asg_.paired;
-  order_ = vp_order(L_, asg_, opt_.schedule, r_.schedule);
+  visits_ = vp_visits(L_, asg_, opt_.schedule, r_.schedule);
   R_ = rotation_matrix(view_deg_);
   ctr_ = volume_centre(L_.vol);
+  offsets_ = TapOffsets(blk_, filter_);
   ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
   pending_.resize(opt_.precomposite ? P_ : 0);
   for (uint32_t j = 0; j < V_; ++j) {
@@ -136,62 +145,92 @@ void Variant0Frame::rotate() {
 }
 
 void Variant0Frame::vp_step(uint32_t j) {
+  if (j >= ahead_j0_ + ahead_steps_)
+    sample_ahead(j);
+  const size_t at = size_t(j - ahead_j0_) * P_;
+  const std::span<Vp> vp(ahead_vp_.data() + at, P_);
+  const std::span<const uint8_t> active(ahead_active_.data() + at, P_);
+  const auto& fetch_pe = fetch_pe_[j - ahead_j0_];
+  const auto& fetch_sp = fetch_sp_[j - ahead_j0_];
   m_.compute_all(k_.vp_loop_iteration + k_.transform, {}, "transform");
-  locate(j);
-  const TapBlock& taps = gather_corners(m_, L_, blk_, sp_, filter_, &r_.remote_fetches, gather_);
-  m_.compute_all(sample_cycles(k_, opt_), active_, "resample");
-  for (uint32_t p = 0; p < P_; ++p) {
-    const Voxel2 v = interpolate(sp_[p], taps.of(p), filter_);
-    vp_[p].rec.opacity = v.a;
-    vp_[p].rec.intensity = v.i;
+  const TapBlock& taps = gather_corners(m_, L_, blk_, fetch_sp, fetch_pe, filter_, &r_.remote_fetches, gather_);
+  m_.compute_all(sample_cycles(k_, opt_), active, "resample");
+  for (size_t k = 0; k < fetch_pe.size(); ++k) {
+    const Voxel2 v = interpolate(fetch_sp[k], taps.of(k), filter_);
+    vp[fetch_pe[k]].rec.opacity = v.a;
+    vp[fetch_pe[k]].rec.intensity = v.i;
   }
   if (opt_.precomposite)
-    keep_pending();
+    keep_pending(vp, active);
   else
-    send_samples();
+    send_samples(vp);
 }
 
-// Every PE's j-th virtual processor (in the schedule's order): its voxel's
-// screen-space point s, where s's sample goes, and s's backward-mapped point.
-void Variant0Frame::locate(uint32_t j) {
-  for (uint32_t p = 0; p < P_; ++p) {
-    const auto q = L_.point_of(p, order_[uint64_t{p} * V_ + j]);
-    Vp& vp = vp_[p];
-    vp.exists = L_.present(q);
-    if (!vp.exists) {
-      sp_[p] = SamplePoint{};
-      active_[p] = 0;
-      continue;
-    }
-    const uint32_t s = asg_.ss_of_voxel[linear_index(L_.vol, q[0], q[1], q[2])];
-    const ScreenTarget t = target_of_point(L_, s);
-    vp.to = {p, t.pe};
-    vp.rec = {0, 0, t.slot};
-    sp_[p] = destination_sample_point(L_, R_, ctr_, s, filter_);
-    active_[p] = sp_[p].inside;
+// The host's work for a run of steps from j0, PE by PE, so that a PE's
+// block stays in cache over its run (the lock-step order would visit every
+// block once a step): each virtual processor's voxel, where its sample goes,
+// its backward-mapped point and, where its taps are all in its block, its
+// sample. The machine's operations stay in the steps, in their order.
+void Variant0Frame::sample_ahead(uint32_t j0) {
+  constexpr uint64_t samples_ahead = uint64_t{1} << 20; // about 25 MB of records
+  ahead_j0_ = j0;
+  ahead_steps_ = static_cast<uint32_t>(std::clamp<uint64_t>(samples_ahead / P_, 1, V_ - j0));
+  ahead_vp_.assign(size_t(ahead_steps_) * P_, Vp{});
+  ahead_active_.assign(size_t(ahead_steps_) * P_, 0);
+  fetch_pe_.resize(ahead_steps_);
+  fetch_sp_.resize(ahead_steps_);
+  for (uint32_t i = 0; i < ahead_steps_; ++i) {
+    fetch_pe_[i].clear();
+    fetch_sp_[i].clear();
   }
+  std::array<Voxel2, max_taps> taps{};
+  for (uint32_t p = 0; p < P_; ++p)
+    for (uint32_t i = 0; i < ahead_steps_; ++i) {
+      const uint32_t s = visits_[uint64_t{p} * V_ + j0 + i];
+      Vp& vp = ahead_vp_[size_t(i) * P_ + p];
+      if (s == kNoVoxel) {
+        vp.exists = 0;
+        continue;
+      }
+      const ScreenTarget t = target_of_point(L_, s);
+      vp.to = {p, t.pe};
+      vp.rec = {0, 0, t.slot};
+      const SamplePoint sp = destination_sample_point(L_, R_, ctr_, s, filter_);
+      ahead_active_[size_t(i) * P_ + p] = sp.inside;
+      if (!sp.inside)
+        continue; // zero by geometry
+      if (!offsets_.read_local(L_, blk_[p], sp, taps.data())) {
+        fetch_pe_[i].push_back(p);
+        fetch_sp_[i].push_back(sp);
+        continue;
+      }
+      const Voxel2 v = interpolate(sp, taps, filter_);
+      vp.rec.opacity = v.a;
+      vp.rec.intensity = v.i;
+    }
 }
 
 // A sample whose backward-mapped point is outside the volume is zero by
 // geometry (the rotated cube's corners): it joins no segment.
-void Variant0Frame::keep_pending() {
+void Variant0Frame::keep_pending(std::span<const Vp> vp, std::span<const uint8_t> active) {
   for (uint32_t p = 0; p < P_; ++p) {
-    const Vp& vp = vp_[p];
-    if (vp.exists && sp_[p].inside)
-      pending_[p].push_back({vp.to.dst_pe, vp.rec.slot, {vp.rec.opacity, vp.rec.intensity}});
+    if (vp[p].exists && active[p])
+      pending_[p].push_back({vp[p].to.dst_pe, vp[p].rec.slot, {vp[p].rec.opacity, vp[p].rec.intensity}});
     else
       ++r_.precomposite_geometric_zeros;
   }
 }
 
 // Every virtual processor sends its sample (n^3 sends per PE), zero or not.
-void Variant0Frame::send_samples() {
-  std::vector<RouterRequest> req;
-  std::vector<SampleRecord> rec;
+void Variant0Frame::send_samples(std::span<const Vp> vp) {
+  std::vector<RouterRequest>& req = send_req_;
+  std::vector<SampleRecord>& rec = send_rec_;
+  req.clear();
+  rec.clear();
   for (uint32_t p = 0; p < P_; ++p)
-    if (vp_[p].exists) {
-      req.push_back(vp_[p].to);
-      rec.push_back(vp_[p].rec);
+    if (vp[p].exists) {
+      req.push_back(vp[p].to);
+      rec.push_back(vp[p].rec);
     }
   const OpCounters sc = m_.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
   r_.sample_sends.messages += sc.messages;
