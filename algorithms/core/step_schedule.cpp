@@ -1,5 +1,7 @@
 #include "step_schedule.hpp"
 
+#include "zeroed_buffer.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <span>
@@ -36,6 +38,25 @@ public:
     adj_.reserve(2 * edges);
   }
 
+  // colour[e.id] for every edge of `es`, in [0, degree).
+  std::vector<uint32_t> colour_all(std::span<WalkEdge> es, uint32_t degree) {
+    if (degree > 1)
+      split(es); // the largest split: the colours are allocated after it, and its lists reused
+    std::vector<uint32_t> out(es.size(), 0);
+    if (degree > 1)
+      halves(es, degree, 0, out);
+    return out;
+  }
+
+private:
+  // The two halves of a split range, each d/2-regular: colours from `base`
+  // and from base + d/2.
+  void halves(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::vector<uint32_t>& out) {
+    const size_t h = es.size() / 2;
+    colour(es.first(h), degree / 2, base, out);
+    colour(es.subspan(h), degree / 2, base + degree / 2, out);
+  }
+
   void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::vector<uint32_t>& out) {
     if (degree == 1) {
       for (const WalkEdge& e : es)
@@ -43,12 +64,9 @@ public:
       return;
     }
     split(es);
-    const size_t h = es.size() / 2;
-    colour(es.first(h), degree / 2, base, out);
-    colour(es.subspan(h), degree / 2, base + degree / 2, out);
+    halves(es, degree, base, out);
   }
 
-private:
   // Alternates the edges of closed walks (every degree is even, so a walk
   // returns to where it began) into two halves, each d/2-regular, so each
   // holds half the edges. Walks start at vertex 0, 1, ... in turn; at a
@@ -101,7 +119,7 @@ private:
   }
 
   std::vector<uint32_t> start_, pos_;
-  std::vector<HalfEdge> adj_;
+  std::vector<HalfEdge, HugePageAllocator<HalfEdge>> adj_;
 };
 
 } // namespace
@@ -109,7 +127,7 @@ private:
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
                                                     std::vector<std::pair<uint32_t, uint32_t>> edges,
                                                     uint32_t degree) {
-  if (degree == 0 || !std::has_single_bit(degree) || edges.size() >= kTaken / 2)
+  if (degree == 0 || !std::has_single_bit(degree) || edges.size() >= kTaken / 2) // twin places have 31 bits
     return {};
   std::vector<uint32_t> dl(left, 0), dr(right, 0);
   for (const auto& [l, r] : edges) {
@@ -124,13 +142,11 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   for (uint32_t d : dr)
     if (d != degree)
       return {};
-  std::vector<WalkEdge> es(edges.size());
+  std::vector<WalkEdge, HugePageAllocator<WalkEdge>> es(edges.size());
   for (uint32_t i = 0; i < es.size(); ++i)
     es[i] = {edges[i].first, left + edges[i].second, i};
   edges = {}; // the list is consumed: its memory goes before the half-edge lists'
-  std::vector<uint32_t> colour(es.size(), 0);
-  EulerSplitter(left + right, es.size()).colour(es, degree, 0, colour);
-  return colour;
+  return EulerSplitter(left + right, es.size()).colour_all(es, degree);
 }
 
 } // namespace pwsim

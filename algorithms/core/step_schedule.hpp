@@ -18,8 +18,8 @@
 namespace pwsim {
 
 // colour[e] in [0, degree) for every edge (left, right); empty when the
-// multigraph is not `degree`-regular, degree is not a power of two, or it
-// has 2^30 edges or more. `edges` is taken by value: a caller done with its
+// multigraph is not `degree`-regular or degree is not a power of two.
+// `edges` is taken by value: a caller done with its
 // list moves it in, and its memory is freed before the colouring's own.
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
                                                     std::vector<std::pair<uint32_t, uint32_t>> edges,

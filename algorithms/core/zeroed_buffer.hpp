@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <new>
 #include <utility>
 
@@ -49,6 +50,34 @@ private:
   }
   T* data_ = nullptr;
   size_t count_ = 0, bytes_ = 0;
+};
+
+// A std::vector allocator for a frame's host-side arrays of hundreds of
+// megabytes (the VP-order colouring's lists): from `threshold` bytes up the
+// memory is mapped with transparent huge pages asked for, as ZeroedBuffer's;
+// smaller requests go to the heap.
+template <class T> struct HugePageAllocator {
+  using value_type = T;
+  static constexpr size_t threshold = size_t{4} << 20;
+  HugePageAllocator() = default;
+  template <class U> HugePageAllocator(const HugePageAllocator<U>&) {}
+  T* allocate(size_t n) {
+    const size_t bytes = n * sizeof(T);
+    if (bytes < threshold)
+      return std::allocator<T>().allocate(n);
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED)
+      throw std::bad_alloc();
+    madvise(p, bytes, MADV_HUGEPAGE); // a hint
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, size_t n) {
+    if (n * sizeof(T) < threshold)
+      std::allocator<T>().deallocate(p, n);
+    else
+      munmap(p, n * sizeof(T));
+  }
+  template <class U> bool operator==(const HugePageAllocator<U>&) const { return true; }
 };
 
 } // namespace pwsim

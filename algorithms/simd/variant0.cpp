@@ -48,6 +48,10 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const st
 class Variant0Frame {
 public:
   Variant0Frame(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg, const FrameOptions& opt);
+  // The host's plan of the rotation, which no machine operation depends on:
+  // the processor assignment and the VP order. Made first, so that the
+  // colouring's lists are gone before the PEs' blocks exist.
+  void plan();
   // Classification (and shading), the halo exchange, the memory check.
   void preprocess();
   // Every virtual processor in lock-step: transform, resample, send.
@@ -114,6 +118,12 @@ Variant0Frame::Variant0Frame(Machine& m, const Layout& L, const Classified& c, c
   r_.halo_used = static_cast<uint32_t>(h_);
 }
 
+void Variant0Frame::plan() {
+  asg_ = make_assignment(L_.vol, view_deg_);
+  r_.paired_voxels = asg_.paired;
+  visits_ = vp_visits(L_, asg_, opt_.schedule, r_.schedule);
+}
+
 void Variant0Frame::preprocess() {
   m_.set_phase(phase::preprocessing);
   const double t_pre = m_.now_s();
@@ -129,9 +139,6 @@ void Variant0Frame::rotate() {
   m_.set_phase(phase::rotation);
   t_rot_ = m_.now_s();
   build_shading_table(m_, k_, opt_);
-  asg_ = make_assignment(L_.vol, view_deg_);
-  r_.paired_voxels = asg_.paired;
-  visits_ = vp_visits(L_, asg_, opt_.schedule, r_.schedule);
   R_ = rotation_matrix(view_deg_);
   ctr_ = volume_centre(L_.vol);
   offsets_ = TapOffsets(blk_, filter_);
@@ -172,7 +179,7 @@ void Variant0Frame::vp_step(uint32_t j) {
 // its backward-mapped point and, where its taps are all in its block, its
 // sample. The machine's operations stay in the steps, in their order.
 void Variant0Frame::sample_ahead(uint32_t j0) {
-  constexpr uint64_t samples_ahead = uint64_t{1} << 20; // about 25 MB of records
+  constexpr uint64_t samples_ahead = uint64_t{1} << 22; // about 100 MB of records
   ahead_j0_ = j0;
   ahead_steps_ = static_cast<uint32_t>(std::clamp<uint64_t>(samples_ahead / P_, 1, V_ - j0));
   ahead_vp_.assign(size_t(ahead_steps_) * P_, Vp{});
@@ -273,6 +280,7 @@ FrameResult Variant0Frame::finish() {
 FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg,
                             const FrameOptions& opt) {
   Variant0Frame f(m, L, c, view_deg, opt);
+  f.plan();
   f.preprocess(); // reported apart
   f.rotate();
   return f.finish();
