@@ -1,6 +1,9 @@
 // pwsim: a discrete-event simulator of the MasPar MP-1/MP-2 for studying
 // what communication costs permutation-warping volume rendering.
 //
+// The commands' entry point, in the module the pwsim program loads
+// (cli/launcher.cpp) for every command line but `--version`.
+//
 // Exit status: 0 success, 2 bad input or usage (one line on stderr naming
 // the file, line or value), 1 internal error.
 #include <cstdio>
@@ -13,7 +16,7 @@
 #include "errors.hpp"
 #include "variants.hpp"
 
-int main(int argc, char** argv) {
+extern "C" __attribute__((visibility("default"))) int pwsim_cli_main_v1(int argc, char** argv) {
   pwsim::cli::set_command_line(argc, argv);
   CLI::App app{"pwsim: the MasPar MP-1/MP-2 on SimGrid, for permutation-warping volume rendering"};
   app.set_version_flag("--version", pwsim::cli::version());

@@ -2,7 +2,8 @@ include(GoogleTest)
 
 set(PWSIM_TEST_DEFS
   PWSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PWSIM_BINARY="$<TARGET_FILE:pwsim>")
+  PWSIM_BINARY="$<TARGET_FILE:pwsim>"
+  PWSIM_VERSION_FOR_TEST="${PROJECT_VERSION}")
 
 # The tests' own code only drives the libraries (built -O2): -O1 compiles
 # it faster. The harness (child processes, commands, files) is built once.

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <sstream>
 // pwsim end to end: usage, bad input (exit status 2 and one line naming the
 // file or value), JSON output, and the platform file as the only source of
@@ -520,6 +521,31 @@ TEST(CliStartUp, OpenImageIoLoadsOnlyForImages) {
                           " --only xnet --json " + dir + "/n.json"));
   EXPECT_FALSE(loads_oiio("render --platform " + platform + " --volume box64 --report " + dir + "/r.json"));
   EXPECT_TRUE(loads_oiio("render --platform " + platform + " --volume box64 --no-reference --image " + dir + "/i.png"));
+}
+
+// `pwsim --version` is answered before the commands' module (and with it
+// SimGrid and the ns-3 libraries SimGrid links) is loaded
+// (cli/launcher.cpp); every other command loads it. A missing module is a
+// one-line internal error, exit 1.
+TEST(CliStartUp, VersionLoadsNoSimGrid) {
+  const auto loads = [](const std::string& args, const std::string& lib) {
+    const auto r = test::run_command("LD_DEBUG=libs " + pwsim_cmd(args));
+    EXPECT_EQ(r.exit_status, 0) << args;
+    return r.err.find(lib) != std::string::npos;
+  };
+  EXPECT_FALSE(loads("--version", "libsimgrid"));
+  EXPECT_FALSE(loads("--version", "libpwsim_cli"));
+  EXPECT_TRUE(loads("variants", "libsimgrid"));
+  const auto v = test::run_command(pwsim_cmd("--version"));
+  EXPECT_EQ(v.out, std::string(PWSIM_VERSION_FOR_TEST) + "\n");
+  // $PWSIM_CLI_MODULE, when set, is the only place tried.
+  const auto r = test::run_command("PWSIM_CLI_MODULE=/nonexistent/libpwsim_cli.so " + pwsim_cmd("variants"));
+  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_EQ(r.out, "");
+  EXPECT_NE(r.err.find("pwsim: internal error: cannot load the commands' module: /nonexistent/libpwsim_cli.so"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 
 // Progress on long work: a line on stderr when it is a terminal (here a
