@@ -1,13 +1,13 @@
-#include <algorithm>
-#include <sstream>
 // pwsim end to end: usage, bad input (exit status 2 and one line naming the
 // file or value), JSON output, and the platform file as the only source of
 // machine parameters (edit a copy, the times follow the formula).
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <regex>
 #include <set>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
