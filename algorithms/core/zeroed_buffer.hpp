@@ -77,7 +77,7 @@ template <class T> struct HugePageAllocator {
     else
       munmap(p, n * sizeof(T));
   }
-  template <class U> bool operator==(const HugePageAllocator<U>&) const { return true; }
+  bool operator==(const HugePageAllocator&) const = default;
 };
 
 } // namespace pwsim
