@@ -35,3 +35,32 @@ TEST(StepSchedule, RefusesIrregularGraphs) {
   const std::vector<std::pair<uint32_t, uint32_t>> three{{0, 0}, {0, 0}, {0, 0}};
   EXPECT_TRUE(edge_colour_regular_bipartite(1, 1, three, 3).empty()); // 3 is not a power of two
 }
+
+// Six levels of splits (degree 64) on 256 + 256 vertices, a union of
+// random permutations with repeats: every colour class is a perfect
+// matching, so every step of the VP order is a permutation of the PEs.
+TEST(StepSchedule, DeepSplitsStillGiveMatchings) {
+  constexpr uint32_t n = 256, d = 64;
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  for (uint64_t k = 0; k < d; ++k) {
+    const auto perm = random_permutation(n, k % 50); // seeds 0..49, then 0..13 again: repeated edges
+    for (uint32_t i = 0; i < n; ++i)
+      edges.push_back({i, perm[i]});
+  }
+  const auto colour = edge_colour_regular_bipartite(n, n, edges, d);
+  ASSERT_EQ(colour.size(), edges.size());
+  std::vector<std::vector<uint8_t>> left(d, std::vector<uint8_t>(n, 0)), right = left;
+  for (size_t e = 0; e < edges.size(); ++e) {
+    ASSERT_LT(colour[e], d);
+    EXPECT_EQ(left[colour[e]][edges[e].first]++, 0) << "colour " << colour[e] << " twice at source " << edges[e].first;
+    EXPECT_EQ(right[colour[e]][edges[e].second]++, 0) << "colour " << colour[e] << " twice at sink " << edges[e].second;
+  }
+}
+
+TEST(StepSchedule, DegreeOneIsOneColour) {
+  const auto perm = random_permutation(16, 3);
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  for (uint32_t i = 0; i < 16; ++i)
+    edges.push_back({i, perm[i]});
+  EXPECT_EQ(edge_colour_regular_bipartite(16, 16, edges, 1), std::vector<uint32_t>(16, 0));
+}

@@ -31,17 +31,17 @@ constexpr uint32_t kTaken = 0x80000000u;
 // range's first half becomes the edges of one colour class, its second half
 // the other's, each in the order the walks took them. The walks read only
 // the half-edge lists, so they write the halves straight over the range.
-// The lists are sized once and reused by every range.
+// The lists are sized once and reused by every range. Every range is a
+// regular graph on every vertex (the input is, and each half of a split),
+// so vertex v's d half-edges sit at [v * d, (v + 1) * d): nothing to count.
 class EulerSplitter {
 public:
-  EulerSplitter(uint32_t vertices, size_t edges) : start_(vertices + 1), pos_(vertices) {
-    adj_.reserve(2 * edges);
-  }
+  EulerSplitter(uint32_t vertices, size_t edges) : pos_(vertices) { adj_.reserve(2 * edges); }
 
   // colour[e.id] for every edge of `es`, in [0, degree).
   std::vector<uint32_t> colour_all(std::span<WalkEdge> es, uint32_t degree) {
     if (degree > 1)
-      split(es); // the largest split: the colours are allocated after it, and its lists reused
+      split(es, degree); // the largest split: the colours are allocated after it, and its lists reused
     std::vector<uint32_t> out(es.size(), 0);
     if (degree > 1)
       halves(es, degree, 0, out);
@@ -63,7 +63,7 @@ private:
         out[e.id] = base;
       return;
     }
-    split(es);
+    split(es, degree);
     halves(es, degree, base, out);
   }
 
@@ -71,24 +71,19 @@ private:
   // returns to where it began) into two halves, each d/2-regular, so each
   // holds half the edges. Walks start at vertex 0, 1, ... in turn; at a
   // vertex the lowest-placed edge not yet taken is taken.
-  void split(std::span<WalkEdge> es) {
+  void split(std::span<WalkEdge> es, uint32_t d) {
     const auto n = static_cast<uint32_t>(es.size());
     const auto vertices = static_cast<uint32_t>(pos_.size());
-    std::fill(start_.begin(), start_.end(), 0u);
-    for (const WalkEdge& e : es) {
-      ++start_[e.lo + 1];
-      ++start_[e.hi + 1];
-    }
     for (uint32_t v = 0; v < vertices; ++v)
-      start_[v + 1] += start_[v];
-    std::copy(start_.begin(), start_.end() - 1, pos_.begin());
-    adj_.resize(start_[vertices]);
+      pos_[v] = v * d;
+    adj_.resize(size_t{vertices} * d);
     for (const WalkEdge& e : es) {
       const uint32_t a = pos_[e.lo]++, b = pos_[e.hi]++;
       adj_[a] = {e.hi, e.id, b};
       adj_[b] = {e.lo, e.id, a};
     }
-    std::copy(start_.begin(), start_.end() - 1, pos_.begin());
+    for (uint32_t v = 0; v < vertices; ++v)
+      pos_[v] = v * d;
     size_t na = 0, nb = n / 2; // the first colour fills [0, n/2), the second [n/2, n)
     for (uint32_t v0 = 0; v0 < vertices; ++v0) {
       for (;;) {
@@ -97,7 +92,7 @@ private:
         bool moved = false;
         for (;;) {
           uint32_t p = pos_[cur];
-          const uint32_t end = start_[cur + 1];
+          const uint32_t end = (cur + 1) * d;
           while (p < end && (adj_[p].twin & kTaken))
             ++p;
           if (p == end) {
@@ -118,7 +113,7 @@ private:
     }
   }
 
-  std::vector<uint32_t> start_, pos_;
+  std::vector<uint32_t> pos_;
   std::vector<HalfEdge, HugePageAllocator<HalfEdge>> adj_;
 };
 
