@@ -13,6 +13,15 @@
 
 namespace pwsim {
 
+// `bytes` of zeroed anonymous memory, transparent huge pages asked for.
+inline void* map_huge_pages(size_t bytes) {
+  void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED)
+    throw std::bad_alloc();
+  madvise(p, bytes, MADV_HUGEPAGE); // a hint: without huge pages it still works
+  return p;
+}
+
 template <class T> class ZeroedBuffer {
 public:
   ZeroedBuffer() = default;
@@ -20,11 +29,7 @@ public:
     if (count == 0)
       return;
     bytes_ = (count * sizeof(T) + huge_page - 1) / huge_page * huge_page;
-    void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (p == MAP_FAILED)
-      throw std::bad_alloc();
-    madvise(p, bytes_, MADV_HUGEPAGE); // a hint: without huge pages it still works
-    data_ = static_cast<T*>(p);
+    data_ = static_cast<T*>(map_huge_pages(bytes_));
   }
   ZeroedBuffer(ZeroedBuffer&& o) noexcept { swap(o); }
   ZeroedBuffer& operator=(ZeroedBuffer&& o) noexcept {
@@ -65,11 +70,7 @@ template <class T> struct HugePageAllocator {
     const size_t bytes = n * sizeof(T);
     if (bytes < threshold)
       return std::allocator<T>().allocate(n);
-    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (p == MAP_FAILED)
-      throw std::bad_alloc();
-    madvise(p, bytes, MADV_HUGEPAGE); // a hint
-    return static_cast<T*>(p);
+    return static_cast<T*>(map_huge_pages(bytes));
   }
   void deallocate(T* p, size_t n) {
     if (n * sizeof(T) < threshold)

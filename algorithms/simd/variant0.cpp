@@ -28,19 +28,28 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const st
     const auto q = L.point_of(p, slot);
     return L.present(q) ? asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])] : kNoVoxel;
   };
-  std::vector<uint32_t> colour;
-  if (schedule == "coloured" && !L.padded()) { // padded: blocks of unequal sizes, the message graph is not regular
-    std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
-    for (uint32_t p = 0; p < P; ++p)
-      for (uint32_t j = 0; j < V; ++j)
-        edges[uint64_t{p} * V + j] = {p, pe_of_lattice_index(L, point_at(p, j))};
-    colour = edge_colour_regular_bipartite(P, P, std::move(edges), V); // empty when V is not a power of two
-  }
+  // In slot order first: each voxel's point is looked up once.
   std::vector<uint32_t> visits(uint64_t{P} * V);
-  used = colour.empty() ? "natural" : "coloured";
   for (uint32_t p = 0; p < P; ++p)
     for (uint32_t j = 0; j < V; ++j)
-      visits[uint64_t{p} * V + (colour.empty() ? j : colour[uint64_t{p} * V + j])] = point_at(p, j);
+      visits[uint64_t{p} * V + j] = point_at(p, j);
+  used = "natural";
+  if (schedule != "coloured" || L.padded()) // padded: blocks of unequal sizes, the message graph is not regular
+    return visits;
+  std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
+  for (uint64_t k = 0; k < edges.size(); ++k)
+    edges[k] = {uint32_t(k / V), pe_of_lattice_index(L, visits[k])};
+  const auto colour = edge_colour_regular_bipartite(P, P, std::move(edges), V);
+  if (colour.empty())
+    return visits; // V not a power of two: the natural order
+  used = "coloured";
+  std::vector<uint32_t> slots(V); // one PE's points in slot order
+  for (uint32_t p = 0; p < P; ++p) {
+    const uint64_t at = uint64_t{p} * V;
+    std::copy_n(visits.begin() + at, V, slots.begin());
+    for (uint32_t j = 0; j < V; ++j)
+      visits[at + colour[at + j]] = slots[j];
+  }
   return visits;
 }
 
