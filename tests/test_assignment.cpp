@@ -57,7 +57,7 @@ TEST(Assignment, IsAPermutationFor1000RandomViews) {
   double worst_disp = 0;
   for (int i = 0; i < 1000; ++i) {
     const Vec3 v = random_view(rng);
-    const Assignment a = make_assignment(L.vol, v);
+    const Assignment a = make_assignment(L.vol, v, true);
     ASSERT_TRUE(is_permutation_of_lattice(a)) << v[0] << "," << v[1] << "," << v[2];
     // Rounded shears keep each VP within 3 voxels of its point (per axis)
     // for every view; the halo of 3 is chosen from this bound.

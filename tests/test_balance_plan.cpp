@@ -1,6 +1,10 @@
 // The load-balancing planners of core/balance_plan.hpp, by hand: every
 // expected move below is worked out from the rules in the header, not read
 // back from the implementation. Pure: no machine, no SimGrid.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
 #include <gtest/gtest.h>
 
 #include "balance_plan.hpp"
@@ -166,4 +170,40 @@ TEST(DynamicBalancePlan, WholeFrameOnTwoPes) {
   EXPECT_EQ(two.nodes[0], (std::vector<uint32_t>{0, 1}));
   EXPECT_EQ(two.nodes[1], (std::vector<uint32_t>{3, 2}));
   EXPECT_EQ(two.moved, (std::vector<uint8_t>{0, 0, 1, 1}));
+}
+
+// The planner's rule restated as a scan of every PE a step (the rule as
+// the header gives it: the first largest gives to the first smallest),
+// against the planner on loads with many ties and an odd PE count.
+TEST(StaticBalancePlan, MatchesAScanOfEveryPeOnTiedLoads) {
+  const auto scan_plan = [](std::vector<uint32_t> held, uint32_t slack) {
+    std::vector<NodeMove> moves;
+    const double target = std::accumulate(held.begin(), held.end(), 0.0) / double(held.size());
+    const auto cap = static_cast<size_t>(std::ceil(target));
+    for (;;) {
+      const size_t pmax = size_t(std::max_element(held.begin(), held.end()) - held.begin());
+      const size_t pmin = size_t(std::min_element(held.begin(), held.end()) - held.begin());
+      const size_t most = held[pmax], fewest = held[pmin];
+      if (most <= cap || most - fewest <= 1)
+        return moves;
+      const size_t diff = most - fewest;
+      size_t amount = diff > slack ? slack : static_cast<size_t>(std::floor(most - target));
+      amount = std::clamp<size_t>(amount, 1, diff / 2);
+      moves.push_back({uint32_t(pmax), uint32_t(pmin), uint32_t(amount)});
+      held[pmax] -= uint32_t(amount);
+      held[pmin] += uint32_t(amount);
+    }
+  };
+  uint64_t state = 12345; // a fixed linear congruential sequence: loads 0..9 with many ties
+  std::vector<uint32_t> held(1000 + 37);
+  for (auto& h : held) {
+    state = state * 6364136223846793005u + 1442695040888963407u;
+    h = uint32_t(state >> 60) % 10;
+  }
+  for (uint32_t slack : {0u, 1u, 3u, 64u}) {
+    const auto want = scan_plan(held, slack);
+    const StaticPlan got = plan_static_balance(held, slack);
+    ASSERT_GT(want.size(), 100u) << "slack " << slack; // the loads need many steps
+    EXPECT_EQ(got.moves, want) << "slack " << slack;
+  }
 }

@@ -8,6 +8,7 @@
 #include "layout.hpp"
 #include "variants.hpp"
 #include "octree.hpp"
+#include "octree_nodes.hpp"
 #include "octree_variants.hpp"
 #include "render.hpp"
 
@@ -25,6 +26,25 @@ TEST(Octree, CondensationOfAUniformBlock) {
   EXPECT_EQ(full[0].value, 7);
   EXPECT_EQ(code_digits(full[0].code, 2), (std::vector<uint8_t>{8, 8})); // don't care at both levels
   EXPECT_TRUE(build_octree(v, sub, {Condensation::full, true, 7}).empty()); // value <= threshold: empty
+}
+
+// The octree's 1-byte values: each voxel rounded half away from zero and
+// clamped to 0..255, in slot order (x fastest) of the PE's block. Values
+// by hand: halves, just below a half, below 0, above 255.
+TEST(Octree, QuantiseBlockRoundsAndClampsInSlotOrder) {
+  Volume vol;
+  vol.dims = {4, 4, 4};
+  vol.v.assign(64, 0.0f);
+  const Layout L = make_layout(PeGrid{2, 4}, vol.dims); // 8 PEs: 2x2x2 blocks of 2^3 voxels
+  ASSERT_EQ(L.sub, (std::array<uint32_t, 3>{2, 2, 2}));
+  const uint32_t pe = L.pe_of_point(2, 2, 2);
+  const float in[8] = {2.5f, 0.49999997f, -0.4f, -3.0f, 300.0f, 254.5f, 254.49998f, 17.0f};
+  for (uint32_t s = 0; s < 8; ++s) {
+    const auto q = L.point_of(pe, s);
+    vol.v[linear_index(vol.dims, q[0], q[1], q[2])] = in[s];
+  }
+  EXPECT_EQ(quantise_block(vol, L, pe), (std::vector<uint8_t>{3, 0, 0, 0, 255, 255, 254, 17}));
+  EXPECT_EQ(quantise_block(vol, L, L.pe_of_point(0, 0, 0)), std::vector<uint8_t>(8, 0));
 }
 
 TEST(Octree, GargantiniCodes) {

@@ -1,10 +1,51 @@
 #include "balance_plan.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numeric>
 
 namespace pwsim {
+
+namespace {
+
+// The first (lowest-numbered) largest and smallest entries of a list,
+// kept by two tournament trees as single entries change: each plan step
+// costs O(log P) instead of a scan of every PE.
+class Extremes {
+public:
+  explicit Extremes(const std::vector<uint32_t>& v) : v_(v), leaves_(std::bit_ceil(std::max<size_t>(v.size(), 1))) {
+    big_.assign(2 * leaves_, 0);
+    small_.assign(2 * leaves_, 0);
+    for (size_t i = 0; i < leaves_; ++i)
+      big_[leaves_ + i] = small_[leaves_ + i] = i;
+    for (size_t n = leaves_ - 1; n >= 1; --n)
+      pull(n);
+  }
+  size_t first_largest() const { return big_[1]; }
+  size_t first_smallest() const { return small_[1]; }
+  // Entry i of the list has a new value.
+  void changed(size_t i) {
+    for (size_t n = (leaves_ + i) / 2; n >= 1; n /= 2)
+      pull(n);
+  }
+
+private:
+  // Past the list's end: never the largest nor the smallest. Ties go to
+  // the left child, the lower-numbered entries.
+  uint64_t big_value(size_t i) const { return i < v_.size() ? v_[i] : 0; }
+  uint64_t small_value(size_t i) const { return i < v_.size() ? v_[i] : uint64_t{UINT32_MAX} + 1; }
+  void pull(size_t n) {
+    const size_t l = 2 * n, r = l + 1;
+    big_[n] = big_value(big_[l]) >= big_value(big_[r]) ? big_[l] : big_[r];
+    small_[n] = small_value(small_[l]) <= small_value(small_[r]) ? small_[l] : small_[r];
+  }
+  const std::vector<uint32_t>& v_;
+  size_t leaves_;
+  std::vector<size_t> big_, small_;
+};
+
+} // namespace
 
 StaticPlan plan_static_balance(std::vector<uint32_t> held, uint32_t slack) {
   StaticPlan plan;
@@ -14,14 +55,9 @@ StaticPlan plan_static_balance(std::vector<uint32_t> held, uint32_t slack) {
   const uint64_t total = std::accumulate(held.begin(), held.end(), uint64_t{0});
   const double target = static_cast<double>(total) / P;
   const auto cap = static_cast<size_t>(std::ceil(target));
+  Extremes ext(held);
   for (;;) {
-    size_t pmax = 0, pmin = 0;
-    for (size_t p = 1; p < P; ++p) {
-      if (held[p] > held[pmax])
-        pmax = p;
-      if (held[p] < held[pmin])
-        pmin = p;
-    }
+    const size_t pmax = ext.first_largest(), pmin = ext.first_smallest();
     const size_t most = held[pmax], fewest = held[pmin];
     ++plan.iterations;
     if (most <= cap || most - fewest <= 1)
@@ -32,6 +68,8 @@ StaticPlan plan_static_balance(std::vector<uint32_t> held, uint32_t slack) {
     plan.moves.push_back({static_cast<uint32_t>(pmax), static_cast<uint32_t>(pmin), static_cast<uint32_t>(amount)});
     held[pmax] -= static_cast<uint32_t>(amount);
     held[pmin] += static_cast<uint32_t>(amount);
+    ext.changed(pmax);
+    ext.changed(pmin);
   }
   return plan;
 }

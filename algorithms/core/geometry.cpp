@@ -140,7 +140,7 @@ void apply_chain(const std::vector<ChainStep>& chain, std::array<std::vector<int
 
 } // namespace
 
-Assignment make_assignment(const Dims& d, const Vec3& angles_deg) {
+Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_displacement) {
   const std::vector<ChainStep> chain = shear_chain(angles_deg);
   // Twice the centred coordinate (2x - (N-1)) is an integer: work in it so
   // the 180-degree flip (x -> N-1-x) is exact and rounding is symmetric.
@@ -148,7 +148,6 @@ Assignment make_assignment(const Dims& d, const Vec3& angles_deg) {
   Assignment a;
   a.ss_of_voxel.assign(n, UINT32_MAX);
   std::vector<uint8_t> hit(n, 0);
-  std::vector<uint32_t> leftover;
   const Mat3 r = rotation_matrix(angles_deg);
   const Vec3 c = volume_centre(d);
   std::array<std::vector<int64_t>, 3> t;
@@ -173,23 +172,28 @@ Assignment make_assignment(const Dims& d, const Vec3& angles_deg) {
           else
             s[i] = static_cast<uint32_t>(v);
         }
-        if (!inside) {
-          leftover.push_back(static_cast<uint32_t>(q));
-          continue;
-        }
+        if (!inside)
+          continue; // left over: paired below
         const uint64_t si = linear_index(d, s[0], s[1], s[2]);
         a.ss_of_voxel[q] = static_cast<uint32_t>(si);
         hit[si] = 1;
+        if (!measure_displacement)
+          continue;
         const Vec3 p = backward_map(r, c, {double(s[0]), double(s[1]), double(s[2])});
         a.max_displacement = std::max({a.max_displacement, std::fabs(p[0] - x), std::fabs(p[1] - y),
                                        std::fabs(p[2] - z)});
       }
     }
-  size_t next = 0;
+  // The leftover voxels (still UINT32_MAX) and the orphan points, each in
+  // index order, are paired.
+  uint64_t q = 0;
   for (uint64_t s = 0; s < n; ++s)
-    if (!hit[s])
-      a.ss_of_voxel[leftover[next++]] = static_cast<uint32_t>(s);
-  a.paired = leftover.size();
+    if (!hit[s]) {
+      while (a.ss_of_voxel[q] != UINT32_MAX)
+        ++q;
+      a.ss_of_voxel[q++] = static_cast<uint32_t>(s);
+      ++a.paired;
+    }
   return a;
 }
 

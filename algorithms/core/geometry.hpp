@@ -57,8 +57,10 @@ inline uint64_t linear_index(const Dims& d, uint32_t x, uint32_t y, uint32_t z) 
 struct Assignment {
   std::vector<uint32_t> ss_of_voxel; // q -> s
   uint64_t paired = 0;               // leftover voxels paired with orphans
-  double max_displacement = 0;       // max |p(s) - q| over non-paired voxels (per axis)
+  double max_displacement = 0;       // max |p(s) - q| over non-paired voxels (per axis); measured on request
 };
-Assignment make_assignment(const Dims& d, const Vec3& angles_deg);
+// `measure_displacement`: also fill max_displacement (a backward map per
+// voxel, which no frame needs: the tests check the halo's bound with it).
+Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_displacement = false);
 
 } // namespace pwsim

@@ -3,15 +3,20 @@
 #include <algorithm>
 #include <cmath>
 
+#include "geometry.hpp"
+
 namespace pwsim {
 
 std::vector<uint8_t> quantise_block(const Volume& vol, const Layout& L, uint32_t pe) {
   std::vector<uint8_t> out(L.voxels_per_pe());
-  for (uint32_t s = 0; s < out.size(); ++s) {
-    const auto q = L.point_of(pe, s);
-    const double v = std::round(vol.at(q[0], q[1], q[2]));
-    out[s] = static_cast<uint8_t>(std::clamp(v, 0.0, 255.0));
-  }
+  const auto o = L.point_of(pe, 0); // the block's first voxel; slots run x fastest, row by row
+  uint8_t* slot = out.data();
+  for (uint32_t z = 0; z < L.sub[2]; ++z)
+    for (uint32_t y = 0; y < L.sub[1]; ++y) {
+      const float* row = &vol.v[linear_index(vol.dims, o[0], o[1] + y, o[2] + z)];
+      for (uint32_t x = 0; x < L.sub[0]; ++x) // clamped, then rounded half away: std::round, then clamped
+        *slot++ = static_cast<uint8_t>(round_half_away(std::clamp(double{row[x]}, 0.0, 255.0)));
+    }
   return out;
 }
 
