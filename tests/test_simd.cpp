@@ -6,10 +6,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstring>
+
 #include "balance_plan.hpp"
 #include "errors.hpp"
 #include "harness.hpp"
+#include "layout.hpp"
+#include "machine_kernels.hpp"
 #include "render.hpp"
+#include "simulation.hpp"
 #include "topology.hpp"
 
 using namespace pwsim;
@@ -192,4 +197,78 @@ TEST(SimdHalo, SlabsOfEveryShapeFitTheRecordsBuffer) {
   EXPECT_EQ(r["halo"], 2);
   EXPECT_LE(r["max_abs"].get<double>(), 1e-5);
   EXPECT_GT(r["sum"].get<double>(), 1.0);
+}
+
+// The PEs' blocks share one store of the padded volume (core/sampling.hpp,
+// PeBlocks), yet the halo exchange still carries the data: a halo record
+// changed in transit reaches its destination PE and, as the later phases
+// carry the x halo on, the PEs that receive it from there, and no other.
+// Voxel q, a corner of the sender's own block, lies in 8 windows with
+// halo 2: the 4 PEs in the destination's column of blocks (x) hold the
+// changed value, the 4 in the sender's the volume's. Every other voxel of
+// every window is the classified volume's (0 beyond it), compared exactly.
+TEST(SimdHalo, ARecordChangedInTransitReachesOnlyThePesItIsSentTo) {
+  const json r = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    Classified c;
+    c.dims = {64, 64, 64};
+    c.opacity.resize(64 * 64 * 64);
+    c.intensity.resize(c.opacity.size());
+    for (size_t i = 0; i < c.opacity.size(); ++i) { // every voxel different
+      c.opacity[i] = float(i % 1000) / 1000.0f;
+      c.intensity[i] = float(i) / float(c.opacity.size());
+    }
+    const Layout L = make_layout(sim.machine().topology(), c.dims);
+    uint32_t src = 0, dst = 0;
+    bool done = false;
+    sim.machine().set_transit_hook([&](const TransitEvent& e, std::span<std::byte> rec) {
+      const auto b = L.block_of_pe(e.src_pe);
+      bool interior = true; // a block away from the volume's faces
+      for (int i = 0; i < 3; ++i)
+        interior = interior && b[i] > 0 && b[i] + 1 < L.blocks[i];
+      if (done || e.label != "halo_x+" || !interior)
+        return;
+      const float bad = 7.0f;
+      std::memcpy(rec.data(), &bad, sizeof bad); // the message's first record's opacity
+      src = e.src_pe;
+      dst = e.dst_pe;
+      done = true;
+    });
+    json j;
+    sim.run([&](Machine& m) {
+      PeBlocks blk = exchange_halo(m, L, c, 2);
+      const auto q = halo_send_box(blk[src], L, 0, +1).lo; // the changed record's voxel
+      const float want_q = c.opacity[linear_index(c.dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))];
+      uint64_t wrong = 0, checked = 0, changed_in_dst_column = 0, volume_in_src_column = 0;
+      for (uint32_t p = 0; p < blk.size(); ++p) {
+        const LocalBlock& b = blk[p];
+        if (b.contains(q[0], q[1], q[2])) {
+          const float a = b.at(q[0], q[1], q[2]).a;
+          changed_in_dst_column += a == 7.0f && L.block_of_pe(p)[0] == L.block_of_pe(dst)[0];
+          volume_in_src_column += a == want_q && L.block_of_pe(p)[0] == L.block_of_pe(src)[0];
+        }
+        for (int64_t z = b.origin[2] - b.h; z < b.origin[2] - b.h + b.ext[2]; ++z)
+          for (int64_t y = b.origin[1] - b.h; y < b.origin[1] - b.h + b.ext[1]; ++y)
+            for (int64_t x = b.origin[0] - b.h; x < b.origin[0] - b.h + b.ext[0]; ++x) {
+              if (x == q[0] && y == q[1] && z == q[2])
+                continue;
+              const bool in = in_volume(c.dims, {x, y, z});
+              const uint64_t gi = in ? linear_index(c.dims, uint32_t(x), uint32_t(y), uint32_t(z)) : 0;
+              const Voxel2 want = in ? Voxel2{c.opacity[gi], c.intensity[gi]} : Voxel2{0, 0};
+              const Voxel2 got = b.at(x, y, z);
+              wrong += std::memcmp(&got, &want, sizeof got) != 0;
+              ++checked;
+            }
+      }
+      j = {{"changed_in_dst_column", changed_in_dst_column}, {"volume_in_src_column", volume_in_src_column},
+           {"wrong", wrong}, {"checked", checked}};
+    });
+    j["done"] = done;
+    return j.dump();
+  }));
+  ASSERT_TRUE(r["done"].get<bool>()) << "no halo_x+ message from an interior block";
+  EXPECT_EQ(r["changed_in_dst_column"].get<uint64_t>(), 4u);
+  EXPECT_EQ(r["volume_in_src_column"].get<uint64_t>(), 4u);
+  EXPECT_EQ(r["wrong"].get<uint64_t>(), 0u);
+  EXPECT_GT(r["checked"].get<uint64_t>(), uint64_t{4096} * 8 * 8 * 8 - 10); // 4^3 blocks, halo 2, q left out
 }

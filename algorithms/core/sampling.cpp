@@ -31,8 +31,8 @@ LocalBlock block_frame(const Layout& L, uint32_t p, int64_t h) {
   return lb;
 }
 
-// The block's own voxels from `c`, row by row, into zero-filled storage;
-// padding beyond the volume and the halo stay 0.
+// The block's own voxels from `c`, row by row; padding beyond the volume
+// and the halo are left as they are (0).
 void fill_own(LocalBlock& lb, const Layout& L, const Classified& c) {
   const int64_t x0 = lb.origin[0], nx = std::min<int64_t>(L.sub[0], int64_t{c.dims[0]} - x0);
   for (int64_t z = lb.origin[2]; z < std::min<int64_t>(lb.origin[2] + L.sub[2], c.dims[2]); ++z)
@@ -46,25 +46,46 @@ void fill_own(LocalBlock& lb, const Layout& L, const Classified& c) {
 
 } // namespace
 
+void LocalBlock::use_storage() {
+  data = storage.data();
+  stride = {ext[0], ext[0] * ext[1]};
+}
+
 LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h) {
   LocalBlock lb = block_frame(L, p, h);
   lb.storage.assign(lb.voxels(), Voxel2{0, 0});
-  lb.data = lb.storage.data();
+  lb.use_storage();
   fill_own(lb, L, c);
   return lb;
 }
 
 PeBlocks::PeBlocks(const Layout& L, const Classified& c, int64_t h) {
   const uint32_t P = L.blocks[0] * L.blocks[1] * L.blocks[2];
-  const size_t each = block_frame(L, 0, h).voxels();
-  buffer_ = ZeroedBuffer<Voxel2>(each * P);
+  // The store: every block's voxels (the padded volume) and h of 0 around.
+  std::array<int64_t, 3> n{};
+  for (int i = 0; i < 3; ++i)
+    n[i] = int64_t{L.blocks[i]} * L.sub[i] + 2 * h;
+  store_ = ZeroedBuffer<Voxel2>(size_t(n[0] * n[1] * n[2]));
   blocks_.reserve(P);
   for (uint32_t p = 0; p < P; ++p) {
     LocalBlock lb = block_frame(L, p, h);
-    lb.data = buffer_.data() + each * p;
+    lb.stride = {n[0], n[0] * n[1]};
+    lb.data = store_.data() + (lb.origin[2] * n[1] + lb.origin[1]) * n[0] + lb.origin[0];
     fill_own(lb, L, c);
     blocks_.push_back(std::move(lb));
   }
+}
+
+void PeBlocks::hold_own(uint32_t p) {
+  LocalBlock& lb = blocks_[p];
+  if (!lb.storage.empty())
+    return;
+  lb.storage.resize(lb.voxels());
+  Voxel2* out = lb.storage.data();
+  for (int64_t z = 0; z < lb.ext[2]; ++z)
+    for (int64_t y = 0; y < lb.ext[1]; ++y, out += lb.ext[0])
+      std::copy_n(lb.data + z * lb.stride[1] + y * lb.stride[0], lb.ext[0], out);
+  lb.use_storage();
 }
 
 SamplePoint sample_point(const Layout& L, const std::array<double, 3>& p, Filter f) {

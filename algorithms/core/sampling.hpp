@@ -30,15 +30,19 @@ struct SampleRecord {
 };
 inline constexpr uint32_t sample_wire_bytes = 10;
 
-// A PE's classified block with its halo: (n + 2h)^3 voxels, x fastest,
-// in its own storage (own_block) or in a PeBlocks buffer. Move-only (it
-// may point into its own storage).
+// A PE's classified block with its halo: the (n + 2h)^3 voxels it holds,
+// x fastest, read through `data` with strides `stride` (voxels from one
+// row, and one plane, to the next). The voxels live in the block's own
+// storage (own_block, or a PeBlocks copy of its own) or in the PeBlocks's
+// shared store (strides of the padded volume). Move-only (it may point
+// into its own storage).
 struct LocalBlock {
   std::array<int64_t, 3> origin; // global coordinates of the block's first voxel
   std::array<int64_t, 3> ext;    // n + 2h
   int64_t h;
-  Voxel2* data = nullptr;
-  std::vector<Voxel2> storage; // own_block's; empty in a PeBlocks
+  Voxel2* data = nullptr;         // the voxel at origin - h
+  std::array<int64_t, 2> stride{}; // y, z
+  std::vector<Voxel2> storage;    // the block's own; empty when it reads a shared store
   LocalBlock() = default;
   LocalBlock(LocalBlock&&) = default;
   LocalBlock& operator=(LocalBlock&&) = default;
@@ -52,9 +56,11 @@ struct LocalBlock {
   const Voxel2& at(int64_t x, int64_t y, int64_t z) const { return data[index(x, y, z)]; }
   size_t index(int64_t x, int64_t y, int64_t z) const {
     const int64_t lx = x - origin[0] + h, ly = y - origin[1] + h, lz = z - origin[2] + h;
-    return static_cast<size_t>((lz * ext[1] + ly) * ext[0] + lx);
+    return static_cast<size_t>(lz * stride[1] + ly * stride[0] + lx);
   }
   size_t voxels() const { return static_cast<size_t>(ext[0] * ext[1] * ext[2]); }
+  // Points `data` at `storage`, filled (ext strides).
+  void use_storage();
 };
 
 template <class T> std::span<std::byte> bytes_of(std::vector<T>& v) {
@@ -64,8 +70,14 @@ template <class T> std::span<std::byte> bytes_of(std::vector<T>& v) {
 // PE p's block of `c` with room for an h-voxel halo (filled with 0).
 LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h);
 
-// Every PE's own block of `c` with room for an h-voxel halo, in one
-// zero-filled buffer (core/zeroed_buffer.hpp). Move-only.
+// Every PE's own block of `c` with room for an h-voxel halo. Host storage:
+// a PE's halo holds copies of its neighbours' voxels (or 0 beyond the
+// volume), so every PE's block is a window of one store, the classified
+// volume padded by h voxels of 0 on every side: the host keeps the volume
+// once instead of P halo'd copies (4 to 27 times the voxels on thin
+// sub-volumes). A PE whose halo receives other values than its window
+// holds (a record changed in transit) gets a copy of its own first
+// (hold_own). Move-only.
 class PeBlocks {
 public:
   PeBlocks() = default;
@@ -73,9 +85,11 @@ public:
   LocalBlock& operator[](uint32_t p) { return blocks_[p]; }
   const LocalBlock& operator[](uint32_t p) const { return blocks_[p]; }
   size_t size() const { return blocks_.size(); }
+  // PE p's block from now on in storage of its own (a copy of its window).
+  void hold_own(uint32_t p);
 
 private:
-  ZeroedBuffer<Voxel2> buffer_;
+  ZeroedBuffer<Voxel2> store_;
   std::vector<LocalBlock> blocks_;
 };
 // The h-thick slab a PE sends in one halo phase: next to face `sign` along

@@ -1,6 +1,7 @@
 #include "machine_kernels.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -32,16 +33,28 @@ void build_shading_table(Machine& m, const KernelCosts& k, const FrameOptions& o
 namespace {
 
 // The voxels of `box` (global coordinates, within b's halo'd extent), x
-// fastest, row by row: out of the block into `records` (pack), or back.
-void copy_box(LocalBlock& b, const HaloBox& box, Voxel2* records, bool pack) {
+// fastest, row by row, out of the block into `records`.
+void pack_box(const LocalBlock& b, const HaloBox& box, Voxel2* records) {
   const int64_t nx = box.hi[0] - box.lo[0];
   for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
+    for (int64_t y = box.lo[1]; y < box.hi[1]; ++y, records += nx)
+      std::copy_n(&b.at(box.lo[0], y, z), nx, records);
+}
+
+// The records of `box` into PE p's block. Where its block reads the shared
+// store (PeBlocks) and already holds exactly these bytes, as it does unless
+// a record changed in transit, nothing is written; otherwise the PE first
+// takes a copy of its own, so no other PE's voxels change.
+void deliver_box(PeBlocks& blk, uint32_t p, const HaloBox& box, const Voxel2* records) {
+  const int64_t nx = box.hi[0] - box.lo[0];
+  const size_t row_bytes = size_t(nx) * sizeof(Voxel2);
+  for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
     for (int64_t y = box.lo[1]; y < box.hi[1]; ++y, records += nx) {
-      Voxel2* row = &b.at(box.lo[0], y, z);
-      if (pack)
-        std::copy(row, row + nx, records);
-      else
-        std::copy(records, records + nx, row);
+      Voxel2* row = &blk[p].at(box.lo[0], y, z);
+      if (std::memcmp(row, records, row_bytes) == 0)
+        continue;
+      blk.hold_own(p);
+      std::copy_n(records, nx, &blk[p].at(box.lo[0], y, z));
     }
 }
 
@@ -77,7 +90,7 @@ PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t
       const std::span<Voxel2> records(buffer.data(), req.size() * count);
       for (size_t k = 0; k < req.size(); ++k) {
         auto& lb = blk[req[k].src_pe];
-        copy_box(lb, halo_send_box(lb, L, axis, sign), records.data() + k * count, true);
+        pack_box(lb, halo_send_box(lb, L, axis, sign), records.data() + k * count);
       }
       const auto bytes = static_cast<uint32_t>(count * sizeof(Voxel2));
       const auto wire = static_cast<uint32_t>(count * (sizeof(Voxel2) + extra_wire_bytes_per_voxel));
@@ -90,8 +103,7 @@ PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t
         m.router_send_data(req, std::as_writable_bytes(records), bytes, wire, label);
       }
       for (size_t k = 0; k < req.size(); ++k)
-        copy_box(blk[req[k].dst_pe], halo_send_box(blk[req[k].src_pe], L, axis, sign), records.data() + k * count,
-                 false);
+        deliver_box(blk, req[k].dst_pe, halo_send_box(blk[req[k].src_pe], L, axis, sign), records.data() + k * count);
     }
   return blk;
 }
@@ -99,11 +111,11 @@ PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t
 TapOffsets::TapOffsets(const PeBlocks& blk, Filter f) : filter(f) {
   if (blk.size() == 0)
     return;
-  const auto& e = blk[0].ext;
+  stride = blk[0].stride;
   const int fo = first_tap(f);
   for (int c = 0; c < tap_count(f); ++c) {
     const auto o = tap_offset(f, c);
-    offset[c] = size_t((o[2] - fo) * e[1] + (o[1] - fo)) * e[0] + (o[0] - fo);
+    offset[c] = size_t((o[2] - fo) * stride[1] + (o[1] - fo) * stride[0] + (o[0] - fo));
   }
 }
 
@@ -114,6 +126,13 @@ bool TapOffsets::read_local(const Layout& L, const LocalBlock& b, const SamplePo
   if (!(in_volume(L.vol, lo) && in_volume(L.vol, hi) && b.contains(lo[0], lo[1], lo[2]) &&
         b.contains(hi[0], hi[1], hi[2])))
     return false;
+  if (b.stride != stride) { // a block holding a copy of its own
+    for (int c = 0; c < tap_count(filter); ++c) {
+      const auto q = tap_voxel(sp, filter, c);
+      out[c] = b.at(q[0], q[1], q[2]);
+    }
+    return true;
+  }
   const Voxel2* first = &b.at(lo[0], lo[1], lo[2]);
   for (int c = 0; c < tap_count(filter); ++c)
     out[c] = first[offset[c]];

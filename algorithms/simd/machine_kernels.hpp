@@ -52,9 +52,11 @@ struct TapGather {
 };
 
 // Where a sample's taps lie from its first one in a PE's block: the blocks
-// of a layout all have one extent, so the offsets are the frame's.
+// of a PeBlocks read one store with one set of strides, so the offsets are
+// the frame's (a block holding a copy of its own is read tap by tap).
 struct TapOffsets {
   Filter filter = Filter::trilinear;
+  std::array<int64_t, 2> stride{};
   std::array<size_t, max_taps> offset{};
   TapOffsets() = default;
   TapOffsets(const PeBlocks& blk, Filter f);
