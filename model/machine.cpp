@@ -250,7 +250,8 @@ OpCounters Machine::router_fetch(std::span<const RouterRequest> requests, uint32
 
 void Machine::transit(std::string_view label, std::span<const RouterRequest> requests, std::span<std::byte> records,
                       uint32_t record_bytes) {
-  if (records.size() != requests.size() * uint64_t{record_bytes})
+  const bool unpacked = records.empty() && !transit_hook_; // nothing watches, nothing packed (observes_transit)
+  if (!unpacked && records.size() != requests.size() * uint64_t{record_bytes})
     throw std::invalid_argument("data operation: records must hold one record per message");
   auto it = transit_ops_.find(label);
   if (it == transit_ops_.end())

@@ -114,6 +114,11 @@ public:
   OpCounters xnet_shift_data(Dir d, uint32_t distance, std::span<const uint8_t> active, std::span<std::byte> records,
                              uint32_t record_bytes, uint32_t wire_bytes, std::string_view label);
   void set_transit_hook(TransitHook hook) { transit_hook_ = std::move(hook); }
+  // Whether a transit hook watches the records. When none does, a caller
+  // whose receivers already hold what would arrive (the halo exchange over
+  // PeBlocks' shared store) may pass empty records: the operation is
+  // timed, counted and drawn as with them.
+  bool observes_transit() const { return static_cast<bool>(transit_hook_); }
 
   // Records every operation from now on in `t` (nullptr: none); the
   // machine does not own it. set_phase names the program's phase the

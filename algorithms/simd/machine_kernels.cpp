@@ -63,12 +63,16 @@ void deliver_box(PeBlocks& blk, uint32_t p, const HaloBox& box, const Voxel2* re
 PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t h, uint32_t extra_wire_bytes_per_voxel) {
   const uint32_t P = m.topology().pe_count();
   PeBlocks blk(L, c, h);
-  // One buffer for every phase's records, sized for the largest slab (which
+  // Every PE's window of the shared store already holds what its halo
+  // would receive, so the records are packed and delivered only when a
+  // transit hook watches them (and may change them: deliver_box). One
+  // buffer for every phase's records, sized for the largest slab (which
   // phase that is depends on the sub-volume's shape).
+  const bool carry = m.observes_transit();
   uint64_t most = 0;
   for (int axis = 0; axis < 3; ++axis)
     most = std::max(most, halo_send_box(blk[0], L, axis, +1).count());
-  ZeroedBuffer<Voxel2> buffer(size_t(P) * most);
+  ZeroedBuffer<Voxel2> buffer(carry ? size_t(P) * most : 0);
   for (int axis = 0; axis < 3; ++axis)
     for (int sign : {+1, -1}) {
       std::vector<uint8_t> active(P, 0);
@@ -85,10 +89,10 @@ PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t
       if (req.empty())
         continue;
       const uint64_t count = halo_send_box(blk[0], L, axis, sign).count();
-      if (req.size() * count > buffer.size())
+      if (carry && req.size() * count > buffer.size())
         throw std::logic_error("exchange_halo: a slab larger than the records buffer");
-      const std::span<Voxel2> records(buffer.data(), req.size() * count);
-      for (size_t k = 0; k < req.size(); ++k) {
+      const std::span<Voxel2> records(buffer.data(), carry ? req.size() * count : 0);
+      for (size_t k = 0; carry && k < req.size(); ++k) {
         auto& lb = blk[req[k].src_pe];
         pack_box(lb, halo_send_box(lb, L, axis, sign), records.data() + k * count);
       }
@@ -102,7 +106,7 @@ PeBlocks exchange_halo(Machine& m, const Layout& L, const Classified& c, int64_t
       } else {
         m.router_send_data(req, std::as_writable_bytes(records), bytes, wire, label);
       }
-      for (size_t k = 0; k < req.size(); ++k)
+      for (size_t k = 0; carry && k < req.size(); ++k)
         deliver_box(blk, req[k].dst_pe, halo_send_box(blk[req[k].src_pe], L, axis, sign), records.data() + k * count);
     }
   return blk;
