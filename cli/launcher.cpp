@@ -5,13 +5,18 @@
 // 50 ms before main: a program that only prints its version should not pay
 // that (experiments/bench_startup.py measures both).
 //
-// Memory: a frame's arrays are large (1.1-1.3 GB for 256^3 on 16K PEs) and
+// Memory: a frame's arrays are large (0.7-1.1 GB for 256^3 on 16K PEs) and
 // touched once each, and a 4 KiB page fault costs about 11 us on this
 // kind of virtual machine (touching 1.1 GB: 3.2-4.1 s in 4 KiB pages, 1.4 s
 // in 2 MiB ones). So the program runs with glibc's malloc on transparent
-// huge pages (the tunable glibc.malloc.hugetlb=1, read only at start: the
-// launcher sets it and executes itself again, once). A GLIBC_TUNABLES that
-// already names glibc.malloc.hugetlb (=0 turns it off) is left as it is.
+// huge pages (the tunable glibc.malloc.hugetlb=1), and with arrays up to
+// 32 MiB taken from the heap, grown 16 MiB at a time, rather than mapped
+// one by one (glibc.malloc.mmap_threshold, glibc.malloc.top_pad): a
+// mapping of a few MiB rarely holds an aligned huge page, the heap does.
+// A 64^3 frame then takes 1,400 page faults instead of 4,300. Tunables are
+// read only at start: the launcher sets them and executes itself again,
+// once. A GLIBC_TUNABLES that already names glibc.malloc.hugetlb (=0 turns
+// it off) is left as it is; in another, the ones it names are kept.
 //
 // Exit status: the module's; 1 when the module cannot be loaded.
 #include <cstdio>
@@ -19,6 +24,7 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <dlfcn.h>
@@ -43,6 +49,9 @@ std::vector<std::string> module_candidates() {
 }
 
 constexpr const char* kHugePages = "glibc.malloc.hugetlb";
+// Ours, each added unless GLIBC_TUNABLES already names it.
+constexpr std::pair<const char*, const char*> kTunables[] = {
+    {kHugePages, "1"}, {"glibc.malloc.mmap_threshold", "33554432"}, {"glibc.malloc.top_pad", "16777216"}};
 
 // Runs this program again with malloc on transparent huge pages, unless
 // the environment already says how (then, or if the exec fails, returns).
@@ -50,7 +59,10 @@ void exec_with_huge_pages(char** argv) {
   const char* now = std::getenv("GLIBC_TUNABLES");
   if (now && std::strstr(now, kHugePages))
     return;
-  const std::string tunables = std::string(now && *now ? now + std::string(":") : "") + kHugePages + "=1";
+  std::string tunables = now ? now : "";
+  for (const auto& [name, value] : kTunables)
+    if (tunables.find(name) == std::string::npos)
+      tunables += (tunables.empty() ? "" : ":") + std::string(name) + "=" + value;
   if (setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0)
     return;
   execv("/proc/self/exe", argv);

@@ -565,6 +565,7 @@ TEST(CliStartUp, CommandsRunWithMallocOnHugePages) {
   EXPECT_EQ(starts("", "variants"), 2u);
   EXPECT_EQ(starts("GLIBC_TUNABLES=glibc.malloc.hugetlb=0", "variants"), 1u);
   EXPECT_EQ(starts("GLIBC_TUNABLES=glibc.malloc.check=0", "variants"), 2u); // another tunable: kept, and ours added
+  EXPECT_EQ(starts("GLIBC_TUNABLES=glibc.malloc.mmap_threshold=65536", "variants"), 2u); // one of ours named: kept
   EXPECT_EQ(starts("", "--version"), 1u);
 }
 
