@@ -10,10 +10,14 @@
 // kind of virtual machine (touching 1.1 GB: 3.2-4.1 s in 4 KiB pages, 1.4 s
 // in 2 MiB ones). So the program runs with glibc's malloc on transparent
 // huge pages (the tunable glibc.malloc.hugetlb=1), and with arrays up to
-// 32 MiB taken from the heap, grown 16 MiB at a time, rather than mapped
+// 4 MiB taken from the heap, grown 16 MiB at a time, rather than mapped
 // one by one (glibc.malloc.mmap_threshold, glibc.malloc.top_pad): a
 // mapping of a few MiB rarely holds an aligned huge page, the heap does.
-// A 64^3 frame then takes 1,400 page faults instead of 4,300. Tunables are
+// A 64^3 frame then takes 1,500 page faults instead of 4,300. The fixed
+// threshold also keeps malloc from raising it by itself (up to 32 MiB) as
+// mappings are freed, which left a MIMD frame (cs2-256, brain64, dynamic)
+// at 597 MB of heap instead of 93 MB; at 32 MiB the MIMD netbench grew
+// from 49 MB to 1.06 GB. Tunables are
 // read only at start: the launcher sets them and executes itself again,
 // once. A GLIBC_TUNABLES that already names glibc.malloc.hugetlb (=0 turns
 // it off) is left as it is; in another, the ones it names are kept.
@@ -51,7 +55,7 @@ std::vector<std::string> module_candidates() {
 constexpr const char* kHugePages = "glibc.malloc.hugetlb";
 // Ours, each added unless GLIBC_TUNABLES already names it.
 constexpr std::pair<const char*, const char*> kTunables[] = {
-    {kHugePages, "1"}, {"glibc.malloc.mmap_threshold", "33554432"}, {"glibc.malloc.top_pad", "16777216"}};
+    {kHugePages, "1"}, {"glibc.malloc.mmap_threshold", "4194304"}, {"glibc.malloc.top_pad", "16777216"}};
 
 // Runs this program again with malloc on transparent huge pages, unless
 // the environment already says how (then, or if the exec fails, returns).

@@ -9,7 +9,10 @@ median is printed with the fastest and slowest, beside the target:
   pwsim platform, netbench (no image)    (no target; OpenImageIO not loaded)
   render box64 v0 --no-reference         <= 0.2 s and <= 10 x the ray caster
 The ray caster's time is the report's raycaster.wall_s of a run with the
-reference (median over the same repeats). The machine is shared: quote
+reference (median over the same repeats). Each command's peak resident
+memory is measured once more under /usr/bin/time (its %M): a change of
+malloc's settings (cli/launcher.cpp) once made the MIMD netbench 1.06 GB
+instead of 49 MB, which no time showed. The machine is shared: quote
 medians and ratios.
 
 Usage: experiments/bench_startup.py [--repeats N] [--view RX,RY,RZ]
@@ -38,6 +41,13 @@ def timed(cmd, repeats):
     return statistics.median(walls), min(walls), max(walls)
 
 
+def peak_mb(cmd):
+    """Peak resident memory of one run of `cmd` in MB (/usr/bin/time's %M)."""
+    r = subprocess.run(["/usr/bin/time", "-f", "%M"] + cmd, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True)
+    return int(r.stderr.strip().splitlines()[-1]) / 1024.0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
@@ -51,14 +61,16 @@ def main():
                  ("pwsim platform", [pw, "platform", "--platform", paper], None),
                  ("netbench --only xnet (mp1-1024)", [pw, "netbench", "--platform", platform("mp1-1024"), "--only",
                                                       "xnet", "--json", os.path.join(tmp, "n.json")], None),
+                 ("netbench (cs2-256, MIMD)", [pw, "netbench", "--platform", platform("cs2-256")], None),
                  ("render box64 v0 --no-reference", frame + ["--no-reference"], 0.2)]
         print("# %s, median of %d runs (min-max); machine: %s" % (pw, args.repeats, os.uname().nodename))
-        print("%-34s %10s %18s %8s" % ("command", "median_s", "range_s", "target"))
+        print("%-34s %10s %18s %8s %8s" % ("command", "median_s", "range_s", "target", "peak_MB"))
         med = {}
         for name, cmd, target in cases:
             m, lo, hi = timed(cmd, args.repeats)
             med[name] = m
-            print("%-34s %10.3f %8.3f-%-8.3f %8s" % (name, m, lo, hi, "<= %g" % target if target else "-"))
+            print("%-34s %10.3f %8.3f-%-8.3f %8s %8.1f" % (name, m, lo, hi, "<= %g" % target if target else "-",
+                                                           peak_mb(cmd)))
         rays = []
         for _ in range(args.repeats):
             rep = os.path.join(tmp, "r.json")
