@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "commands.hpp"
 #include "errors.hpp"
 #include "figures.hpp"
+#include "frame_child.hpp"
 #include "octree.hpp"
 #include "progress.hpp"
 #include "raycast.hpp"
@@ -132,28 +134,61 @@ struct TableContext {
   uint64_t frames_done = 0;
 };
 
+// What the table takes from one frame, made in the frame's child process
+// (frame_child.hpp) from its run: the frame's own figures, and the counts
+// of its variant that do not depend on the view.
+nlohmann::json frame_cells(const RunResult& r) {
+  const auto& oct = r.variant->octree;
+  nlohmann::json j = {{"rotation_s", r.frame.rotation_s},
+                      {"compositing_s", r.frame.compositing_s},
+                      {"router_messages", r.traffic.router_messages},
+                      {"collisions", r.traffic.router_collisions},
+                      {"nodes", r.nodes_total()},
+                      {"max_nodes_per_pe", r.max_nodes_per_pe()},
+                      {"max_nodes_per_pe_before_balancing", r.max_nodes_per_pe_before()},
+                      {"condensation", oct ? condensation_name(oct->condensation) : "-"},
+                      {"empty_removed", oct ? oct->remove_empty : false},
+                      {"balancing", oct ? balancing_name(oct->balancing) : "-"},
+                      {"balancing_transfers", r.balancing_transfers()},
+                      {"balancing_nodes_moved", r.balancing_nodes_moved()},
+                      {"balancing_bytes", r.balancing_bytes()},
+                      {"balancing_s", r.balancing_s()},
+                      {"largest_node_voxels", oct ? r.octree.largest_node_voxels : 1u}};
+  if (r.octree_variant()) {
+    j["nodes_per_pe_before"] = r.nodes_per_pe_before();
+    j["nodes_per_pe_after"] = r.nodes_per_pe_after();
+  }
+  return j;
+}
+
 // One row: the variant's figures averaged over the views.
 struct Row {
   std::string variant;
-  RenderOutcome last; // the last view's run: counts that do not depend on the view
+  nlohmann::json last; // the last view's frame_cells: counts that do not depend on the view
+  std::optional<FrameOutput> first; // the first view's, kept for the figures (with --figures)
   double rotation_s = 0, compositing_s = 0, rmse_vs_v0 = 0, rmse_vs_raycaster = 0;
   double router_messages = 0, collisions = 0, wall_s = 0;
 };
 
-void write_figures(const TableContext& t, const std::string& variant, const RunResult& r) {
+void write_figures(const TableContext& t, const std::string& variant, const FrameOutput& f) {
   std::filesystem::create_directories(t.args.figures);
   const std::string stem = t.args.figures + "/" + t.args.volume + "-v" + variant;
-  write_image(r.image, stem + ".png");
+  write_image(f.image, stem + ".png");
   if (!t.base.empty())
-    write_difference(r.image, t.base[0], 8.0, stem + "-diff-x8.png");
-  if (!r.octree_variant())
+    write_difference(f.image, t.base[0], 8.0, stem + "-diff-x8.png");
+  if (!f.report.contains("nodes_per_pe_before"))
     return;
-  const auto& before = r.nodes_per_pe_before();
+  const auto before = f.report["nodes_per_pe_before"].get<std::vector<uint32_t>>();
+  const auto after = f.report["nodes_per_pe_after"].get<std::vector<uint32_t>>();
   const uint32_t mx = *std::max_element(before.begin(), before.end());
   write_heat_map(grid_of(t.sim.machine().topology()), before, mx, 4, stem + "-nodes-before.png");
-  write_heat_map(grid_of(t.sim.machine().topology()), r.nodes_per_pe_after(), mx, 4, stem + "-nodes-after.png");
+  write_heat_map(grid_of(t.sim.machine().topology()), after, mx, 4, stem + "-nodes-after.png");
 }
 
+// Each frame runs in a child process of its own, as a lone `pwsim render`
+// would: its numbers are the lone run's, bit for bit (frame_child.hpp).
+// The figures are written after the last frame, so the image module's
+// threads never exist before a fork.
 Row run_row(TableContext& t, const std::string& variant) {
   Row row{variant, {}};
   for (size_t k = 0; k < t.views.size(); ++k) {
@@ -164,22 +199,26 @@ Row run_row(TableContext& t, const std::string& variant) {
     req.variant = variant;
     req.compare_with_raycaster = false;
     req.volume = &t.vol;
-    RenderOutcome out = render(t.sim, req);
+    FrameOutput out = run_in_child([&] {
+      RenderOutcome o = render(t.sim, req);
+      return FrameOutput{frame_cells(o), std::move(o.image)};
+    });
     if (t.progress)
       t.progress->step(++t.frames_done);
     row.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    row.rotation_s += out.frame.rotation_s;
-    row.compositing_s += out.frame.compositing_s;
-    row.router_messages += static_cast<double>(out.traffic.router_messages);
-    row.collisions += static_cast<double>(out.traffic.router_collisions);
+    const auto& c = out.report;
+    row.rotation_s += c["rotation_s"].get<double>();
+    row.compositing_s += c["compositing_s"].get<double>();
+    row.router_messages += c["router_messages"].get<double>();
+    row.collisions += c["collisions"].get<double>();
     if (variant == "0" && t.base.size() < t.views.size())
       t.base.push_back(out.image);
     if (!t.base.empty() && k < t.base.size())
       row.rmse_vs_v0 += compare_images(out.image, t.base[k]).rmse_8bit;
     row.rmse_vs_raycaster += compare_images(out.image, t.reference[k]).rmse_8bit;
     if (!t.args.figures.empty() && k == 0)
-      write_figures(t, variant, out);
-    row.last = std::move(out);
+      row.first = out;
+    row.last = std::move(out.report);
   }
   return row;
 }
@@ -187,15 +226,14 @@ Row run_row(TableContext& t, const std::string& variant) {
 nlohmann::json row_json(const Row& row, size_t views, bool have_base) {
   const double n = static_cast<double>(views);
   const auto psnr = [](double rmse) { return rmse > 0 ? 20 * std::log10(255.0 / rmse) : 999.0; };
-  const RunResult& r = row.last;
-  const auto& oct = r.variant->octree;
+  const nlohmann::json& c = row.last;
   return {{"variant", row.variant},
-          {"nodes", r.nodes_total()},
-          {"max_nodes_per_pe", r.max_nodes_per_pe()},
-          {"max_nodes_per_pe_before_balancing", r.max_nodes_per_pe_before()},
-          {"condensation", oct ? condensation_name(oct->condensation) : "-"},
-          {"empty_removed", oct ? oct->remove_empty : false},
-          {"balancing", oct ? balancing_name(oct->balancing) : "-"},
+          {"nodes", c["nodes"]},
+          {"max_nodes_per_pe", c["max_nodes_per_pe"]},
+          {"max_nodes_per_pe_before_balancing", c["max_nodes_per_pe_before_balancing"]},
+          {"condensation", c["condensation"]},
+          {"empty_removed", c["empty_removed"]},
+          {"balancing", c["balancing"]},
           {"rotation_s", row.rotation_s / n},
           {"compositing_s", row.compositing_s / n},
           {"total_s", (row.rotation_s + row.compositing_s) / n},
@@ -205,11 +243,11 @@ nlohmann::json row_json(const Row& row, size_t views, bool have_base) {
           {"psnr_db_vs_raycaster", psnr(row.rmse_vs_raycaster / n)},
           {"router_messages", row.router_messages / n},
           {"collisions", row.collisions / n},
-          {"balancing_transfers", r.balancing_transfers()},
-          {"balancing_nodes_moved", r.balancing_nodes_moved()},
-          {"balancing_bytes", r.balancing_bytes()},
-          {"balancing_s", r.balancing_s()},
-          {"largest_node_voxels", oct ? r.octree.largest_node_voxels : 1u},
+          {"balancing_transfers", c["balancing_transfers"]},
+          {"balancing_nodes_moved", c["balancing_nodes_moved"]},
+          {"balancing_bytes", c["balancing_bytes"]},
+          {"balancing_s", c["balancing_s"]},
+          {"largest_node_voxels", c["largest_node_voxels"]},
           {"wall_s", row.wall_s}};
 }
 
@@ -291,12 +329,16 @@ int run(const TablesArgs& a) {
   nlohmann::json rows = nlohmann::json::array();
   Progress progress("tables", "frames", variants.size() * views.size());
   t.progress = &progress;
+  std::vector<Row> done;
   for (const auto& variant : variants) {
-    const Row row = run_row(t, variant);
-    rows.push_back(row_json(row, views.size(), !t.base.empty()));
+    done.push_back(run_row(t, variant));
+    rows.push_back(row_json(done.back(), views.size(), !t.base.empty()));
   }
   t.progress = nullptr;
   progress.finish();
+  for (const Row& row : done)
+    if (row.first)
+      write_figures(t, row.variant, *row.first);
   std::ostringstream md, csv;
   format_table(a, note, rows, read_paper(a.paper), md, csv);
   std::fputs(md.str().c_str(), stdout);

@@ -129,6 +129,29 @@ TEST(CliTables, MarkdownCsvJsonFiguresAndPaperAgree) {
   }
 }
 
+// Each of a table's frames runs in a child process, as a lone render does
+// (cli/frame_child.hpp): a one-view row's times equal the lone render's
+// bit for bit. In one engine the later frames differed in their last
+// digits, their event dates carrying the earlier frames' (the binary
+// before the change fails here: variant 5's rotation and balancing).
+TEST(CliTables, RowsEqualLoneRendersBitForBit) {
+  const std::string dir = test::temp_dir("tables-lone");
+  ok("tables --platform " + plat("mp2-4096") + " --volume box64 --variants 0,3,5 --views 45,30,15 --json " + dir +
+     "/t.json");
+  const json rows = json::parse(test::read_text(dir + "/t.json"))["rows"];
+  ASSERT_EQ(rows.size(), 3u);
+  for (const json& row : rows) {
+    const std::string v = row["variant"];
+    const json lone = render_report(dir, "v" + v, "--platform " + plat("mp2-4096") + " --volume box64 --variant " + v +
+                                                      " --view 45,30,15 --no-reference");
+    EXPECT_EQ(row["rotation_s"].get<double>(), lone["time_s"]["rotation"].get<double>()) << v;
+    EXPECT_EQ(row["compositing_s"].get<double>(), lone["time_s"]["compositing"].get<double>()) << v;
+    EXPECT_EQ(row["collisions"].get<double>(), lone["router"]["collisions"].get<double>()) << v;
+    if (v == "5")
+      EXPECT_EQ(row["balancing_s"].get<double>(), lone["load_balancing"]["time_s"].get<double>());
+  }
+}
+
 // --threshold auto picks the threshold whose variant 3 node count is
 // nearest the target (--auto-nodes, default 28360): the thresholds one
 // below and one above are no nearer.
