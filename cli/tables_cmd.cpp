@@ -135,26 +135,29 @@ struct TableContext {
 };
 
 // What the table takes from one frame, made in the frame's child process
-// (frame_child.hpp) from its run: the frame's own figures, and the counts
-// of its variant that do not depend on the view.
-nlohmann::json frame_cells(const RunResult& r) {
+// (frame_child.hpp) from its run: "view", the frame's own figures, which
+// the row averages; "variant", the counts that do not depend on the view,
+// which the row takes as they are; with `node_maps` (for the figures) the
+// nodes per PE before and after balancing.
+nlohmann::json frame_cells(const RunResult& r, bool node_maps) {
   const auto& oct = r.variant->octree;
-  nlohmann::json j = {{"rotation_s", r.frame.rotation_s},
-                      {"compositing_s", r.frame.compositing_s},
-                      {"router_messages", r.traffic.router_messages},
-                      {"collisions", r.traffic.router_collisions},
-                      {"nodes", r.nodes_total()},
-                      {"max_nodes_per_pe", r.max_nodes_per_pe()},
-                      {"max_nodes_per_pe_before_balancing", r.max_nodes_per_pe_before()},
-                      {"condensation", oct ? condensation_name(oct->condensation) : "-"},
-                      {"empty_removed", oct ? oct->remove_empty : false},
-                      {"balancing", oct ? balancing_name(oct->balancing) : "-"},
-                      {"balancing_transfers", r.balancing_transfers()},
-                      {"balancing_nodes_moved", r.balancing_nodes_moved()},
-                      {"balancing_bytes", r.balancing_bytes()},
-                      {"balancing_s", r.balancing_s()},
-                      {"largest_node_voxels", oct ? r.octree.largest_node_voxels : 1u}};
-  if (r.octree_variant()) {
+  nlohmann::json j;
+  j["view"] = {{"rotation_s", r.frame.rotation_s},
+               {"compositing_s", r.frame.compositing_s},
+               {"router_messages", r.traffic.router_messages},
+               {"collisions", r.traffic.router_collisions}};
+  j["variant"] = {{"nodes", r.nodes_total()},
+                  {"max_nodes_per_pe", r.max_nodes_per_pe()},
+                  {"max_nodes_per_pe_before_balancing", r.max_nodes_per_pe_before()},
+                  {"condensation", oct ? condensation_name(oct->condensation) : "-"},
+                  {"empty_removed", oct ? oct->remove_empty : false},
+                  {"balancing", oct ? balancing_name(oct->balancing) : "-"},
+                  {"balancing_transfers", r.balancing_transfers()},
+                  {"balancing_nodes_moved", r.balancing_nodes_moved()},
+                  {"balancing_bytes", r.balancing_bytes()},
+                  {"balancing_s", r.balancing_s()},
+                  {"largest_node_voxels", oct ? r.octree.largest_node_voxels : 1u}};
+  if (node_maps && r.octree_variant()) {
     j["nodes_per_pe_before"] = r.nodes_per_pe_before();
     j["nodes_per_pe_after"] = r.nodes_per_pe_after();
   }
@@ -164,7 +167,7 @@ nlohmann::json frame_cells(const RunResult& r) {
 // One row: the variant's figures averaged over the views.
 struct Row {
   std::string variant;
-  nlohmann::json last; // the last view's frame_cells: counts that do not depend on the view
+  nlohmann::json last; // the last view's frame_cells "variant": counts that do not depend on the view
   std::optional<FrameOutput> first; // the first view's, kept for the figures (with --figures)
   double rotation_s = 0, compositing_s = 0, rmse_vs_v0 = 0, rmse_vs_raycaster = 0;
   double router_messages = 0, collisions = 0, wall_s = 0;
@@ -201,12 +204,12 @@ Row run_row(TableContext& t, const std::string& variant) {
     req.volume = &t.vol;
     FrameOutput out = run_in_child([&] {
       RenderOutcome o = render(t.sim, req);
-      return FrameOutput{frame_cells(o), std::move(o.image)};
+      return FrameOutput{frame_cells(o, !t.args.figures.empty() && k == 0), std::move(o.image)};
     });
     if (t.progress)
       t.progress->step(++t.frames_done);
     row.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const auto& c = out.report;
+    const auto& c = out.report["view"];
     row.rotation_s += c["rotation_s"].get<double>();
     row.compositing_s += c["compositing_s"].get<double>();
     row.router_messages += c["router_messages"].get<double>();
@@ -218,7 +221,7 @@ Row run_row(TableContext& t, const std::string& variant) {
     row.rmse_vs_raycaster += compare_images(out.image, t.reference[k]).rmse_8bit;
     if (!t.args.figures.empty() && k == 0)
       row.first = out;
-    row.last = std::move(out.report);
+    row.last = std::move(out.report["variant"]);
   }
   return row;
 }
@@ -226,29 +229,19 @@ Row run_row(TableContext& t, const std::string& variant) {
 nlohmann::json row_json(const Row& row, size_t views, bool have_base) {
   const double n = static_cast<double>(views);
   const auto psnr = [](double rmse) { return rmse > 0 ? 20 * std::log10(255.0 / rmse) : 999.0; };
-  const nlohmann::json& c = row.last;
-  return {{"variant", row.variant},
-          {"nodes", c["nodes"]},
-          {"max_nodes_per_pe", c["max_nodes_per_pe"]},
-          {"max_nodes_per_pe_before_balancing", c["max_nodes_per_pe_before_balancing"]},
-          {"condensation", c["condensation"]},
-          {"empty_removed", c["empty_removed"]},
-          {"balancing", c["balancing"]},
-          {"rotation_s", row.rotation_s / n},
-          {"compositing_s", row.compositing_s / n},
-          {"total_s", (row.rotation_s + row.compositing_s) / n},
-          {"rmse_vs_variant0", have_base ? row.rmse_vs_v0 / n : 0.0},
-          {"psnr_db_vs_variant0", have_base ? psnr(row.rmse_vs_v0 / n) : 999.0},
-          {"rmse_vs_raycaster", row.rmse_vs_raycaster / n},
-          {"psnr_db_vs_raycaster", psnr(row.rmse_vs_raycaster / n)},
-          {"router_messages", row.router_messages / n},
-          {"collisions", row.collisions / n},
-          {"balancing_transfers", c["balancing_transfers"]},
-          {"balancing_nodes_moved", c["balancing_nodes_moved"]},
-          {"balancing_bytes", c["balancing_bytes"]},
-          {"balancing_s", c["balancing_s"]},
-          {"largest_node_voxels", c["largest_node_voxels"]},
-          {"wall_s", row.wall_s}};
+  nlohmann::json j = row.last;
+  j.update({{"variant", row.variant},
+            {"rotation_s", row.rotation_s / n},
+            {"compositing_s", row.compositing_s / n},
+            {"total_s", (row.rotation_s + row.compositing_s) / n},
+            {"rmse_vs_variant0", have_base ? row.rmse_vs_v0 / n : 0.0},
+            {"psnr_db_vs_variant0", have_base ? psnr(row.rmse_vs_v0 / n) : 999.0},
+            {"rmse_vs_raycaster", row.rmse_vs_raycaster / n},
+            {"psnr_db_vs_raycaster", psnr(row.rmse_vs_raycaster / n)},
+            {"router_messages", row.router_messages / n},
+            {"collisions", row.collisions / n},
+            {"wall_s", row.wall_s}});
+  return j;
 }
 
 nlohmann::json read_paper(const std::string& path) {
