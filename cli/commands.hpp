@@ -28,6 +28,11 @@ void write_stream_atomically(const std::string& path, const std::function<void(s
 // checked before a long run, so the run is not lost for a bad path.
 void check_writable(const std::string& path);
 
+// --host-threads N (default 0: every core the machine reports), and the
+// count it names.
+void add_host_threads_option(CLI::App& app, unsigned& threads);
+unsigned host_threads(unsigned asked);
+
 // Peak resident memory of this process, in bytes.
 long peak_rss_bytes();
 

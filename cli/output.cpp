@@ -1,7 +1,9 @@
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <fstream>
 #include <system_error>
+#include <thread>
 
 #include <sys/resource.h>
 
@@ -47,6 +49,18 @@ long peak_rss_bytes() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss * 1024L;
+}
+
+void add_host_threads_option(CLI::App& app, unsigned& threads) {
+  app.add_option("--host-threads", threads,
+                 "host threads a frame's plan may use (variant 0's VP-order colouring); 0 = every core; the results "
+                 "are the same for any number")
+      ->check(CLI::Range(0u, 1024u))
+      ->capture_default_str();
+}
+
+unsigned host_threads(unsigned asked) {
+  return asked != 0 ? asked : std::max(1u, std::thread::hardware_concurrency());
 }
 
 const char* version() { return pwsim_version(); }

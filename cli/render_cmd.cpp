@@ -43,6 +43,7 @@ struct RenderArgs {
   std::string timeline;     // --timeline FILE.json
   std::string timeline_pes; // --timeline-pes LIST
   bool keep_going = false;  // --keep-going: a refused frame is listed, the run goes on
+  unsigned host_threads = 0; // --host-threads: 0 = every core
 };
 
 std::string replace_ext(const std::string& path, const std::string& ext) {
@@ -80,6 +81,7 @@ RenderRequest make_request(const RenderArgs& a) {
   req.mimd = a.mimd;
   req.mimd.balance_by_work = a.balance_by == "work";
   req.command_line = command_line();
+  req.host_threads = host_threads(a.host_threads);
   return req;
 }
 
@@ -406,6 +408,7 @@ Runner add_render(CLI::App& app) {
       ->check(CLI::IsMember({"nodes", "work"}))
       ->capture_default_str();
   add_mimd_options(app, a->mimd);
+  add_host_threads_option(app, a->host_threads);
   return [a] { return run(*a); };
 }
 

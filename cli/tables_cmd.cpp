@@ -38,6 +38,7 @@ struct TablesArgs {
   std::string views = "30,20,0;45,30,15;10,60,5";
   std::string csv, markdown, json, figures;
   std::string paper; // optional JSON of published rows
+  unsigned host_threads = 0; // --host-threads: 0 = every core
   uint32_t slack = 4;
   // The paper's tables sample each node once at its centre; "exact" gives
   // every destination point its own value.
@@ -193,7 +194,8 @@ void write_figures(const TableContext& t, const std::string& variant, const Fram
 // The figures are written after the last frame, so the image module's
 // threads never exist before a fork.
 Row run_row(TableContext& t, const std::string& variant) {
-  Row row{variant, {}};
+  Row row;
+  row.variant = variant;
   for (size_t k = 0; k < t.views.size(); ++k) {
     const auto t0 = std::chrono::steady_clock::now();
     RenderRequest req;
@@ -202,6 +204,7 @@ Row run_row(TableContext& t, const std::string& variant) {
     req.variant = variant;
     req.compare_with_raycaster = false;
     req.volume = &t.vol;
+    req.host_threads = host_threads(t.args.host_threads);
     FrameOutput out = run_in_child([&] {
       RenderOutcome o = render(t.sim, req);
       return FrameOutput{frame_cells(o, !t.args.figures.empty() && k == 0), std::move(o.image)};
@@ -374,6 +377,7 @@ Runner add_tables(CLI::App& app) {
   app.add_option("--csv", a->csv, "write the table as CSV");
   app.add_option("--json", a->json, "write the rows as JSON");
   app.add_option("--figures", a->figures, "write the images, difference images and heat maps into this folder");
+  add_host_threads_option(app, a->host_threads);
   app.add_option("--paper", a->paper, "JSON of the published rows to print beside ours (experiments/paper_tables.json)");
   return [a] { return run(*a); };
 }

@@ -64,3 +64,21 @@ TEST(StepSchedule, DegreeOneIsOneColour) {
     edges.push_back({i, perm[i]});
   EXPECT_EQ(edge_colour_regular_bipartite(16, 16, edges, 1), std::vector<uint32_t>(16, 0));
 }
+
+// With threads to spare the halves of a split are coloured at once, each by
+// its own walks: the colours must be those of one thread, edge for edge,
+// for any number of threads (a half given the wrong lists, or started
+// before its split is done, changes them or breaks a matching).
+TEST(StepSchedule, ColoursDoNotDependOnTheThreads) {
+  constexpr uint32_t n = 128, d = 32;
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  for (uint64_t k = 0; k < d; ++k) {
+    const auto perm = random_permutation(n, 100 + k % 20); // repeats: a multigraph
+    for (uint32_t i = 0; i < n; ++i)
+      edges.push_back({i, perm[i]});
+  }
+  const auto one = edge_colour_regular_bipartite(n, n, edges, d, 1);
+  ASSERT_EQ(one.size(), edges.size());
+  for (unsigned threads : {2u, 3u, 4u, 7u, 64u})
+    EXPECT_EQ(edge_colour_regular_bipartite(n, n, edges, d, threads), one) << threads << " threads";
+}

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <bit>
 #include <span>
+#include <system_error>
+#include <thread>
 
 namespace pwsim {
 
@@ -31,40 +33,55 @@ constexpr uint32_t kTaken = 0x80000000u;
 // range's first half becomes the edges of one colour class, its second half
 // the other's, each in the order the walks took them. The walks read only
 // the half-edge lists, so they write the halves straight over the range.
-// The lists are sized once and reused by every range. Every range is a
-// regular graph on every vertex (the input is, and each half of a split),
-// so vertex v's d half-edges sit at [v * d, (v + 1) * d): nothing to count.
+// Every range is a regular graph on every vertex (the input is, and each
+// half of a split), so vertex v's d half-edges sit at [v * d, (v + 1) * d)
+// of the lists: nothing to count. A splitter's lists are a span of
+// vertices x d half-edges, reused by every smaller range it splits.
+//
+// The two halves of a split are independent graphs (no edge in common), so
+// with threads to spare the first half is coloured by a second splitter on
+// its own thread, in the other half of the lists. Every walk is the walk of
+// the one-thread recursion, so the colours do not depend on the threads.
 class EulerSplitter {
 public:
-  EulerSplitter(uint32_t vertices, size_t edges) : pos_(vertices) { adj_.reserve(2 * edges); }
+  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists) : pos_(vertices), lists_(lists) {}
 
-  // colour[e.id] for every edge of `es`, in [0, degree).
-  std::vector<uint32_t> colour_all(std::span<WalkEdge> es, uint32_t degree) {
-    if (degree > 1)
-      split(es, degree); // the largest split: the colours are allocated after it, and its lists reused
-    std::vector<uint32_t> out(es.size(), 0);
-    if (degree > 1)
-      halves(es, degree, 0, out);
-    return out;
-  }
-
-private:
-  // The two halves of a split range, each d/2-regular: colours from `base`
-  // and from base + d/2.
-  void halves(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::vector<uint32_t>& out) {
-    const size_t h = es.size() / 2;
-    colour(es.first(h), degree / 2, base, out);
-    colour(es.subspan(h), degree / 2, base + degree / 2, out);
-  }
-
-  void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::vector<uint32_t>& out) {
+  // out[e.id] for every edge of `es` (`degree`-regular on every vertex),
+  // in [base, base + degree).
+  void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::span<uint32_t> out, unsigned threads) {
     if (degree == 1) {
       for (const WalkEdge& e : es)
         out[e.id] = base;
       return;
     }
     split(es, degree);
-    halves(es, degree, base, out);
+    const auto first = es.first(es.size() / 2), second = es.subspan(es.size() / 2);
+    const uint32_t d = degree / 2;
+    if (threads > 1 && d > 1) {
+      std::jthread helper = colour_on_a_thread(first, d, base, out, threads / 2);
+      if (helper.joinable()) {
+        colour(second, d, base + d, out, threads - threads / 2);
+        return; // the helper is joined here
+      }
+    }
+    colour(first, d, base, out, 1);
+    colour(second, d, base + d, out, 1);
+  }
+
+private:
+  // Colours `es` (a half of the last split, d-regular) on a thread of its
+  // own, in the second half of this splitter's last lists (a split of the
+  // other half uses only the first vertices x d); not joinable when no
+  // thread could be had.
+  std::jthread colour_on_a_thread(std::span<WalkEdge> es, uint32_t d, uint32_t base, std::span<uint32_t> out,
+                                  unsigned threads) {
+    const auto vertices = static_cast<uint32_t>(pos_.size());
+    const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
+    try {
+      return std::jthread([=] { EulerSplitter(vertices, lists).colour(es, d, base, out, threads); });
+    } catch (const std::system_error&) {
+      return {};
+    }
   }
 
   // Alternates the edges of closed walks (every degree is even, so a walk
@@ -75,13 +92,13 @@ private:
     const auto n = static_cast<uint32_t>(es.size());
     const auto vertices = static_cast<uint32_t>(pos_.size());
     const int shift = std::countr_zero(d); // d is a power of two: twin / d
+    const std::span<HalfEdge> adj = lists_.first(size_t{vertices} * d);
     for (uint32_t v = 0; v < vertices; ++v)
       pos_[v] = v * d;
-    adj_.resize(size_t{vertices} * d);
     for (const WalkEdge& e : es) {
       const uint32_t a = pos_[e.lo]++, b = pos_[e.hi]++;
-      adj_[a] = {e.id, b};
-      adj_[b] = {e.id, a};
+      adj[a] = {e.id, b};
+      adj[b] = {e.id, a};
     }
     for (uint32_t v = 0; v < vertices; ++v)
       pos_[v] = v * d;
@@ -94,16 +111,16 @@ private:
         for (;;) {
           uint32_t p = pos_[cur];
           const uint32_t end = (cur + 1) * d;
-          while (p < end && (adj_[p].twin & kTaken))
+          while (p < end && (adj[p].twin & kTaken))
             ++p;
           if (p == end) {
             pos_[cur] = p;
             break;
           }
           pos_[cur] = p + 1;
-          const HalfEdge h = adj_[p];
+          const HalfEdge h = adj[p];
           const uint32_t other = h.twin >> shift; // untaken: the top bit is clear
-          adj_[h.twin].twin |= kTaken;
+          adj[h.twin].twin |= kTaken;
           es[colour ? nb++ : na++] = {std::min(cur, other), std::max(cur, other), h.id};
           colour ^= 1;
           moved = true;
@@ -116,14 +133,14 @@ private:
   }
 
   std::vector<uint32_t> pos_;
-  std::vector<HalfEdge, HugePageAllocator<HalfEdge>> adj_;
+  std::span<HalfEdge> lists_;
 };
 
 } // namespace
 
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
                                                     std::vector<std::pair<uint32_t, uint32_t>> edges,
-                                                    uint32_t degree) {
+                                                    uint32_t degree, unsigned threads) {
   if (degree == 0 || !std::has_single_bit(degree) || edges.size() >= kTaken / 2) // twin places have 31 bits
     return {};
   std::vector<uint32_t> dl(left, 0), dr(right, 0);
@@ -143,7 +160,11 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   for (uint32_t i = 0; i < es.size(); ++i)
     es[i] = {edges[i].first, left + edges[i].second, i};
   edges = {}; // the list is consumed: its memory goes before the half-edge lists'
-  return EulerSplitter(left + right, es.size()).colour_all(es, degree);
+  const uint32_t vertices = left + right;
+  std::vector<HalfEdge, HugePageAllocator<HalfEdge>> lists(size_t{vertices} * degree);
+  std::vector<uint32_t> out(es.size(), 0);
+  EulerSplitter(vertices, lists).colour(es, degree, 0, out, std::max(threads, 1u));
+  return out;
 }
 
 } // namespace pwsim

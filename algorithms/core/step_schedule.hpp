@@ -21,8 +21,10 @@ namespace pwsim {
 // multigraph is not `degree`-regular or degree is not a power of two.
 // `edges` is taken by value: a caller done with its
 // list moves it in, and its memory is freed before the colouring's own.
+// Up to `threads` threads split independent halves at once; the colours
+// are the same for any number.
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
                                                     std::vector<std::pair<uint32_t, uint32_t>> edges,
-                                                    uint32_t degree);
+                                                    uint32_t degree, unsigned threads = 1);
 
 } // namespace pwsim

@@ -138,6 +138,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   FrameOptions fo = frame_options(req.scene, *out.variant);
   fo.balance_by_work = req.mimd.balance_by_work;
   fo.progress = req.progress;
+  fo.host_threads = req.host_threads;
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{req.scene.slack, req.scene.dynamic_nodes},

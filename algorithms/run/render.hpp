@@ -28,6 +28,9 @@ struct RenderRequest {
   const Classified* classified = nullptr;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
+  // Host threads a frame's plan may use (FrameOptions::host_threads); the
+  // results do not depend on it.
+  unsigned host_threads = 1;
   // Called as the SIMD rotation goes (steps done, steps in all); empty: not at all.
   FrameProgress progress;
   // If set, the machine records every operation of the frame in it

@@ -23,7 +23,7 @@ constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at th
 // that step, in the schedule's order (kNoVoxel: padding). `used` names the
 // order: coloured when asked for and the message graph allows it.
 std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
-                                std::string& used) {
+                                unsigned threads, std::string& used) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
   const auto point_at = [&](uint32_t p, uint32_t slot) {
     const auto q = L.point_of(p, slot);
@@ -40,7 +40,7 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const st
   std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
   for (uint64_t k = 0; k < edges.size(); ++k)
     edges[k] = {uint32_t(k / V), pe_of_lattice_index(L, visits[k])};
-  const auto colour = edge_colour_regular_bipartite(P, P, std::move(edges), V);
+  const auto colour = edge_colour_regular_bipartite(P, P, std::move(edges), V, threads);
   if (colour.empty())
     return visits; // V not a power of two: the natural order
   used = "coloured";
@@ -131,7 +131,7 @@ Variant0Frame::Variant0Frame(Machine& m, const Layout& L, const Classified& c, c
 void Variant0Frame::plan() {
   asg_ = make_assignment(L_.vol, view_deg_);
   r_.paired_voxels = asg_.paired;
-  visits_ = vp_visits(L_, asg_, opt_.schedule, r_.schedule);
+  visits_ = vp_visits(L_, asg_, opt_.schedule, opt_.host_threads, r_.schedule);
 }
 
 void Variant0Frame::preprocess() {
