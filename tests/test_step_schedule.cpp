@@ -7,33 +7,48 @@
 
 using namespace pwsim;
 
-TEST(StepSchedule, ColoursARegularMultigraphIntoMatchings) {
-  // 8 sources, 8 sinks, degree 4: union of 4 random permutations, with
-  // repeated edges (a multigraph).
-  std::vector<std::pair<uint32_t, uint32_t>> edges;
-  for (uint64_t k = 0; k < 4; ++k) {
-    const auto perm = random_permutation(8, k == 3 ? 0 : k); // seeds 0,1,2,0: a repeated permutation
-    for (uint32_t i = 0; i < 8; ++i)
-      edges.push_back({i, perm[i]});
-  }
-  const auto colour = edge_colour_regular_bipartite(8, 8, edges, 4);
-  ASSERT_EQ(colour.size(), edges.size());
-  for (uint32_t c = 0; c < 4; ++c) {
-    std::set<uint32_t> l, r;
-    for (size_t e = 0; e < edges.size(); ++e)
-      if (colour[e] == c) {
-        EXPECT_TRUE(l.insert(edges[e].first).second);
-        EXPECT_TRUE(r.insert(edges[e].second).second);
-      }
-    EXPECT_EQ(l.size(), 8u);
+namespace {
+
+// The left-major sinks of the union of `d` permutations of n: left vertex
+// i's k-th edge goes to perms[k][i].
+std::vector<uint32_t> union_of(const std::vector<std::vector<uint32_t>>& perms, uint32_t n) {
+  const auto d = static_cast<uint32_t>(perms.size());
+  std::vector<uint32_t> sinks(uint64_t{n} * d);
+  for (uint32_t i = 0; i < n; ++i)
+    for (uint32_t k = 0; k < d; ++k)
+      sinks[uint64_t{i} * d + k] = perms[k][i];
+  return sinks;
+}
+
+// Every colour class is a perfect matching: each left and each right
+// vertex has exactly one edge of each colour.
+void expect_matchings(const std::vector<uint32_t>& sinks, const std::vector<uint32_t>& colour, uint32_t n, uint32_t d) {
+  ASSERT_EQ(colour.size(), sinks.size());
+  std::vector<std::vector<uint8_t>> left(d, std::vector<uint8_t>(n, 0)), right = left;
+  for (size_t e = 0; e < sinks.size(); ++e) {
+    ASSERT_LT(colour[e], d);
+    EXPECT_EQ(left[colour[e]][e / d]++, 0) << "colour " << colour[e] << " twice at source " << e / d;
+    EXPECT_EQ(right[colour[e]][sinks[e]]++, 0) << "colour " << colour[e] << " twice at sink " << sinks[e];
   }
 }
 
+} // namespace
+
+TEST(StepSchedule, ColoursARegularMultigraphIntoMatchings) {
+  // 8 sources, 8 sinks, degree 4: union of 4 random permutations, with
+  // repeated edges (a multigraph).
+  std::vector<std::vector<uint32_t>> perms;
+  for (uint64_t k = 0; k < 4; ++k)
+    perms.push_back(random_permutation(8, k == 3 ? 0 : k)); // seeds 0,1,2,0: a repeated permutation
+  const auto sinks = union_of(perms, 8);
+  expect_matchings(sinks, edge_colour_regular_bipartite(8, 8, sinks, 4), 8, 4);
+}
+
 TEST(StepSchedule, RefusesIrregularGraphs) {
-  const std::vector<std::pair<uint32_t, uint32_t>> edges{{0, 0}, {0, 1}, {1, 1}, {1, 1}};
-  EXPECT_TRUE(edge_colour_regular_bipartite(2, 2, edges, 2).empty()); // sink 0 has degree 1
-  const std::vector<std::pair<uint32_t, uint32_t>> three{{0, 0}, {0, 0}, {0, 0}};
-  EXPECT_TRUE(edge_colour_regular_bipartite(1, 1, three, 3).empty()); // 3 is not a power of two
+  EXPECT_TRUE(edge_colour_regular_bipartite(2, 2, {0, 1, 1, 1}, 2).empty()); // sink 0 has degree 1
+  EXPECT_TRUE(edge_colour_regular_bipartite(1, 1, {0, 0, 0}, 3).empty());    // 3 is not a power of two
+  EXPECT_TRUE(edge_colour_regular_bipartite(2, 2, {0, 1, 1}, 2).empty());    // 3 edges for 2 x 2
+  EXPECT_TRUE(edge_colour_regular_bipartite(2, 2, {0, 1, 2, 1}, 2).empty()); // no sink 2
 }
 
 // Six levels of splits (degree 64) on 256 + 256 vertices, a union of
@@ -41,28 +56,15 @@ TEST(StepSchedule, RefusesIrregularGraphs) {
 // matching, so every step of the VP order is a permutation of the PEs.
 TEST(StepSchedule, DeepSplitsStillGiveMatchings) {
   constexpr uint32_t n = 256, d = 64;
-  std::vector<std::pair<uint32_t, uint32_t>> edges;
-  for (uint64_t k = 0; k < d; ++k) {
-    const auto perm = random_permutation(n, k % 50); // seeds 0..49, then 0..13 again: repeated edges
-    for (uint32_t i = 0; i < n; ++i)
-      edges.push_back({i, perm[i]});
-  }
-  const auto colour = edge_colour_regular_bipartite(n, n, edges, d);
-  ASSERT_EQ(colour.size(), edges.size());
-  std::vector<std::vector<uint8_t>> left(d, std::vector<uint8_t>(n, 0)), right = left;
-  for (size_t e = 0; e < edges.size(); ++e) {
-    ASSERT_LT(colour[e], d);
-    EXPECT_EQ(left[colour[e]][edges[e].first]++, 0) << "colour " << colour[e] << " twice at source " << edges[e].first;
-    EXPECT_EQ(right[colour[e]][edges[e].second]++, 0) << "colour " << colour[e] << " twice at sink " << edges[e].second;
-  }
+  std::vector<std::vector<uint32_t>> perms;
+  for (uint64_t k = 0; k < d; ++k)
+    perms.push_back(random_permutation(n, k % 50)); // seeds 0..49, then 0..13 again: repeated edges
+  const auto sinks = union_of(perms, n);
+  expect_matchings(sinks, edge_colour_regular_bipartite(n, n, sinks, d), n, d);
 }
 
 TEST(StepSchedule, DegreeOneIsOneColour) {
-  const auto perm = random_permutation(16, 3);
-  std::vector<std::pair<uint32_t, uint32_t>> edges;
-  for (uint32_t i = 0; i < 16; ++i)
-    edges.push_back({i, perm[i]});
-  EXPECT_EQ(edge_colour_regular_bipartite(16, 16, edges, 1), std::vector<uint32_t>(16, 0));
+  EXPECT_EQ(edge_colour_regular_bipartite(16, 16, random_permutation(16, 3), 1), std::vector<uint32_t>(16, 0));
 }
 
 // With threads to spare the halves of a split are coloured at once, each by
@@ -71,14 +73,12 @@ TEST(StepSchedule, DegreeOneIsOneColour) {
 // before its split is done, changes them or breaks a matching).
 TEST(StepSchedule, ColoursDoNotDependOnTheThreads) {
   constexpr uint32_t n = 128, d = 32;
-  std::vector<std::pair<uint32_t, uint32_t>> edges;
-  for (uint64_t k = 0; k < d; ++k) {
-    const auto perm = random_permutation(n, 100 + k % 20); // repeats: a multigraph
-    for (uint32_t i = 0; i < n; ++i)
-      edges.push_back({i, perm[i]});
-  }
-  const auto one = edge_colour_regular_bipartite(n, n, edges, d, 1);
-  ASSERT_EQ(one.size(), edges.size());
+  std::vector<std::vector<uint32_t>> perms;
+  for (uint64_t k = 0; k < d; ++k)
+    perms.push_back(random_permutation(n, 100 + k % 20)); // repeats: a multigraph
+  const auto sinks = union_of(perms, n);
+  const auto one = edge_colour_regular_bipartite(n, n, sinks, d, 1);
+  expect_matchings(sinks, one, n, d);
   for (unsigned threads : {2u, 3u, 4u, 7u, 64u})
-    EXPECT_EQ(edge_colour_regular_bipartite(n, n, edges, d, threads), one) << threads << " threads";
+    EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, threads), one) << threads << " threads";
 }

@@ -138,31 +138,27 @@ private:
 
 } // namespace
 
-std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
-                                                    std::vector<std::pair<uint32_t, uint32_t>> edges,
+std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
                                                     uint32_t degree, unsigned threads) {
-  if (degree == 0 || !std::has_single_bit(degree) || edges.size() >= kTaken / 2) // twin places have 31 bits
+  if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
+      sinks.size() >= kTaken / 2) // twin places have 31 bits
     return {};
-  std::vector<uint32_t> dl(left, 0), dr(right, 0);
-  for (const auto& [l, r] : edges) {
-    if (l >= left || r >= right)
+  std::vector<uint32_t> dr(right, 0);
+  for (uint32_t r : sinks) {
+    if (r >= right)
       return {};
-    ++dl[l];
     ++dr[r];
   }
-  for (uint32_t d : dl)
-    if (d != degree)
-      return {};
   for (uint32_t d : dr)
     if (d != degree)
       return {};
-  std::vector<WalkEdge, HugePageAllocator<WalkEdge>> es(edges.size());
+  std::vector<WalkEdge, HugePageAllocator<WalkEdge>> es(sinks.size());
   for (uint32_t i = 0; i < es.size(); ++i)
-    es[i] = {edges[i].first, left + edges[i].second, i};
-  edges = {}; // the list is consumed: its memory goes before the half-edge lists'
+    es[i] = {i / degree, left + sinks[i], i};
+  // The sinks are read: their memory takes the colours (every edge is given one).
+  std::vector<uint32_t>& out = sinks;
   const uint32_t vertices = left + right;
   std::vector<HalfEdge, HugePageAllocator<HalfEdge>> lists(size_t{vertices} * degree);
-  std::vector<uint32_t> out(es.size(), 0);
   EulerSplitter(vertices, lists).colour(es, degree, 0, out, std::max(threads, 1u));
   return out;
 }

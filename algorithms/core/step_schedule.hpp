@@ -12,19 +12,18 @@
 #pragma once
 
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 namespace pwsim {
 
-// colour[e] in [0, degree) for every edge (left, right); empty when the
-// multigraph is not `degree`-regular or degree is not a power of two.
-// `edges` is taken by value: a caller done with its
-// list moves it in, and its memory is freed before the colouring's own.
-// Up to `threads` threads split independent halves at once; the colours
-// are the same for any number.
-std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right,
-                                                    std::vector<std::pair<uint32_t, uint32_t>> edges,
+// The multigraph's edge e runs from left vertex e / degree to right vertex
+// sinks[e] (left * degree edges, each left vertex's together). Returns
+// colour[e] in [0, degree) for every edge; empty when the multigraph is not
+// `degree`-regular or degree is not a power of two. `sinks` is taken by
+// value: a caller done with it moves it in, and its memory holds the
+// colours. Up to `threads` threads split independent halves at once; the
+// colours are the same for any number.
+std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
                                                     uint32_t degree, unsigned threads = 1);
 
 } // namespace pwsim

@@ -37,10 +37,10 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const st
   used = "natural";
   if (schedule != "coloured" || L.padded()) // padded: blocks of unequal sizes, the message graph is not regular
     return visits;
-  std::vector<std::pair<uint32_t, uint32_t>> edges(uint64_t{P} * V);
-  for (uint64_t k = 0; k < edges.size(); ++k)
-    edges[k] = {uint32_t(k / V), pe_of_lattice_index(L, visits[k])};
-  const auto colour = edge_colour_regular_bipartite(P, P, std::move(edges), V, threads);
+  std::vector<uint32_t> sinks(uint64_t{P} * V); // the message of PE k / V's slot k % V goes to PE sinks[k]
+  for (uint64_t k = 0; k < sinks.size(); ++k)
+    sinks[k] = pe_of_lattice_index(L, visits[k]);
+  const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads);
   if (colour.empty())
     return visits; // V not a power of two: the natural order
   used = "coloured";
