@@ -137,13 +137,28 @@ OpCounters Machine::compute(std::span<const uint64_t> cycles, std::string_view l
   }
   for (auto& e : execs)
     e->wait();
+  return end_compute(t0, label, [&] {
+    return static_cast<uint32_t>(cycles.size() - std::count(cycles.begin(), cycles.end(), uint64_t{0}));
+  });
+}
+
+OpCounters Machine::compute_one(uint32_t pe, uint64_t cycles, std::string_view label) {
+  if (pe >= topo_.pe_count())
+    throw std::out_of_range("compute_one: no such PE");
+  begin_op(label);
+  const double t0 = now_s();
+  if (cycles > 0)
+    start_exec(hosts_[pe], static_cast<double>(cycles), *category_)->wait();
+  return end_compute(t0, label, [&] { return cycles > 0 ? 1u : 0u; });
+}
+
+OpCounters Machine::end_compute(double t0, std::string_view label, const std::function<uint32_t()>& active) {
   OpCounters c;
   c.ops = 1;
   c.simulated_s = now_s() - t0;
   stats_.record(label, c);
   if (timeline_ || tracing_->counting()) // the count is for them only
-    note(MachineUnit::pe_array, label, c,
-         static_cast<uint32_t>(cycles.size() - std::count(cycles.begin(), cycles.end(), uint64_t{0})));
+    note(MachineUnit::pe_array, label, c, active());
   return c;
 }
 
@@ -189,17 +204,27 @@ OpCounters Machine::xnet_shift(Dir d, uint32_t distance, uint32_t bytes, std::sp
   return c;
 }
 
+// The requests in order: each names PEs of the machine, and no PE sends
+// twice. A few requests (a load-balancing transfer is one) are checked
+// against each other, not with a flag per PE.
+void Machine::check_router_requests(std::span<const RouterRequest> requests) const {
+  constexpr size_t few = 32;
+  std::vector<uint8_t> seen(requests.size() > few ? topo_.pe_count() : 0, 0);
+  for (size_t i = 0; i < requests.size(); ++i) {
+    const RouterRequest& r = requests[i];
+    if (r.src_pe >= topo_.pe_count() || r.dst_pe >= topo_.pe_count())
+      throw std::out_of_range("router: request names a PE outside the machine");
+    const bool again = seen.empty() ? std::any_of(requests.begin(), requests.begin() + i,
+                                                  [&](const RouterRequest& q) { return q.src_pe == r.src_pe; })
+                                    : seen[r.src_pe]++ != 0;
+    if (again)
+      throw std::invalid_argument("router: more than one request from one PE in one operation");
+  }
+}
+
 OpCounters Machine::run_router(std::span<const RouterRequest> requests, uint32_t bytes, bool fetch,
                                std::string_view label, RouterSchedule* schedule_out) {
-  {
-    std::vector<uint8_t> seen(topo_.pe_count(), 0);
-    for (const auto& r : requests) {
-      if (r.src_pe >= topo_.pe_count() || r.dst_pe >= topo_.pe_count())
-        throw std::out_of_range("router: request names a PE outside the machine");
-      if (seen[r.src_pe]++)
-        throw std::invalid_argument("router: more than one request from one PE in one operation");
-    }
-  }
+  check_router_requests(requests);
   RouterSchedule sched = schedule_router(topo_, requests);
   begin_op(label);
   const double t0 = now_s();

@@ -78,6 +78,9 @@ public:
   // Plural compute: PE p works cycles[p] cycles (0 = disabled). The step
   // lasts as long as the slowest PE. `cycles` has one entry per PE.
   OpCounters compute(std::span<const uint64_t> cycles, std::string_view label = "compute");
+  // PE `pe` alone works `cycles` cycles: compute() with every other entry
+  // 0, without a vector of the PEs (a load-balancing transfer's unpacking).
+  OpCounters compute_one(uint32_t pe, uint64_t cycles, std::string_view label = "compute");
   // Every PE (or every PE with active[p] != 0) works `cycles` cycles.
   OpCounters compute_all(uint64_t cycles, std::span<const uint8_t> active = {},
                          std::string_view label = "compute");
@@ -149,6 +152,7 @@ private:
   uint32_t class_of(const LinkParams& p);
   OpCounters run_router(std::span<const RouterRequest> requests, uint32_t bytes, bool fetch,
                         std::string_view label, RouterSchedule* schedule);
+  void check_router_requests(std::span<const RouterRequest> requests) const;
 
   const PlatformSpec& spec_;
   Topology topo_;
@@ -168,6 +172,9 @@ private:
   std::unique_ptr<TracingCategories> tracing_;
   const std::string* category_ = nullptr; // the running operation's (tracing.hpp)
   void begin_op(std::string_view label);
+  // A compute's counters, once its executions are done (`active`: the PEs
+  // that worked, asked only when a timeline or tracing counts them).
+  OpCounters end_compute(double t0, std::string_view label, const std::function<uint32_t()>& active);
   void note(MachineUnit unit, std::string_view label, const OpCounters& c, uint32_t active);
   void note_messages(std::string_view label, std::span<const RouterRequest> moves, uint32_t bytes);
   std::map<std::string, uint64_t, std::less<>> transit_ops_;

@@ -188,6 +188,40 @@ TEST(Compute, StepLastsAsLongAsTheSlowestPe) {
   }
 }
 
+// compute_one(p, c) is compute() with c at PE p and 0 elsewhere: the same
+// simulated time, bit for bit, the same counts, in either fidelity, and 0
+// cycles an operation of no time.
+TEST(Compute, OnePeEqualsAPluralStepWithOneEntry) {
+  for (Fidelity f : {Fidelity::reference, Fidelity::fast}) {
+    const json out = json::parse(test::run_isolated([&] {
+      Simulation sim(test::source_path("platforms/mp1-1024.xml"));
+      json j;
+      sim.run([&](Machine& m) {
+        m.set_fidelity(f);
+        std::vector<uint64_t> cycles(m.pe_count(), 0);
+        cycles[700] = 12345;
+        j["plural_s"] = m.compute(cycles, "plural").simulated_s;
+        j["one_s"] = m.compute_one(700, 12345, "one").simulated_s;
+        j["zero_s"] = m.compute_one(5, 0, "zero").simulated_s;
+        j["ops"] = m.stats().per_op().at("one").ops;
+        bool refused = false;
+        try {
+          m.compute_one(m.pe_count(), 1);
+        } catch (const std::out_of_range&) {
+          refused = true;
+        }
+        j["refused"] = refused;
+      });
+      return j.dump();
+    }));
+    EXPECT_GT(out["plural_s"].get<double>(), 0.0);
+    EXPECT_EQ(out["one_s"].get<double>(), out["plural_s"].get<double>()); // exact: the same execution
+    EXPECT_EQ(out["zero_s"].get<double>(), 0.0);
+    EXPECT_EQ(out["ops"].get<uint64_t>(), 1u);
+    EXPECT_TRUE(out["refused"].get<bool>());
+  }
+}
+
 TEST(Stats, CountPerOperationAndInTotal) {
   const json out = json::parse(test::run_isolated([&] {
     Simulation sim(test::source_path("platforms/mp1-1024.xml"));

@@ -190,3 +190,68 @@ TEST(RouterSchedule, EmptyRequestListHasNoPass) {
   EXPECT_EQ(s.passes, 0u);
   EXPECT_EQ(s.collisions, 0u);
 }
+
+namespace {
+
+// The arbitration as the header states it, slowly: a queue per channel in
+// (slot, submission) order; in pass t the channels with messages are
+// considered from channel t mod C on, and each offers its oldest.
+RouterSchedule schedule_by_the_rules(const Topology& t, const std::vector<RouterRequest>& req) {
+  const uint32_t C = t.channel_count();
+  std::vector<std::vector<uint32_t>> queue(C);
+  for (uint32_t slot = 0; slot < t.pes_per_cluster(); ++slot)
+    for (uint32_t m = 0; m < req.size(); ++m)
+      if (t.slot_in_cluster(req[m].src_pe) == slot)
+        queue[t.cluster_of(req[m].src_pe)].push_back(m);
+  RouterSchedule s;
+  s.pass_of.assign(req.size(), 0);
+  s.pass_begin.push_back(0);
+  std::vector<size_t> next(C, 0);
+  size_t left = req.size();
+  for (uint32_t pass = 0; left > 0; ++pass) {
+    std::set<uint32_t> taken;
+    for (uint32_t i = 0; i < C; ++i) {
+      const uint32_t c = (pass + i) % C;
+      if (next[c] == queue[c].size())
+        continue;
+      const uint32_t m = queue[c][next[c]], d = t.cluster_of(req[m].dst_pe);
+      if (!taken.insert(d).second) {
+        ++s.collisions;
+        continue;
+      }
+      s.pass_of[m] = pass;
+      s.circuits.push_back({m, c, d});
+      ++next[c];
+      --left;
+    }
+    s.pass_begin.push_back(static_cast<uint32_t>(s.circuits.size()));
+    s.passes = pass + 1;
+  }
+  return s;
+}
+
+} // namespace
+
+// A few messages take other paths through the scheduler than many (a
+// comparison sort instead of a counting one, the taken destinations of one
+// pass instead of a flag per channel): every size, on both sides of
+// those thresholds, gives the schedule the rules give, circuit for circuit.
+TEST(RouterSchedule, FewAndManyMessagesFollowTheSameRules) {
+  const Topology t = mp2_4k();
+  for (uint32_t n : {1u, 2u, 3u, 7u, 15u, 16u, 17u, 40u, 255u, 256u, 257u, 600u}) {
+    const auto src = random_permutation(t.pe_count(), 7 + n), dst = random_permutation(t.pe_count(), 900 + n);
+    std::vector<RouterRequest> req;
+    for (uint32_t m = 0; m < n; ++m)
+      req.push_back({src[m % 5 == 4 ? m - 1 : m], dst[m] % 64}); // repeated sources, destinations crowded into 4 channels
+    const RouterSchedule want = schedule_by_the_rules(t, req), got = schedule_router(t, req);
+    EXPECT_EQ(got.passes, want.passes) << n;
+    EXPECT_EQ(got.collisions, want.collisions) << n;
+    EXPECT_EQ(got.pass_of, want.pass_of) << n;
+    EXPECT_EQ(got.pass_begin, want.pass_begin) << n;
+    ASSERT_EQ(got.circuits.size(), want.circuits.size()) << n;
+    for (size_t k = 0; k < got.circuits.size(); ++k) {
+      EXPECT_EQ(got.circuits[k].message, want.circuits[k].message) << n << " circuit " << k;
+      EXPECT_EQ(got.circuits[k].src_channel, want.circuits[k].src_channel) << n << " circuit " << k;
+    }
+  }
+}

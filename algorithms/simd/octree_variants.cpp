@@ -274,9 +274,7 @@ void OctreeFrame::move_static(const NodeMove& mv) {
   rep_.balance.nodes_moved += pk.nodes.size();
   rep_.balance.bytes += pk.wire_bytes;
   ++rep_.balance.transfers;
-  std::vector<uint64_t> unpack(P_, 0);
-  unpack[mv.to] = k_.classify * pk.wire_bytes;
-  m_.compute(unpack, "lb_unpack");
+  m_.compute_one(mv.to, k_.classify * pk.wire_bytes, "lb_unpack");
   for (auto& n : pk.nodes)
     pe_[mv.to].held.push_back(std::move(n));
 }
