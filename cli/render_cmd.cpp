@@ -252,8 +252,8 @@ int run(const RenderArgs& a) {
 }
 
 // Several frames in one process: the platform loaded, the volume read and
-// classified once (each frame still builds its own assignment and, for
-// the octree variants, its octrees), each frame then run in a child
+// classified, and the octree variants' octrees built, once (each frame
+// still builds its own assignment), each frame then run in a child
 // process of its own (frame_child.hpp: its numbers are a lone run's, bit
 // for bit); --report holds {"frames": [...]}, one report per frame in
 // order; --image and --float-image get -<variant>-<k> before their
@@ -288,6 +288,12 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
   const Classified cls = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
   req.volume = &vol;
   req.classified = &cls;
+  std::vector<std::string> variants;
+  for (const auto& f : frames)
+    variants.push_back(f.first);
+  OctreeStore octrees;
+  add_octrees(octrees, sim, vol, req.scene.threshold, variants);
+  req.octrees = &octrees;
   nlohmann::json all = nlohmann::json::array();
   size_t refused = 0;
   Progress progress("render", "frames", frames.size());

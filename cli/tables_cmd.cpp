@@ -128,6 +128,8 @@ struct TableContext {
   Simulation& sim;
   const Scene& scene;
   const Volume& vol;
+  const Classified& cls;
+  const OctreeStore& octrees; // every octree variant's, built before the rows
   const std::vector<Vec3>& views;
   std::vector<Image> reference; // the ray caster's, per view
   std::vector<Image> base;      // variant 0's, per view, once it has run
@@ -204,6 +206,8 @@ Row run_row(TableContext& t, const std::string& variant) {
     req.variant = variant;
     req.compare_with_raycaster = false;
     req.volume = &t.vol;
+    req.classified = &t.cls;
+    req.octrees = &t.octrees;
     req.host_threads = host_threads(t.args.host_threads);
     FrameOutput out = run_in_child([&] {
       RenderOutcome o = render(t.sim, req);
@@ -318,7 +322,9 @@ int run(const TablesArgs& a) {
   const std::vector<Vec3> views = table_views(a.views);
   const auto variants = split(a.variants, ',');
   const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
-  TableContext t{a, sim, scene, vol, views, {}, {}};
+  OctreeStore octrees;
+  add_octrees(octrees, sim, vol, scene.threshold, variants);
+  TableContext t{a, sim, scene, vol, cls, octrees, views, {}, {}};
   for (const auto& v : views)
     t.reference.push_back(raycast(cls, v, scene.filter));
 

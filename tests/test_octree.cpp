@@ -11,6 +11,7 @@
 #include "octree_nodes.hpp"
 #include "octree_variants.hpp"
 #include "render.hpp"
+#include "volume_io.hpp"
 
 using namespace pwsim;
 using nlohmann::json;
@@ -45,6 +46,43 @@ TEST(Octree, QuantiseBlockRoundsAndClampsInSlotOrder) {
   }
   EXPECT_EQ(quantise_block(vol, L, pe), (std::vector<uint8_t>{3, 0, 0, 0, 255, 255, 254, 17}));
   EXPECT_EQ(quantise_block(vol, L, L.pe_of_point(0, 0, 0)), std::vector<uint8_t>(8, 0));
+}
+
+// The run's octree store: what it hands a frame is, PE by PE and node by
+// node, the octree the frame would build itself, and only for the volume,
+// layout and setting (condensation, empty removal, threshold) it was built
+// for: a frame of any other setting gets nullptr and builds its own.
+TEST(Octree, StoreHandsOutOnlyTheOctreesOfItsSetting) {
+  const Volume brain = make_builtin_volume("brain64");
+  const Layout L = make_layout(PeGrid{16, 16}, brain.dims);
+  const OctreeVariant v5{"5", Condensation::full, true, Balancing::static_slack};
+  const OctreeVariant v3{"3", Condensation::none, true, Balancing::static_slack};
+  OctreeStore store;
+  store.add(brain, L, v5, 97);
+  const auto* got = store.find(brain, L, v5, 97);
+  ASSERT_NE(got, nullptr);
+  ASSERT_EQ(got->size(), L.grid.pe_count());
+  uint64_t nodes = 0;
+  for (uint32_t p = 0; p < L.grid.pe_count(); ++p) {
+    const auto own = pe_octree(brain, L, p, v5, 97);
+    ASSERT_EQ((*got)[p].size(), own.size()) << "PE " << p;
+    for (size_t i = 0; i < own.size(); ++i) {
+      EXPECT_EQ((*got)[p][i].code, own[i].code);
+      EXPECT_EQ((*got)[p][i].value, own[i].value);
+      EXPECT_EQ((*got)[p][i].size, own[i].size);
+      EXPECT_EQ((*got)[p][i].origin, own[i].origin);
+    }
+    nodes += own.size();
+  }
+  EXPECT_GT(nodes, 0u);
+  EXPECT_LT(nodes, uint64_t{64} * 64 * 64); // the threshold removed voxels: a real setting, not every voxel
+  store.add(brain, L, v5, 97); // already there: the same octrees
+  EXPECT_EQ(store.find(brain, L, v5, 97), got);
+  EXPECT_EQ(store.find(brain, L, v5, 96), nullptr);
+  EXPECT_EQ(store.find(brain, L, v3, 97), nullptr);
+  const Volume copy = brain; // equal voxels, but not the volume the store was built for
+  EXPECT_EQ(store.find(copy, L, v5, 97), nullptr);
+  EXPECT_EQ(store.find(brain, make_layout(PeGrid{32, 32}, brain.dims), v5, 97), nullptr);
 }
 
 TEST(Octree, GargantiniCodes) {

@@ -167,4 +167,40 @@ std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v) {
           uint32_t(hn.origin[2]) + v / (sz * sz)};
 }
 
+std::vector<OctreeNode> pe_octree(const Volume& vol, const Layout& L, uint32_t pe, const OctreeVariant& v,
+                                  double threshold, const std::vector<uint8_t>* keep) {
+  OctreeOptions oo;
+  oo.condensation = v.condensation;
+  oo.remove_empty = v.remove_empty;
+  oo.threshold = threshold;
+  oo.keep = keep;
+  return build_octree(quantise_block(vol, L, pe), L.sub, oo);
+}
+
+const OctreeStore::Built* OctreeStore::match(const Volume& vol, const Layout& L, const OctreeVariant& v,
+                                             double threshold) const {
+  for (const Built& b : built_)
+    if (b.vol == &vol && b.dims == L.vol && b.blocks == L.blocks && b.sub == L.sub &&
+        b.pes == L.grid.pe_count() && b.condensation == v.condensation && b.remove_empty == v.remove_empty &&
+        b.threshold == threshold)
+      return &b;
+  return nullptr;
+}
+
+void OctreeStore::add(const Volume& vol, const Layout& L, const OctreeVariant& v, double threshold) {
+  if (match(vol, L, v, threshold))
+    return;
+  Built b{&vol, L.vol, L.blocks, L.sub, L.grid.pe_count(), v.condensation, v.remove_empty, threshold, {}};
+  b.nodes.resize(b.pes);
+  for (uint32_t p = 0; p < b.pes; ++p)
+    b.nodes[p] = pe_octree(vol, L, p, v, threshold);
+  built_.push_back(std::move(b));
+}
+
+const std::vector<std::vector<OctreeNode>>* OctreeStore::find(const Volume& vol, const Layout& L,
+                                                              const OctreeVariant& v, double threshold) const {
+  const Built* b = match(vol, L, v, threshold);
+  return b ? &b->nodes : nullptr;
+}
+
 } // namespace pwsim

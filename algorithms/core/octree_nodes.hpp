@@ -94,4 +94,37 @@ std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v);
 // The voxel values as the octree stores them: round and clamp to 0..255.
 std::vector<uint8_t> quantise_block(const Volume& vol, const Layout& L, uint32_t pe);
 
+// The octrees of a run's frames, built once: every PE's nodes for one
+// volume, layout and octree setting (condensation, empty-space removal,
+// threshold), which is all a PE's octree depends on (the view does not
+// enter it). A frame takes the octrees of its setting from the store and
+// builds its own when the store has none (or when exact node sampling
+// keeps voxels by view).
+class OctreeStore {
+public:
+  // Builds the octrees of `v` at `threshold`, unless the store holds them.
+  // `vol` must outlive the store (it is how find() knows the volume).
+  void add(const Volume& vol, const Layout& L, const OctreeVariant& v, double threshold);
+  // PE p's nodes at [p], or nullptr when the store has no such octrees.
+  const std::vector<std::vector<OctreeNode>>* find(const Volume& vol, const Layout& L, const OctreeVariant& v,
+                                                   double threshold) const;
+
+private:
+  struct Built {
+    const Volume* vol;
+    Dims dims, blocks, sub;
+    uint32_t pes;
+    Condensation condensation;
+    bool remove_empty;
+    double threshold;
+    std::vector<std::vector<OctreeNode>> nodes;
+  };
+  const Built* match(const Volume& vol, const Layout& L, const OctreeVariant& v, double threshold) const;
+  std::vector<Built> built_;
+};
+
+// PE pe's octree of setting v at `threshold` (keep: OctreeOptions::keep).
+std::vector<OctreeNode> pe_octree(const Volume& vol, const Layout& L, uint32_t pe, const OctreeVariant& v,
+                                  double threshold, const std::vector<uint8_t>* keep = nullptr);
+
 } // namespace pwsim

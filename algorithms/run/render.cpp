@@ -109,6 +109,30 @@ void check_image(const Classified& cls, RunResult& r) {
 
 } // namespace
 
+void add_octrees(OctreeStore& store, Simulation& sim, const Volume& vol, double threshold,
+                 const std::vector<std::string>& variants) {
+  if (sim.mimd())
+    return;
+  Layout L;
+  try {
+    L = make_layout(grid_of(sim.machine().topology()), vol.dims);
+  } catch (const InputError&) {
+    return; // each frame refuses it (render)
+  }
+  if (L.padded())
+    return;
+  for (const std::string& name : variants) {
+    const VariantInfo* v = nullptr;
+    try {
+      v = &find_variant(name);
+    } catch (const InputError&) {
+      continue;
+    }
+    if (v->octree)
+      store.add(vol, L, *v->octree, threshold);
+  }
+}
+
 RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   const auto wall0 = std::chrono::steady_clock::now();
   RenderOutcome out;
@@ -142,7 +166,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{req.scene.slack, req.scene.dynamic_nodes},
-                       req.mimd};
+                       req.mimd,       req.volume ? req.octrees : nullptr};
   if (out.platform.mimd)
     run_mimd(sim, in, req, out);
   else

@@ -26,6 +26,9 @@ struct RenderRequest {
   // transfer functions and shading, used instead of classifying again: a
   // run of many frames classifies once.
   const Classified* classified = nullptr;
+  // If set (with `volume`), the octrees of the run's frames, built once
+  // before them: a frame whose setting it holds takes them from it.
+  const OctreeStore* octrees = nullptr;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
   // Host threads a frame's plan may use (FrameOptions::host_threads); the
@@ -44,6 +47,14 @@ struct RenderOutcome : RunResult {
 };
 
 Volume load_scene_volume(const Scene& s);
+
+// Before a run of frames on `sim` of `vol`: the octrees of the SIMD octree
+// variants among `variants` at `threshold`, into `store`
+// (RenderRequest::octrees). Nothing for a MIMD platform, or a layout the
+// octree variants refuse; a variant name unknown here is left for its frame
+// to refuse.
+void add_octrees(OctreeStore& store, Simulation& sim, const Volume& vol, double threshold,
+                 const std::vector<std::string>& variants);
 
 // Runs inside `sim` (calls Simulation::run or run_mimd). InputError on bad input.
 RenderOutcome render(Simulation& sim, const RenderRequest& req);

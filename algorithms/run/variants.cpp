@@ -14,7 +14,7 @@ FrameResult simd_every_voxel(Machine& m, const FrameInputs& in, OctreeReport*) {
 
 FrameResult simd_octree(Machine& m, const FrameInputs& in, OctreeReport* octree) {
   return render_octree_variant(m, in.layout, in.volume, in.classified, in.view_deg, in.options, *in.octree,
-                               in.threshold, in.balance, octree);
+                               in.threshold, in.balance, in.octrees, octree);
 }
 
 FrameResult mimd_program(Simulation& sim, const FrameInputs& in, MimdReport* report) {

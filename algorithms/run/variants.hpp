@@ -34,6 +34,7 @@ struct FrameInputs {
   double threshold = 0;
   BalanceOptions balance;
   MimdOptions mimd;
+  const OctreeStore* octrees = nullptr; // SIMD octree variants: the run's octrees, built once (may be nullptr)
 };
 
 // A SIMD program runs inside Simulation::run on the lock-step machine; a

@@ -66,7 +66,8 @@ constexpr uint64_t pending_sample_bytes = 12; // PendingSample: destination, slo
 class OctreeFrame {
 public:
   OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
-              const FrameOptions& opt, const OctreeVariant& variant, double threshold, const BalanceOptions& bal);
+              const FrameOptions& opt, const OctreeVariant& variant, double threshold, const BalanceOptions& bal,
+              const OctreeStore* store);
   // Classification (and shading), the halo exchange, every PE's octree.
   void preprocess();
   // Static balancing: the plan of balance_plan.hpp, carried out.
@@ -117,6 +118,7 @@ private:
   const OctreeVariant& variant_;
   const double threshold_;
   const BalanceOptions bal_;
+  const OctreeStore* store_; // the run's octrees, built before its frames (nullptr: none)
   const KernelCosts k_;
   const uint32_t P_, V_;
   const int64_t h_;
@@ -152,9 +154,9 @@ private:
 
 OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
                          const FrameOptions& opt, const OctreeVariant& variant, double threshold,
-                         const BalanceOptions& bal)
+                         const BalanceOptions& bal, const OctreeStore* store)
     : m_(m), topo_(m.topology()), L_(L), vol_(vol), c_(c), view_deg_(view_deg), opt_(opt), variant_(variant),
-      threshold_(threshold), bal_(bal), k_(KernelCosts::from(m.spec())), P_(topo_.pe_count()),
+      threshold_(threshold), bal_(bal), store_(store), k_(KernelCosts::from(m.spec())), P_(topo_.pe_count()),
       V_(L.voxels_per_pe()), h_(frame_halo(opt, L)),
       filter_(opt.filter),
       nb_([this](uint32_t p, int d) { return topo_.neighbour(p, all_dirs[static_cast<size_t>(d)]); }),
@@ -191,27 +193,25 @@ void OctreeFrame::preprocess() {
   r_.preprocessing_s = m_.now_s() - t_pre;
 }
 
+// Each PE's octree: from the run's store when it holds this setting's
+// (OctreeStore), built here otherwise.
 void OctreeFrame::build_octrees() {
-  OctreeOptions oo;
-  oo.condensation = variant_.condensation;
-  oo.remove_empty = variant_.remove_empty;
-  oo.threshold = threshold_;
   // Exact sampling keeps every voxel whose destination's reconstruction
   // reads a voxel of non-zero opacity (each PE: one transform and a read per filter tap, a voxel).
   const bool keep = opt_.exact_node_sampling && variant_.remove_empty;
   if (keep)
     m_.compute_all((k_.transform + uint64_t(tap_count(filter_)) * k_.memory_word) * V_, {}, "exact_keep_flags");
+  const auto* stored = store_ ? store_->find(vol_, L_, variant_, threshold_) : nullptr;
   std::vector<uint8_t> flags;
   for (uint32_t p = 0; p < P_; ++p) {
-    const std::vector<uint8_t> values = quantise_block(vol_, L_, p);
     if (keep) {
-      OctreeOptions threshold_rule = oo;
-      threshold_rule.keep = nullptr;
-      rep_.exact_sampling.nodes_threshold_rule += build_octree(values, L_.sub, threshold_rule).size();
+      rep_.exact_sampling.nodes_threshold_rule +=
+          stored ? (*stored)[p].size() : pe_octree(vol_, L_, p, variant_, threshold_).size();
       flags = exact_keep_flags(L_, c_, R_, ctr_, asg_.ss_of_voxel, p, filter_);
-      oo.keep = &flags;
+      pe_[p].held = held_nodes(pe_octree(vol_, L_, p, variant_, threshold_, &flags), L_, p);
+    } else {
+      pe_[p].held = held_nodes(stored ? (*stored)[p] : pe_octree(vol_, L_, p, variant_, threshold_), L_, p);
     }
-    pe_[p].held = held_nodes(build_octree(values, L_.sub, oo), L_, p);
     rep_.nodes_total += pe_[p].held.size();
   }
 }
@@ -616,8 +616,9 @@ FrameResult OctreeFrame::finish(OctreeReport* rep_out) {
 
 FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol, const Classified& c,
                                   const Vec3& view_deg, const FrameOptions& opt, const OctreeVariant& variant,
-                                  double threshold, const BalanceOptions& bal, OctreeReport* rep_out) {
-  OctreeFrame f(m, L, vol, c, view_deg, opt, variant, threshold, bal);
+                                  double threshold, const BalanceOptions& bal, const OctreeStore* store,
+                                  OctreeReport* rep_out) {
+  OctreeFrame f(m, L, vol, c, view_deg, opt, variant, threshold, bal, store);
   f.preprocess();                                  // apart from the frame, as in the paper
   if (variant.balancing == Balancing::static_slack) { // apart from the frame, as in the paper
     if (opt.balance_by_work)
@@ -625,7 +626,8 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
     else
       f.balance_static();
   }
-  f.order_nodes();  f.check_memory_before_rotation();
+  f.order_nodes();
+  f.check_memory_before_rotation();
   f.rotate();
   return f.finish(rep_out);
 }
