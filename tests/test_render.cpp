@@ -149,6 +149,30 @@ TEST(Variant0, FidelitiesAgreeOnAFrame) {
   }
 }
 
+// Host threads share a frame's plan (the colouring's halves) and its
+// sampling (ranges of PEs, their fetch lists joined in PE order): the
+// report and the image are those of one thread, bit for bit, at a view
+// whose samples fetch taps from other PEs.
+TEST(Variant0, HostThreadsChangeNoNumber) {
+  const auto run = [](unsigned threads) {
+    return json::parse(test::run_isolated([&] {
+      Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+      RenderRequest req;
+      req.scene = scene_for("brain64");
+      req.scene.view_deg = {30, 20, 0};
+      req.compare_with_raycaster = false;
+      req.host_threads = threads;
+      const auto r = render(sim, req).report;
+      return json{{"time_s", r["time_s"]}, {"router", r["router"]}, {"image", r["image"]["float_digest"]}}.dump();
+    }));
+  };
+  const json one = run(1);
+  ASSERT_GT(one["time_s"]["total"].get<double>(), 0.0);
+  ASSERT_GT(one["router"]["neighbour_fetches"].get<double>(), 0.0); // fetch lists to join
+  for (unsigned threads : {2u, 3u, 8u})
+    EXPECT_EQ(run(threads), one) << threads << " threads";
+}
+
 TEST(Variant0, ReportSaysWhatItSkipped) {
   const json rep = json::parse(test::run_isolated([&] {
     Simulation sim(test::source_path("platforms/mp2-4096.xml"));

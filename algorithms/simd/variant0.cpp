@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <system_error>
+#include <thread>
 
 #include "geometry.hpp"
 #include "kernel_costs.hpp"
@@ -74,6 +76,12 @@ private:
   struct Vp;
   void vp_step(uint32_t j);
   void sample_ahead(uint32_t j0);
+  // sample_ahead's work for PEs [lo, hi), their fetches into fetch_pe and fetch_sp.
+  struct Fetches {
+    std::vector<std::vector<uint32_t>> pe;
+    std::vector<std::vector<SamplePoint>> sp;
+  };
+  void sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& out);
   void keep_pending(std::span<const Vp> vp, std::span<const uint8_t> active);
   void send_samples(std::span<const Vp> vp);
 
@@ -111,8 +119,7 @@ private:
   std::vector<uint8_t> ahead_active_; // the backward-mapped point is inside the volume
   // per step of the run: the PEs (ascending) whose taps are not all in their
   // block, and their points; the step's corner fetches bring their taps
-  std::vector<std::vector<uint32_t>> fetch_pe_;
-  std::vector<std::vector<SamplePoint>> fetch_sp_;
+  Fetches fetch_; // per step of the run: .pe[i], .sp[i]
   std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<uint32_t> dst_count_;
@@ -167,8 +174,8 @@ void Variant0Frame::vp_step(uint32_t j) {
   const size_t at = size_t(j - ahead_j0_) * P_;
   const std::span<Vp> vp(ahead_vp_.data() + at, P_);
   const std::span<const uint8_t> active(ahead_active_.data() + at, P_);
-  const auto& fetch_pe = fetch_pe_[j - ahead_j0_];
-  const auto& fetch_sp = fetch_sp_[j - ahead_j0_];
+  const auto& fetch_pe = fetch_.pe[j - ahead_j0_];
+  const auto& fetch_sp = fetch_.sp[j - ahead_j0_];
   m_.compute_all(k_.vp_loop_iteration + k_.transform, {}, "transform");
   const TapBlock& taps = gather_corners(m_, L_, blk_, fetch_sp, fetch_pe, filter_, &r_.remote_fetches, gather_);
   m_.compute_all(sample_cycles(k_, opt_), active, "resample");
@@ -188,20 +195,44 @@ void Variant0Frame::vp_step(uint32_t j) {
 // block once a step): each virtual processor's voxel, where its sample goes,
 // its backward-mapped point and, where its taps are all in its block, its
 // sample. The machine's operations stay in the steps, in their order.
+// With host threads to spare, each takes a range of PEs; their fetch lists
+// are joined in PE order, as one thread makes them.
 void Variant0Frame::sample_ahead(uint32_t j0) {
   constexpr uint64_t samples_ahead = uint64_t{1} << 22; // about 100 MB of records
+  constexpr uint32_t pes_a_thread = 512;                // below this a thread costs more than it saves
   ahead_j0_ = j0;
   ahead_steps_ = static_cast<uint32_t>(std::clamp<uint64_t>(samples_ahead / P_, 1, V_ - j0));
   ahead_vp_.assign(size_t(ahead_steps_) * P_, Vp{});
   ahead_active_.assign(size_t(ahead_steps_) * P_, 0);
-  fetch_pe_.resize(ahead_steps_);
-  fetch_sp_.resize(ahead_steps_);
+  const auto threads = std::clamp<uint32_t>(P_ / pes_a_thread, 1, std::max(1u, opt_.host_threads));
+  std::vector<Fetches> parts(threads - 1);
+  std::vector<std::jthread> helpers;
+  const auto lo = [&](uint32_t t) { return static_cast<uint32_t>(uint64_t{P_} * t / threads); };
+  for (uint32_t t = 1; t < threads; ++t) {
+    try {
+      helpers.emplace_back([this, j0, &parts, t, a = lo(t), b = lo(t + 1)] { sample_pes(j0, a, b, parts[t - 1]); });
+    } catch (const std::system_error&) { // no thread to be had: this one does the range
+      sample_pes(j0, lo(t), lo(t + 1), parts[t - 1]);
+    }
+  }
+  sample_pes(j0, 0, lo(1), fetch_);
+  helpers.clear(); // joins
+  for (const Fetches& part : parts)
+    for (uint32_t i = 0; i < ahead_steps_; ++i) {
+      fetch_.pe[i].insert(fetch_.pe[i].end(), part.pe[i].begin(), part.pe[i].end());
+      fetch_.sp[i].insert(fetch_.sp[i].end(), part.sp[i].begin(), part.sp[i].end());
+    }
+}
+
+void Variant0Frame::sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& out) {
+  out.pe.resize(ahead_steps_);
+  out.sp.resize(ahead_steps_);
   for (uint32_t i = 0; i < ahead_steps_; ++i) {
-    fetch_pe_[i].clear();
-    fetch_sp_[i].clear();
+    out.pe[i].clear();
+    out.sp[i].clear();
   }
   std::array<Voxel2, max_taps> taps{};
-  for (uint32_t p = 0; p < P_; ++p)
+  for (uint32_t p = lo; p < hi; ++p)
     for (uint32_t i = 0; i < ahead_steps_; ++i) {
       const uint32_t s = visits_[uint64_t{p} * V_ + j0 + i];
       Vp& vp = ahead_vp_[size_t(i) * P_ + p];
@@ -218,8 +249,8 @@ void Variant0Frame::sample_ahead(uint32_t j0) {
       if (!sp.inside)
         continue; // zero by geometry
       if (!offsets_.read_local(L_, blk_[p], sp, taps.data())) {
-        fetch_pe_[i].push_back(p);
-        fetch_sp_[i].push_back(sp);
+        out.pe[i].push_back(p);
+        out.sp[i].push_back(sp);
         continue;
       }
       const Voxel2 v = interpolate(sp, taps, filter_);
