@@ -54,6 +54,10 @@ public:
         out[e.id] = base;
       return;
     }
+    if (degree == 2) {
+      colour_cycles(es, base, out);
+      return;
+    }
     split(es, degree);
     const auto first = es.first(es.size() / 2), second = es.subspan(es.size() / 2);
     const uint32_t d = degree / 2;
@@ -81,6 +85,41 @@ private:
       return std::jthread([=] { EulerSplitter(vertices, lists).colour(es, d, base, out, threads); });
     } catch (const std::system_error&) {
       return {};
+    }
+  }
+
+  // The last split, of a 2-regular graph (disjoint cycles), and its two
+  // colours at once: split's walks, each edge given base or base + 1 by its
+  // place in its walk. A walk enters a vertex by one of its two half-edges
+  // and leaves by the other (twin ^ 1), the only one not taken, which is
+  // the one split's search finds; a walk ends when that half-edge is its
+  // start's first. Its start's first half-edge is marked taken here, where
+  // split moves its search past it instead.
+  void colour_cycles(std::span<const WalkEdge> es, uint32_t base, std::span<uint32_t> out) {
+    const auto vertices = static_cast<uint32_t>(pos_.size());
+    const std::span<HalfEdge> adj = lists_.first(size_t{vertices} * 2);
+    for (uint32_t v = 0; v < vertices; ++v)
+      pos_[v] = v * 2;
+    for (const WalkEdge& e : es) {
+      const uint32_t a = pos_[e.lo]++, b = pos_[e.hi]++;
+      adj[a] = {e.id, b};
+      adj[b] = {e.id, a};
+    }
+    for (uint32_t v0 = 0; v0 < vertices; ++v0) {
+      uint32_t p = v0 * 2;
+      if (adj[p].twin & kTaken)
+        continue; // on an earlier walk's cycle
+      uint32_t colour = 0;
+      for (;;) {
+        const HalfEdge h = adj[p];
+        adj[p].twin |= kTaken;
+        adj[h.twin].twin |= kTaken;
+        out[h.id] = base + colour;
+        colour ^= 1;
+        p = h.twin ^ 1;
+        if (adj[p].twin & kTaken)
+          break; // back at v0
+      }
     }
   }
 
