@@ -53,7 +53,7 @@ long peak_rss_bytes() {
 
 void add_host_threads_option(CLI::App& app, unsigned& threads) {
   app.add_option("--host-threads", threads,
-                 "host threads a frame's plan may use (variant 0's VP-order colouring); 0 = every core; the results "
+                 "host threads a frame may use (variant 0's VP-order colouring and its sampling); 0 = every core; the results "
                  "are the same for any number")
       ->check(CLI::Range(0u, 1024u))
       ->capture_default_str();

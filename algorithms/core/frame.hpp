@@ -66,8 +66,9 @@ struct FrameOptions {
   // count: the paper's "analytical model of communication time and
   // re-sampling" (simd/octree_variants.hpp).
   bool balance_by_work = false;
-  // Host threads the frame's plan may use (the VP-order colouring splits
-  // independent halves at once); the frame's numbers do not depend on it.
+  // Host threads the frame may use (variant 0: the VP-order colouring
+  // splits independent halves at once, the sampling ahead of the lock-step
+  // takes a range of PEs a thread); the frame's numbers do not depend on it.
   unsigned host_threads = 1;
   FrameProgress progress; // empty: none
 };

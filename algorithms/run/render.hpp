@@ -31,8 +31,8 @@ struct RenderRequest {
   const OctreeStore* octrees = nullptr;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
-  // Host threads a frame's plan may use (FrameOptions::host_threads); the
-  // results do not depend on it.
+  // Host threads a frame may use (FrameOptions::host_threads); the results
+  // do not depend on it.
   unsigned host_threads = 1;
   // Called as the SIMD rotation goes (steps done, steps in all); empty: not at all.
   FrameProgress progress;
