@@ -2,6 +2,7 @@
 // parameters (read from the XML by PlatformSpec, not from SimGrid), the
 // published bandwidths, and the two fidelities against each other.
 #include <cmath>
+#include <functional>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -31,6 +32,20 @@ json netbench_json(const std::string& platform, Fidelity f, const NetbenchOption
       rows = run_netbench(m, o);
     });
     return rows_to_json(rows).dump();
+  }));
+}
+
+// Runs `fill` on the 1024-PE MP-1 at fidelity f, in a process of its own;
+// the JSON it filled.
+json on_mp1_1024(Fidelity f, const std::function<void(Machine&, json&)>& fill) {
+  return json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp1-1024.xml"));
+    json j;
+    sim.run([&](Machine& m) {
+      m.set_fidelity(f);
+      fill(m, j);
+    });
+    return j.dump();
   }));
 }
 
@@ -165,21 +180,15 @@ TEST(Fidelity, FastEqualsReferenceOn1024Pes) {
 
 TEST(Compute, StepLastsAsLongAsTheSlowestPe) {
   for (Fidelity f : {Fidelity::reference, Fidelity::fast}) {
-    const json out = json::parse(test::run_isolated([&] {
-      Simulation sim(test::source_path("platforms/mp1-1024.xml"));
-      json j;
-      sim.run([&](Machine& m) {
-        m.set_fidelity(f);
-        std::vector<uint64_t> cycles(m.pe_count(), 10);
-        cycles[517] = 1000; // the slowest PE
-        cycles[3] = 0;      // disabled
-        j["step_s"] = m.compute(cycles).simulated_s;
-        j["bcast_s"] = m.acu_broadcast(2).simulated_s;
-        j["reduce_s"] = m.acu_reduce(1).simulated_s;
-        j["clock"] = m.clock_hz();
-      });
-      return j.dump();
-    }));
+    const json out = on_mp1_1024(f, [](Machine& m, json& j) {
+      std::vector<uint64_t> cycles(m.pe_count(), 10);
+      cycles[517] = 1000; // the slowest PE
+      cycles[3] = 0;      // disabled
+      j["step_s"] = m.compute(cycles).simulated_s;
+      j["bcast_s"] = m.acu_broadcast(2).simulated_s;
+      j["reduce_s"] = m.acu_reduce(1).simulated_s;
+      j["clock"] = m.clock_hz();
+    });
     const auto s = PlatformSpec::load(test::source_path("platforms/mp1-1024.xml"));
     const double clock = out["clock"];
     expect_rel(out["step_s"], 1000 / clock, "compute");
@@ -193,27 +202,21 @@ TEST(Compute, StepLastsAsLongAsTheSlowestPe) {
 // cycles an operation of no time.
 TEST(Compute, OnePeEqualsAPluralStepWithOneEntry) {
   for (Fidelity f : {Fidelity::reference, Fidelity::fast}) {
-    const json out = json::parse(test::run_isolated([&] {
-      Simulation sim(test::source_path("platforms/mp1-1024.xml"));
-      json j;
-      sim.run([&](Machine& m) {
-        m.set_fidelity(f);
-        std::vector<uint64_t> cycles(m.pe_count(), 0);
-        cycles[700] = 12345;
-        j["plural_s"] = m.compute(cycles, "plural").simulated_s;
-        j["one_s"] = m.compute_one(700, 12345, "one").simulated_s;
-        j["zero_s"] = m.compute_one(5, 0, "zero").simulated_s;
-        j["ops"] = m.stats().per_op().at("one").ops;
-        bool refused = false;
-        try {
-          m.compute_one(m.pe_count(), 1);
-        } catch (const std::out_of_range&) {
-          refused = true;
-        }
-        j["refused"] = refused;
-      });
-      return j.dump();
-    }));
+    const json out = on_mp1_1024(f, [](Machine& m, json& j) {
+      std::vector<uint64_t> cycles(m.pe_count(), 0);
+      cycles[700] = 12345;
+      j["plural_s"] = m.compute(cycles, "plural").simulated_s;
+      j["one_s"] = m.compute_one(700, 12345, "one").simulated_s;
+      j["zero_s"] = m.compute_one(5, 0, "zero").simulated_s;
+      j["ops"] = m.stats().per_op().at("one").ops;
+      bool refused = false;
+      try {
+        m.compute_one(m.pe_count(), 1);
+      } catch (const std::out_of_range&) {
+        refused = true;
+      }
+      j["refused"] = refused;
+    });
     EXPECT_GT(out["plural_s"].get<double>(), 0.0);
     EXPECT_EQ(out["one_s"].get<double>(), out["plural_s"].get<double>()); // exact: the same execution
     EXPECT_EQ(out["zero_s"].get<double>(), 0.0);
