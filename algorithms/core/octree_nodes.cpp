@@ -167,14 +167,17 @@ std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v) {
           uint32_t(hn.origin[2]) + v / (sz * sz)};
 }
 
-std::vector<OctreeNode> pe_octree(const Volume& vol, const Layout& L, uint32_t pe, const OctreeVariant& v,
-                                  double threshold, const std::vector<uint8_t>* keep) {
+OctreeOptions octree_options(const OctreeVariant& v, double threshold) {
   OctreeOptions oo;
   oo.condensation = v.condensation;
   oo.remove_empty = v.remove_empty;
   oo.threshold = threshold;
-  oo.keep = keep;
-  return build_octree(quantise_block(vol, L, pe), L.sub, oo);
+  return oo;
+}
+
+std::vector<OctreeNode> pe_octree(const Volume& vol, const Layout& L, uint32_t pe, const OctreeVariant& v,
+                                  double threshold) {
+  return build_octree(quantise_block(vol, L, pe), L.sub, octree_options(v, threshold));
 }
 
 const OctreeStore::Built* OctreeStore::match(const Volume& vol, const Layout& L, const OctreeVariant& v,

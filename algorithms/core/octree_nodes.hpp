@@ -123,8 +123,10 @@ private:
   std::vector<Built> built_;
 };
 
-// PE pe's octree of setting v at `threshold` (keep: OctreeOptions::keep).
+// The octree options of setting v at `threshold` (no kept voxels).
+OctreeOptions octree_options(const OctreeVariant& v, double threshold);
+// PE pe's octree of setting v at `threshold`.
 std::vector<OctreeNode> pe_octree(const Volume& vol, const Layout& L, uint32_t pe, const OctreeVariant& v,
-                                  double threshold, const std::vector<uint8_t>* keep = nullptr);
+                                  double threshold);
 
 } // namespace pwsim

@@ -166,7 +166,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{req.scene.slack, req.scene.dynamic_nodes},
-                       req.mimd,       req.volume ? req.octrees : nullptr};
+                       req.mimd,       req.octrees};
   if (out.platform.mimd)
     run_mimd(sim, in, req, out);
   else

@@ -26,8 +26,8 @@ struct RenderRequest {
   // transfer functions and shading, used instead of classifying again: a
   // run of many frames classifies once.
   const Classified* classified = nullptr;
-  // If set (with `volume`), the octrees of the run's frames, built once
-  // before them: a frame whose setting it holds takes them from it.
+  // If set, the octrees of the run's frames, built once before them: a
+  // frame of the volume and setting it holds takes them from it.
   const OctreeStore* octrees = nullptr;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)

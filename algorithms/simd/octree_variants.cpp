@@ -205,10 +205,13 @@ void OctreeFrame::build_octrees() {
   std::vector<uint8_t> flags;
   for (uint32_t p = 0; p < P_; ++p) {
     if (keep) {
+      const std::vector<uint8_t> values = quantise_block(vol_, L_, p);
+      OctreeOptions oo = octree_options(variant_, threshold_);
       rep_.exact_sampling.nodes_threshold_rule +=
-          stored ? (*stored)[p].size() : pe_octree(vol_, L_, p, variant_, threshold_).size();
+          stored ? (*stored)[p].size() : build_octree(values, L_.sub, oo).size();
       flags = exact_keep_flags(L_, c_, R_, ctr_, asg_.ss_of_voxel, p, filter_);
-      pe_[p].held = held_nodes(pe_octree(vol_, L_, p, variant_, threshold_, &flags), L_, p);
+      oo.keep = &flags;
+      pe_[p].held = held_nodes(build_octree(values, L_.sub, oo), L_, p);
     } else {
       pe_[p].held = held_nodes(stored ? (*stored)[p] : pe_octree(vol_, L_, p, variant_, threshold_), L_, p);
     }
