@@ -183,9 +183,9 @@ std::vector<OctreeNode> pe_octree(const Volume& vol, const Layout& L, uint32_t p
 const OctreeStore::Built* OctreeStore::match(const Volume& vol, const Layout& L, const OctreeVariant& v,
                                              double threshold) const {
   for (const Built& b : built_)
-    if (b.vol == &vol && b.dims == L.vol && b.blocks == L.blocks && b.sub == L.sub &&
-        b.pes == L.grid.pe_count() && b.condensation == v.condensation && b.remove_empty == v.remove_empty &&
-        b.threshold == threshold)
+    if (b.vol == &vol && b.dims == L.vol && b.blocks == L.blocks && b.sub == L.sub && b.rows == L.grid.rows &&
+        b.cols == L.grid.cols && b.tiles_x == L.tiles_x && b.tiles_y == L.tiles_y &&
+        b.condensation == v.condensation && b.remove_empty == v.remove_empty && b.threshold == threshold)
       return &b;
   return nullptr;
 }
@@ -193,9 +193,10 @@ const OctreeStore::Built* OctreeStore::match(const Volume& vol, const Layout& L,
 void OctreeStore::add(const Volume& vol, const Layout& L, const OctreeVariant& v, double threshold) {
   if (match(vol, L, v, threshold))
     return;
-  Built b{&vol, L.vol, L.blocks, L.sub, L.grid.pe_count(), v.condensation, v.remove_empty, threshold, {}};
-  b.nodes.resize(b.pes);
-  for (uint32_t p = 0; p < b.pes; ++p)
+  Built b{&vol,    L.vol,         L.blocks,       L.sub,     L.grid.rows, L.grid.cols, L.tiles_x,
+          L.tiles_y, v.condensation, v.remove_empty, threshold, {}};
+  b.nodes.resize(L.grid.pe_count());
+  for (uint32_t p = 0; p < L.grid.pe_count(); ++p)
     b.nodes[p] = pe_octree(vol, L, p, v, threshold);
   built_.push_back(std::move(b));
 }

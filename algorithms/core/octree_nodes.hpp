@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <string>
 #include <vector>
 
@@ -103,7 +104,8 @@ std::vector<uint8_t> quantise_block(const Volume& vol, const Layout& L, uint32_t
 class OctreeStore {
 public:
   // Builds the octrees of `v` at `threshold`, unless the store holds them.
-  // `vol` must outlive the store (it is how find() knows the volume).
+  // `vol` must outlive the store and not change (find() knows the volume
+  // by its address).
   void add(const Volume& vol, const Layout& L, const OctreeVariant& v, double threshold);
   // PE p's nodes at [p], or nullptr when the store has no such octrees.
   const std::vector<std::vector<OctreeNode>>* find(const Volume& vol, const Layout& L, const OctreeVariant& v,
@@ -113,14 +115,14 @@ private:
   struct Built {
     const Volume* vol;
     Dims dims, blocks, sub;
-    uint32_t pes;
+    uint32_t rows, cols, tiles_x, tiles_y;
     Condensation condensation;
     bool remove_empty;
     double threshold;
     std::vector<std::vector<OctreeNode>> nodes;
   };
   const Built* match(const Volume& vol, const Layout& L, const OctreeVariant& v, double threshold) const;
-  std::vector<Built> built_;
+  std::deque<Built> built_; // a deque: what find() handed out stays put when add() adds
 };
 
 // The octree options of setting v at `threshold` (no kept voxels).

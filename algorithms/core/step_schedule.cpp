@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <exception>
 #include <span>
 #include <system_error>
 #include <thread>
@@ -62,10 +63,14 @@ public:
     const auto first = es.first(es.size() / 2), second = es.subspan(es.size() / 2);
     const uint32_t d = degree / 2;
     if (threads > 1 && d > 1) {
-      std::jthread helper = colour_on_a_thread(first, d, base, out, threads / 2);
+      std::exception_ptr failed;
+      std::jthread helper = colour_on_a_thread(first, d, base, out, threads / 2, failed);
       if (helper.joinable()) {
         colour(second, d, base + d, out, threads - threads / 2);
-        return; // the helper is joined here
+        helper.join();
+        if (failed)
+          std::rethrow_exception(failed); // the helper's (out of memory): the caller's, as on one thread
+        return;
       }
     }
     colour(first, d, base, out, 1);
@@ -76,13 +81,19 @@ private:
   // Colours `es` (a half of the last split, d-regular) on a thread of its
   // own, in the second half of this splitter's last lists (a split of the
   // other half uses only the first vertices x d); not joinable when no
-  // thread could be had.
+  // thread could be had. What the thread throws is left in `failed`.
   std::jthread colour_on_a_thread(std::span<WalkEdge> es, uint32_t d, uint32_t base, std::span<uint32_t> out,
-                                  unsigned threads) {
+                                  unsigned threads, std::exception_ptr& failed) {
     const auto vertices = static_cast<uint32_t>(pos_.size());
     const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
     try {
-      return std::jthread([=] { EulerSplitter(vertices, lists).colour(es, d, base, out, threads); });
+      return std::jthread([=, &failed] {
+        try {
+          EulerSplitter(vertices, lists).colour(es, d, base, out, threads);
+        } catch (...) {
+          failed = std::current_exception();
+        }
+      });
     } catch (const std::system_error&) {
       return {};
     }
@@ -194,12 +205,12 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   std::vector<WalkEdge, HugePageAllocator<WalkEdge>> es(sinks.size());
   for (uint32_t i = 0; i < es.size(); ++i)
     es[i] = {i / degree, left + sinks[i], i};
-  // The sinks are read: their memory takes the colours (every edge is given one).
-  std::vector<uint32_t>& out = sinks;
+  // The sinks are read: their memory takes the colours (every edge is given
+  // one), and is moved out.
   const uint32_t vertices = left + right;
   std::vector<HalfEdge, HugePageAllocator<HalfEdge>> lists(size_t{vertices} * degree);
-  EulerSplitter(vertices, lists).colour(es, degree, 0, out, std::max(threads, 1u));
-  return out;
+  EulerSplitter(vertices, lists).colour(es, degree, 0, sinks, std::max(threads, 1u));
+  return sinks;
 }
 
 } // namespace pwsim

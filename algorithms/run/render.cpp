@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <optional>
+#include <stdexcept>
 
 #include "errors.hpp"
 #include "kernel_costs.hpp"
@@ -128,8 +129,14 @@ void add_octrees(OctreeStore& store, Simulation& sim, const Volume& vol, double 
     } catch (const InputError&) {
       continue;
     }
-    if (v->octree)
+    if (!v->octree)
+      continue;
+    try {
       store.add(vol, L, *v->octree, threshold);
+    } catch (const std::invalid_argument&) {
+      // an octree this layout cannot have (a block side above 256): the
+      // variant's frame builds its own and refuses, as it would alone
+    }
   }
 }
 

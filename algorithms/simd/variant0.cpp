@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <system_error>
 #include <thread>
 
@@ -206,17 +207,27 @@ void Variant0Frame::sample_ahead(uint32_t j0) {
   ahead_active_.assign(size_t(ahead_steps_) * P_, 0);
   const auto threads = std::clamp<uint32_t>(P_ / pes_a_thread, 1, std::max(1u, opt_.host_threads));
   std::vector<Fetches> parts(threads - 1);
+  std::vector<std::exception_ptr> failed(threads - 1);
   std::vector<std::jthread> helpers;
   const auto lo = [&](uint32_t t) { return static_cast<uint32_t>(uint64_t{P_} * t / threads); };
   for (uint32_t t = 1; t < threads; ++t) {
     try {
-      helpers.emplace_back([this, j0, &parts, t, a = lo(t), b = lo(t + 1)] { sample_pes(j0, a, b, parts[t - 1]); });
+      helpers.emplace_back([this, j0, &parts, &failed, t, a = lo(t), b = lo(t + 1)] {
+        try {
+          sample_pes(j0, a, b, parts[t - 1]);
+        } catch (...) {
+          failed[t - 1] = std::current_exception();
+        }
+      });
     } catch (const std::system_error&) { // no thread to be had: this one does the range
       sample_pes(j0, lo(t), lo(t + 1), parts[t - 1]);
     }
   }
   sample_pes(j0, 0, lo(1), fetch_);
   helpers.clear(); // joins
+  for (const std::exception_ptr& e : failed)
+    if (e)
+      std::rethrow_exception(e); // a helper's (out of memory): the frame's, as on one thread
   for (const Fetches& part : parts)
     for (uint32_t i = 0; i < ahead_steps_; ++i) {
       fetch_.pe[i].insert(fetch_.pe[i].end(), part.pe[i].begin(), part.pe[i].end());
