@@ -85,6 +85,38 @@ TEST(Octree, StoreHandsOutOnlyTheOctreesOfItsSetting) {
   EXPECT_EQ(store.find(brain, make_layout(PeGrid{32, 32}, brain.dims), v5, 97), nullptr);
 }
 
+// A moved node's surrounding voxels are read from the classified volume,
+// not kept: its sample takes each tap inside both the region (the node
+// grown by its margin) and the volume from the volume, every other tap as
+// 0. Node of one voxel at the volume's x = 3 face of a 4^3 volume
+// (opacity = 1 + linear index), trilinear (margin 1): the sample at
+// (3.5, 1.25, 2) has its x = 4 taps outside the volume; at (1.5, 1, 2)
+// its x = 1 taps are outside the region (x 2..4).
+TEST(Octree, CarriedRegionReadsTheVolumeWithinRegionAndVolume) {
+  Classified c;
+  c.dims = {4, 4, 4};
+  for (uint32_t i = 0; i < 64; ++i) {
+    c.opacity.push_back(1.0f + float(i));
+    c.intensity.push_back(0.5f);
+  }
+  HeldNode h{OctreeNode{}, {3, 1, 2}};
+  h.node.size = 1;
+  carry_region(h, Filter::trilinear);
+  EXPECT_TRUE(h.carries_region);
+  EXPECT_EQ(h.margin, 1);
+  const auto at = [&](int64_t x, int64_t y, int64_t z) {
+    return c.opacity[linear_index(c.dims, uint32_t(x), uint32_t(y), uint32_t(z))];
+  };
+  SamplePoint edge{true, {3, 1, 2}, {0.5, 0.25, 0.0}};
+  // By hand: x = 4 is outside the volume (0); z frac 0: only z = 2 counts.
+  const double want_edge = 0.5 * (0.75 * at(3, 1, 2) + 0.25 * at(3, 2, 2));
+  EXPECT_NEAR(sample_region(c, h, edge, Filter::trilinear).a, want_edge, 1e-6 * want_edge); // float taps, double weights
+  SamplePoint left{true, {1, 1, 2}, {0.5, 0.0, 0.0}};
+  const double want_left = 0.5 * at(2, 1, 2); // x = 1 lies outside the region: 0
+  EXPECT_NEAR(sample_region(c, h, left, Filter::trilinear).a, want_left, 1e-6 * want_left);
+  EXPECT_EQ(sample_region(c, h, SamplePoint{}, Filter::trilinear).a, 0.0f); // outside: nothing read
+}
+
 TEST(Octree, GargantiniCodes) {
   std::vector<uint8_t> v(64, 0);
   v[1] = 9; // voxel (1, 0, 0)

@@ -25,20 +25,9 @@ uint32_t region_bytes_raw(const OctreeNode& n, Filter f) {
   return e * e * e; // one byte per voxel on the wire (the octree's 1-byte values)
 }
 
-std::vector<Voxel2> cut_region(const Classified& c, HeldNode& h, Filter f) {
+void carry_region(HeldNode& h, Filter f) {
+  h.carries_region = true;
   h.margin = region_margin(f);
-  const int64_t m = h.margin, e = h.node.size + 2 * m;
-  std::vector<Voxel2> r(static_cast<size_t>(e * e * e), Voxel2{0, 0});
-  for (int64_t z = 0; z < e; ++z)
-    for (int64_t y = 0; y < e; ++y)
-      for (int64_t x = 0; x < e; ++x) {
-        const std::array<int64_t, 3> g{h.origin[0] - m + x, h.origin[1] - m + y, h.origin[2] - m + z};
-        if (!in_volume(c.dims, g))
-          continue;
-        const uint64_t gi = linear_index(c.dims, uint32_t(g[0]), uint32_t(g[1]), uint32_t(g[2]));
-        r[static_cast<size_t>((z * e + y) * e + x)] = {c.opacity[gi], c.intensity[gi]};
-      }
-  return r;
 }
 
 std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Layout& L, uint32_t pe) {
@@ -147,15 +136,17 @@ void order_by_size(std::vector<HeldNode>& nodes) {
                    [](const HeldNode& a, const HeldNode& b) { return a.node.voxels() > b.node.voxels(); });
 }
 
-Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, Filter f) {
+Voxel2 sample_region(const Classified& c, const HeldNode& hn, const SamplePoint& sp, Filter f) {
   std::array<Voxel2, max_taps> taps{};
   if (sp.inside) {
     const int64_t m = hn.margin, e = hn.node.size + 2 * m;
     for (int k = 0; k < tap_count(f); ++k) {
       const auto q = tap_voxel(sp, f, k);
       const int64_t x = q[0] - (hn.origin[0] - m), y = q[1] - (hn.origin[1] - m), z = q[2] - (hn.origin[2] - m);
-      if (x >= 0 && y >= 0 && z >= 0 && x < e && y < e && z < e)
-        taps[k] = hn.region[static_cast<size_t>((z * e + y) * e + x)];
+      if (x < 0 || y < 0 || z < 0 || x >= e || y >= e || z >= e || !in_volume(c.dims, q))
+        continue; // outside the carried voxels, or outside the volume (0 in the region)
+      const uint64_t gi = linear_index(c.dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]));
+      taps[k] = {c.opacity[gi], c.intensity[gi]};
     }
   }
   return interpolate(sp, taps, f);

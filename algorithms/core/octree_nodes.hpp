@@ -28,11 +28,14 @@ struct OctreeVariant {
 };
 
 // A node as a PE holds it: where it lives in the volume, and, when it came
-// from another PE, the classified voxels around it that sampling needs.
+// from another PE, whether the classified voxels around it that sampling
+// needs came with it. Those voxels are the classified volume's, cut out by
+// the donor: the host reads them from the volume (sample_region) instead
+// of keeping a copy per moved node (1 GB for brain256 on 16K PEs).
 struct HeldNode {
   OctreeNode node;
   std::array<int64_t, 3> origin; // global
-  std::vector<Voxel2> region;    // (size + 2 margin)^3 around the node; empty for a node of the PE's own block
+  bool carries_region = false;   // (size + 2 margin)^3 voxels around it came with it; false for the PE's own nodes
   int64_t margin = 1;            // voxels of the region beyond each face (region_margin)
 };
 // How far beyond a node's faces its samples read: 1 voxel (the paper: "the
@@ -43,9 +46,9 @@ inline int64_t region_margin(Filter f) { return 1 + filter_reach(f); }
 std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Layout& L, uint32_t pe);
 // Bytes of the voxels that travel with a moved node (1 byte a voxel).
 uint32_t region_bytes_raw(const OctreeNode& n, Filter f);
-// The voxels around a node, read from the classified volume (its owner's
-// halo'd block holds them); sets h.margin to the filter's.
-std::vector<Voxel2> cut_region(const Classified& c, HeldNode& h, Filter f);
+// The voxels around a node go with it (its owner's halo'd block holds
+// them): sets h.carries_region, and h.margin to the filter's.
+void carry_region(HeldNode& h, Filter f);
 // The node's sample point: its centre c_n goes to screen space and is rounded,
 // s_n = round(R (c_n - c) + c), and the node is sampled at s_n's
 // backward-mapped point R^T (s_n - c) + c (simd/octree_variants.hpp).
@@ -87,8 +90,9 @@ std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, cons
 // order, so the result is deterministic.
 void order_by_size(std::vector<HeldNode>& nodes);
 
-// Its sample from the voxels it carries (a moved node).
-Voxel2 sample_region(const HeldNode& hn, const SamplePoint& sp, Filter f);
+// Its sample from the voxels it carries (a moved node): the classified
+// volume's inside the region and the volume, 0 elsewhere.
+Voxel2 sample_region(const Classified& c, const HeldNode& hn, const SamplePoint& sp, Filter f);
 // Global coordinates of the node's v-th voxel, x fastest.
 std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v);
 

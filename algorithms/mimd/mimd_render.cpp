@@ -157,7 +157,7 @@ struct Frame {
   // samples get what the PE's halo'd block lacks by remote get.
   void carry_region(HeldNode& hn) const {
     if (!options.fetch_surrounding)
-      hn.region = cut_region(classified, hn, filter);
+      pwsim::carry_region(hn, filter);
   }
 
   // The next packet in `box` that `want` accepts; others wait in the stash.
@@ -487,8 +487,8 @@ uint64_t Frame::process_exact(uint32_t p, const HeldNode& it, std::vector<std::v
 Voxel2 Frame::sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp) {
   // A moved node reads the voxels it carries; what they lack (a one-voxel
   // node's destination may lie further out) as an own node does.
-  if (!it.region.empty() && region_holds(it, sp, filter, layout.vol))
-    return sample_region(it, sp, filter);
+  if (it.carries_region && region_holds(it, sp, filter, layout.vol))
+    return sample_region(classified, it, sp, filter);
   if (!sp.inside)
     return {0, 0};
   const Dims& dims = layout.vol;

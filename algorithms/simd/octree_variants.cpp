@@ -23,14 +23,13 @@ struct Packed {
   uint32_t wire_bytes = 0;
 };
 
-Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, const Classified& c, bool carry,
-                  Filter f) {
+Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, bool carry, Filter f) {
   Packed p;
   while (count > 0 && from.size() > keep_from) {
     HeldNode h = std::move(from.back());
     from.pop_back();
-    if (h.region.empty() && carry)
-      h.region = cut_region(c, h, f); // the donor reads the voxels around it from its halo'd block
+    if (!h.carries_region && carry)
+      carry_region(h, f); // the donor reads the voxels around it from its halo'd block
     p.wire_bytes += octree_node_bytes + (carry ? region_bytes_raw(h.node, f) : 0);
     p.nodes.push_back(std::move(h));
     --count;
@@ -147,7 +146,7 @@ private:
   // Whether a moved node's carried voxels hold what the sample reads (else
   // it reads the PE's halo'd block and fetches the rest, as an own node).
   bool carried_holds(const HeldNode& hn, const SamplePoint& sp) const {
-    return !hn.region.empty() && region_holds(hn, sp, filter_, L_.vol);
+    return hn.carries_region && region_holds(hn, sp, filter_, L_.vol);
   }
   uint64_t fetch_ops() const;
 };
@@ -269,7 +268,7 @@ void OctreeFrame::balance_static_by_work() {
 // One move by router send, each node with the voxels around it that
 // sampling needs; the receiver classifies the voxels that came.
 void OctreeFrame::move_static(const NodeMove& mv) {
-  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, c_, !opt_.fetch_surrounding, filter_);
+  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, !opt_.fetch_surrounding, filter_);
   std::vector<std::byte> wire(pk.wire_bytes);
   const RouterRequest req{mv.from, mv.to};
   const OpCounters oc = m_.router_send_data({&req, 1}, wire, pk.wire_bytes, pk.wire_bytes, "lb_static");
@@ -290,7 +289,7 @@ std::vector<Holding> OctreeFrame::final_holdings() const {
   if (variant_.balancing != Balancing::dynamic) {
     for (uint32_t p = 0; p < P_; ++p)
       for (const HeldNode& hn : pe_[p].held)
-        hold[p].add(hn, !hn.region.empty(), filter_);
+        hold[p].add(hn, hn.carries_region, filter_);
     return hold;
   }
   std::vector<uint32_t> counts(P_);
@@ -303,7 +302,7 @@ std::vector<Holding> OctreeFrame::final_holdings() const {
   const DynamicOutcome out = play_dynamic_balance(counts, nb_, bal_.dynamic_n);
   for (uint32_t p = 0; p < P_; ++p)
     for (uint32_t id : out.nodes[p])
-      hold[p].add(*by_id[id], (out.moved[id] && !opt_.fetch_surrounding) || !by_id[id]->region.empty(), filter_);
+      hold[p].add(*by_id[id], (out.moved[id] && !opt_.fetch_surrounding) || by_id[id]->carries_region, filter_);
   return hold;
 }
 
@@ -388,7 +387,7 @@ void OctreeFrame::carry_gives(int dir, const std::vector<NodeGive>& gives) {
   for (const NodeGive& g : gives) {
     sending[g.donor] = 1;
     PeNodes& donor = pe_[g.donor];
-    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, c_, !opt_.fetch_surrounding, filter_);
+    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, !opt_.fetch_surrounding, filter_);
     wire = std::max(wire, pk.wire_bytes);
     moves.push_back({g.requester, std::move(pk)});
   }
@@ -448,7 +447,7 @@ OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
     if (!active_[p])
       continue;
     const HeldNode& hn = pe_[p].current();
-    value[p] = {carried_holds(hn, sp[p]) ? sample_region(hn, sp[p], filter_) : interpolate(sp[p], taps.of(p), filter_)};
+    value[p] = {carried_holds(hn, sp[p]) ? sample_region(c_, hn, sp[p], filter_) : interpolate(sp[p], taps.of(p), filter_)};
   }
   return value;
 }
@@ -528,8 +527,8 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
     interp[p] = 1;
     ++ex.points_interpolated;
     ++not_within_[p];
-    if (!hn.region.empty() && region_holds(hn, sp[p], filter_, L_.vol))
-      value[p][v] = sample_region(hn, sp[p], filter_);
+    if (hn.carries_region && region_holds(hn, sp[p], filter_, L_.vol))
+      value[p][v] = sample_region(c_, hn, sp[p], filter_);
     else
       need[p] = sp[p];
   }
@@ -592,7 +591,7 @@ void OctreeFrame::report_nodes() {
     uint64_t bytes = uint64_t{octree_node_bytes} * held.size();
     for (const auto& hn : held) {
       rep_.largest_node_voxels = std::max(rep_.largest_node_voxels, hn.node.voxels());
-      bytes += hn.region.empty() ? 0 : region_bytes_raw(hn.node, filter_);
+      bytes += hn.carries_region ? region_bytes_raw(hn.node, filter_) : 0;
     }
     rep_.octree_bytes_max = std::max(rep_.octree_bytes_max, bytes);
   }
