@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -32,6 +33,11 @@ void check_writable(const std::string& path);
 // count it names.
 void add_host_threads_option(CLI::App& app, unsigned& threads);
 unsigned host_threads(unsigned asked);
+
+// A CLI11 check: the option's value is a finite number (no nan, inf or
+// overflow) in [lo, hi] ((lo, hi] when lo_open), named in the error.
+CLI::Validator finite_number(double lo = -std::numeric_limits<double>::infinity(), bool lo_open = false,
+                             double hi = std::numeric_limits<double>::infinity());
 
 // Peak resident memory of this process, in bytes.
 long peak_rss_bytes();

@@ -46,7 +46,7 @@ Runner add_diff(CLI::App& app) {
   app.add_option("a", a->a, "the first run report (JSON)")->required();
   app.add_option("b", a->b, "the second run report (JSON)")->required();
   app.add_option("--rel", a->rel, "relative tolerance of a number no --tolerances rule matches")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_number(0.0))
       ->capture_default_str();
   app.add_option("--tolerances", a->tolerances,
                  "JSON file {\"path glob\": relative tolerance or \"ignore\"}, the first matching rule applies");

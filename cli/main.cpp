@@ -47,6 +47,18 @@ extern "C" __attribute__((visibility("default"))) int pwsim_cli_main_v1(int argc
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // A first word that names no subcommand (CLI11 says only that one is
+    // required): name it and the subcommands.
+    std::string names;
+    bool known = false;
+    for (const auto& [sub, run] : subs) {
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+      known = known || (argc > 1 && sub->get_name() == argv[1]);
+    }
+    if (argc > 1 && argv[1][0] != '-' && !known) {
+      std::cerr << "pwsim: '" << argv[1] << "' is not a subcommand (" << names << "; see pwsim --help)\n";
+      return 2;
+    }
     std::cerr << "pwsim: " << e.what() << " (see pwsim --help)\n";
     return 2;
   }

@@ -1,7 +1,11 @@
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
+#include <sstream>
 #include <system_error>
 #include <thread>
 
@@ -57,6 +61,23 @@ void add_host_threads_option(CLI::App& app, unsigned& threads) {
                  "are the same for any number")
       ->check(CLI::Range(0u, 1024u))
       ->capture_default_str();
+}
+
+CLI::Validator finite_number(double lo, bool lo_open, double hi) {
+  const bool bounded = std::isfinite(lo) || std::isfinite(hi);
+  std::ostringstream range;
+  range << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
+  return CLI::Validator(
+      [=, r = range.str()](const std::string& text) {
+        double x = 0;
+        const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), x);
+        if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(x))
+          return std::string("'" + text + "' is not a finite number");
+        if ((lo_open ? x <= lo : x < lo) || x > hi)
+          return std::string("'" + text + "' is not in " + r);
+        return std::string();
+      },
+      bounded ? "in " + range.str() : "FINITE");
 }
 
 unsigned host_threads(unsigned asked) {

@@ -144,7 +144,7 @@ void print_summary(const RenderArgs& a, const RenderOutcome& r) {
               static_cast<double>(peak_rss_bytes()) / 1e6);
 }
 
-std::vector<std::string> split_list(const std::string& text, char sep) {
+std::vector<std::string> split_list(const std::string& text, char sep, const std::string& what) {
   std::vector<std::string> out;
   size_t from = 0;
   while (from <= text.size()) {
@@ -154,7 +154,7 @@ std::vector<std::string> split_list(const std::string& text, char sep) {
     from = to + 1;
   }
   if (out.empty())
-    throw InputError("render: an empty list '" + text + "'");
+    throw InputError("render: " + what + " '" + text + "' is an empty list");
   return out;
 }
 
@@ -162,13 +162,14 @@ std::vector<std::string> split_list(const std::string& text, char sep) {
 // the one of --variant and --view (or the scene's view).
 std::vector<std::pair<std::string, Vec3>> frames_of(const RenderArgs& a, const Vec3& scene_view) {
   std::vector<std::string> variants;
-  for (const auto& v : split_list(a.variants.empty() ? a.variant : a.variants, ','))
+  for (const auto& v : split_list(a.variants.empty() ? a.variant : a.variants, ',',
+                                  a.variants.empty() ? "--variant" : "--variants"))
     variants.push_back((void(find_variant(v)), v)); // unknown names: one line, exit 2
   std::vector<Vec3> views;
   if (a.views.empty())
     views.push_back(scene_view);
   else
-    for (const auto& v : split_list(a.views, ';'))
+    for (const auto& v : split_list(a.views, ';', "--views"))
       views.push_back(parse_view(v, "--views"));
   std::vector<std::pair<std::string, Vec3>> frames;
   for (const auto& variant : variants)
@@ -219,9 +220,13 @@ int run(const RenderArgs& a) {
   }
   if (a.platform.empty())
     throw InputError("render: --platform FILE is required (only --dump-scene runs without it)");
-  const auto frames = frames_of(a, req.scene.view_deg);
-  if (frames.size() > 1)
-    return run_frames(a, req, frames, wall0);
+  if (!a.float_image.empty() && !a.float_image.ends_with(".exr") && !a.float_image.ends_with(".tif") &&
+      !a.float_image.ends_with(".tiff"))
+    throw InputError("--float-image '" + a.float_image + "': the float image is .exr or .tif (--image writes the PNG)");
+  // --views or --variants: a run of frames, even of one, so the frame is
+  // the one named and the report the list the options promise.
+  if (!a.views.empty() || !a.variants.empty())
+    return run_frames(a, req, frames_of(a, req.scene.view_deg), wall0);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   Simulation sim(a.platform, so);
@@ -321,7 +326,8 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
                          {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()}};
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
-  return 0;
+  // A run that rendered nothing failed, as a lone refused frame does.
+  return refused == frames.size() ? 2 : 0;
 }
 
 // The MIMD platforms' options: the work-stealing seed, the send buffering
@@ -362,24 +368,24 @@ Runner add_render(CLI::App& app) {
                       ->capture_default_str();
   app.add_option("--variants", a->variants, "several variants V,V,...: one frame each (x every --views), in one process")
       ->excludes(variant);
-  app.add_option("--threshold", a->threshold, "empty-voxel threshold; overrides the scene");
+  app.add_option("--threshold", a->threshold, "empty-voxel threshold; overrides the scene")->check(finite_number());
   app.add_option("--slack", a->slack, "static balancing slack (nodes per move); overrides the scene")
       ->check(CLI::Range(1u, 1000000u));
   auto* view = app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
   app.add_option("--views", a->views,
                  "several views \"RX,RY,RZ;...\": one frame each (x every --variants), the platform loaded and the "
-                 "volume classified once, each frame in a forked child (the same numbers as a lone run); --report "
-                 "then holds {\"frames\": [...]}")
+                 "volume classified once, each frame in a forked child (the same numbers as a lone run); with "
+                 "--views or --variants (even of one entry) --report holds {\"frames\": [...]}")
       ->excludes(view);
   app.add_flag("--keep-going", a->keep_going,
                "several frames: a frame pwsim refuses (it does not fit, the variant cannot run there) is listed in "
                "the report as {\"variant\", \"view_deg\", \"error\"} and said on stderr, and the other frames run "
-               "(exit status 0)");
+               "(exit status 0; 2 when every frame is refused)");
   app.add_option("--filter", a->filter, "trilinear, nearest or tricubic (cubic B-spline); overrides the scene")
       ->check(CLI::IsMember({"trilinear", "nearest", "tricubic"}));
   app.add_option("--early-termination", a->early_termination,
                  "stop a ray once its opacity reaches this (0, 1]; 1 = off; overrides the scene")
-      ->check(CLI::Range(1e-9, 1.0));
+      ->check(finite_number(0.0, true, 1.0));
   app.add_option("--schedule", a->schedule, "VP order: natural or coloured (every step a PE permutation); overrides the scene")
       ->check(CLI::IsMember({"natural", "coloured"}));
   app.add_option("--node-sampling", a->node_sampling,
@@ -396,13 +402,14 @@ Runner add_render(CLI::App& app) {
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
   app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C in channel Y (premultiplied grey) and A");
   app.add_option("--report", a->report, "write the JSON run report");
-  app.add_option("--timeline", a->timeline,
+  auto* timeline = app.add_option("--timeline", a->timeline,
                  "write a Chrome Trace Event file (open in ui.perfetto.dev or chrome://tracing): every machine "
                  "operation in simulated microseconds; SIMD: a track per unit and per phase, load-balancing "
                  "transfers as arrows between PEs; MIMD: a track per PE");
-  app.add_option("--timeline-pes", a->timeline_pes,
+  auto* timeline_pes = app.add_option("--timeline-pes", a->timeline_pes,
                  "PEs the timeline traces, e.g. 0-15,64 (MIMD: their tracks; SIMD: the ends of the arrows); "
                  "default SIMD every PE, MIMD every PE up to 256 and above that one per group of PEs/256");
+  timeline_pes->needs(timeline);
   app.add_option("--fidelity", a->fidelity, "fast or reference")
       ->check(CLI::IsMember({"fast", "reference"}))
       ->capture_default_str();

@@ -2,6 +2,7 @@
 // error, router traffic and balancing columns, as Markdown, CSV and JSON;
 // optionally the figures (heat maps of nodes per PE, image pairs with
 // difference images).
+#include <charconv>
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -82,6 +83,9 @@ std::string fmt(double x, int prec = 6) {
   return b;
 }
 
+// A cell that may be absent (null): "-".
+std::string fmt_or_dash(const nlohmann::json& x, int prec) { return x.is_null() ? "-" : fmt(x.get<double>(), prec); }
+
 // The scene every row of the table renders: the volume, and the threshold
 // (a number, or "auto": the one that gives variant 3 the target node count).
 Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
@@ -96,11 +100,10 @@ Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
     *note = "threshold " + fmt(scene.threshold, 0) + " chosen so that variant 3 has " + std::to_string(count) +
             " nodes (target " + std::to_string(a.auto_nodes) + ")";
   } else {
-    try {
-      scene.threshold = std::stod(a.threshold);
-    } catch (const std::exception&) {
-      throw InputError("--threshold '" + a.threshold + "' is not a number or auto");
-    }
+    const std::string& t = a.threshold;
+    const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), scene.threshold);
+    if (t.empty() || ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(scene.threshold))
+      throw InputError("--threshold '" + t + "' is not a finite number or auto");
     *note = "threshold " + a.threshold;
   }
   if (scene.threshold > 0) {
@@ -241,8 +244,9 @@ nlohmann::json row_json(const Row& row, size_t views, bool have_base) {
             {"rotation_s", row.rotation_s / n},
             {"compositing_s", row.compositing_s / n},
             {"total_s", (row.rotation_s + row.compositing_s) / n},
-            {"rmse_vs_variant0", have_base ? row.rmse_vs_v0 / n : 0.0},
-            {"psnr_db_vs_variant0", have_base ? psnr(row.rmse_vs_v0 / n) : 999.0},
+            // null where variant 0 has not run before this row (none to compare with)
+            {"rmse_vs_variant0", have_base ? nlohmann::json(row.rmse_vs_v0 / n) : nlohmann::json()},
+            {"psnr_db_vs_variant0", have_base ? nlohmann::json(psnr(row.rmse_vs_v0 / n)) : nlohmann::json()},
             {"rmse_vs_raycaster", row.rmse_vs_raycaster / n},
             {"psnr_db_vs_raycaster", psnr(row.rmse_vs_raycaster / n)},
             {"router_messages", row.router_messages / n},
@@ -294,7 +298,7 @@ void format_table(const TablesArgs& a, const std::string& note, const nlohmann::
                                  r["empty_removed"].get<bool>() ? "Yes" : "No", r["balancing"].get<std::string>(),
                                  fmt(r["rotation_s"]), fmt(r["compositing_s"]), fmt(r["total_s"]),
                                  published(v, "nodes"), published(v, "max_nodes_per_pe"), published(v, "total_s"),
-                                 fmt(r["rmse_vs_variant0"], 3), fmt(r["psnr_db_vs_variant0"], 1),
+                                 fmt_or_dash(r["rmse_vs_variant0"], 3), fmt_or_dash(r["psnr_db_vs_variant0"], 1),
                                  fmt(r["rmse_vs_raycaster"], 3), fmt(r["psnr_db_vs_raycaster"], 1),
                                  fmt(r["router_messages"], 0), fmt(r["collisions"], 0),
                                  r["balancing_transfers"].dump(), fmt(r["balancing_s"], 3), fmt(r["wall_s"], 2)};
@@ -321,6 +325,8 @@ int run(const TablesArgs& a) {
   const Scene scene = table_scene(a, vol, &note);
   const std::vector<Vec3> views = table_views(a.views);
   const auto variants = split(a.variants, ',');
+  if (variants.empty())
+    throw InputError("--variants '" + a.variants + "': give at least one variant (" + variant_names() + ")");
   const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
   OctreeStore octrees;
   add_octrees(octrees, sim, vol, scene.threshold, variants);

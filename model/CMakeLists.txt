@@ -13,6 +13,7 @@ add_library(pwsim_model
   tracing.cpp
   machine.cpp
   mimd_machine.cpp
+  simgrid_settings.cpp
   simulation.cpp
   netbench.cpp
 )

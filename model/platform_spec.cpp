@@ -1,12 +1,15 @@
 #include "platform_spec.hpp"
 
+#include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 #include <system_error>
 #include <utility>
 
@@ -14,6 +17,7 @@
 
 #include "errors.hpp"
 #include "kernel_costs.hpp"
+#include "simgrid_settings.hpp"
 
 namespace pwsim {
 
@@ -194,12 +198,17 @@ pugi::xml_node parse_platform(const Source& src, pugi::xml_document& doc) {
   return platform;
 }
 
-// SimGrid's settings: every <config>'s <prop>s, unchecked (SimGrid reads them).
-std::map<std::string, std::string> read_config(const pugi::xml_node& platform) {
+// SimGrid's settings: every <config>'s <prop>s (SimGrid reads them); the
+// values SimGrid cannot run with refused here, naming the line
+// (simgrid_settings.hpp).
+std::map<std::string, std::string> read_config(const Source& src, const pugi::xml_node& platform) {
   std::map<std::string, std::string> config;
   for (const auto& cfg : platform.children("config"))
-    for (const auto& p : cfg.children("prop"))
-      config[p.attribute("id").value()] = p.attribute("value").value();
+    for (const auto& p : cfg.children("prop")) {
+      const std::string id = p.attribute("id").value(), value = p.attribute("value").value();
+      check_simgrid_setting(id, value, src.at(p).substr(0, src.at(p).size() - 2) + ": <config>");
+      config[id] = value;
+    }
   return config;
 }
 
@@ -233,6 +242,49 @@ bool read_machine_model(const Source& src, const PlatformSpec& s) {
   return mm == "mimd";
 }
 
+constexpr double max_cycles_per_operation = 1e9;
+
+// Edits (insertions, deletions, substitutions) from a to b.
+size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j)
+    row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// A top-zone property the model does not read is a typo or a property of
+// the other machine model: refused, with the nearest name the model reads
+// (a misspelt cost would otherwise be ignored while its file looks right).
+void check_no_unknown_props(const Source& src, const PlatformSpec& s) {
+  for (const auto& [name, value] : s.props()) {
+    if (name == "machine_model")
+      continue;
+    std::string_view nearest;
+    size_t best = SIZE_MAX;
+    bool known = false;
+    for (const auto& d : s.params()) {
+      known = known || d.name == name;
+      if (const size_t e = edit_distance(name, d.name); e < best) {
+        best = e;
+        nearest = d.name;
+      }
+    }
+    if (!known)
+      throw InputError(src.at_prop(s, name) + "is not a property of the " + (s.mimd() ? "MIMD" : "SIMD") +
+                       " model (pwsim platform --list-params)" +
+                       (best <= 3 ? "; did you mean '" + std::string(nearest) + "'?" : std::string()));
+  }
+}
+
 // Every property the model declares (s.params()) is present and of its
 // kind; the format is 1 and the clock runs.
 void check_params(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
@@ -254,10 +306,16 @@ void check_params(const Source& src, const pugi::xml_node& zone, const PlatformS
       const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
       if (ec != std::errc() || ptr != v.data() + v.size() || !std::isfinite(x) || x < 0)
         throw InputError(src.at_prop(s, name) + "is not a finite number >= 0");
+      // Cycle counts are summed over steps in 64-bit integers and doubles
+      // exact to 2^53: a cost of 80 s a step on a 12.5 MHz PE is beyond any
+      // machine, and beyond it a frame's total would overflow or round.
+      if (d.unit == "cycles" && x > max_cycles_per_operation)
+        throw InputError(src.at_prop(s, name) + "is more than 1e9 cycles (an operation of 80 s at 12.5 MHz)");
     } else if (v.empty()) {
       throw InputError(src.at_prop(s, name) + "is empty");
     }
   }
+  check_no_unknown_props(src, s);
   if (s.integer("pwsim_platform_format") != 1)
     throw InputError(src.at_prop(s, "pwsim_platform_format") + "is not a format this pwsim reads (1)");
   if (s.real("clock_hz") <= 0)
@@ -339,6 +397,8 @@ ClusterSpec read_simd_cluster(const Source& src, const pugi::xml_node& zone, con
     throw InputError(at + "radical '" + radical + "' should be '" + want + "'");
   c.count = static_cast<uint32_t>(expected);
   read_rates(at, node, c);
+  if (std::fabs(c.speed_flops - s.real("clock_hz")) > 1e-9 * std::max(c.speed_flops, s.real("clock_hz")))
+    throw InputError(at + "speed differs from clock_hz (1 flop is 1 cycle)");
   return c;
 }
 
@@ -486,7 +546,7 @@ PlatformSpec PlatformSpec::load(const std::string& path) {
 
   PlatformSpec s;
   s.file_ = path;
-  s.config_ = read_config(platform);
+  s.config_ = read_config(src, platform);
   const auto zone = top_zone(src, platform);
   s.zone_id_ = zone.attribute("id").value();
   s.props_ = read_props(src, zone);

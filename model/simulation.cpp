@@ -10,6 +10,7 @@
 #include <xbt/config.hpp>
 
 #include "errors.hpp"
+#include "simgrid_settings.hpp"
 
 namespace sg4 = simgrid::s4u;
 
@@ -21,14 +22,25 @@ Simulation::Simulation(const std::string& platform_file, const SimulationOptions
     throw std::logic_error("a process holds one pwsim::Simulation at a time (SimGrid's engine is a singleton)");
   std::vector<std::string> args{"pwsim", "--log=root.thres:" + options.log_threshold,
                                 "--log=root.fmt:[%10.6r]%e[%c/%p]%e%m%n"};
-  for (const auto& c : options.simgrid_cfg)
+  std::string given; // the settings as given, for SimGrid's own refusals
+  for (const auto& c : options.simgrid_cfg) {
+    check_simgrid_cfg(c, "--cfg " + c);
     args.push_back("--cfg=" + c);
+    given += (given.empty() ? "--cfg " : " --cfg ") + c;
+  }
   std::vector<char*> argv;
   for (auto& a : args)
     argv.push_back(a.data());
   argv.push_back(nullptr);
   int argc = static_cast<int>(args.size());
-  engine_ = std::make_unique<sg4::Engine>(&argc, argv.data());
+  try {
+    engine_ = std::make_unique<sg4::Engine>(&argc, argv.data());
+  } catch (const std::exception& e) {
+    // An unknown name, or a value of the wrong type: SimGrid's first line
+    // (a list of every setting follows an unknown name).
+    const std::string what = e.what();
+    throw InputError(given + ": SimGrid refused a setting: " + what.substr(0, what.find('\n')));
+  }
   // SimGrid 3.32 records categorised utilisation under the uncategorised
   // variables, and dies when they are not declared (tracing.hpp).
   if (simgrid::config::get_value<bool>("tracing/categorized"))
@@ -49,6 +61,9 @@ Simulation::Simulation(const std::string& platform_file, const SimulationOptions
     throw InputError(std::string("SimGrid refused the platform: ") + e.what());
   } catch (const std::invalid_argument& e) {
     throw InputError(platform_file + ": SimGrid refused the platform: " + e.what());
+  } catch (const std::out_of_range& e) { // an unknown <config> setting; a list of every setting follows
+    const std::string what = e.what();
+    throw InputError(platform_file + ": SimGrid refused the platform's <config>: " + what.substr(0, what.find('\n')));
   }
   if (spec_->mimd())
     mimd_ = std::make_unique<MimdMachine>(*spec_);

@@ -107,6 +107,7 @@ TEST(Cli, VariantsListsTheRegistry) {
 
 TEST(Cli, UsageErrorsExitTwo) {
   expect_bad_input("", "subcommand");
+  expect_bad_input("rendr --platform x.xml", "'rendr' is not a subcommand (netbench, render, tables,");
   expect_bad_input("netbench --platform platforms/x.xml --no-such-option", "--no-such-option");
   expect_bad_input("netbench --platform " + test::source_path("platforms/mp1-1024.xml") + " --fidelity medium",
                    "medium");
@@ -135,6 +136,27 @@ TEST(Cli, PlatformThatSimGridRefuses) {
   text.replace(text.find("<cluster id=\"acu\""), 0, "<frobnicate/>\n    ");
   test::write_text(f, text);
   expect_bad_input("netbench --platform " + f, "unknown.xml");
+}
+
+// SimGrid settings (--cfg) that SimGrid 3.32 hangs, segfaults or aborts
+// on, and ones it refuses itself: each is exit status 2 and one line naming
+// the setting, before any simulation.
+TEST(Cli, SimGridSettingsSimGridCannotRunWithExitTwo) {
+  const std::string mp2 = test::source_path("platforms/mp2-4096.xml");
+  const std::string run = "render --platform " + mp2 + " --volume box64 --no-reference --cfg ";
+  expect_bad_input(run + "surf/precision:-1", "surf/precision = '-1' must be a number in (0, 0.01]"); // hung
+  expect_bad_input(run + "maxmin/precision:0", "maxmin/precision = '0'");                            // hung
+  expect_bad_input(run + "maxmin/precision:1e9", "maxmin/precision = '1e9'");                        // aborted
+  expect_bad_input(run + "network/model:ns-3", "network/model = 'ns-3' must be one of CM02");        // SIGFPE
+  expect_bad_input(run + "contexts/stack-size:1", "contexts/stack-size = '1'");                      // SIGSEGV
+  expect_bad_input(run + "network/latency-factor:-5", "network/latency-factor = '-5'"); // a shorter time, silently
+  expect_bad_input(run + "foo", "--cfg foo: a SimGrid setting is NAME:VALUE");            // aborted
+  expect_bad_input(run + "foo/bar:1", "--cfg foo/bar:1: SimGrid refused a setting: Bad config key: foo/bar");
+  expect_bad_input(run + "tracing:maybe", "--cfg tracing:maybe: SimGrid refused a setting: not a boolean");
+  // A value pwsim has a rule for and accepts runs.
+  const auto ok = test::run_command(pwsim_cmd("netbench --max-distance 1 --repeats 0 --platform " + mp2 +
+                                              " --cfg network/model:LV08 --cfg maxmin/precision:1e-6"));
+  EXPECT_EQ(ok.exit_status, 0) << ok.err;
 }
 
 TEST(Cli, JsonRowsHaveTheConventionKeys) {
@@ -258,7 +280,19 @@ TEST(CliRender, BadInputExitsTwo) {
   expect_bad_input("render --platform " + mp2() + " --volume box64 --view 30,20", "30,20");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --view a,b,c", "a,b,c");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --variant 9", "variant '9'");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --variant ''", "variant '' is not");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --variants ,", "--variants ',' is an empty list");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --early-termination 0", "'0' is not in (0, 1]");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --float-image " + dir + "/f.png",
+                   "the float image is .exr or .tif");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --timeline-pes 0-3", "--timeline");
   expect_bad_input("render --platform " + mp2() + " --volume nosuch64", "nosuch64");
+  expect_bad_input("render --platform " + mp2() + " --volume BOX64", "BOX64: neither a built-in volume (box64,");
+  expect_bad_input("render --platform " + mp2() + " --volume " + dir + "/none.raw", "none.raw': no such file");
+  // Numbers that are not finite (the scene file refuses them too).
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --threshold nan", "'nan' is not a finite number");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --threshold 1e400", "'1e400' is not a finite");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --early-termination inf", "'inf' is not a finite");
   // A raw volume: truncated, then wrongly sized.
   test::write_text(dir + "/v.raw", std::string(64 * 64 * 63, '\x10'));
   expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[64, 64, 64]", "uint8"),
@@ -290,6 +324,13 @@ TEST(CliRender, BadInputExitsTwo) {
 TEST(CliCorpus, EveryMalformedFileExitsTwo) {
   const std::map<std::string, std::string> reason{
       {"platform-binary.xml", "platform-binary.xml:5: malformed XML"},
+      {"platform-config-model.xml", "platform-config-model.xml:14: <config>: SimGrid setting network/model = 'ns-3' must be one of"},
+      {"platform-config-precision.xml", "platform-config-precision.xml:20: <config>: SimGrid setting surf/precision = '-1'"},
+      {"platform-config-unknown.xml", "platform-config-unknown.xml: SimGrid refused the platform's <config>: Bad config key: foo/bar"},
+      {"platform-cycles-huge.xml", "property 'cycles_composite' = '4611686018427387904' is more than 1e9 cycles"},
+      {"platform-speed-clock.xml", "cluster 'xnet': speed differs from clock_hz"},
+      {"platform-prop-typo.xml", "property 'cycles_compsite' = '1' is not a property of the SIMD model (pwsim platform "
+                                 "--list-params); did you mean 'cycles_composite'?"},
       {"platform-empty.xml", "platform-empty.xml:1: malformed XML: No document element found"},
       {"platform-html.xml", "not a SimGrid platform (no <platform> element)"},
       {"platform-no-props.xml", "lacks the property 'pwsim_platform_format'"},
@@ -307,7 +348,7 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
       {"scene-opacity-order.toml", "scene-opacity-order.toml:4: opacity points must be in increasing value order"},
       {"scene-opacity-range.toml", "scene-opacity-range.toml:4: opacity output 2 is outside [0, 1]"},
       {"scene-raw-huge-dims.toml", "dims 65536 x 65536 x 65536 exceed the limit of 2^30 voxels"},
-      {"scene-raw-no-dims.toml", "volume-tiny.raw: a dimension is 0"},
+      {"scene-raw-no-dims.toml", "volume-tiny.raw: a raw volume needs its dims and type"},
       {"scene-unknown-key.toml", "scene-unknown-key.toml:3: unknown key 'colour' in [volume]"},
       {"scene-unknown-section.toml", "scene-unknown-section.toml:3: unknown key 'camera' in the scene"},
       {"scene-view-inf.toml", "scene-view-inf.toml:4: rotation_deg must be finite"},
@@ -324,8 +365,8 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
       {"volume-short.den", "volume-short.den: truncated .den data (0 of 27000000 bytes)"},
       {"volume-short.nii", "volume-short.nii: truncated NIfTI data (1352 of 262496 bytes)"},
       {"volume-short.nrrd", "volume-short.nrrd: cannot read the NRRD data"},
-      {"volume-tiny.raw", "volume-tiny.raw: a dimension is 0"},
-      {"volume-unknown.xyz", "volume-unknown.xyz: unknown volume file type"},
+      {"volume-tiny.raw", "volume-tiny.raw: a raw volume needs its dims and type"},
+      {"volume-unknown.xyz", "volume-unknown.xyz: neither a built-in volume (box64"},
   };
   const std::string dir = test::source_path("tests/corpus");
   std::set<std::string> seen;
@@ -422,6 +463,13 @@ TEST(CliDiff, BadInputExitsTwo) {
   expect_bad_input("diff " + a + " " + a + " --tolerances " + dir + "/tol.json", "tol.json: the tolerance of 'time_s.*'");
   expect_bad_input("diff " + a + " " + a + " --tolerances " + dir + "/no-tol.json", "no-tol.json");
   expect_bad_input("diff " + a, "b");
+  // 100,000 nested brackets overflowed the stack of the comparison; a
+  // number beyond a double was an internal error.
+  test::write_text(dir + "/deep.json", R"({"pwsim_version": "x", "time_s": {}, "d": )" + std::string(100000, '[') +
+                                           std::string(100000, ']') + "}");
+  expect_bad_input("diff " + a + " " + dir + "/deep.json", "deep.json: nested deeper than 256 levels");
+  test::write_text(dir + "/big.json", R"({"pwsim_version": "x", "time_s": {"total": 1e999}})");
+  expect_bad_input("diff " + a + " " + dir + "/big.json", "big.json: not JSON: [json.exception.out_of_range.406]");
   // Any two JSON documents with --any-json.
   EXPECT_EQ(diff("--any-json " + dir + "/list.json " + dir + "/list.json").exit_status, 0);
 }
@@ -609,6 +657,17 @@ TEST(CliRender, ManyFramesInOneProcessMatchSingleRuns) {
   EXPECT_EQ(last["image"]["file"], dir + "/f-3-3.png");
   EXPECT_TRUE(std::filesystem::exists(dir + "/f-0-0.png"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/f-3-3.exr"));
+  // One entry of --views or --variants is still a run of frames: that view
+  // and that variant (it was once the scene's view and variant 0), in the
+  // list the report promises.
+  const auto one_view = test::run_command(pwsim_cmd("render" + plat + "--variants 3 --views 45,30,15 --no-reference "
+                                                    "--report " + dir + "/one-entry.json"));
+  ASSERT_EQ(one_view.exit_status, 0) << one_view.err;
+  const json entry = json::parse(test::read_text(dir + "/one-entry.json"));
+  ASSERT_EQ(entry["frames"].size(), 1u);
+  EXPECT_EQ(entry["frames"][0]["variant"], "3");
+  EXPECT_EQ(entry["frames"][0]["view_deg"], json::parse("[45.0, 30.0, 15.0]"));
+  EXPECT_EQ(entry["frames"][0]["time_s"], single["time_s"]);
   expect_bad_input("render" + plat + "--views '30,20;1,2,3'", "--views");
   expect_bad_input("render" + plat + "--variants 0,7", "7");
   expect_bad_input("render" + plat + "--view 1,2,3 --views '1,2,3;4,5,6'", "--view");
@@ -640,6 +699,12 @@ TEST(CliRender, KeepGoingListsARefusedFrameAndRunsTheRest) {
   EXPECT_EQ(last["network"], single["network"]);
   EXPECT_EQ(last["image"]["float_digest"], single["image"]["float_digest"]);
   expect_bad_input("render" + plat + "--variants 0,precomposite --no-reference", "pre-compositing");
+  // Every frame refused: the list is written, and the run failed.
+  const auto none = test::run_command(pwsim_cmd("render" + plat + "--variants precomposite --views '30,20,0;1,2,3' "
+                                                "--keep-going --no-reference --report " + dir + "/none.json"));
+  EXPECT_EQ(none.exit_status, 2) << none.err;
+  EXPECT_NE(none.err.find("2 of 2 frames refused"), std::string::npos) << none.err;
+  EXPECT_EQ(json::parse(test::read_text(dir + "/none.json"))["frames"].size(), 2u);
 }
 
 // In one engine a later frame's event dates are a larger clock plus its

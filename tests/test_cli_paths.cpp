@@ -147,8 +147,33 @@ TEST(CliTables, RowsEqualLoneRendersBitForBit) {
     EXPECT_EQ(row["rotation_s"].get<double>(), lone["time_s"]["rotation"].get<double>()) << v;
     EXPECT_EQ(row["compositing_s"].get<double>(), lone["time_s"]["compositing"].get<double>()) << v;
     EXPECT_EQ(row["collisions"].get<double>(), lone["router"]["collisions"].get<double>()) << v;
-    if (v == "5")
+    if (v == "5") {
       EXPECT_EQ(row["balancing_s"].get<double>(), lone["load_balancing"]["time_s"].get<double>());
+    }
+  }
+}
+
+// A row before variant 0's has nothing to compare with: its cells against
+// variant 0 are null in the JSON and "-" in the table (they read RMSE 0,
+// PSNR 999, as if the images were equal). Bad --variants and --threshold
+// are refused.
+TEST(CliTables, RowsBeforeVariantZeroHaveNoComparisonWithIt) {
+  const std::string dir = test::temp_dir("tables-order");
+  const auto r = ok("tables --platform " + plat("mp2-4096") + " --volume box64 --variants 5,0 --views 30,20,0 --json " +
+                    dir + "/t.json --csv " + dir + "/t.csv");
+  const json rows = json::parse(test::read_text(dir + "/t.json"))["rows"];
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_TRUE(rows[0]["rmse_vs_variant0"].is_null()) << rows[0];
+  EXPECT_TRUE(rows[0]["psnr_db_vs_variant0"].is_null()) << rows[0];
+  EXPECT_EQ(rows[1]["rmse_vs_variant0"].get<double>(), 0.0); // variant 0 against itself
+  const auto csv = lines(test::read_text(dir + "/t.csv"));
+  ASSERT_EQ(csv.size(), 3u);
+  EXPECT_EQ(split(csv[1], ',')[13], "-") << csv[1]; // rmse_vs_variant0
+  EXPECT_EQ(split(csv[1], ',')[14], "-") << csv[1];
+  for (const std::string bad : {"--variants ''", "--variants ,", "--threshold nan", "--threshold 5x"}) {
+    const auto b = test::run_command(std::string(PWSIM_BINARY) + " tables --platform " + plat("mp2-4096") +
+                                     " --volume box64 --views 30,20,0 " + bad);
+    EXPECT_EQ(b.exit_status, 2) << bad << ": " << b.err;
   }
 }
 

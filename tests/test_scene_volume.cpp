@@ -97,6 +97,14 @@ TEST(Scene, ValuesOutOfRange) {
             std::string::npos);
   EXPECT_NE(scene_error("[volume]\nsource = \"x.raw\"\ndims = [0, 2, 2]\n").find("dims"), std::string::npos);
   EXPECT_NE(scene_error("[view]\n").find("no [volume]"), std::string::npos);
+  // Negative shading weights and light intensities (they were taken).
+  EXPECT_NE(scene_error("[volume]\nsource = \"box64\"\n[shading]\nambient = -5\n").find("scene.toml:4: ambient must be >= 0"),
+            std::string::npos);
+  EXPECT_NE(scene_error("[volume]\nsource = \"box64\"\n[shading]\ndiffuse = -1\n").find("diffuse must be >= 0"),
+            std::string::npos);
+  EXPECT_NE(scene_error("[volume]\nsource = \"box64\"\n[shading]\nlights = [{direction = [0, 0, 1], intensity = -3}]\n")
+                .find("a light's intensity must be >= 0"),
+            std::string::npos);
   EXPECT_NE(scene_error("[volume\nsource=1").find("scene.toml:1:"), std::string::npos);
 }
 
@@ -211,6 +219,14 @@ TEST(Volume, NiftiWrittenByNiftiLibLoads) {
   const std::string text = test::read_text(path);
   test::write_text(path, text.substr(0, 400));
   EXPECT_NE(volume_error(path).find("v.nii"), std::string::npos);
+  // A dimension below 1 in the header (nifticlib reads it as 1, and a 3 x
+  // -4 x 5 header loaded as 3 x 1 x 5 with the rest of the data ignored).
+  std::string neg = text;
+  const short minus4 = -4;
+  std::memcpy(neg.data() + 44, &minus4, 2); // dim[2] of the NIfTI-1 header (int16 dim[8] at byte 40)
+  test::write_text(path, neg);
+  EXPECT_NE(volume_error(path).find("v.nii: NIfTI header dims 3 x -4 x 5: each must be at least 1"), std::string::npos)
+      << volume_error(path);
 }
 
 TEST(Volume, DenHeaderIsChecked) {

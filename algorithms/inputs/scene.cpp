@@ -52,6 +52,15 @@ double number(const Ctx& cx, const toml::node& n, const std::string& what) {
   throw InputError(cx.at(n) + what + " must be a number");
 }
 
+// Shading weights and light intensities: a negative one would darken by
+// adding light.
+double non_negative(const Ctx& cx, const toml::node& n, const std::string& what) {
+  const double x = number(cx, n, what);
+  if (x < 0)
+    throw InputError(cx.at(n) + what + " must be >= 0");
+  return x;
+}
+
 std::string text(const Ctx& cx, const toml::node& n, const std::string& what) {
   if (const auto* s = n.as_string())
     return s->get();
@@ -241,9 +250,9 @@ void read_shading(const Ctx& cx, const toml::table& root, Scene& s) {
                        std::to_string(shade.normal_bits));
   }
   if (const auto* a = sh->get("ambient"))
-    shade.ambient = number(cx, *a, "ambient");
+    shade.ambient = non_negative(cx, *a, "ambient");
   if (const auto* d = sh->get("diffuse"))
-    shade.diffuse = number(cx, *d, "diffuse");
+    shade.diffuse = non_negative(cx, *d, "diffuse");
   const auto* lights = sh->get("lights");
   if (!lights || !lights->as_array() || lights->as_array()->empty())
     throw InputError(cx.at(*root.get("shading")) + "[shading] needs lights = [{direction = [x, y, z]}, ...]");
@@ -258,7 +267,7 @@ void read_shading(const Ctx& cx, const toml::table& root, Scene& s) {
     if (light.direction[0] == 0 && light.direction[1] == 0 && light.direction[2] == 0)
       throw InputError(cx.at(l) + "a light's direction must not be zero");
     if (const auto* in = lt->get("intensity"))
-      light.intensity = number(cx, *in, "intensity");
+      light.intensity = non_negative(cx, *in, "a light's intensity");
     shade.lights.push_back(light);
   }
   s.shading = shade;

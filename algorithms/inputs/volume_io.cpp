@@ -1,8 +1,10 @@
 #include "volume_io.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -56,11 +58,15 @@ void check_finite(const std::string& path, const Volume& v) {
     }
 }
 
-std::string read_all(const std::string& path) {
+void check_regular_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw InputError("cannot read volume file '" + path + "': " +
                      (std::filesystem::exists(path, ec) ? "not a regular file" : "no such file"));
+}
+
+std::string read_all(const std::string& path) {
+  check_regular_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw InputError("cannot read volume file '" + path + "'");
@@ -89,6 +95,10 @@ size_t type_size(const std::string& path, const std::string& type) {
 }
 
 Volume load_raw(const std::string& path, const RawFormat& f) {
+  check_regular_file(path); // before the dims: a missing file is the first thing to say
+  if (f.dims[0] == 0 && f.dims[1] == 0 && f.dims[2] == 0) // none given
+    throw InputError(path + ": a raw volume needs its dims and type (--set volume.dims=[X,Y,Z] --set "
+                            "volume.type=uint8, or the scene's [volume])");
   check_dims(path, f.dims);
   const size_t ts = type_size(path, f.type);
   const std::string data = read_all(path);
@@ -195,6 +205,17 @@ Volume load_nifti(const std::string& path) {
   } guard{nim};
   if (nim->dim[0] < 3 || nim->nx <= 0 || nim->ny <= 0 || nim->nz <= 0)
     throw InputError(path + ": NIfTI image is not 3-D");
+  // nifticlib reads a dimension of 0 or below as 1 (a 16 x -16 x 16 header
+  // became a 16 x 1 x 16 volume): the header's own dims decide.
+  int swapped = 0;
+  if (nifti_1_header* raw = nifti_read_header(path.c_str(), &swapped, 0)) {
+    const std::array<short, 3> hd{raw->dim[1], raw->dim[2], raw->dim[3]};
+    std::free(raw);
+    for (short x : hd)
+      if (x <= 0)
+        throw InputError(path + ": NIfTI header dims " + std::to_string(hd[0]) + " x " + std::to_string(hd[1]) +
+                         " x " + std::to_string(hd[2]) + ": each must be at least 1");
+  }
   if (nim->dim[0] > 3 && nim->nt > 1)
     throw InputError(path + ": NIfTI image has " + std::to_string(nim->nt) + " volumes; pwsim takes one");
   const Dims d{static_cast<uint32_t>(nim->nx), static_cast<uint32_t>(nim->ny), static_cast<uint32_t>(nim->nz)};
@@ -393,7 +414,11 @@ Volume load_volume_file(const std::string& path, const RawFormat& raw) {
     return load_nifti(path);
   if (ends_with(path, ".den"))
     return load_den(path);
-  throw InputError(path + ": unknown volume file type (use .raw, .nrrd, .nhdr, .nii, .nii.gz or .den)");
+  std::string names;
+  for (const auto& n : builtin_volume_names())
+    names += (names.empty() ? "" : ", ") + n;
+  throw InputError(path + ": neither a built-in volume (" + names +
+                   ") nor a volume file (.raw, .nrrd, .nhdr, .nii, .nii.gz or .den)");
 }
 
 Volume downsample_to_cube(const Volume& in, uint32_t n) {

@@ -237,7 +237,7 @@ std::vector<ToleranceRule> parse_tolerance_rules(const std::string& text, const 
   nlohmann::ordered_json j;
   try {
     j = nlohmann::ordered_json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) { // malformed, or a number beyond a double
     throw InputError(what + ": not JSON: " + e.what());
   }
   if (!j.is_object())
@@ -316,10 +316,18 @@ nlohmann::json read_json_document(const std::string& path, bool require_report) 
   std::ifstream in(path, std::ios::binary);
   if (!std::filesystem::is_regular_file(path, ec) || !in)
     throw InputError("cannot read '" + path + "'");
+  // Nesting is bounded: the comparison walks the document recursively (a
+  // report nests 5 deep), and 100,000 brackets overflowed the stack.
+  constexpr int max_depth = 256;
+  const json::parser_callback_t bounded = [&path](int depth, json::parse_event_t, json&) {
+    if (depth > max_depth)
+      throw InputError(path + ": nested deeper than " + std::to_string(max_depth) + " levels: not a run report");
+    return true;
+  };
   json j;
   try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
+    j = json::parse(in, bounded);
+  } catch (const json::exception& e) { // malformed, or a number beyond a double
     throw InputError(path + ": not JSON: " + e.what());
   }
   if (require_report && !(j.is_object() && j.contains("pwsim_version") && j.contains("time_s")))

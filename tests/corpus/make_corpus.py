@@ -48,6 +48,21 @@ def main():
     w("platform-no-props.xml", "<?xml version='1.0'?>\n<platform version=\"4.1\"><zone id=\"z\" routing=\"Full\"/></platform>\n")
     w("platform-html.xml", "<html><body>hi</body></html>\n")
     w("platform-binary.xml", bytes(range(256)) * 4)
+    # A valid one-PE platform with one value changed: settings SimGrid 3.32
+    # hangs, crashes or aborts on, and values beyond the model's range.
+    with open(os.path.join(HERE, "..", "..", "platforms", "test-1pe.xml")) as f:
+        good = f.read()
+
+    def changed(name, old, new):
+        assert good.count(old) >= 1, old
+        w(name, good.replace(old, new, 1))
+
+    changed("platform-config-precision.xml", '"surf/precision" value="1e-9"', '"surf/precision" value="-1"')
+    changed("platform-config-model.xml", '"network/model" value="CM02"', '"network/model" value="ns-3"')
+    changed("platform-config-unknown.xml", '<prop id="surf/precision"', '<prop id="foo/bar" value="1"/><prop id="surf/precision"')
+    changed("platform-cycles-huge.xml", '"cycles_composite" value="498"', '"cycles_composite" value="4611686018427387904"')
+    changed("platform-speed-clock.xml", 'speed="12500000f"', 'speed="25000000f"')
+    changed("platform-prop-typo.xml", '<prop id="cycles_composite"', '<prop id="cycles_compsite" value="1"/><prop id="cycles_composite"')
     # Volumes.
     w("volume-tiny.raw", b"\x01\x02\x03")
     w("volume-empty.nrrd", b"")
