@@ -39,6 +39,10 @@ unsigned host_threads(unsigned asked);
 CLI::Validator finite_number(double lo = -std::numeric_limits<double>::infinity(), bool lo_open = false,
                              double hi = std::numeric_limits<double>::infinity());
 
+// A CLI11 check for a seed: a whole number that fits 64 bits (CLI11 alone
+// clamps -1 and 2^64 to 2^64 - 1).
+CLI::Validator seed_number();
+
 // Peak resident memory of this process, in bytes.
 long peak_rss_bytes();
 

@@ -121,6 +121,7 @@ Runner add_netbench(CLI::App& app) {
       ->check(CLI::Range(1u, 1u << 20))
       ->capture_default_str();
   app.add_option("--seed", a->opt.seed, "seed of the random patterns (printed in the output)")
+      ->check(seed_number())
       ->capture_default_str();
   app.add_option("--max-distance", a->opt.max_distance, "X-net shifts of distance 1..K")
       ->check(CLI::Range(1u, 64u))

@@ -2,6 +2,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -78,6 +79,18 @@ CLI::Validator finite_number(double lo, bool lo_open, double hi) {
         return std::string();
       },
       bounded ? "in " + range.str() : "FINITE");
+}
+
+CLI::Validator seed_number() {
+  return CLI::Validator(
+      [](const std::string& text) {
+        uint64_t x = 0;
+        const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), x);
+        if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
+          return std::string("'" + text + "' is not a whole number from 0 to 18446744073709551615");
+        return std::string();
+      },
+      "UINT64");
 }
 
 unsigned host_threads(unsigned asked) {

@@ -334,6 +334,7 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
 // and the stealing's chunks and patience.
 void add_mimd_options(CLI::App& app, MimdOptions& m) {
   app.add_option("--seed", m.seed, "MIMD platforms: seed of the work-stealing victim choice (printed, in the report)")
+      ->check(seed_number())
       ->capture_default_str();
   app.add_option("--flush-records", m.flush_records,
                  "MIMD platforms: samples a PE buffers per destination before it sends them")

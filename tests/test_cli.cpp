@@ -108,6 +108,8 @@ TEST(Cli, VariantsListsTheRegistry) {
 TEST(Cli, UsageErrorsExitTwo) {
   expect_bad_input("", "subcommand");
   expect_bad_input("rendr --platform x.xml", "'rendr' is not a subcommand (netbench, render, tables,");
+  expect_bad_input("netbench --platform " + test::source_path("platforms/cs2-256.xml") + " --seed -1", "'-1' is not a whole number");
+  expect_bad_input("render --platform x.xml --volume box64 --seed 18446744073709551616", "'18446744073709551616' is not");
   expect_bad_input("netbench --platform platforms/x.xml --no-such-option", "--no-such-option");
   expect_bad_input("netbench --platform " + test::source_path("platforms/mp1-1024.xml") + " --fidelity medium",
                    "medium");

@@ -202,6 +202,34 @@ TEST(MimdPlatform, RefusesInconsistentFilesNamingTheLine) {
 // hops at 150 MHz, 300 cycles of message start-up): a put of B bytes over
 // h hops takes 300 / 150e6 + h * 2 / 150e6 + B / 300e6 seconds; two puts
 // through one link share it (max-min: half the bandwidth each).
+// A barrier costs the platform's barrier_cycles once every PE has reached
+// it: barrier_cycles / clock_hz after the last arrival (PE 3, which first
+// computes 150,000 cycles: 1 ms at 150 MHz). barrier_cycles (t3d-16: 150)
+// differs from message_overhead_cycles (300), so reading the wrong
+// property fails.
+TEST(MimdMachine, BarrierCostsTheBarrierCyclesOfThePlatform) {
+  const json t = json::parse(test::run_isolated([] {
+    Simulation sim(t3d("t3d-16"));
+    json out;
+    sim.run_mimd([&](MimdMachine& m, uint32_t pe) {
+      if (pe == 3)
+        m.compute(pe, 150'000, "late"); // the last to arrive, 1 ms late
+      m.barrier(pe);
+      if (pe == 0)
+        out["after"] = m.now_s();
+    });
+    out["barrier_cycles"] = sim.spec().real("barrier_cycles");
+    out["overhead_cycles"] = sim.spec().real("message_overhead_cycles");
+    out["clock_hz"] = sim.spec().real("clock_hz");
+    return out.dump();
+  }));
+  ASSERT_NE(t["barrier_cycles"].get<double>(), t["overhead_cycles"].get<double>());
+  // 1e-12 s: SimGrid's surf precision is 1e-9 relative on a ms-scale date.
+  EXPECT_NEAR(t["after"].get<double>(), 150'000 / t["clock_hz"].get<double>() +
+                                           t["barrier_cycles"].get<double>() / t["clock_hz"].get<double>(),
+              1e-12);
+}
+
 TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {
   const json t = json::parse(test::run_isolated([] {
     Simulation sim(t3d("t3d-16"));

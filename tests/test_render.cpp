@@ -1,5 +1,6 @@
 // Variant 0 on the simulated MP-2 against the sequential ray caster, and
 // proof that the image is made of the values that crossed the network.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -171,6 +172,35 @@ TEST(Variant0, HostThreadsChangeNoNumber) {
   ASSERT_GT(one["router"]["neighbour_fetches"].get<double>(), 0.0); // fetch lists to join
   for (unsigned threads : {2u, 3u, 8u})
     EXPECT_EQ(run(threads), one) << threads << " threads";
+}
+
+// The report's summary fields are the counts they summarise: the sample
+// sends' passes are the sample_send operations' (more than a conflict-free
+// schedule's when messages collided), and the fullest PE before balancing
+// is the largest of the per-PE counts before it (more than after: variant
+// 5 balances box64 from 22 nodes to 1).
+TEST(Variant5, ReportSummariesAreTheirCounts) {
+  const json rep = json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    RenderRequest req;
+    req.scene = scene_for("box64");
+    req.scene.view_deg = {30, 20, 0};
+    req.variant = "5";
+    req.compare_with_raycaster = false;
+    return render(sim, req).report.dump();
+  }));
+  const json& router = rep["router"];
+  const json& sends = rep["operations"]["sample_send"];
+  EXPECT_EQ(router["sample_send_passes"], sends["passes"]);
+  ASSERT_GT(sends["collisions"].get<uint64_t>(), 0u);
+  EXPECT_GT(router["sample_send_passes"].get<uint64_t>(), router["sample_send_conflict_free_passes"].get<uint64_t>());
+  EXPECT_EQ(router["sample_sends"], sends["messages"]);
+  const auto before = rep["nodes_per_pe"]["before_balancing"].get<std::vector<uint32_t>>();
+  const auto after = rep["nodes_per_pe"]["after_balancing"].get<std::vector<uint32_t>>();
+  ASSERT_FALSE(before.empty());
+  EXPECT_EQ(rep["nodes"]["max_per_pe_before_balancing"].get<uint32_t>(), *std::max_element(before.begin(), before.end()));
+  EXPECT_EQ(rep["nodes"]["max_per_pe"].get<uint32_t>(), *std::max_element(after.begin(), after.end()));
+  EXPECT_GT(rep["nodes"]["max_per_pe_before_balancing"].get<uint32_t>(), rep["nodes"]["max_per_pe"].get<uint32_t>());
 }
 
 TEST(Variant0, ReportSaysWhatItSkipped) {

@@ -62,6 +62,21 @@ TEST(ReportDiff, ANumberBeyondItsToleranceDiffers) {
   EXPECT_NE(format_diff(loose, "A", "B").find("~ time_s.total"), std::string::npos);
 }
 
+// A number that falls is as far off as one that rises: the tolerance
+// bounds the size of the relative change (a signed comparison would let
+// every decrease through, in the golden regression too).
+TEST(ReportDiff, ANumberThatFallsBeyondItsToleranceDiffers) {
+  json b = report();
+  b["time_s"]["total"] = 0.74; // report()'s 0.75, 1.3 % lower
+  const ReportDiff d = diff_json(report(), b, tol(1e-3));
+  const FieldDiff& f = only(d);
+  ASSERT_TRUE(f.rel_change);
+  EXPECT_LT(*f.rel_change, 0);
+  EXPECT_FALSE(f.within);
+  EXPECT_FALSE(d.within_tolerance());
+  EXPECT_TRUE(diff_json(report(), b, tol(0.02)).within_tolerance());
+}
+
 TEST(ReportDiff, CountsCompareExactlyAtToleranceZero) {
   json b = report();
   b["router"]["messages"] = 44565;
