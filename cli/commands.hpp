@@ -26,7 +26,8 @@ Runner add_variants(CLI::App& app);
 void write_file_atomically(const std::string& path, const std::string& text);
 void write_stream_atomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 // InputError (naming the path and why) unless a file can be written there:
-// checked before a long run, so the run is not lost for a bad path.
+// checked before a long run, so the run is not lost for a bad path. An
+// empty path (the output was not asked for) passes.
 void check_writable(const std::string& path);
 
 // --host-threads N (default 0: every core the machine reports), and the

@@ -34,6 +34,7 @@ void print_header(const Simulation& sim, const NetbenchArgs& a) {
 }
 
 int run(NetbenchArgs& a) {
+  check_writable(a.json); // before the benchmarks
   a.opt.xnet = a.only != "router";
   a.opt.router = a.only != "xnet";
   SimulationOptions so;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -23,6 +24,11 @@ void write_file_atomically(const std::string& path, const std::string& text) {
 }
 
 void check_writable(const std::string& path) {
+  if (path.empty())
+    return; // not asked for
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError("cannot write '" + path + "': it is a directory");
   const std::string tmp = path + ".tmp"; // what write_stream_atomically writes first
   std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
   if (!out)

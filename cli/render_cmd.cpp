@@ -189,15 +189,31 @@ std::string frame_file(const std::string& path, const std::string& variant, size
 
 // --image writes the PNG and the float image beside it; --float-image
 // alone writes only the float image. A frame of several (variant not
-// empty) gets -<variant>-<k> in its names. Their paths go in the report.
+// empty) gets -<variant>-<k> in its names.
+std::pair<std::string, std::string> frame_images(const RenderArgs& a, const std::string& variant, size_t k) {
+  const bool many = !variant.empty();
+  return {frame_file(a.image, variant, k, many),
+          frame_file(!a.float_image.empty() ? a.float_image
+                     : !a.image.empty()      ? replace_ext(a.image, ".exr")
+                                             : std::string(),
+                     variant, k, many)};
+}
+
+// Every file a run writes, checked before it runs (a bad path costs no
+// simulation): the report, and each frame's images.
+void check_outputs(const RenderArgs& a, const std::vector<std::pair<std::string, Vec3>>& frames, bool many) {
+  check_writable(a.report);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const auto [png, exr] = frame_images(a, many ? frames[k].first : std::string(), k);
+    check_writable(png);
+    check_writable(exr);
+  }
+}
+
+// The frame's images, written; their paths go in the report.
 void write_frame_images(const RenderArgs& a, const Image& img, const std::string& variant, size_t k,
                         nlohmann::json& report) {
-  const bool many = !variant.empty();
-  const std::string png = frame_file(a.image, variant, k, many);
-  const std::string exr = frame_file(!a.float_image.empty() ? a.float_image
-                                     : !a.image.empty()      ? replace_ext(a.image, ".exr")
-                                                             : std::string(),
-                                     variant, k, many);
+  const auto [png, exr] = frame_images(a, variant, k);
   if (!png.empty()) {
     write_image(img, png);
     report["image"]["file"] = png;
@@ -225,8 +241,12 @@ int run(const RenderArgs& a) {
     throw InputError("--float-image '" + a.float_image + "': the float image is .exr or .tif (--image writes the PNG)");
   // --views or --variants: a run of frames, even of one, so the frame is
   // the one named and the report the list the options promise.
-  if (!a.views.empty() || !a.variants.empty())
-    return run_frames(a, req, frames_of(a, req.scene.view_deg), wall0);
+  if (!a.views.empty() || !a.variants.empty()) {
+    const auto frames = frames_of(a, req.scene.view_deg);
+    check_outputs(a, frames, true);
+    return run_frames(a, req, frames, wall0);
+  }
+  check_outputs(a, {{req.variant, req.scene.view_deg}}, false);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   Simulation sim(a.platform, so);

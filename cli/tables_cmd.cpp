@@ -314,6 +314,8 @@ void format_table(const TablesArgs& a, const std::string& note, const nlohmann::
 
 int run(const TablesArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
+  for (const std::string* out : {&a.markdown, &a.csv, &a.json})
+    check_writable(*out); // before the frames: a bad path costs no simulation
   Simulation sim(a.platform);
   if (sim.mimd())
     throw InputError(a.platform + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "

@@ -288,6 +288,14 @@ TEST(CliRender, BadInputExitsTwo) {
   expect_bad_input("render --platform " + mp2() + " --volume box64 --float-image " + dir + "/f.png",
                    "the float image is .exr or .tif");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --timeline-pes 0-3", "--timeline");
+  // Output paths are checked before the run: a directory (the rename at
+  // the end failed, after the frame), for every frame of several.
+  std::filesystem::create_directories(dir + "/out.png");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --image " + dir + "/out.png", "it is a directory");
+  std::filesystem::create_directories(dir + "/f-0-1.png");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --views '1,2,3;4,5,6' --image " + dir + "/f.png",
+                   "f-0-1.png': it is a directory");
+  expect_bad_input("tables --platform " + mp2() + " --volume box64 --json " + dir, "it is a directory");
   expect_bad_input("render --platform " + mp2() + " --volume nosuch64", "nosuch64");
   expect_bad_input("render --platform " + mp2() + " --volume BOX64", "BOX64: neither a built-in volume (box64,");
   expect_bad_input("render --platform " + mp2() + " --volume " + dir + "/none.raw", "none.raw': no such file");
