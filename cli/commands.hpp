@@ -44,6 +44,14 @@ CLI::Validator finite_number(double lo = -std::numeric_limits<double>::infinity(
 // clamps -1 and 2^64 to 2^64 - 1).
 CLI::Validator seed_number();
 
+// Called as `return exit_after_outputs(status);` once a command's outputs
+// are written and closed: flushes stdio and ends the process with `status`
+// without the destructors (SimGrid's teardown of a platform's thousands of
+// hosts and links was 8 % of a 64^3 frame's whole process: 13 ms of 180,
+// hyperfine). Builds with sanitizers return `status` instead, so their
+// leak checks still run.
+int exit_after_outputs(int status);
+
 // Peak resident memory of this process, in bytes.
 long peak_rss_bytes();
 

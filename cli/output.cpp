@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -85,6 +86,15 @@ CLI::Validator finite_number(double lo, bool lo_open, double hi) {
         return std::string();
       },
       bounded ? "in " + range.str() : "FINITE");
+}
+
+int exit_after_outputs(int status) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  return status;
+#else
+  std::fflush(nullptr);
+  std::_Exit(status);
+#endif
 }
 
 CLI::Validator seed_number() {

@@ -57,7 +57,7 @@ int run(const PlatformArgs& a) {
   }
   for (const auto& [k, v] : s.simgrid_config())
     std::printf("config %-24s %s\n", k.c_str(), v.c_str());
-  return 0;
+  return exit_after_outputs(0);
 }
 
 } // namespace

@@ -273,7 +273,7 @@ int run(const RenderArgs& a) {
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
   print_summary(a, out);
-  return 0;
+  return exit_after_outputs(0);
 }
 
 // Several frames in one process: the platform loaded, the volume read and
@@ -347,7 +347,7 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
   // A run that rendered nothing failed, as a lone refused frame does.
-  return refused == frames.size() ? 2 : 0;
+  return exit_after_outputs(refused == frames.size() ? 2 : 0);
 }
 
 // The MIMD platforms' options: the work-stealing seed, the send buffering

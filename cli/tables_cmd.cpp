@@ -364,7 +364,7 @@ int run(const TablesArgs& a) {
                                                  {"views", a.views}, {"node_sampling", a.node_sampling},
                                                  {"filter", a.filter}, {"rows", rows}}
                                           .dump(2) + "\n");
-  return 0;
+  return exit_after_outputs(0);
 }
 
 } // namespace
