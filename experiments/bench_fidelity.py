@@ -9,7 +9,7 @@ difference and both wall times, and checks its targets:
   * 64 consecutive 4096-PE random permutations in at most 0.15 s of wall time,
   * peak memory under 500 MB.
 
-Usage: experiments/bench_fidelity.py [--platform F] [--pwsim BIN]
+Usage: experiments/bench_fidelity.py [--platform F] [--pwsim BIN] [--seed S]
 Exit status 0 when every target is met, 1 otherwise. Wall times vary from
 run to run (about 25 % on this kind of machine); simulated times do not.
 """

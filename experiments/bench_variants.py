@@ -11,10 +11,11 @@ import sys
 import time
 
 import settings
-from pwsim_run import guard, platform, tables
+from pwsim_run import guard, parse_no_options, platform, tables
 
 
 def main():
+    parse_no_options(__doc__)
     total_frames = 0.0
     t0 = time.monotonic()
     for vol in settings.VOLUMES:

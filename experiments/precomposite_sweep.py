@@ -15,8 +15,10 @@ beside the published figures (never fitted):
 Writes results/precomposite_sweep.{csv,json} and, where matplotlib is
 available to /usr/bin/python3, results/precomposite_sweep.png.
 
-Usage: experiments/precomposite_sweep.py [--quick] [--out DIR]
+Usage: experiments/precomposite_sweep.py [--quick] [--out DIR] [--plot-only] [--from-runs DIR]
   --quick: 64^3 and 128^3 only (minutes instead of tens of minutes).
+  --plot-only: redraw the plot from the JSON of an earlier run.
+  --from-runs DIR: read every run from DIR/MACHINE/VOLUME/VARIANT.json (the workflow's).
 """
 import argparse
 import csv

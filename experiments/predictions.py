@@ -26,7 +26,7 @@ calibration and under the fit on all ten table rows.
 Writes results/predictions.{md,json}. Targets (issue 13): every table total
 within 15 % under LOO; MP-1 and 16K MP-2 within 25 %.
 
-Usage: experiments/predictions.py [--views "RX,RY,RZ;..."] [--skip-large]
+Usage: experiments/predictions.py [--views "RX,RY,RZ;..."] [--skip-large] [--out DIR]
 """
 import argparse
 import json

@@ -170,6 +170,13 @@ def parse_with_out(doc, add_arguments):
     return args
 
 
+def parse_no_options(doc):
+    """The command line of a script that takes no options: --help prints
+    its docstring's first line, anything else is bad usage (status 2)."""
+    import argparse
+    argparse.ArgumentParser(description=doc.splitlines()[0]).parse_args()
+
+
 def write_atomically(path, text):
     """Writes `text` to `path` under a temporary name, then renames it: a
     reader never sees a half-written file."""

@@ -31,7 +31,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 def parse(argv):
     ours, extra = (argv[:argv.index("--")], argv[argv.index("--") + 1:]) if "--" in argv else (argv, [])
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 epilog="Arguments after -- go to snakemake as they are (e.g. -- --dry-run).")
     ap.add_argument("--quick", action="store_true", help="reduced sizes: one view, 64^3 and 128^3")
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     ap.add_argument("--cores", type=int, default=os.cpu_count() or 1)

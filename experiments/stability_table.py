@@ -13,7 +13,7 @@ import sys
 import tempfile
 
 import settings
-from pwsim_run import PwsimError, guard, platform, render
+from pwsim_run import PwsimError, guard, parse_no_options, platform, render
 
 
 def scene(tmp, name, body):
@@ -71,6 +71,7 @@ def cases(tmp):
 
 
 def main():
+    parse_no_options(__doc__)
     with tempfile.TemporaryDirectory() as tmp:
         base_time = None
         print("%-40s %-36s %-22s %s" % ("case", "property", "measured", "held"))

@@ -8,6 +8,7 @@ prints each frame time with its deviation from the sweep's mean. Target:
 every frame within 5 % of the mean. Exit status 1 if one is not.
 
 Usage: experiments/view_sweep.py [--axis x|y|z] [--platform NAME] [--schedule natural|coloured]
+                                [--volumes box64,brain64]
 """
 import argparse
 import sys
