@@ -346,8 +346,9 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
                          {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()}};
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
-  // A run that rendered nothing failed, as a lone refused frame does.
-  return exit_after_outputs(refused == frames.size() ? 2 : 0);
+  // With --keep-going a refusal is a result (the workflow records that a
+  // configuration does not fit), even when every frame is refused.
+  return exit_after_outputs(0);
 }
 
 // The MIMD platforms' options: the work-stealing seed, the send buffering
@@ -401,7 +402,7 @@ Runner add_render(CLI::App& app) {
   app.add_flag("--keep-going", a->keep_going,
                "several frames: a frame pwsim refuses (it does not fit, the variant cannot run there) is listed in "
                "the report as {\"variant\", \"view_deg\", \"error\"} and said on stderr, and the other frames run "
-               "(exit status 0; 2 when every frame is refused)");
+               "(exit status 0, also when every frame is refused: the list says so)");
   app.add_option("--filter", a->filter, "trilinear, nearest or tricubic (cubic B-spline); overrides the scene")
       ->check(CLI::IsMember({"trilinear", "nearest", "tricubic"}));
   app.add_option("--early-termination", a->early_termination,

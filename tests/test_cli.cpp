@@ -709,10 +709,11 @@ TEST(CliRender, KeepGoingListsARefusedFrameAndRunsTheRest) {
   EXPECT_EQ(last["network"], single["network"]);
   EXPECT_EQ(last["image"]["float_digest"], single["image"]["float_digest"]);
   expect_bad_input("render" + plat + "--variants 0,precomposite --no-reference", "pre-compositing");
-  // Every frame refused: the list is written, and the run failed.
+  // Every frame refused: the list is written, and it is the result (the
+  // workflow records configurations that do not fit this way).
   const auto none = test::run_command(pwsim_cmd("render" + plat + "--variants precomposite --views '30,20,0;1,2,3' "
                                                 "--keep-going --no-reference --report " + dir + "/none.json"));
-  EXPECT_EQ(none.exit_status, 2) << none.err;
+  EXPECT_EQ(none.exit_status, 0) << none.err;
   EXPECT_NE(none.err.find("2 of 2 frames refused"), std::string::npos) << none.err;
   EXPECT_EQ(json::parse(test::read_text(dir + "/none.json"))["frames"].size(), 2u);
 }
