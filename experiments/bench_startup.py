@@ -8,6 +8,9 @@ median is printed with the fastest and slowest, beside the target:
   pwsim --version                        <= 0.05 s
   pwsim platform, netbench (no image)    (no target; OpenImageIO not loaded)
   render box64 v0 --no-reference         <= 0.2 s and <= 10 x the ray caster
+and first, as the floor under every command that simulates, a program
+that only links SimGrid and returns (compiled here with pkg-config's
+flags; left out when no compiler is found).
 The ray caster's time is the report's raycaster.wall_s of a run with the
 reference (median over the same repeats). Each command's peak resident
 memory is measured once more under /usr/bin/time (its %M): a change of
@@ -41,6 +44,25 @@ def timed(cmd, repeats):
     return statistics.median(walls), min(walls), max(walls)
 
 
+def simgrid_floor(tmp):
+    """A program that links SimGrid (as Debian builds it, with the ns-3
+    libraries it needs) and returns at once: the start-up no pwsim command
+    that simulates can go below. None when it cannot be compiled here."""
+    src, exe = os.path.join(tmp, "floor.cpp"), os.path.join(tmp, "floor")
+    with open(src, "w") as f:
+        f.write("#include <simgrid/s4u.hpp>\n"
+                "int main(int argc, char** argv) {\n"
+                "  if (argc > 99) simgrid::s4u::Engine e(&argc, argv); // linked, never run\n"
+                "  return 0;\n}\n")
+    try:
+        flags = subprocess.run(["pkg-config", "--cflags", "--libs", "simgrid"], check=True, capture_output=True,
+                               text=True).stdout.split()
+        subprocess.run(["c++", "-O2", src, "-o", exe] + flags, check=True, capture_output=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return [exe]
+
+
 def peak_mb(cmd):
     """Peak resident memory of one run of `cmd` in MB (/usr/bin/time's %M)."""
     r = subprocess.run(["/usr/bin/time", "-f", "%M"] + cmd, check=True, stdout=subprocess.DEVNULL,
@@ -57,7 +79,9 @@ def main():
     paper = platform(settings.PAPER_MACHINE)
     with tempfile.TemporaryDirectory() as tmp:
         frame = [pw, "render", "--platform", paper, "--volume", "box64", "--variant", "0", "--view", args.view]
-        cases = [("pwsim --version", [pw, "--version"], 0.05),
+        floor = simgrid_floor(tmp)
+        cases = [("SimGrid linked, nothing run", floor, None)] if floor else []
+        cases += [("pwsim --version", [pw, "--version"], 0.05),
                  ("pwsim platform", [pw, "platform", "--platform", paper], None),
                  ("netbench --only xnet (mp1-1024)", [pw, "netbench", "--platform", platform("mp1-1024"), "--only",
                                                       "xnet", "--json", os.path.join(tmp, "n.json")], None),
