@@ -2,6 +2,7 @@
 // programs on it.
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include "raycast.hpp"
 #include "mimd_render.hpp"
 #include "render.hpp"
+#include "work_stealing.hpp"
 
 using namespace pwsim;
 using nlohmann::json;
@@ -228,6 +230,40 @@ TEST(MimdMachine, BarrierCostsTheBarrierCyclesOfThePlatform) {
   EXPECT_NEAR(t["after"].get<double>(), 150'000 / t["clock_hz"].get<double>() +
                                            t["barrier_cycles"].get<double>() / t["clock_hz"].get<double>(),
               1e-12);
+}
+
+// One steal takes half the victim's items left, rounded down, at most the
+// chunk; none from a victim with one item (it keeps it).
+TEST(WorkStealing, AStealTakesHalfRoundedDownAtMostTheChunk) {
+  EXPECT_EQ(steal_size(0, 16), 0u);
+  EXPECT_EQ(steal_size(1, 16), 0u);
+  EXPECT_EQ(steal_size(2, 16), 1u);
+  EXPECT_EQ(steal_size(7, 16), 3u); // not 4: rounded down
+  EXPECT_EQ(steal_size(9, 16), 4u);
+  EXPECT_EQ(steal_size(100, 16), 16u);
+  EXPECT_EQ(steal_size(100, 1), 1u);
+}
+
+// A thief returns to the victim of its last successful steal; after a
+// failure it draws again, never itself, and the draws are the seed's
+// sequence whatever happened between them.
+TEST(WorkStealing, ASuccessfulVictimIsProbedAgainFirst) {
+  VictimChoice a(7, 3, 16), b(7, 3, 16);
+  const uint32_t first = a.next();
+  EXPECT_NE(first, 3u);
+  EXPECT_LT(first, 16u);
+  a.succeeded(first);
+  for (int i = 0; i < 5; ++i)
+    EXPECT_EQ(a.next(), first); // no draw while it keeps succeeding
+  a.failed();
+  EXPECT_EQ(b.next(), first);
+  const uint32_t second = b.next(); // b's second draw
+  EXPECT_EQ(a.next(), second);      // a's too: the successes drew nothing
+  std::set<uint32_t> seen;
+  VictimChoice c(1, 0, 4);
+  for (int i = 0; i < 200; ++i)
+    seen.insert(c.next());
+  EXPECT_EQ(seen, (std::set<uint32_t>{1, 2, 3})); // every other PE, never the thief
 }
 
 TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {

@@ -16,6 +16,7 @@
 #include "mimd_balance_plan.hpp"
 #include "patterns.hpp"
 #include "sampling.hpp"
+#include "work_stealing.hpp"
 
 namespace pwsim {
 
@@ -569,22 +570,19 @@ void Frame::take_own_work(uint32_t p, Outbox& out) {
 }
 
 void Frame::steal_work(uint32_t p, Outbox& out) {
-  SplitMix64 rng(mimd.seed * 0x9E3779B97F4A7C15ull + p);
+  VictimChoice victims(mimd.seed, p, pes); // work_stealing.hpp
   uint32_t failures = 0;
-  int64_t last_victim = -1; // a successful victim is probed again first
   while (failures < mimd.steal_attempts) {
-    uint32_t v = last_victim >= 0 ? static_cast<uint32_t>(last_victim) : static_cast<uint32_t>(rng.below(pes - 1));
-    if (last_victim < 0 && v >= p)
-      ++v; // anyone but itself
+    const uint32_t v = victims.next();
     const auto [from, to] = reserve_steal(p, v);
     if (from == to) {
       ++failures;
       ++report.failed_probes;
-      last_victim = -1;
+      victims.failed();
       continue;
     }
     failures = 0;
-    last_victim = v;
+    victims.succeeded(v);
     const std::vector<HeldNode> got = fetch_stolen(p, v, from, to);
     run_items(p, got, 0, static_cast<uint32_t>(got.size()), out);
   }
@@ -596,9 +594,9 @@ std::pair<uint32_t, uint32_t> Frame::reserve_steal(uint32_t p, uint32_t v) {
                      [&] {
                        PeState& victim = pe[v];
                        const uint32_t avail = victim.tail > victim.head ? victim.tail - victim.head : 0;
-                       if (avail < 2)
+                       const uint32_t k = steal_size(avail, mimd.steal_chunk);
+                       if (k == 0)
                          return; // the victim keeps its last item
-                       const uint32_t k = std::min(mimd.steal_chunk, avail / 2);
                        to = victim.tail;
                        from = to - k;
                        victim.tail = from;
