@@ -28,6 +28,24 @@ Scene scene_for(const std::string& volume) {
 const std::vector<Vec3> ten_views{{0, 0, 0},  {45, 0, 0}, {90, 0, 0},   {0, 45, 0},    {0, 90, 0},
                                   {0, 0, 45}, {0, 0, 90}, {30, 20, 10}, {-60, 75, 5}, {130, -40, 200}};
 
+// A frame's request on a built-in volume, without the ray caster.
+RenderRequest request(const std::string& volume, const Vec3& view, const std::string& variant = "0") {
+  RenderRequest req;
+  req.scene = scene_for(volume);
+  req.scene.view_deg = view;
+  req.variant = variant;
+  req.compare_with_raycaster = false;
+  return req;
+}
+
+// The report of one frame on the 4096-PE MP-2, rendered in a child process.
+json report_on_mp2(const RenderRequest& req) {
+  return json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+    return render(sim, req).report.dump();
+  }));
+}
+
 // Renders every view with variant 0 and the ray caster in one simulation;
 // returns, per view, the comparison.
 json verify_volume(const std::string& volume) {
@@ -180,15 +198,7 @@ TEST(Variant0, HostThreadsChangeNoNumber) {
 // is the largest of the per-PE counts before it (more than after: variant
 // 5 balances box64 from 22 nodes to 1).
 TEST(Variant5, ReportSummariesAreTheirCounts) {
-  const json rep = json::parse(test::run_isolated([&] {
-    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
-    RenderRequest req;
-    req.scene = scene_for("box64");
-    req.scene.view_deg = {30, 20, 0};
-    req.variant = "5";
-    req.compare_with_raycaster = false;
-    return render(sim, req).report.dump();
-  }));
+  const json rep = report_on_mp2(request("box64", {30, 20, 0}, "5"));
   const json& router = rep["router"];
   const json& sends = rep["operations"]["sample_send"];
   EXPECT_EQ(router["sample_send_passes"], sends["passes"]);
@@ -204,13 +214,7 @@ TEST(Variant5, ReportSummariesAreTheirCounts) {
 }
 
 TEST(Variant0, ReportSaysWhatItSkipped) {
-  const json rep = json::parse(test::run_isolated([&] {
-    Simulation sim(test::source_path("platforms/mp2-4096.xml"));
-    RenderRequest req;
-    req.scene = scene_for("box64");
-    req.compare_with_raycaster = false;
-    return render(sim, req).report.dump();
-  }));
+  const json rep = report_on_mp2(request("box64", {0, 0, 0}));
   std::string stages;
   for (const auto& s : rep["skipped_stages"])
     stages += s["stage"].get<std::string>() + ";";
