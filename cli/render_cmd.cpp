@@ -231,6 +231,9 @@ int run(const RenderArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   RenderRequest req = make_request(a);
   if (a.dump_scene) {
+    if (!a.views.empty() || !a.variants.empty())
+      throw InputError("--dump-scene prints one scene (one view; the variant is not part of it): give --view, not "
+                       "--views or --variants");
     std::fputs(scene_toml(req.scene).c_str(), stdout);
     return 0;
   }

@@ -288,6 +288,7 @@ TEST(CliRender, BadInputExitsTwo) {
   expect_bad_input("render --platform " + mp2() + " --volume box64 --float-image " + dir + "/f.png",
                    "the float image is .exr or .tif");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --timeline-pes 0-3", "--timeline");
+  expect_bad_input("render --volume box64 --views '1,2,3;4,5,6' --dump-scene", "--dump-scene prints one scene");
   // Output paths are checked before the run: a directory (the rename at
   // the end failed, after the frame), for every frame of several.
   std::filesystem::create_directories(dir + "/out.png");
