@@ -17,6 +17,7 @@
 #include "build_info.hpp"
 #include "commands.hpp"
 #include "errors.hpp"
+#include "numbers.hpp"
 
 namespace pwsim::cli {
 
@@ -78,8 +79,7 @@ CLI::Validator finite_number(double lo, bool lo_open, double hi) {
   return CLI::Validator(
       [=, r = range.str()](const std::string& text) {
         double x = 0;
-        const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), x);
-        if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(x))
+        if (!parse_finite(text, x))
           return std::string("'" + text + "' is not a finite number");
         if ((lo_open ? x <= lo : x < lo) || x > hi)
           return std::string("'" + text + "' is not in " + r);
@@ -88,8 +88,17 @@ CLI::Validator finite_number(double lo, bool lo_open, double hi) {
       bounded ? "in " + range.str() : "FINITE");
 }
 
-int exit_after_outputs(int status) {
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(leak_sanitizer)
+#define PWSIM_SANITIZED 1
+#endif
+#endif
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define PWSIM_SANITIZED 1
+#endif
+
+int exit_after_outputs(int status) {
+#ifdef PWSIM_SANITIZED
   return status;
 #else
   std::fflush(nullptr);

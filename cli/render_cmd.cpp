@@ -161,10 +161,12 @@ std::vector<std::string> split_list(const std::string& text, char sep, const std
 // The frames of a run: each (variant, view) of --variants x --views, or
 // the one of --variant and --view (or the scene's view).
 std::vector<std::pair<std::string, Vec3>> frames_of(const RenderArgs& a, const Vec3& scene_view) {
-  std::vector<std::string> variants;
-  for (const auto& v : split_list(a.variants.empty() ? a.variant : a.variants, ',',
-                                  a.variants.empty() ? "--variant" : "--variants"))
-    variants.push_back((void(find_variant(v)), v)); // unknown names: one line, exit 2
+  // --variant names one variant; --variants a list (unknown names: one
+  // line, exit 2).
+  std::vector<std::string> variants = a.variants.empty() ? std::vector<std::string>{a.variant}
+                                                         : split_list(a.variants, ',', "--variants");
+  for (const auto& v : variants)
+    find_variant(v);
   std::vector<Vec3> views;
   if (a.views.empty())
     views.push_back(scene_view);
@@ -199,14 +201,20 @@ std::pair<std::string, std::string> frame_images(const RenderArgs& a, const std:
                      variant, k, many)};
 }
 
-// Every file a run writes, checked before it runs (a bad path costs no
-// simulation): the report, and each frame's images.
+// Every file a run writes, checked before it runs (a bad path or name
+// costs no simulation, and is not taken for a frame --keep-going lists as
+// refused): the report, each frame's images and timeline.
 void check_outputs(const RenderArgs& a, const std::vector<std::pair<std::string, Vec3>>& frames, bool many) {
   check_writable(a.report);
   for (size_t k = 0; k < frames.size(); ++k) {
-    const auto [png, exr] = frame_images(a, many ? frames[k].first : std::string(), k);
-    check_writable(png);
-    check_writable(exr);
+    const std::string variant = many ? frames[k].first : std::string();
+    const auto [png, exr] = frame_images(a, variant, k);
+    for (const std::string& image : {png, exr})
+      if (!image.empty()) {
+        check_image_name(image);
+        check_writable(image);
+      }
+    check_writable(frame_file(a.timeline, variant, k, many));
   }
 }
 

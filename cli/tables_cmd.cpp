@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "numbers.hpp"
 #include "figures.hpp"
 #include "frame_child.hpp"
 #include "octree.hpp"
@@ -100,10 +101,8 @@ Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
     *note = "threshold " + fmt(scene.threshold, 0) + " chosen so that variant 3 has " + std::to_string(count) +
             " nodes (target " + std::to_string(a.auto_nodes) + ")";
   } else {
-    const std::string& t = a.threshold;
-    const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), scene.threshold);
-    if (t.empty() || ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(scene.threshold))
-      throw InputError("--threshold '" + t + "' is not a finite number or auto");
+    if (!parse_finite(a.threshold, scene.threshold))
+      throw InputError("--threshold '" + a.threshold + "' is not a finite number or auto");
     *note = "threshold " + a.threshold;
   }
   if (scene.threshold > 0) {
@@ -314,8 +313,15 @@ void format_table(const TablesArgs& a, const std::string& note, const nlohmann::
 
 int run(const TablesArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
+  // Bad input before any loading: a bad path or list costs no simulation.
   for (const std::string* out : {&a.markdown, &a.csv, &a.json})
-    check_writable(*out); // before the frames: a bad path costs no simulation
+    check_writable(*out);
+  const auto variants = split(a.variants, ',');
+  if (variants.empty())
+    throw InputError("--variants '" + a.variants + "': give at least one variant (" + variant_names() + ")");
+  double threshold = 0;
+  if (a.threshold != "auto" && !parse_finite(a.threshold, threshold))
+    throw InputError("--threshold '" + a.threshold + "' is not a finite number or auto");
   Simulation sim(a.platform);
   if (sim.mimd())
     throw InputError(a.platform + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
@@ -326,9 +332,6 @@ int run(const TablesArgs& a) {
   std::string note;
   const Scene scene = table_scene(a, vol, &note);
   const std::vector<Vec3> views = table_views(a.views);
-  const auto variants = split(a.variants, ',');
-  if (variants.empty())
-    throw InputError("--variants '" + a.variants + "': give at least one variant (" + variant_names() + ")");
   const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
   OctreeStore octrees;
   add_octrees(octrees, sim, vol, scene.threshold, variants);

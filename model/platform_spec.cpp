@@ -16,6 +16,7 @@
 #include <pugixml.hpp>
 
 #include "errors.hpp"
+#include "numbers.hpp"
 #include "kernel_costs.hpp"
 #include "simgrid_settings.hpp"
 
@@ -303,8 +304,7 @@ void check_params(const Source& src, const pugi::xml_node& zone, const PlatformS
         throw InputError(src.at_prop(s, name) + "is not a positive integer");
     } else if (d.kind == Kind::real) {
       double x = 0;
-      const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
-      if (ec != std::errc() || ptr != v.data() + v.size() || !std::isfinite(x) || x < 0)
+      if (!parse_finite(v, x) || x < 0)
         throw InputError(src.at_prop(s, name) + "is not a finite number >= 0");
       // Cycle counts are summed over steps in 64-bit integers and doubles
       // exact to 2^53: a cost of 80 s a step on a 12.5 MHz PE is beyond any
@@ -315,9 +315,9 @@ void check_params(const Source& src, const pugi::xml_node& zone, const PlatformS
       throw InputError(src.at_prop(s, name) + "is empty");
     }
   }
-  check_no_unknown_props(src, s);
   if (s.integer("pwsim_platform_format") != 1)
     throw InputError(src.at_prop(s, "pwsim_platform_format") + "is not a format this pwsim reads (1)");
+  check_no_unknown_props(src, s);
   if (s.real("clock_hz") <= 0)
     throw InputError(src.at_prop(s, "clock_hz") + "must be > 0");
 }
@@ -397,7 +397,7 @@ ClusterSpec read_simd_cluster(const Source& src, const pugi::xml_node& zone, con
     throw InputError(at + "radical '" + radical + "' should be '" + want + "'");
   c.count = static_cast<uint32_t>(expected);
   read_rates(at, node, c);
-  if (std::fabs(c.speed_flops - s.real("clock_hz")) > 1e-9 * std::max(c.speed_flops, s.real("clock_hz")))
+  if (!relatively_close(c.speed_flops, s.real("clock_hz")))
     throw InputError(at + "speed differs from clock_hz (1 flop is 1 cycle)");
   return c;
 }
@@ -526,12 +526,11 @@ ClusterSpec read_mimd_cluster(const Source& src, const pugi::xml_node& zone, con
   if (c.sharing_policy != "SPLITDUPLEX")
     throw InputError(at + "sharing_policy must be SPLITDUPLEX (one link each way per network link)");
   read_rates(at, node, c);
-  const auto close = [](double a, double b) { return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b)); };
-  if (!close(c.speed_flops, s.real("clock_hz")))
+  if (!relatively_close(c.speed_flops, s.real("clock_hz")))
     throw InputError(at + "speed differs from clock_hz (1 flop is 1 cycle)");
-  if (!close(c.bw_Bps, s.real("link_bandwidth_Bps")))
+  if (!relatively_close(c.bw_Bps, s.real("link_bandwidth_Bps")))
     throw InputError(at + "bw differs from link_bandwidth_Bps");
-  if (!close(c.lat_s, s.real("hop_latency_cycles") / s.real("clock_hz")))
+  if (!relatively_close(c.lat_s, s.real("hop_latency_cycles") / s.real("clock_hz")))
     throw InputError(at + "lat differs from hop_latency_cycles / clock_hz");
   return c;
 }

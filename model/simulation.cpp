@@ -39,7 +39,8 @@ Simulation::Simulation(const std::string& platform_file, const SimulationOptions
     // An unknown name, or a value of the wrong type: SimGrid's first line
     // (a list of every setting follows an unknown name).
     const std::string what = e.what();
-    throw InputError(given + ": SimGrid refused a setting: " + what.substr(0, what.find('\n')));
+    throw InputError((given.empty() ? std::string("SimGrid") : given + ": SimGrid") + " refused a setting: " +
+                     what.substr(0, what.find('\n')));
   }
   // SimGrid 3.32 records categorised utilisation under the uncategorised
   // variables, and dies when they are not declared (tracing.hpp).
@@ -61,9 +62,9 @@ Simulation::Simulation(const std::string& platform_file, const SimulationOptions
     throw InputError(std::string("SimGrid refused the platform: ") + e.what());
   } catch (const std::invalid_argument& e) {
     throw InputError(platform_file + ": SimGrid refused the platform: " + e.what());
-  } catch (const std::out_of_range& e) { // an unknown <config> setting; a list of every setting follows
+  } catch (const std::out_of_range& e) { // e.g. an unknown <config> setting; a list of every setting follows
     const std::string what = e.what();
-    throw InputError(platform_file + ": SimGrid refused the platform's <config>: " + what.substr(0, what.find('\n')));
+    throw InputError(platform_file + ": SimGrid refused the platform: " + what.substr(0, what.find('\n')));
   }
   if (spec_->mimd())
     mimd_ = std::make_unique<MimdMachine>(*spec_);

@@ -155,9 +155,16 @@ TEST(Cli, SimGridSettingsSimGridCannotRunWithExitTwo) {
   expect_bad_input(run + "foo", "--cfg foo: a SimGrid setting is NAME:VALUE");            // aborted
   expect_bad_input(run + "foo/bar:1", "--cfg foo/bar:1: SimGrid refused a setting: Bad config key: foo/bar");
   expect_bad_input(run + "tracing:maybe", "--cfg tracing:maybe: SimGrid refused a setting: not a boolean");
+  // SimGrid reads one --cfg as several settings (split at commas and
+  // spaces): each is checked, and several good ones pass.
+  expect_bad_input(run + "tracing/precision:6,network/model:ns-3", "network/model = 'ns-3'"); // SIGFPE
+  expect_bad_input(run + "maxmin/concurrency-limit:0", "maxmin/concurrency-limit = '0'");  // deadlock, abort
+  expect_bad_input(run + "smpi/bw-factor:0:-1", "smpi/bw-factor = '0:-1'");                // abort
   // A value pwsim has a rule for and accepts runs.
   const auto ok = test::run_command(pwsim_cmd("netbench --max-distance 1 --repeats 0 --platform " + mp2 +
-                                              " --cfg network/model:LV08 --cfg maxmin/precision:1e-6"));
+                                              " --cfg network/model:LV08 --cfg maxmin/precision:1e-6"
+                                              " --cfg 'surf/precision:1e-9,maxmin/precision:1e-6'"
+                                              " --cfg 'smpi/bw-factor:65472:0.94;15424:0.69'"));
   EXPECT_EQ(ok.exit_status, 0) << ok.err;
 }
 
@@ -297,6 +304,12 @@ TEST(CliRender, BadInputExitsTwo) {
   expect_bad_input("render --platform " + mp2() + " --volume box64 --views '1,2,3;4,5,6' --image " + dir + "/f.png",
                    "f-0-1.png': it is a directory");
   expect_bad_input("tables --platform " + mp2() + " --volume box64 --json " + dir, "it is a directory");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --image " + dir + "/i.jpg", "i.jpg: image name must end");
+  // A timeline path that cannot be written is bad input, not a frame
+  // --keep-going would list as refused (and exit 0).
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --variants 0,3 --keep-going --timeline /nonexistent/t.json",
+                   "cannot write '/nonexistent/t-0-0.json'");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --variant 0,3", "variant '0,3'"); // one name; --variants lists
   expect_bad_input("render --platform " + mp2() + " --volume nosuch64", "nosuch64");
   expect_bad_input("render --platform " + mp2() + " --volume BOX64", "BOX64: neither a built-in volume (box64,");
   expect_bad_input("render --platform " + mp2() + " --volume " + dir + "/none.raw", "none.raw': no such file");
@@ -337,7 +350,7 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
       {"platform-binary.xml", "platform-binary.xml:5: malformed XML"},
       {"platform-config-model.xml", "platform-config-model.xml:14: <config>: SimGrid setting network/model = 'ns-3' must be one of"},
       {"platform-config-precision.xml", "platform-config-precision.xml:20: <config>: SimGrid setting surf/precision = '-1'"},
-      {"platform-config-unknown.xml", "platform-config-unknown.xml: SimGrid refused the platform's <config>: Bad config key: foo/bar"},
+      {"platform-config-unknown.xml", "platform-config-unknown.xml: SimGrid refused the platform: Bad config key: foo/bar"},
       {"platform-cycles-huge.xml", "property 'cycles_composite' = '4611686018427387904' is more than 1e9 cycles"},
       {"platform-speed-clock.xml", "cluster 'xnet': speed differs from clock_hz"},
       {"platform-prop-typo.xml", "property 'cycles_compsite' = '1' is not a property of the SIMD model (pwsim platform "

@@ -200,10 +200,6 @@ TEST(MimdPlatform, RefusesInconsistentFilesNamingTheLine) {
   EXPECT_NE(e.find("lacks the property 'barrier_cycles'"), std::string::npos) << e;
 }
 
-// Closed forms on the 8-node torus (2 PEs a node, 300 MB/s links, 2-cycle
-// hops at 150 MHz, 300 cycles of message start-up): a put of B bytes over
-// h hops takes 300 / 150e6 + h * 2 / 150e6 + B / 300e6 seconds; two puts
-// through one link share it (max-min: half the bandwidth each).
 // A barrier costs the platform's barrier_cycles once every PE has reached
 // it: barrier_cycles / clock_hz after the last arrival (PE 3, which first
 // computes 150,000 cycles: 1 ms at 150 MHz). barrier_cycles (t3d-16: 150)
@@ -266,6 +262,10 @@ TEST(WorkStealing, ASuccessfulVictimIsProbedAgainFirst) {
   EXPECT_EQ(seen, (std::set<uint32_t>{1, 2, 3})); // every other PE, never the thief
 }
 
+// Closed forms on the 8-node torus (2 PEs a node, 300 MB/s links, 2-cycle
+// hops at 150 MHz, 300 cycles of message start-up): a put of B bytes over
+// h hops takes 300 / 150e6 + h * 2 / 150e6 + B / 300e6 seconds; two puts
+// through one link share it (max-min: half the bandwidth each).
 TEST(MimdMachine, PutTimesFollowTheTorusClosedForm) {
   const json t = json::parse(test::run_isolated([] {
     Simulation sim(t3d("t3d-16"));

@@ -94,11 +94,15 @@ const ImageIoModule& image_files() {
   return *module;
 }
 
+void check_image_name(const std::string& path) {
+  if (!ends_with(path, ".png") && !ends_with(path, ".exr") && !ends_with(path, ".tif") && !ends_with(path, ".tiff"))
+    throw InputError(path + ": image name must end in .png, .exr, .tif or .tiff");
+}
+
 void write_image(const Image& img, const std::string& path) {
+  check_image_name(path);
   const bool is_float = ends_with(path, ".exr") || ends_with(path, ".tif") || ends_with(path, ".tiff");
   const bool is_png = ends_with(path, ".png");
-  if (!is_float && !is_png)
-    throw InputError(path + ": image name must end in .png, .exr, .tif or .tiff");
   const int w = static_cast<int>(img.width()), h = static_cast<int>(img.height());
   const std::string tmp = path + ".tmp" + (is_png ? ".png" : is_float && ends_with(path, ".exr") ? ".exr" : ".tif");
   std::string err;

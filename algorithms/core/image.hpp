@@ -37,6 +37,9 @@ uint8_t to_8bit(float c);
 // name, so an .exr holds A first: read it by channel name
 // (docs/conventions.md). InputError if it cannot be written.
 void write_image(const Image& img, const std::string& path);
+// InputError unless `path` names a kind write_image writes (.png, .exr,
+// .tif, .tiff): checked before a run as well as at the write.
+void check_image_name(const std::string& path);
 // Reads a float image by channel name: C from "Y" (or "C", the name before
 // issue 15), A from "A"; a file without those names: the first channel as
 // C and the second as A.
