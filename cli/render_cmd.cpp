@@ -260,7 +260,13 @@ int run(const RenderArgs& a) {
   check_outputs(a, {{req.variant, req.scene.view_deg}}, false);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
-  Simulation sim(a.platform, so);
+  PlatformSpec spec = PlatformSpec::load(a.platform);
+  // The volume, its classification and the frame's VP plan are made on a
+  // thread of their own while SimGrid loads the platform on this one.
+  auto ahead = prepare_host_inputs(spec, req, {req.variant}, true);
+  Simulation sim(std::move(spec), so);
+  const std::unique_ptr<HostInputs> host = ahead.get();
+  host->lend_to(req);
   // A progress line for frames above 128^3 voxels (a VP step a voxel of
   // every PE), on a terminal (cli/progress.hpp).
   std::unique_ptr<Progress> progress;
@@ -319,17 +325,16 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
                std::chrono::steady_clock::time_point wall0) {
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
-  Simulation sim(a.platform, so);
-  const Volume vol = load_scene_volume(req.scene);
-  const Classified cls = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
-  req.volume = &vol;
-  req.classified = &cls;
   std::vector<std::string> variants;
   for (const auto& f : frames)
     variants.push_back(f.first);
-  OctreeStore octrees;
-  add_octrees(octrees, sim, vol, req.scene.threshold, variants);
-  req.octrees = &octrees;
+  PlatformSpec spec = PlatformSpec::load(a.platform);
+  // The volume, its classification and the frames' octrees are made on a
+  // thread of their own while SimGrid loads the platform on this one.
+  auto ahead = prepare_host_inputs(spec, req, variants, false);
+  Simulation sim(std::move(spec), so);
+  const std::unique_ptr<HostInputs> host = ahead.get();
+  host->lend_to(req);
   nlohmann::json all = nlohmann::json::array();
   size_t refused = 0;
   Progress progress("render", "frames", frames.size());

@@ -334,7 +334,7 @@ int run(const TablesArgs& a) {
   const std::vector<Vec3> views = table_views(a.views);
   const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
   OctreeStore octrees;
-  add_octrees(octrees, sim, vol, scene.threshold, variants);
+  add_octrees(octrees, sim.spec(), vol, scene.threshold, variants);
   TableContext t{a, sim, scene, vol, cls, octrees, views, {}, {}};
   for (const auto& v : views)
     t.reference.push_back(raycast(cls, v, scene.filter));

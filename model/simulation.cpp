@@ -17,7 +17,11 @@ namespace sg4 = simgrid::s4u;
 namespace pwsim {
 
 Simulation::Simulation(const std::string& platform_file, const SimulationOptions& options)
-    : spec_(std::make_unique<PlatformSpec>(PlatformSpec::load(platform_file))) {
+    : Simulation(PlatformSpec::load(platform_file), options) {}
+
+Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
+    : spec_(std::make_unique<PlatformSpec>(std::move(spec))) {
+  const std::string& platform_file = spec_->file();
   if (sg4::Engine::has_instance())
     throw std::logic_error("a process holds one pwsim::Simulation at a time (SimGrid's engine is a singleton)");
   std::vector<std::string> args{"pwsim", "--log=root.thres:" + options.log_threshold,

@@ -32,6 +32,8 @@ class Simulation {
 public:
   // Validates the platform (InputError on any problem) and loads it.
   explicit Simulation(const std::string& platform_file, const SimulationOptions& options = {});
+  // The platform read already (PlatformSpec::load).
+  explicit Simulation(PlatformSpec spec, const SimulationOptions& options = {});
   ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;

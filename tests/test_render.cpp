@@ -192,6 +192,57 @@ TEST(Variant0, HostThreadsChangeNoNumber) {
     EXPECT_EQ(run(threads), one) << threads << " threads";
 }
 
+// The host's inputs made ahead (on their own thread, while SimGrid loads
+// the platform: the CLI's way) give a frame the report it makes alone.
+// Variant 0 and precomposite get a VP plan, an octree variant its octrees.
+TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
+  for (const std::string variant : {"0", "precomposite", "5"}) {
+    const auto run = [&](bool ahead) {
+      return json::parse(test::run_isolated([&] {
+        PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
+        RenderRequest req = request("brain64", {30, 20, 0}, variant);
+        auto made = prepare_host_inputs(spec, req, {variant}, true);
+        Simulation sim(std::move(spec));
+        const auto host = made.get();
+        if (ahead)
+          host->lend_to(req);
+        json r = render(sim, req).report;
+        r.erase("wall_s");
+        r["test_had_plan"] = req.vp_plan != nullptr;
+        r["test_had_octrees"] = host->octrees.find(host->volume, frame_layout(sim.spec(), host->volume.dims),
+                                                   *find_variant("5").octree, req.scene.threshold) != nullptr;
+        return r.dump();
+      }));
+    };
+    json alone = run(false), ahead = run(true);
+    EXPECT_EQ(ahead["test_had_plan"], variant != "5") << variant;
+    EXPECT_EQ(ahead["test_had_octrees"], variant == "5") << variant;
+    for (json* r : {&alone, &ahead}) {
+      r->erase("test_had_plan");
+      r->erase("test_had_octrees");
+    }
+    EXPECT_EQ(ahead.dump(), alone.dump()) << variant;
+  }
+}
+
+// A VP plan made for another view is not taken: the frame makes its own.
+TEST(HostInputs, APlanMadeForAnotherViewIsNotUsed) {
+  const auto run = [](bool other_plan) {
+    return json::parse(test::run_isolated([&] {
+      Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+      RenderRequest req = request("brain64", {30, 20, 0});
+      const Volume vol = load_scene_volume(req.scene);
+      const VpPlan other = plan_vp_order(frame_layout(sim.spec(), vol.dims), {0, 0, 0}, "coloured", 1);
+      if (other_plan)
+        req.vp_plan = &other;
+      json r = render(sim, req).report;
+      r.erase("wall_s");
+      return r.dump();
+    }));
+  };
+  EXPECT_EQ(run(true).dump(), run(false).dump());
+}
+
 // The report's summary fields are the counts they summarise: the sample
 // sends' passes are the sample_send operations' (more than a conflict-free
 // schedule's when messages collided), and the fullest PE before balancing

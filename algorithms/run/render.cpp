@@ -3,6 +3,7 @@
 #include <chrono>
 #include <optional>
 #include <stdexcept>
+#include <system_error>
 
 #include "errors.hpp"
 #include "kernel_costs.hpp"
@@ -57,14 +58,14 @@ PlatformFacts platform_facts(Simulation& sim) {
   return p;
 }
 
-void refuse_what_cannot_run(const RunResult& r, const std::string& name) {
-  if (r.octree_variant() && r.layout.padded())
-    throw InputError("variant " + name + " needs volume dims divisible by the machine's " +
-                     std::to_string(r.layout.blocks[0]) + "x" + std::to_string(r.layout.blocks[1]) + "x" +
-                     std::to_string(r.layout.blocks[2]) + " blocks (the octrees are per full block); variant 0 and "
+void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, bool mimd) {
+  if (v.octree && L.padded())
+    throw InputError("variant " + v.name + " needs volume dims divisible by the machine's " +
+                     std::to_string(L.blocks[0]) + "x" + std::to_string(L.blocks[1]) + "x" +
+                     std::to_string(L.blocks[2]) + " blocks (the octrees are per full block); variant 0 and "
                      "precomposite take any dims");
-  if (r.platform.mimd && !r.variant->mimd)
-    throw InputError(r.variant->why_not_mimd);
+  if (mimd && !v.mimd)
+    throw InputError(v.why_not_mimd);
 }
 
 // SIMD: the program as the controller actor; the machine's counters summed
@@ -110,13 +111,17 @@ void check_image(const Classified& cls, RunResult& r) {
 
 } // namespace
 
-void add_octrees(OctreeStore& store, Simulation& sim, const Volume& vol, double threshold,
+Layout frame_layout(const PlatformSpec& spec, const Dims& dims) {
+  return spec.mimd() ? make_mimd_layout(spec, dims) : make_layout(grid_of(spec.topology()), dims);
+}
+
+void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol, double threshold,
                  const std::vector<std::string>& variants) {
-  if (sim.mimd())
+  if (spec.mimd())
     return;
   Layout L;
   try {
-    L = make_layout(grid_of(sim.machine().topology()), vol.dims);
+    L = frame_layout(spec, vol.dims);
   } catch (const InputError&) {
     return; // each frame refuses it (render)
   }
@@ -158,9 +163,8 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.volume_resampling = vol.resampling;
   out.volume_dims = vol.dims;
   out.volume_voxels = vol.size();
-  out.layout = out.platform.mimd ? make_mimd_layout(sim.spec(), vol.dims)
-                                 : make_layout(grid_of(sim.machine().topology()), vol.dims);
-  refuse_what_cannot_run(out, req.variant);
+  out.layout = frame_layout(sim.spec(), vol.dims);
+  refuse_what_cannot_run(*out.variant, out.layout, out.platform.mimd);
   std::optional<Classified> own;
   if (!req.classified)
     own = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
@@ -173,7 +177,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{req.scene.slack, req.scene.dynamic_nodes},
-                       req.mimd,       req.octrees};
+                       req.mimd,       req.octrees, req.vp_plan};
   if (out.platform.mimd)
     run_mimd(sim, in, req, out);
   else
@@ -184,6 +188,50 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   out.report = report_json(out);
   return out;
+}
+
+void HostInputs::lend_to(RenderRequest& req) const {
+  req.volume = &volume;
+  req.classified = &classified;
+  req.octrees = &octrees;
+  req.vp_plan = vp_plan ? &*vp_plan : nullptr;
+}
+
+namespace {
+
+// prepare_host_inputs' work, in render()'s order.
+std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
+                                             const std::vector<std::string>& variants, bool lone_frame) {
+  const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
+  auto h = std::make_unique<HostInputs>();
+  h->volume = load_scene_volume(req.scene);
+  h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading);
+  add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
+  if (!lone || lone->octree || spec.mimd())
+    return h;
+  Layout L;
+  try {
+    L = frame_layout(spec, h->volume.dims);
+    refuse_what_cannot_run(*lone, L, false);
+  } catch (const InputError&) {
+    return h; // the frame refuses it, as without
+  }
+  const FrameOptions fo = frame_options(req.scene, *lone);
+  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, req.host_threads);
+  return h;
+}
+
+} // namespace
+
+std::future<std::unique_ptr<HostInputs>> prepare_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
+                                                             const std::vector<std::string>& variants,
+                                                             bool lone_frame) {
+  // The thread has its own copies: the caller's may go (a refused platform).
+  try {
+    return std::async(std::launch::async, make_host_inputs, spec, req, variants, lone_frame);
+  } catch (const std::system_error&) {
+    return std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame);
+  }
 }
 
 } // namespace pwsim

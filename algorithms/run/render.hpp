@@ -5,6 +5,9 @@
 // and the report (report.hpp).
 #pragma once
 
+#include <future>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +16,7 @@
 #include "run_result.hpp"
 #include "scene.hpp"
 #include "simulation.hpp"
+#include "variant0.hpp"
 
 namespace pwsim {
 
@@ -29,6 +33,9 @@ struct RenderRequest {
   // If set, the octrees of the run's frames, built once before them: a
   // frame of the volume and setting it holds takes them from it.
   const OctreeStore* octrees = nullptr;
+  // If set, the VP plan made beforehand (variant0.hpp); a frame it was not
+  // made for makes its own.
+  const VpPlan* vp_plan = nullptr;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
   // Host threads a frame may use (FrameOptions::host_threads); the results
@@ -48,13 +55,40 @@ struct RenderOutcome : RunResult {
 
 Volume load_scene_volume(const Scene& s);
 
-// Before a run of frames on `sim` of `vol`: the octrees of the SIMD octree
+// The layout of a volume on a platform's PEs (InputError when it cannot have one).
+Layout frame_layout(const PlatformSpec& spec, const Dims& dims);
+
+// Before a run of frames on `spec` of `vol`: the octrees of the SIMD octree
 // variants among `variants` at `threshold`, into `store`
 // (RenderRequest::octrees). Nothing for a MIMD platform, or a layout the
 // octree variants refuse; a variant name unknown here is left for its frame
 // to refuse.
-void add_octrees(OctreeStore& store, Simulation& sim, const Volume& vol, double threshold,
+void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol, double threshold,
                  const std::vector<std::string>& variants);
+
+// What frames need of the host and not of the simulation: the volume read
+// and classified, the octrees of the SIMD octree variants among the
+// frames' and, for one frame of variant 0 or precomposite on a SIMD
+// platform, its VP plan. A request that points at them (lend_to) gives the
+// same report as one without, bit for bit; made while SimGrid loads the
+// platform (prepare_host_inputs), they cost the run nothing but the
+// longer of the two.
+struct HostInputs {
+  Volume volume;
+  Classified classified;
+  OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
+  std::optional<VpPlan> vp_plan;
+  void lend_to(RenderRequest& req) const;
+};
+
+// Starts making the HostInputs of frames of `variants` with `req`'s scene on
+// `spec`, on a thread of its own (or, when no thread can be had, at get()).
+// `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
+// plan too, and get() throws what render() would throw first (an unknown
+// variant, then the volume); otherwise what reading the volume throws.
+std::future<std::unique_ptr<HostInputs>> prepare_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
+                                                             const std::vector<std::string>& variants,
+                                                             bool lone_frame);
 
 // Runs inside `sim` (calls Simulation::run or run_mimd). InputError on bad input.
 RenderOutcome render(Simulation& sim, const RenderRequest& req);

@@ -9,7 +9,7 @@ namespace pwsim {
 namespace {
 
 FrameResult simd_every_voxel(Machine& m, const FrameInputs& in, OctreeReport*) {
-  return render_variant0(m, in.layout, in.classified, in.view_deg, in.options);
+  return render_variant0(m, in.layout, in.classified, in.view_deg, in.options, in.vp_plan);
 }
 
 FrameResult simd_octree(Machine& m, const FrameInputs& in, OctreeReport* octree) {

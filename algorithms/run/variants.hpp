@@ -20,6 +20,8 @@
 
 namespace pwsim {
 
+struct VpPlan; // variant0.hpp
+
 class Machine;
 class Simulation;
 
@@ -35,6 +37,7 @@ struct FrameInputs {
   BalanceOptions balance;
   MimdOptions mimd;
   const OctreeStore* octrees = nullptr; // SIMD octree variants: the run's octrees, built once (may be nullptr)
+  const VpPlan* vp_plan = nullptr;      // variant 0 and precomposite: the plan made beforehand (may be nullptr)
 };
 
 // A SIMD program runs inside Simulation::run on the lock-step machine; a

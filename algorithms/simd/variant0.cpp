@@ -22,9 +22,8 @@ uint32_t pe_of_lattice_index(const Layout& L, uint32_t s) {
 
 constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at this step
 
-// visits[p * V + step] = the screen-space point of the voxel PE p visits at
-// that step, in the schedule's order (kNoVoxel: padding). `used` names the
-// order: coloured when asked for and the message graph allows it.
+// VpPlan::visits, in the schedule's order. `used` names the order:
+// coloured when asked for and the message graph allows it.
 std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
                                 unsigned threads, std::string& used) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
@@ -61,10 +60,9 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const st
 class Variant0Frame {
 public:
   Variant0Frame(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg, const FrameOptions& opt);
-  // The host's plan of the rotation, which no machine operation depends on:
-  // the processor assignment and the VP order. Made first, so that the
-  // colouring's lists are gone before the PEs' blocks exist.
-  void plan();
+  // The VpPlan: `made` when made for this frame, else its own, made first
+  // so that the colouring's lists are gone before the PEs' blocks exist.
+  void plan(const VpPlan* made);
   // Classification (and shading), the halo exchange, the memory check.
   void preprocess();
   // Every virtual processor in lock-step: transform, resample, send.
@@ -108,8 +106,8 @@ private:
   FrameResult r_;
   PeBlocks blk_;
   double t_rot_ = 0;
-  Assignment asg_;
-  std::vector<uint32_t> visits_; // vp_visits()
+  VpPlan own_plan_;
+  const VpPlan* plan_ = nullptr; // own_plan_ or the one given
   Mat3 R_{};
   Vec3 ctr_{};
   TapOffsets offsets_;
@@ -136,10 +134,15 @@ Variant0Frame::Variant0Frame(Machine& m, const Layout& L, const Classified& c, c
   r_.halo_used = static_cast<uint32_t>(h_);
 }
 
-void Variant0Frame::plan() {
-  asg_ = make_assignment(L_.vol, view_deg_);
-  r_.paired_voxels = asg_.paired;
-  visits_ = vp_visits(L_, asg_, opt_.schedule, opt_.host_threads, r_.schedule);
+void Variant0Frame::plan(const VpPlan* made) {
+  if (made && made->made_for(L_, view_deg_, opt_.schedule)) {
+    plan_ = made;
+  } else {
+    own_plan_ = plan_vp_order(L_, view_deg_, opt_.schedule, opt_.host_threads);
+    plan_ = &own_plan_;
+  }
+  r_.paired_voxels = plan_->assignment.paired;
+  r_.schedule = plan_->schedule;
 }
 
 void Variant0Frame::preprocess() {
@@ -245,7 +248,7 @@ void Variant0Frame::sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& o
   std::array<Voxel2, max_taps> taps{};
   for (uint32_t p = lo; p < hi; ++p)
     for (uint32_t i = 0; i < ahead_steps_; ++i) {
-      const uint32_t s = visits_[uint64_t{p} * V_ + j0 + i];
+      const uint32_t s = plan_->visits[uint64_t{p} * V_ + j0 + i];
       Vp& vp = ahead_vp_[size_t(i) * P_ + p];
       if (s == kNoVoxel) {
         vp.exists = 0;
@@ -330,10 +333,21 @@ FrameResult Variant0Frame::finish() {
 
 } // namespace
 
+bool VpPlan::made_for(const Layout& L, const Vec3& view, const std::string& schedule_option) const {
+  return vol == L.vol && grid.rows == L.grid.rows && grid.cols == L.grid.cols && view_deg == view &&
+         schedule_asked == schedule_option;
+}
+
+VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads) {
+  VpPlan p{L.vol, L.grid, view_deg, schedule, make_assignment(L.vol, view_deg), {}, {}};
+  p.visits = vp_visits(L, p.assignment, schedule, threads, p.schedule);
+  return p;
+}
+
 FrameResult render_variant0(Machine& m, const Layout& L, const Classified& c, const Vec3& view_deg,
-                            const FrameOptions& opt) {
+                            const FrameOptions& opt, const VpPlan* plan) {
   Variant0Frame f(m, L, c, view_deg, opt);
-  f.plan();
+  f.plan(plan);
   f.preprocess(); // reported apart
   f.rotate();
   return f.finish();

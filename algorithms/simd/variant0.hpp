@@ -13,14 +13,43 @@
 // the values that crossed the networks.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "classify.hpp"
 #include "frame.hpp"
+#include "geometry.hpp"
 #include "layout.hpp"
 #include "machine.hpp"
 
 namespace pwsim {
 
+// The host's plan of a rotation, which no machine operation depends on:
+// the processor assignment and the order in which each PE visits its
+// voxels (FrameOptions::schedule). A frame makes its own, or takes one
+// made beforehand (plan_vp_order) while SimGrid loads the platform.
+struct VpPlan {
+  // What it was made for.
+  Dims vol{0, 0, 0};
+  PeGrid grid;
+  Vec3 view_deg{0, 0, 0};
+  std::string schedule_asked;
+  // The plan.
+  Assignment assignment;
+  // visits[p * V + step]: the screen-space point (lattice index) of the
+  // voxel PE p visits at that step, UINT32_MAX for padding.
+  std::vector<uint32_t> visits;
+  std::string schedule; // the order used: "coloured", or "natural" when the message graph allows no colouring
+
+  bool made_for(const Layout& L, const Vec3& view, const std::string& schedule_option) const;
+};
+
+// `threads`: host threads the colouring may use (the plan does not depend on it).
+VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads);
+
+// `plan`: used when made for this frame (VpPlan::made_for); otherwise, or
+// when nullptr, the frame makes its own.
 FrameResult render_variant0(Machine& m, const Layout& layout, const Classified& c, const Vec3& view_deg,
-                            const FrameOptions& opt);
+                            const FrameOptions& opt, const VpPlan* plan = nullptr);
 
 } // namespace pwsim
