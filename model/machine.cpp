@@ -41,7 +41,7 @@ std::pair<LinkParams, LinkParams> private_links(const sg4::Host* h, const std::s
 } // namespace
 
 Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine)
-    : spec_(spec), topo_(spec.topology()), clock_hz_(spec.real("clock_hz")),
+    : spec_(spec), topo_(spec.topology()), clusters_(topo_), clock_hz_(spec.real("clock_hz")),
       fetch_request_bytes_(static_cast<uint32_t>(spec.integer("router_fetch_request_bytes"))) {
   const uint32_t pes = topo_.pe_count();
   const uint32_t channels = topo_.channel_count();
@@ -225,7 +225,7 @@ void Machine::check_router_requests(std::span<const RouterRequest> requests) con
 OpCounters Machine::run_router(std::span<const RouterRequest> requests, uint32_t bytes, bool fetch,
                                std::string_view label, RouterSchedule* schedule_out) {
   check_router_requests(requests);
-  RouterSchedule sched = schedule_router(topo_, requests);
+  RouterSchedule sched = schedule_router(topo_, clusters_, requests);
   begin_op(label);
   const double t0 = now_s();
   auto& flows = scratch_;

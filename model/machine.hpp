@@ -67,6 +67,7 @@ public:
 
   const PlatformSpec& spec() const { return spec_; }
   const Topology& topology() const { return topo_; }
+  const ClusterIndex& clusters() const { return clusters_; }
   uint32_t pe_count() const { return topo_.pe_count(); }
   double clock_hz() const { return clock_hz_; }
   Fidelity fidelity() const { return fidelity_; }
@@ -156,6 +157,7 @@ private:
 
   const PlatformSpec& spec_;
   Topology topo_;
+  ClusterIndex clusters_; // topo_'s, looked up
   double clock_hz_ = 0;
   uint32_t fetch_request_bytes_ = 0;
   Fidelity fidelity_ = Fidelity::fast;

@@ -14,16 +14,16 @@ struct Ends {
   std::vector<uint32_t> src_ch, dst_ch, slot;
 };
 
-Ends ends_of(const Topology& topo, std::span<const RouterRequest> requests) {
+Ends ends_of(const Topology& topo, const ClusterIndex& clusters, std::span<const RouterRequest> requests) {
   const auto n = static_cast<uint32_t>(requests.size());
   Ends e{std::vector<uint32_t>(n), std::vector<uint32_t>(n), std::vector<uint32_t>(n)};
   for (uint32_t m = 0; m < n; ++m) {
     const auto& r = requests[m];
     if (r.src_pe >= topo.pe_count() || r.dst_pe >= topo.pe_count())
       throw std::out_of_range("router request names a PE outside the machine");
-    e.src_ch[m] = topo.cluster_of(r.src_pe);
-    e.dst_ch[m] = topo.cluster_of(r.dst_pe);
-    e.slot[m] = topo.slot_in_cluster(r.src_pe);
+    e.src_ch[m] = clusters.cluster_of(r.src_pe);
+    e.dst_ch[m] = clusters.cluster_of(r.dst_pe);
+    e.slot[m] = clusters.slot_in_cluster(r.src_pe);
   }
   return e;
 }
@@ -99,6 +99,11 @@ private:
 } // namespace
 
 RouterSchedule schedule_router(const Topology& topo, std::span<const RouterRequest> requests) {
+  return schedule_router(topo, ClusterIndex(topo), requests);
+}
+
+RouterSchedule schedule_router(const Topology& topo, const ClusterIndex& clusters,
+                               std::span<const RouterRequest> requests) {
   const uint32_t channels = topo.channel_count();
   const auto n = static_cast<uint32_t>(requests.size());
   RouterSchedule s;
@@ -106,7 +111,7 @@ RouterSchedule schedule_router(const Topology& topo, std::span<const RouterReque
   s.pass_begin.push_back(0);
   if (n == 0)
     return s;
-  const Ends e = ends_of(topo, requests);
+  const Ends e = ends_of(topo, clusters, requests);
   const std::vector<uint32_t> order = queue_order(topo, e);
   std::vector<Queue> busy = queues(e, order);
   TakenChannels taken(channels, n);

@@ -46,5 +46,8 @@ struct RouterSchedule {
 };
 
 RouterSchedule schedule_router(const Topology& topo, std::span<const RouterRequest> requests);
+// The same, with the topology's clusters looked up (a machine's, made once).
+RouterSchedule schedule_router(const Topology& topo, const ClusterIndex& clusters,
+                               std::span<const RouterRequest> requests);
 
 } // namespace pwsim

@@ -30,4 +30,12 @@ uint32_t Topology::neighbour(uint32_t p, Dir d, uint32_t distance) const {
             wrap(static_cast<int64_t>(col(p)) + dir_dcol(d) * k, cols));
 }
 
+ClusterIndex::ClusterIndex(const Topology& t)
+    : channels_(t.channel_count()), cluster_(t.pe_count()), slot_(t.pe_count()) {
+  for (uint32_t pe = 0; pe < t.pe_count(); ++pe) {
+    cluster_[pe] = t.cluster_of(pe);
+    slot_[pe] = t.slot_in_cluster(pe);
+  }
+}
+
 } // namespace pwsim

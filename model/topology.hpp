@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace pwsim {
 
@@ -48,6 +49,22 @@ struct Topology {
   }
   // The PE `distance` X-net hops away in direction d (torus wrap-around).
   uint32_t neighbour(uint32_t pe, Dir d, uint32_t distance = 1) const;
+};
+
+// Topology::cluster_of and slot_in_cluster of every PE, looked up: the
+// router's arithmetic per message (each is four divisions), made once per
+// machine. The same numbers as the Topology's.
+class ClusterIndex {
+public:
+  ClusterIndex() = default;
+  explicit ClusterIndex(const Topology& t);
+  uint32_t channel_count() const { return channels_; }
+  uint32_t cluster_of(uint32_t pe) const { return cluster_[pe]; }
+  uint32_t slot_in_cluster(uint32_t pe) const { return slot_[pe]; }
+
+private:
+  uint32_t channels_ = 0;
+  std::vector<uint32_t> cluster_, slot_;
 };
 
 } // namespace pwsim

@@ -69,3 +69,18 @@ TEST(Patterns, RandomPermutationIsDeterministicPerSeed) {
   for (uint32_t i = 0; i < p.size(); ++i)
     EXPECT_EQ(p[i], i);
 }
+
+// The looked-up clusters are the Topology's own, on square and oblong
+// grids and clusters (a slip in the table's index would move PEs between
+// channels, which the router's counts would show only in part).
+TEST(ClusterIndex, IsTheTopologysArithmetic) {
+  for (const Topology& t : {Topology{64, 64, 4, 4}, Topology{128, 128, 4, 4}, Topology{32, 64, 4, 2},
+                            Topology{24, 40, 2, 8}}) {
+    const ClusterIndex c(t);
+    ASSERT_EQ(c.channel_count(), t.channel_count());
+    for (uint32_t pe = 0; pe < t.pe_count(); ++pe) {
+      ASSERT_EQ(c.cluster_of(pe), t.cluster_of(pe)) << t.rows << "x" << t.cols << " PE " << pe;
+      ASSERT_EQ(c.slot_in_cluster(pe), t.slot_in_cluster(pe)) << t.rows << "x" << t.cols << " PE " << pe;
+    }
+  }
+}

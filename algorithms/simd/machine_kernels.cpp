@@ -188,11 +188,11 @@ const TapBlock& gather_corners(Machine& m, const Layout& L, PeBlocks& blk, std::
   return g.taps;
 }
 
-uint64_t conflict_free_passes(const Topology& t, std::span<const RouterRequest> req) {
-  std::vector<uint32_t> out(t.channel_count(), 0), in(t.channel_count(), 0);
+uint64_t conflict_free_passes(const ClusterIndex& c, std::span<const RouterRequest> req) {
+  std::vector<uint32_t> out(c.channel_count(), 0), in(c.channel_count(), 0);
   for (const auto& r : req) {
-    ++out[t.cluster_of(r.src_pe)];
-    ++in[t.cluster_of(r.dst_pe)];
+    ++out[c.cluster_of(r.src_pe)];
+    ++in[c.cluster_of(r.dst_pe)];
   }
   return std::max(*std::max_element(out.begin(), out.end()), *std::max_element(in.begin(), in.end()));
 }

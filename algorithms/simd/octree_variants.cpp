@@ -487,7 +487,7 @@ void OctreeFrame::send_samples(const NodeValues& value, uint32_t max_k) {
     r_.sample_sends.messages += sc.messages;
     r_.sample_sends.bytes += sc.bytes;
     r_.sample_sends.passes += sc.passes;
-    r_.ideal_send_passes += conflict_free_passes(topo_, req);
+    r_.ideal_send_passes += conflict_free_passes(m_.clusters(), req);
     for (size_t k = 0; k < req.size(); ++k)
       ss_[req[k].dst_pe][rec[k].slot] = rec[k];
   }
