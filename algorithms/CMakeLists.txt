@@ -13,6 +13,8 @@ find_library(NIFTIIO_LIBRARY niftiio REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
 find_library(TEEM_LIBRARY teem PATHS /usr/lib REQUIRED)
 find_package(tomlplusplus REQUIRED)
+# libdivide (header only): divisions by run-time dimensions as multiplications (core/layout_index.hpp).
+find_path(LIBDIVIDE_INCLUDE_DIR libdivide.h REQUIRED)
 
 add_library(pwsim_core
   core/geometry.cpp
@@ -31,6 +33,7 @@ add_library(pwsim_core
   core/mimd_balance_plan.cpp
 )
 target_include_directories(pwsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/imageio)
+target_include_directories(pwsim_core SYSTEM PUBLIC ${LIBDIVIDE_INCLUDE_DIR})
 target_link_libraries(pwsim_core PUBLIC pwsim_base PRIVATE ${CMAKE_DL_LIBS})
 
 # Image files through OpenImageIO, as a module the core loads only when it

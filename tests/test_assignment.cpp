@@ -9,8 +9,10 @@
 
 #include "geometry.hpp"
 #include "layout.hpp"
+#include "layout_index.hpp"
 #include "machine_kernels.hpp"
 #include "patterns.hpp"
+#include "sampling.hpp"
 
 using namespace pwsim;
 
@@ -150,4 +152,25 @@ TEST(Geometry, RoundHalfAwayIsLlround) {
   for (double x : xs)
     wrong += round_half_away(x) != std::llround(x);
   EXPECT_EQ(wrong, 0u) << "of " << xs.size();
+}
+
+// LayoutIndex gives lattice_point's and Layout's numbers for every point
+// of volumes on several grids: powers of two, odd dims, padded blocks
+// (dims not divisible by the grid), a flat volume and one voxel per PE.
+TEST(LayoutIndex, IsTheLayoutsArithmeticAtEveryPoint) {
+  const std::vector<std::pair<PeGrid, Dims>> cases{{{64, 64}, {64, 64, 64}},  {{64, 64}, {61, 67, 53}},
+                                                    {{32, 32}, {100, 30, 17}}, {{16, 64}, {64, 64, 1}},
+                                                    {{8, 8}, {8, 8, 4}},       {{128, 128}, {256, 256, 256}}};
+  for (const auto& [grid, dims] : cases) {
+    const Layout L = make_layout(grid, dims);
+    const LayoutIndex idx(L);
+    const uint32_t n = dims[0] * dims[1] * dims[2];
+    for (uint32_t s = 0; s < n; ++s) {
+      const auto q = lattice_point(dims, s);
+      ASSERT_EQ(idx.lattice_point(s), q) << s;
+      ASSERT_EQ(idx.pe_of_point(q), L.pe_of_point(q[0], q[1], q[2])) << s;
+      ASSERT_EQ(idx.slot_of_point(q), L.slot_of_point(q[0], q[1], q[2])) << s;
+    }
+  }
+  EXPECT_THROW(LayoutIndex(Layout{}), std::invalid_argument);
 }

@@ -1,3 +1,5 @@
+#include <algorithm>
+#include <array>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -32,7 +34,73 @@ void expect_matchings(const std::vector<uint32_t>& sinks, const std::vector<uint
   }
 }
 
+// The colouring's rule, written plainly (no lists kept between walks, no
+// marks on twins): split the edges by closed walks from vertex 0, 1, ...
+// in turn, taking at each vertex the lowest-placed edge not yet taken
+// (places: the order of the edges), alternating the two halves; colour
+// each half the same way, the first half the lower colours.
+void reference_split(std::vector<std::array<uint32_t, 3>> es, uint32_t vertices, uint32_t d, uint32_t base,
+                     std::vector<uint32_t>& out) { // es: {end, end, edge id}
+  if (d == 1) {
+    for (const auto& e : es)
+      out[e[2]] = base;
+    return;
+  }
+  std::vector<std::vector<uint32_t>> at(vertices); // each vertex's edges (indices into es), in order
+  for (uint32_t k = 0; k < es.size(); ++k) {
+    at[es[k][0]].push_back(k);
+    at[es[k][1]].push_back(k);
+  }
+  std::vector<uint8_t> taken(es.size(), 0);
+  std::vector<std::array<uint32_t, 3>> half[2];
+  for (uint32_t v0 = 0; v0 < vertices; ++v0)
+    for (bool moved = true; moved;) {
+      moved = false;
+      uint32_t cur = v0, colour = 0;
+      for (;;) {
+        const auto it = std::find_if(at[cur].begin(), at[cur].end(), [&](uint32_t k) { return !taken[k]; });
+        if (it == at[cur].end())
+          break;
+        taken[*it] = 1;
+        const auto& e = es[*it];
+        const uint32_t other = e[0] == cur ? e[1] : e[0];
+        half[colour].push_back({std::min(cur, other), std::max(cur, other), e[2]});
+        colour ^= 1;
+        moved = true;
+        cur = other;
+      }
+    }
+  reference_split(half[0], vertices, d / 2, base, out);
+  reference_split(half[1], vertices, d / 2, base + d / 2, out);
+}
+
+std::vector<uint32_t> reference_colouring(const std::vector<uint32_t>& sinks, uint32_t n, uint32_t d) {
+  std::vector<std::array<uint32_t, 3>> es;
+  for (uint32_t i = 0; i < sinks.size(); ++i)
+    es.push_back({i / d, n + sinks[i], i});
+  std::vector<uint32_t> out(sinks.size(), UINT32_MAX);
+  reference_split(es, 2 * n, d, 0, out);
+  return out;
+}
+
 } // namespace
+
+// The colours are the rule's (reference_split), edge for edge: they decide
+// the router's timings (the VP order), so a faster colouring must give the
+// same ones. Degrees 2 to 64, simple graphs and multigraphs, one thread
+// and two.
+TEST(StepSchedule, ColoursAreTheWalkRulesEdgeForEdge) {
+  for (const auto& [n, d, repeats] : std::vector<std::array<uint32_t, 3>>{
+           {64, 2, 0}, {64, 4, 0}, {200, 8, 3}, {128, 16, 0}, {128, 32, 10}, {256, 64, 0}, {96, 64, 20}}) {
+    std::vector<std::vector<uint32_t>> perms;
+    for (uint64_t k = 0; k < d; ++k)
+      perms.push_back(random_permutation(n, 7 + (repeats ? k % repeats : k)));
+    const auto sinks = union_of(perms, n);
+    const auto want = reference_colouring(sinks, n, d);
+    for (unsigned threads : {1u, 2u})
+      EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, threads), want) << n << " x " << d << ", " << threads;
+  }
+}
 
 TEST(StepSchedule, ColoursARegularMultigraphIntoMatchings) {
   // 8 sources, 8 sinks, degree 4: union of 4 random permutations, with

@@ -9,7 +9,7 @@ BUILD=${PWSIM_BUILD_DIR:-$ROOT/build}
 PKGS=(cmake g++ make pkg-config python3
       libsimgrid-dev libglm-dev libopenimageio-dev
       googletest libgtest-dev
-      nlohmann-json3-dev libcli11-dev libtomlplusplus-dev libpugixml-dev
+      nlohmann-json3-dev libcli11-dev libtomlplusplus-dev libpugixml-dev libdivide-dev
       libnifti2-dev libniftiio-dev libteem-dev mricron-data libvolpack1-dev
       pajeng)
 

@@ -8,17 +8,13 @@
 
 #include "geometry.hpp"
 #include "kernel_costs.hpp"
+#include "layout_index.hpp"
 #include "machine_kernels.hpp"
 #include "step_schedule.hpp"
 
 namespace pwsim {
 
 namespace {
-
-uint32_t pe_of_lattice_index(const Layout& L, uint32_t s) {
-  const auto q = lattice_point(L.vol, s);
-  return L.pe_of_point(q[0], q[1], q[2]);
-}
 
 constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at this step
 
@@ -27,21 +23,24 @@ constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at th
 std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
                                 unsigned threads, std::string& used) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
-  const auto point_at = [&](uint32_t p, uint32_t slot) {
-    const auto q = L.point_of(p, slot);
-    return L.present(q) ? asg.ss_of_voxel[linear_index(L.vol, q[0], q[1], q[2])] : kNoVoxel;
-  };
-  // In slot order first: each voxel's point is looked up once.
+  // In slot order first (x fastest: L.point_of's order), block by block:
+  // each voxel's point is looked up once.
   std::vector<uint32_t> visits(uint64_t{P} * V);
-  for (uint32_t p = 0; p < P; ++p)
-    for (uint32_t j = 0; j < V; ++j)
-      visits[uint64_t{p} * V + j] = point_at(p, j);
+  for (uint32_t p = 0; p < P; ++p) {
+    const auto b = L.block_of_pe(p);
+    uint32_t* out = visits.data() + uint64_t{p} * V;
+    for (uint32_t z = b[2] * L.sub[2]; z < (b[2] + 1) * L.sub[2]; ++z)
+      for (uint32_t y = b[1] * L.sub[1]; y < (b[1] + 1) * L.sub[1]; ++y)
+        for (uint32_t x = b[0] * L.sub[0]; x < (b[0] + 1) * L.sub[0]; ++x)
+          *out++ = L.present({x, y, z}) ? asg.ss_of_voxel[linear_index(L.vol, x, y, z)] : kNoVoxel;
+  }
   used = "natural";
   if (schedule != "coloured" || L.padded()) // padded: blocks of unequal sizes, the message graph is not regular
     return visits;
+  const LayoutIndex idx(L);
   std::vector<uint32_t> sinks(uint64_t{P} * V); // the message of PE k / V's slot k % V goes to PE sinks[k]
   for (uint64_t k = 0; k < sinks.size(); ++k)
-    sinks[k] = pe_of_lattice_index(L, visits[k]);
+    sinks[k] = idx.pe_of_point(idx.lattice_point(visits[k]));
   const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads);
   if (colour.empty())
     return visits; // V not a power of two: the natural order
@@ -246,6 +245,7 @@ void Variant0Frame::sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& o
     out.sp[i].clear();
   }
   std::array<Voxel2, max_taps> taps{};
+  const LayoutIndex idx(L_);
   for (uint32_t p = lo; p < hi; ++p)
     for (uint32_t i = 0; i < ahead_steps_; ++i) {
       const uint32_t s = plan_->visits[uint64_t{p} * V_ + j0 + i];
@@ -254,10 +254,9 @@ void Variant0Frame::sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& o
         vp.exists = 0;
         continue;
       }
-      const auto q = lattice_point(L_.vol, s); // found once for the target and the sample point
-      const ScreenTarget t = target_of_point(L_, q);
-      vp.to = {p, t.pe};
-      vp.rec = {0, 0, t.slot};
+      const auto q = idx.lattice_point(s); // found once for the target and the sample point
+      vp.to = {p, idx.pe_of_point(q)};
+      vp.rec = {0, 0, idx.slot_of_point(q)};
       const SamplePoint sp = destination_sample_point(L_, R_, ctr_, q, filter_);
       ahead_active_[size_t(i) * P_ + p] = sp.inside;
       if (!sp.inside)
