@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <future>
 #include <system_error>
 #include <thread>
 
@@ -72,14 +73,16 @@ public:
 
 private:
   struct Vp;
-  void vp_step(uint32_t j);
-  void sample_ahead(uint32_t j0);
+  struct Ahead;
+  void vp_step(uint32_t j, Ahead& a);
+  uint32_t steps_ahead() const;
+  void sample_ahead(Ahead& a, uint32_t j0, uint32_t steps, unsigned threads) const;
   // sample_ahead's work for PEs [lo, hi), their fetches into fetch_pe and fetch_sp.
   struct Fetches {
     std::vector<std::vector<uint32_t>> pe;
     std::vector<std::vector<SamplePoint>> sp;
   };
-  void sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& out);
+  void sample_pes(Ahead& a, uint32_t lo, uint32_t hi, Fetches& out) const;
   void keep_pending(std::span<const Vp> vp, std::span<const uint8_t> active);
   void send_samples(std::span<const Vp> vp);
 
@@ -88,6 +91,16 @@ private:
     RouterRequest to{};
     SampleRecord rec{};
     uint8_t exists = 1; // 0: padding, no virtual processor here
+  };
+  // The samples of the steps [j0, j0 + steps), computed PE by PE ahead of
+  // the lock-step (sample_ahead), [(j - j0) * P + p].
+  struct Ahead {
+    uint32_t j0 = 0, steps = 0;
+    std::vector<Vp> vp;
+    std::vector<uint8_t> active; // the backward-mapped point is inside the volume
+    // per step: the PEs (ascending) whose taps are not all in their block,
+    // and their points; the step's corner fetches bring their taps
+    Fetches fetch; // .pe[j - j0], .sp[j - j0]
   };
 
   Machine& m_;
@@ -110,14 +123,7 @@ private:
   Mat3 R_{};
   Vec3 ctr_{};
   TapOffsets offsets_;
-  // The samples of the steps [ahead_j0_, ahead_j0_ + ahead_steps_), computed
-  // PE by PE ahead of the lock-step (sample_ahead), [(j - ahead_j0_) * P + p]:
-  uint32_t ahead_j0_ = 0, ahead_steps_ = 0;
-  std::vector<Vp> ahead_vp_;
-  std::vector<uint8_t> ahead_active_; // the backward-mapped point is inside the volume
-  // per step of the run: the PEs (ascending) whose taps are not all in their
-  // block, and their points; the step's corner fetches bring their taps
-  Fetches fetch_; // per step of the run: .pe[i], .sp[i]
+  std::array<Ahead, 2> ahead_; // the steps being run, and the next ones being sampled
   std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<uint32_t> dst_count_;
@@ -164,21 +170,52 @@ void Variant0Frame::rotate() {
   offsets_ = TapOffsets(blk_, filter_);
   ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
   pending_.resize(opt_.precomposite ? P_ : 0);
-  for (uint32_t j = 0; j < V_; ++j) {
-    vp_step(j);
-    if (opt_.progress)
-      opt_.progress(j + 1, V_);
+  // The steps in runs of steps_ahead(): while one run's steps go, the next
+  // run is sampled on a thread of its own (with one host thread, or none to
+  // be had, after them). Each run's samples are the same either way.
+  const unsigned threads = std::max(1u, opt_.host_threads);
+  const uint32_t run = steps_ahead();
+  Ahead* now = &ahead_[0];
+  Ahead* next = &ahead_[1];
+  sample_ahead(*now, 0, std::min(run, V_), threads);
+  for (uint32_t j0 = 0; j0 < V_; j0 += now->steps) {
+    const uint32_t j1 = j0 + now->steps, steps = std::min(run, V_ - j1);
+    std::future<void> sampling;
+    if (j1 < V_ && threads > 1) {
+      try {
+        sampling = std::async(std::launch::async, [this, next, j1, steps, threads] {
+          sample_ahead(*next, j1, steps, threads - 1);
+        });
+      } catch (const std::system_error&) {
+      }
+    }
+    for (uint32_t j = j0; j < j1; ++j) {
+      vp_step(j, *now);
+      if (opt_.progress)
+        opt_.progress(j + 1, V_);
+    }
+    if (sampling.valid())
+      sampling.get(); // rethrows the thread's (out of memory)
+    else if (j1 < V_)
+      sample_ahead(*next, j1, steps, threads);
+    std::swap(now, next);
   }
 }
 
-void Variant0Frame::vp_step(uint32_t j) {
-  if (j >= ahead_j0_ + ahead_steps_)
-    sample_ahead(j);
-  const size_t at = size_t(j - ahead_j0_) * P_;
-  const std::span<Vp> vp(ahead_vp_.data() + at, P_);
-  const std::span<const uint8_t> active(ahead_active_.data() + at, P_);
-  const auto& fetch_pe = fetch_.pe[j - ahead_j0_];
-  const auto& fetch_sp = fetch_.sp[j - ahead_j0_];
+// Steps a run of sample_ahead holds: about an eighth of the steps, so that
+// the first run (sampled before any step can go) is short, and at most
+// about 100 MB of records.
+uint32_t Variant0Frame::steps_ahead() const {
+  constexpr uint64_t samples_ahead = uint64_t{1} << 22;
+  return static_cast<uint32_t>(std::clamp<uint64_t>(std::min<uint64_t>(samples_ahead / P_, (V_ + 7) / 8), 1, V_));
+}
+
+void Variant0Frame::vp_step(uint32_t j, Ahead& a) {
+  const size_t at = size_t(j - a.j0) * P_;
+  const std::span<Vp> vp(a.vp.data() + at, P_);
+  const std::span<const uint8_t> active(a.active.data() + at, P_);
+  const auto& fetch_pe = a.fetch.pe[j - a.j0];
+  const auto& fetch_sp = a.fetch.sp[j - a.j0];
   m_.compute_all(k_.vp_loop_iteration + k_.transform, {}, "transform");
   const TapBlock& taps = gather_corners(m_, L_, blk_, fetch_sp, fetch_pe, filter_, &r_.remote_fetches, gather_);
   m_.compute_all(sample_cycles(k_, opt_), active, "resample");
@@ -193,63 +230,64 @@ void Variant0Frame::vp_step(uint32_t j) {
     send_samples(vp);
 }
 
-// The host's work for a run of steps from j0, PE by PE, so that a PE's
-// block stays in cache over its run (the lock-step order would visit every
-// block once a step): each virtual processor's voxel, where its sample goes,
-// its backward-mapped point and, where its taps are all in its block, its
-// sample. The machine's operations stay in the steps, in their order.
-// With host threads to spare, each takes a range of PEs; their fetch lists
-// are joined in PE order, as one thread makes them.
-void Variant0Frame::sample_ahead(uint32_t j0) {
-  constexpr uint64_t samples_ahead = uint64_t{1} << 22; // about 100 MB of records
-  constexpr uint32_t pes_a_thread = 512;                // below this a thread costs more than it saves
-  ahead_j0_ = j0;
-  ahead_steps_ = static_cast<uint32_t>(std::clamp<uint64_t>(samples_ahead / P_, 1, V_ - j0));
-  ahead_vp_.assign(size_t(ahead_steps_) * P_, Vp{});
-  ahead_active_.assign(size_t(ahead_steps_) * P_, 0);
-  const auto threads = std::clamp<uint32_t>(P_ / pes_a_thread, 1, std::max(1u, opt_.host_threads));
+// The host's work for the steps [j0, j0 + steps) into `a`, PE by PE, so
+// that a PE's block stays in cache over its run (the lock-step order would
+// visit every block once a step): each virtual processor's voxel, where its
+// sample goes, its backward-mapped point and, where its taps are all in
+// its block, its sample. It reads only what no step changes (the plan, the
+// blocks), so it may run beside the steps of another run. The machine's
+// operations stay in the steps, in their order. With host threads to
+// spare, each takes a range of PEs; their fetch lists are joined in PE
+// order, as one thread makes them.
+void Variant0Frame::sample_ahead(Ahead& a, uint32_t j0, uint32_t steps, unsigned host_threads) const {
+  constexpr uint32_t pes_a_thread = 512; // below this a thread costs more than it saves
+  a.j0 = j0;
+  a.steps = steps;
+  a.vp.assign(size_t(steps) * P_, Vp{});
+  a.active.assign(size_t(steps) * P_, 0);
+  const auto threads = std::clamp<uint32_t>(P_ / pes_a_thread, 1, host_threads);
   std::vector<Fetches> parts(threads - 1);
   std::vector<std::exception_ptr> failed(threads - 1);
   std::vector<std::jthread> helpers;
   const auto lo = [&](uint32_t t) { return static_cast<uint32_t>(uint64_t{P_} * t / threads); };
   for (uint32_t t = 1; t < threads; ++t) {
     try {
-      helpers.emplace_back([this, j0, &parts, &failed, t, a = lo(t), b = lo(t + 1)] {
+      helpers.emplace_back([this, &a, &parts, &failed, t, from = lo(t), to = lo(t + 1)] {
         try {
-          sample_pes(j0, a, b, parts[t - 1]);
+          sample_pes(a, from, to, parts[t - 1]);
         } catch (...) {
           failed[t - 1] = std::current_exception();
         }
       });
     } catch (const std::system_error&) { // no thread to be had: this one does the range
-      sample_pes(j0, lo(t), lo(t + 1), parts[t - 1]);
+      sample_pes(a, lo(t), lo(t + 1), parts[t - 1]);
     }
   }
-  sample_pes(j0, 0, lo(1), fetch_);
+  sample_pes(a, 0, lo(1), a.fetch);
   helpers.clear(); // joins
   for (const std::exception_ptr& e : failed)
     if (e)
       std::rethrow_exception(e); // a helper's (out of memory): the frame's, as on one thread
   for (const Fetches& part : parts)
-    for (uint32_t i = 0; i < ahead_steps_; ++i) {
-      fetch_.pe[i].insert(fetch_.pe[i].end(), part.pe[i].begin(), part.pe[i].end());
-      fetch_.sp[i].insert(fetch_.sp[i].end(), part.sp[i].begin(), part.sp[i].end());
+    for (uint32_t i = 0; i < steps; ++i) {
+      a.fetch.pe[i].insert(a.fetch.pe[i].end(), part.pe[i].begin(), part.pe[i].end());
+      a.fetch.sp[i].insert(a.fetch.sp[i].end(), part.sp[i].begin(), part.sp[i].end());
     }
 }
 
-void Variant0Frame::sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& out) {
-  out.pe.resize(ahead_steps_);
-  out.sp.resize(ahead_steps_);
-  for (uint32_t i = 0; i < ahead_steps_; ++i) {
+void Variant0Frame::sample_pes(Ahead& a, uint32_t lo, uint32_t hi, Fetches& out) const {
+  out.pe.resize(a.steps);
+  out.sp.resize(a.steps);
+  for (uint32_t i = 0; i < a.steps; ++i) {
     out.pe[i].clear();
     out.sp[i].clear();
   }
   std::array<Voxel2, max_taps> taps{};
   const LayoutIndex idx(L_);
   for (uint32_t p = lo; p < hi; ++p)
-    for (uint32_t i = 0; i < ahead_steps_; ++i) {
-      const uint32_t s = plan_->visits[uint64_t{p} * V_ + j0 + i];
-      Vp& vp = ahead_vp_[size_t(i) * P_ + p];
+    for (uint32_t i = 0; i < a.steps; ++i) {
+      const uint32_t s = plan_->visits[uint64_t{p} * V_ + a.j0 + i];
+      Vp& vp = a.vp[size_t(i) * P_ + p];
       if (s == kNoVoxel) {
         vp.exists = 0;
         continue;
@@ -258,7 +296,7 @@ void Variant0Frame::sample_pes(uint32_t j0, uint32_t lo, uint32_t hi, Fetches& o
       vp.to = {p, idx.pe_of_point(q)};
       vp.rec = {0, 0, idx.slot_of_point(q)};
       const SamplePoint sp = destination_sample_point(L_, R_, ctr_, q, filter_);
-      ahead_active_[size_t(i) * P_ + p] = sp.inside;
+      a.active[size_t(i) * P_ + p] = sp.inside;
       if (!sp.inside)
         continue; // zero by geometry
       if (!offsets_.read_local(L_, blk_[p], sp, taps.data())) {
