@@ -74,6 +74,10 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
     mimd_ = std::make_unique<MimdMachine>(*spec_);
   else
     machine_ = std::make_unique<Machine>(*spec_, *engine_);
+  // SimGrid seals the platform (every host's and link's model) when it
+  // first runs; here, that work is done while the caller's host work may
+  // still be going on another thread (render_cmd: prepare_host_inputs).
+  engine_->seal_platform();
 }
 
 // SimGrid 3.32 leaves a flat <cluster>'s zone unsealed until the engine
