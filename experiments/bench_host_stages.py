@@ -41,7 +41,7 @@ STAGES = [
     ("ray caster and comparison", ["pwsim::raycast", "compare_images"]),
     ("report", ["report_json", "nlohmann"]),
     ("halo exchange and own blocks", ["exchange_halo", "PeBlocks", "own_block"]),
-    ("VP schedule (edge colouring)", ["edge_colour", "vp_order"]),
+    ("VP schedule (edge colouring)", ["edge_colour", "EulerSplitter", "vp_visits", "vp_order"]),
     ("processor assignment", ["make_assignment"]),
     ("tap gathering", ["gather_corners"]),
     ("router pass schedule", ["schedule_router", "run_router"]),
