@@ -17,7 +17,11 @@
 // threshold also keeps malloc from raising it by itself (up to 32 MiB) as
 // mappings are freed, which left a MIMD frame (cs2-256, brain64, dynamic)
 // at 597 MB of heap instead of 93 MB; at 32 MiB the MIMD netbench grew
-// from 49 MB to 1.06 GB. Tunables are
+// from 49 MB to 1.06 GB. The host's helper threads (the inputs made
+// beside SimGrid's platform load, the sampling ahead, the colouring) take
+// their memory from the one heap too (glibc.malloc.arena_max=1): an arena
+// of their own held 1-2 MB more at the peak that no other thread could
+// reuse (box256 on 16K PEs: 942 MB instead of 940 MB). Tunables are
 // read only at start: the launcher sets them and executes itself again,
 // once. A GLIBC_TUNABLES that already names glibc.malloc.hugetlb (=0 turns
 // it off) is left as it is; in another, the ones it names are kept.
@@ -60,7 +64,10 @@ std::vector<std::string> module_candidates() {
 constexpr const char* kHugePages = "glibc.malloc.hugetlb";
 // Ours, each added unless GLIBC_TUNABLES already names it.
 constexpr std::pair<const char*, const char*> kTunables[] = {
-    {kHugePages, "1"}, {"glibc.malloc.mmap_threshold", "4194304"}, {"glibc.malloc.top_pad", "16777216"}};
+    {kHugePages, "1"},
+    {"glibc.malloc.mmap_threshold", "4194304"},
+    {"glibc.malloc.top_pad", "16777216"},
+    {"glibc.malloc.arena_max", "1"}};
 
 // Runs this program again with malloc on transparent huge pages, unless
 // the environment already says how (then, or if the exec fails, returns).
