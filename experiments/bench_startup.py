@@ -12,7 +12,8 @@ and first, as the floor under every command that simulates, a program
 that only links SimGrid and returns (compiled here with pkg-config's
 flags; left out when no compiler is found).
 The ray caster's time is the report's raycaster.wall_s of a run with the
-reference (median over the same repeats). Each command's peak resident
+reference: such a run follows each timed frame, so that both medians come
+from the same minutes of a shared machine. Each command's peak resident
 memory is measured once more under /usr/bin/time (its %M): a change of
 malloc's settings (cli/launcher.cpp) once made the MIMD netbench 1.06 GB
 instead of 49 MB, which no time showed. The machine is shared: quote
@@ -33,14 +34,17 @@ import settings
 from pwsim_run import find_pwsim, guard, platform
 
 
-def timed(cmd, repeats):
-    """Median, min and max wall seconds of `cmd` over `repeats` runs (one warm-up)."""
+def timed(cmd, repeats, after_each=None):
+    """Median, min and max wall seconds of `cmd` over `repeats` runs (one
+    warm-up); `after_each`, if given, is called after each timed run."""
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     walls = []
     for _ in range(repeats):
         t0 = time.monotonic()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         walls.append(time.monotonic() - t0)
+        if after_each:
+            after_each()
     return statistics.median(walls), min(walls), max(walls)
 
 
@@ -90,16 +94,18 @@ def main():
         print("# %s, median of %d runs (min-max); machine: %s" % (pw, args.repeats, os.uname().nodename))
         print("%-34s %10s %18s %8s %8s" % ("command", "median_s", "range_s", "target", "peak_MB"))
         med = {}
+        rays = []
+        rep = os.path.join(tmp, "r.json")
+
+        def ray_run():
+            subprocess.run(frame + ["--report", rep], check=True, stdout=subprocess.DEVNULL)
+            rays.append(json.load(open(rep))["raycaster"]["wall_s"])
+
         for name, cmd, target in cases:
-            m, lo, hi = timed(cmd, args.repeats)
+            m, lo, hi = timed(cmd, args.repeats, ray_run if cmd[-1] == "--no-reference" else None)
             med[name] = m
             print("%-34s %10.3f %8.3f-%-8.3f %8s %8.1f" % (name, m, lo, hi, "<= %g" % target if target else "-",
                                                            peak_mb(cmd)))
-        rays = []
-        for _ in range(args.repeats):
-            rep = os.path.join(tmp, "r.json")
-            subprocess.run(frame + ["--report", rep], check=True, stdout=subprocess.DEVNULL)
-            rays.append(json.load(open(rep))["raycaster"]["wall_s"])
         ray = statistics.median(rays)
         ratio = med["render box64 v0 --no-reference"] / ray
         print("%-34s %10.3f %18s %8s" % ("ray caster, same frame (in-run)", ray, "", "-"))
