@@ -125,8 +125,8 @@ RouterSchedule schedule_router(const Topology& topo, const ClusterIndex& cluster
         busy.begin());
     const size_t nb = busy.size();
     taken.next_pass();
-    for (size_t i = 0; i < nb; ++i) {
-      Queue& q = busy[(first + i) % nb];
+    for (size_t i = 0, at = first == nb ? 0 : first; i < nb; ++i, at = at + 1 == nb ? 0 : at + 1) {
+      Queue& q = busy[at]; // busy[(first + i) % nb], without a division a queue
       const uint32_t m = order[q.head];
       const uint32_t d = e.dst_ch[m];
       if (!taken.take(d, t)) {
