@@ -263,7 +263,7 @@ int run(const RenderArgs& a) {
   PlatformSpec spec = PlatformSpec::load(a.platform);
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
-  auto ahead = prepare_host_inputs(spec, req, {req.variant}, true);
+  HostInputsAhead ahead(spec, req, {req.variant}, true);
   Simulation sim(std::move(spec), so);
   const std::unique_ptr<HostInputs> host = ahead.get();
   host->lend_to(req);
@@ -331,7 +331,7 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
   PlatformSpec spec = PlatformSpec::load(a.platform);
   // The volume, its classification and the frames' octrees are made on a
   // thread of their own while SimGrid loads the platform on this one.
-  auto ahead = prepare_host_inputs(spec, req, variants, false);
+  HostInputsAhead ahead(spec, req, variants, false);
   Simulation sim(std::move(spec), so);
   const std::unique_ptr<HostInputs> host = ahead.get();
   host->lend_to(req);

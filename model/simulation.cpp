@@ -76,7 +76,7 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
     machine_ = std::make_unique<Machine>(*spec_, *engine_);
   // SimGrid seals the platform (every host's and link's model) when it
   // first runs; here, that work is done while the caller's host work may
-  // still be going on another thread (render_cmd: prepare_host_inputs).
+  // still be going on another thread (render_cmd: HostInputsAhead).
   engine_->seal_platform();
 }
 

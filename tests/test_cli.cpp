@@ -160,6 +160,11 @@ TEST(Cli, SimGridSettingsSimGridCannotRunWithExitTwo) {
   expect_bad_input(run + "tracing/precision:6,network/model:ns-3", "network/model = 'ns-3'"); // SIGFPE
   expect_bad_input(run + "maxmin/concurrency-limit:0", "maxmin/concurrency-limit = '0'");  // deadlock, abort
   expect_bad_input(run + "smpi/bw-factor:0:-1", "smpi/bw-factor = '0:-1'");                // abort
+  // A refusal while a large frame's host inputs are being made beside the
+  // platform load: they are stopped, and the refusal is the platform's.
+  expect_bad_input("render --platform " + test::source_path("platforms/mp2-16384.xml") +
+                       " --volume box256 --no-reference --cfg foo/bar:1",
+                   "--cfg foo/bar:1: SimGrid refused a setting: Bad config key: foo/bar");
   // A value pwsim has a rule for and accepts runs.
   const auto ok = test::run_command(pwsim_cmd("netbench --max-distance 1 --repeats 0 --platform " + mp2 +
                                               " --cfg network/model:LV08 --cfg maxmin/precision:1e-6"

@@ -201,7 +201,7 @@ TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
       return json::parse(test::run_isolated([&] {
         PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
         RenderRequest req = request("brain64", {30, 20, 0}, variant);
-        auto made = prepare_host_inputs(spec, req, {variant}, true);
+        HostInputsAhead made(spec, req, {variant}, true);
         Simulation sim(std::move(spec));
         const auto host = made.get();
         if (ahead)

@@ -150,3 +150,18 @@ TEST(StepSchedule, ColoursDoNotDependOnTheThreads) {
   for (unsigned threads : {2u, 3u, 4u, 7u, 64u})
     EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, threads), one) << threads << " threads";
 }
+
+// A colouring whose result is no longer wanted stops at its next split
+// (a refused platform's frame: HostInputsAhead), on one thread and two.
+TEST(StepSchedule, AStopRequestedEndsTheColouringWithStopped) {
+  constexpr uint32_t n = 64, d = 16;
+  std::vector<std::vector<uint32_t>> perms;
+  for (uint64_t k = 0; k < d; ++k)
+    perms.push_back(random_permutation(n, 300 + k));
+  const auto sinks = union_of(perms, n);
+  std::stop_source stop;
+  EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, 1, stop.get_token()).size(), sinks.size());
+  stop.request_stop();
+  for (unsigned threads : {1u, 2u})
+    EXPECT_THROW(edge_colour_regular_bipartite(n, n, sinks, d, threads, stop.get_token()), Stopped) << threads;
+}

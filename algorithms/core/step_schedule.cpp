@@ -45,11 +45,14 @@ constexpr uint32_t kTaken = 0x80000000u;
 // the one-thread recursion, so the colours do not depend on the threads.
 class EulerSplitter {
 public:
-  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists) : pos_(vertices), lists_(lists) {}
+  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, std::stop_token stop)
+      : pos_(vertices), lists_(lists), stop_(std::move(stop)) {}
 
   // out[e.id] for every edge of `es` (`degree`-regular on every vertex),
   // in [base, base + degree).
   void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::span<uint32_t> out, unsigned threads) {
+    if (stop_.stop_requested())
+      throw Stopped();
     if (degree == 1) {
       for (const WalkEdge& e : es)
         out[e.id] = base;
@@ -87,9 +90,9 @@ private:
     const auto vertices = static_cast<uint32_t>(pos_.size());
     const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
     try {
-      return std::jthread([=, &failed] {
+      return std::jthread([=, this, &failed] {
         try {
-          EulerSplitter(vertices, lists).colour(es, d, base, out, threads);
+          EulerSplitter(vertices, lists, stop_).colour(es, d, base, out, threads);
         } catch (...) {
           failed = std::current_exception();
         }
@@ -184,12 +187,13 @@ private:
 
   std::vector<uint32_t> pos_;
   std::span<HalfEdge> lists_;
+  std::stop_token stop_;
 };
 
 } // namespace
 
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
-                                                    uint32_t degree, unsigned threads) {
+                                                    uint32_t degree, unsigned threads, std::stop_token stop) {
   if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
       sinks.size() >= kTaken / 2) // twin places have 31 bits
     return {};
@@ -209,7 +213,7 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   // one), and is moved out.
   const uint32_t vertices = left + right;
   std::vector<HalfEdge, HugePageAllocator<HalfEdge>> lists(size_t{vertices} * degree);
-  EulerSplitter(vertices, lists).colour(es, degree, 0, sinks, std::max(threads, 1u));
+  EulerSplitter(vertices, lists, std::move(stop)).colour(es, degree, 0, sinks, std::max(threads, 1u));
   return sinks;
 }
 

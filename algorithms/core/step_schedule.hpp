@@ -12,9 +12,17 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
+#include <stop_token>
 #include <vector>
 
 namespace pwsim {
+
+// Thrown by host work that was asked to stop (a std::stop_token) before
+// it was done: its caller no longer wants the result.
+struct Stopped : std::runtime_error {
+  Stopped() : std::runtime_error("stopped: the result is no longer wanted") {}
+};
 
 // The multigraph's edge e runs from left vertex e / degree to right vertex
 // sinks[e] (left * degree edges, each left vertex's together). Returns
@@ -22,8 +30,10 @@ namespace pwsim {
 // `degree`-regular or degree is not a power of two. `sinks` is taken by
 // value: a caller done with it moves it in, and its memory holds the
 // colours. Up to `threads` threads split independent halves at once; the
-// colours are the same for any number.
+// colours are the same for any number. Throws Stopped, at the next split,
+// once `stop` is requested.
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
-                                                    uint32_t degree, unsigned threads = 1);
+                                                    uint32_t degree, unsigned threads = 1,
+                                                    std::stop_token stop = {});
 
 } // namespace pwsim

@@ -9,6 +9,7 @@
 #include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
 #include "report.hpp"
+#include "step_schedule.hpp"
 
 namespace pwsim {
 
@@ -199,16 +200,25 @@ void HostInputs::lend_to(RenderRequest& req) const {
 
 namespace {
 
-// prepare_host_inputs' work, in render()'s order.
+// HostInputsAhead's work, in render()'s order; Stopped between its steps
+// once `stop` is requested.
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
-                                             const std::vector<std::string>& variants, bool lone_frame) {
+                                             const std::vector<std::string>& variants, bool lone_frame,
+                                             std::stop_token stop) {
+  const auto go_on = [&stop] {
+    if (stop.stop_requested())
+      throw Stopped();
+  };
   const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
   auto h = std::make_unique<HostInputs>();
   h->volume = load_scene_volume(req.scene);
+  go_on();
   h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading);
+  go_on();
   add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
   if (!lone || lone->octree || spec.mimd())
     return h;
+  go_on();
   Layout L;
   try {
     L = frame_layout(spec, h->volume.dims);
@@ -217,21 +227,29 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
     return h; // the frame refuses it, as without
   }
   const FrameOptions fo = frame_options(req.scene, *lone);
-  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, req.host_threads);
+  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, req.host_threads, stop);
   return h;
 }
 
 } // namespace
 
-std::future<std::unique_ptr<HostInputs>> prepare_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
-                                                             const std::vector<std::string>& variants,
-                                                             bool lone_frame) {
+HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req,
+                                 const std::vector<std::string>& variants, bool lone_frame) {
   // The thread has its own copies: the caller's may go (a refused platform).
   try {
-    return std::async(std::launch::async, make_host_inputs, spec, req, variants, lone_frame);
+    made_ = std::async(std::launch::async, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
   } catch (const std::system_error&) {
-    return std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame);
+    made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
   }
 }
+
+HostInputsAhead::~HostInputsAhead() {
+  if (!made_.valid())
+    return;
+  stop_.request_stop();
+  made_.wait(); // a deferred one does not start: nothing to wait for
+}
+
+std::unique_ptr<HostInputs> HostInputsAhead::get() { return made_.get(); }
 
 } // namespace pwsim

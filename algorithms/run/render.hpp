@@ -8,6 +8,7 @@
 #include <future>
 #include <memory>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -71,7 +72,7 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // frames' and, for one frame of variant 0 or precomposite on a SIMD
 // platform, its VP plan. A request that points at them (lend_to) gives the
 // same report as one without, bit for bit; made while SimGrid loads the
-// platform (prepare_host_inputs), they cost the run nothing but the
+// platform (HostInputsAhead), they cost the run nothing but the
 // longer of the two.
 struct HostInputs {
   Volume volume;
@@ -81,14 +82,27 @@ struct HostInputs {
   void lend_to(RenderRequest& req) const;
 };
 
-// Starts making the HostInputs of frames of `variants` with `req`'s scene on
-// `spec`, on a thread of its own (or, when no thread can be had, at get()).
-// `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
-// plan too, and get() throws what render() would throw first (an unknown
-// variant, then the volume); otherwise what reading the volume throws.
-std::future<std::unique_ptr<HostInputs>> prepare_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
-                                                             const std::vector<std::string>& variants,
-                                                             bool lone_frame);
+// The HostInputs of frames of `variants` with `req`'s scene on `spec`,
+// made on a thread of its own from construction (or, when no thread can be
+// had, at get()). `lone_frame`: `variants` is req.variant alone, run as one
+// frame: its VP plan too, and get() throws what render() would throw first
+// (an unknown variant, then the volume); otherwise what reading the volume
+// throws. Left without get() (the platform refused), it asks the thread to
+// stop and waits only for the step it is in: a refusal is not kept
+// waiting for a 256^3 frame's colouring.
+class HostInputsAhead {
+public:
+  HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req, const std::vector<std::string>& variants,
+                  bool lone_frame);
+  ~HostInputsAhead();
+  HostInputsAhead(const HostInputsAhead&) = delete;
+  HostInputsAhead& operator=(const HostInputsAhead&) = delete;
+  std::unique_ptr<HostInputs> get();
+
+private:
+  std::stop_source stop_;
+  std::future<std::unique_ptr<HostInputs>> made_;
+};
 
 // Runs inside `sim` (calls Simulation::run or run_mimd). InputError on bad input.
 RenderOutcome render(Simulation& sim, const RenderRequest& req);

@@ -13,6 +13,7 @@
 // the values that crossed the networks.
 #pragma once
 
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -44,8 +45,10 @@ struct VpPlan {
   bool made_for(const Layout& L, const Vec3& view, const std::string& schedule_option) const;
 };
 
-// `threads`: host threads the colouring may use (the plan does not depend on it).
-VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads);
+// `threads`: host threads the colouring may use (the plan does not depend
+// on it). Throws Stopped (step_schedule.hpp) once `stop` is requested.
+VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads,
+                     std::stop_token stop = {});
 
 // `plan`: used when made for this frame (VpPlan::made_for); otherwise, or
 // when nullptr, the frame makes its own.
