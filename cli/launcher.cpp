@@ -26,11 +26,6 @@
 // once. A GLIBC_TUNABLES that already names glibc.malloc.hugetlb (=0 turns
 // it off) is left as it is; in another, the ones it names are kept.
 //
-// The module is loaded with lazy binding: its calls into other libraries
-// are resolved as they are first made, not all before main (SimGrid binds
-// its own at load either way). The module and what it links are found at
-// load, so a missing library is still said there.
-//
 // Exit status: the module's; 1 when the module cannot be loaded.
 #include <cstdio>
 #include <cstdlib>
@@ -94,7 +89,7 @@ int main(int argc, char** argv) {
   exec_with_huge_pages(argv);
   std::string why;
   for (const auto& path : module_candidates()) {
-    void* h = dlopen(path.c_str(), RTLD_LAZY | RTLD_LOCAL);
+    void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!h) {
       why += std::string(why.empty() ? "" : "; ") + dlerror();
       continue;

@@ -265,8 +265,6 @@ int run(const RenderArgs& a) {
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, {req.variant}, true);
   Simulation sim(std::move(spec), so);
-  const std::unique_ptr<HostInputs> host = ahead.get();
-  host->lend_to(req);
   // A progress line for frames above 128^3 voxels (a VP step a voxel of
   // every PE), on a terminal (cli/progress.hpp).
   std::unique_ptr<Progress> progress;
@@ -279,8 +277,10 @@ int run(const RenderArgs& a) {
         progress = std::make_unique<Progress>("render", "steps", total);
       progress->step(done);
     };
-  const auto timeline = make_timeline(a, a.timeline, sim, req);
+  const auto timeline = make_timeline(a, a.timeline, sim, req); // its refusals come before the frame's, as ever
   req.timeline = timeline.get();
+  const std::unique_ptr<HostInputs> host = ahead.get();
+  host->lend_to(req);
   RenderOutcome out = render(sim, req);
   progress.reset();
   auto& j = out.report;

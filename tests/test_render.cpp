@@ -194,13 +194,15 @@ TEST(Variant0, HostThreadsChangeNoNumber) {
 
 // The host's inputs made ahead (on their own thread, while SimGrid loads
 // the platform: the CLI's way) give a frame the report it makes alone.
-// Variant 0 and precomposite get a VP plan, an octree variant its octrees.
+// Variant 0 and precomposite get a VP plan; a lone octree frame builds its
+// own octrees, a PE at a time, as alone (a store would hold every PE's).
 TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
   for (const std::string variant : {"0", "precomposite", "5"}) {
     const auto run = [&](bool ahead) {
       return json::parse(test::run_isolated([&] {
         PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
         RenderRequest req = request("brain64", {30, 20, 0}, variant);
+        req.host_threads = 2; // with one, no thread of its own: the work at get()
         HostInputsAhead made(spec, req, {variant}, true);
         Simulation sim(std::move(spec));
         const auto host = made.get();
@@ -216,7 +218,7 @@ TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
     };
     json alone = run(false), ahead = run(true);
     EXPECT_EQ(ahead["test_had_plan"], variant != "5") << variant;
-    EXPECT_EQ(ahead["test_had_octrees"], variant == "5") << variant;
+    EXPECT_EQ(ahead["test_had_octrees"], false) << variant;
     for (json* r : {&alone, &ahead}) {
       r->erase("test_had_plan");
       r->erase("test_had_octrees");

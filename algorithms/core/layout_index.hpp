@@ -46,7 +46,7 @@ private:
       throw std::invalid_argument("LayoutIndex: a layout with a zero dimension");
     return d;
   }
-  const Layout& L_;
+  Layout L_; // a copy: a temporary layout leaves nothing dangling
   libdivide::divider<uint32_t> nx_, ny_, sx_, sy_, sz_, tiles_;
 };
 

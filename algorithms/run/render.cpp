@@ -209,13 +209,15 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
     if (stop.stop_requested())
       throw Stopped();
   };
+  go_on();
   const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
   auto h = std::make_unique<HostInputs>();
   h->volume = load_scene_volume(req.scene);
   go_on();
   h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading);
   go_on();
-  add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
+  if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
+    add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
   if (!lone || lone->octree || spec.mimd())
     return h;
   go_on();
@@ -236,18 +238,22 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
 HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req,
                                  const std::vector<std::string>& variants, bool lone_frame) {
   // The thread has its own copies: the caller's may go (a refused platform).
-  try {
-    made_ = std::async(std::launch::async, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
-  } catch (const std::system_error&) {
-    made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
+  // One host thread (--host-threads 1): none of its own, the work at get().
+  if (req.host_threads > 1) {
+    try {
+      made_ = std::async(std::launch::async, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
+      return;
+    } catch (const std::system_error&) {
+    }
   }
+  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
 }
 
 HostInputsAhead::~HostInputsAhead() {
-  if (!made_.valid())
-    return;
+  if (!made_.valid() || made_.wait_for(std::chrono::seconds(0)) == std::future_status::deferred)
+    return; // got, or never started
   stop_.request_stop();
-  made_.wait(); // a deferred one does not start: nothing to wait for
+  made_.wait();
 }
 
 std::unique_ptr<HostInputs> HostInputsAhead::get() { return made_.get(); }

@@ -68,9 +68,10 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
                  const std::vector<std::string>& variants);
 
 // What frames need of the host and not of the simulation: the volume read
-// and classified, the octrees of the SIMD octree variants among the
-// frames' and, for one frame of variant 0 or precomposite on a SIMD
-// platform, its VP plan. A request that points at them (lend_to) gives the
+// and classified, for a run of frames the octrees of the SIMD octree
+// variants among them (a lone frame builds its own, a PE at a time) and,
+// for one frame of variant 0 or precomposite on a SIMD platform, its VP
+// plan. A request that points at them (lend_to) gives the
 // same report as one without, bit for bit; made while SimGrid loads the
 // platform (HostInputsAhead), they cost the run nothing but the
 // longer of the two.
@@ -83,8 +84,8 @@ struct HostInputs {
 };
 
 // The HostInputs of frames of `variants` with `req`'s scene on `spec`,
-// made on a thread of its own from construction (or, when no thread can be
-// had, at get()). `lone_frame`: `variants` is req.variant alone, run as one
+// made on a thread of its own from construction (at get() instead with
+// one host thread, req.host_threads, or when no thread can be had). `lone_frame`: `variants` is req.variant alone, run as one
 // frame: its VP plan too, and get() throws what render() would throw first
 // (an unknown variant, then the volume); otherwise what reading the volume
 // throws. Left without get() (the platform refused), it asks the thread to

@@ -204,9 +204,10 @@ void Variant0Frame::rotate() {
 
 // Steps a run of sample_ahead holds: about an eighth of the steps, so that
 // the first run (sampled before any step can go) is short, and at most
-// about 100 MB of records.
+// 2^21 samples, so that the two runs in memory hold at most the 2^22
+// (about 100 MB of records) one run held before the pipelining.
 uint32_t Variant0Frame::steps_ahead() const {
-  constexpr uint64_t samples_ahead = uint64_t{1} << 22;
+  constexpr uint64_t samples_ahead = uint64_t{1} << 21;
   return static_cast<uint32_t>(std::clamp<uint64_t>(std::min<uint64_t>(samples_ahead / P_, (V_ + 7) / 8), 1, V_));
 }
 
@@ -371,13 +372,15 @@ FrameResult Variant0Frame::finish() {
 } // namespace
 
 bool VpPlan::made_for(const Layout& L, const Vec3& view, const std::string& schedule_option) const {
-  return vol == L.vol && grid.rows == L.grid.rows && grid.cols == L.grid.cols && view_deg == view &&
+  const Layout& M = layout;
+  return M.vol == L.vol && M.blocks == L.blocks && M.sub == L.sub && M.tiles_x == L.tiles_x &&
+         M.tiles_y == L.tiles_y && M.grid.rows == L.grid.rows && M.grid.cols == L.grid.cols && view_deg == view &&
          schedule_asked == schedule_option;
 }
 
 VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads,
                      std::stop_token stop) {
-  VpPlan p{L.vol, L.grid, view_deg, schedule, make_assignment(L.vol, view_deg), {}, {}};
+  VpPlan p{L, view_deg, schedule, make_assignment(L.vol, view_deg), {}, {}};
   if (stop.stop_requested())
     throw Stopped();
   p.visits = vp_visits(L, p.assignment, schedule, threads, p.schedule, std::move(stop));

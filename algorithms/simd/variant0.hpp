@@ -31,8 +31,7 @@ namespace pwsim {
 // made beforehand (plan_vp_order) while SimGrid loads the platform.
 struct VpPlan {
   // What it was made for.
-  Dims vol{0, 0, 0};
-  PeGrid grid;
+  Layout layout;
   Vec3 view_deg{0, 0, 0};
   std::string schedule_asked;
   // The plan.
