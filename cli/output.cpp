@@ -66,8 +66,9 @@ long peak_rss_bytes() {
 
 void add_host_threads_option(CLI::App& app, unsigned& threads) {
   app.add_option("--host-threads", threads,
-                 "host threads a frame may use (variant 0's VP-order colouring and its sampling); 0 = every core; the results "
-                 "are the same for any number")
+                 "host threads a frame may use (its volume, classification and VP plan made beside SimGrid's platform "
+                 "load, variant 0's VP-order colouring and its sampling); 0 = every core; the results are the same for any "
+                 "number")
       ->check(CLI::Range(0u, 1024u))
       ->capture_default_str();
 }
