@@ -1,6 +1,9 @@
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <set>
+#include <stdexcept>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -164,4 +167,54 @@ TEST(StepSchedule, AStopRequestedEndsTheColouringWithStopped) {
   stop.request_stop();
   for (unsigned threads : {1u, 2u})
     EXPECT_THROW(edge_colour_regular_bipartite(n, n, sinks, d, threads, stop.get_token()), Stopped) << threads;
+}
+
+// A colouring on a team (HostInputsAhead's) is joined part-way by threads
+// that were busy when it began: whoever colours a half, and however late
+// they come, the colours are those of one thread, edge for edge. The
+// joiners come at staggered times, so across the cases some find halves
+// on offer and some find the colouring nearly over.
+TEST(StepSchedule, ThreadsThatJoinPartWayChangeNoColour) {
+  constexpr uint32_t n = 512, d = 64;
+  std::vector<std::vector<uint32_t>> perms;
+  for (uint64_t k = 0; k < d; ++k)
+    perms.push_back(random_permutation(n, 500 + k % 40));
+  const auto sinks = union_of(perms, n);
+  const auto one = edge_colour_regular_bipartite(n, n, sinks, d, 1);
+  expect_matchings(sinks, one, n, d);
+  for (unsigned own : {1u, 2u})
+    for (unsigned joiners : {1u, 2u, 3u}) {
+      ColouringTeam team;
+      std::vector<std::jthread> late;
+      for (unsigned j = 0; j < joiners; ++j)
+        late.emplace_back([&team, j] {
+          std::this_thread::sleep_for(std::chrono::microseconds(200 * j));
+          team.help();
+        });
+      EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, own, {}, &team), one)
+          << own << " own threads, " << joiners << " joining";
+      team.close(); // the joiners leave
+    }
+}
+
+// What a half throws reaches the colouring that offered it, whether a
+// helper took the half or the colouring took it back; the helper lives on.
+TEST(StepSchedule, WhatAHalfThrowsReachesItsColouring) {
+  for (int helpers : {0, 1}) {
+    ColouringTeam team;
+    std::vector<std::jthread> helping;
+    for (int h = 0; h < helpers; ++h)
+      helping.emplace_back([&team] { team.help(); });
+    ColouringTeam::Half half;
+    half.colour = [] { throw std::runtime_error("out of memory, say"); };
+    team.offer(half);
+    EXPECT_THROW(team.finish(half), std::runtime_error) << helpers;
+    ColouringTeam::Half next; // a helper that caught the first is still there for the next
+    bool ran = false;
+    next.colour = [&ran] { ran = true; };
+    team.offer(next);
+    team.finish(next);
+    EXPECT_TRUE(ran);
+    team.close();
+  }
 }

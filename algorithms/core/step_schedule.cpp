@@ -40,17 +40,18 @@ constexpr uint32_t kTaken = 0x80000000u;
 // vertices x d half-edges, reused by every smaller range it splits.
 //
 // The two halves of a split are independent graphs (no edge in common), so
-// with threads to spare the first half is coloured by a second splitter on
-// its own thread, in the other half of the lists. Every walk is the walk of
-// the one-thread recursion, so the colours do not depend on the threads.
+// with a team (ColouringTeam) the first half is offered there, to be
+// coloured by a splitter of its own in the other half of the lists, while
+// this one colours the second. Every walk is the walk of the one-thread
+// recursion, so the colours do not depend on who colours what.
 class EulerSplitter {
 public:
-  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, std::stop_token stop)
-      : pos_(vertices), lists_(lists), stop_(std::move(stop)) {}
+  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, std::stop_token stop, ColouringTeam* team)
+      : pos_(vertices), lists_(lists), stop_(std::move(stop)), team_(team) {}
 
   // out[e.id] for every edge of `es` (`degree`-regular on every vertex),
   // in [base, base + degree).
-  void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::span<uint32_t> out, unsigned threads) {
+  void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::span<uint32_t> out) {
     if (stop_.stop_requested())
       throw Stopped();
     if (degree == 1) {
@@ -65,43 +66,28 @@ public:
     split(es, degree);
     const auto first = es.first(es.size() / 2), second = es.subspan(es.size() / 2);
     const uint32_t d = degree / 2;
-    if (threads > 1 && d > 1) {
-      std::exception_ptr failed;
-      std::jthread helper = colour_on_a_thread(first, d, base, out, threads / 2, failed);
-      if (helper.joinable()) {
-        colour(second, d, base + d, out, threads - threads / 2);
-        helper.join();
-        if (failed)
-          std::rethrow_exception(failed); // the helper's (out of memory): the caller's, as on one thread
-        return;
-      }
+    if (!team_) {
+      colour(first, d, base, out);
+      colour(second, d, base + d, out);
+      return;
     }
-    colour(first, d, base, out, 1);
-    colour(second, d, base + d, out, 1);
+    // The first half's lists: the second vertices x d of this splitter's
+    // (a split of the other half uses only the first).
+    const auto vertices = static_cast<uint32_t>(pos_.size());
+    const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
+    ColouringTeam::Half half;
+    half.colour = [=, this] { EulerSplitter(vertices, lists, stop_, team_).colour(first, d, base, out); };
+    team_->offer(half);
+    try {
+      colour(second, d, base + d, out);
+    } catch (...) {
+      team_->withdraw(half);
+      throw;
+    }
+    team_->finish(half); // rethrows the half's (out of memory, Stopped): the caller's, as on one thread
   }
 
 private:
-  // Colours `es` (a half of the last split, d-regular) on a thread of its
-  // own, in the second half of this splitter's last lists (a split of the
-  // other half uses only the first vertices x d); not joinable when no
-  // thread could be had. What the thread throws is left in `failed`.
-  std::jthread colour_on_a_thread(std::span<WalkEdge> es, uint32_t d, uint32_t base, std::span<uint32_t> out,
-                                  unsigned threads, std::exception_ptr& failed) {
-    const auto vertices = static_cast<uint32_t>(pos_.size());
-    const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
-    try {
-      return std::jthread([=, this, &failed] {
-        try {
-          EulerSplitter(vertices, lists, stop_).colour(es, d, base, out, threads);
-        } catch (...) {
-          failed = std::current_exception();
-        }
-      });
-    } catch (const std::system_error&) {
-      return {};
-    }
-  }
-
   // The last split, of a 2-regular graph (disjoint cycles), and its two
   // colours at once: split's walks, each edge given base or base + 1 by its
   // place in its walk. A walk enters a vertex by one of its two half-edges
@@ -188,12 +174,85 @@ private:
   std::vector<uint32_t> pos_;
   std::span<HalfEdge> lists_;
   std::stop_token stop_;
+  ColouringTeam* team_;
 };
 
 } // namespace
 
+void ColouringTeam::help(const bool* over) {
+  std::unique_lock lock(mutex_);
+  while (!closed_ && !(over && *over))
+    if (!colour_one(lock))
+      changed_.wait(lock);
+}
+
+void ColouringTeam::close() {
+  const std::lock_guard lock(mutex_);
+  closed_ = true;
+  changed_.notify_all();
+}
+
+void ColouringTeam::end(bool& over) {
+  const std::lock_guard lock(mutex_);
+  over = true;
+  changed_.notify_all();
+}
+
+void ColouringTeam::offer(Half& h) {
+  const std::lock_guard lock(mutex_);
+  offered_.push_back(&h);
+  changed_.notify_all();
+}
+
+void ColouringTeam::finish(Half& h) {
+  std::unique_lock lock(mutex_);
+  while (h.state != Half::done) {
+    if (h.state == Half::offered) {
+      std::erase(offered_, &h);
+      run(h, lock);
+    } else if (!colour_one(lock)) {
+      changed_.wait(lock);
+    }
+  }
+  if (h.failed)
+    std::rethrow_exception(h.failed);
+}
+
+void ColouringTeam::withdraw(Half& h) noexcept {
+  std::unique_lock lock(mutex_);
+  if (h.state == Half::offered) {
+    std::erase(offered_, &h);
+    h.state = Half::done;
+    return;
+  }
+  changed_.wait(lock, [&h] { return h.state == Half::done; });
+}
+
+bool ColouringTeam::colour_one(std::unique_lock<std::mutex>& lock) {
+  if (offered_.empty())
+    return false;
+  Half& h = *offered_.back();
+  offered_.pop_back();
+  run(h, lock);
+  return true;
+}
+
+void ColouringTeam::run(Half& h, std::unique_lock<std::mutex>& lock) {
+  h.state = Half::taken;
+  lock.unlock();
+  try {
+    h.colour();
+  } catch (...) {
+    h.failed = std::current_exception();
+  }
+  lock.lock();
+  h.state = Half::done;
+  changed_.notify_all();
+}
+
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
-                                                    uint32_t degree, unsigned threads, std::stop_token stop) {
+                                                    uint32_t degree, unsigned threads, std::stop_token stop,
+                                                    ColouringTeam* team) {
   if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
       sinks.size() >= kTaken / 2) // twin places have 31 bits
     return {};
@@ -213,7 +272,29 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   // one), and is moved out.
   const uint32_t vertices = left + right;
   std::vector<HalfEdge, HugePageAllocator<HalfEdge>> lists(size_t{vertices} * degree);
-  EulerSplitter(vertices, lists, std::move(stop)).colour(es, degree, 0, sinks, std::max(threads, 1u));
+  // threads - 1 helpers of its own, on the caller's team or on one made
+  // here; they leave when this colouring is over.
+  ColouringTeam own;
+  if (!team && threads > 1)
+    team = &own;
+  bool over = false;
+  std::vector<std::jthread> helpers;
+  struct Ending { // first out of scope, however it is left: the helpers leave, then are joined
+    ColouringTeam* team;
+    bool& over;
+    ~Ending() {
+      if (team)
+        team->end(over);
+    }
+  } ending{team, over};
+  for (unsigned t = 1; t < threads; ++t) {
+    try {
+      helpers.emplace_back([team, &over] { team->help(&over); });
+    } catch (const std::system_error&) {
+      break; // no thread to be had: fewer help
+    }
+  }
+  EulerSplitter(vertices, lists, std::move(stop), team).colour(es, degree, 0, sinks);
   return sinks;
 }
 

@@ -204,7 +204,7 @@ namespace {
 // once `stop` is requested.
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
                                              const std::vector<std::string>& variants, bool lone_frame,
-                                             std::stop_token stop) {
+                                             std::stop_token stop, unsigned threads, ColouringTeam* team) {
   const auto go_on = [&stop] {
     if (stop.stop_requested())
       throw Stopped();
@@ -229,7 +229,7 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
     return h; // the frame refuses it, as without
   }
   const FrameOptions fo = frame_options(req.scene, *lone);
-  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, req.host_threads, stop);
+  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, threads, stop, team);
   return h;
 }
 
@@ -241,12 +241,21 @@ HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& 
   // One host thread (--host-threads 1): none of its own, the work at get().
   if (req.host_threads > 1) {
     try {
-      made_ = std::async(std::launch::async, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
+      team_ = std::make_shared<ColouringTeam>();
+      made_ = std::async(std::launch::async, [=, team = team_, stop = stop_.get_token()] {
+        struct Closing { // however the work ends, get()'s caller stops helping
+          ColouringTeam& team;
+          ~Closing() { team.close(); }
+        } closing{*team};
+        return make_host_inputs(spec, req, variants, lone_frame, stop, req.host_threads - 1, team.get());
+      });
       return;
     } catch (const std::system_error&) {
+      team_.reset();
     }
   }
-  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token());
+  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token(),
+                     req.host_threads, nullptr);
 }
 
 HostInputsAhead::~HostInputsAhead() {
@@ -256,6 +265,10 @@ HostInputsAhead::~HostInputsAhead() {
   made_.wait();
 }
 
-std::unique_ptr<HostInputs> HostInputsAhead::get() { return made_.get(); }
+std::unique_ptr<HostInputs> HostInputsAhead::get() {
+  if (team_)
+    team_->help(); // until the thread's work is over
+  return made_.get();
+}
 
 } // namespace pwsim

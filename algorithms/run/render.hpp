@@ -85,12 +85,16 @@ struct HostInputs {
 
 // The HostInputs of frames of `variants` with `req`'s scene on `spec`,
 // made on a thread of its own from construction (at get() instead with
-// one host thread, req.host_threads, or when no thread can be had). `lone_frame`: `variants` is req.variant alone, run as one
-// frame: its VP plan too, and get() throws what render() would throw first
-// (an unknown variant, then the volume); otherwise what reading the volume
-// throws. Left without get() (the platform refused), it asks the thread to
-// stop and waits only for the step it is in: a refusal is not kept
-// waiting for a 256^3 frame's colouring.
+// one host thread, req.host_threads, or when no thread can be had).
+// `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
+// plan too, and get() throws what render() would throw first (an unknown
+// variant, then the volume); otherwise what reading the volume throws.
+// The thread colours the VP order alone (with req.host_threads - 1 threads
+// in all) while the caller loads the platform; get()'s caller then joins
+// the colouring (ColouringTeam) for what is left of it. Left without get()
+// (the platform refused), it asks the thread to stop and waits only for
+// the step it is in: a refusal is not kept waiting for a 256^3 frame's
+// colouring.
 class HostInputsAhead {
 public:
   HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req, const std::vector<std::string>& variants,
@@ -102,6 +106,7 @@ public:
 
 private:
   std::stop_source stop_;
+  std::shared_ptr<ColouringTeam> team_; // nullptr: no thread of its own
   std::future<std::unique_ptr<HostInputs>> made_;
 };
 

@@ -22,7 +22,7 @@ constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at th
 // VpPlan::visits, in the schedule's order. `used` names the order:
 // coloured when asked for and the message graph allows it.
 std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
-                                unsigned threads, std::string& used, std::stop_token stop) {
+                                unsigned threads, std::string& used, std::stop_token stop, ColouringTeam* team) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
   // In slot order first (x fastest: L.point_of's order), block by block:
   // each voxel's point is looked up once.
@@ -42,7 +42,7 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const st
   std::vector<uint32_t> sinks(uint64_t{P} * V); // the message of PE k / V's slot k % V goes to PE sinks[k]
   for (uint64_t k = 0; k < sinks.size(); ++k)
     sinks[k] = idx.pe_of_point(idx.lattice_point(visits[k]));
-  const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads, std::move(stop));
+  const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads, std::move(stop), team);
   if (colour.empty())
     return visits; // V not a power of two: the natural order
   used = "coloured";
@@ -379,11 +379,11 @@ bool VpPlan::made_for(const Layout& L, const Vec3& view, const std::string& sche
 }
 
 VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads,
-                     std::stop_token stop) {
+                     std::stop_token stop, ColouringTeam* team) {
   VpPlan p{L, view_deg, schedule, make_assignment(L.vol, view_deg), {}, {}};
   if (stop.stop_requested())
     throw Stopped();
-  p.visits = vp_visits(L, p.assignment, schedule, threads, p.schedule, std::move(stop));
+  p.visits = vp_visits(L, p.assignment, schedule, threads, p.schedule, std::move(stop), team);
   return p;
 }
 

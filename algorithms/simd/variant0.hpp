@@ -22,6 +22,7 @@
 #include "geometry.hpp"
 #include "layout.hpp"
 #include "machine.hpp"
+#include "step_schedule.hpp"
 
 namespace pwsim {
 
@@ -44,10 +45,11 @@ struct VpPlan {
   bool made_for(const Layout& L, const Vec3& view, const std::string& schedule_option) const;
 };
 
-// `threads`: host threads the colouring may use (the plan does not depend
-// on it). Throws Stopped (step_schedule.hpp) once `stop` is requested.
+// `threads`: host threads the colouring uses, and `team` (may be nullptr)
+// where other threads may join it (step_schedule.hpp); the plan depends on
+// neither. Throws Stopped once `stop` is requested.
 VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads,
-                     std::stop_token stop = {});
+                     std::stop_token stop = {}, ColouringTeam* team = nullptr);
 
 // `plan`: used when made for this frame (VpPlan::made_for); otherwise, or
 // when nullptr, the frame makes its own.
