@@ -114,10 +114,15 @@ RouterSchedule schedule_router(const Topology& topo, const ClusterIndex& cluster
   const Ends e = ends_of(topo, clusters, requests);
   const std::vector<uint32_t> order = queue_order(topo, e);
   std::vector<Queue> busy = queues(e, order);
+  // Each queued message's destination channel, in queue order: a pass
+  // reads its heads' destinations in one array, not through the order.
+  std::vector<uint32_t> dst_in_order(n);
+  for (uint32_t i = 0; i < n; ++i)
+    dst_in_order[i] = e.dst_ch[order[i]];
   TakenChannels taken(channels, n);
-  uint32_t remaining = n;
-  s.circuits.reserve(n);
-  for (uint32_t t = 0; remaining > 0; ++t) {
+  s.circuits.resize(size_t{n} + 1); // one spare: every offer writes its circuit, a granted one keeps it
+  uint32_t granted = 0;
+  for (uint32_t t = 0; granted < n; ++t) {
     // Rotating priority: start with the first busy channel at or after t mod C.
     const uint32_t start_ch = t % channels;
     const auto first = static_cast<size_t>(
@@ -127,21 +132,24 @@ RouterSchedule schedule_router(const Topology& topo, const ClusterIndex& cluster
     taken.next_pass();
     for (size_t i = 0, at = first == nb ? 0 : first; i < nb; ++i, at = at + 1 == nb ? 0 : at + 1) {
       Queue& q = busy[at]; // busy[(first + i) % nb], without a division a queue
+      const uint32_t d = dst_in_order[q.head];
       const uint32_t m = order[q.head];
-      const uint32_t d = e.dst_ch[m];
-      if (!taken.take(d, t)) {
-        ++s.collisions;
-        continue;
-      }
+      const bool ok = taken.take(d, t);
+      // Written granted or not, with no branch to mispredict (a collision
+      // is as likely as not): a refused offer's circuit is written over by
+      // the next offer, its pass by the pass that grants it (the message
+      // stays at its queue's head until then).
       s.pass_of[m] = t;
-      s.circuits.push_back({m, q.channel, d});
-      ++q.head;
-      --remaining;
+      s.circuits[granted] = {m, q.channel, d};
+      granted += ok;
+      q.head += ok;
+      s.collisions += !ok;
     }
-    s.pass_begin.push_back(static_cast<uint32_t>(s.circuits.size()));
+    s.pass_begin.push_back(granted);
     std::erase_if(busy, [](const Queue& q) { return q.head == q.end; });
     s.passes = t + 1;
   }
+  s.circuits.resize(n);
   return s;
 }
 

@@ -236,13 +236,20 @@ RouterSchedule schedule_by_the_rules(const Topology& t, const std::vector<Router
 // comparison sort instead of a counting one, the taken destinations of one
 // pass instead of a flag per channel): every size, on both sides of
 // those thresholds, gives the schedule the rules give, circuit for circuit.
+// Up to a message from every PE (a VP step's sends), and two.
 TEST(RouterSchedule, FewAndManyMessagesFollowTheSameRules) {
   const Topology t = mp2_4k();
-  for (uint32_t n : {1u, 2u, 3u, 7u, 15u, 16u, 17u, 40u, 255u, 256u, 257u, 600u}) {
-    const auto src = random_permutation(t.pe_count(), 7 + n), dst = random_permutation(t.pe_count(), 900 + n);
+  const uint32_t P = t.pe_count();
+  for (uint32_t n : {1u, 2u, 3u, 7u, 15u, 16u, 17u, 40u, 255u, 256u, 257u, 600u, P, 2 * P}) {
+    const auto src = random_permutation(P, 7 + n), dst = random_permutation(P, 900 + n);
     std::vector<RouterRequest> req;
-    for (uint32_t m = 0; m < n; ++m)
-      req.push_back({src[m % 5 == 4 ? m - 1 : m], dst[m] % 64}); // repeated sources, destinations crowded into 4 channels
+    for (uint32_t m = 0; m < n; ++m) {
+      const uint32_t k = m % P;
+      if (n < P) // repeated sources, destinations crowded into 4 channels
+        req.push_back({src[k % 5 == 4 ? k - 1 : k], dst[k] % 64});
+      else // every PE sends (twice for 2P), to a permutation: collisions as likely as not
+        req.push_back({src[k], dst[(k + m / P) % P]});
+    }
     const RouterSchedule want = schedule_by_the_rules(t, req), got = schedule_router(t, req);
     EXPECT_EQ(got.passes, want.passes) << n;
     EXPECT_EQ(got.collisions, want.collisions) << n;
