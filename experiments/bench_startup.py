@@ -13,7 +13,9 @@ that only links SimGrid and returns (compiled here with pkg-config's
 flags; left out when no compiler is found).
 The ray caster's time is the report's raycaster.wall_s of a run with the
 reference: such a run follows each timed frame, so that both medians come
-from the same minutes of a shared machine. Each command's peak resident
+from the same minutes of a shared machine. `pwsim platform` against the
+ray caster is printed too: SimGrid loading and checking the platform, no
+frame at all, which no frame's whole process can go below. Each command's peak resident
 memory is measured once more under /usr/bin/time (its %M): a change of
 malloc's settings (cli/launcher.cpp) once made the MIMD netbench 1.06 GB
 instead of 49 MB, which no time showed. The machine is shared: quote
@@ -94,22 +96,25 @@ def main():
         print("# %s, median of %d runs (min-max); machine: %s" % (pw, args.repeats, os.uname().nodename))
         print("%-34s %10s %18s %8s %8s" % ("command", "median_s", "range_s", "target", "peak_MB"))
         med = {}
-        rays = []
+        rays = {}  # the ray caster's times, after each run of a case compared with it
         rep = os.path.join(tmp, "r.json")
+        compared = ("pwsim platform", "render box64 v0 --no-reference")
 
-        def ray_run():
+        def ray_run(name):
             subprocess.run(frame + ["--report", rep], check=True, stdout=subprocess.DEVNULL)
-            rays.append(json.load(open(rep))["raycaster"]["wall_s"])
+            rays.setdefault(name, []).append(json.load(open(rep))["raycaster"]["wall_s"])
 
         for name, cmd, target in cases:
-            m, lo, hi = timed(cmd, args.repeats, ray_run if cmd[-1] == "--no-reference" else None)
+            m, lo, hi = timed(cmd, args.repeats, (lambda n=name: ray_run(n)) if name in compared else None)
             med[name] = m
             print("%-34s %10.3f %8.3f-%-8.3f %8s %8.1f" % (name, m, lo, hi, "<= %g" % target if target else "-",
                                                            peak_mb(cmd)))
-        ray = statistics.median(rays)
-        ratio = med["render box64 v0 --no-reference"] / ray
+        frame_name, platform_name = compared[1], compared[0]
+        ray = statistics.median(rays[frame_name])
         print("%-34s %10.3f %18s %8s" % ("ray caster, same frame (in-run)", ray, "", "-"))
-        print("frame / ray caster: %.1f x (target <= 10 x)" % ratio)
+        print("frame / ray caster: %.1f x (target <= 10 x)" % (med[frame_name] / ray))
+        print("pwsim platform / ray caster: %.1f x (ray caster %.3f s in those minutes): no frame goes below it"
+              % (med[platform_name] / statistics.median(rays[platform_name]), statistics.median(rays[platform_name])))
     return 0
 
 
