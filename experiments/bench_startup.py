@@ -13,7 +13,9 @@ that only links SimGrid and returns (compiled here with pkg-config's
 flags; left out when no compiler is found).
 The ray caster's time is the report's raycaster.wall_s of a run with the
 reference: such a run follows each timed frame, so that both medians come
-from the same minutes of a shared machine. `pwsim platform` against the
+from the same minutes of a shared machine; the ratio is printed of the
+medians and, run by run, as the median of each frame over the ray caster
+run after it. `pwsim platform` against the
 ray caster is printed too: SimGrid loading and checking the platform, no
 frame at all, which no frame's whole process can go below. Each command's peak resident
 memory is measured once more under /usr/bin/time (its %M): a change of
@@ -38,7 +40,8 @@ from pwsim_run import find_pwsim, guard, platform
 
 def timed(cmd, repeats, after_each=None):
     """Median, min and max wall seconds of `cmd` over `repeats` runs (one
-    warm-up); `after_each`, if given, is called after each timed run."""
+    warm-up), and the walls in run order; `after_each`, if given, is called
+    after each timed run."""
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     walls = []
     for _ in range(repeats):
@@ -47,7 +50,7 @@ def timed(cmd, repeats, after_each=None):
         walls.append(time.monotonic() - t0)
         if after_each:
             after_each()
-    return statistics.median(walls), min(walls), max(walls)
+    return statistics.median(walls), min(walls), max(walls), walls
 
 
 def simgrid_floor(tmp):
@@ -95,7 +98,7 @@ def main():
                  ("render box64 v0 --no-reference", frame + ["--no-reference"], 0.2)]
         print("# %s, median of %d runs (min-max); machine: %s" % (pw, args.repeats, os.uname().nodename))
         print("%-34s %10s %18s %8s %8s" % ("command", "median_s", "range_s", "target", "peak_MB"))
-        med = {}
+        med, walls = {}, {}
         rays = {}  # the ray caster's times, after each run of a case compared with it
         rep = os.path.join(tmp, "r.json")
         compared = ("pwsim platform", "render box64 v0 --no-reference")
@@ -105,14 +108,18 @@ def main():
             rays.setdefault(name, []).append(json.load(open(rep))["raycaster"]["wall_s"])
 
         for name, cmd, target in cases:
-            m, lo, hi = timed(cmd, args.repeats, (lambda n=name: ray_run(n)) if name in compared else None)
+            m, lo, hi, walls[name] = timed(cmd, args.repeats, (lambda n=name: ray_run(n)) if name in compared else None)
             med[name] = m
             print("%-34s %10.3f %8.3f-%-8.3f %8s %8.1f" % (name, m, lo, hi, "<= %g" % target if target else "-",
                                                            peak_mb(cmd)))
         frame_name, platform_name = compared[1], compared[0]
         ray = statistics.median(rays[frame_name])
         print("%-34s %10.3f %18s %8s" % ("ray caster, same frame (in-run)", ray, "", "-"))
-        print("frame / ray caster: %.1f x (target <= 10 x)" % (med[frame_name] / ray))
+        # Each run against the ray caster's run right after it: the two
+        # share their minute of a machine whose speed moves by the minute.
+        paired = statistics.median(w / r for w, r in zip(walls[frame_name], rays[frame_name]))
+        print("frame / ray caster: %.1f x (target <= 10 x); run by run: median %.1f x" % (med[frame_name] / ray,
+                                                                                      paired))
         print("pwsim platform / ray caster: %.1f x (ray caster %.3f s in those minutes): no frame goes below it"
               % (med[platform_name] / statistics.median(rays[platform_name]), statistics.median(rays[platform_name])))
     return 0
