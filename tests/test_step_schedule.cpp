@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <set>
 #include <stdexcept>
@@ -217,4 +218,50 @@ TEST(StepSchedule, WhatAHalfThrowsReachesItsColouring) {
     EXPECT_TRUE(ran);
     team.close();
   }
+}
+
+// A team's parts cover [0, n) once each, whoever takes them, and the first
+// failure reaches the caller only after every part is done (the parts use
+// the caller's memory).
+TEST(StepSchedule, ATeamsPartsCoverTheRangeOnce) {
+  for (unsigned helpers : {0u, 1u, 2u})
+    for (size_t n : {size_t{0}, size_t{1}, size_t{7}, size_t{1000}, size_t{4096}}) {
+      ColouringTeam team;
+      std::vector<std::jthread> helping;
+      for (unsigned h = 0; h < helpers; ++h)
+        helping.emplace_back([&team] { team.help(); });
+      std::vector<std::atomic<int>> seen(n);
+      team.for_parts(n, 100, [&seen](size_t lo, size_t hi) {
+        for (size_t i = lo; i < hi; ++i)
+          ++seen[i];
+      });
+      for (size_t i = 0; i < n; ++i)
+        ASSERT_EQ(seen[i].load(), 1) << n << " " << i << ", " << helpers << " helpers";
+      std::atomic<int> parts_run{0};
+      EXPECT_THROW(team.for_parts(4096, 100,
+                                  [&parts_run](size_t lo, size_t) {
+                                    ++parts_run;
+                                    if (lo > 0)
+                                      throw std::runtime_error("a part fails");
+                                  }),
+                   std::runtime_error);
+      EXPECT_GE(parts_run.load(), 1); // the caller's own part, at least; the others are done or taken back
+      team.close();
+    }
+}
+
+// Above a million edges the colouring's edges and lists are made in parts
+// on its team: the colours stay those of one thread.
+TEST(StepSchedule, AColouringMadeInPartsGivesTheOneThreadColours) {
+  constexpr uint32_t n = 32768, d = 64; // 2^21 edges: two parts and more
+  std::vector<std::vector<uint32_t>> perms;
+  for (uint64_t k = 0; k < d; ++k)
+    perms.push_back(random_permutation(n, 900 + k % 8));
+  const auto sinks = union_of(perms, n);
+  const auto one = edge_colour_regular_bipartite(n, n, sinks, d, 1);
+  ColouringTeam team;
+  std::jthread joiner([&team] { team.help(); });
+  EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, 1, {}, &team), one);
+  EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, 2), one);
+  team.close();
 }

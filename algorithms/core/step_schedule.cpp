@@ -228,6 +228,44 @@ void ColouringTeam::withdraw(Half& h) noexcept {
   changed_.wait(lock, [&h] { return h.state == Half::done; });
 }
 
+void ColouringTeam::for_parts(size_t n, size_t least, const std::function<void(size_t, size_t)>& part) {
+  constexpr size_t most_parts = 8; // enough for a helper that comes late to find some left
+  const size_t parts = std::clamp<size_t>(n / std::max<size_t>(least, 1), 1, most_parts);
+  const auto lo = [&](size_t k) { return n * k / parts; };
+  std::vector<Half> halves(parts - 1); // not moved once offered
+  size_t offered = 0;
+  std::exception_ptr failed;
+  try {
+    for (; offered + 1 < parts; ++offered) {
+      halves[offered].colour = [&part, a = lo(offered + 1), b = lo(offered + 2)] { part(a, b); };
+      offer(halves[offered]);
+    }
+    part(0, lo(1));
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  for (size_t k = 0; k < offered; ++k) { // every offered part is done (or taken back) before `halves` goes
+    if (failed) {
+      withdraw(halves[k]);
+      continue;
+    }
+    try {
+      finish(halves[k]);
+    } catch (...) {
+      failed = std::current_exception();
+    }
+  }
+  if (failed)
+    std::rethrow_exception(failed);
+}
+
+void for_parts(ColouringTeam* team, size_t n, size_t least, const std::function<void(size_t, size_t)>& part) {
+  if (team)
+    team->for_parts(n, least, part);
+  else
+    part(0, n);
+}
+
 bool ColouringTeam::colour_one(std::unique_lock<std::mutex>& lock) {
   if (offered_.empty())
     return false;
@@ -265,13 +303,6 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   for (uint32_t d : dr)
     if (d != degree)
       return {};
-  std::vector<WalkEdge, HugePageAllocator<WalkEdge>> es(sinks.size());
-  for (uint32_t i = 0; i < es.size(); ++i)
-    es[i] = {i / degree, left + sinks[i], i};
-  // The sinks are read: their memory takes the colours (every edge is given
-  // one), and is moved out.
-  const uint32_t vertices = left + right;
-  std::vector<HalfEdge, HugePageAllocator<HalfEdge>> lists(size_t{vertices} * degree);
   // threads - 1 helpers of its own, on the caller's team or on one made
   // here; they leave when this colouring is over.
   ColouringTeam own;
@@ -294,7 +325,25 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
       break; // no thread to be had: fewer help
     }
   }
-  EulerSplitter(vertices, lists, std::move(stop), team).colour(es, degree, 0, sinks);
+  // The edges and the lists, made in parts a team may share: a 256^3
+  // frame's are 470 MB of fresh memory, and the kernel's zeroing of it as
+  // it is first touched took a second on one thread.
+  constexpr size_t least = size_t{1} << 20; // a part's least elements: below, one thread does it
+  const auto in_parts = [team](size_t n, const std::function<void(size_t, size_t)>& part) {
+    for_parts(team, n, least, part);
+  };
+  UnfilledArray<WalkEdge> es(sinks.size());
+  in_parts(es.size(), [&](size_t lo, size_t hi) {
+    for (size_t i = lo; i < hi; ++i)
+      es.data()[i] = {static_cast<uint32_t>(i / degree), left + sinks[i], static_cast<uint32_t>(i)};
+  });
+  // The sinks are read: their memory takes the colours (every edge is given
+  // one), and is moved out.
+  const uint32_t vertices = left + right;
+  UnfilledArray<HalfEdge> lists(size_t{vertices} * degree);
+  in_parts(lists.size(), [&](size_t lo, size_t hi) { std::fill(lists.data() + lo, lists.data() + hi, HalfEdge{}); });
+  EulerSplitter(vertices, {lists.data(), lists.size()}, std::move(stop), team)
+      .colour({es.data(), es.size()}, degree, 0, sinks);
   return sinks;
 }
 

@@ -61,6 +61,12 @@ public:
   // offer, else waits until it is done (it uses the colouring's memory).
   void withdraw(Half& h) noexcept;
 
+  // part(lo, hi) over [0, n) in ranges of at least `least` (one range for
+  // a smaller n), the first here and the others on offer; returns when all
+  // are done, rethrowing the first failure. For the colouring's set-up
+  // (its edges, lists, message graph), whose parts write apart.
+  void for_parts(size_t n, size_t least, const std::function<void(size_t lo, size_t hi)>& part);
+
 private:
   // Colours the newest half on offer (the lock released meanwhile); false
   // when none is.
@@ -72,6 +78,9 @@ private:
   std::vector<Half*> offered_; // newest last
   bool closed_ = false;
 };
+
+// ColouringTeam::for_parts on `team`, or part(0, n) here when it is nullptr.
+void for_parts(ColouringTeam* team, size_t n, size_t least, const std::function<void(size_t lo, size_t hi)>& part);
 
 // The multigraph's edge e runs from left vertex e / degree to right vertex
 // sinks[e] (left * degree edges, each left vertex's together). Returns

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <memory>
 #include <new>
+#include <type_traits>
 #include <utility>
 
 #include <sys/mman.h>
@@ -79,6 +80,34 @@ template <class T> struct HugePageAllocator {
       munmap(p, n * sizeof(T));
   }
   bool operator==(const HugePageAllocator&) const = default;
+};
+
+// `count` elements of a trivially copyable T from HugePageAllocator, left
+// unwritten: for arrays whose every element is written before it is read
+// (the colouring's edges and lists), so that their first touch can be
+// spread over threads instead of made by one value-initialising pass.
+// Move-only.
+template <class T> class UnfilledArray {
+  static_assert(std::is_trivially_copyable_v<T>);
+
+public:
+  explicit UnfilledArray(size_t count)
+      : data_(count ? HugePageAllocator<T>().allocate(count) : nullptr), count_(count) {}
+  UnfilledArray(UnfilledArray&& o) noexcept
+      : data_(std::exchange(o.data_, nullptr)), count_(std::exchange(o.count_, 0)) {}
+  UnfilledArray& operator=(UnfilledArray&&) = delete;
+  UnfilledArray(const UnfilledArray&) = delete;
+  UnfilledArray& operator=(const UnfilledArray&) = delete;
+  ~UnfilledArray() {
+    if (data_)
+      HugePageAllocator<T>().deallocate(data_, count_);
+  }
+  T* data() { return data_; }
+  size_t size() const { return count_; }
+
+private:
+  T* data_;
+  size_t count_;
 };
 
 } // namespace pwsim

@@ -24,35 +24,48 @@ constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at th
 std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
                                 unsigned threads, std::string& used, std::stop_token stop, ColouringTeam* team) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
+  // Each pass below goes PE by PE, in parts a team may share (above a
+  // million voxels a part; each part writes its own PEs').
+  const size_t least = std::max<size_t>(1, (size_t{1} << 20) / std::max(V, 1u));
+  const auto pe_parts = [&](const std::function<void(uint32_t p0, uint32_t p1)>& part) {
+    for_parts(team, P, least,
+              [&part](size_t lo, size_t hi) { part(static_cast<uint32_t>(lo), static_cast<uint32_t>(hi)); });
+  };
   // In slot order first (x fastest: L.point_of's order), block by block:
   // each voxel's point is looked up once.
   std::vector<uint32_t> visits(uint64_t{P} * V);
-  for (uint32_t p = 0; p < P; ++p) {
-    const auto b = L.block_of_pe(p);
-    uint32_t* out = visits.data() + uint64_t{p} * V;
-    for (uint32_t z = b[2] * L.sub[2]; z < (b[2] + 1) * L.sub[2]; ++z)
-      for (uint32_t y = b[1] * L.sub[1]; y < (b[1] + 1) * L.sub[1]; ++y)
-        for (uint32_t x = b[0] * L.sub[0]; x < (b[0] + 1) * L.sub[0]; ++x)
-          *out++ = L.present({x, y, z}) ? asg.ss_of_voxel[linear_index(L.vol, x, y, z)] : kNoVoxel;
-  }
+  pe_parts([&](uint32_t p0, uint32_t p1) {
+    for (uint32_t p = p0; p < p1; ++p) {
+      const auto b = L.block_of_pe(p);
+      uint32_t* out = visits.data() + uint64_t{p} * V;
+      for (uint32_t z = b[2] * L.sub[2]; z < (b[2] + 1) * L.sub[2]; ++z)
+        for (uint32_t y = b[1] * L.sub[1]; y < (b[1] + 1) * L.sub[1]; ++y)
+          for (uint32_t x = b[0] * L.sub[0]; x < (b[0] + 1) * L.sub[0]; ++x)
+            *out++ = L.present({x, y, z}) ? asg.ss_of_voxel[linear_index(L.vol, x, y, z)] : kNoVoxel;
+    }
+  });
   used = "natural";
   if (schedule != "coloured" || L.padded()) // padded: blocks of unequal sizes, the message graph is not regular
     return visits;
   const LayoutIndex idx(L);
   std::vector<uint32_t> sinks(uint64_t{P} * V); // the message of PE k / V's slot k % V goes to PE sinks[k]
-  for (uint64_t k = 0; k < sinks.size(); ++k)
-    sinks[k] = idx.pe_of_point(idx.lattice_point(visits[k]));
+  pe_parts([&](uint32_t p0, uint32_t p1) {
+    for (uint64_t k = uint64_t{p0} * V; k < uint64_t{p1} * V; ++k)
+      sinks[k] = idx.pe_of_point(idx.lattice_point(visits[k]));
+  });
   const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads, std::move(stop), team);
   if (colour.empty())
     return visits; // V not a power of two: the natural order
   used = "coloured";
-  std::vector<uint32_t> slots(V); // one PE's points in slot order
-  for (uint32_t p = 0; p < P; ++p) {
-    const uint64_t at = uint64_t{p} * V;
-    std::copy_n(visits.begin() + at, V, slots.begin());
-    for (uint32_t j = 0; j < V; ++j)
-      visits[at + colour[at + j]] = slots[j];
-  }
+  pe_parts([&](uint32_t p0, uint32_t p1) {
+    std::vector<uint32_t> slots(V); // one PE's points in slot order
+    for (uint32_t p = p0; p < p1; ++p) {
+      const uint64_t at = uint64_t{p} * V;
+      std::copy_n(visits.begin() + at, V, slots.begin());
+      for (uint32_t j = 0; j < V; ++j)
+        visits[at + colour[at + j]] = slots[j];
+    }
+  });
   return visits;
 }
 
