@@ -26,6 +26,7 @@ add_library(pwsim_core
   core/compositing.cpp
   core/memory.cpp
   core/step_schedule.cpp
+  core/host_team.cpp
   core/raycast.cpp
   core/image.cpp
   core/figures.cpp

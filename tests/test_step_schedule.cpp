@@ -185,7 +185,7 @@ TEST(StepSchedule, ThreadsThatJoinPartWayChangeNoColour) {
   expect_matchings(sinks, one, n, d);
   for (unsigned own : {1u, 2u})
     for (unsigned joiners : {1u, 2u, 3u}) {
-      ColouringTeam team;
+      HostTeam team;
       std::vector<std::jthread> late;
       for (unsigned j = 0; j < joiners; ++j)
         late.emplace_back([&team, j] {
@@ -202,17 +202,17 @@ TEST(StepSchedule, ThreadsThatJoinPartWayChangeNoColour) {
 // helper took the half or the colouring took it back; the helper lives on.
 TEST(StepSchedule, WhatAHalfThrowsReachesItsColouring) {
   for (int helpers : {0, 1}) {
-    ColouringTeam team;
+    HostTeam team;
     std::vector<std::jthread> helping;
     for (int h = 0; h < helpers; ++h)
       helping.emplace_back([&team] { team.help(); });
-    ColouringTeam::Half half;
-    half.colour = [] { throw std::runtime_error("out of memory, say"); };
+    HostTeam::Task half;
+    half.run = [] { throw std::runtime_error("out of memory, say"); };
     team.offer(half);
     EXPECT_THROW(team.finish(half), std::runtime_error) << helpers;
-    ColouringTeam::Half next; // a helper that caught the first is still there for the next
+    HostTeam::Task next; // a helper that caught the first is still there for the next
     bool ran = false;
-    next.colour = [&ran] { ran = true; };
+    next.run = [&ran] { ran = true; };
     team.offer(next);
     team.finish(next);
     EXPECT_TRUE(ran);
@@ -226,7 +226,7 @@ TEST(StepSchedule, WhatAHalfThrowsReachesItsColouring) {
 TEST(StepSchedule, ATeamsPartsCoverTheRangeOnce) {
   for (unsigned helpers : {0u, 1u, 2u})
     for (size_t n : {size_t{0}, size_t{1}, size_t{7}, size_t{1000}, size_t{4096}}) {
-      ColouringTeam team;
+      HostTeam team;
       std::vector<std::jthread> helping;
       for (unsigned h = 0; h < helpers; ++h)
         helping.emplace_back([&team] { team.help(); });
@@ -259,7 +259,7 @@ TEST(StepSchedule, AColouringMadeInPartsGivesTheOneThreadColours) {
     perms.push_back(random_permutation(n, 900 + k % 8));
   const auto sinks = union_of(perms, n);
   const auto one = edge_colour_regular_bipartite(n, n, sinks, d, 1);
-  ColouringTeam team;
+  HostTeam team;
   std::jthread joiner([&team] { team.help(); });
   EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, 1, {}, &team), one);
   EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, 2), one);

@@ -40,13 +40,13 @@ constexpr uint32_t kTaken = 0x80000000u;
 // vertices x d half-edges, reused by every smaller range it splits.
 //
 // The two halves of a split are independent graphs (no edge in common), so
-// with a team (ColouringTeam) the first half is offered there, to be
+// with a team (HostTeam) the first half is offered there, to be
 // coloured by a splitter of its own in the other half of the lists, while
 // this one colours the second. Every walk is the walk of the one-thread
 // recursion, so the colours do not depend on who colours what.
 class EulerSplitter {
 public:
-  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, std::stop_token stop, ColouringTeam* team)
+  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, std::stop_token stop, HostTeam* team)
       : pos_(vertices), lists_(lists), stop_(std::move(stop)), team_(team) {}
 
   // out[e.id] for every edge of `es` (`degree`-regular on every vertex),
@@ -75,8 +75,8 @@ public:
     // (a split of the other half uses only the first).
     const auto vertices = static_cast<uint32_t>(pos_.size());
     const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
-    ColouringTeam::Half half;
-    half.colour = [=, this] { EulerSplitter(vertices, lists, stop_, team_).colour(first, d, base, out); };
+    HostTeam::Task half;
+    half.run = [=, this] { EulerSplitter(vertices, lists, stop_, team_).colour(first, d, base, out); };
     team_->offer(half);
     try {
       colour(second, d, base + d, out);
@@ -174,123 +174,14 @@ private:
   std::vector<uint32_t> pos_;
   std::span<HalfEdge> lists_;
   std::stop_token stop_;
-  ColouringTeam* team_;
+  HostTeam* team_;
 };
 
 } // namespace
 
-void ColouringTeam::help(const bool* over) {
-  std::unique_lock lock(mutex_);
-  while (!closed_ && !(over && *over))
-    if (!colour_one(lock))
-      changed_.wait(lock);
-}
-
-void ColouringTeam::close() {
-  const std::lock_guard lock(mutex_);
-  closed_ = true;
-  changed_.notify_all();
-}
-
-void ColouringTeam::end(bool& over) {
-  const std::lock_guard lock(mutex_);
-  over = true;
-  changed_.notify_all();
-}
-
-void ColouringTeam::offer(Half& h) {
-  const std::lock_guard lock(mutex_);
-  offered_.push_back(&h);
-  changed_.notify_all();
-}
-
-void ColouringTeam::finish(Half& h) {
-  std::unique_lock lock(mutex_);
-  while (h.state != Half::done) {
-    if (h.state == Half::offered) {
-      std::erase(offered_, &h);
-      run(h, lock);
-    } else if (!colour_one(lock)) {
-      changed_.wait(lock);
-    }
-  }
-  if (h.failed)
-    std::rethrow_exception(h.failed);
-}
-
-void ColouringTeam::withdraw(Half& h) noexcept {
-  std::unique_lock lock(mutex_);
-  if (h.state == Half::offered) {
-    std::erase(offered_, &h);
-    h.state = Half::done;
-    return;
-  }
-  changed_.wait(lock, [&h] { return h.state == Half::done; });
-}
-
-void ColouringTeam::for_parts(size_t n, size_t least, const std::function<void(size_t, size_t)>& part) {
-  constexpr size_t most_parts = 8; // enough for a helper that comes late to find some left
-  const size_t parts = std::clamp<size_t>(n / std::max<size_t>(least, 1), 1, most_parts);
-  const auto lo = [&](size_t k) { return n * k / parts; };
-  std::vector<Half> halves(parts - 1); // not moved once offered
-  size_t offered = 0;
-  std::exception_ptr failed;
-  try {
-    for (; offered + 1 < parts; ++offered) {
-      halves[offered].colour = [&part, a = lo(offered + 1), b = lo(offered + 2)] { part(a, b); };
-      offer(halves[offered]);
-    }
-    part(0, lo(1));
-  } catch (...) {
-    failed = std::current_exception();
-  }
-  for (size_t k = 0; k < offered; ++k) { // every offered part is done (or taken back) before `halves` goes
-    if (failed) {
-      withdraw(halves[k]);
-      continue;
-    }
-    try {
-      finish(halves[k]);
-    } catch (...) {
-      failed = std::current_exception();
-    }
-  }
-  if (failed)
-    std::rethrow_exception(failed);
-}
-
-void for_parts(ColouringTeam* team, size_t n, size_t least, const std::function<void(size_t, size_t)>& part) {
-  if (team)
-    team->for_parts(n, least, part);
-  else
-    part(0, n);
-}
-
-bool ColouringTeam::colour_one(std::unique_lock<std::mutex>& lock) {
-  if (offered_.empty())
-    return false;
-  Half& h = *offered_.back();
-  offered_.pop_back();
-  run(h, lock);
-  return true;
-}
-
-void ColouringTeam::run(Half& h, std::unique_lock<std::mutex>& lock) {
-  h.state = Half::taken;
-  lock.unlock();
-  try {
-    h.colour();
-  } catch (...) {
-    h.failed = std::current_exception();
-  }
-  lock.lock();
-  h.state = Half::done;
-  changed_.notify_all();
-}
-
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
                                                     uint32_t degree, unsigned threads, std::stop_token stop,
-                                                    ColouringTeam* team) {
+                                                    HostTeam* team) {
   if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
       sinks.size() >= kTaken / 2) // twin places have 31 bits
     return {};
@@ -305,13 +196,13 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
       return {};
   // threads - 1 helpers of its own, on the caller's team or on one made
   // here; they leave when this colouring is over.
-  ColouringTeam own;
+  HostTeam own;
   if (!team && threads > 1)
     team = &own;
   bool over = false;
   std::vector<std::jthread> helpers;
   struct Ending { // first out of scope, however it is left: the helpers leave, then are joined
-    ColouringTeam* team;
+    HostTeam* team;
     bool& over;
     ~Ending() {
       if (team)
@@ -328,9 +219,8 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   // The edges and the lists, made in parts a team may share: a 256^3
   // frame's are 470 MB of fresh memory, and the kernel's zeroing of it as
   // it is first touched took a second on one thread.
-  constexpr size_t least = size_t{1} << 20; // a part's least elements: below, one thread does it
   const auto in_parts = [team](size_t n, const std::function<void(size_t, size_t)>& part) {
-    for_parts(team, n, least, part);
+    for_parts(team, n, kHostPartLeast, part);
   };
   UnfilledArray<WalkEdge> es(sinks.size());
   in_parts(es.size(), [&](size_t lo, size_t hi) {

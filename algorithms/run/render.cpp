@@ -204,7 +204,7 @@ namespace {
 // once `stop` is requested.
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
                                              const std::vector<std::string>& variants, bool lone_frame,
-                                             std::stop_token stop, unsigned threads, ColouringTeam* team) {
+                                             std::stop_token stop, unsigned threads, HostTeam* team) {
   const auto go_on = [&stop] {
     if (stop.stop_requested())
       throw Stopped();
@@ -241,10 +241,10 @@ HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& 
   // One host thread (--host-threads 1): none of its own, the work at get().
   if (req.host_threads > 1) {
     try {
-      team_ = std::make_shared<ColouringTeam>();
+      team_ = std::make_shared<HostTeam>();
       made_ = std::async(std::launch::async, [=, team = team_, stop = stop_.get_token()] {
         struct Closing { // however the work ends, get()'s caller stops helping
-          ColouringTeam& team;
+          HostTeam& team;
           ~Closing() { team.close(); }
         } closing{*team};
         return make_host_inputs(spec, req, variants, lone_frame, stop, req.host_threads - 1, team.get());

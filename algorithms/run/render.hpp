@@ -91,7 +91,7 @@ struct HostInputs {
 // variant, then the volume); otherwise what reading the volume throws.
 // The thread colours the VP order alone (with req.host_threads - 1 threads
 // in all) while the caller loads the platform; get()'s caller then joins
-// the colouring (ColouringTeam) for what is left of it. Left without get()
+// the colouring (HostTeam) for what is left of it. Left without get()
 // (the platform refused), it asks the thread to stop and waits only for
 // the step it is in: a refusal is not kept waiting for a 256^3 frame's
 // colouring.
@@ -106,7 +106,7 @@ public:
 
 private:
   std::stop_source stop_;
-  std::shared_ptr<ColouringTeam> team_; // nullptr: no thread of its own
+  std::shared_ptr<HostTeam> team_; // nullptr: no thread of its own
   std::future<std::unique_ptr<HostInputs>> made_;
 };
 

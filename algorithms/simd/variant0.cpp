@@ -22,11 +22,11 @@ constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at th
 // VpPlan::visits, in the schedule's order. `used` names the order:
 // coloured when asked for and the message graph allows it.
 std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
-                                unsigned threads, std::string& used, std::stop_token stop, ColouringTeam* team) {
+                                unsigned threads, std::string& used, std::stop_token stop, HostTeam* team) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
   // Each pass below goes PE by PE, in parts a team may share (above a
   // million voxels a part; each part writes its own PEs').
-  const size_t least = std::max<size_t>(1, (size_t{1} << 20) / std::max(V, 1u));
+  const size_t least = std::max<size_t>(1, kHostPartLeast / std::max(V, 1u));
   const auto pe_parts = [&](const std::function<void(uint32_t p0, uint32_t p1)>& part) {
     for_parts(team, P, least,
               [&part](size_t lo, size_t hi) { part(static_cast<uint32_t>(lo), static_cast<uint32_t>(hi)); });
@@ -392,7 +392,7 @@ bool VpPlan::made_for(const Layout& L, const Vec3& view, const std::string& sche
 }
 
 VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads,
-                     std::stop_token stop, ColouringTeam* team) {
+                     std::stop_token stop, HostTeam* team) {
   VpPlan p{L, view_deg, schedule, make_assignment(L.vol, view_deg), {}, {}};
   if (stop.stop_requested())
     throw Stopped();

@@ -49,7 +49,7 @@ struct VpPlan {
 // where other threads may join it (step_schedule.hpp); the plan depends on
 // neither. Throws Stopped once `stop` is requested.
 VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads,
-                     std::stop_token stop = {}, ColouringTeam* team = nullptr);
+                     std::stop_token stop = {}, HostTeam* team = nullptr);
 
 // `plan`: used when made for this frame (VpPlan::made_for); otherwise, or
 // when nullptr, the frame makes its own.
