@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -173,4 +174,21 @@ TEST(LayoutIndex, IsTheLayoutsArithmeticAtEveryPoint) {
     }
   }
   EXPECT_THROW(LayoutIndex(Layout{}), std::invalid_argument);
+}
+
+// Above a million voxels the assignment runs in slabs of z on a team: the
+// same permutation, pairs and displacement as on one thread.
+TEST(Assignment, ATeamGivesTheOneThreadAssignment) {
+  const Dims d{128, 130, 132}; // 2.2 million voxels, odd and even sides
+  for (const Vec3 view : {Vec3{30, 20, 0}, Vec3{0, 0, 45}, Vec3{170, -35, 80}}) {
+    const Assignment one = make_assignment(d, view, true);
+    HostTeam team;
+    std::jthread joiner([&team] { team.help(); });
+    const Assignment shared = make_assignment(d, view, true, &team);
+    team.close();
+    EXPECT_EQ(shared.ss_of_voxel, one.ss_of_voxel);
+    EXPECT_EQ(shared.paired, one.paired);
+    EXPECT_EQ(shared.max_displacement, one.max_displacement);
+    EXPECT_TRUE(is_permutation_of_lattice(shared));
+  }
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -162,5 +163,32 @@ TEST(TableShading, ApproachesPreShadingAsTheTableGrows) {
   for (const Shading& m : {s, t}) {
     const Classified c = classify(flat, op, in, m);
     EXPECT_FLOAT_EQ(c.intensity[21], static_cast<float>(static_cast<float>(200.0 / 255) * 0.2)) << m.mode;
+  }
+}
+
+// Above a million voxels the classification and its shading run in parts
+// on a team (the host inputs' thread and the one that joins it): the same
+// numbers, bit for bit, and the same byte_valued, as on one thread.
+TEST(Classify, ATeamGivesTheOneThreadNumbers) {
+  Volume v;
+  v.dims = {128, 128, 136}; // 2.2 million voxels: two parts and more
+  v.v.resize(v.size());
+  for (uint64_t i = 0; i < v.size(); ++i)
+    v.v[i] = static_cast<float>((i * 2654435761u) % 256);
+  const TransferFunction op{{{0, 0.0}, {255, 0.5}}}, in{{{0, 0.0}, {255, 1.0}}};
+  Shading s;
+  s.lights = {{{0.3, 0.4, -1}, 1.0}};
+  for (const bool whole : {true, false}) {
+    if (!whole)
+      v.v[v.size() - 3] = 0.5f; // one value not a whole number, in the last part
+    const Classified one = classify(v, op, in, s);
+    HostTeam team;
+    std::jthread joiner([&team] { team.help(); });
+    const Classified shared = classify(v, op, in, s, &team);
+    team.close();
+    EXPECT_EQ(shared.byte_valued, whole);
+    EXPECT_EQ(one.byte_valued, whole);
+    EXPECT_EQ(shared.opacity, one.opacity);
+    EXPECT_EQ(shared.intensity, one.intensity);
   }
 }

@@ -1,7 +1,9 @@
 #include "classify.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
 
 namespace pwsim {
 
@@ -76,24 +78,35 @@ Vec3 gradient(const Volume& v, uint32_t x, uint32_t y, uint32_t z) {
           (val(x, y, z + 1) - val(x, y, int64_t{z} - 1)) / 2};
 }
 
-void shade(const Volume& v, const Shading& s, Classified& c) {
+// One slab of z: each voxel's intensity times its lighting.
+void shade_slab(const Volume& v, const Shading& s, const Lambert& lambert, const std::vector<double>& table,
+                uint32_t side, uint32_t z, Classified& c) {
+  const auto& d = v.dims;
+  for (uint32_t y = 0; y < d[1]; ++y)
+    for (uint32_t x = 0; x < d[0]; ++x) {
+      const Vec3 g = gradient(v, x, y, z);
+      const double gn = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+      double lit = s.ambient;
+      if (s.table())
+        lit = gn > 0 ? table[normal_index({-g[0] / gn, -g[1] / gn, -g[2] / gn}, side)] : table.back();
+      else if (gn > 0)
+        lit = lambert(g, gn);
+      const uint64_t i = linear_index(d, x, y, z);
+      c.intensity[i] = static_cast<float>(c.intensity[i] * lit);
+    }
+}
+
+// In slabs of z, a team's parts.
+void shade(const Volume& v, const Shading& s, Classified& c, HostTeam* team) {
   const Lambert lambert(s);
   const std::vector<double> table = s.table() ? lighting_table(s, lambert) : std::vector<double>{};
   const uint32_t side = 1u << (s.normal_bits / 2);
   const auto& d = v.dims;
-  for (uint32_t z = 0; z < d[2]; ++z)
-    for (uint32_t y = 0; y < d[1]; ++y)
-      for (uint32_t x = 0; x < d[0]; ++x) {
-        const Vec3 g = gradient(v, x, y, z);
-        const double gn = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-        double lit = s.ambient;
-        if (s.table())
-          lit = gn > 0 ? table[normal_index({-g[0] / gn, -g[1] / gn, -g[2] / gn}, side)] : table.back();
-        else if (gn > 0)
-          lit = lambert(g, gn);
-        const uint64_t i = linear_index(d, x, y, z);
-        c.intensity[i] = static_cast<float>(c.intensity[i] * lit);
-      }
+  const size_t slab = std::max<size_t>(1, uint64_t{d[0]} * d[1]);
+  for_parts(team, d[2], std::max<size_t>(1, kHostPartLeast / slab), [&](size_t z0, size_t z1) {
+    for (auto z = static_cast<uint32_t>(z0); z < z1; ++z)
+      shade_slab(v, s, lambert, table, side, z, c);
+  });
 }
 
 } // namespace
@@ -126,18 +139,24 @@ Vec3 normal_of_index(uint32_t index, uint32_t side) {
 }
 
 Classified classify(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity,
-                    const std::optional<Shading>& shading) {
+                    const std::optional<Shading>& shading, HostTeam* team) {
   Classified c;
   c.dims = v.dims;
   c.opacity.resize(v.size());
   c.intensity.resize(v.size());
-  c.byte_valued = std::all_of(v.v.begin(), v.v.end(), [](float x) { return x >= 0 && x <= 255 && x == std::floor(x); });
-  for (uint64_t i = 0; i < v.size(); ++i) {
-    c.opacity[i] = static_cast<float>(opacity(v.v[i]));
-    c.intensity[i] = static_cast<float>(intensity(v.v[i]));
-  }
+  std::atomic<bool> byte_valued{true}; // cleared by any part that finds a voxel that is not
+  for_parts(team, v.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
+    const float* values = v.v.data();
+    if (!std::all_of(values + lo, values + hi, [](float x) { return x >= 0 && x <= 255 && x == std::floor(x); }))
+      byte_valued.store(false, std::memory_order_relaxed);
+    for (size_t i = lo; i < hi; ++i) {
+      c.opacity[i] = static_cast<float>(opacity(v.v[i]));
+      c.intensity[i] = static_cast<float>(intensity(v.v[i]));
+    }
+  });
+  c.byte_valued = byte_valued.load();
   if (shading)
-    shade(v, *shading, c);
+    shade(v, *shading, c, team);
   return c;
 }
 

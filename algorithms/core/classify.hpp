@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "host_team.hpp"
 #include "volume.hpp"
 
 namespace pwsim {
@@ -58,7 +59,9 @@ struct Classified {
   std::vector<float> intensity;
 };
 
+// `team` (may be nullptr): threads that may share the passes (each part
+// writes its own voxels; the result is the same).
 Classified classify(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity,
-                    const std::optional<Shading>& shading);
+                    const std::optional<Shading>& shading, HostTeam* team = nullptr);
 
 } // namespace pwsim

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 
 namespace pwsim {
@@ -138,22 +139,17 @@ void apply_chain(const std::vector<ChainStep>& chain, std::array<std::vector<int
   }
 }
 
-} // namespace
-
-Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_displacement) {
-  const std::vector<ChainStep> chain = shear_chain(angles_deg);
-  // Twice the centred coordinate (2x - (N-1)) is an integer: work in it so
-  // the 180-degree flip (x -> N-1-x) is exact and rounding is symmetric.
-  const uint64_t n = uint64_t{d[0]} * d[1] * d[2];
-  Assignment a;
-  a.ss_of_voxel.assign(n, UINT32_MAX);
-  std::vector<uint8_t> hit(n, 0);
-  const Mat3 r = rotation_matrix(angles_deg);
-  const Vec3 c = volume_centre(d);
+// The slabs [z0, z1) of make_assignment: each voxel's screen-space point,
+// where it is in the volume, marked in `hit`. Returns the largest
+// displacement seen when measured, else 0.
+double assign_slabs(const Dims& d, const std::vector<ChainStep>& chain, const Mat3& r, const Vec3& c, uint32_t z0,
+                    uint32_t z1, bool measure_displacement, std::vector<uint32_t>& ss_of_voxel,
+                    std::vector<uint8_t>& hit) {
+  double most = 0;
   std::array<std::vector<int64_t>, 3> t;
   for (auto& axis : t)
     axis.resize(d[0]);
-  for (uint32_t z = 0; z < d[2]; ++z)
+  for (uint32_t z = z0; z < z1; ++z)
     for (uint32_t y = 0; y < d[1]; ++y) {
       for (uint32_t x = 0; x < d[0]; ++x) {
         t[0][x] = 2 * int64_t{x} - (d[0] - 1);
@@ -175,15 +171,40 @@ Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_d
         if (!inside)
           continue; // left over: paired below
         const uint64_t si = linear_index(d, s[0], s[1], s[2]);
-        a.ss_of_voxel[q] = static_cast<uint32_t>(si);
+        ss_of_voxel[q] = static_cast<uint32_t>(si);
         hit[si] = 1;
         if (!measure_displacement)
           continue;
         const Vec3 p = backward_map(r, c, {double(s[0]), double(s[1]), double(s[2])});
-        a.max_displacement = std::max({a.max_displacement, std::fabs(p[0] - x), std::fabs(p[1] - y),
-                                       std::fabs(p[2] - z)});
+        most = std::max({most, std::fabs(p[0] - x), std::fabs(p[1] - y), std::fabs(p[2] - z)});
       }
     }
+  return most;
+}
+
+} // namespace
+
+Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_displacement, HostTeam* team) {
+  const std::vector<ChainStep> chain = shear_chain(angles_deg);
+  // Twice the centred coordinate (2x - (N-1)) is an integer: work in it so
+  // the 180-degree flip (x -> N-1-x) is exact and rounding is symmetric.
+  const uint64_t n = uint64_t{d[0]} * d[1] * d[2];
+  Assignment a;
+  a.ss_of_voxel.assign(n, UINT32_MAX);
+  std::vector<uint8_t> hit(n, 0);
+  const Mat3 r = rotation_matrix(angles_deg);
+  const Vec3 c = volume_centre(d);
+  // In slabs of z, a team's parts: the shears keep each coordinate's parity
+  // (apply_chain), so they are a one-to-one map of the lattice, and no two
+  // voxels' points (nor two parts' writes to `hit`) are the same.
+  std::mutex most;
+  const size_t slab = std::max<size_t>(1, uint64_t{d[0]} * d[1]);
+  for_parts(team, d[2], std::max<size_t>(1, kHostPartLeast / slab), [&](size_t z0, size_t z1) {
+    const double displacement = assign_slabs(d, chain, r, c, static_cast<uint32_t>(z0), static_cast<uint32_t>(z1),
+                                             measure_displacement, a.ss_of_voxel, hit);
+    const std::lock_guard lock(most);
+    a.max_displacement = std::max(a.max_displacement, displacement);
+  });
   // The leftover voxels (still UINT32_MAX) and the orphan points, each in
   // index order, are paired.
   uint64_t q = 0;
@@ -196,5 +217,6 @@ Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_d
     }
   return a;
 }
+
 
 } // namespace pwsim

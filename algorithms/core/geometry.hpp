@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "host_team.hpp"
+
 namespace pwsim {
 
 using Vec3 = std::array<double, 3>;
@@ -61,6 +63,9 @@ struct Assignment {
 };
 // `measure_displacement`: also fill max_displacement (a backward map per
 // voxel, which no frame needs: the tests check the halo's bound with it).
-Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_displacement = false);
+// `team` (may be nullptr): threads that may share it, in slabs of z (the
+// assignment is the same).
+Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_displacement = false,
+                           HostTeam* team = nullptr);
 
 } // namespace pwsim

@@ -214,7 +214,7 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   auto h = std::make_unique<HostInputs>();
   h->volume = load_scene_volume(req.scene);
   go_on();
-  h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading);
+  h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading, team);
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
     add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);

@@ -393,7 +393,7 @@ bool VpPlan::made_for(const Layout& L, const Vec3& view, const std::string& sche
 
 VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& schedule, unsigned threads,
                      std::stop_token stop, HostTeam* team) {
-  VpPlan p{L, view_deg, schedule, make_assignment(L.vol, view_deg), {}, {}};
+  VpPlan p{L, view_deg, schedule, make_assignment(L.vol, view_deg, false, team), {}, {}};
   if (stop.stop_requested())
     throw Stopped();
   p.visits = vp_visits(L, p.assignment, schedule, threads, p.schedule, std::move(stop), team);
