@@ -102,8 +102,7 @@ void shade(const Volume& v, const Shading& s, Classified& c, HostTeam* team) {
   const std::vector<double> table = s.table() ? lighting_table(s, lambert) : std::vector<double>{};
   const uint32_t side = 1u << (s.normal_bits / 2);
   const auto& d = v.dims;
-  const size_t slab = std::max<size_t>(1, uint64_t{d[0]} * d[1]);
-  for_parts(team, d[2], std::max<size_t>(1, kHostPartLeast / slab), [&](size_t z0, size_t z1) {
+  for_slabs(team, d[2], uint64_t{d[0]} * d[1], [&](size_t z0, size_t z1) {
     for (auto z = static_cast<uint32_t>(z0); z < z1; ++z)
       shade_slab(v, s, lambert, table, side, z, c);
   });

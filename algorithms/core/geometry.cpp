@@ -198,8 +198,7 @@ Assignment make_assignment(const Dims& d, const Vec3& angles_deg, bool measure_d
   // (apply_chain), so they are a one-to-one map of the lattice, and no two
   // voxels' points (nor two parts' writes to `hit`) are the same.
   std::mutex most;
-  const size_t slab = std::max<size_t>(1, uint64_t{d[0]} * d[1]);
-  for_parts(team, d[2], std::max<size_t>(1, kHostPartLeast / slab), [&](size_t z0, size_t z1) {
+  for_slabs(team, d[2], uint64_t{d[0]} * d[1], [&](size_t z0, size_t z1) {
     const double displacement = assign_slabs(d, chain, r, c, static_cast<uint32_t>(z0), static_cast<uint32_t>(z1),
                                              measure_displacement, a.ss_of_voxel, hit);
     const std::lock_guard lock(most);

@@ -91,6 +91,10 @@ void for_parts(HostTeam* team, size_t n, size_t least, const std::function<void(
     part(0, n);
 }
 
+void for_slabs(HostTeam* team, size_t slabs, size_t per_slab, const std::function<void(size_t, size_t)>& part) {
+  for_parts(team, slabs, std::max<size_t>(1, kHostPartLeast / std::max<size_t>(per_slab, 1)), part);
+}
+
 bool HostTeam::run_one(std::unique_lock<std::mutex>& lock) {
   if (offered_.empty())
     return false;

@@ -70,4 +70,9 @@ void for_parts(HostTeam* team, size_t n, size_t least, const std::function<void(
 // thread does the whole pass (a 64^3 frame's are all below).
 constexpr size_t kHostPartLeast = size_t{1} << 20;
 
+// part(z0, z1) over `slabs` slabs of `per_slab` elements each (a volume's
+// z-slabs), in parts of at least kHostPartLeast elements, on `team` (may
+// be nullptr).
+void for_slabs(HostTeam* team, size_t slabs, size_t per_slab, const std::function<void(size_t z0, size_t z1)>& part);
+
 } // namespace pwsim

@@ -219,11 +219,8 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   // The edges and the lists, made in parts a team may share: a 256^3
   // frame's are 470 MB of fresh memory, and the kernel's zeroing of it as
   // it is first touched took a second on one thread.
-  const auto in_parts = [team](size_t n, const std::function<void(size_t, size_t)>& part) {
-    for_parts(team, n, kHostPartLeast, part);
-  };
   UnfilledArray<WalkEdge> es(sinks.size());
-  in_parts(es.size(), [&](size_t lo, size_t hi) {
+  for_parts(team, es.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
     for (size_t i = lo; i < hi; ++i)
       es.data()[i] = {static_cast<uint32_t>(i / degree), left + sinks[i], static_cast<uint32_t>(i)};
   });
@@ -231,7 +228,10 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   // one), and is moved out.
   const uint32_t vertices = left + right;
   UnfilledArray<HalfEdge> lists(size_t{vertices} * degree);
-  in_parts(lists.size(), [&](size_t lo, size_t hi) { std::fill(lists.data() + lo, lists.data() + hi, HalfEdge{}); });
+  // The splits write the lists before they read them: these zeros are
+  // only their first touch, made in parts.
+  for_parts(team, lists.size(), kHostPartLeast,
+            [&](size_t lo, size_t hi) { std::fill(lists.data() + lo, lists.data() + hi, HalfEdge{}); });
   EulerSplitter(vertices, {lists.data(), lists.size()}, std::move(stop), team)
       .colour({es.data(), es.size()}, degree, 0, sinks);
   return sinks;
