@@ -35,6 +35,8 @@ extern "C" __attribute__((visibility("default"))) int pwsim_cli_main_v1(int argc
     subs.emplace_back(&pl, pwsim::cli::add_platform(pl));
     CLI::App& vr = *app.add_subcommand("variants", "list the algorithm variants: name, description, machine models");
     subs.emplace_back(&vr, pwsim::cli::add_variants(vr));
+    CLI::App& st = *app.add_subcommand("settings", "list the render settings: scene key, option, choices, default, range");
+    subs.emplace_back(&st, pwsim::cli::add_settings(st));
     CLI::App& df = *app.add_subcommand("diff", "two run reports field by field: exit 0 within tolerance, 1 otherwise");
     subs.emplace_back(&df, pwsim::cli::add_diff(df));
   }

@@ -10,6 +10,7 @@
 #include "progress.hpp"
 #include "errors.hpp"
 #include "render.hpp"
+#include "setting_options.hpp"
 #include "variants.hpp"
 
 namespace pwsim::cli {
@@ -24,12 +25,8 @@ struct RenderArgs {
   std::string view;
   std::string variants; // --variants V,V,...: several frames in one process
   std::string views;    // --views "RX,RY,RZ;...": the same
-  std::string filter;
-  std::string schedule;
-  std::string node_sampling, node_order, surrounding_voxels;
+  SettingOptions settings; // --set and the render settings' options (setting_options.hpp)
   std::optional<double> threshold;
-  std::optional<uint32_t> slack;
-  std::optional<double> early_termination;
   std::string image;
   std::string float_image;
   std::string report;
@@ -38,7 +35,6 @@ struct RenderArgs {
   std::vector<std::string> cfg;
   MimdOptions mimd;
   std::string balance_by = "nodes";
-  std::vector<std::string> sets;
   bool dump_scene = false;
   std::string timeline;     // --timeline FILE.json
   std::string timeline_pes; // --timeline-pes LIST
@@ -52,29 +48,15 @@ std::string replace_ext(const std::string& path, const std::string& ext) {
 
 RenderRequest make_request(const RenderArgs& a) {
   RenderRequest req;
-  req.scene = load_scene(a.scene, a.sets);
+  req.scene = a.settings.load(a.scene);
   if (!a.volume.empty())
     req.scene.volume_source = a.volume;
   if (req.scene.volume_source.empty())
     throw InputError("render: give --scene FILE or --volume NAME (or --set volume.source=NAME)");
   if (!a.view.empty())
     req.scene.view_deg = parse_view(a.view, "--view");
-  if (!a.filter.empty())
-    req.scene.filter = a.filter;
   if (a.threshold)
     req.scene.threshold = *a.threshold;
-  if (a.slack)
-    req.scene.slack = *a.slack;
-  if (a.early_termination)
-    req.scene.early_termination = *a.early_termination;
-  if (!a.schedule.empty())
-    req.scene.schedule = a.schedule;
-  if (!a.node_sampling.empty())
-    req.scene.node_sampling = a.node_sampling;
-  if (!a.node_order.empty())
-    req.scene.node_order = a.node_order;
-  if (!a.surrounding_voxels.empty())
-    req.scene.surrounding_voxels = a.surrounding_voxels;
   req.variant = a.variant;
   req.fidelity = a.fidelity == "reference" ? Fidelity::reference : Fidelity::fast;
   req.compare_with_raycaster = !a.no_reference;
@@ -119,7 +101,7 @@ void print_summary(const RenderArgs& a, const RenderOutcome& r) {
   const Vec3& view = r.scene.view_deg;
   std::printf("pwsim %s render: %s on %s (%" PRId64 " PEs), variant %s, view %g,%g,%g, %s, %s\n", version(),
               r.volume_source.c_str(), r.platform.file.c_str(), r.platform.pes, r.variant->name.c_str(), view[0],
-              view[1], view[2], r.scene.filter.c_str(),
+              view[1], view[2], filter_name(r.scene.render.filter).c_str(),
               r.platform.mimd ? ("MIMD, seed " + std::to_string(a.mimd.seed)).c_str()
                               : ("fidelity " + a.fidelity).c_str());
   std::printf("  simulated: rotation %.6f s, compositing %.6f s, total %.6f s (pre-processing %.6f s, apart)\n",
@@ -395,10 +377,6 @@ Runner add_render(CLI::App& app) {
   auto a = std::make_shared<RenderArgs>();
   app.add_option("--platform", a->platform, "platform XML file (required unless --dump-scene)");
   app.add_option("--scene", a->scene, "scene file (TOML)");
-  app.add_option("--set", a->sets,
-                 "SECTION.KEY=VALUE: one scene value, as if the scene file said so (repeatable; VALUE is TOML or "
-                 "a plain word: render.slack=8, render.filter=nearest, view.rotation_deg=[30,20,0]); in the "
-                 "report's rerun.set");
   app.add_flag("--dump-scene", a->dump_scene,
                "print the resolved scene (every default filled in, the options applied) as TOML and exit");
   app.add_option("--volume", a->volume, "volume: a built-in (box64, ball64, ml64, brain64, ...) or a file; overrides the scene");
@@ -407,8 +385,6 @@ Runner add_render(CLI::App& app) {
   app.add_option("--variants", a->variants, "several variants V,V,...: one frame each (x every --views), in one process")
       ->excludes(variant);
   app.add_option("--threshold", a->threshold, "empty-voxel threshold; overrides the scene")->check(finite_number());
-  app.add_option("--slack", a->slack, "static balancing slack (nodes per move); overrides the scene")
-      ->check(CLI::Range(1u, 1000000u));
   auto* view = app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
   app.add_option("--views", a->views,
                  "several views \"RX,RY,RZ;...\": one frame each (x every --variants), the platform loaded and the "
@@ -419,24 +395,7 @@ Runner add_render(CLI::App& app) {
                "several frames: a frame pwsim refuses (it does not fit, the variant cannot run there) is listed in "
                "the report as {\"variant\", \"view_deg\", \"error\"} and said on stderr, and the other frames run "
                "(exit status 0, also when every frame is refused: the list says so)");
-  app.add_option("--filter", a->filter, "trilinear, nearest or tricubic (cubic B-spline); overrides the scene")
-      ->check(CLI::IsMember({"trilinear", "nearest", "tricubic"}));
-  app.add_option("--early-termination", a->early_termination,
-                 "stop a ray once its opacity reaches this (0, 1]; 1 = off; overrides the scene")
-      ->check(finite_number(0.0, true, 1.0));
-  app.add_option("--schedule", a->schedule, "VP order: natural or coloured (every step a PE permutation); overrides the scene")
-      ->check(CLI::IsMember({"natural", "coloured"}));
-  app.add_option("--node-sampling", a->node_sampling,
-                 "octree variants: centre (one sample per node, the paper's) or exact (every destination point its "
-                 "own value); overrides the scene")
-      ->check(CLI::IsMember({"centre", "exact"}));
-  app.add_option("--node-order", a->node_order,
-                 "octree variants: the order a PE visits its nodes, given or size (largest first); overrides the scene")
-      ->check(CLI::IsMember({"given", "size"}));
-  app.add_option("--surrounding-voxels", a->surrounding_voxels,
-                 "octree variants: a moved node's surrounding voxels stored with it, or fetched when a sample needs "
-                 "them; overrides the scene")
-      ->check(CLI::IsMember({"stored", "fetched"}));
+  a->settings.add_to(app);
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
   app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C in channel Y (premultiplied grey) and A");
   app.add_option("--report", a->report, "write the JSON run report");

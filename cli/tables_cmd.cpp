@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -25,6 +26,7 @@
 #include "raycast.hpp"
 #include "machine_kernels.hpp"
 #include "render.hpp"
+#include "setting_options.hpp"
 #include "variants.hpp"
 
 namespace pwsim::cli {
@@ -34,18 +36,16 @@ namespace {
 struct TablesArgs {
   std::string platform;
   std::string volume = "box64";
-  std::string variants = "0,1,2,3,4,5,dynamic";
+  std::string variants = base_variant_names(); // the registry's base rows
   std::string threshold = "0";
   uint64_t auto_nodes = 28360;
   std::string views = "30,20,0;45,30,15;10,60,5";
   std::string csv, markdown, json, figures;
   std::string paper; // optional JSON of published rows
   unsigned host_threads = 0; // --host-threads: 0 = every core
-  uint32_t slack = 4;
-  // The paper's tables sample each node once at its centre; "exact" gives
-  // every destination point its own value.
-  std::string node_sampling = "centre";
-  std::string filter = "trilinear";
+  // --set and the render settings' options (setting_options.hpp); the
+  // defaults are the paper's: centre sampling, trilinear, slack 4.
+  SettingOptions settings;
 };
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -90,11 +90,8 @@ std::string fmt_or_dash(const nlohmann::json& x, int prec) { return x.is_null() 
 // The scene every row of the table renders: the volume, and the threshold
 // (a number, or "auto": the one that gives variant 3 the target node count).
 Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
-  Scene scene;
+  Scene scene = a.settings.load("");
   scene.volume_source = a.volume;
-  scene.slack = a.slack;
-  scene.node_sampling = a.node_sampling;
-  scene.filter = a.filter;
   if (a.threshold == "auto") {
     uint64_t count = 0;
     scene.threshold = auto_threshold(vol, a.auto_nodes, &count);
@@ -223,7 +220,7 @@ Row run_row(TableContext& t, const std::string& variant) {
     row.compositing_s += c["compositing_s"].get<double>();
     row.router_messages += c["router_messages"].get<double>();
     row.collisions += c["collisions"].get<double>();
-    if (variant == "0" && t.base.size() < t.views.size())
+    if (variant == reference_variant().name && t.base.size() < t.views.size())
       t.base.push_back(out.image);
     if (!t.base.empty() && k < t.base.size())
       row.rmse_vs_v0 += compare_images(out.image, t.base[k]).rmse_8bit;
@@ -267,44 +264,75 @@ nlohmann::json read_paper(const std::string& path) {
   }
 }
 
-// The table as Markdown and CSV, with the published figures beside ours.
-void format_table(const TablesArgs& a, const std::string& note, const nlohmann::json& rows, const nlohmann::json& paper,
-                  std::ostringstream& md, std::ostringstream& csv) {
-  const auto published = [&](const std::string& variant, const char* key) -> std::string {
-    if (paper.contains(a.volume) && paper[a.volume].contains(variant) && paper[a.volume][variant].contains(key))
-      return paper[a.volume][variant][key].dump();
-    return "";
+// One column of the table: its Markdown header, its CSV key, and its cell
+// from a row (with the published row of the paper beside it).
+struct Column {
+  const char* header;
+  const char* csv;
+  std::function<std::string(const nlohmann::json& row, const nlohmann::json& published)> cell;
+};
+
+std::string published_cell(const nlohmann::json& p, const char* key) { return p.contains(key) ? p[key].dump() : ""; }
+
+const std::vector<Column>& table_columns() {
+  using J = const nlohmann::json&;
+  static const std::vector<Column> cols{
+      {"Version", "variant", [](J r, J) { return r["variant"].get<std::string>(); }},
+      {"Number of Nodes", "nodes", [](J r, J) { return r["nodes"].dump(); }},
+      {"Max. Nodes per PE", "max_nodes_per_pe", [](J r, J) { return r["max_nodes_per_pe"].dump(); }},
+      {"(before balancing)", "max_nodes_per_pe_before_balancing",
+       [](J r, J) { return r["max_nodes_per_pe_before_balancing"].dump(); }},
+      {"Condensation", "condensation", [](J r, J) { return r["condensation"].get<std::string>(); }},
+      {"Removing Empty Voxels", "empty_removed",
+       [](J r, J) { return std::string(r["empty_removed"].get<bool>() ? "Yes" : "No"); }},
+      {"Load Balancing", "balancing", [](J r, J) { return r["balancing"].get<std::string>(); }},
+      {"Avg. Rotation Time", "rotation_s", [](J r, J) { return fmt(r["rotation_s"]); }},
+      {"Avg. Compositing Time", "compositing_s", [](J r, J) { return fmt(r["compositing_s"]); }},
+      {"Tot. Run Time", "total_s", [](J r, J) { return fmt(r["total_s"]); }},
+      {"paper: Nodes", "paper_nodes", [](J, J p) { return published_cell(p, "nodes"); }},
+      {"paper: Max. Nodes", "paper_max_nodes_per_pe", [](J, J p) { return published_cell(p, "max_nodes_per_pe"); }},
+      {"paper: Tot. Run Time", "paper_total_s", [](J, J p) { return published_cell(p, "total_s"); }},
+      {"RMSE vs v0", "rmse_vs_variant0", [](J r, J) { return fmt_or_dash(r["rmse_vs_variant0"], 3); }},
+      {"PSNR vs v0 (dB)", "psnr_db_vs_variant0", [](J r, J) { return fmt_or_dash(r["psnr_db_vs_variant0"], 1); }},
+      {"RMSE vs ray caster", "rmse_vs_raycaster", [](J r, J) { return fmt(r["rmse_vs_raycaster"], 3); }},
+      {"PSNR vs ray caster (dB)", "psnr_db_vs_raycaster", [](J r, J) { return fmt(r["psnr_db_vs_raycaster"], 1); }},
+      {"Router messages", "router_messages", [](J r, J) { return fmt(r["router_messages"], 0); }},
+      {"Collisions", "collisions", [](J r, J) { return fmt(r["collisions"], 0); }},
+      {"Balancing transfers", "balancing_transfers", [](J r, J) { return r["balancing_transfers"].dump(); }},
+      {"Balancing time (s)", "balancing_s", [](J r, J) { return fmt(r["balancing_s"], 3); }},
+      {"Wall (s)", "wall_s", [](J r, J) { return fmt(r["wall_s"], 2); }},
   };
+  return cols;
+}
+
+// The table as Markdown and CSV, with the published figures beside ours.
+void format_table(const TablesArgs& a, const Scene& scene, const std::string& note, const nlohmann::json& rows,
+                  const nlohmann::json& paper, std::ostringstream& md, std::ostringstream& csv) {
+  const RenderSettings& rs = scene.render;
   md << "<!-- pwsim " << version() << " tables: " << a.volume << " on " << a.platform << ", " << note << ", views "
-     << a.views << ", slack " << a.slack << ", node sampling " << a.node_sampling << ", filter " << a.filter
-     << " -->\n";
-  md << "| Version | Number of Nodes | Max. Nodes per PE | (before balancing) | Condensation | Removing Empty Voxels | "
-        "Load Balancing | Avg. Rotation Time | Avg. Compositing Time | Tot. Run Time | paper: Nodes | paper: Max. "
-        "Nodes | paper: Tot. Run Time | RMSE vs v0 | PSNR vs v0 (dB) | RMSE vs ray caster | PSNR vs ray caster (dB) | "
-        "Router messages | Collisions | Balancing transfers | Balancing time (s) | Wall (s) |\n";
+     << a.views << ", slack " << rs.slack << ", node sampling " << node_sampling_name(rs.node_sampling) << ", filter "
+     << filter_name(rs.filter) << " -->\n";
+  const auto& cols = table_columns();
   md << "|";
-  for (int i = 0; i < 22; ++i)
+  for (size_t i = 0; i < cols.size(); ++i) {
+    md << " " << cols[i].header << " |";
+    csv << (i ? "," : "") << cols[i].csv;
+  }
+  md << "\n|";
+  for (size_t i = 0; i < cols.size(); ++i)
     md << "---|";
   md << "\n";
-  csv << "variant,nodes,max_nodes_per_pe,max_nodes_per_pe_before_balancing,condensation,empty_removed,balancing,"
-         "rotation_s,compositing_s,total_s,paper_nodes,paper_max_nodes_per_pe,paper_total_s,rmse_vs_variant0,"
-         "psnr_db_vs_variant0,rmse_vs_raycaster,psnr_db_vs_raycaster,router_messages,collisions,balancing_transfers,"
-         "balancing_s,wall_s\n";
+  csv << "\n";
+  const nlohmann::json none = nlohmann::json::object();
   for (const auto& r : rows) {
     const std::string v = r["variant"];
-    const std::string cells[] = {v, r["nodes"].dump(), r["max_nodes_per_pe"].dump(),
-                                 r["max_nodes_per_pe_before_balancing"].dump(), r["condensation"].get<std::string>(),
-                                 r["empty_removed"].get<bool>() ? "Yes" : "No", r["balancing"].get<std::string>(),
-                                 fmt(r["rotation_s"]), fmt(r["compositing_s"]), fmt(r["total_s"]),
-                                 published(v, "nodes"), published(v, "max_nodes_per_pe"), published(v, "total_s"),
-                                 fmt_or_dash(r["rmse_vs_variant0"], 3), fmt_or_dash(r["psnr_db_vs_variant0"], 1),
-                                 fmt(r["rmse_vs_raycaster"], 3), fmt(r["psnr_db_vs_raycaster"], 1),
-                                 fmt(r["router_messages"], 0), fmt(r["collisions"], 0),
-                                 r["balancing_transfers"].dump(), fmt(r["balancing_s"], 3), fmt(r["wall_s"], 2)};
+    const bool has = paper.contains(a.volume) && paper[a.volume].contains(v);
+    const nlohmann::json& published = has ? paper[a.volume][v] : none;
     md << "|";
-    for (size_t i = 0; i < std::size(cells); ++i) {
-      md << " " << cells[i] << " |";
-      csv << (i ? "," : "") << cells[i];
+    for (size_t i = 0; i < cols.size(); ++i) {
+      const std::string cell = cols[i].cell(r, published);
+      md << " " << cell << " |";
+      csv << (i ? "," : "") << cell;
     }
     md << "\n";
     csv << "\n";
@@ -337,7 +365,7 @@ int run(const TablesArgs& a) {
   add_octrees(octrees, sim.spec(), vol, scene.threshold, variants);
   TableContext t{a, sim, scene, vol, cls, octrees, views, {}, {}};
   for (const auto& v : views)
-    t.reference.push_back(raycast(cls, v, scene.filter));
+    t.reference.push_back(raycast(cls, v, filter_name(scene.render.filter), nullptr, scene.render.early_termination));
 
   nlohmann::json rows = nlohmann::json::array();
   Progress progress("tables", "frames", variants.size() * views.size());
@@ -353,7 +381,7 @@ int run(const TablesArgs& a) {
     if (row.first)
       write_figures(t, row.variant, *row.first);
   std::ostringstream md, csv;
-  format_table(a, note, rows, read_paper(a.paper), md, csv);
+  format_table(a, scene, note, rows, read_paper(a.paper), md, csv);
   std::fputs(md.str().c_str(), stdout);
   std::printf("# %s; wall %.2f s in all\n", note.c_str(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
@@ -364,8 +392,9 @@ int run(const TablesArgs& a) {
   if (!a.json.empty())
     write_file_atomically(a.json, nlohmann::json{{"volume", a.volume}, {"platform", a.platform},
                                                  {"threshold", scene.threshold}, {"threshold_note", note},
-                                                 {"views", a.views}, {"node_sampling", a.node_sampling},
-                                                 {"filter", a.filter}, {"rows", rows}}
+                                                 {"views", a.views},
+                                                 {"node_sampling", node_sampling_name(scene.render.node_sampling)},
+                                                 {"filter", filter_name(scene.render.filter)}, {"rows", rows}}
                                           .dump(2) + "\n");
   return exit_after_outputs(0);
 }
@@ -382,14 +411,7 @@ Runner add_tables(CLI::App& app) {
   app.add_option("--auto-nodes", a->auto_nodes, "with --threshold auto: variant 3's target node count")
       ->capture_default_str();
   app.add_option("--views", a->views, "views to average over, RX,RY,RZ separated by ;")->capture_default_str();
-  app.add_option("--slack", a->slack, "static balancing slack")->check(CLI::Range(1u, 1000000u))->capture_default_str();
-  app.add_option("--node-sampling", a->node_sampling,
-                 "centre (one sample per node: the paper's tables) or exact (every destination point its own value)")
-      ->check(CLI::IsMember({"centre", "exact"}))
-      ->capture_default_str();
-  app.add_option("--filter", a->filter, "trilinear (the paper's), nearest or tricubic; the ray caster uses the same")
-      ->check(CLI::IsMember({"trilinear", "nearest", "tricubic"}))
-      ->capture_default_str();
+  a->settings.add_to(app);
   app.add_option("--markdown", a->markdown, "write the table as Markdown");
   app.add_option("--csv", a->csv, "write the table as CSV");
   app.add_option("--json", a->json, "write the rows as JSON");

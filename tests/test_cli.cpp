@@ -294,9 +294,18 @@ TEST(CliRender, BadInputExitsTwo) {
   expect_bad_input("render --platform " + mp2() + " --volume box64 --view 30,20", "30,20");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --view a,b,c", "a,b,c");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --variant 9", "variant '9'");
+  // A setting option's bad choice names the option and the nearest choice
+  // (the scene reader's check, from the setting's one declaration).
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --node-sampling exakt",
+                   "--node-sampling exakt: node_sampling 'exakt' is not centre or exact; did you mean 'exact'?");
+  expect_bad_input("tables --platform " + mp2() + " --volume box64 --slack 0",
+                   "--slack 0: slack must be a whole number from 1 to 1000000");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --set render.node_sampeling=exact",
+                   "unknown key 'node_sampeling' in [render]");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --variant ''", "variant '' is not");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --variants ,", "--variants ',' is an empty list");
-  expect_bad_input("render --platform " + mp2() + " --volume box64 --early-termination 0", "'0' is not in (0, 1]");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --early-termination 0",
+                   "--early-termination 0: early_termination must be in (0, 1]");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --float-image " + dir + "/f.png",
                    "the float image is .exr or .tif");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --timeline-pes 0-3", "--timeline");
@@ -321,7 +330,8 @@ TEST(CliRender, BadInputExitsTwo) {
   // Numbers that are not finite (the scene file refuses them too).
   expect_bad_input("render --platform " + mp2() + " --volume box64 --threshold nan", "'nan' is not a finite number");
   expect_bad_input("render --platform " + mp2() + " --volume box64 --threshold 1e400", "'1e400' is not a finite");
-  expect_bad_input("render --platform " + mp2() + " --volume box64 --early-termination inf", "'inf' is not a finite");
+  expect_bad_input("render --platform " + mp2() + " --volume box64 --early-termination inf",
+                   "--early-termination inf: early_termination must be finite");
   // A raw volume: truncated, then wrongly sized.
   test::write_text(dir + "/v.raw", std::string(64 * 64 * 63, '\x10'));
   expect_bad_input("render --platform " + mp2() + " --scene " + scene_with_raw(dir, "[64, 64, 64]", "uint8"),
@@ -368,7 +378,7 @@ TEST(CliCorpus, EveryMalformedFileExitsTwo) {
       {"platform-truncated.xml", "platform-truncated.xml:3: malformed XML: Start-end tags mismatch"},
       {"scene-binary.toml", "scene-binary.toml:1: Error while parsing root table"},
       {"scene-empty.toml", "scene-empty.toml: the scene has no [volume] section"},
-      {"scene-filter.toml", "scene-filter.toml:4: filter 'cubic' is not trilinear or nearest or tricubic"},
+      {"scene-filter.toml", "scene-filter.toml:4: filter 'cubic' is not nearest or trilinear or tricubic; did you mean 'tricubic'?"},
       {"scene-halo.toml", "scene-halo.toml:4: halo must be a whole number from 1 to 16"},
       {"scene-light-zero.toml", "scene-light-zero.toml:4: a light's direction must not be zero"},
       {"scene-missing-file.toml", "does-not-exist.nrrd': no such file"},

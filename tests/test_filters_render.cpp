@@ -52,13 +52,13 @@ json filter_cases(const std::string& platform, const std::string& volume, const 
     RenderRequest req;
     req.scene.volume_source = volume;
     req.scene.view_deg = view;
-    req.scene.filter = filter;
+    set_setting(req.scene.render, "filter", filter);
     req.scene.shading = shading;
     const RenderOutcome base = render(sim, req);
     json out = json::array();
     for (const Case& c : cases) {
       req.variant = c.variant;
-      req.scene.node_sampling = c.sampling;
+      set_setting(req.scene.render, "node_sampling", c.sampling);
       const RenderOutcome o = render(sim, req);
       out.push_back({{"variant", c.variant},
                      {"vs_variant0", max_abs(o.image, base.image)},

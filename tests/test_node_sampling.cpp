@@ -112,9 +112,9 @@ json exact_vs_variant0(const std::string& volume, const Vec3& view, const std::v
     json out = json::array();
     for (const ExactCase& c : cases) {
       req.variant = c.variant;
-      req.scene.node_sampling = "exact";
-      req.scene.surrounding_voxels = c.surrounding;
-      req.scene.node_order = c.node_order;
+      req.scene.render.node_sampling = NodeSampling::exact;
+      set_setting(req.scene.render, "surrounding_voxels", c.surrounding);
+      set_setting(req.scene.render, "node_order", c.node_order);
       const RenderOutcome o = render(sim, req);
       double dc = 0, da = 0;
       for (uint32_t y = 0; y < base.height(); ++y)
@@ -214,9 +214,9 @@ TEST(ExactNodeSampling, MimdTorusIsVariant0BitForBitOnBox64) {
       const std::string name = v;
       const bool fetched = name.ends_with(" fetched");
       req.variant = name.substr(0, name.find(' '));
-      req.scene.node_sampling = "exact";
-      req.scene.node_order = name == "5" ? "size" : "given";
-      req.scene.surrounding_voxels = fetched ? "fetched" : "stored";
+      req.scene.render.node_sampling = NodeSampling::exact;
+      req.scene.render.node_order = name == "5" ? NodeOrder::size : NodeOrder::given;
+      req.scene.render.surrounding_voxels = fetched ? SurroundingVoxels::fetched : SurroundingVoxels::stored;
       const RenderOutcome o = render(sim, req);
       double d = 0;
       for (uint32_t y = 0; y < base.height(); ++y)

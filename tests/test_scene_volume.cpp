@@ -66,7 +66,7 @@ lights = [{direction = [0, 0, -1]}, {direction = [1, 1, 0], intensity = 0.5}]
   const Scene s = load_scene(path);
   EXPECT_EQ(s.volume_source, "box64");
   EXPECT_EQ(s.threshold, 10);
-  EXPECT_EQ(s.filter, "nearest");
+  EXPECT_EQ(s.render.filter, Filter::nearest);
   EXPECT_EQ(s.view_deg[0], 30.0);
   ASSERT_TRUE(s.shading.has_value());
   EXPECT_EQ(s.shading->lights.size(), 2u);

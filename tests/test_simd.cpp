@@ -29,7 +29,7 @@ json render_box(const std::string& platform, const std::string& variant, const s
     Simulation sim(platform);
     RenderRequest req;
     req.scene.volume_source = "box64";
-    req.scene.filter = filter;
+    set_setting(req.scene.render, "filter", filter);
     req.scene.view_deg = {30, 20, 0};
     req.variant = variant;
     req.compare_with_raycaster = false;

@@ -416,7 +416,7 @@ TEST(Stability, EarlyRayTerminationThresholds) {
     req.scene.view_deg = {30, 20, 10};
     const auto full = render(sim, req);
     for (double t : {0.5, 0.9, 0.99}) {
-      req.scene.early_termination = t;
+      req.scene.render.early_termination = t;
       const auto ert = render(sim, req);
       j.push_back({{"t", t}, {"vs_rc", ert.report["image"]["max_abs_diff_float_vs_reference"]},
                    {"vs_full", compare_images(ert.image, full.image).max_abs_diff_float},

@@ -118,7 +118,7 @@ json measure(const Case& c) {
                {"sum_c_ref", diff(o.reference, o.image).sum_c},
                {"psnr_ref", std::min(999.0, o.check->vs_reference.psnr_8bit_db)}};
       if (octree) {
-        req.scene.node_sampling = "exact";
+        req.scene.render.node_sampling = NodeSampling::exact;
         req.compare_with_raycaster = false;
         row["exact_vs_v0"] = diff(render(sim, req).image, v0).max_abs;
       }

@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "errors.hpp"
+#include "names.hpp"
 
 namespace pwsim {
 
@@ -37,7 +38,7 @@ void only_keys(const Ctx& cx, const toml::table& t, const std::string& section, 
       for (const auto& a : allowed)
         list += (list.empty() ? "" : ", ") + a;
       throw InputError(cx.at(v) + "unknown key '" + std::string(k.str()) + "' in " + section + " (known: " + list +
-                       ")");
+                       ")" + did_you_mean(k.str(), allowed));
     }
 }
 
@@ -205,34 +206,37 @@ uint32_t whole(const Ctx& cx, const toml::node& n, const char* key, double lo, d
   return static_cast<uint32_t>(x);
 }
 
+// One declared setting's value (settings.hpp), checked as its declaration says.
+double setting_value(const Ctx& cx, const toml::node& n, const SettingDecl& d) {
+  const std::string key(d.key);
+  if (d.kind == SettingKind::choice) {
+    const std::string v = text(cx, n, key);
+    std::vector<std::string_view> names;
+    for (size_t i = 0; i < d.choices.size(); ++i) {
+      if (d.choices[i].name == v)
+        return static_cast<double>(i);
+      names.push_back(d.choices[i].name);
+    }
+    throw InputError(cx.at(n) + key + " '" + v + "' is not " + d.allowed() + did_you_mean(v, names));
+  }
+  const double x = number(cx, n, key);
+  const bool whole = d.kind == SettingKind::whole;
+  if ((whole && x != std::floor(x)) || x > d.hi || (d.lo_open ? x <= d.lo : x < d.lo))
+    throw InputError(cx.at(n) + key + " must be " + d.allowed());
+  return x;
+}
+
 void read_render(const Ctx& cx, const toml::table& root, Scene& s) {
   const auto* r = section(cx, root, "render");
   if (!r)
     return;
-  only_keys(cx, *r, "[render]",
-            {"filter", "halo", "schedule", "slack", "dynamic_nodes", "early_termination", "node_sampling",
-             "node_order", "surrounding_voxels"});
-  if (const auto* et = r->get("early_termination")) {
-    s.early_termination = number(cx, *et, "early_termination");
-    if (s.early_termination <= 0 || s.early_termination > 1)
-      throw InputError(cx.at(*et) + "early_termination must be in (0, 1] (1 = off)");
-  }
-  if (const auto* k = r->get("slack"))
-    s.slack = whole(cx, *k, "slack", 1, 1e6);
-  if (const auto* k = r->get("dynamic_nodes"))
-    s.dynamic_nodes = whole(cx, *k, "dynamic_nodes", 1, 1e6);
-  if (const auto* sch = r->get("schedule"))
-    s.schedule = choice(cx, *sch, "schedule", {"natural", "coloured"});
-  if (const auto* f = r->get("filter"))
-    s.filter = choice(cx, *f, "filter", {"trilinear", "nearest", "tricubic"});
-  if (const auto* h = r->get("halo"))
-    s.halo = whole(cx, *h, "halo", 1, 16);
-  if (const auto* n = r->get("node_sampling"))
-    s.node_sampling = choice(cx, *n, "node_sampling", {"centre", "exact"});
-  if (const auto* n = r->get("node_order"))
-    s.node_order = choice(cx, *n, "node_order", {"given", "size"});
-  if (const auto* n = r->get("surrounding_voxels"))
-    s.surrounding_voxels = choice(cx, *n, "surrounding_voxels", {"stored", "fetched"});
+  std::set<std::string> keys;
+  for (const auto& d : render_settings())
+    keys.insert(std::string(d.key));
+  only_keys(cx, *r, "[render]", keys);
+  for (const auto& d : render_settings())
+    if (const auto* n = r->get(d.key))
+      d.set(s.render, setting_value(cx, *n, d));
 }
 
 void read_shading(const Ctx& cx, const toml::table& root, Scene& s) {
@@ -310,9 +314,8 @@ bool is_key(std::string_view k) {
 
 // "[SECTION]\nKEY = VALUE" parsed under the name "--set SET", so that the
 // value's errors name the --set; VALUE is TOML, or else a bare string.
-toml::table parse_set(const std::string& set, const std::string& section, const std::string& key,
+toml::table parse_set(const std::string& name, const std::string& section, const std::string& key,
                       const std::string& value) {
-  const std::string name = "--set " + set;
   for (const std::string& v : {value, quoted(value)}) {
     try {
       toml::table t = toml::parse("[" + section + "]\n" + key + " = " + v, name);
@@ -324,37 +327,42 @@ toml::table parse_set(const std::string& set, const std::string& section, const 
   throw InputError(name + ": the value is neither TOML nor a plain string");
 }
 
-void apply_set(toml::table& root, const std::string& set) {
+// `set` is "SECTION.KEY=VALUE"; `name` what its errors call it ("--set
+// render.slack=0", "--slack 0").
+void apply_set(toml::table& root, const std::string& set, const std::string& name) {
   const auto eq = set.find('=');
   const auto dot = set.find('.');
   if (eq == std::string::npos || dot == std::string::npos || dot > eq)
-    throw InputError("--set " + set + ": expected SECTION.KEY=VALUE");
+    throw InputError(name + ": expected SECTION.KEY=VALUE");
   const std::string section = set.substr(0, dot), key = set.substr(dot + 1, eq - dot - 1), value = set.substr(eq + 1);
   if (!scene_sections.count(section)) {
     std::string list;
     for (const auto& a : scene_sections)
       list += (list.empty() ? "" : ", ") + a;
-    throw InputError("--set " + set + ": unknown section '" + section + "' (known: " + list + ")");
+    throw InputError(name + ": unknown section '" + section + "' (known: " + list + ")" +
+                     did_you_mean(section, scene_sections));
   }
   if (!is_key(key) || value.empty())
-    throw InputError("--set " + set + ": expected SECTION.KEY=VALUE");
-  toml::table parsed = parse_set(set, section, key, value);
+    throw InputError(name + ": expected SECTION.KEY=VALUE");
+  toml::table parsed = parse_set(name, section, key, value);
   toml::node* existing = root.get(section);
   if (!existing) {
     root.insert(section, std::move(*parsed.get_as<toml::table>(section)));
     return;
   }
   if (!existing->is_table())
-    throw InputError("--set " + set + ": the scene's " + section + " is not a table");
+    throw InputError(name + ": the scene's " + section + " is not a table");
   existing->as_table()->insert_or_assign(key, std::move(*parsed.get_as<toml::table>(section)->get(key)));
 }
 
 } // namespace
 
-Scene load_scene(const std::string& path, const std::vector<std::string>& sets) {
+Scene load_scene(const std::string& path, const std::vector<std::string>& sets, const std::vector<OptionSet>& options) {
   toml::table root = path.empty() ? toml::table{} : parse_scene_file(path);
   for (const auto& set : sets)
-    apply_set(root, set);
+    apply_set(root, set, "--set " + set);
+  for (const auto& o : options)
+    apply_set(root, o.set, o.given);
   const Ctx cx{path};
   Scene s;
   s.file = path;
@@ -383,6 +391,21 @@ toml::array points_array(const TransferFunction& tf) {
   return a;
 }
 
+// [render] as load_scene reads it: a choice by its name, a whole number
+// as an integer, a real one as a float.
+toml::table render_table(const RenderSettings& r) {
+  toml::table t;
+  for (const auto& d : render_settings()) {
+    if (d.kind == SettingKind::choice)
+      t.insert(d.key, d.text(r));
+    else if (d.kind == SettingKind::whole)
+      t.insert(d.key, static_cast<int64_t>(d.get(r)));
+    else
+      t.insert(d.key, d.get(r));
+  }
+  return t;
+}
+
 // What load_scene reads, every value filled in: a relative volume path
 // made absolute (a scene file's own paths are relative to its folder).
 toml::table scene_table(const Scene& s) {
@@ -402,15 +425,7 @@ toml::table scene_table(const Scene& s) {
                 {"classification", toml::table{{"opacity", points_array(s.opacity)},
                                                {"intensity", points_array(s.intensity)}}},
                 {"view", toml::table{{"rotation_deg", numbers({s.view_deg[0], s.view_deg[1], s.view_deg[2]})}}},
-                {"render", toml::table{{"filter", s.filter},
-                                       {"halo", int64_t{s.halo}},
-                                       {"early_termination", s.early_termination},
-                                       {"slack", int64_t{s.slack}},
-                                       {"dynamic_nodes", int64_t{s.dynamic_nodes}},
-                                       {"schedule", s.schedule},
-                                       {"node_sampling", s.node_sampling},
-                                       {"node_order", s.node_order},
-                                       {"surrounding_voxels", s.surrounding_voxels}}}};
+                {"render", render_table(s.render)}};
   if (s.shading) {
     toml::array lights;
     for (const Light& l : s.shading->lights)

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "classify.hpp"
+#include "settings.hpp"
 #include "volume_io.hpp"
 
 namespace pwsim {
@@ -22,24 +23,8 @@ struct Scene {
   TransferFunction opacity{{{0, 0.0}, {255, 0.1}}};
   TransferFunction intensity{{{0, 0.0}, {255, 1.0}}};
   Vec3 view_deg{0, 0, 0};
-  std::string filter = "trilinear"; // or "nearest", "tricubic" (model/base/filter.hpp)
   std::optional<Shading> shading;   // present only with a [shading] section
-  uint32_t halo = 3;                // [render] halo: voxels of neighbour data each PE keeps
-  double early_termination = 1.0;   // [render] early_termination: opacity that ends a ray; 1 = off
-  uint32_t slack = 4;               // [render] slack: static balancing, nodes per move
-  uint32_t dynamic_nodes = 2;       // [render] dynamic_nodes: dynamic balancing, nodes per request
-  std::string schedule = "coloured"; // [render] schedule: VP order, "natural" or "coloured"
-  // [render] node_sampling: "centre", one sample per octree node (the
-  // paper's, lossy for condensed nodes), or "exact", every destination
-  // point of a node its own value.
-  std::string node_sampling = "centre";
-  // [render] node_order: the order a PE visits its nodes in, "given" (the
-  // octree's) or "size" (decreasing node size, the paper's proposal).
-  std::string node_order = "given";
-  // [render] surrounding_voxels: what a moved node's samples read beyond
-  // the node: "stored" (the voxels around it travel and stay with it) or
-  // "fetched" (fetched from the PEs holding them when a point needs them).
-  std::string surrounding_voxels = "stored";
+  RenderSettings render;            // [render]: every key declared once (settings.hpp)
   // The --set SECTION.KEY=VALUE overrides load_scene applied, as given.
   std::vector<std::string> sets;
 };
@@ -49,7 +34,16 @@ struct Scene {
 // as if the file said `KEY = VALUE` in [SECTION] (VALUE is TOML, or a bare
 // string: `render.filter=nearest`, `view.rotation_deg=[30,20,0]`). The
 // same checks as for the file; an error in a --set names it.
-Scene load_scene(const std::string& path, const std::vector<std::string>& sets = {});
+//
+// `options` are the command line's setting options (cli/setting_options),
+// each {option as given, "SECTION.KEY=VALUE"}: applied after the sets, with
+// the same checks, an error naming the option. They are not kept in `sets`.
+struct OptionSet {
+  std::string given; // "--slack 0"
+  std::string set;   // "render.slack=0"
+};
+Scene load_scene(const std::string& path, const std::vector<std::string>& sets = {},
+                 const std::vector<OptionSet>& options = {});
 // The resolved scene, every default filled in (a relative volume path made
 // absolute), as TOML that load_scene reads back to the same scene; and the
 // same as JSON (the run report's rerun.scene).

@@ -734,8 +734,7 @@ FrameResult Frame::result(double t0) {
 void check_request(const MimdMachine& m, const FrameOptions& opt, const std::optional<OctreeVariant>& variant,
                    const MimdOptions& mo) {
   if (opt.precomposite)
-    throw InputError("pre-compositing is a SIMD variant; on a MIMD platform every PE already sends one message per "
-                     "destination (use variant 0-5 or dynamic)");
+    throw InputError("pre-compositing is a SIMD variant (the variant registry names the MIMD ones)");
   if (variant && variant->balancing == Balancing::static_slack && !std::has_single_bit(m.pe_count()))
     throw InputError("static balancing on a MIMD platform needs a power-of-two PE count (recursive doubling)");
   if (mo.flush_records == 0 || mo.steal_chunk == 0)

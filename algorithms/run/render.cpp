@@ -21,17 +21,19 @@ Volume load_scene_volume(const Scene& s) {
 
 namespace {
 
+// The frame's options: the scene's settings with the variant's fixed ones
+// (VariantInfo::fixes) applied.
 FrameOptions frame_options(const Scene& sc, const VariantInfo& v) {
   FrameOptions fo;
-  if (!parse_filter(sc.filter, fo.filter))
-    throw InputError("unknown filter \"" + sc.filter + "\" (trilinear, nearest or tricubic)");
-  fo.halo = sc.halo;
-  fo.schedule = sc.schedule;
-  fo.early_termination = sc.early_termination;
+  const RenderSettings rs = v.settings_for(sc.render);
+  fo.filter = rs.filter;
+  fo.halo = rs.halo;
+  fo.schedule = std::string(schedule_name(rs.schedule));
+  fo.early_termination = rs.early_termination;
   fo.precomposite = v.precomposite;
-  fo.exact_node_sampling = sc.node_sampling == "exact";
-  fo.nodes_by_size = sc.node_order == "size";
-  fo.fetch_surrounding = sc.surrounding_voxels == "fetched";
+  fo.exact_node_sampling = rs.node_sampling == NodeSampling::exact;
+  fo.nodes_by_size = rs.node_order == NodeOrder::size;
+  fo.fetch_surrounding = rs.surrounding_voxels == SurroundingVoxels::fetched;
   fo.shading = sc.shading.has_value();
   fo.lights = sc.shading ? static_cast<uint32_t>(sc.shading->lights.size()) : 0;
   fo.table_shading = sc.shading && sc.shading->table();
@@ -105,7 +107,8 @@ void run_mimd(Simulation& sim, const FrameInputs& in, const RenderRequest& req, 
 
 void check_image(const Classified& cls, RunResult& r) {
   ImageCheck ic;
-  r.reference = raycast(cls, r.scene.view_deg, r.scene.filter, &ic.raycaster, r.scene.early_termination);
+  r.reference = raycast(cls, r.scene.view_deg, filter_name(r.scene.render.filter), &ic.raycaster,
+                        r.scene.render.early_termination);
   ic.vs_reference = compare_images(r.image, r.reference);
   r.check = ic;
 }
@@ -151,6 +154,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   RenderOutcome out;
   out.variant = &find_variant(req.variant);
   out.scene = req.scene;
+  out.scene.render = out.variant->settings_for(req.scene.render); // what the frame runs with
   out.fidelity = req.fidelity;
   out.mimd_options = req.mimd;
   out.command_line = req.command_line;
@@ -171,13 +175,13 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
     own = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
   const Classified& cls = req.classified ? *req.classified : *own;
 
-  FrameOptions fo = frame_options(req.scene, *out.variant);
+  FrameOptions fo = frame_options(out.scene, *out.variant);
   fo.balance_by_work = req.mimd.balance_by_work;
   fo.progress = req.progress;
   fo.host_threads = req.host_threads;
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
-                       out.variant->octree, req.scene.threshold, BalanceOptions{req.scene.slack, req.scene.dynamic_nodes},
+                       out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes},
                        req.mimd,       req.octrees, req.vp_plan};
   if (out.platform.mimd)
     run_mimd(sim, in, req, out);

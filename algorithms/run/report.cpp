@@ -32,12 +32,12 @@ void header_section(json& j, const RunResult& r) {
   j["variant"] = r.variant->name;
   j["view_deg"] = sc.view_deg;
   j["threshold"] = sc.threshold;
-  j["filter"] = sc.filter;
+  const RenderSettings& rs = sc.render;
+  const Filter f = rs.filter;
+  j["filter"] = filter_name(f);
   // What one sample costs: the filter's taps, the shading it carries
   // ("table": a look-up per tap), its cycles on this platform.
-  Filter f = Filter::trilinear;
-  parse_filter(sc.filter, f);
-  j["resampling"] = {{"filter", sc.filter},
+  j["resampling"] = {{"filter", filter_name(f)},
                      {"taps", tap_count(f)},
                      {"shading", sc.shading ? sc.shading->mode : std::string("none")},
                      {"cycles_per_sample", r.sample_cycles}};
@@ -45,10 +45,10 @@ void header_section(json& j, const RunResult& r) {
     j["resampling"]["shading_table"] = {{"normal_bits", sc.shading->normal_bits},
                                         {"entries", sc.shading->table_entries()}};
   j["schedule"] = r.frame.schedule;
-  j["early_termination"] = sc.early_termination;
-  j["node_sampling"] = sc.node_sampling;
-  j["node_order"] = sc.node_order;
-  j["surrounding_voxels"] = sc.surrounding_voxels;
+  j["early_termination"] = rs.early_termination;
+  j["node_sampling"] = node_sampling_name(rs.node_sampling);
+  j["node_order"] = node_order_name(rs.node_order);
+  j["surrounding_voxels"] = surrounding_voxels_name(rs.surrounding_voxels);
   j["layout"] = {{"blocks", r.layout.blocks}, {"sub_volume", r.layout.sub}, {"halo", r.frame.halo_used}};
   j["fidelity"] = r.platform.mimd ? std::string("mimd (one actor per PE)") : std::string(fidelity_name(r.fidelity));
 }
@@ -74,8 +74,8 @@ void nodes_section(json& j, const RunResult& r) {
     return;
   j["nodes"]["largest_node_voxels"] = r.octree.largest_node_voxels;
   j["nodes"]["octree_bytes_max_per_pe"] = r.octree.octree_bytes_max;
-  j["octree"]["slack"] = r.scene.slack;
-  j["octree"]["dynamic_nodes"] = r.scene.dynamic_nodes;
+  j["octree"]["slack"] = r.scene.render.slack;
+  j["octree"]["dynamic_nodes"] = r.scene.render.dynamic_nodes;
   j["nodes_per_pe"] = {{"before_balancing", r.nodes_per_pe_before()}, {"after_balancing", r.nodes_per_pe_after()}};
   exact_section(j, r.octree);
 }

@@ -1,6 +1,9 @@
 #include "variants.hpp"
 
+#include <stdexcept>
+
 #include "errors.hpp"
+#include "names.hpp"
 #include "octree_variants.hpp"
 #include "variant0.hpp"
 
@@ -26,27 +29,68 @@ OctreeVariant octree(const char* name, Condensation c, bool remove_empty, Balanc
   return OctreeVariant{name, c, remove_empty, b};
 }
 
-// The base rows (the paper's Table 4.1 and its dynamic balancing).
+// The base rows (the paper's Table 4.1 and its dynamic balancing), each
+// naming only the fields it sets (the others keep VariantInfo's defaults;
+// GCC 12's -Wextra would warn of every omitted one).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 std::vector<VariantInfo> base_rows() {
   using C = Condensation;
   using B = Balancing;
+  using I = ImageClass;
   return {
-      {"0", "base permutation warping: every voxel a virtual processor, one sample and one send each", std::nullopt,
-       false, simd_every_voxel, mimd_program, ""},
-      {"1", "linear octree per PE, no condensation, empty voxels kept, no balancing (the octree's own overhead)",
-       octree("1", C::none, false, B::none), false, simd_octree, mimd_program, ""},
-      {"2", "octree condensed one level (nodes up to 2^3 voxels), empty space removed, static balancing",
-       octree("2", C::one_level, true, B::static_slack), false, simd_octree, mimd_program, ""},
-      {"3", "octree without condensation, empty space removed, static balancing",
-       octree("3", C::none, true, B::static_slack), false, simd_octree, mimd_program, ""},
-      {"4", "octree fully condensed, empty space removed, no balancing",
-       octree("4", C::full, true, B::none), false, simd_octree, mimd_program, ""},
-      {"5", "octree fully condensed, empty space removed, static balancing",
-       octree("5", C::full, true, B::static_slack), false, simd_octree, mimd_program, ""},
-      {"dynamic", "octree fully condensed, empty space removed, dynamic balancing in the frame (X-net requests on "
-                  "SIMD, work stealing on MIMD)",
-       octree("dynamic", C::full, true, B::dynamic), false, simd_octree, mimd_program, ""},
+      {.name = "0",
+       .description = "base permutation warping: every voxel a virtual processor, one sample and one send each",
+       .simd = simd_every_voxel,
+       .mimd = mimd_program},
+      {.name = "1",
+       .description = "linear octree per PE, no condensation, empty voxels kept, no balancing (the octree's own "
+                      "overhead)",
+       .octree = octree("1", C::none, false, B::none),
+       .simd = simd_octree,
+       .mimd = mimd_program},
+      {.name = "2",
+       .description = "octree condensed one level (nodes up to 2^3 voxels), empty space removed, static balancing",
+       .octree = octree("2", C::one_level, true, B::static_slack),
+       .image = I::condensation,
+       .simd = simd_octree,
+       .mimd = mimd_program},
+      {.name = "3",
+       .description = "octree without condensation, empty space removed, static balancing",
+       .octree = octree("3", C::none, true, B::static_slack),
+       .image = I::empty_removal,
+       .simd = simd_octree,
+       .mimd = mimd_program},
+      {.name = "4",
+       .description = "octree fully condensed, empty space removed, no balancing",
+       .octree = octree("4", C::full, true, B::none),
+       .image = I::condensation,
+       .simd = simd_octree,
+       .mimd = mimd_program},
+      {.name = "5",
+       .description = "octree fully condensed, empty space removed, static balancing",
+       .octree = octree("5", C::full, true, B::static_slack),
+       .image = I::condensation,
+       .simd = simd_octree,
+       .mimd = mimd_program},
+      {.name = "dynamic",
+       .description = "octree fully condensed, empty space removed, dynamic balancing in the frame (X-net requests "
+                      "on SIMD, work stealing on MIMD)",
+       .octree = octree("dynamic", C::full, true, B::dynamic),
+       .image = I::condensation,
+       .simd = simd_octree,
+       .mimd = mimd_program},
   };
+}
+#pragma GCC diagnostic pop
+
+// The base rows a MIMD program runs, "0, 1, ..., dynamic".
+std::string mimd_names() {
+  std::string out;
+  for (const auto& v : base_rows())
+    if (v.mimd)
+      out += (out.empty() ? "" : ", ") + v.name;
+  return out;
 }
 
 // A base row's pre-compositing twin (paper, Figure 4.3).
@@ -58,12 +102,24 @@ VariantInfo precompositing_twin(const VariantInfo& base) {
   v.precomposite = true;
   v.mimd = nullptr;
   v.why_not_mimd = "pre-compositing is a SIMD variant; on a MIMD platform every PE already sends one message per "
-                   "destination (use variant 0-5 or dynamic)";
+                   "destination (use one of: " + mimd_names() + ")";
   return v;
+}
+
+// A fixed setting's key and value must be declared ones: a row that names
+// another is a programming error, caught when the registry is built.
+void check_fixes(const VariantInfo& v) {
+  try {
+    (void)v.settings_for(RenderSettings{});
+  } catch (const InputError& e) {
+    throw std::logic_error("variant " + v.name + " fixes a setting wrongly: " + e.what());
+  }
 }
 
 std::vector<VariantInfo> make_registry() {
   std::vector<VariantInfo> rows = base_rows();
+  for (const auto& r : rows)
+    check_fixes(r);
   const size_t bases = rows.size();
   for (size_t i = 0; i < bases; ++i)
     if (rows[i].simd)
@@ -91,6 +147,47 @@ const char* balancing_name(Balancing b) {
   return "?";
 }
 
+const char* image_class_name(ImageClass c) {
+  switch (c) {
+  case ImageClass::lossless: return "lossless";
+  case ImageClass::empty_removal: return "empty removal";
+  case ImageClass::condensation: return "condensation";
+  }
+  return "?";
+}
+
+RenderSettings VariantInfo::settings_for(const RenderSettings& s) const {
+  RenderSettings out = s;
+  for (const FixedSetting& f : fixes)
+    set_setting(out, f.key, f.value);
+  return out;
+}
+
+nlohmann::json variants_json() {
+  nlohmann::json all = nlohmann::json::array();
+  for (const auto& v : variant_registry()) {
+    nlohmann::json j{{"name", v.name},
+                     {"description", v.description},
+                     {"machine_models", v.machine_models()},
+                     {"simd", v.simd != nullptr},
+                     {"mimd", v.mimd != nullptr},
+                     {"precomposite", v.precomposite},
+                     {"image", image_class_name(v.image)},
+                     {"octree", nullptr},
+                     {"fixes", nlohmann::json::object()}};
+    if (v.octree)
+      j["octree"] = {{"condensation", condensation_name(v.octree->condensation)},
+                     {"empty_removed", v.octree->remove_empty},
+                     {"balancing", balancing_name(v.octree->balancing)}};
+    for (const FixedSetting& f : v.fixes)
+      j["fixes"][f.key] = f.value;
+    if (!v.mimd)
+      j["why_not_mimd"] = v.why_not_mimd;
+    all.push_back(std::move(j));
+  }
+  return all;
+}
+
 std::string VariantInfo::machine_models() const {
   if (simd && mimd)
     return "simd, mimd";
@@ -106,9 +203,22 @@ const VariantInfo& find_variant(std::string_view name) {
   for (const auto& v : variant_registry())
     if (v.name == name)
       return v;
+  std::vector<std::string> names;
+  for (const auto& v : variant_registry())
+    names.push_back(v.name);
   throw InputError("variant '" + std::string(name) + "' is not implemented in this build (available: " +
-                   variant_names() + "; see pwsim variants)");
+                   variant_names() + "; see pwsim variants)" + did_you_mean(name, names));
 }
+
+std::string base_variant_names(const char* sep) {
+  std::string out;
+  for (const auto& v : variant_registry())
+    if (!v.precomposite)
+      out += (out.empty() ? "" : sep) + v.name;
+  return out;
+}
+
+const VariantInfo& reference_variant() { return variant_registry().front(); }
 
 std::string variant_names() {
   std::string out;

@@ -17,6 +17,9 @@
 #include "layout.hpp"
 #include "mimd_render.hpp"
 #include "octree_nodes.hpp"
+#include "settings.hpp"
+
+#include <nlohmann/json.hpp>
 
 namespace pwsim {
 
@@ -45,17 +48,37 @@ struct FrameInputs {
 using SimdProgram = FrameResult (*)(Machine& m, const FrameInputs& in, OctreeReport* octree);
 using MimdProgram = FrameResult (*)(Simulation& sim, const FrameInputs& in, MimdReport* report);
 
+// What a row's image is against variant 0's (the image tests take their
+// bound from it, tests/test_variant_images.cpp): the same samples
+// (lossless), or lossy by removing empty voxels (a removed voxel's point
+// loses its sample) or by condensing nodes as well (centre sampling of a
+// condensed node). A pre-compositing twin keeps its base's and adds float
+// rounding (`precomposite`).
+enum class ImageClass : uint8_t { lossless, empty_removal, condensation };
+
+// A render setting a row fixes (settings.hpp): its [render] key and the
+// value, as the scene file would write it; it replaces the scene's.
+struct FixedSetting {
+  std::string key;
+  std::string value;
+};
+
+// One registry row, written with designated fields (variants.cpp).
 struct VariantInfo {
   std::string name;
   std::string description; // one line
   std::optional<OctreeVariant> octree;
   bool precomposite = false;
+  ImageClass image = ImageClass::lossless;
+  std::vector<FixedSetting> fixes; // render settings the variant fixes, whatever the scene says
   SimdProgram simd = nullptr;
   MimdProgram mimd = nullptr; // nullptr: not on MIMD platforms (why_not_mimd says why)
   std::string why_not_mimd;
 
   // "simd", "mimd" or "simd, mimd".
   std::string machine_models() const;
+  // `s` with the row's fixed settings applied.
+  RenderSettings settings_for(const RenderSettings& s) const;
 };
 
 // Every variant, in the order the help lists them.
@@ -69,5 +92,15 @@ const char* balancing_name(Balancing b);
 
 // "0, 1, ..., precomposite-dynamic".
 std::string variant_names();
+// The base rows (not the pre-compositing twins) joined by `sep`:
+// "0,1,2,3,4,5,dynamic", the rows of the paper's tables.
+std::string base_variant_names(const char* sep = ",");
+// The first row: variant 0, the yardstick every image is compared with.
+const VariantInfo& reference_variant();
+// "lossless", "empty removal", "condensation".
+const char* image_class_name(ImageClass c);
+// `pwsim variants --json`: every row's name, description, machine models,
+// octree settings, image class and fixed settings.
+nlohmann::json variants_json();
 
 } // namespace pwsim
