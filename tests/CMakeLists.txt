@@ -33,6 +33,10 @@ target_compile_definitions(test_pure PRIVATE ${PWSIM_TEST_DEFS})
 pwsim_test(test_report_diff test_report_diff.cpp)
 target_link_libraries(test_report_diff PRIVATE pwsim_run)
 
+# The render settings' declarations and the variant registry's rows.
+pwsim_test(test_settings test_settings.cpp)
+target_link_libraries(test_settings PRIVATE pwsim_run)
+
 pwsim_test(test_machine test_machine.cpp)
 target_link_libraries(test_machine PRIVATE pwsim_model pwsim_test_harness)
 

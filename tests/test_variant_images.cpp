@@ -139,20 +139,11 @@ json measure(const Case& c) {
 // times below a one-sample error.
 constexpr double rounding = 1e-6;
 
-enum class Kind {
-  lossless, // 0, 1 and their pre-compositing twins: variant 0's samples
-  removal,  // 3: empty voxels removed, every node one voxel
-  condensed // 2, 4, 5, dynamic: condensed nodes (and removal)
-};
+// What a row's image is comes from the registry (VariantInfo::image and
+// ::precomposite): a new row gets its class's bound without a test edit.
+using Kind = ImageClass;
 
-Kind kind_of(const std::string& variant) {
-  const std::string base = variant == "precomposite" ? "0"
-                           : variant.rfind("precomposite-", 0) == 0 ? variant.substr(13)
-                                                                    : variant;
-  if (base == "0" || base == "1")
-    return Kind::lossless;
-  return base == "3" ? Kind::removal : Kind::condensed;
-}
+Kind kind_of(const std::string& variant) { return find_variant(variant).image; }
 
 std::string key(const std::string& volume, const json& view) {
   return volume + "@" + std::to_string(view[0].get<int>()) + "," + std::to_string(view[1].get<int>()) + "," +
@@ -194,7 +185,7 @@ struct Bound {
 };
 
 Bound bound_for(const std::string& variant, const std::string& scenario) {
-  const bool pre = variant.rfind("precomposite", 0) == 0;
+  const bool pre = find_variant(variant).precomposite;
   const Kind k = kind_of(variant);
   const bool box = scenario.rfind("box64", 0) == 0;
   Bound b{};
@@ -205,7 +196,7 @@ Bound bound_for(const std::string& variant, const std::string& scenario) {
   // (10, 60, 5) and 6.5e-5 at (30, 20, 0), bound 1.2e-4 (the ramp's 0.1 /
   // 255 = 3.9e-4 a unit would also pass a wrong value of one unit: the
   // bound is the measured one).
-  b.exact_vs_v0 = (box || k != Kind::condensed) ? (pre ? rounding : 0.0) : 1.2e-4;
+  b.exact_vs_v0 = (box || k != Kind::condensation) ? (pre ? rounding : 0.0) : 1.2e-4;
   if (k == Kind::lossless) {
     // Variant 0's samples: 0 (pre-compositing: measured 1.2e-7, rounding).
     b.vs_v0 = pre ? rounding : 0.0;
@@ -213,7 +204,7 @@ Bound bound_for(const std::string& variant, const std::string& scenario) {
     b.psnr_ref = 60; // measured 8-bit identical (999); 60 dB allows a few pixels one level off
     return b;
   }
-  const Loss l = (k == Kind::removal ? removal_loss() : condensed_loss()).at(scenario);
+  const Loss l = (k == Kind::empty_removal ? removal_loss() : condensed_loss()).at(scenario);
   b.vs_v0 = l.max_abs;
   b.vs_ref = l.max_abs + rounding;
   b.psnr_ref = l.psnr;

@@ -1,0 +1,154 @@
+// The render settings' declarations (algorithms/inputs/settings.hpp) and
+// the variant registry's rows (algorithms/run/variants.hpp): every declared
+// setting reads, writes and refuses as its declaration says, and every row
+// is what it says it is.
+#include <gtest/gtest.h>
+
+#include "errors.hpp"
+#include "scene.hpp"
+#include "settings.hpp"
+#include "variants.hpp"
+
+using namespace pwsim;
+
+namespace {
+
+std::string set_of(const SettingDecl& d, const std::string& value) { return "render." + std::string(d.key) + "=" + value; }
+
+// The values a declaration allows at its edges: every choice, or the range's ends.
+std::vector<std::string> edge_values(const SettingDecl& d) {
+  if (d.kind == SettingKind::choice) {
+    std::vector<std::string> v;
+    for (const auto& c : d.choices)
+      v.emplace_back(c.name);
+    return v;
+  }
+  const double lo = d.lo_open ? d.lo + (d.hi - d.lo) / 2 : d.lo;
+  const std::string lo_text = d.kind == SettingKind::whole ? std::to_string(int64_t(lo)) : std::to_string(lo);
+  const std::string hi_text = d.kind == SettingKind::whole ? std::to_string(int64_t(d.hi)) : std::to_string(d.hi);
+  return {lo_text, hi_text};
+}
+
+} // namespace
+
+TEST(Settings, EveryValueAtItsEdgesReadsWritesAndReadsBack) {
+  for (const SettingDecl& d : render_settings())
+    for (const std::string& v : edge_values(d)) {
+      const Scene s = load_scene("", {set_of(d, v)});
+      RenderSettings direct;
+      set_setting(direct, d.key, v);
+      EXPECT_EQ(d.get(s.render), d.get(direct)) << d.key << "=" << v;
+      // --dump-scene's TOML reads back to the same value.
+      const std::string dir = ::testing::TempDir() + "/settings_roundtrip.toml";
+      FILE* f = std::fopen(dir.c_str(), "w");
+      ASSERT_NE(f, nullptr);
+      std::fputs(scene_toml(s).c_str(), f);
+      std::fclose(f);
+      EXPECT_EQ(d.get(load_scene(dir).render), d.get(s.render)) << d.key << "=" << v;
+    }
+}
+
+TEST(Settings, OutOfRangeAndUnknownChoicesAreRefusedNamingTheAllowedValues) {
+  for (const SettingDecl& d : render_settings()) {
+    std::vector<std::string> bad;
+    if (d.kind == SettingKind::choice)
+      bad = {std::string(d.choices[0].name) + "x"};
+    else
+      bad = {std::to_string(d.hi * 2 + 1), std::to_string(d.lo - 1)};
+    if (d.kind == SettingKind::whole)
+      bad.push_back(std::to_string(d.lo) + "5"); // a fraction, e.g. 1.0000005
+    for (const std::string& v : bad) {
+      try {
+        (void)load_scene("", {set_of(d, v)});
+        ADD_FAILURE() << d.key << "=" << v << " was accepted";
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(d.allowed()), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("--set " + set_of(d, v)), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+
+TEST(Settings, AChoiceOneEditAwayIsNamed) {
+  try {
+    (void)load_scene("", {"render.node_order=sise"});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'size'?"), std::string::npos) << e.what();
+  }
+  try {
+    (void)load_scene("", {"render.filtr=nearest"});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'filter'?"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Settings, JsonListsEveryDeclarationWithItsDefault) {
+  const nlohmann::json j = settings_json();
+  ASSERT_EQ(j.size(), render_settings().size());
+  const RenderSettings defaults;
+  for (size_t i = 0; i < j.size(); ++i) {
+    const SettingDecl& d = render_settings()[i];
+    EXPECT_EQ(j[i]["key"], std::string(d.key));
+    if (d.kind == SettingKind::choice) {
+      EXPECT_EQ(j[i]["default"], d.text(defaults));
+      EXPECT_EQ(j[i]["choices"].size(), d.choices.size());
+    } else {
+      EXPECT_EQ(j[i]["default"].get<double>(), d.get(defaults));
+    }
+  }
+  // The enums' names are the declarations' (the report writes them).
+  EXPECT_EQ(node_sampling_name(NodeSampling::exact), "exact");
+  EXPECT_EQ(node_order_name(NodeOrder::size), "size");
+  EXPECT_EQ(schedule_name(Schedule::natural), "natural");
+  EXPECT_EQ(surrounding_voxels_name(SurroundingVoxels::fetched), "fetched");
+}
+
+// A row's image class follows from its octree settings: a new row that
+// states the wrong one (and so would get the wrong image bound) fails here.
+TEST(Registry, EveryRowsImageClassFollowsFromItsOctree) {
+  for (const VariantInfo& v : variant_registry()) {
+    ImageClass want = ImageClass::lossless;
+    if (v.octree && v.octree->remove_empty)
+      want = v.octree->condensation == Condensation::none ? ImageClass::empty_removal : ImageClass::condensation;
+    if (v.octree && !v.octree->remove_empty && v.octree->condensation != Condensation::none)
+      want = ImageClass::condensation;
+    EXPECT_EQ(v.image, want) << v.name;
+    EXPECT_TRUE(v.simd || v.mimd) << v.name;
+    if (!v.mimd) {
+      EXPECT_FALSE(v.why_not_mimd.empty()) << v.name;
+    }
+  }
+  EXPECT_EQ(reference_variant().name, "0");
+  EXPECT_FALSE(reference_variant().octree.has_value());
+}
+
+TEST(Registry, ARowFixesASettingWhateverTheSceneSays) {
+  VariantInfo v = find_variant("3");
+  v.fixes = {{"node_order", "size"}, {"slack", "8"}};
+  RenderSettings scene;
+  scene.node_order = NodeOrder::given;
+  const RenderSettings r = v.settings_for(scene);
+  EXPECT_EQ(r.node_order, NodeOrder::size);
+  EXPECT_EQ(r.slack, 8u);
+  EXPECT_EQ(r.filter, scene.filter); // what it does not fix stays
+  v.fixes = {{"node_order", "biggest"}};
+  EXPECT_THROW(v.settings_for(scene), InputError);
+}
+
+TEST(Registry, JsonListsEveryRow) {
+  const nlohmann::json j = variants_json();
+  ASSERT_EQ(j.size(), variant_registry().size());
+  for (size_t i = 0; i < j.size(); ++i) {
+    EXPECT_EQ(j[i]["name"], variant_registry()[i].name);
+    EXPECT_EQ(j[i]["precomposite"].get<bool>(), variant_registry()[i].precomposite);
+  }
+  EXPECT_EQ(base_variant_names(), "0,1,2,3,4,5,dynamic");
+  try {
+    (void)find_variant("dynamc");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'dynamic'?"), std::string::npos) << e.what();
+  }
+}
