@@ -3,9 +3,59 @@ and the published figures they are compared with. Every experiment script
 and experiments/Snakefile reads these names; none repeats the literals.
 Standard library only, no side effects on import.
 
+The variants and the render settings' choices are pwsim's own registries,
+read from `pwsim variants --json` and `pwsim settings --json` when first
+used (ALL_VARIANTS, FILTERS, NODE_SAMPLINGS, TABLES; the binary is $PWSIM,
+else build/cli/pwsim), never a second list here.
+
 (Named `settings`, not `config`: inside a Snakefile `config` is Snakemake's
 own dictionary of --config values.)
 """
+
+import functools
+import json
+import os
+import subprocess
+
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@functools.lru_cache(maxsize=None)
+def pwsim_registry(what):
+    """`pwsim variants --json` or `pwsim settings --json`, parsed (once)."""
+    exe = os.environ.get("PWSIM") or os.path.join(_ROOT, "build", "cli", "pwsim")
+    out = subprocess.run([exe, what, "--json"], check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def setting_choices(key):
+    """The choices of render setting `key`, its default first, then in
+    their declared order."""
+    (decl,) = [d for d in pwsim_registry("settings") if d["key"] == key]
+    names = [c["name"] for c in decl["choices"]]
+    return [decl["default"]] + [n for n in names if n != decl["default"]]
+
+
+def base_variants():
+    """The registry's base rows (not the pre-compositing twins), in order."""
+    return [v["name"] for v in pwsim_registry("variants") if not v["precomposite"]]
+
+
+def __getattr__(name):
+    # Names read from pwsim's registries, computed when first used.
+    if name == "ALL_VARIANTS":
+        return ",".join(base_variants())
+    if name == "FILTERS":
+        return setting_choices("filter")
+    if name == "NODE_SAMPLINGS":
+        return setting_choices("node_sampling")
+    if name == "TABLES":
+        # Tables 4.1 and 4.2: (output stem, volume, variants); Table 4.2 has
+        # the paper's rows of it.
+        return [("table_4_1", "box64", ",".join(base_variants())),
+                ("table_4_2", "brain64", TABLE_4_2_VARIANTS)]
+    raise AttributeError("module 'settings' has no attribute %r" % name)
+
 
 # Views, as pwsim's --view / --views take them. The first is the one view of
 # every single-frame run and of --quick.
@@ -30,15 +80,13 @@ TABLE_THRESHOLD = {"box64": "0", "brain64": "auto"}
 RENDER_THRESHOLD = {"box64": "0", "brain64": "97"}
 
 # Node sampling and filters of the error-against-run-time figure
-# (error_vs_time.py); the tables keep the paper's centre sampling.
-NODE_SAMPLINGS = ["centre", "exact"]
-FILTERS = ["trilinear", "nearest", "tricubic"]
+# (error_vs_time.py): NODE_SAMPLINGS and FILTERS, every choice of the two
+# settings (module __getattr__ above); the tables keep the paper's centre
+# sampling.
 
-# Variants.
-ALL_VARIANTS = "0,1,2,3,4,5,dynamic"
-# Tables 4.1 and 4.2: (output stem, volume, variants).
-TABLES = [("table_4_1", "box64", ALL_VARIANTS),
-          ("table_4_2", "brain64", "0,1,3,5,dynamic")]
+# Variants: ALL_VARIANTS, the registry's base rows; TABLES (above). The
+# rows of the paper's Table 4.2.
+TABLE_4_2_VARIANTS = "0,1,3,5,dynamic"
 # The rows of the tables the calibration did not use (predictions.py).
 PREDICTED_TABLE_VARIANTS = {"box64": "2,3,4,5", "brain64": "0,1,3,5"}
 # Every row of the paper's Tables 4.1 and 4.2: the rows of the
