@@ -36,6 +36,10 @@ void check_writable(const std::string& path);
 void add_host_threads_option(CLI::App& app, unsigned& threads);
 unsigned host_threads(unsigned asked);
 
+// --machine NAME=VALUE (repeatable): one platform property or cluster
+// attribute changed for this run (model/machine_change.hpp).
+void add_machine_option(CLI::App& app, std::vector<std::string>& changes);
+
 // A CLI11 check: the option's value is a finite number (no nan, inf or
 // overflow) in [lo, hi] ((lo, hi] when lo_open), named in the error.
 CLI::Validator finite_number(double lo = -std::numeric_limits<double>::infinity(), bool lo_open = false,

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "machine_change.hpp"
 #include "errors.hpp"
 #include "netbench.hpp"
 #include "simulation.hpp"
@@ -20,6 +21,7 @@ struct NetbenchArgs {
   std::string fidelity = "fast";
   std::string only = "all";
   std::vector<std::string> cfg;
+  std::vector<std::string> machine; // --machine NAME=VALUE
   NetbenchOptions opt;
 };
 
@@ -39,7 +41,7 @@ int run(NetbenchArgs& a) {
   a.opt.router = a.only != "xnet";
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
-  Simulation sim(a.platform, so);
+  Simulation sim(load_platform(a.platform, a.machine), so);
   if (sim.mimd()) {
     const auto& s = sim.spec();
     std::printf("# pwsim %s netbench\n# platform %s: %s, %" PRId64 " PEs, MIMD %s\n", version(), s.file().c_str(),
@@ -131,6 +133,7 @@ Runner add_netbench(CLI::App& app) {
       ->check(CLI::Range(0u, 100000u))
       ->capture_default_str();
   app.add_option("--cfg", a->cfg, "SimGrid setting name:value, overriding the platform's <config> (repeatable)");
+  add_machine_option(app, a->machine);
   return [a] { return run(*a); };
 }
 

@@ -64,6 +64,14 @@ long peak_rss_bytes() {
   return u.ru_maxrss * 1024L;
 }
 
+void add_machine_option(CLI::App& app, std::vector<std::string>& changes) {
+  app.add_option("--machine", changes,
+                 "NAME=VALUE: change one platform property (pwsim platform --list-params) or cluster attribute "
+                 "(CLUSTER.bw, .lat, .speed) for this run, checked as the file is; what the generator derives from it "
+                 "follows (clock_hz: speeds, SIMD bit-serial bw and latencies; hop and set-up cycles: lat); "
+                 "repeatable; in the report's rerun.machine. A new PE grid: platforms/gen_platforms.py machine");
+}
+
 void add_host_threads_option(CLI::App& app, unsigned& threads) {
   app.add_option("--host-threads", threads,
                  "host threads a frame may use (its volume, classification and VP plan made beside SimGrid's platform "

@@ -9,6 +9,7 @@
 #include "frame_child.hpp"
 #include "progress.hpp"
 #include "errors.hpp"
+#include "machine_change.hpp"
 #include "render.hpp"
 #include "setting_options.hpp"
 #include "variants.hpp"
@@ -25,6 +26,7 @@ struct RenderArgs {
   std::string view;
   std::string variants; // --variants V,V,...: several frames in one process
   std::string views;    // --views "RX,RY,RZ;...": the same
+  std::vector<std::string> machine; // --machine NAME=VALUE
   SettingOptions settings; // --set and the render settings' options (setting_options.hpp)
   std::optional<double> threshold;
   std::string image;
@@ -242,7 +244,7 @@ int run(const RenderArgs& a) {
   check_outputs(a, {{req.variant, req.scene.view_deg}}, false);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
-  PlatformSpec spec = PlatformSpec::load(a.platform);
+  PlatformSpec spec = load_platform(a.platform, a.machine);
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, {req.variant}, true);
@@ -310,7 +312,7 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
   std::vector<std::string> variants;
   for (const auto& f : frames)
     variants.push_back(f.first);
-  PlatformSpec spec = PlatformSpec::load(a.platform);
+  PlatformSpec spec = load_platform(a.platform, a.machine);
   // The volume, its classification and the frames' octrees are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, variants, false);
@@ -396,6 +398,7 @@ Runner add_render(CLI::App& app) {
                "the report as {\"variant\", \"view_deg\", \"error\"} and said on stderr, and the other frames run "
                "(exit status 0, also when every frame is refused: the list says so)");
   a->settings.add_to(app);
+  add_machine_option(app, a->machine);
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
   app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C in channel Y (premultiplied grey) and A");
   app.add_option("--report", a->report, "write the JSON run report");

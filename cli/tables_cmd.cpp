@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "machine_change.hpp"
 #include "errors.hpp"
 #include "numbers.hpp"
 #include "figures.hpp"
@@ -46,6 +47,7 @@ struct TablesArgs {
   // --set and the render settings' options (setting_options.hpp); the
   // defaults are the paper's: centre sampling, trilinear, slack 4.
   SettingOptions settings;
+  std::vector<std::string> machine; // --machine NAME=VALUE
 };
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -350,7 +352,7 @@ int run(const TablesArgs& a) {
   double threshold = 0;
   if (a.threshold != "auto" && !parse_finite(a.threshold, threshold))
     throw InputError("--threshold '" + a.threshold + "' is not a finite number or auto");
-  Simulation sim(a.platform);
+  Simulation sim(load_platform(a.platform, a.machine));
   if (sim.mimd())
     throw InputError(a.platform + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
                      "this is a MIMD platform: use render, or experiments/mimd_balancing.py");
@@ -412,6 +414,7 @@ Runner add_tables(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--views", a->views, "views to average over, RX,RY,RZ separated by ;")->capture_default_str();
   a->settings.add_to(app);
+  add_machine_option(app, a->machine);
   app.add_option("--markdown", a->markdown, "write the table as Markdown");
   app.add_option("--csv", a->csv, "write the table as CSV");
   app.add_option("--json", a->json, "write the rows as JSON");

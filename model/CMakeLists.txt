@@ -8,6 +8,7 @@ add_library(pwsim_model
   router_schedule.cpp
   patterns.cpp
   platform_spec.cpp
+  machine_change.cpp
   stats.cpp
   timeline.cpp
   tracing.cpp

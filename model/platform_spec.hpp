@@ -50,6 +50,13 @@ public:
   static PlatformSpec load(const std::string& path);
 
   const std::string& file() const { return file_; }
+  // The file SimGrid loads: file() itself, or the temporary copy that
+  // --machine changes were written to (machine_change.hpp; Simulation
+  // removes it once loaded).
+  const std::string& load_path() const { return load_path_.empty() ? file_ : load_path_; }
+  bool temporary_copy() const { return !load_path_.empty(); }
+  // The --machine NAME=VALUE changes made to file(), as given.
+  const std::vector<std::string>& machine_changes() const { return changes_; }
   const std::string& zone_id() const { return zone_id_; }
   const std::map<std::string, std::string>& props() const { return props_; }
   const std::map<std::string, std::string>& simgrid_config() const { return config_; }
@@ -77,7 +84,10 @@ public:
   const std::vector<uint32_t>& fat_tree_down() const { return fat_tree_down_; }
 
 private:
+  friend PlatformSpec load_platform(const std::string& path, const std::vector<std::string>& changes);
   std::string file_;
+  std::string load_path_;
+  std::vector<std::string> changes_;
   std::string zone_id_;
   std::map<std::string, std::string> props_;
   std::map<std::string, std::string> config_;

@@ -1,6 +1,7 @@
 #include "simulation.hpp"
 
 #include <exception>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 
@@ -60,8 +61,16 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
     simgrid::config::set_value("tracing/platform/topology", false);
     seal_clusters_as_parsed(*spec_);
   }
+  struct RemoveCopy { // a --machine copy goes once SimGrid has read it, however that ends
+    const PlatformSpec& s;
+    ~RemoveCopy() {
+      std::error_code ec;
+      if (s.temporary_copy())
+        std::filesystem::remove(s.load_path(), ec);
+    }
+  } remove_copy{*spec_};
   try {
-    engine_->load_platform(platform_file);
+    engine_->load_platform(spec_->load_path());
   } catch (const simgrid::ParseError& e) {
     throw InputError(std::string("SimGrid refused the platform: ") + e.what());
   } catch (const std::invalid_argument& e) {

@@ -58,6 +58,7 @@ PlatformFacts platform_facts(Simulation& sim) {
   }
   p.props = s.props();
   p.simgrid_config = s.simgrid_config();
+  p.machine_changes = s.machine_changes();
   return p;
 }
 

@@ -272,6 +272,7 @@ json platform_params_json(const PlatformFacts& p) {
 void rerun_section(json& j, const RunResult& r) {
   j["rerun"] = {{"command_line", r.command_line},
                 {"set", r.scene.sets},
+                {"machine", r.platform.machine_changes},
                 {"scene", scene_json(r.scene)},
                 {"platform", platform_params_json(r.platform)},
                 {"pwsim_version", pwsim_version()},

@@ -37,6 +37,9 @@ struct PlatformFacts {
   std::map<std::string, std::string> props;
   std::vector<ClusterSpec> clusters;
   std::map<std::string, std::string> simgrid_config;
+  // The --machine NAME=VALUE changes made to `file` for this run (in props
+  // and clusters already), for rerun.machine.
+  std::vector<std::string> machine_changes;
 };
 
 // The machine's operation counters, summed the SIMD way: X-net shifts

@@ -1,0 +1,200 @@
+#include "machine_change.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <unistd.h>
+
+#include <pugixml.hpp>
+
+#include "errors.hpp"
+#include "names.hpp"
+
+namespace pwsim {
+
+namespace {
+
+struct Change {
+  std::string given; // "NAME=VALUE"
+  std::string name, value;
+};
+
+Change parse_change(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
+    throw InputError("--machine " + text + ": expected NAME=VALUE (a platform property, or CLUSTER.bw / .lat / "
+                     ".speed; pwsim platform --list-params)");
+  return {text, text.substr(0, eq), text.substr(eq + 1)};
+}
+
+// The machine as the change sees it: the file's top zone and clusters.
+struct Doc {
+  std::string path;
+  pugi::xml_document xml;
+  pugi::xml_node zone;
+  bool mimd = false;
+
+  pugi::xml_node prop(const std::string& id) const {
+    return zone.find_child_by_attribute("prop", "id", id.c_str());
+  }
+  pugi::xml_node cluster(const std::string& id) const {
+    return zone.find_child_by_attribute("cluster", "id", id.c_str());
+  }
+  double number(const std::string& id) const { return std::strtod(prop(id).attribute("value").value(), nullptr); }
+};
+
+// The file as XML, or what PlatformSpec::load says is wrong with it.
+void read_doc(const std::string& path, Doc& d) {
+  (void)PlatformSpec::load(path); // the unchanged file must be a valid one
+  d.path = path;
+  d.xml.load_file(path.c_str(),
+                  pugi::parse_default | pugi::parse_comments | pugi::parse_declaration | pugi::parse_doctype);
+  d.zone = d.xml.child("platform").child("zone");
+  d.mimd = std::string(d.prop("machine_model").attribute("value").as_string("simd")) == "mimd";
+}
+
+std::vector<std::string> names_of(const Doc& d) {
+  std::vector<std::string> names;
+  for (const auto& p : d.mimd ? mimd_platform_params() : platform_params())
+    names.emplace_back(p.name);
+  for (const auto& c : d.zone.children("cluster"))
+    for (const char* attr : {"bw", "lat", "speed"})
+      names.push_back(std::string(c.attribute("id").value()) + "." + attr);
+  return names;
+}
+
+std::string text_of(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+// Sets `attr` of `node` and says, in a comment before it, that the user set it.
+void set_attr(pugi::xml_node node, const char* attr, const std::string& value, const std::string& why) {
+  const std::string old = node.attribute(attr).value();
+  node.attribute(attr).set_value(value.c_str());
+  node.parent().insert_child_before(pugi::node_comment, node).set_value(
+      (" set by the user (" + why + "): " + attr + " was " + old + " ").c_str());
+}
+
+// What the generator derives from the changed property, made to follow it.
+void derive(Doc& d, const Change& c, double old_clock) {
+  const std::string why = "--machine " + c.given;
+  const double clock = d.number("clock_hz");
+  const auto lat = [&](const char* cluster, double cycles, double per) {
+    if (auto cl = d.cluster(cluster))
+      set_attr(cl, "lat", text_of(cycles / per / clock) + "s", why);
+  };
+  if (d.mimd) {
+    for (auto cl : d.zone.children("cluster")) {
+      if (c.name == "clock_hz" || c.name == "hop_latency_cycles") {
+        const std::string l = text_of(d.number("hop_latency_cycles") / clock) + "s";
+        set_attr(cl, "lat", l, why);
+        if (cl.attribute("loopback_lat"))
+          set_attr(cl, "loopback_lat", l, why);
+      }
+      if (c.name == "link_bandwidth_Bps") {
+        set_attr(cl, "bw", c.value + "Bps", why);
+        if (cl.attribute("loopback_bw"))
+          set_attr(cl, "loopback_bw", c.value + "Bps", why);
+      }
+      if (c.name == "clock_hz")
+        set_attr(cl, "speed", c.value + "f", why);
+    }
+    return;
+  }
+  if (c.name == "clock_hz") {
+    for (auto cl : d.zone.children("cluster")) {
+      set_attr(cl, "speed", c.value + "f", why);
+      // bit-serial links move a fixed number of bits a cycle
+      const double bw = parse_bandwidth_Bps(cl.attribute("bw").value());
+      set_attr(cl, "bw", text_of(bw * 8 * clock / old_clock) + "bps", why);
+    }
+  }
+  if (c.name == "clock_hz" || c.name == "xnet_hop_latency_cycles")
+    lat("xnet", d.number("xnet_hop_latency_cycles"), 2);
+  if (c.name == "clock_hz" || c.name == "router_setup_cycles")
+    lat("router", d.number("router_setup_cycles"), 2);
+}
+
+void apply(Doc& d, const Change& c) {
+  const std::vector<std::string> names = names_of(d);
+  if (std::find(names.begin(), names.end(), c.name) == names.end())
+    throw InputError("--machine " + c.given + ": '" + c.name + "' is not a property or cluster attribute of " +
+                     d.path + " (pwsim platform --list-params; CLUSTER.bw, .lat, .speed)" +
+                     did_you_mean(c.name, names));
+  const std::string why = "--machine " + c.given;
+  if (const auto dot = c.name.find('.'); dot != std::string::npos) {
+    set_attr(d.cluster(c.name.substr(0, dot)), c.name.substr(dot + 1).c_str(), c.value, why);
+    return;
+  }
+  const double old_clock = d.number("clock_hz");
+  pugi::xml_node p = d.prop(c.name);
+  if (!p) { // an optional property the file does not have
+    p = d.zone.insert_child_before("prop", d.zone.child("cluster"));
+    p.append_attribute("id").set_value(c.name.c_str());
+    p.append_attribute("value").set_value("");
+  }
+  set_attr(p, "value", c.value, why);
+  derive(d, c, old_clock);
+}
+
+// A temporary file of `text`, removed by the caller (Simulation, once
+// SimGrid has read it).
+std::string write_temporary(const std::string& text) {
+  const char* dir = std::getenv("TMPDIR");
+  std::string tmpl = std::string(dir && *dir ? dir : "/tmp") + "/pwsim-machine-XXXXXX.xml";
+  const int fd = mkstemps(tmpl.data(), 4);
+  if (fd < 0)
+    throw InputError("--machine: cannot write a temporary platform file in " + tmpl.substr(0, tmpl.rfind('/')));
+  const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  ::close(fd);
+  if (!ok)
+    throw InputError("--machine: cannot write the temporary platform file " + tmpl);
+  return tmpl;
+}
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
+  return s;
+}
+
+} // namespace
+
+PlatformSpec load_platform(const std::string& path, const std::vector<std::string>& changes) {
+  if (changes.empty())
+    return PlatformSpec::load(path);
+  Doc d;
+  read_doc(path, d);
+  std::string all;
+  for (const std::string& text : changes) {
+    const Change c = parse_change(text);
+    apply(d, c);
+    all += (all.empty() ? "--machine " : " --machine ") + text;
+  }
+  std::ostringstream out;
+  d.xml.save(out, "  ", pugi::format_default | pugi::format_no_declaration); // the file's own declaration is kept
+  const std::string tmp = write_temporary(out.str());
+  try {
+    PlatformSpec s = PlatformSpec::load(tmp);
+    s.file_ = path;
+    s.load_path_ = tmp;
+    s.changes_ = changes;
+    return s;
+  } catch (const InputError& e) {
+    std::filesystem::remove(tmp);
+    throw InputError(replace_all(e.what(), tmp, path) + " (with " + all + ")");
+  }
+}
+
+std::vector<std::string> machine_change_names(const std::string& path) {
+  Doc d;
+  read_doc(path, d);
+  return names_of(d);
+}
+
+} // namespace pwsim
