@@ -90,7 +90,7 @@ endif()
 configure_file(run/build_info_values.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info_values.hpp @ONLY)
 
 add_library(pwsim_run run/variants.cpp run/run_result.cpp run/report.cpp run/render.cpp run/report_diff.cpp
-            run/build_info.cpp)
+            run/build_info.cpp run/family.cpp run/family_simd.cpp run/family_mimd.cpp)
 target_include_directories(pwsim_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(pwsim_run PUBLIC pwsim_inputs pwsim_simd pwsim_mimd)

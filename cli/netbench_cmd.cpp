@@ -42,6 +42,9 @@ int run(NetbenchArgs& a) {
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   Simulation sim(load_platform(a.platform, a.machine), so);
+  // Family branch (one of two in cli/): each network has micro-benchmarks of
+  // its own, the MIMD network's pairs and shifts against the SIMD X-net and
+  // router rows with their two fidelities.
   if (sim.mimd()) {
     const auto& s = sim.spec();
     std::printf("# pwsim %s netbench\n# platform %s: %s, %" PRId64 " PEs, MIMD %s\n", version(), s.file().c_str(),

@@ -48,13 +48,8 @@ int run(const PlatformArgs& a) {
     std::printf("cluster %-8s %6u hosts %s0.., speed %.6g flops, link %.6g B/s, %.6g s, %s\n", c.id.c_str(), c.count,
                 c.prefix.c_str(), c.speed_flops, c.bw_Bps, c.lat_s, c.sharing_policy.c_str());
   };
-  if (s.mimd()) {
-    print_cluster(s.network());
-  } else {
-    print_cluster(s.xnet());
-    print_cluster(s.router());
-    print_cluster(s.acu());
-  }
+  for (const ClusterSpec& c : s.clusters())
+    print_cluster(c);
   for (const auto& [k, v] : s.simgrid_config())
     std::printf("config %-24s %s\n", k.c_str(), v.c_str());
   return exit_after_outputs(0);

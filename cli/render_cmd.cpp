@@ -9,6 +9,7 @@
 #include "frame_child.hpp"
 #include "progress.hpp"
 #include "errors.hpp"
+#include "family.hpp"
 #include "machine_change.hpp"
 #include "render.hpp"
 #include "setting_options.hpp"
@@ -80,8 +81,7 @@ std::unique_ptr<Timeline> make_timeline(const RenderArgs& a, const std::string& 
   TimelineOptions to;
   if (!a.timeline_pes.empty())
     to.pes = parse_pe_list(a.timeline_pes, pes);
-  if (!sim.mimd())
-    to.trace_up_to = pes; // SIMD PE tracks exist only where an arrow ends
+  family_of(sim.spec()).timeline_options(to, pes);
   const Vec3& v = req.scene.view_deg;
   to.about = {{"pwsim_version", version()},
               {"platform", sim.spec().file()},
@@ -99,27 +99,14 @@ void write_timeline(const Timeline* t, const std::string& path, nlohmann::json& 
 }
 
 // The summary on stdout.
-void print_summary(const RenderArgs& a, const RenderOutcome& r) {
+void print_summary(const RenderOutcome& r) {
   const Vec3& view = r.scene.view_deg;
   std::printf("pwsim %s render: %s on %s (%" PRId64 " PEs), variant %s, view %g,%g,%g, %s, %s\n", version(),
               r.volume_source.c_str(), r.platform.file.c_str(), r.platform.pes, r.variant->name.c_str(), view[0],
-              view[1], view[2], filter_name(r.scene.render.filter).c_str(),
-              r.platform.mimd ? ("MIMD, seed " + std::to_string(a.mimd.seed)).c_str()
-                              : ("fidelity " + a.fidelity).c_str());
+              view[1], view[2], filter_name(r.scene.render.filter).c_str(), r.family->summary_run(r).c_str());
   std::printf("  simulated: rotation %.6f s, compositing %.6f s, total %.6f s (pre-processing %.6f s, apart)\n",
               r.frame.rotation_s, r.frame.compositing_s, r.total_s(), r.frame.preprocessing_s);
-  if (r.platform.mimd) {
-    const MimdReport& m = r.mimd;
-    std::printf("  network: %" PRIu64 " messages, %" PRIu64 " bytes (samples: %" PRIu64 " messages); rotation busy "
-                "max/mean %.3f; steals %" PRIu64 " (%" PRIu64 " failed probes)\n",
-                r.traffic.network_messages, r.traffic.network_bytes, m.sample_messages,
-                m.busy_mean_s > 0 ? m.busy_max_s / m.busy_mean_s : 1.0, m.steals, m.failed_probes);
-  } else {
-    std::printf("  router: %" PRIu64 " messages, %" PRIu64 " collisions, congestion %.1f %% over conflict-free; "
-                "x-net: %" PRIu64 " messages\n",
-                r.traffic.router_messages, r.traffic.router_collisions, 100 * r.frame.congestion,
-                r.traffic.xnet_messages);
-  }
+  std::fputs(r.family->summary_traffic(r).c_str(), stdout);
   if (r.check)
     std::printf("  vs ray caster: max |diff| %.3g, RMSE(8-bit) %.4f, PSNR %.1f dB; ray caster %.3g samples/s\n",
                 r.check->vs_reference.max_abs_diff_float, r.check->vs_reference.rmse_8bit,
@@ -253,7 +240,7 @@ int run(const RenderArgs& a) {
   // every PE), on a terminal (cli/progress.hpp).
   std::unique_ptr<Progress> progress;
   const auto pes = static_cast<uint64_t>(sim.spec().integer("pe_count"));
-  if (isatty(STDERR_FILENO) == 1 && !sim.mimd())
+  if (isatty(STDERR_FILENO) == 1) // only the SIMD rotation reports its steps
     req.progress = [&progress, pes](uint64_t done, uint64_t total) {
       if (total * pes <= uint64_t{128} * 128 * 128)
         return;
@@ -273,7 +260,7 @@ int run(const RenderArgs& a) {
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
-  print_summary(a, out);
+  print_summary(out);
   return exit_after_outputs(0);
 }
 
@@ -297,7 +284,7 @@ nlohmann::json run_one_frame(const RenderArgs& a, Simulation& sim, const RenderR
     RenderOutcome out = render(sim, fr);
     write_timeline(timeline.get(), tl, out.report);
     out.report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    print_summary(a, out);
+    print_summary(out);
     return FrameOutput{std::move(out.report), std::move(out.image)};
   });
   write_frame_images(a, f.image, req.variant, k, f.report);

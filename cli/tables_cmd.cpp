@@ -353,6 +353,8 @@ int run(const TablesArgs& a) {
   if (a.threshold != "auto" && !parse_finite(a.threshold, threshold))
     throw InputError("--threshold '" + a.threshold + "' is not a finite number or auto");
   Simulation sim(load_platform(a.platform, a.machine));
+  // Family branch (one of two in cli/): the paper's tables and heat maps are
+  // of a SIMD PE grid.
   if (sim.mimd())
     throw InputError(a.platform + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
                      "this is a MIMD platform: use render, or experiments/mimd_balancing.py");

@@ -156,6 +156,7 @@ OpCounters Machine::end_compute(double t0, std::string_view label, const std::fu
   OpCounters c;
   c.ops = 1;
   c.simulated_s = now_s() - t0;
+  c.unit = MachineUnit::pe_array;
   stats_.record(label, c);
   if (timeline_ || tracing_->counting()) // the count is for them only
     note(MachineUnit::pe_array, label, c, active());
@@ -199,6 +200,7 @@ OpCounters Machine::xnet_shift(Dir d, uint32_t distance, uint32_t bytes, std::sp
   c.hop_transfers = senders.size() * uint64_t{distance};
   c.passes = senders.empty() ? 0 : distance;
   c.simulated_s = now_s() - t0;
+  c.unit = MachineUnit::xnet;
   stats_.record(label, c);
   note(MachineUnit::xnet, label, c, static_cast<uint32_t>(senders.size()));
   return c;
@@ -256,6 +258,7 @@ OpCounters Machine::run_router(std::span<const RouterRequest> requests, uint32_t
   c.passes = sched.passes;
   c.collisions = sched.collisions;
   c.simulated_s = now_s() - t0;
+  c.unit = MachineUnit::router;
   stats_.record(label, c);
   note(MachineUnit::router, label, c, static_cast<uint32_t>(requests.size()));
   if (schedule_out)
@@ -330,6 +333,7 @@ OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
   OpCounters c;
   c.ops = 1;
   c.simulated_s = now_s() - t0;
+  c.unit = MachineUnit::acu;
   stats_.record(label, c);
   note(MachineUnit::acu, label, c, pe_count());
   return c;
@@ -343,6 +347,7 @@ OpCounters Machine::acu_reduce(uint32_t words, std::string_view label) {
   OpCounters c;
   c.ops = 1;
   c.simulated_s = now_s() - t0;
+  c.unit = MachineUnit::acu;
   stats_.record(label, c);
   note(MachineUnit::acu, label, c, pe_count());
   return c;

@@ -152,6 +152,7 @@ void MimdMachine::put(uint32_t pe, uint32_t dst, uint32_t box, std::unique_ptr<P
   pe_[pe].messages += 1;
   pe_[pe].bytes += wire_bytes;
   OpCounters oc;
+  oc.unit = MachineUnit::network;
   oc.messages = 1;
   oc.bytes = wire_bytes;
   oc.hop_transfers = hops(pe, dst);
@@ -198,6 +199,7 @@ void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, co
   pe_[pe].messages += 2;
   pe_[pe].bytes += request_bytes_ + reply_bytes;
   OpCounters oc;
+  oc.unit = MachineUnit::network;
   oc.messages = 2;
   oc.bytes = request_bytes_ + reply_bytes;
   oc.hop_transfers = 2 * uint64_t{hops(pe, dst)};

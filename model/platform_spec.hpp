@@ -73,6 +73,10 @@ public:
   const ClusterSpec& xnet() const { return xnet_; }
   const ClusterSpec& router() const { return router_; }
   const ClusterSpec& acu() const { return acu_; }
+  // Every cluster the model reads: SIMD the X-net, router and ACU; MIMD its network.
+  std::vector<ClusterSpec> clusters() const {
+    return mimd_ ? std::vector<ClusterSpec>{torus_} : std::vector<ClusterSpec>{xnet_, router_, acu_};
+  }
   // SIMD only.
   Topology topology() const;
   // MIMD only: the cluster of network nodes ("torus" or "fattree"); a

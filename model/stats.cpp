@@ -2,6 +2,17 @@
 
 namespace pwsim {
 
+const char* unit_name(MachineUnit u) {
+  switch (u) {
+  case MachineUnit::pe_array: return "pe_array";
+  case MachineUnit::acu: return "acu";
+  case MachineUnit::xnet: return "xnet";
+  case MachineUnit::router: return "router";
+  case MachineUnit::network: return "network";
+  }
+  return "?";
+}
+
 void OpCounters::add(const OpCounters& o) {
   ops += o.ops;
   messages += o.messages;
@@ -15,7 +26,7 @@ void OpCounters::add(const OpCounters& o) {
 void Stats::record(std::string_view label, const OpCounters& c) {
   auto it = per_op_.find(label);
   if (it == per_op_.end())
-    it = per_op_.emplace(std::string(label), OpCounters{}).first;
+    it = per_op_.emplace(std::string(label), OpCounters{.unit = c.unit}).first;
   it->second.add(c);
   total_.add(c);
 }

@@ -9,7 +9,15 @@
 
 namespace pwsim {
 
+// The machine's units, for the counters, the report's traffic kinds and
+// the timeline's tracks: SIMD (MasPar) the PE array, the ACU, the X-net and
+// the global router; MIMD the network (its PEs' compute is pe_array).
+enum class MachineUnit : uint8_t { pe_array, acu, xnet, router, network };
+// "pe_array", "acu", "xnet", "router", "network".
+const char* unit_name(MachineUnit u);
+
 struct OpCounters {
+  MachineUnit unit = MachineUnit::pe_array; // the unit that carried out the operation
   uint64_t ops = 0;           // SIMD operations issued
   uint64_t messages = 0;      // PE-to-PE deliveries (X-net or router)
   uint64_t bytes = 0;         // payload bytes delivered

@@ -25,7 +25,6 @@
 
 namespace pwsim {
 
-enum class MachineUnit : uint8_t { pe_array, acu, xnet, router };
 enum class PeActivity : uint8_t { compute, send, receive, wait };
 
 struct TimelineOptions {

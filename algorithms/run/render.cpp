@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "errors.hpp"
+#include "family.hpp"
 #include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
 #include "report.hpp"
@@ -41,7 +42,7 @@ FrameOptions frame_options(const Scene& sc, const VariantInfo& v) {
   return fo;
 }
 
-PlatformFacts platform_facts(Simulation& sim) {
+PlatformFacts platform_facts(Simulation& sim, const MachineFamily& family) {
   const PlatformSpec& s = sim.spec();
   PlatformFacts p;
   p.file = s.file();
@@ -49,61 +50,21 @@ PlatformFacts platform_facts(Simulation& sim) {
   p.machine = s.text("machine");
   p.mimd = sim.mimd();
   p.pe_memory_bytes = s.integer("pe_memory_bytes");
-  if (p.mimd) {
-    p.fat_tree = s.fat_tree();
-    p.pes_per_node = sim.mimd_machine().pes_per_node();
-    p.clusters = {s.network()};
-  } else {
-    p.clusters = {s.xnet(), s.router(), s.acu()};
-  }
+  family.describe(sim, p);
   p.props = s.props();
   p.simgrid_config = s.simgrid_config();
   p.machine_changes = s.machine_changes();
   return p;
 }
 
-void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, bool mimd) {
+void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, const MachineFamily& family) {
   if (v.octree && L.padded())
     throw InputError("variant " + v.name + " needs volume dims divisible by the machine's " +
                      std::to_string(L.blocks[0]) + "x" + std::to_string(L.blocks[1]) + "x" +
                      std::to_string(L.blocks[2]) + " blocks (the octrees are per full block); variant 0 and "
                      "precomposite take any dims");
-  if (mimd && !v.mimd)
-    throw InputError(v.why_not_mimd);
-}
-
-// SIMD: the program as the controller actor; the machine's counters summed
-// the SIMD way (X-net shifts apart from router operations).
-void run_simd(Simulation& sim, const FrameInputs& in, const RenderRequest& req, RunResult& r) {
-  sim.run([&](Machine& m) {
-    m.set_fidelity(req.fidelity);
-    m.stats().clear(); // the report counts this run only
-    m.set_timeline(req.timeline);
-    r.frame = r.variant->simd(m, in, &r.octree);
-    m.set_timeline(nullptr);
-  });
-  for (const auto& [label, c] : sim.machine().stats().per_op()) {
-    r.per_op.emplace(label, c);
-    if (label.starts_with("halo_x") || label.starts_with("halo_y") || label.starts_with("lb_dynamic")) {
-      r.traffic.xnet_messages += c.messages;
-    } else {
-      r.traffic.router_messages += c.messages;
-      r.traffic.router_collisions += c.collisions;
-      r.traffic.router_passes += c.passes;
-    }
-  }
-}
-
-void run_mimd(Simulation& sim, const FrameInputs& in, const RenderRequest& req, RunResult& r) {
-  sim.mimd_machine().set_timeline(req.timeline);
-  r.frame = r.variant->mimd(sim, in, &r.mimd);
-  sim.mimd_machine().set_timeline(nullptr);
-  for (const auto& [label, c] : sim.mimd_machine().stats().per_op()) {
-    r.per_op.emplace(label, c);
-    r.traffic.network_messages += c.messages;
-    r.traffic.network_bytes += c.bytes;
-    r.traffic.network_message_hops += c.hop_transfers;
-  }
+  if (!family.runs(v))
+    throw InputError(family.why_not(v));
 }
 
 void check_image(const Classified& cls, RunResult& r) {
@@ -117,12 +78,12 @@ void check_image(const Classified& cls, RunResult& r) {
 } // namespace
 
 Layout frame_layout(const PlatformSpec& spec, const Dims& dims) {
-  return spec.mimd() ? make_mimd_layout(spec, dims) : make_layout(grid_of(spec.topology()), dims);
+  return family_of(spec).layout(spec, dims);
 }
 
 void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol, double threshold,
                  const std::vector<std::string>& variants) {
-  if (spec.mimd())
+  if (!family_of(spec).takes_host_plans())
     return;
   Layout L;
   try {
@@ -154,12 +115,13 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   const auto wall0 = std::chrono::steady_clock::now();
   RenderOutcome out;
   out.variant = &find_variant(req.variant);
+  out.family = &family_of(sim.spec());
   out.scene = req.scene;
   out.scene.render = out.variant->settings_for(req.scene.render); // what the frame runs with
   out.fidelity = req.fidelity;
   out.mimd_options = req.mimd;
   out.command_line = req.command_line;
-  out.platform = platform_facts(sim);
+  out.platform = platform_facts(sim, *out.family);
 
   Volume loaded;
   if (!req.volume)
@@ -170,7 +132,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   out.volume_dims = vol.dims;
   out.volume_voxels = vol.size();
   out.layout = frame_layout(sim.spec(), vol.dims);
-  refuse_what_cannot_run(*out.variant, out.layout, out.platform.mimd);
+  refuse_what_cannot_run(*out.variant, out.layout, *out.family);
   std::optional<Classified> own;
   if (!req.classified)
     own = classify(vol, req.scene.opacity, req.scene.intensity, req.scene.shading);
@@ -184,10 +146,7 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes},
                        req.mimd,       req.octrees, req.vp_plan};
-  if (out.platform.mimd)
-    run_mimd(sim, in, req, out);
-  else
-    run_simd(sim, in, req, out);
+  out.family->run(sim, in, req.fidelity, req.timeline, out);
   out.image = out.frame.image;
   if (req.compare_with_raycaster)
     check_image(cls, out);
@@ -223,13 +182,13 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
     add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
-  if (!lone || lone->octree || spec.mimd())
+  if (!lone || lone->octree || !family_of(spec).takes_host_plans())
     return h;
   go_on();
   Layout L;
   try {
     L = frame_layout(spec, h->volume.dims);
-    refuse_what_cannot_run(*lone, L, false);
+    refuse_what_cannot_run(*lone, L, family_of(spec));
   } catch (const InputError&) {
     return h; // the frame refuses it, as without
   }

@@ -22,6 +22,8 @@
 
 namespace pwsim {
 
+class MachineFamily; // family.hpp
+
 // The platform as the report names it.
 struct PlatformFacts {
   std::string file;
@@ -58,6 +60,7 @@ struct ImageCheck {
 
 struct RunResult {
   const VariantInfo* variant = nullptr;
+  const MachineFamily* family = nullptr; // the platform's (family_of); its figures below come from it
   PlatformFacts platform;
   Scene scene;
   std::string volume_source, volume_resampling;

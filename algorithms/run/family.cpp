@@ -1,0 +1,37 @@
+#include "family.hpp"
+
+#include "platform_spec.hpp"
+
+namespace pwsim {
+
+const MachineFamily& family_of(const PlatformSpec& spec) {
+  // The one family branch of run/: the platform's machine_model.
+  return spec.mimd() ? mimd_family() : simd_family();
+}
+
+nlohmann::json operations_json(const RunResult& r) {
+  nlohmann::json per_op = nlohmann::json::object();
+  for (const auto& [label, c] : r.per_op)
+    per_op[label] = {{"ops", c.ops},       {"messages", c.messages},     {"bytes", c.bytes},
+                     {"passes", c.passes}, {"collisions", c.collisions}, {"hop_transfers", c.hop_transfers},
+                     {"simulated_s", c.simulated_s}, {"unit", unit_name(c.unit)}};
+  return per_op;
+}
+
+void exact_sampling_json(nlohmann::json& j, const OctreeReport& o) {
+  if (!o.exact)
+    return;
+  const ExactSamplingReport& ex = o.exact_sampling;
+  j["nodes"]["total_threshold_rule"] = ex.nodes_threshold_rule;
+  j["exact_sampling"] = {{"points_without_interpolation", ex.points_without_interpolation},
+                         {"points_interpolated", ex.points_interpolated},
+                         {"points_fetching", ex.points_fetching},
+                         {"voxels_fetched", ex.voxels_fetched},
+                         {"fetch_operations", ex.fetch_operations},
+                         {"fetch_s", ex.fetch_s},
+                         {"epsilon", ex.epsilon},
+                         {"c_s", ex.c_s},
+                         {"paper_estimate_4_epsilon_c_s", ex.estimate_4_epsilon_c_s}};
+}
+
+} // namespace pwsim

@@ -1,0 +1,147 @@
+// The MIMD family: one actor per PE on the MIMD machine; every message is
+// the network's.
+#include <algorithm>
+#include <cstdio>
+#include <numeric>
+
+#include "family.hpp"
+#include "simulation.hpp"
+
+namespace pwsim {
+
+namespace {
+
+uint32_t largest(const std::vector<uint32_t>& v) { return v.empty() ? 0u : *std::max_element(v.begin(), v.end()); }
+
+class MimdFamily final : public MachineFamily {
+public:
+  const char* name() const override { return "mimd"; }
+
+  void describe(Simulation& sim, PlatformFacts& p) const override {
+    const PlatformSpec& s = sim.spec();
+    p.fat_tree = s.fat_tree();
+    p.pes_per_node = sim.mimd_machine().pes_per_node();
+    p.clusters = {s.network()};
+  }
+
+  void run(Simulation& sim, const FrameInputs& in, Fidelity, Timeline* timeline, RunResult& r) const override {
+    sim.mimd_machine().set_timeline(timeline);
+    r.frame = r.variant->mimd(sim, in, &r.mimd);
+    sim.mimd_machine().set_timeline(nullptr);
+    for (const auto& [label, c] : sim.mimd_machine().stats().per_op()) {
+      r.per_op.emplace(label, c);
+      r.traffic.network_messages += c.messages;
+      r.traffic.network_bytes += c.bytes;
+      r.traffic.network_message_hops += c.hop_transfers;
+    }
+  }
+
+  Layout layout(const PlatformSpec& spec, const Dims& dims) const override { return make_mimd_layout(spec, dims); }
+  bool takes_host_plans() const override { return false; }
+  bool runs(const VariantInfo& v) const override { return v.mimd != nullptr; }
+  std::string why_not(const VariantInfo& v) const override { return v.why_not_mimd; }
+  void timeline_options(TimelineOptions&, uint32_t) const override {} // every PE a track, up to the limit
+
+  std::string fidelity(const RunResult&) const override { return "mimd (one actor per PE)"; }
+
+  uint64_t nodes_total(const RunResult& r) const override {
+    const auto& before = r.mimd.nodes.nodes_per_pe_before;
+    return r.octree_variant() ? std::accumulate(before.begin(), before.end(), uint64_t{0}) : r.mimd.items_total;
+  }
+  uint32_t max_nodes_per_pe(const RunResult& r) const override { return largest(r.mimd.items_done); }
+  uint32_t max_nodes_per_pe_before(const RunResult& r) const override {
+    const auto& before = r.mimd.nodes.nodes_per_pe_before;
+    return before.empty() ? max_nodes_per_pe(r) : largest(before); // variant 0: nothing moves
+  }
+  const std::vector<uint32_t>& nodes_per_pe_before(const RunResult& r) const override {
+    return r.mimd.nodes.nodes_per_pe_before;
+  }
+  const std::vector<uint32_t>& nodes_per_pe_after(const RunResult& r) const override { return r.mimd.items_done; }
+
+  BalancingFigures balancing(const RunResult& r) const override {
+    const MimdReport& m = r.mimd;
+    // Stealing happens inside the rotation; only static balancing is timed apart.
+    const double apart = r.balancing() == Balancing::dynamic ? 0.0 : m.static_balance_s;
+    return {m.balance_messages + m.steals, m.nodes_moved + m.items_stolen, m.balance_bytes + m.steal_bytes, apart,
+            m.static_balance_s};
+  }
+
+  void report_nodes(nlohmann::json& j, const RunResult& r) const override {
+    j["nodes_per_pe"] = {{"before_balancing", r.nodes_per_pe_before()}, {"after_balancing", r.nodes_per_pe_after()}};
+    exact_sampling_json(j, r.mimd.nodes);
+  }
+
+  void report_traffic(nlohmann::json& j, const RunResult& r) const override {
+    const MimdReport& m = r.mimd;
+    j["router"] = {{"messages", 0}, {"collisions", 0}}; // no global router on a MIMD machine
+    j["xnet"] = {{"messages", 0}};
+    j["network"] = {{"kind", r.platform.fat_tree ? "fat tree (SimGrid FAT_TREE cluster, up to the nearest common "
+                                                   "switch and down, max-min sharing)"
+                                                 : "3-D torus (SimGrid TORUS cluster, dimension-order routing, "
+                                                   "max-min sharing)"},
+                    {"messages", r.traffic.network_messages},
+                    {"bytes", r.traffic.network_bytes},
+                    {"message_hops", r.traffic.network_message_hops},
+                    {"sample_messages", m.sample_messages},
+                    {"sample_bytes", m.sample_bytes},
+                    {"sample_records", m.sample_records},
+                    {"neighbour_fetches", m.remote_fetches},
+                    {"halo_messages", m.halo_messages},
+                    {"halo_bytes", m.halo_bytes}};
+    j["operations"] = operations_json(r);
+  }
+
+  void report_balancing(nlohmann::json& j, const RunResult& r) const override {
+    j["load_balancing"].update({{"steals", r.mimd.steals},
+                                {"failed_probes", r.mimd.failed_probes},
+                                {"items_stolen", r.mimd.items_stolen},
+                                {"seed", r.mimd.seed}});
+  }
+
+  void report_precompositing(nlohmann::json& j, const RunResult& r) const override {
+    j["precompositing"] = {{"sends", r.mimd.sample_messages}, {"sends_without", r.mimd.sample_messages}};
+  }
+
+  void report_own(nlohmann::json& j, const RunResult& r) const override {
+    const MimdReport& m = r.mimd;
+    const MimdOptions& o = r.mimd_options;
+    j["mimd"] = {{"options", {{"flush_records", o.flush_records},
+                              {"own_chunk", o.own_chunk},
+                              {"steal_chunk", o.steal_chunk},
+                              {"steal_attempts", o.steal_attempts},
+                              {"balance_by", o.balance_by_work ? "work" : "nodes"}}},
+                 {"rotation_busy_max_s", m.busy_max_s},
+                 {"rotation_busy_mean_s", m.busy_mean_s},
+                 {"rotation_imbalance", m.busy_mean_s > 0 ? m.busy_max_s / m.busy_mean_s : 1.0},
+                 {"rotation_done_first_s", m.done_min_s},
+                 {"rotation_done_last_s", m.done_max_s},
+                 {"pes_per_node", r.platform.pes_per_node},
+                 {"seed", m.seed}};
+  }
+
+  std::string summary_traffic(const RunResult& r) const override {
+    const MimdReport& m = r.mimd;
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "  network: %llu messages, %llu bytes (samples: %llu messages); rotation busy max/mean %.3f; "
+                  "steals %llu (%llu failed probes)\n",
+                  static_cast<unsigned long long>(r.traffic.network_messages),
+                  static_cast<unsigned long long>(r.traffic.network_bytes),
+                  static_cast<unsigned long long>(m.sample_messages),
+                  m.busy_mean_s > 0 ? m.busy_max_s / m.busy_mean_s : 1.0, static_cast<unsigned long long>(m.steals),
+                  static_cast<unsigned long long>(m.failed_probes));
+    return line;
+  }
+  std::string summary_run(const RunResult& r) const override {
+    return "MIMD, seed " + std::to_string(r.mimd_options.seed);
+  }
+};
+
+} // namespace
+
+const MachineFamily& mimd_family() {
+  static const MimdFamily f; // stateless
+  return f;
+}
+
+} // namespace pwsim

@@ -1,0 +1,162 @@
+// The SIMD (MasPar) family: the variant's program as the controller actor
+// of the lock-step machine; X-net and router traffic apart.
+#include <algorithm>
+#include <cstdio>
+
+#include "family.hpp"
+#include "machine_kernels.hpp"
+#include "simulation.hpp"
+
+namespace pwsim {
+
+namespace {
+
+const std::vector<uint32_t> no_counts;
+
+class SimdFamily final : public MachineFamily {
+public:
+  const char* name() const override { return "simd"; }
+
+  void describe(Simulation& sim, PlatformFacts& p) const override {
+    const PlatformSpec& s = sim.spec();
+    p.clusters = {s.xnet(), s.router(), s.acu()};
+  }
+
+  void run(Simulation& sim, const FrameInputs& in, Fidelity fidelity, Timeline* timeline,
+           RunResult& r) const override {
+    sim.run([&](Machine& m) {
+      m.set_fidelity(fidelity);
+      m.stats().clear(); // the report counts this run only
+      m.set_timeline(timeline);
+      r.frame = r.variant->simd(m, in, &r.octree);
+      m.set_timeline(nullptr);
+    });
+    for (const auto& [label, c] : sim.machine().stats().per_op()) {
+      r.per_op.emplace(label, c);
+      if (c.unit == MachineUnit::xnet) {
+        r.traffic.xnet_messages += c.messages;
+      } else { // the router's, and the PE array's and ACU's (no messages)
+        r.traffic.router_messages += c.messages;
+        r.traffic.router_collisions += c.collisions;
+        r.traffic.router_passes += c.passes;
+      }
+    }
+  }
+
+  Layout layout(const PlatformSpec& spec, const Dims& dims) const override {
+    return make_layout(grid_of(spec.topology()), dims);
+  }
+  bool takes_host_plans() const override { return true; }
+  bool runs(const VariantInfo& v) const override { return v.simd != nullptr; }
+  std::string why_not(const VariantInfo& v) const override {
+    return "variant " + v.name + " has no program for a SIMD platform";
+  }
+  void timeline_options(TimelineOptions& to, uint32_t pes) const override {
+    to.trace_up_to = pes; // SIMD PE tracks exist only where an arrow ends
+  }
+
+  std::string fidelity(const RunResult& r) const override { return std::string(fidelity_name(r.fidelity)); }
+
+  uint64_t nodes_total(const RunResult& r) const override {
+    return r.octree_variant() ? r.octree.nodes_total : r.volume_voxels;
+  }
+  uint32_t max_nodes_per_pe(const RunResult& r) const override {
+    return r.octree_variant() ? r.octree.max_per_pe_after : r.layout.voxels_per_pe();
+  }
+  uint32_t max_nodes_per_pe_before(const RunResult& r) const override {
+    return r.octree_variant() ? r.octree.max_per_pe_before : r.layout.voxels_per_pe();
+  }
+  const std::vector<uint32_t>& nodes_per_pe_before(const RunResult& r) const override {
+    return r.octree_variant() ? r.octree.nodes_per_pe_before : no_counts;
+  }
+  const std::vector<uint32_t>& nodes_per_pe_after(const RunResult& r) const override {
+    return r.octree_variant() ? r.octree.nodes_per_pe_after : no_counts;
+  }
+
+  BalancingFigures balancing(const RunResult& r) const override {
+    const auto& b = r.octree.balance;
+    // Static balancing is set-up, reported apart; dynamic balancing is in the frame.
+    return {b.transfers, b.nodes_moved, b.bytes, b.time_s,
+            r.balancing() == Balancing::static_slack ? b.time_s : 0.0};
+  }
+
+  void report_nodes(nlohmann::json& j, const RunResult& r) const override {
+    if (!r.octree_variant())
+      return;
+    j["nodes"]["largest_node_voxels"] = r.octree.largest_node_voxels;
+    j["nodes"]["octree_bytes_max_per_pe"] = r.octree.octree_bytes_max;
+    j["octree"]["slack"] = r.scene.render.slack;
+    j["octree"]["dynamic_nodes"] = r.scene.render.dynamic_nodes;
+    j["nodes_per_pe"] = {{"before_balancing", r.nodes_per_pe_before()}, {"after_balancing", r.nodes_per_pe_after()}};
+    exact_sampling_json(j, r.octree);
+  }
+
+  void report_traffic(nlohmann::json& j, const RunResult& r) const override {
+    const FrameResult& f = r.frame;
+    j["router"] = {{"messages", r.traffic.router_messages},
+                   {"collisions", r.traffic.router_collisions},
+                   {"passes", r.traffic.router_passes},
+                   {"sample_sends", f.sample_sends.messages},
+                   {"sample_send_passes", f.sample_sends.passes},
+                   {"sample_send_conflict_free_passes", f.ideal_send_passes},
+                   {"congestion", f.congestion},
+                   {"step_destination_conflicts", f.step_destination_conflicts},
+                   {"neighbour_fetches", f.remote_fetches}};
+    j["xnet"] = {{"messages", r.traffic.xnet_messages}};
+    j["operations"] = operations_json(r);
+    j["assignment"] = {{"paired_voxels", f.paired_voxels}};
+  }
+
+  void report_balancing(nlohmann::json& j, const RunResult& r) const override {
+    j["load_balancing"].update({{"iterations", r.octree.balance.iterations},
+                                {"collisions", r.octree.balance.collisions},
+                                {"balance_by", r.octree.balance.by_work ? "work" : "nodes"}});
+  }
+
+  void report_precompositing(nlohmann::json& j, const RunResult& r) const override {
+    if (!r.frame.precomposited) {
+      j["precompositing"] = {{"sends", r.frame.sample_sends.messages},
+                             {"sends_without", r.frame.sample_sends.messages}};
+      return;
+    }
+    const PrecompositeReport& pc = r.frame.precomposite;
+    j["precompositing"] = {{"sends", pc.sends},
+                           {"sends_without", pc.sends_without},
+                           {"pieces_max", pc.max_pieces},
+                           {"pieces_mean", pc.mean_pieces},
+                           {"max_sends_per_pe", pc.max_sends_per_pe},
+                           {"max_sends_without_per_pe", pc.max_sends_without_per_pe},
+                           {"worst_pe", pc.worst_pe},
+                           {"worst_pe_saved", pc.worst_saved},
+                           {"worst_pe_formula_n3_minus_m_n2", pc.worst_formula},
+                           {"local_compositing_s", pc.local_compositing_s},
+                           {"merge_s", pc.merge_s},
+                           {"geometric_zeros_not_sent", r.frame.precomposite_geometric_zeros},
+                           {"per_pe", {{"pieces", pc.pieces_per_pe},
+                                       {"sends", pc.sends_per_pe},
+                                       {"sends_without", pc.sends_without_per_pe}}}};
+  }
+
+  void report_own(nlohmann::json&, const RunResult&) const override {}
+
+  std::string summary_traffic(const RunResult& r) const override {
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "  router: %llu messages, %llu collisions, congestion %.1f %% over conflict-free; x-net: %llu "
+                  "messages\n",
+                  static_cast<unsigned long long>(r.traffic.router_messages),
+                  static_cast<unsigned long long>(r.traffic.router_collisions), 100 * r.frame.congestion,
+                  static_cast<unsigned long long>(r.traffic.xnet_messages));
+    return line;
+  }
+  std::string summary_run(const RunResult& r) const override { return "fidelity " + fidelity(r); }
+};
+
+} // namespace
+
+const MachineFamily& simd_family() {
+  static const SimdFamily f; // stateless
+  return f;
+}
+
+} // namespace pwsim
