@@ -1,6 +1,8 @@
 #include <cstdio>
 #include <memory>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
 #include "platform_spec.hpp"
 #include "simulation.hpp"
@@ -12,16 +14,41 @@ namespace {
 struct PlatformArgs {
   std::string platform;
   bool list_params = false;
+  bool json = false;
 };
 
+const char* kind_name(ParamDecl::Kind k) {
+  return k == ParamDecl::Kind::integer ? "integer" : k == ParamDecl::Kind::real ? "real" : "text";
+}
+
+// --list-params --json: one object per property and family, from the same
+// declarations as the text listing (platforms/gen_platforms.py reads it).
+int list_params_json() {
+  nlohmann::ordered_json props = nlohmann::ordered_json::array();
+  for (const auto& [family, params] : {std::pair{"simd", &platform_params()}, {"mimd", &mimd_platform_params()}})
+    for (const auto& d : *params)
+      props.push_back({{"name", d.name},
+                       {"family", family},
+                       {"kind", kind_name(d.kind)},
+                       {"unit", d.unit},
+                       {"meaning", d.meaning},
+                       {"required", d.required}});
+  std::printf("%s\n", nlohmann::ordered_json{{"properties", props}}.dump(1).c_str());
+  return 0;
+}
+
 int run(const PlatformArgs& a) {
+  if (a.json && !a.list_params) {
+    std::fprintf(stderr, "pwsim: platform: --json goes with --list-params\n");
+    return 2;
+  }
+  if (a.list_params && a.json)
+    return list_params_json();
   if (a.list_params) {
     std::printf("# SIMD platforms (machine_model simd, or absent)\n");
     std::printf("%-30s %-8s %-9s %s\n", "property", "kind", "unit", "meaning");
     const auto print = [](const ParamDecl& d) {
-      const char* kind = d.kind == ParamDecl::Kind::integer ? "integer"
-                         : d.kind == ParamDecl::Kind::real  ? "real"
-                                                            : "text";
+      const char* kind = kind_name(d.kind);
       std::printf("%-30s %-8s %-9s %.*s\n", std::string(d.name).c_str(), kind, std::string(d.unit).c_str(),
                   static_cast<int>(d.meaning.size()), d.meaning.data());
     };
@@ -66,6 +93,9 @@ Runner add_platform(CLI::App& app) {
   auto a = std::make_shared<PlatformArgs>();
   app.add_option("--platform", a->platform, "platform XML file to check");
   app.add_flag("--list-params", a->list_params, "list every platform property the model reads, with its meaning");
+  app.add_flag("--json", a->json,
+               "with --list-params: print them as JSON ({\"properties\": [{name, family, kind, unit, meaning, "
+               "required}]})");
   return [a] { return run(*a); };
 }
 

@@ -8,6 +8,8 @@ add_library(pwsim_model
   router_schedule.cpp
   patterns.cpp
   platform_spec.cpp
+  platform_params.cpp
+  network_shapes.cpp
   stats.cpp
   timeline.cpp
   tracing.cpp

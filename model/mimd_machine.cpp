@@ -86,8 +86,9 @@ std::array<uint32_t, 3> MimdMachine::node_coords(uint32_t node) const {
 uint32_t MimdMachine::hops(uint32_t a, uint32_t b) const {
   if (node_of(a) == node_of(b))
     return 0;
-  if (spec_.fat_tree()) {
-    // Up to the nearest common switch and down again: the links SimGrid routes.
+  if (!spec_.torus()) {
+    // The links SimGrid routes: a fat tree's up to the nearest common switch
+    // and down again, a dragonfly's minimal route between groups.
     std::vector<sg4::Link*> links;
     double lat = 0;
     impl_->host_of(*this, a)->route_to(impl_->host_of(*this, b), links, &lat);

@@ -103,7 +103,7 @@ std::vector<BenchRow> run_mimd_netbench(Simulation& sim, const NetbenchOptions& 
   pats.emplace_back("half", d);
   pats.emplace_back("random", random_permutation(P, o.seed));
   pats.emplace_back("all-to-one", std::vector<uint32_t>(P, 0));
-  const std::string network = m.spec().fat_tree() ? "fat-tree" : "torus";
+  const std::string network = m.spec().text("network_topology"); // torus, fat-tree or dragonfly
   m.set_mailboxes({"netbench"});
   constexpr uint32_t box = 0;
   std::vector<BenchRow> rows;

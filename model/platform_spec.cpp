@@ -18,6 +18,7 @@
 #include "errors.hpp"
 #include "numbers.hpp"
 #include "kernel_costs.hpp"
+#include "network_shapes.hpp"
 #include "simgrid_settings.hpp"
 
 namespace pwsim {
@@ -25,67 +26,6 @@ namespace pwsim {
 namespace {
 
 using Kind = ParamDecl::Kind;
-
-// The rendering kernels' cycle costs, per PE (kernel_costs.hpp): both
-// machine models read them.
-#define PWSIM_COST_DECL(name, meaning) {"cycles_" #name, Kind::real, "cycles", meaning},
-const std::vector<ParamDecl> kernel_cycle_params = {PWSIM_KERNEL_COSTS(PWSIM_COST_DECL)};
-const std::vector<ParamDecl> mimd_kernel_cycle_params = {PWSIM_MIMD_KERNEL_COSTS(PWSIM_COST_DECL)};
-#undef PWSIM_COST_DECL
-
-std::vector<ParamDecl> with_kernel_costs(std::vector<ParamDecl> head, const std::vector<ParamDecl>& tail) {
-  head.insert(head.end(), kernel_cycle_params.begin(), kernel_cycle_params.end());
-  head.insert(head.end(), tail.begin(), tail.end());
-  return head;
-}
-
-const std::vector<ParamDecl> simd_params = with_kernel_costs({
-    {"pwsim_platform_format", Kind::integer, "", "version of the property set (1)"},
-    {"machine", Kind::text, "", "what the file models"},
-    {"machine_family", Kind::text, "", "MP-1 or MP-2 (or another name)"},
-    {"clock_hz", Kind::real, "Hz", "PE and ACU clock; a host's 1 flop = 1 clock cycle"},
-    {"pe_count", Kind::integer, "PEs", "number of PEs = pe_rows x pe_cols"},
-    {"pe_rows", Kind::integer, "PEs", "PE grid rows (X-net torus height)"},
-    {"pe_cols", Kind::integer, "PEs", "PE grid columns (X-net torus width)"},
-    {"pe_memory_bytes", Kind::integer, "bytes", "data memory per PE"},
-    {"pe_alu_bits", Kind::integer, "bits", "PE ALU width"},
-    {"xnet_topology", Kind::text, "", "neighbour rule of the X-net; only torus-8 is known"},
-    {"xnet_hop_latency_cycles", Kind::real, "cycles",
-     "X-net hop cost beyond the bit-times; the generator splits it over the two link latencies"},
-    {"router_cluster_rows", Kind::integer, "PEs", "height of the PE block sharing one router channel"},
-    {"router_cluster_cols", Kind::integer, "PEs", "width of the PE block sharing one router channel"},
-    {"router_channels", Kind::integer, "channels", "router channels = clusters"},
-    {"router_setup_cycles", Kind::real, "cycles",
-     "circuit set-up per router pass; the generator splits it over the two channel latencies"},
-    {"router_fetch_request_bytes", Kind::integer, "bytes", "what a router fetch request carries (the remote address)"},
-    {"router_arbitration", Kind::text, "", "pass arbitration; only fifo-rotating is known"},
-    {"acu_broadcast_cycles", Kind::real, "cycles", "ACU broadcast of one 32-bit word to all PEs"},
-    {"acu_reduce_cycles_per_level", Kind::real, "cycles",
-     "global reduction of one 32-bit word, per level of a log2(PEs) tree"},
-}, {});
-
-// The MIMD machine's properties (machine_model = "mimd"), with the same
-// kernel cycle costs (a "virtual-processor loop iteration" is a work-item
-// loop iteration there).
-const std::vector<ParamDecl> mimd_params = with_kernel_costs({
-    {"pwsim_platform_format", Kind::integer, "", "version of the property set (1)"},
-    {"machine_model", Kind::text, "", "simd (lock-step, the default when absent) or mimd"},
-    {"machine", Kind::text, "", "what the file models"},
-    {"machine_family", Kind::text, "", "T3D (or another name)"},
-    {"clock_hz", Kind::real, "Hz", "PE clock; a host's 1 flop = 1 clock cycle"},
-    {"pe_count", Kind::integer, "PEs", "number of PEs = nodes x pes_per_node"},
-    {"pes_per_node", Kind::integer, "PEs", "PEs sharing one network node (its host's cores)"},
-    {"network_topology", Kind::text, "", "torus (cluster id torus) or fat-tree (cluster id fattree)"},
-    {"torus_dims", Kind::text, "", "torus only: nodes along x,y,z of the 3-D torus, e.g. 4,8,4"},
-    {"fat_tree_parameters", Kind::text, "",
-     "fat tree only: SimGrid's levels;down links;up links;parallel links, e.g. 4;4,4,4,4;1,4,4,4;1,1,1,1"},
-    {"pe_memory_bytes", Kind::integer, "bytes", "data memory per PE"},
-    {"link_bandwidth_Bps", Kind::real, "B/s", "per network link and direction (must equal the cluster's bw)"},
-    {"hop_latency_cycles", Kind::real, "cycles", "per network link traversed (cluster lat = this / clock_hz)"},
-    {"message_overhead_cycles", Kind::real, "cycles", "software start-up of one message, at the sender"},
-    {"remote_request_bytes", Kind::integer, "bytes", "what a remote get or atomic request carries"},
-    {"barrier_cycles", Kind::real, "cycles", "one global barrier"},
-}, mimd_kernel_cycle_params);
 
 std::string read_file(const std::string& path) {
   std::error_code ec;
@@ -141,9 +81,7 @@ double parse_with_units(std::string_view text, const std::vector<Unit>& units, c
 
 } // namespace
 
-const std::vector<ParamDecl>& platform_params() { return simd_params; }
-const std::vector<ParamDecl>& mimd_platform_params() { return mimd_params; }
-const std::vector<ParamDecl>& PlatformSpec::params() const { return mimd_ ? mimd_params : simd_params; }
+const std::vector<ParamDecl>& PlatformSpec::params() const { return mimd_ ? mimd_platform_params() : platform_params(); }
 
 double parse_time_s(std::string_view text) {
   static const std::vector<Unit> u{{"s", 1},     {"ms", 1e-3}, {"us", 1e-6}, {"ns", 1e-9},
@@ -291,8 +229,8 @@ void check_no_unknown_props(const Source& src, const PlatformSpec& s) {
 void check_params(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
   for (const auto& d : s.params()) {
     const std::string name(d.name);
-    if ((name == "torus_dims" || name == "fat_tree_parameters") && !s.props().count(name))
-      continue; // required by the network_topology that names it (check_mimd_network)
+    if (!d.required && !s.props().count(name))
+      continue; // a network's shape is required by the network_topology that names it (check_mimd_network)
     if (!s.props().count(name))
       throw InputError(src.at(zone) + "zone '" + s.zone_id() + "' lacks the property '" + name +
                        "' that the model needs (" + std::string(d.meaning) + ")");
@@ -402,102 +340,101 @@ ClusterSpec read_simd_cluster(const Source& src, const pugi::xml_node& zone, con
   return c;
 }
 
-// torus_dims: three integers x,y,z from 2 to 1024; nothing if it is not.
-std::optional<std::array<uint32_t, 3>> parse_torus_dims(const std::string& t) {
-  std::array<uint32_t, 3> dims{0, 0, 0};
-  size_t i = 0;
-  for (int k = 0; k < 3; ++k) {
-    const size_t j = k < 2 ? t.find(',', i) : t.size();
-    uint32_t v = 0;
-    const char* b = t.data() + i;
-    const char* e = t.data() + (j == std::string::npos ? t.size() : j);
-    const auto [ptr, ec] = std::from_chars(b, e, v);
-    if (j == std::string::npos || ec != std::errc() || ptr != e || v < 2 || v > 1024)
-      return std::nullopt;
-    dims[k] = v;
-    i = j + 1;
-  }
-  return dims;
-}
-
-// fat_tree_parameters: LEVELS;DOWN;UP;COUNT, LEVELS from 1 to 8, each list
-// LEVELS integers from 1 to 64. The DOWN list, or nothing if it is not.
-std::optional<std::vector<uint32_t>> parse_fat_tree_down(const std::string& t) {
-  std::vector<std::string> part;
-  for (size_t i = 0;;) {
-    const size_t j = t.find(';', i);
-    part.push_back(t.substr(i, j == std::string::npos ? std::string::npos : j - i));
-    if (j == std::string::npos)
-      break;
-    i = j + 1;
-  }
-  uint32_t levels = 0;
-  if (part.size() != 4 || std::from_chars(part[0].data(), part[0].data() + part[0].size(), levels).ptr !=
-                              part[0].data() + part[0].size() || levels < 1 || levels > 8)
-    return std::nullopt;
-  std::array<std::vector<uint32_t>, 3> lists;
-  for (int k = 0; k < 3; ++k) {
-    const std::string& l = part[k + 1];
-    for (size_t i = 0;;) {
-      const size_t j = l.find(',', i);
-      const char* b = l.data() + i;
-      const char* e = l.data() + (j == std::string::npos ? l.size() : j);
-      uint32_t v = 0;
-      const auto [ptr, ec] = std::from_chars(b, e, v);
-      if (ec != std::errc() || ptr != e || v < 1 || v > 64)
-        return std::nullopt;
-      lists[k].push_back(v);
-      if (j == std::string::npos)
-        break;
-      i = j + 1;
-    }
-    if (lists[k].size() != levels)
-      return std::nullopt;
-  }
-  return lists[0];
+// SIMD: a cluster's bw agrees with its bits per clock, when the file gives them.
+void check_link_bits(const Source& src, const PlatformSpec& s, const char* prop, const ClusterSpec& c) {
+  if (!s.props().count(prop))
+    return;
+  if (!relatively_close(c.bw_Bps * 8, static_cast<double>(s.integer(prop)) * s.real("clock_hz")))
+    throw InputError(cluster_at(src, c) + "bw is not " + prop + " x clock_hz bit/s");
 }
 
 // The MIMD network as its properties describe it.
 struct Network {
+  PlatformSpec::NetworkKind kind = PlatformSpec::NetworkKind::torus;
   bool torus = true;
   std::string topology; // network_topology
-  std::string prop;     // torus_dims or fat_tree_parameters
+  std::string prop;     // torus_dims, fat_tree_parameters or dragonfly_parameters
+  std::string cluster;  // the cluster's id and its SimGrid topology
+  std::string cluster_topology;
   std::array<uint32_t, 3> torus_dims{0, 0, 0};
   std::vector<uint32_t> fat_tree_down;
+  std::array<uint32_t, 4> dragonfly{0, 0, 0, 0};
   uint64_t nodes = 1;
 };
+
+// The networks a MIMD platform can name: network_topology, its kind, its
+// shape property, its cluster's id and SimGrid topology.
+struct NetworkRow {
+  std::string_view name;
+  PlatformSpec::NetworkKind kind;
+  std::string_view prop, cluster, cluster_topology;
+};
+constexpr NetworkRow network_rows[] = {
+    {"torus", PlatformSpec::NetworkKind::torus, "torus_dims", "torus", "TORUS"},
+    {"fat-tree", PlatformSpec::NetworkKind::fat_tree, "fat_tree_parameters", "fattree", "FAT_TREE"},
+    {"dragonfly", PlatformSpec::NetworkKind::dragonfly, "dragonfly_parameters", "dragonfly", "DRAGONFLY"},
+};
+
+// The network's nodes from its shape property (InputError naming it).
+void read_shape(const Source& src, const PlatformSpec& s, Network& net) {
+  const std::string& text = s.text(net.prop);
+  if (net.kind == PlatformSpec::NetworkKind::torus) {
+    const auto dims = parse_torus_dims(text);
+    if (!dims)
+      throw InputError(src.at_prop(s, net.prop) +
+                       "is not three integers x,y,z from 2 to 1024 (SimGrid's TORUS cluster cannot close a ring "
+                       "of one node)");
+    net.torus_dims = *dims;
+    for (uint32_t d : net.torus_dims)
+      net.nodes *= d;
+  } else if (net.kind == PlatformSpec::NetworkKind::fat_tree) {
+    const auto down = parse_fat_tree_down(text);
+    if (!down)
+      throw InputError(src.at_prop(s, net.prop) +
+                       "is not LEVELS;DOWN;UP;COUNT with LEVELS from 1 to 8 and three comma lists of LEVELS "
+                       "integers from 1 to 64");
+    net.fat_tree_down = *down;
+    for (uint32_t d : net.fat_tree_down)
+      net.nodes *= d;
+  } else {
+    const auto shape = parse_dragonfly_shape(text);
+    if (!shape)
+      throw InputError(src.at_prop(s, net.prop) +
+                       "is not GROUPS,LINKS;CHASSIS,LINKS;ROUTERS,LINKS;NODES of integers from 1 to 1024 (SimGrid's "
+                       "DRAGONFLY)");
+    // SimGrid 3.32 attaches the blue links to the routers of each group's
+    // first chassis; with more groups than routers per chassis its routing
+    // crashes (measured: 5,1;1,1;4,1;1).
+    if ((*shape)[0] > 1 && (*shape)[0] > (*shape)[2])
+      throw InputError(src.at_prop(s, net.prop) + "has more groups than routers per chassis (SimGrid's DRAGONFLY "
+                       "links each group to one router of the first chassis)");
+    net.dragonfly = *shape;
+    for (uint32_t d : net.dragonfly)
+      net.nodes *= d;
+  }
+}
 
 // MIMD: a known network, its shape property well formed, and pe_count =
 // nodes x pes_per_node (at most 64).
 Network check_mimd_network(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
   Network net;
   net.topology = s.text("network_topology");
-  if (net.topology != "torus" && net.topology != "fat-tree")
-    throw InputError(src.at_prop(s, "network_topology") + "is not a network pwsim models (torus, fat-tree)");
-  net.torus = net.topology == "torus";
-  net.prop = net.torus ? "torus_dims" : "fat_tree_parameters";
+  const NetworkRow* row = nullptr;
+  for (const auto& r : network_rows)
+    if (r.name == net.topology)
+      row = &r;
+  if (!row)
+    throw InputError(src.at_prop(s, "network_topology") +
+                     "is not a network pwsim models (torus, fat-tree, dragonfly)");
+  net.kind = row->kind;
+  net.torus = net.kind == PlatformSpec::NetworkKind::torus;
+  net.prop = row->prop;
+  net.cluster = row->cluster;
+  net.cluster_topology = row->cluster_topology;
   if (!s.props().count(net.prop))
     throw InputError(src.at(zone) + "zone '" + s.zone_id() + "' has network_topology " + net.topology +
                      " but lacks the property '" + net.prop + "'");
-  if (net.torus) {
-    const auto dims = parse_torus_dims(s.text("torus_dims"));
-    if (!dims)
-      throw InputError(src.at_prop(s, "torus_dims") +
-                       "is not three integers x,y,z from 2 to 1024 (SimGrid's TORUS cluster cannot close a ring "
-                       "of one node)");
-    net.torus_dims = *dims;
-    for (uint32_t d : net.torus_dims)
-      net.nodes *= d;
-  } else {
-    const auto down = parse_fat_tree_down(s.text("fat_tree_parameters"));
-    if (!down)
-      throw InputError(src.at_prop(s, "fat_tree_parameters") +
-                       "is not LEVELS;DOWN;UP;COUNT with LEVELS from 1 to 8 and three comma lists of LEVELS "
-                       "integers from 1 to 64");
-    net.fat_tree_down = *down;
-    for (uint32_t d : net.fat_tree_down)
-      net.nodes *= d;
-  }
+  read_shape(src, s, net);
   if (net.nodes * static_cast<uint64_t>(s.integer("pes_per_node")) != static_cast<uint64_t>(s.integer("pe_count")))
     throw InputError(src.at_prop(s, "pe_count") + "is not the network's nodes x pes_per_node");
   if (s.integer("pes_per_node") > 64)
@@ -509,10 +446,10 @@ Network check_mimd_network(const Source& src, const pugi::xml_node& zone, const 
 // agreeing with the properties.
 ClusterSpec read_mimd_cluster(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s,
                               const Network& net) {
-  auto [node, c] = find_cluster(src, zone, s, net.torus ? "torus" : "fattree", "SHARED", "a MIMD " + net.topology);
+  auto [node, c] = find_cluster(src, zone, s, net.cluster, "SHARED", "a MIMD " + net.topology);
   c.count = static_cast<uint32_t>(net.nodes);
   const std::string at = cluster_at(src, c);
-  const char* topology = net.torus ? "TORUS" : "FAT_TREE";
+  const std::string& topology = net.cluster_topology;
   if (std::string_view(node.attribute("topology").value()) != topology)
     throw InputError(at + "topology must be " + topology);
   if (std::string_view(node.attribute("topo_parameters").value()) != s.text(net.prop))
@@ -556,6 +493,8 @@ PlatformSpec PlatformSpec::load(const std::string& path) {
     const Network net = check_mimd_network(src, zone, s);
     s.torus_dims_ = net.torus_dims;
     s.fat_tree_down_ = net.fat_tree_down;
+    s.dragonfly_shape_ = net.dragonfly;
+    s.network_kind_ = net.kind;
     s.torus_ = read_mimd_cluster(src, zone, s, net);
     return s;
   }
@@ -563,6 +502,8 @@ PlatformSpec PlatformSpec::load(const std::string& path) {
   s.xnet_ = read_simd_cluster(src, zone, s, "xnet", s.integer("pe_count"));
   s.router_ = read_simd_cluster(src, zone, s, "router", s.integer("router_channels"));
   s.acu_ = read_simd_cluster(src, zone, s, "acu", 1);
+  check_link_bits(src, s, "xnet_link_bits_per_cycle", s.xnet_);
+  check_link_bits(src, s, "router_channel_bits_per_cycle", s.router_);
   if (s.xnet_.sharing_policy != "SPLITDUPLEX" || s.router_.sharing_policy != "SPLITDUPLEX")
     throw InputError(path + ": clusters 'xnet' and 'router' must be SPLITDUPLEX (one link each way per PE/channel)");
   return s;

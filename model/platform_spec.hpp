@@ -24,10 +24,14 @@ struct ParamDecl {
   Kind kind;
   std::string_view unit; // "" for plain numbers and text
   std::string_view meaning;
+  // Optional: a file may leave it out (the shapes of the networks a file
+  // does not use; generator inputs the loader checks when given).
+  bool required = true;
 };
 
 // Every <prop> of the platform's top zone that the model reads: the SIMD
-// (MasPar) model's, and the MIMD model's (machine_model = "mimd").
+// (MasPar) model's, and the MIMD model's (machine_model = "mimd")
+// (platform_params.cpp).
 const std::vector<ParamDecl>& platform_params();
 const std::vector<ParamDecl>& mimd_platform_params();
 
@@ -68,13 +72,19 @@ public:
   const ClusterSpec& acu() const { return acu_; }
   // SIMD only.
   Topology topology() const;
-  // MIMD only: the cluster of network nodes ("torus" or "fattree"); a
-  // torus's dimensions, or a fat tree's downward links per level (the
-  // number of nodes is their product).
+  // MIMD only: the cluster of network nodes ("torus", "fattree" or
+  // "dragonfly"); a torus's dimensions, a fat tree's downward links per
+  // level (the number of nodes is their product), or a dragonfly's groups,
+  // chassis per group, routers per chassis and nodes per router.
+  enum class NetworkKind { torus, fat_tree, dragonfly };
   const ClusterSpec& network() const { return torus_; }
-  bool fat_tree() const { return !fat_tree_down_.empty(); }
+  NetworkKind network_kind() const { return network_kind_; }
+  bool torus() const { return mimd_ && network_kind_ == NetworkKind::torus; }
+  bool fat_tree() const { return network_kind_ == NetworkKind::fat_tree; }
+  bool dragonfly() const { return network_kind_ == NetworkKind::dragonfly; }
   const std::array<uint32_t, 3>& torus_dims() const { return torus_dims_; }
   const std::vector<uint32_t>& fat_tree_down() const { return fat_tree_down_; }
+  const std::array<uint32_t, 4>& dragonfly_shape() const { return dragonfly_shape_; }
 
 private:
   std::string file_;
@@ -85,6 +95,8 @@ private:
   bool mimd_ = false;
   std::array<uint32_t, 3> torus_dims_{0, 0, 0};
   std::vector<uint32_t> fat_tree_down_;
+  NetworkKind network_kind_ = NetworkKind::torus;
+  std::array<uint32_t, 4> dragonfly_shape_{0, 0, 0, 0};
 };
 
 // SimGrid's unit syntax, as the platform files use it. Throw

@@ -26,61 +26,67 @@
     <!-- what this file models -->
     <prop id="machine" value="MasPar MP-1104 (4096 PEs)"/>
     <prop id="machine_family" value="MP-1"/>
-    <!-- PE and ACU clock; 1 flop of a host speed = 1 clock cycle -->
+    <!-- PE and ACU clock; 1 flop of a host speed = 1 clock cycle [published: 83 ns (netlib MP-1 table)] -->
     <prop id="clock_hz" value="12048192.7711"/>
+    <!-- [derived: pe_rows x pe_cols] -->
     <prop id="pe_count" value="4096"/>
-    <!-- PE grid rows (X-net torus height) -->
+    <!-- PE grid rows (X-net torus height) [published: the model's PE grid (MasPar configurations)] -->
     <prop id="pe_rows" value="64"/>
-    <!-- PE grid columns (X-net torus width) -->
+    <!-- PE grid columns (X-net torus width) [published: the model's PE grid (MasPar configurations)] -->
     <prop id="pe_cols" value="64"/>
-    <!-- data memory per PE -->
+    <!-- data memory per PE [published: 16-64 KB per PE; the largest, 64 KB, chosen] -->
     <prop id="pe_memory_bytes" value="65536"/>
-    <!-- PE ALU width -->
+    <!-- PE ALU width [published: 4-bit PE ALU] -->
     <prop id="pe_alu_bits" value="4"/>
-    <!-- each PE reaches N NE E SE S SW W NW in one hop, with wrap-around -->
+    <!-- each PE reaches N NE E SE S SW W NW in one hop, with wrap-around [published: netlib, CSEP] -->
     <prop id="xnet_topology" value="torus-8"/>
-    <!-- cycles of a hop beyond the bit-times (generator input: the xnet link latency is half of it) -->
+    <!-- bits an X-net link moves per clock (generator input: the xnet cluster's bw) [derived: bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock] -->
+    <prop id="xnet_link_bits_per_cycle" value="1"/>
+    <!-- cycles of a hop beyond the bit-times (generator input: the xnet link latency is half of it) [derived: fitted so that the published aggregate X-net bandwidths are met within 2 %] -->
     <prop id="xnet_hop_latency_cycles" value="3"/>
-    <!-- a router cluster is a block of PEs this many rows high -->
+    <!-- a router cluster is a block of PEs this many rows high [published: clusters of 16 PEs (4 x 4), one channel each (netlib; US patent 5,280,474)] -->
     <prop id="router_cluster_rows" value="4"/>
-    <!-- and this many columns wide; it shares one channel -->
+    <!-- and this many columns wide; it shares one channel [published: clusters of 16 PEs (4 x 4)] -->
     <prop id="router_cluster_cols" value="4"/>
+    <!-- [derived: one per router cluster] -->
     <prop id="router_channels" value="256"/>
-    <!-- circuit set-up per pass (generator input: the router link latency is half of it) -->
+    <!-- bits a router channel moves per clock (generator input: the router cluster's bw) [derived: 325 MB/s over 256 channels is about 1 bit per clock per channel] -->
+    <prop id="router_channel_bits_per_cycle" value="1"/>
+    <!-- circuit set-up per pass (generator input: the router link latency is half of it) [derived: fitted so that the published aggregate router bandwidths are met within 2 %] -->
     <prop id="router_setup_cycles" value="7"/>
-    <!-- a fetch request carries the 32-bit remote address -->
+    <!-- a fetch request carries the 32-bit remote address [derived: the 32-bit remote address] -->
     <prop id="router_fetch_request_bytes" value="4"/>
-    <!-- per pass, each channel offers its oldest pending message; contenders for one destination channel: rotating priority -->
+    <!-- per pass, each channel offers its oldest pending message; contenders for one destination channel: rotating priority [chosen: no published arbitration rule] -->
     <prop id="router_arbitration" value="fifo-rotating"/>
-    <!-- ACU to all PEs, one word (estimate) -->
+    <!-- ACU to all PEs, one word [estimate: no published figure] -->
     <prop id="acu_broadcast_cycles" value="4"/>
-    <!-- global reduction, per level of a log2(PEs) tree (estimate) -->
+    <!-- global reduction, per level of a log2(PEs) tree [estimate: no published figure] -->
     <prop id="acu_reduce_cycles_per_level" value="8"/>
-    <!-- per active PE: estimate (the MP-2's x 2.39: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <!-- per active PE [estimate: the MP-2's x 2.39 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_vp_loop_iteration" value="2178"/>
-    <!-- per active PE: estimate (the MP-2's x 5.02: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <!-- per active PE [estimate: the MP-2's x 5.02 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_transform" value="22775"/>
-    <!-- per active PE: estimate (the MP-2's x 4.88: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <!-- per active PE [estimate: the MP-2's x 4.88 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_trilinear_sample" value="77556"/>
-    <!-- per active PE: estimate (the MP-2's x 4.65: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <!-- per active PE [estimate: the MP-2's x 4.65 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_nearest_sample" value="6329"/>
-    <!-- per active PE: estimate (the MP-2's x 4.91: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <!-- per active PE [estimate: the MP-2's x 4.91 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_tricubic_sample" value="612058"/>
-    <!-- per active PE (estimate (the MP-2's x 2.24: its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated) -->
+    <!-- per active PE [estimate: the MP-2's x 2.24 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated] -->
     <prop id="cycles_classify" value="269"/>
-    <!-- per active PE (estimate (the MP-2's x 4.94: its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated) -->
+    <!-- per active PE [estimate: the MP-2's x 4.94 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated] -->
     <prop id="cycles_shade" value="1975"/>
-    <!-- per active PE (estimate (the MP-2's x 4.94: its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated) -->
+    <!-- per active PE [estimate: the MP-2's x 4.94 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated] -->
     <prop id="cycles_quantise_normal" value="2472"/>
-    <!-- per active PE (estimate (the MP-2's x 4.9: its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated) -->
+    <!-- per active PE [estimate: the MP-2's x 4.9 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), uncalibrated] -->
     <prop id="cycles_shade_table_entry" value="686"/>
-    <!-- per active PE: estimate (the MP-2's x 4.42: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp) -->
+    <!-- per active PE [estimate: the MP-2's x 4.42 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_shade_lookup" value="3017"/>
-    <!-- per active PE: estimate (the MP-2's x 4.83: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing) -->
+    <!-- per active PE [estimate: the MP-2's x 4.83 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing)] -->
     <prop id="cycles_composite" value="2408"/>
-    <!-- per active PE: estimate (the MP-2's x 2.37: its integer/float/memory mix at the MP-1's clocks per operation, inferred) x 126.498, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit) -->
+    <!-- per active PE [estimate: the MP-2's x 2.37 (its integer/float/memory mix at the MP-1's clocks per operation, inferred), the estimate x 126.498, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit)] -->
     <prop id="cycles_octree_node_visit" value="26944"/>
-    <!-- per active PE (estimate, uncalibrated) -->
+    <!-- per active PE [estimate: uncalibrated] -->
     <prop id="cycles_memory_word" value="8"/>
     <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial
          X-net output (UP) and input (DOWN): 12048192.7711 bit/s, 1.245e-07 s each. -->

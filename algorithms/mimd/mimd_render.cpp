@@ -24,7 +24,7 @@ Layout make_mimd_layout(const PlatformSpec& spec, const Dims& vol) {
   const auto per_node = static_cast<uint32_t>(spec.integer("pes_per_node"));
   Layout l;
   l.vol = vol;
-  if (!spec.fat_tree()) {
+  if (spec.torus()) {
     const auto& t = spec.torus_dims();
     l.blocks = {per_node * t[0], t[1], t[2]};
   } else {
@@ -32,7 +32,7 @@ Layout make_mimd_layout(const PlatformSpec& spec, const Dims& vol) {
     // (Bz = 2^floor(k/3), then By, then Bx the larger), as the SIMD layout.
     const auto P = static_cast<uint32_t>(spec.integer("pe_count"));
     if (!std::has_single_bit(P))
-      throw InputError(spec.file() + ": a fat-tree platform needs a power-of-two pe_count for its block grid");
+      throw InputError(spec.file() + ": a fat-tree or dragonfly platform needs a power-of-two pe_count for its block grid");
     const auto k = static_cast<uint32_t>(std::countr_zero(P));
     const uint32_t kz = k / 3, ky = (k - kz) / 2, kx = k - kz - ky;
     l.blocks = {1u << kx, 1u << ky, 1u << kz};

@@ -1,0 +1,338 @@
+"""The machines pwsim ships, as data: every figure with its source.
+
+platforms/gen_platforms.py writes the platform files from these entries (and
+`gen_platforms.py machine --base NAME --set ...` writes variations of them).
+Each machine value carries where it comes from, one of:
+
+  published  a figure from a public source (named in the comments below);
+  derived    ours, computed from published figures (how, in the comments);
+  estimate   no source found: an estimate (the cycle costs, some latencies);
+             a few are fitted afterwards by experiments/calibrate.py;
+  chosen     a modelling choice, not a fact of the machine (a test machine's
+             size, a torus shape for a PE count, an arbitration rule).
+
+The generator writes the source next to every value in the file.
+"""
+
+# --- the machines --------------------------------------------------------
+# Facts (docs/machine-facts.md, with their sources):
+#   MP-2: 12.5 MHz clock (80 ns), 64 KB PE memory, 32-bit PE ALU;
+#         4096-PE X-net 5.75 GB/s, router 325 MB/s aggregate.
+#   MP-1: 83 ns clock (netlib table), 4-bit PE ALU, 16-64 KB PE memory
+#         (we use 64 KB, the largest configuration: the published MP-1 volume
+#         renderings held 128^3 volumes with their halos), X-net 1.4/5.7/23 GB/s
+#         and router 80/320/1280 MB/s for 1K/4K/16K PEs.
+#   X-net links bit-serial (1 bit per clock); router channels 1 bit per clock.
+# Derived (ours, see docs/model.md "Deriving the latencies"): a 32-bit X-net
+#   hop takes 32 bit-times plus xnet_hop_latency_cycles = 3; a 32-bit router
+#   pass takes 32 bit-times plus router_setup_cycles = 7. These two figures
+#   are the only free parameters and were chosen so that the published
+#   aggregate bandwidths above are met within 2 % on all five machines.
+# Estimates (no source; experiments/calibrate.py fits three scales on some of
+#   them to Table 4.1 rows 0-1 only, into platforms/calibration.json):
+#   the cycle costs of the rendering kernels and of the ACU operations.
+
+# The filters and table shading beyond the paper's trilinear kernel
+# (estimates by operation count against trilinear_sample, whose estimate the
+# calibration scales; no published figure):
+#   tricubic_sample: the cubic B-spline over 4x4x4 taps, separable: 12
+#     weights (36 flops), then per channel 16 + 4 + 1 four-tap sums (147
+#     flops): 330 flops and 128 loads, against trilinear's 42 flops and 16
+#     loads, so 330 / 42 = 7.86 times trilinear_sample.
+#   quantise_normal (per voxel, once): central-difference gradient, its norm
+#     and the octahedral normal index, about 30 flops (shade, gradient and
+#     Lambert for one light, is about 25).
+#   shade_table_entry (per entry and light, every frame): dot product, max,
+#     multiply-add against the entry's stored normal: 8 flops and 3 loads.
+#   shade_lookup (per filter tap): the voxel's 16-bit index, the PE-indexed
+#     table read (MasPar PEs address their memory indirectly), one multiply.
+# The MP-1's follow from its ALU (mp1_over_mp2 below).
+TRICUBIC_OVER_TRILINEAR = 330 / 42
+
+MP2 = dict(
+    family="MP-2",
+    clock_hz=12.5e6,
+    pe_memory_bytes=65536,
+    pe_alu_bits=32,
+    acu_broadcast_cycles=4,
+    acu_reduce_cycles_per_level=8,
+    # Cycle costs per active PE (estimates: 32-bit float ops at about 32
+    # cycles on the PE3232 (6.3 GFLOPS / 16384 PEs = 0.38 Mflop/s per PE).
+    cycles=dict(
+        vp_loop_iteration=40,
+        transform=200,
+        trilinear_sample=700,
+        nearest_sample=60,
+        tricubic_sample=round(700 * TRICUBIC_OVER_TRILINEAR),
+        classify=120,
+        shade=400,
+        quantise_normal=500,
+        shade_table_entry=140,
+        shade_lookup=30,
+        composite=130,
+        octree_node_visit=90,
+        memory_word=4,
+    ),
+)
+
+# --- the MP-1's kernel costs from its ALU (issue 13, item 4) ---------------
+# Published per-machine throughputs (netlib, J. Dongarra and A. van der
+# Steen, "Overview of recent supercomputers", MasPar MP-1 entry,
+# netlib.org/utk/papers/advanced-computers/mp-1.html; docs/machine-facts.md):
+#   MP-1, 1024 PEs, 83 ns: 1600 Mop/s 32-bit, 75 Mflop/s 32-bit.
+#   MP-2, 16384 PEs, 80 ns: "exceeding 6 gigaflops and 68,000 MIPS"
+#     (secondary sources only; 6.3 GFLOPS is the commonly quoted peak).
+# Inferred (ours): clocks per 32-bit operation per PE = PEs / (rate x clock):
+#   MP-1: integer 1024 / (1600e6 x 83e-9) = 7.71, float 1024 / (75e6 x 83e-9) = 164.5;
+#   MP-2: integer 16384 / (68e9 x 80e-9) = 3.01, float 16384 / (6.3e9 x 80e-9) = 32.5.
+# Memory: no published per-PE figure for either machine; a 32-bit word load
+#   is estimated at 4 MP-2 clocks and 8 MP-1 clocks (the old memory_word
+#   estimates, uncalibrated: inferred from nothing better).
+CLOCKS_PER_OP = {"MP-2": {"int": 16384 / (68e9 * 80e-9), "flop": 16384 / (6.3e9 * 80e-9), "mem": 4.0},
+                 "MP-1": {"int": 1024 / (1600e6 * 83e-9), "flop": 1024 / (75e6 * 83e-9), "mem": 8.0}}
+# Each kernel's operations by kind (integer, 32-bit float, memory word), our
+# counts of the code as docs/algorithms.md describes it (estimates):
+OPS_PER_KERNEL = {
+    "vp_loop_iteration": dict(int=6, flop=0, mem=2),      # index, bounds, address arithmetic; the VP's state
+    "transform": dict(int=3, flop=18, mem=0),             # 3x3 matrix-vector product and translation; rounding
+    "trilinear_sample": dict(int=8, flop=42, mem=16),     # 8 taps x 2 channels loaded; 7 lerps each (3 flops)
+    "nearest_sample": dict(int=3, flop=3, mem=2),         # round 3 coordinates, 2 loads
+    "tricubic_sample": dict(int=24, flop=330, mem=128),   # see TRICUBIC_OVER_TRILINEAR above
+    "classify": dict(int=2, flop=0, mem=2),               # a table look-up
+    "shade": dict(int=4, flop=25, mem=6),                 # central differences, norm, Lambert
+    "quantise_normal": dict(int=6, flop=30, mem=6),       # gradient, norm, octahedral index
+    "shade_table_entry": dict(int=1, flop=8, mem=3),      # dot product, max, multiply-add
+    "shade_lookup": dict(int=2, flop=1, mem=1),           # 16-bit index, PE-indexed read, one multiply
+    "composite": dict(int=1, flop=4, mem=2),              # over: 2 multiply-adds per channel, opacity test
+    "octree_node_visit": dict(int=10, flop=0, mem=4),     # decode a 32-bit locational code, origin/size record
+    "memory_word": dict(int=0, flop=0, mem=1),
+}
+
+
+def mp1_over_mp2(kernel):
+    """How many times the MP-2's cycles a kernel takes on the MP-1: its
+    operations at the MP-1's clocks per operation over the same at the
+    MP-2's (inferred from the throughputs above)."""
+    ops = OPS_PER_KERNEL[kernel]
+    cost = lambda fam: sum(n * CLOCKS_PER_OP[fam][k] for k, n in ops.items())
+    return cost("MP-1") / cost("MP-2")
+
+
+MP1 = dict(
+    family="MP-1",
+    clock_hz=1.0 / 83e-9,
+    pe_memory_bytes=65536,
+    pe_alu_bits=4,
+    acu_broadcast_cycles=4,
+    acu_reduce_cycles_per_level=8,
+    # The MP-2's estimates (above) times mp1_over_mp2: per kernel by its mix of
+    # integer, float and memory operations (integer x 2.57, float x 5.06,
+    # memory x 2), not one factor for all. memory_word keeps its estimate (8).
+    cycles={k: (8 if k == "memory_word" else round(v * mp1_over_mp2(k))) for k, v in MP2["cycles"].items()},
+)
+
+COMMON = dict(
+    xnet_link_bits_per_cycle=1,
+    xnet_hop_latency_cycles=3,
+    router_cluster_rows=4,
+    router_cluster_cols=4,
+    router_channel_bits_per_cycle=1,
+    router_setup_cycles=7,
+    router_fetch_request_bytes=4,
+    router_arbitration="fifo-rotating",
+)
+
+# Where each SIMD value comes from (kind, what): the facts above, by family.
+_MASPAR_NETWORKS = dict(
+    xnet_topology=("published", "8 neighbours in one switch setting, toroidal wrap-around (netlib, CSEP)"),
+    xnet_link_bits_per_cycle=("derived", "bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock"),
+    xnet_hop_latency_cycles=("derived", "fitted so that the published aggregate X-net bandwidths are met within 2 %"),
+    router_cluster_rows=("published", "clusters of 16 PEs (4 x 4), one channel each (netlib; US patent 5,280,474)"),
+    router_cluster_cols=("published", "clusters of 16 PEs (4 x 4)"),
+    router_channel_bits_per_cycle=("derived", "325 MB/s over 256 channels is about 1 bit per clock per channel"),
+    router_setup_cycles=("derived", "fitted so that the published aggregate router bandwidths are met within 2 %"),
+    router_fetch_request_bytes=("derived", "the 32-bit remote address"),
+    router_arbitration=("chosen", "no published arbitration rule"),
+    acu_broadcast_cycles=("estimate", "no published figure"),
+    acu_reduce_cycles_per_level=("estimate", "no published figure"),
+)
+SIMD_SOURCES = {
+    "MP-2": dict(_MASPAR_NETWORKS,
+                 clock_hz=("published", "12.5 MHz, 80 ns (CSEP MP-2 chapter)"),
+                 pe_rows=("published", "the model's PE grid (MasPar configurations)"),
+                 pe_cols=("published", "the model's PE grid (MasPar configurations)"),
+                 pe_memory_bytes=("published", "64 KB per PE (the paper's MP-2204)"),
+                 pe_alu_bits=("published", "32-bit PE ALU (PE3232)")),
+    "MP-1": dict(_MASPAR_NETWORKS,
+                 clock_hz=("published", "83 ns (netlib MP-1 table)"),
+                 pe_rows=("published", "the model's PE grid (MasPar configurations)"),
+                 pe_cols=("published", "the model's PE grid (MasPar configurations)"),
+                 pe_memory_bytes=("published", "16-64 KB per PE; the largest, 64 KB, chosen"),
+                 pe_alu_bits=("published", "4-bit PE ALU")),
+}
+
+MACHINES = [
+    ("mp2-4096", "MasPar MP-2204 (4096 PEs, the paper's machine)", MP2, 64, 64),
+    ("mp2-16384", "MasPar MP-2216 (16384 PEs)", MP2, 128, 128),
+    ("mp1-1024", "MasPar MP-1101 (1024 PEs)", MP1, 32, 32),
+    ("mp1-4096", "MasPar MP-1104 (4096 PEs)", MP1, 64, 64),
+    ("mp1-16384", "MasPar MP-1216 (16384 PEs)", MP1, 128, 128),
+    # Not a MasPar: one PE with the MP-2's parameters and a router "cluster"
+    # of that one PE, for the stability suite's smallest machine.
+    ("test-1pe", "one-PE test machine (MP-2 parameters, not a real MasPar)", MP2, 1, 1,
+     dict(router_cluster_rows=1, router_cluster_cols=1)),
+]
+# The test machine's size and its one-PE router "cluster" are chosen.
+CHOSEN_FOR = {"test-1pe": ("pe_rows", "pe_cols", "router_cluster_rows", "router_cluster_cols")}
+
+
+# --- MIMD: a Cray T3D-like machine ----------------------------------------
+# The paper names the Cray T3D and the Meiko CS-2 at LLNL as the MIMD targets
+# it hoped to port to (section 1). Facts (Cray Research, "Cray T3D System
+# Architecture Overview", 1993; Kessler and Schwarzmeier, "CRAY T3D: a new
+# dimension for Cray Research", COMPCON 1993; summarised on Wikipedia's
+# "Cray T3D" page): 32 to 2048 PEs, each a 150 MHz DEC Alpha 21064 with 16 or
+# 64 MB of DRAM; PEs grouped in pairs (nodes) that share one network switch;
+# the switches form a 3-D torus with 300 MB/s per link and direction;
+# dimension-order routing; a separate hardware barrier network. Single-cabinet
+# models had 128 or 256 PEs. Sustained user code ran at about 40 Mflop/s per
+# PE (of 150 peak): about 3.75 cycles a flop, which the cycle estimates use.
+# Estimates (no source found here): the per-hop router delay, the software
+# start-up of one message, the barrier time, and every kernel cycle cost.
+T3D = dict(
+    family="T3D",
+    clock_hz=150e6,
+    pe_memory_bytes=64 * 1024 * 1024,
+    link_bw_Bps=300e6,
+    hop_latency_cycles=2,          # estimate: a couple of clocks per switch
+    message_overhead_cycles=300,   # estimate: 2 us software start-up per put
+    remote_request_bytes=8,        # a remote address, or an atomic's operand
+    barrier_cycles=150,            # estimate: 1 us on the barrier network
+    cycles=dict(
+        vp_loop_iteration=10,      # loop, index and bounds arithmetic
+        transform=68,              # 18 flops x 3.75
+        trilinear_sample=160,      # 42 flops of 14 lerps + 16 loads
+        nearest_sample=20,
+        tricubic_sample=round(160 * TRICUBIC_OVER_TRILINEAR),
+        classify=20,               # a table look-up
+        shade=200,                 # central-difference gradient and Lambert
+        quantise_normal=110,       # gradient, norm, octahedral index: about 30 flops
+        shade_table_entry=36,      # a dot product, max, multiply-add: 8 flops and 3 loads
+        shade_lookup=8,            # the tap's index, the table entry, a multiply
+        composite=15,              # 4 flops
+        octree_node_visit=40,
+        memory_word=2,
+        atomic_local=20,           # fetch-and-increment on the PE's own counter
+    ),
+)
+
+# The Meiko CS-2 (the paper's other named MIMD target). Facts (J. Dongarra et
+# al., "Overview of recent supercomputers", netlib, the Meiko Computing
+# Surface 2 entry; Meiko, "CS-2 Product Description", 1993): 8 to 1024 PEs;
+# a scalar PE is a SuperSPARC at a 20 ns clock (50 MHz), 40 Mflop/s peak, with
+# 32 to 128 MB and a separate communications processor; the network is a
+# multistage crossbar of switch "layers" (a fat tree of 4-way up, 4-way down
+# switches) with 50 MB/s per link and direction and 200 ns per layer.
+# Estimates (no source found here): the message start-up, the barrier, and
+# the kernel cycle costs: the T3D's estimates scaled by the two machines'
+# cycles per sustained flop, assuming the same sustained fraction of peak
+# (40 of 150 Mflop/s on the T3D): 50 MHz / (0.267 x 40 Mflop/s) = 4.7
+# cycles a flop against the T3D's 3.75. A switch layer is split over the two
+# links that enter and leave it: 100 ns (5 cycles) per link.
+CS2 = dict(
+    family="CS-2",
+    clock_hz=50e6,
+    pe_memory_bytes=32 * 1024 * 1024,
+    link_bw_Bps=50e6,
+    hop_latency_cycles=5,
+    message_overhead_cycles=100,   # estimate: 2 us on the Elan communications processor
+    remote_request_bytes=8,
+    barrier_cycles=100,            # estimate: 2 us
+    cycles={k: max(1, round(v * 4.7 / 3.75)) for k, v in T3D["cycles"].items()},
+)
+
+# --- MIMD: a dragonfly of the HPE Slingshot kind ---------------------------
+# A modern interconnect, as SimGrid's own DRAGONFLY cluster (SimGrid 3.32,
+# kernel/routing/DragonflyZone.hpp, after Faanes et al., "Cray Cascade: a
+# scalable HPC system based on a dragonfly network", SC12): topo_parameters
+# "GROUPS,BLUE;CHASSIS,BLACK;ROUTERS,GREEN;NODES": groups joined all-to-all by
+# BLUE links each, chassis per group joined by BLACK links, routers (blades)
+# per chassis joined by GREEN links, NODES nodes per router; minimal static
+# routes; every link of the cluster has the same bandwidth and latency.
+# Facts (HPE Slingshot, the Rosetta switch: ALCF, "Aurora interconnect",
+# alcf.anl.gov/support-center/aurora/interconnect; De Sensi, Di Girolamo,
+# McMahon, Roweth and Hoefler, "An in-depth analysis of the Slingshot
+# interconnect", SC20, arXiv:2008.08886): 64-port switches of 200 Gb/s per
+# port and direction (25 GB/s), a dragonfly of at most three switch-to-switch
+# hops. Switch latency: "under 350 ns" (vendor figure as quoted by secondary
+# sources; not checked against a primary one): 350 ns per link, an estimate.
+# The PE: one core of an AMD EPYC 7763 (2.45 GHz base clock, AMD's data
+# sheet), the CPU of HPE Cray EX nodes on Slingshot-11 such as NERSC's
+# Perlmutter (2 x 64 cores and 512 GB a node: 4 GB a core, NERSC's system
+# page). Estimates (no source): the software start-up of a message (1 us, the
+# order of a one-sided put's injection overhead), a barrier with no barrier
+# network (10 us, a log2 tree of such messages), and the kernel cycle costs:
+# the T3D's estimates at 1 cycle a flop instead of 3.75 (a scalar core of
+# today sustains about one flop a cycle on this kind of code; no SIMD units
+# counted), so divided by 3.75.
+DRAGONFLY = dict(
+    family="dragonfly",
+    clock_hz=2.45e9,
+    pe_memory_bytes=4 * 1024 * 1024 * 1024,
+    link_bw_Bps=25e9,
+    hop_latency_cycles=round(350e-9 * 2.45e9),   # 350 ns at 2.45 GHz: 858 cycles
+    message_overhead_cycles=2450,                # estimate: 1 us
+    remote_request_bytes=8,
+    barrier_cycles=24500,                        # estimate: 10 us
+    cycles={k: max(1, round(v / 3.75)) for k, v in T3D["cycles"].items()},
+)
+
+# Where each MIMD value comes from (kind, what), by family.
+MIMD_SOURCES = {
+    "T3D": dict(
+        clock_hz=("published", "150 MHz DEC Alpha 21064 (Cray T3D System Architecture Overview, 1993)"),
+        pes_per_node=("published", "PEs in pairs sharing one network switch"),
+        torus_dims=("chosen", "a 3-D torus of this many nodes (the T3D's shapes varied by size)"),
+        pe_memory_bytes=("published", "16 or 64 MB of DRAM per PE; 64 MB chosen"),
+        link_bandwidth_Bps=("published", "300 MB/s per link and direction"),
+        hop_latency_cycles=("estimate", "a couple of clocks per switch"),
+        message_overhead_cycles=("estimate", "2 us software start-up per put, uncalibrated"),
+        remote_request_bytes=("derived", "a 64-bit remote address, or an atomic's operand"),
+        barrier_cycles=("estimate", "1 us on the hardware barrier network")),
+    "CS-2": dict(
+        clock_hz=("published", "SuperSPARC at 20 ns (netlib, Meiko CS-2 entry)"),
+        pes_per_node=("published", "one scalar PE per node"),
+        fat_tree_parameters=("published", "a fat tree of 4-way up, 4-way down switch layers"),
+        pe_memory_bytes=("published", "32 to 128 MB per PE; 32 MB chosen"),
+        link_bandwidth_Bps=("published", "50 MB/s per link and direction"),
+        hop_latency_cycles=("derived", "200 ns per switch layer, split over its two links"),
+        message_overhead_cycles=("estimate", "2 us on the Elan communications processor"),
+        remote_request_bytes=("derived", "a 64-bit remote address"),
+        barrier_cycles=("estimate", "2 us")),
+    "dragonfly": dict(
+        clock_hz=("published", "AMD EPYC 7763 base clock, 2.45 GHz"),
+        pes_per_node=("chosen", "one PE (core) per dragonfly node: one SimGrid actor each"),
+        dragonfly_parameters=("chosen", "a small dragonfly of the Slingshot kind (SimGrid DRAGONFLY cluster)"),
+        pe_memory_bytes=("derived", "512 GB over 128 cores (NERSC Perlmutter CPU node)"),
+        link_bandwidth_Bps=("published", "200 Gb/s per Slingshot port and direction (ALCF; De Sensi et al. SC20)"),
+        hop_latency_cycles=("estimate", "350 ns per link, the vendor's switch latency as quoted secondhand"),
+        message_overhead_cycles=("estimate", "1 us software start-up per put"),
+        remote_request_bytes=("derived", "a 64-bit remote address"),
+        barrier_cycles=("estimate", "10 us: a log2 tree of messages, no barrier network")),
+}
+
+MIMD_MACHINES = [
+    # (name, title, machine, network_topology, its shape property's value, PEs per node)
+    ("t3d-256", "Cray T3D-like MIMD machine (256 PEs, 128 nodes in a 4x8x4 torus)", T3D, "torus", "4,8,4", 2),
+    ("t3d-16", "Cray T3D-like MIMD machine (16 PEs, 8 nodes in a 2x2x2 torus; for tests)", T3D, "torus", "2,2,2", 2),
+    # a fat tree's shape: SimGrid's levels;down links;up links;parallel links
+    ("cs2-256", "Meiko CS-2-like MIMD machine (256 scalar PEs, a 4-level 4-ary fat tree)", CS2, "fat-tree",
+     "4;4,4,4,4;1,4,4,4;1,1,1,1", 1),
+    # a dragonfly's shape: GROUPS,BLUE;CHASSIS,BLACK;ROUTERS,GREEN;NODES
+    ("dragonfly-256", "HPE Slingshot-like dragonfly MIMD machine (256 PEs: 4 groups x 4 chassis x 4 routers x 4 nodes)",
+     DRAGONFLY, "dragonfly", "4,1;4,1;4,1;4", 1),
+    ("dragonfly-16", "HPE Slingshot-like dragonfly MIMD machine (16 PEs: 2 groups x 2 chassis x 2 routers x 2 nodes; "
+     "for tests)", DRAGONFLY, "dragonfly", "2,1;2,1;2,1;2", 1),
+]
+SHAPE_PROP = {"torus": "torus_dims", "fat-tree": "fat_tree_parameters", "dragonfly": "dragonfly_parameters"}
+CLUSTER_OF = {"torus": ("torus", "TORUS"), "fat-tree": ("fattree", "FAT_TREE"), "dragonfly": ("dragonfly", "DRAGONFLY")}

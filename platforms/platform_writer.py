@@ -1,0 +1,501 @@
+"""The platform writer of platforms/gen_platforms.py: a machine's values (each
+with its source) to SimGrid XML, the changes a user asks for, and the checks
+(here, and by pwsim when a binary is at hand)."""
+
+import difflib
+import json
+import math
+import subprocess
+
+
+class BadInput(Exception):
+    """Bad input from the command line: exit status 2 with this one line."""
+
+
+def fmt(x):
+    """Shortest exact-enough text for a float (12 significant digits)."""
+    return ("%.12g" % x)
+
+
+def text_of(v):
+    return v if isinstance(v, str) else str(v) if isinstance(v, int) else fmt(v)
+
+
+class Value:
+    """A machine value, where it comes from (published, derived, estimate,
+    chosen, or user) and what the source says."""
+
+    def __init__(self, value, source, detail=""):
+        self.value, self.source, self.detail = value, source, detail
+
+    def note(self):
+        if self.source == "user":
+            return "set by the user" + ("; " + self.detail if self.detail else "")
+        return self.source + (": " + self.detail if self.detail else "")
+
+
+# --- what a base machine takes ---------------------------------------------
+# name -> (type, meaning written in the file). Types: int, real (a number),
+# pow2 (a power of two, 1 to 1024), text. Properties a file holds but no user
+# sets (pe_count, router_channels, ...) are derived when it is written.
+SIMD_INPUTS = {
+    "machine": ("text", "what this file models"),
+    "machine_family": ("text", ""),
+    "clock_hz": ("real", "PE and ACU clock; 1 flop of a host speed = 1 clock cycle"),
+    "pe_rows": ("pow2", "PE grid rows (X-net torus height)"),
+    "pe_cols": ("pow2", "PE grid columns (X-net torus width)"),
+    "pe_memory_bytes": ("int", "data memory per PE"),
+    "pe_alu_bits": ("int", "PE ALU width"),
+    "xnet_link_bits_per_cycle": ("int", "bits an X-net link moves per clock (generator input: the xnet cluster's bw)"),
+    "xnet_hop_latency_cycles": ("real", "cycles of a hop beyond the bit-times (generator input: the xnet link "
+                                        "latency is half of it)"),
+    "router_cluster_rows": ("int", "a router cluster is a block of PEs this many rows high"),
+    "router_cluster_cols": ("int", "and this many columns wide; it shares one channel"),
+    "router_channel_bits_per_cycle": ("int", "bits a router channel moves per clock (generator input: the router cluster's bw)"),
+    "router_setup_cycles": ("real", "circuit set-up per pass (generator input: the router link latency is half of it)"),
+    "router_fetch_request_bytes": ("int", "a fetch request carries the 32-bit remote address"),
+    "router_arbitration": ("text", "per pass, each channel offers its oldest pending message; contenders for one "
+                                   "destination channel: rotating priority"),
+    "acu_broadcast_cycles": ("real", "ACU to all PEs, one word"),
+    "acu_reduce_cycles_per_level": ("real", "global reduction, per level of a log2(PEs) tree"),
+}
+MIMD_INPUTS = {
+    "machine": ("text", "what this file models"),
+    "machine_family": ("text", ""),
+    "clock_hz": ("real", "PE clock; 1 flop of a host speed = 1 clock cycle"),
+    "pes_per_node": ("int", "PEs sharing one node and its network switch"),
+    "torus_dims": ("text", "nodes along x, y, z of the 3-D torus (node index x fastest)"),
+    "fat_tree_parameters": ("text", "SimGrid's levels;down links;up links;parallel links"),
+    "dragonfly_parameters": ("text", "SimGrid's groups,blue links;chassis,black links;routers,green links;nodes "
+                                     "per router"),
+    "pe_memory_bytes": ("int", "memory per PE"),
+    "link_bandwidth_Bps": ("real", "per network link and direction; the cluster's bw"),
+    "hop_latency_cycles": ("real", "per link traversed; the cluster's lat"),
+    "message_overhead_cycles": ("real", "software start-up of one message at the sender"),
+    "remote_request_bytes": ("int", "what a remote get or atomic request carries"),
+    "barrier_cycles": ("real", "one barrier"),
+}
+# Shape conveniences (not properties: they rewrite the shape property).
+SHAPE_INPUTS = {
+    "fat-tree": {"fat_tree_levels": "levels of the fat tree (1 to 8)",
+                 "fat_tree_arity": "down links per switch at every level (the up links follow: 1, then arity)"},
+    "dragonfly": {"dragonfly_groups": "groups", "dragonfly_chassis": "chassis per group",
+                  "dragonfly_routers": "routers (blades) per chassis", "dragonfly_nodes": "nodes per router"},
+}
+
+
+DERIVED = {
+    "pwsim_platform_format": "the file format's version",
+    "machine_model": "the base's machine model",
+    "pe_count": "derived: pe_rows x pe_cols, or the network's nodes x pes_per_node",
+    "router_channels": "derived: the number of router clusters",
+    "xnet_topology": "the only X-net rule pwsim knows (torus-8)",
+    "network_topology": "the base's network (start from another base for another network)",
+}
+CONFIG = (("network/model", "CM02"), ("network/latency-factor", "1.0"), ("network/bandwidth-factor", "1.0"),
+          ("network/weight-S", "0"), ("network/crosstraffic", "0"), ("network/TCP-gamma", "4194304"),
+          ("surf/precision", "1e-9"), ("maxmin/precision", "1e-5"))
+
+
+def config_and_zone_props(w, name, props):
+    """The <config> every pwsim platform uses, then the top zone's <prop>s:
+    (name, value text, meaning, Value or None)."""
+    w("  <config>")
+    for k, v in CONFIG:
+        w('    <prop id="%s" value="%s"/>' % (k, v))
+    w("  </config>")
+    w('  <zone id="%s" routing="Full">' % name)
+    for k, text, meaning, val in props:
+        note = val.note() if val is not None and val.source else ""
+        why = meaning + (" [%s]" % note if note and meaning else "[%s]" % note if note else "")
+        if why:
+            w("    <!-- %s -->" % why)
+        w('    <prop id="%s" value="%s"/>' % (k, text))
+
+
+def prop_rows(vals, table, derived, meaning_of_cycles):
+    """The zone's <prop> rows in file order: the input table's entries present
+    in vals, with the derived ones (name -> (text, meaning, Value)) after the
+    entry they follow, then the cycle costs."""
+    rows = []
+    for k, (_, meaning) in table.items():
+        if k in vals:
+            rows.append((k, text_of(vals[k].value), meaning, vals[k]))
+        for dk, (after, text, dmeaning, dval) in derived.items():
+            if after == k:
+                rows.append((dk, text, dmeaning, dval))
+    rows += [(k, text_of(v.value), meaning_of_cycles, v) for k, v in vals.items() if k.startswith("cycles_")]
+    return rows
+
+
+def simd_xml(name, vals):
+    v = {k: x.value for k, x in vals.items()}
+    title, clock = v["machine"], v["clock_hz"]
+    period = 1.0 / clock
+    pes = v["pe_rows"] * v["pe_cols"]
+    crows, ccols = v["router_cluster_rows"], v["router_cluster_cols"]
+    channels = (v["pe_rows"] // crows) * (v["pe_cols"] // ccols)
+    xnet_bw = v["xnet_link_bits_per_cycle"] * clock    # bits per second
+    router_bw = v["router_channel_bits_per_cycle"] * clock
+    # Each route crosses two links (UP of the source, DOWN of the
+    # destination): each carries half the hop or set-up latency.
+    xnet_lat = v["xnet_hop_latency_cycles"] * period / 2
+    router_lat = v["router_setup_cycles"] * period / 2
+    derived = {
+        "pwsim_platform_format": (None, "1", "version of this file's property set", None),
+        "pe_count": ("clock_hz", str(pes), "", Value(0, "derived", "pe_rows x pe_cols")),
+        "xnet_topology": ("pe_alu_bits", "torus-8", "each PE reaches N NE E SE S SW W NW in one hop, with wrap-around",
+                          Value("torus-8", "published", "netlib, CSEP")),
+        "router_channels": ("router_cluster_cols", str(channels), "", Value(0, "derived", "one per router cluster")),
+    }
+    rows = [("pwsim_platform_format", "1", "version of this file's property set", None)]
+    rows += prop_rows(vals, SIMD_INPUTS, {k: d for k, d in derived.items() if d[0]}, "per active PE")
+    out = []
+    w = out.append
+    w("<?xml version='1.0'?>")
+    w('<!DOCTYPE platform SYSTEM "https://simgrid.org/simgrid.dtd">')
+    w("<!-- Generated by platforms/gen_platforms.py: edit that script, not this file.")
+    w("     %s, as a SimGrid platform for pwsim. docs/model.md explains the layout. -->" % title)
+    w('<platform version="4.1">')
+    w("  <!-- The network model, chosen on purpose: CM02 is plain max-min sharing with a")
+    w("       flow time of (sum of latencies) + bytes / bandwidth. Factors are 1: the")
+    w("       MasPar networks are bit-serial wires, not TCP (LV08's 13.01 x latency and")
+    w("       0.97 x bandwidth are TCP calibrations). No cross traffic: no ACK flows.")
+    w("       TCP-gamma bounds a flow's rate at gamma/(2 x latency), about 3.7e12 B/s")
+    w("       here: never binding. surf/precision 1e-9 s is 80 times below the shortest")
+    w("       modelled event (one 80 ns cycle). -->")
+    config_and_zone_props(w, name, rows)
+    w("    <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial")
+    w("         X-net output (UP) and input (DOWN): %s bit/s, %s s each. -->" % (fmt(xnet_bw), fmt(xnet_lat)))
+    w('    <cluster id="xnet" prefix="pe-" suffix="" radical="0-%d" speed="%sf" '
+      'bw="%sbps" lat="%ss" sharing_policy="SPLITDUPLEX"/>' % (pes - 1, fmt(clock), fmt(xnet_bw), fmt(xnet_lat)))
+    w("    <!-- Global router: one host per router cluster (its channel, multiplexed over")
+    w("         %d PEs). Private link = channel into (UP) and out of (DOWN) the crossbar. -->" % (crows * ccols))
+    w('    <cluster id="router" prefix="rport-" suffix="" radical="0-%d" speed="%sf" '
+      'bw="%sbps" lat="%ss" sharing_policy="SPLITDUPLEX"/>' % (channels - 1, fmt(clock), fmt(router_bw),
+                                                             fmt(router_lat)))
+    w("    <!-- ACU: broadcasts the instruction stream; 1 flop = 1 ACU cycle. -->")
+    w('    <cluster id="acu" prefix="acu" suffix="" radical="0-0" speed="%sf" '
+      'bw="%sbps" lat="0s"/>' % (fmt(clock), fmt(clock)))
+    w("  </zone>")
+    w("</platform>")
+    return "\n".join(out) + "\n"
+
+
+SHAPE_PROP = {"torus": "torus_dims", "fat-tree": "fat_tree_parameters", "dragonfly": "dragonfly_parameters"}
+
+
+def network_nodes(topology, shape):
+    """Nodes of a network shape (checked: BadInput naming the property)."""
+    if topology == "torus":
+        return math.prod(parse_torus(shape))
+    if topology == "fat-tree":
+        return math.prod(parse_fat_tree(shape)[1])
+    g, c, r, n = parse_dragonfly(shape)
+    return g[0] * c[0] * r[0] * n
+
+
+def mimd_cluster(w, topology, shape, nodes, clock, per_node, bw, lat):
+    common = ('prefix="node-" suffix="" radical="0-%d" speed="%sf" core="%d" bw="%sBps" lat="%ss"'
+              % (nodes - 1, fmt(clock), per_node, fmt(bw), fmt(lat)))
+    loop = ' loopback_bw="%sBps" loopback_lat="%ss"' % (fmt(bw), fmt(lat))
+    if topology == "fat-tree":
+        w("    <!-- One host per node (its PE), the leaves of SimGrid's FAT_TREE cluster: SPLITDUPLEX")
+        w("         links, routes up to the nearest common switch and down again. -->")
+        w('    <cluster id="fattree" %s topology="FAT_TREE" topo_parameters="%s" sharing_policy="SPLITDUPLEX"%s/>'
+          % (common, shape, loop if per_node > 1 else ""))
+    elif topology == "dragonfly":
+        w("    <!-- One host per node (%d cores: its PEs), in SimGrid's DRAGONFLY cluster: groups" % per_node)
+        w("         joined all-to-all, chassis in a group, routers in a chassis; minimal static")
+        w("         routes; every link SPLITDUPLEX with the same bandwidth and latency. -->")
+        w('    <cluster id="dragonfly" %s topology="DRAGONFLY" topo_parameters="%s" sharing_policy="SPLITDUPLEX"%s/>'
+          % (common, shape, loop if per_node > 1 else ""))
+    else:
+        w("    <!-- One host per node (%d cores: its PEs), in SimGrid's TORUS cluster: one SPLITDUPLEX" % per_node)
+        w("         link per node and dimension to the next node, dimension-order routing. The")
+        w("         loopback carries messages between the two PEs of a node through their switch. -->")
+        w('    <cluster id="torus" %s topology="TORUS" topo_parameters="%s" sharing_policy="SPLITDUPLEX"%s/>'
+          % (common, shape, loop))
+
+
+def mimd_xml(name, vals):
+    v = {k: x.value for k, x in vals.items()}
+    title, clock, family = v["machine"], v["clock_hz"], v["machine_family"]
+    topology = v["network_topology"]
+    shape = v[SHAPE_PROP[topology]]
+    nodes = network_nodes(topology, shape)
+    per_node = v["pes_per_node"]
+    derived = {"machine_model": ("", "mimd", "independent PEs, one actor each, messages over a SimGrid network "
+                                             "(docs/model.md, MIMD)", None),
+               "pe_count": ("clock_hz", str(nodes * per_node), "", Value(0, "derived", "nodes x pes_per_node")),
+               "network_topology": ("pes_per_node", topology, "", None)}
+    rows = [("pwsim_platform_format", "1", "version of this file's property set", None),
+            ("machine_model",) + derived["machine_model"][1:]]
+    rows += prop_rows(vals, MIMD_INPUTS, {k: d for k, d in derived.items() if d[0]}, "per PE")
+    out = []
+    w = out.append
+    w("<?xml version='1.0'?>")
+    w('<!DOCTYPE platform SYSTEM "https://simgrid.org/simgrid.dtd">')
+    w("<!-- Generated by platforms/gen_platforms.py: edit that script, not this file.")
+    w("     %s, as a SimGrid platform for pwsim. docs/model.md explains the layout." % title)
+    w("     Sources of the facts and the list of estimates: the %s block of platforms/machines.py. -->" % family)
+    w('<platform version="4.1">')
+    w("  <!-- CM02 max-min sharing, factors 1 (not TCP), no cross traffic, as the MasPar files. -->")
+    config_and_zone_props(w, name, rows)
+    mimd_cluster(w, topology, shape, nodes, clock, per_node, v["link_bandwidth_Bps"],
+                 v["hop_latency_cycles"] / clock)
+    w("  </zone>")
+    w("</platform>")
+    return "\n".join(out) + "\n"
+
+
+def platform_xml(name, model, vals):
+    return simd_xml(name, vals) if model == "simd" else mimd_xml(name, vals)
+
+
+# --- the shapes ---------------------------------------------------------------
+
+def _ints(text, what, lo, hi):
+    try:
+        xs = [int(t) for t in text.split(",")]
+    except ValueError:
+        raise BadInput("%s: '%s' is not a comma list of integers" % (what, text))
+    if any(x < lo or x > hi for x in xs):
+        raise BadInput("%s: '%s' has a value outside %d to %d" % (what, text, lo, hi))
+    return xs
+
+
+def parse_torus(text):
+    """torus_dims: three integers x,y,z from 2 to 1024 (SimGrid's TORUS cannot close a ring of one node)."""
+    dims = _ints(text, "torus_dims", 2, 1024)
+    if len(dims) != 3:
+        raise BadInput("torus_dims: '%s' is not three integers x,y,z" % text)
+    return dims
+
+
+def parse_fat_tree(text):
+    """fat_tree_parameters LEVELS;DOWN;UP;COUNT: (levels, down, up, count)."""
+    part = text.split(";")
+    if len(part) != 4:
+        raise BadInput("fat_tree_parameters: '%s' is not LEVELS;DOWN;UP;COUNT" % text)
+    levels = _ints(part[0], "fat_tree_parameters levels", 1, 8)[0]
+    lists = [_ints(p, "fat_tree_parameters", 1, 64) for p in part[1:]]
+    if any(len(x) != levels for x in lists):
+        raise BadInput("fat_tree_parameters: '%s' does not have LEVELS (%d) numbers in each list" % (text, levels))
+    return (levels,) + tuple(lists)
+
+
+def parse_dragonfly(text):
+    """dragonfly_parameters G,BLUE;C,BLACK;R,GREEN;N as SimGrid's DRAGONFLY reads it."""
+    part = text.split(";")
+    if len(part) != 4:
+        raise BadInput("dragonfly_parameters: '%s' is not GROUPS,BLUE;CHASSIS,BLACK;ROUTERS,GREEN;NODES" % text)
+    levels = [_ints(p, "dragonfly_parameters", 1, 1024) for p in part[:3]]
+    if any(len(x) != 2 for x in levels):
+        raise BadInput("dragonfly_parameters: '%s': each of the first three parts is COUNT,LINKS" % text)
+    nodes = _ints(part[3], "dragonfly_parameters nodes", 1, 1024)
+    if len(nodes) != 1:
+        raise BadInput("dragonfly_parameters: '%s': the last part is one number (nodes per router)" % text)
+    return levels[0], levels[1], levels[2], nodes[0]
+
+
+def shape_convenience(topology, shape, key, n):
+    """The shape with one of SHAPE_INPUTS changed to n."""
+    if topology == "fat-tree":
+        levels, down, up, count = parse_fat_tree(shape)
+        arity = down[0]
+        if key == "fat_tree_levels":
+            levels = n
+        else:
+            arity = n
+        return "%d;%s;%s;%s" % (levels, ",".join([str(arity)] * levels), ",".join(["1"] + [str(arity)] * (levels - 1)),
+                                ",".join(["1"] * levels))
+    g, c, r, nodes = parse_dragonfly(shape)
+    i = {"dragonfly_groups": 0, "dragonfly_chassis": 1, "dragonfly_routers": 2}.get(key)
+    parts = [list(g), list(c), list(r)]
+    if i is None:
+        nodes = n
+    else:
+        parts[i][0] = n
+    return "%s;%d" % (";".join("%d,%d" % tuple(p) for p in parts), nodes)
+
+
+# --- the user's changes ----------------------------------------------------------
+
+MAX_CYCLES = 1e9  # pwsim refuses more per operation (platform_spec.cpp)
+
+
+def parse_value(key, kind, text):
+    """The typed value of `--set key=text`, or BadInput naming it."""
+    bad = "--set %s=%s: " % (key, text)
+    if kind == "text":
+        if not text or any(ch in text for ch in "<>&\"\n"):
+            raise BadInput(bad + "a text value must be non-empty, without < > & or quotes")
+        return text
+    if kind in ("int", "pow2"):
+        try:
+            x = int(text)
+        except ValueError:
+            raise BadInput(bad + "not an integer")
+        if x <= 0:
+            raise BadInput(bad + "must be a positive integer")
+        if kind == "pow2" and (x > 1024 or x & (x - 1)):
+            raise BadInput(bad + "must be a power of two from 1 to 1024")
+        return x
+    try:
+        x = int(text)
+    except ValueError:
+        try:
+            x = float(text)
+        except ValueError:
+            raise BadInput(bad + "not a number")
+    if not math.isfinite(x) or x < 0:
+        raise BadInput(bad + "must be a finite number >= 0")
+    if key.endswith("_cycles") or key.startswith("cycles_"):
+        if x > MAX_CYCLES:
+            raise BadInput(bad + "is more than 1e9 cycles")
+    elif x == 0:
+        raise BadInput(bad + "must be > 0")
+    return x
+
+
+def settable(model, vals):
+    """name -> type of every property a base of this model takes."""
+    table = SIMD_INPUTS if model == "simd" else MIMD_INPUTS
+    out = {k: kind for k, (kind, _) in table.items() if k in vals}
+    out.update({k: "real" for k in vals if k.startswith("cycles_")})
+    if model == "mimd":
+        out.update({k: "int" for k in SHAPE_INPUTS.get(vals["network_topology"].value, {})})
+    return out
+
+
+def unknown(base, model, key, vals):
+    known = settable(model, vals)
+    if key in DERIVED:
+        return "--set %s: not settable (%s)" % (key, DERIVED[key])
+    for k in ("torus_dims", "fat_tree_parameters", "dragonfly_parameters"):
+        if key == k and model == "mimd":
+            return "--set %s: %s is a %s machine (its shape is %s)" % (
+                key, base, vals["network_topology"].value, SHAPE_PROP[vals["network_topology"].value])
+    near = difflib.get_close_matches(key, list(known), n=1, cutoff=0.0)
+    return "--set %s: not a property of %s (%s)%s" % (key, base, model, "; nearest known: " + near[0] if near else "")
+
+
+def apply_changes(base, model, vals, changes):
+    """vals with `changes` [(name, text)] applied, each marked set by the user;
+    then the whole machine checked (BadInput naming what is wrong)."""
+    vals = dict(vals)
+    known = settable(model, vals)
+    for key, text in changes:
+        if key not in known:
+            raise BadInput(unknown(base, model, key, vals))
+        x = parse_value(key, known[key], text)
+        if model == "mimd" and key in SHAPE_INPUTS.get(vals["network_topology"].value, {}):
+            shape_key = SHAPE_PROP[vals["network_topology"].value]
+            old = vals[shape_key]
+            x = shape_convenience(vals["network_topology"].value, old.value, key, x)
+            key = shape_key
+        old = vals[key]
+        vals[key] = Value(x, "user", "%s has %s, %s" % (base, text_of(old.value), old.source))
+    if changes and vals["machine"].source != "user":
+        what = ", ".join("%s=%s" % c for c in changes)
+        vals["machine"] = Value(vals["machine"].value + "; changed: " + what, "user", "base " + base)
+    (check_simd if model == "simd" else check_mimd)(vals)
+    return vals
+
+
+def check_simd(vals):
+    v = {k: x.value for k, x in vals.items()}
+    if v["router_arbitration"] != "fifo-rotating":
+        raise BadInput("router_arbitration=%s: the only arbitration pwsim knows is fifo-rotating"
+                       % v["router_arbitration"])
+    for axis in ("rows", "cols"):
+        if v["pe_" + axis] % v["router_cluster_" + axis]:
+            raise BadInput("router_cluster_%s=%s does not divide pe_%s=%s" % (
+                axis, v["router_cluster_" + axis], axis, v["pe_" + axis]))
+
+
+def check_mimd(vals):
+    v = {k: x.value for k, x in vals.items()}
+    topology = v["network_topology"]
+    shape = v[SHAPE_PROP[topology]]
+    nodes = network_nodes(topology, shape)
+    if not 1 <= v["pes_per_node"] <= 64:
+        raise BadInput("pes_per_node=%s: must be 1 to 64" % v["pes_per_node"])
+    if topology == "dragonfly":
+        g, c, r, _ = parse_dragonfly(shape)
+        # SimGrid 3.32 attaches the blue links to the routers of each group's
+        # first chassis (DragonflyZone.hpp, limitations); with more groups
+        # than routers per chassis its routing crashes (measured: 5,1;1,1;4,1;1).
+        if g[0] > 1 and g[0] > r[0]:
+            raise BadInput("dragonfly_parameters=%s: %d groups need at least %d routers per chassis in SimGrid's "
+                           "DRAGONFLY" % (shape, g[0], g[0]))
+    if nodes * v["pes_per_node"] > 65536:
+        raise BadInput("%s=%s: %d PEs, more than 65536 (one SimGrid actor each)" % (
+            SHAPE_PROP[topology], shape, nodes * v["pes_per_node"]))
+
+
+# --- the checks by pwsim ------------------------------------------------------------
+
+def _run(cmd):
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+
+
+_PARAMS = {}
+
+
+def pwsim_params(pwsim):
+    """{family: set of property names} from `pwsim platform --list-params --json`,
+    or None when this pwsim cannot say (older than the option)."""
+    if pwsim not in _PARAMS:
+        r = _run([pwsim, "platform", "--list-params", "--json"])
+        if r.returncode != 0:
+            _PARAMS[pwsim] = None
+        else:
+            names = {}
+            for p in json.loads(r.stdout)["properties"]:
+                names.setdefault(p["family"], set()).add(p["name"])
+            _PARAMS[pwsim] = names
+    return _PARAMS[pwsim]
+
+
+def written_names(xml):
+    """The top zone's <prop> ids, in file order."""
+    import xml.etree.ElementTree as ET
+    zone = ET.fromstring(xml).find("zone")
+    return [p.get("id") for p in zone.findall("prop")]
+
+
+def check_with_pwsim(path, xml, model, pwsim):
+    """Checks the written file with pwsim (BadInput on a refusal or a property
+    name pwsim does not read); returns what was checked."""
+    if not pwsim:
+        return "checked by the generator; no pwsim binary to check it with"
+    known = pwsim_params(pwsim)
+    if known is not None:
+        for name in written_names(xml):
+            if name not in known.get(model, set()):
+                near = difflib.get_close_matches(name, sorted(known.get(model, ())), n=1, cutoff=0.0)
+                raise BadInput("%s: writes property '%s', which pwsim does not read for %s platforms%s" % (
+                    path, name, model, "; nearest known: " + near[0] if near else ""))
+    r = _run([pwsim, "platform", "--platform", path])
+    if r.returncode != 0:
+        line = (r.stderr.strip().splitlines() or ["exit status %d" % r.returncode])[-1]
+        raise BadInput("pwsim refuses the written platform: " + line)
+    return "checked by the generator and by %s platform" % pwsim
+
+
+def print_list(all_bases):
+    print("bases (gen_platforms.py machine --base NAME):")
+    for name, (model, vals) in all_bases.items():
+        print("  %-14s %-4s %s" % (name, model, vals["machine"].value))
+    for model, table in (("simd", SIMD_INPUTS), ("mimd", MIMD_INPUTS)):
+        print("\n%s properties (--set NAME=VALUE; --pe-rows/--pe-cols set pe_rows/pe_cols):" % model)
+        for k, (kind, meaning) in table.items():
+            print("  %-30s %-5s %s" % (k, kind, meaning))
+        print("  %-30s %-5s %s" % ("cycles_<kernel>", "real", "a kernel's cycle cost (the base's cycles_* names)"))
+        if model == "mimd":
+            for topology, extra in SHAPE_INPUTS.items():
+                for k, meaning in extra.items():
+                    print("  %-30s %-5s %s (%s bases: rewrites %s)" % (k, "int", meaning, topology,
+                                                                       SHAPE_PROP[topology]))
