@@ -43,7 +43,7 @@ add_dependencies(test_cli pwsim)
 # The programs on the machine models: SIMD and MIMD variants, node
 # sampling, stability, scenes and volumes.
 pwsim_test(test_render test_render.cpp test_variant_images.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
-           test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp test_timeline.cpp)
+           test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp test_dragonfly.cpp test_timeline.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
                       ${TEEM_LIBRARY})
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)
@@ -67,6 +67,12 @@ set_tests_properties(ExperimentScripts PROPERTIES LABELS quick)
 # The cross-validation's least-squares fit on made-up affine rows (no pwsim).
 add_test(NAME CrossvalFit COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_crossval.py)
 set_tests_properties(CrossvalFit PROPERTIES LABELS quick)
+
+# The platform generator: shipped files regenerate to their bytes, `machine`
+# variations load and follow netbench's closed forms, bad input exits 2
+# (tests/check_machines.py, about 8 s).
+add_test(NAME PlatformGenerator COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_machines.py $<TARGET_FILE:pwsim>)
+set_tests_properties(PlatformGenerator PROPERTIES LABELS quick)
 
 # Golden regression of the key numbers (tests/golden/regress.py).
 add_test(NAME GoldenRegression COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/golden/regress.py --pwsim $<TARGET_FILE:pwsim>)

@@ -263,7 +263,7 @@ TEST(PlatformSpec, RefusesBadMimdNetworksAndPropertyKinds) {
        {{"<prop id=\"message_overhead_cycles\" value=\"300\"/>", "<prop id=\"message_overhead_cycles\" value=\"inf\"/>"}},
        "<prop id=\"message_overhead_cycles\"", "property 'message_overhead_cycles' = 'inf' is not a finite number >= 0"},
       {"t3d-16", {{"<prop id=\"network_topology\" value=\"torus\"/>", "<prop id=\"network_topology\" value=\"mesh\"/>"}},
-       "<prop id=\"network_topology\"", "property 'network_topology' = 'mesh' is not a network pwsim models (torus, fat-tree)"},
+       "<prop id=\"network_topology\"", "property 'network_topology' = 'mesh' is not a network pwsim models (torus, fat-tree, dragonfly)"},
       {"t3d-16", {{"<prop id=\"torus_dims\" value=\"2,2,2\"/>", "<prop id=\"torus_dims\" value=\"2,8\"/>"}},
        "<prop id=\"torus_dims\"", "property 'torus_dims' = '2,8' is not three integers x,y,z from 2 to 1024"},
       {"t3d-16", {{"<prop id=\"torus_dims\" value=\"2,2,2\"/>", "<prop id=\"torus_dims\" value=\"1,2,4\"/>"}},
