@@ -46,7 +46,7 @@ std::vector<ParamDecl> simd_params() {
       {"pe_alu_bits", Kind::integer, "bits", "PE ALU width"},
       {"xnet_topology", Kind::text, "", "neighbour rule of the X-net; only torus-8 is known"},
       {"xnet_link_bits_per_cycle", Kind::integer, "bits",
-       "bits an X-net link moves per clock; when given, the xnet cluster's bw must be this x clock_hz bit/s",
+       "bits an X-net link moves per clock; generator input: it writes the xnet cluster's bw as this x clock_hz bit/s",
        optional},
       {"xnet_hop_latency_cycles", Kind::real, "cycles",
        "X-net hop cost beyond the bit-times; the generator splits it over the two link latencies"},
@@ -54,7 +54,8 @@ std::vector<ParamDecl> simd_params() {
       {"router_cluster_cols", Kind::integer, "PEs", "width of the PE block sharing one router channel"},
       {"router_channels", Kind::integer, "channels", "router channels = clusters"},
       {"router_channel_bits_per_cycle", Kind::integer, "bits",
-       "bits a router channel moves per clock; when given, the router cluster's bw must be this x clock_hz bit/s",
+       "bits a router channel moves per clock; generator input: it writes the router cluster's bw as this x clock_hz "
+       "bit/s",
        optional},
       {"router_setup_cycles", Kind::real, "cycles",
        "circuit set-up per router pass; the generator splits it over the two channel latencies"},

@@ -340,14 +340,6 @@ ClusterSpec read_simd_cluster(const Source& src, const pugi::xml_node& zone, con
   return c;
 }
 
-// SIMD: a cluster's bw agrees with its bits per clock, when the file gives them.
-void check_link_bits(const Source& src, const PlatformSpec& s, const char* prop, const ClusterSpec& c) {
-  if (!s.props().count(prop))
-    return;
-  if (!relatively_close(c.bw_Bps * 8, static_cast<double>(s.integer(prop)) * s.real("clock_hz")))
-    throw InputError(cluster_at(src, c) + "bw is not " + prop + " x clock_hz bit/s");
-}
-
 // The MIMD network as its properties describe it.
 struct Network {
   PlatformSpec::NetworkKind kind = PlatformSpec::NetworkKind::torus;
@@ -502,8 +494,6 @@ PlatformSpec PlatformSpec::load(const std::string& path) {
   s.xnet_ = read_simd_cluster(src, zone, s, "xnet", s.integer("pe_count"));
   s.router_ = read_simd_cluster(src, zone, s, "router", s.integer("router_channels"));
   s.acu_ = read_simd_cluster(src, zone, s, "acu", 1);
-  check_link_bits(src, s, "xnet_link_bits_per_cycle", s.xnet_);
-  check_link_bits(src, s, "router_channel_bits_per_cycle", s.router_);
   if (s.xnet_.sharing_policy != "SPLITDUPLEX" || s.router_.sharing_policy != "SPLITDUPLEX")
     throw InputError(path + ": clusters 'xnet' and 'router' must be SPLITDUPLEX (one link each way per PE/channel)");
   return s;

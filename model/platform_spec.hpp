@@ -25,7 +25,7 @@ struct ParamDecl {
   std::string_view unit; // "" for plain numbers and text
   std::string_view meaning;
   // Optional: a file may leave it out (the shapes of the networks a file
-  // does not use; generator inputs the loader checks when given).
+  // does not use; generator inputs whose effect is in the clusters).
   bool required = true;
 };
 

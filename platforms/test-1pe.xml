@@ -40,7 +40,7 @@
     <prop id="pe_alu_bits" value="32"/>
     <!-- each PE reaches N NE E SE S SW W NW in one hop, with wrap-around [published: netlib, CSEP] -->
     <prop id="xnet_topology" value="torus-8"/>
-    <!-- bits an X-net link moves per clock (generator input: the xnet cluster's bw) [derived: bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock] -->
+    <!-- bits an X-net link moves per clock (generator input: the xnet cluster's bw is this x clock_hz bit/s) [derived: bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock] -->
     <prop id="xnet_link_bits_per_cycle" value="1"/>
     <!-- cycles of a hop beyond the bit-times (generator input: the xnet link latency is half of it) [derived: fitted so that the published aggregate X-net bandwidths are met within 2 %] -->
     <prop id="xnet_hop_latency_cycles" value="3"/>
@@ -50,7 +50,7 @@
     <prop id="router_cluster_cols" value="1"/>
     <!-- [derived: one per router cluster] -->
     <prop id="router_channels" value="1"/>
-    <!-- bits a router channel moves per clock (generator input: the router cluster's bw) [derived: 325 MB/s over 256 channels is about 1 bit per clock per channel] -->
+    <!-- bits a router channel moves per clock (generator input: the router cluster's bw is this x clock_hz bit/s) [derived: 325 MB/s over 256 channels is about 1 bit per clock per channel] -->
     <prop id="router_channel_bits_per_cycle" value="1"/>
     <!-- circuit set-up per pass (generator input: the router link latency is half of it) [derived: fitted so that the published aggregate router bandwidths are met within 2 %] -->
     <prop id="router_setup_cycles" value="7"/>
