@@ -10,6 +10,7 @@ add_library(pwsim_model
   platform_spec.cpp
   platform_params.cpp
   network_shapes.cpp
+  platform_units.cpp
   stats.cpp
   timeline.cpp
   tracing.cpp
