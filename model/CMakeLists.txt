@@ -8,6 +8,9 @@ add_library(pwsim_model
   router_schedule.cpp
   patterns.cpp
   platform_spec.cpp
+  platform_params.cpp
+  network_shapes.cpp
+  platform_units.cpp
   machine_change.cpp
   stats.cpp
   timeline.cpp

@@ -114,6 +114,14 @@ void derive(Doc& d, const Change& c, double old_clock) {
       set_attr(cl, "bw", text_of(bw * 8 * clock / old_clock) + "bps", why);
     }
   }
+  // the link widths (generator inputs): their cluster's bw, bits a cycle
+  const auto width = [&](const char* prop, const char* cluster) {
+    if (c.name == prop)
+      if (auto cl = d.cluster(cluster))
+        set_attr(cl, "bw", text_of(d.number(prop) * clock) + "bps", why);
+  };
+  width("xnet_link_bits_per_cycle", "xnet");
+  width("router_channel_bits_per_cycle", "router");
   if (c.name == "clock_hz" || c.name == "xnet_hop_latency_cycles")
     lat("xnet", d.number("xnet_hop_latency_cycles"), 2);
   if (c.name == "clock_hz" || c.name == "router_setup_cycles")
