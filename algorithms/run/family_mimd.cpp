@@ -20,6 +20,10 @@ public:
   void describe(Simulation& sim, PlatformFacts& p) const override {
     const PlatformSpec& s = sim.spec();
     p.fat_tree = s.fat_tree();
+    p.network_kind = s.dragonfly()  ? "dragonfly (SimGrid DRAGONFLY cluster, minimal routing, max-min sharing)"
+                     : s.fat_tree() ? "fat tree (SimGrid FAT_TREE cluster, up to the nearest common switch and "
+                                      "down, max-min sharing)"
+                                    : "3-D torus (SimGrid TORUS cluster, dimension-order routing, max-min sharing)";
     p.pes_per_node = sim.mimd_machine().pes_per_node();
     p.clusters = {s.network()};
   }
@@ -75,10 +79,7 @@ public:
     const MimdReport& m = r.mimd;
     j["router"] = {{"messages", 0}, {"collisions", 0}}; // no global router on a MIMD machine
     j["xnet"] = {{"messages", 0}};
-    j["network"] = {{"kind", r.platform.fat_tree ? "fat tree (SimGrid FAT_TREE cluster, up to the nearest common "
-                                                   "switch and down, max-min sharing)"
-                                                 : "3-D torus (SimGrid TORUS cluster, dimension-order routing, "
-                                                   "max-min sharing)"},
+    j["network"] = {{"kind", r.platform.network_kind},
                     {"messages", r.traffic.network_messages},
                     {"bytes", r.traffic.network_bytes},
                     {"message_hops", r.traffic.network_message_hops},

@@ -33,6 +33,7 @@ struct PlatformFacts {
   int64_t pe_memory_bytes = 0;
   // MIMD only.
   bool fat_tree = false;
+  std::string network_kind; // MIMD: the network as the report's network.kind names it
   uint32_t pes_per_node = 1;
   // Every parameter of the file, for the report's rerun.platform: the
   // top zone's <prop>s as written, its clusters, its SimGrid <config>.
