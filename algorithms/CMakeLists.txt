@@ -53,11 +53,11 @@ target_include_directories(pwsim_inputs SYSTEM PRIVATE /usr/include/nifti)
 target_link_libraries(pwsim_inputs PUBLIC pwsim_core nlohmann_json::nlohmann_json
   PRIVATE ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} tomlplusplus::tomlplusplus)
 
-add_library(pwsim_simd simd/machine_kernels.cpp simd/variant0.cpp simd/octree_variants.cpp)
+add_library(pwsim_simd simd/machine_kernels.cpp simd/variant0.cpp simd/octree_variants.cpp simd/octree_rotation.cpp)
 target_include_directories(pwsim_simd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/simd)
 target_link_libraries(pwsim_simd PUBLIC pwsim_core pwsim_model)
 
-add_library(pwsim_mimd mimd/mimd_render.cpp)
+add_library(pwsim_mimd mimd/mimd_render.cpp mimd/mimd_rotation.cpp)
 target_include_directories(pwsim_mimd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mimd)
 target_link_libraries(pwsim_mimd PUBLIC pwsim_core pwsim_model)
 

@@ -1,0 +1,146 @@
+// The octree variants' frame, step by step (internal to algorithms/simd):
+// the types and the class that octree_variants.cpp (set-up, static
+// balancing, the memory check, the report) and octree_rotation.cpp (the
+// node steps, dynamic balancing, exact sampling) implement together.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "balance_plan.hpp"
+#include "geometry.hpp"
+#include "kernel_costs.hpp"
+#include "machine_kernels.hpp"
+#include "mimd_balance_plan.hpp"
+#include "octree_variants.hpp"
+
+namespace pwsim::octree_detail {
+
+// Moves `count` nodes from the end of `from`'s list (only nodes it has not
+// reached yet) to `to`, packing each node and its region into the record
+// that crosses the network; returns the payload bytes. The regions sent are
+// the ones rebuilt from the record at the receiver.
+struct Packed {
+  std::vector<HeldNode> nodes;
+  uint32_t wire_bytes = 0;
+};
+
+Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, bool carry, Filter f);
+
+// One PE's nodes in a frame: the list it holds and the one it runs next.
+// Balancing takes nodes only from beyond `next`, so held[i] is final once
+// node step i has run it.
+struct PeNodes {
+  std::vector<HeldNode> held;
+  size_t next = 0;
+  bool has_node() const { return next < held.size(); }
+  uint32_t left() const { return static_cast<uint32_t>(held.size() - next); }
+  const HeldNode& current() const { return held[next]; }
+};
+
+// What a PE holds once the frame's node steps are done, for the memory
+// check: the octree (nodes and the voxels moved nodes carry) and the
+// voxels of its nodes (one pending sample each when pre-compositing).
+struct Holding {
+  uint64_t octree_bytes = 0, voxels = 0;
+  void add(const HeldNode& n, bool carries_region, Filter f) {
+    octree_bytes += octree_node_bytes + (carries_region ? region_bytes_raw(n.node, f) : 0);
+    voxels += n.node.voxels();
+  }
+};
+constexpr uint64_t pending_sample_bytes = 12; // PendingSample: destination, slot, value
+
+// One frame of an octree variant, one method per step of the SIMD program:
+// render_octree_variant calls them in order.
+class OctreeFrame {
+public:
+  OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
+              const FrameOptions& opt, const OctreeVariant& variant, double threshold, const BalanceOptions& bal,
+              const OctreeStore* store);
+  // Classification (and shading), the halo exchange, every PE's octree.
+  void preprocess();
+  // Static balancing: the plan of balance_plan.hpp, carried out.
+  void balance_static();
+  // Static balancing by predicted cost: the MIMD plan (core/mimd_balance_plan)
+  // on predicted cycles, carried out by router sends.
+  void balance_static_by_work();
+  // The PE memory the frame will need, checked before the rotation.
+  void check_memory_before_rotation();
+  // The node steps (each after a dynamic-balancing step when the variant
+  // balances dynamically), then the pre-composited sends.
+  void rotate();
+  // The report and the compositing phase.
+  FrameResult finish(OctreeReport* rep_out);
+
+private:
+  void build_octrees();
+  void move_static(const NodeMove& mv);
+  uint64_t predicted_cycles(const HeldNode& hn) const;
+  std::vector<Holding> final_holdings() const;
+  void dynamic_step();
+  void carry_gives(int dir, const std::vector<NodeGive>& gives);
+  void node_step();
+  // Per active PE, the values of its node's voxels' destination points: one
+  // value for the whole node (centre sampling) or one per voxel (exact).
+  using NodeValues = std::vector<std::vector<Voxel2>>;
+  NodeValues sample_nodes(uint32_t* max_k);
+  NodeValues sample_exact(uint32_t max_k);
+  void sample_exact_point(uint32_t v, NodeValues& value);
+  void queue_pending(const NodeValues& value);
+  void send_samples(const NodeValues& value, uint32_t max_k);
+  void finish_exact_report();
+
+public:
+  // node_order = "size": every PE's nodes by decreasing size, before the rotation.
+  void order_nodes();
+
+private:
+  void report_nodes();
+
+  Machine& m_;
+  const Topology& topo_;
+  const Layout& L_;
+  const Volume& vol_;
+  const Classified& c_;
+  const Vec3 view_deg_;
+  const FrameOptions& opt_;
+  const OctreeVariant& variant_;
+  const double threshold_;
+  const BalanceOptions bal_;
+  const OctreeStore* store_; // the run's octrees, built before its frames (nullptr: none)
+  const KernelCosts k_;
+  const uint32_t P_, V_;
+  const int64_t h_;
+  const Filter filter_;
+  TapGather gather_; // gather_corners' buffers, reused every step
+  const NeighbourFn nb_;
+
+  FrameResult r_;
+  OctreeReport rep_;
+  PeBlocks blk_;
+  std::vector<PeNodes> pe_;
+  uint64_t expected_octree_bytes_ = 0, expected_pending_bytes_ = 0; // from the memory check
+
+  // The rotation's state.
+  Assignment asg_;
+  Mat3 R_{};
+  Vec3 ctr_{};
+  uint64_t cyc_step_ = 0, send_cycles_ = 0;
+  std::vector<uint8_t> active_;                      // PEs that run a node this step
+  std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
+  std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
+  std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns
+  double dyn_time_ = 0;
+  std::vector<uint64_t> not_within_; // exact sampling: per PE, points not within their node
+  bool corners_local(uint32_t p, const SamplePoint& sp) const;
+  // Whether a moved node's carried voxels hold what the sample reads (else
+  // it reads the PE's halo'd block and fetches the rest, as an own node).
+  bool carried_holds(const HeldNode& hn, const SamplePoint& sp) const {
+    return hn.carries_region && region_holds(hn, sp, filter_, L_.vol);
+  }
+  uint64_t fetch_ops() const;
+};
+
+
+} // namespace pwsim::octree_detail
