@@ -19,7 +19,8 @@ function(pwsim_test name)
 endfunction()
 
 # The pure core (algorithms/core): no SimGrid, no machine model.
-pwsim_test(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp test_filter_math.cpp)
+pwsim_test(test_core test_balance_plan.cpp test_mimd_balance_plan.cpp test_image.cpp test_filter_math.cpp
+           test_exact_inside.cpp)
 # OpenImageIO: test_image looks at the files' channels itself.
 pkg_check_modules(OIIO_TESTS REQUIRED IMPORTED_TARGET OpenImageIO)
 target_link_libraries(test_core PRIVATE pwsim_core PkgConfig::OIIO_TESTS)
@@ -43,7 +44,8 @@ add_dependencies(test_cli pwsim)
 # The programs on the machine models: SIMD and MIMD variants, node
 # sampling, stability, scenes and volumes.
 pwsim_test(test_render test_render.cpp test_variant_images.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
-           test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp test_timeline.cpp)
+           test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp test_timeline.cpp
+           test_published_numbers.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
                       ${TEEM_LIBRARY})
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)

@@ -76,6 +76,34 @@ TEST(StaticBalancePlan, NoPesOrNoNodes) {
   EXPECT_EQ(plan_static_balance({0, 0, 0}, 4).iterations, 1u);
 }
 
+// Fractional means (issue 31): the stopping cap is ceil(total / PEs), and
+// the excess moved below the slack is rounded down.
+TEST(StaticBalancePlan, FractionalMeanStopsAtTheCeiling) {
+  // {2, 2, 2, 0}: total 6, mean 1.5, cap ceil(1.5) = 2: the most is already
+  // at the cap, so nothing moves (a cap of floor(1.5) = 1 would move one).
+  StaticPlan plan = plan_static_balance({2, 2, 2, 0}, 4);
+  EXPECT_TRUE(plan.moves.empty());
+  EXPECT_EQ(plan.iterations, 1u);
+  // {5, 0, 0, 0}, slack 10: mean 1.25, cap 2. Round 1: difference 5 is
+  // within the slack: the excess floor(5 - 1.25) = 3, at most half the
+  // difference (2): 2 to PE 1 -> {3, 2, 0, 0}. Round 2: floor(3 - 1.25) = 1
+  // to PE 2 -> {2, 2, 1, 0}. Round 3: the most (2) is the cap: stop, PE 3
+  // left empty.
+  plan = plan_static_balance({5, 0, 0, 0}, 10);
+  EXPECT_EQ(plan.moves, (std::vector<NodeMove>{{0, 1, 2}, {0, 2, 1}}));
+  EXPECT_EQ(plan.iterations, 3u);
+}
+
+TEST(StaticBalancePlan, FractionalExcessIsRoundedDown) {
+  // {7, 0, 0}, slack 10: mean 7/3, cap 3. Round 1: floor(7 - 2.33) = 4,
+  // at most half the difference: 3 to PE 1 -> {4, 3, 0}. Round 2: most PE 0
+  // (4), fewest PE 2: floor(4 - 2.33) = 1 (not 2) -> {3, 3, 1}. Round 3:
+  // the most is the cap.
+  const StaticPlan plan = plan_static_balance({7, 0, 0}, 10);
+  EXPECT_EQ(plan.moves, (std::vector<NodeMove>{{0, 1, 3}, {0, 2, 1}}));
+  EXPECT_EQ(plan.iterations, 3u);
+}
+
 TEST(TorusNeighbour, EightNeighboursOfACornerWrapAround) {
   // PE 0 is (row 0, col 0) of a 3 x 3 torus; N is row 2, W is col 2.
   const PeGrid g{3, 3};

@@ -71,3 +71,15 @@ TEST(MimdBalancePlan, ByWorkOvershootRule) {
   // {3, 8, 4}, amount 10: the 4 (sent 4), then the 8 overshoots by 2, short by 6: take (12).
   EXPECT_EQ(nodes_per_move({3, 8, 4}, {10}), (std::vector<uint32_t>{2}));
 }
+
+// Fractional means (issue 31), for counts and for costs alike: the cap is
+// ceil(total / PEs). {2, 2, 2, 0}: mean 1.5, cap 2: no PE is above it, no
+// move (a cap of 1 would move three nodes to PE 3).
+TEST(MimdBalancePlan, FractionalMeanCapIsTheCeiling) {
+  EXPECT_EQ(plan_balance({2, 2, 2, 0}), Moves{});
+  // Costs {10, 10, 10, 0}: mean 7.5, cap 8: each of PEs 0-2 gives its 2
+  // above the cap to PE 3, which ends at 6, below the cap.
+  EXPECT_EQ(plan_balance({10, 10, 10, 0}), (Moves{{0, 3, 2}, {1, 3, 2}, {2, 3, 2}}));
+  // {9, 0}: mean 4.5, cap 5: 4 move, not 5 (and PE 0 keeps the cap).
+  EXPECT_EQ(plan_balance({9, 0}), (Moves{{0, 1, 4}}));
+}
