@@ -72,6 +72,14 @@ void expect_rel(double got, double want, const std::string& what) {
   EXPECT_NEAR(got, want, rel_tol * std::fabs(want)) << what;
 }
 
+// An operation's time summed over `steps` plural steps, each the
+// difference of two clock dates late in a frame (up to about 1 s): each
+// step's difference carries about 1e-16 s of rounding, so 1e-12 s a step
+// (far below a cycle, 80 ns) is allowed beside the relative tolerance.
+void expect_steps(double got, double want, double steps, const std::string& what) {
+  EXPECT_NEAR(got, want, rel_tol * std::fabs(want) + 1e-12 * steps) << what;
+}
+
 // The halo exchange of a 64^3 frame, phase by phase, in closed form:
 //  - h = min(scene halo 3 + the filter's reach (tricubic 1), the smallest
 //    sub-volume side);
@@ -133,9 +141,9 @@ void check_halo(const std::string& plat, const std::array<int64_t, 3>& sub, cons
 // The 4096-PE MP-2: 4 x 4 x 4 sub-volumes (cubes); the tricubic halo is 4.
 TEST(HaloClosedForm, CubicSubVolumesOnTheMp2_4096) { check_halo("mp2-4096", {4, 4, 4}, {3, 3, 4}); }
 
-// The 1024-PE MP-1: 64^3 in 16 x 8 x 8 blocks of 4 x 8 x 8 voxels (not
+// The 1024-PE MP-1: 64^3 in 8 x 16 x 8 blocks of 8 x 4 x 8 voxels (not
 // cubes: the x, y and z slabs all differ).
-TEST(HaloClosedForm, NonCubicSubVolumesOnTheMp1_1024) { check_halo("mp1-1024", {4, 8, 8}, {3, 3, 4}); }
+TEST(HaloClosedForm, NonCubicSubVolumesOnTheMp1_1024) { check_halo("mp1-1024", {8, 4, 8}, {3, 3, 4}); }
 
 // The 16384-PE MP-2: 2 x 2 x 4 sub-volumes; every filter's halo is capped
 // at the smallest side, 2.
@@ -177,13 +185,12 @@ void check_exact_charges(const json& rep, const Platform& P, const std::string& 
   const json& ops = rep["operations"];
   const json& ex = rep["exact_sampling"];
   ASSERT_TRUE(ops.contains("resample")) << what;
-  expect_rel(ops["resample"]["simulated_s"].get<double>(),
-             P.cycles_s("trilinear_sample", ops["resample"]["ops"].get<double>()), what + " resample");
-  expect_rel(ops["exact_point"]["simulated_s"].get<double>(),
-             P.cycles_s("transform", ops["exact_point"]["ops"].get<double>()), what + " exact_point");
-  if (ops.contains("node_value"))
-    expect_rel(ops["node_value"]["simulated_s"].get<double>(),
-               P.cycles_s("memory_word", ops["node_value"]["ops"].get<double>()), what + " node_value");
+  for (const auto& [label, cost] : {std::pair<std::string, std::string>{"resample", "trilinear_sample"},
+                                    {"exact_point", "transform"}, {"node_value", "memory_word"}}) {
+    ASSERT_TRUE(ops.contains(label)) << what << ": " << label;
+    const double steps = ops[label]["ops"].get<double>();
+    expect_steps(ops[label]["simulated_s"].get<double>(), P.cycles_s(cost, steps), steps, what + " " + label);
+  }
   EXPECT_LE(ex["points_fetching"].get<uint64_t>(), ex["points_interpolated"].get<uint64_t>()) << what;
   EXPECT_EQ(ex["voxels_fetched"], rep["router"]["neighbour_fetches"]) << what;
 }
@@ -209,7 +216,7 @@ TEST(ExactSamplingCounts, PinnedOnBox64AndBrain64) {
   const json r = reports("mp2-4096", reqs);
   // {points_without_interpolation, points_interpolated, points_fetching, voxels_fetched}
   const std::vector<std::array<uint64_t, 4>> want{
-      {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}};
+      {3267, 29490, 443, 3544}, {9587, 23170, 272, 2176}, {11, 117862, 2084, 16668}, {11, 117862, 2084, 16668}};
   const char* names[] = {"box64 2", "box64 5", "brain64 2", "brain64 5"};
   for (size_t i = 0; i < r.size(); ++i) {
     const json& ex = r[i]["exact_sampling"];

@@ -17,7 +17,13 @@ micro-benchmarks at distance 1 on the 1024-PE MP-1 and on the 4096-PE MP-2
 (the README's random row: 118.6 us, 38 passes, 2035 collisions), and
 variants 4, 5 and dynamic on brain64 (threshold 97) at one view on the
 256-PE T3D-like and CS-2-like MIMD files (seed 1; "torus_*" cells are the
-network's messages and bytes on either). Cells: node counts, maximum nodes
+network's messages and bytes on either), and what run reports publish
+beyond the tables (issue 31): pre-processing and load-balancing times, the
+halo's messages and bytes, balancing counts ("setup_*": box64 0, 3, 5 and
+brain64 3, 5), exact node sampling's frames and counts ("exact_*": box64
+and brain64, variants 2 and 5) and pre-compositing on the 16384-PE MP-2,
+whose sub-volumes are not cubes (n^3 - m n^2 as "worst_pe_formula").
+Cells: node counts, maximum nodes
 per PE, router messages and collisions, balancing transfers,
 pre-compositing sends (exact: they are counts), simulated times and image
 metrics against the ray caster and variant 0 (relative 1e-9: the
@@ -41,12 +47,16 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(ROOT, "experiments"))
-from pwsim_run import diff, guard, netbench, platform, render, tables  # noqa: E402
+from pwsim_run import diff, guard, netbench, platform, render, render_frames, tables  # noqa: E402
 GOLDEN = os.path.join(HERE, "golden.json")
 EXACT = ["nodes", "max_nodes_per_pe", "max_nodes_per_pe_before_balancing", "router_messages", "collisions",
          "balancing_transfers", "messages", "passes", "torus_messages", "torus_bytes", "sample_records", "steals",
-         "failed_probes", "sends", "sends_without", "pieces_max"]
-TIMES = ["rotation_s", "compositing_s", "total_s", "simulated_s"]
+         "failed_probes", "sends", "sends_without", "pieces_max",
+         # issue 31: balancing, halo, exact-sampling and pre-compositing counts
+         "balancing_nodes_moved", "balancing_bytes", "halo_bytes", "halo_messages", "points_without_interpolation",
+         "points_interpolated", "points_fetching", "voxels_fetched", "worst_pe_saved", "worst_pe_formula"]
+TIMES = ["rotation_s", "compositing_s", "total_s", "simulated_s", "balancing_s", "preprocessing_s",
+         "load_balancing_s"]
 # Image metrics of `pwsim tables` rows (8-bit RMSE and PSNR) and of a run
 # report's image section (float differences).
 IMAGE = ["rmse_vs_raycaster", "psnr_db_vs_raycaster", "rmse_vs_variant0", "psnr_db_vs_variant0",
@@ -64,6 +74,54 @@ def frame_cells(r):
         if k in r.get("image", {}):
             out[k] = r["image"][k]
     return out
+
+
+def setup_cells(r):
+    """What a SIMD run report publishes besides the frame (issue 31): the
+    pre-processing and load-balancing times, the halo exchange's messages
+    and bytes, the balancing's counts, and exact sampling's counts."""
+    ops = r.get("operations", {})
+    halo = [c for label, c in ops.items() if label.startswith("halo_")]
+    out = {"preprocessing_s": r["time_s"]["preprocessing"], "load_balancing_s": r["time_s"]["load_balancing"],
+           "halo_messages": sum(c["messages"] for c in halo), "halo_bytes": sum(c["bytes"] for c in halo)}
+    lb = r.get("load_balancing", {})
+    if "nodes_moved" in lb:
+        out.update({"balancing_nodes_moved": lb["nodes_moved"], "balancing_bytes": lb["bytes"]})
+    for k in ("points_without_interpolation", "points_interpolated", "points_fetching", "voxels_fetched"):
+        if k in r.get("exact_sampling", {}):
+            out[k] = r["exact_sampling"][k]
+    return out
+
+
+def frames(pwsim, plat, volume, variants, extra=()):
+    """{variant: cells} of one pwsim process rendering `variants` at 30,20,0."""
+    reps = render_frames(["--platform", platform(plat), "--volume", volume, "--view", "30,20,0"] + list(extra),
+                         variants=variants, binary=pwsim)
+    out = {}
+    for v, r in zip(variants, reps):
+        out[v] = {**frame_cells(r), **setup_cells(r)}
+        if "worst_pe_formula_n3_minus_m_n2" in r.get("precompositing", {}):
+            pc = r["precompositing"]
+            out[v].update({"sends": pc["sends"], "sends_without": pc["sends_without"], "pieces_max": pc["pieces_max"],
+                           "worst_pe_saved": pc["worst_pe_saved"],
+                           "worst_pe_formula": pc["worst_pe_formula_n3_minus_m_n2"]})
+    return out
+
+
+def collect_published(pwsim, out):
+    """Cells for the numbers reports and experiments publish that the tables
+    do not hold (issue 31): pre-processing and balancing times and counts,
+    exact sampling (box64, brain64 at the tables' threshold 97), and
+    pre-compositing's n^3 - m n^2 on cubic (4096-PE) and non-cubic
+    (16384-PE MP-2: 2 x 2 x 4) sub-volumes."""
+    out["setup_mp2_4096_box64"] = frames(pwsim, "mp2-4096", "box64", ["0", "3", "5"], ["--no-reference"])
+    out["setup_mp2_4096_brain64"] = frames(pwsim, "mp2-4096", "brain64", ["3", "5"],
+                                           ["--threshold", "97", "--no-reference"])
+    out["exact_mp2_4096_box64"] = frames(pwsim, "mp2-4096", "box64", ["2", "5"], ["--node-sampling", "exact"])
+    out["exact_mp2_4096_brain64"] = frames(pwsim, "mp2-4096", "brain64", ["2", "5"],
+                                           ["--node-sampling", "exact", "--threshold", "97"])
+    out["precompositing_mp2_16384_box64"] = frames(pwsim, "mp2-16384", "box64", ["precomposite", "precomposite-5"],
+                                                   ["--no-reference"])
 
 
 def collect(pwsim):
@@ -84,7 +142,8 @@ def collect(pwsim):
                       binary=pwsim)
         cells = frame_cells(r)
         pc = r["precompositing"]
-        cells.update({"sends": pc["sends"], "sends_without": pc["sends_without"], "pieces_max": pc["pieces_max"]})
+        cells.update({"sends": pc["sends"], "sends_without": pc["sends_without"], "pieces_max": pc["pieces_max"],
+                      "worst_pe_saved": pc["worst_pe_saved"], "worst_pe_formula": pc["worst_pe_formula_n3_minus_m_n2"]})
         out["precompositing_mp2_4096_box64"][v] = cells
     r, _ = render(["--platform", platform("mp2-16384"), "--volume", "box64", "--view", "30,20,0"], binary=pwsim)
     out["mp2_16384_box64"] = {"0": frame_cells(r)}
@@ -103,6 +162,7 @@ def collect(pwsim):
                 "sample_records": r["network"]["sample_records"], "steals": r["load_balancing"]["steals"],
                 "failed_probes": r["load_balancing"]["failed_probes"], "rotation_s": r["time_s"]["rotation"],
                 "compositing_s": r["time_s"]["compositing"], "total_s": r["time_s"]["total"]}
+    collect_published(pwsim, out)
     return out
 
 
