@@ -171,6 +171,12 @@ TEST(ShadingClosedForm, CyclesPerLightForThreeLights) {
   expect_rel(r[1]["operations"]["quantise_normal"]["simulated_s"].get<double>(), P.cycles_s("quantise_normal", 64),
              "quantise_normal");
   EXPECT_FALSE(r[1]["operations"].contains("shade"));
+  // Table shading's halo carries each voxel's 2-byte normal index beside
+  // its 8 bytes: every phase's bytes are 10/8 of pre-shading's.
+  for (const char* label : {"halo_x+", "halo_x-", "halo_y+", "halo_y-", "halo_z+", "halo_z-"})
+    EXPECT_EQ(r[1]["operations"][label]["bytes"].get<uint64_t>() * 8,
+              r[0]["operations"][label]["bytes"].get<uint64_t>() * 10)
+        << label;
 }
 
 namespace {

@@ -5,6 +5,8 @@
   tools/mutate.py --only NAME[,NAME]    the named ones (globs ok)
   tools/mutate.py --list                print the list and stop
   tools/mutate.py --subset-only         do not run the golden regression on survivors
+  tools/mutate.py --full                stage 1 is the whole unit suite for every mutation
+  tools/mutate.py --always-golden       stage 2 also for caught mutations
 
 For each mutation the script replaces one line of one source file (the line
 holding the mutation's `from` text, which must occur exactly once in that
@@ -16,11 +18,16 @@ file), rebuilds (cmake --build BUILD -j2), and runs the tests in two stages:
      ctest tests matching that regex (a fast subset chosen to catch it);
   2. if stage 1 passed: the golden regression (and the experiment checks).
 
+First a control run: the unmutated code must build and pass every stage
+the mutations will run (else a failure would count as a catch); a `tests:`
+regex that matches no test is an error, not a pass.
+
 A mutation is "caught" when stage 1 fails, "golden only" when only stage 2
 fails, "survived" when both pass, "no build" when it does not compile (a
 broken mutation: fix the list). The source file is restored after every
 mutation (also on Ctrl-C), and the build is brought back to the unmutated
-code at the end. Prints one line per mutation and the total; exit status 0
+code at the end. Prints one line per mutation (verdict, name, seconds, the
+tests that failed) and the total; exit status 0
 when every mutation was caught in stage 1, 1 otherwise, 2 for a bad list.
 
 Run on purpose, not in CI: each mutation costs a rebuild of what depends on
@@ -32,6 +39,7 @@ that publishes a number: add a block to tools/mutations.txt.
 import argparse
 import fnmatch
 import os
+import re
 import subprocess
 import sys
 import time
@@ -99,26 +107,34 @@ def check_block(path, start, m):
 
 
 def run(cmd, log, timeout=None):
-    """Runs cmd, output appended to log; returns (exit status, seconds)."""
-    t0 = time.monotonic()
+    """Runs cmd, output appended to log; returns (exit status, its output)."""
     with open(log, "a") as f:
         f.write("$ %s\n" % " ".join(cmd))
-        f.flush()
-        try:
-            rc = subprocess.run(cmd, cwd=ROOT, stdout=f, stderr=subprocess.STDOUT, timeout=timeout).returncode
-        except subprocess.TimeoutExpired:
-            f.write("timed out after %s s\n" % timeout)
-            rc = 124
-    return rc, time.monotonic() - t0
+    try:
+        p = subprocess.run(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           timeout=timeout)
+        rc, out = p.returncode, p.stdout
+    except subprocess.TimeoutExpired as e:
+        rc, out = 124, (e.stdout or b"").decode(errors="replace") + "\ntimed out after %s s\n" % timeout
+    with open(log, "a") as f:
+        f.write(out)
+    return rc, out
 
 
-def ctest(build, log, regex=None, exclude=None, timeout=600):
-    cmd = ["ctest", "--test-dir", build, "-j2", "--timeout", "300", "-LE", QUICK_LABELS]
+def ctest(build, log, regex=None, exclude=None, timeout=3600):
+    """The quick suite's tests matching regex (all without), less exclude:
+    (passed, the names of the tests that failed). Matching no test is an
+    error (a `tests:` regex that names nothing would catch nothing)."""
+    cmd = ["ctest", "--test-dir", build, "-j2", "--timeout", "300", "--no-tests=error", "-LE", QUICK_LABELS]
     if regex:
         cmd += ["-R", regex]
     if exclude:
         cmd += ["-E", exclude]
-    return run(cmd, log, timeout)
+    rc, out = run(cmd, log, timeout)
+    failed = re.findall(r"^\s*\d+ - (\S+) \((?:Failed|Timeout|SEGFAULT|Subprocess|Exception|Not Run)", out, re.M)
+    if rc != 0 and not failed:
+        failed = ["(ctest exit status %d)" % rc]
+    return rc == 0, failed
 
 
 def apply(m):
@@ -136,23 +152,47 @@ def restore(m, text):
         f.write(text)
 
 
+def stage1(m, args, log):
+    """Stage 1 of mutation m: (passed, failed test names)."""
+    if m.get("tests") and not args.full:
+        return ctest(args.build, log, regex=m["tests"])
+    return ctest(args.build, log, exclude=STAGE2)
+
+
 def try_one(m, args, log):
-    """Applies, rebuilds, tests, restores; returns (verdict, seconds)."""
+    """Applies, rebuilds, tests, restores; returns (verdict, the tests that
+    failed, seconds)."""
     t0 = time.monotonic()
     original = apply(m)
     try:
         rc, _ = run(["cmake", "--build", args.build, "-j2"], log)
         if rc != 0:
-            return "no build", time.monotonic() - t0
-        rc, _ = ctest(args.build, log, regex=m.get("tests"), exclude=None if m.get("tests") else STAGE2)
-        if rc != 0:
-            return "caught", time.monotonic() - t0
+            return "no build", [], time.monotonic() - t0
+        ok, failed = stage1(m, args, log)
+        if not ok and not args.always_golden:
+            return "caught", failed, time.monotonic() - t0
         if args.subset_only:
-            return "survived", time.monotonic() - t0
-        rc, _ = ctest(args.build, log, regex=STAGE2)
-        return ("golden only" if rc != 0 else "survived"), time.monotonic() - t0
+            return ("caught" if not ok else "survived"), failed, time.monotonic() - t0
+        ok2, failed2 = ctest(args.build, log, regex=STAGE2)
+        verdict = "caught" if not ok else "golden only" if not ok2 else "survived"
+        return verdict, failed + failed2, time.monotonic() - t0
     finally:
         restore(m, original)
+
+
+def control(muts, args, log):
+    """The unmutated build passes every stage a mutation will run: else a
+    failure would be counted as a catch. Returns the failing tests."""
+    rc, _ = run(["cmake", "--build", args.build, "-j2"], log)
+    if rc != 0:
+        return ["(the unmutated code does not build)"]
+    failed = []
+    for regex in sorted({m.get("tests") if not args.full else None for m in muts}, key=str):
+        ok, f = ctest(args.build, log, regex=regex, exclude=None if regex else STAGE2)
+        failed += f
+    if not args.subset_only:
+        failed += ctest(args.build, log, regex=STAGE2)[1]
+    return failed
 
 
 def dirty_files(files):
@@ -168,6 +208,13 @@ def main():
     ap.add_argument("--only", help="comma-separated mutation names (globs ok)")
     ap.add_argument("--list", action="store_true", help="print the mutations and stop")
     ap.add_argument("--subset-only", action="store_true", help="skip stage 2 (the golden regression)")
+    ap.add_argument("--full", action="store_true",
+                    help="stage 1 is the quick suite without the golden regression for every mutation "
+                         "(ignore the list's tests: subsets)")
+    ap.add_argument("--always-golden", action="store_true",
+                    help="run stage 2 also for mutations stage 1 caught (does the golden regression see them too?)")
+    ap.add_argument("--no-control", action="store_true",
+                    help="skip the control run of the unmutated code (only when it was just run)")
     ap.add_argument("--build", default=os.environ.get("PWSIM_BUILD_DIR", os.path.join(ROOT, "build")),
                     help="the build folder (default build/, or $PWSIM_BUILD_DIR)")
     ap.add_argument("--log", default=None, help="the build and test output (default BUILD/mutate.log)")
@@ -197,14 +244,24 @@ def main():
     log = args.log or os.path.join(args.build, "mutate.log")
     open(log, "w").close()
     print("mutate.py: %d mutation(s) from %s; build and test output in %s" % (len(muts), args.list_file, log))
+    if not args.no_control:
+        with open(log, "a") as f:
+            f.write("\n==== control: the unmutated code\n")
+        bad = control(muts, args, log)
+        if bad:
+            print("mutate.py: the unmutated code fails %s: fix that first (see %s)" % (", ".join(bad), log),
+                  file=sys.stderr)
+            return 1
+        print("control: the unmutated code passes every stage")
     results = []
     try:
         for m in muts:
             with open(log, "a") as f:
                 f.write("\n==== %s (%s)\n" % (m["name"], m["file"]))
-            verdict, secs = try_one(m, args, log)
+            verdict, failed, secs = try_one(m, args, log)
             results.append((m, verdict))
-            print("%-12s %-28s %-42s %5.0f s" % (verdict, m["name"], m["file"], secs), flush=True)
+            shown = ", ".join(failed[:4]) + (" and %d more" % (len(failed) - 4) if len(failed) > 4 else "")
+            print("%-12s %-32s %5.0f s  %s" % (verdict, m["name"], secs, shown), flush=True)
     finally:
         rc, _ = run(["cmake", "--build", args.build, "-j2"], log)  # the unmutated code again
         if rc != 0:
