@@ -96,10 +96,11 @@ void expect_steps(double got, double want, double steps, const std::string& what
 // six phases, nothing else (no shading).
 void check_halo(const std::string& plat, const std::array<int64_t, 3>& sub, const std::array<int64_t, 3>& want_h) {
   const Platform P = platform(plat);
+  const std::array<std::string, 3> filters{"nearest", "trilinear", "tricubic"};
   std::vector<RenderRequest> reqs;
-  for (const char* f : {"nearest", "trilinear", "tricubic"}) {
+  for (const std::string& f : filters) {
     reqs.push_back(frame("box64", "0"));
-    reqs.back().scene.filter = f;
+    set_setting(reqs.back().scene.render, "filter", f);
   }
   const json reps = reports(plat, reqs);
   const std::array<int64_t, 3> blocks{64 / sub[0], 64 / sub[1], 64 / sub[2]};
@@ -107,7 +108,7 @@ void check_halo(const std::string& plat, const std::array<int64_t, 3>& sub, cons
   for (size_t f = 0; f < reps.size(); ++f) {
     const json& ops = reps[f]["operations"];
     const int64_t h = want_h[f];
-    const std::string what = plat + " " + reqs[f].scene.filter + " halo " + std::to_string(h);
+    const std::string what = plat + " " + filters[f] + " halo " + std::to_string(h);
     double halo_s = 0;
     for (int axis = 0; axis < 3; ++axis) {
       const int64_t slab = axis == 0   ? h * sub[1] * sub[2]
@@ -215,7 +216,7 @@ TEST(ExactSamplingCounts, PinnedOnBox64AndBrain64) {
   for (const std::string vol : {"box64", "brain64"})
     for (const std::string v : {"2", "5"}) {
       reqs.push_back(frame(vol, v));
-      reqs.back().scene.node_sampling = "exact";
+      reqs.back().scene.render.node_sampling = NodeSampling::exact;
       if (vol == "brain64")
         reqs.back().scene.threshold = 97;
     }
