@@ -22,7 +22,8 @@ beyond the tables (issue 31): pre-processing and load-balancing times, the
 halo's messages and bytes, balancing counts ("setup_*": box64 0, 3, 5 and
 brain64 3, 5), exact node sampling's frames and counts ("exact_*": box64
 and brain64, variants 2 and 5) and pre-compositing on the 16384-PE MP-2,
-whose sub-volumes are not cubes (n^3 - m n^2 as "worst_pe_formula").
+whose sub-volumes are not cubes (n^3 - m n^2 as "worst_pe_formula"), and
+variant 0 with three lights, pre-shaded and table-shaded ("shading_*").
 Cells: node counts, maximum nodes
 per PE, router messages and collisions, balancing transfers,
 pre-compositing sends (exact: they are counts), simulated times and image
@@ -120,6 +121,12 @@ def collect_published(pwsim, out):
     out["exact_mp2_4096_box64"] = frames(pwsim, "mp2-4096", "box64", ["2", "5"], ["--node-sampling", "exact"])
     out["exact_mp2_4096_brain64"] = frames(pwsim, "mp2-4096", "brain64", ["2", "5"],
                                            ["--node-sampling", "exact", "--threshold", "97"])
+    lights = "shading.lights=[{direction=[0.3,0.4,-1]},{direction=[0,0,-1],intensity=0.5}," \
+             "{direction=[-1,0.2,-0.5],intensity=0.25}]"
+    out["shading_3_lights_mp2_4096_box64"] = {}
+    for mode in ("pre", "table"):
+        out["shading_3_lights_mp2_4096_box64"][mode] = frames(
+            pwsim, "mp2-4096", "box64", ["0"], ["--set", lights, "--set", "shading.mode=" + mode])["0"]
     out["precompositing_mp2_16384_box64"] = frames(pwsim, "mp2-16384", "box64", ["precomposite", "precomposite-5"],
                                                    ["--no-reference"])
 
