@@ -16,6 +16,30 @@
 #include "errors.hpp"
 #include "variants.hpp"
 
+namespace {
+
+using Subcommands = std::vector<std::pair<CLI::App*, pwsim::cli::Runner>>;
+
+// A command line CLI11 refused: one line, exit status 2. A first word that
+// names no subcommand (CLI11 says only that one is required): name it and
+// the subcommands.
+int usage_error(const CLI::ParseError& e, const Subcommands& subs, int argc, char** argv) {
+  std::string names;
+  bool known = false;
+  for (const auto& [sub, run] : subs) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+    known = known || (argc > 1 && sub->get_name() == argv[1]);
+  }
+  if (argc > 1 && argv[1][0] != '-' && !known) {
+    std::cerr << "pwsim: '" << argv[1] << "' is not a subcommand (" << names << "; see pwsim --help)\n";
+    return 2;
+  }
+  std::cerr << "pwsim: " << e.what() << " (see pwsim --help)\n";
+  return 2;
+}
+
+} // namespace
+
 extern "C" __attribute__((visibility("default"))) int pwsim_cli_main_v1(int argc, char** argv) {
   pwsim::cli::set_command_line(argc, argv);
   CLI::App app{"pwsim: the MasPar MP-1/MP-2 on SimGrid, for permutation-warping volume rendering"};
@@ -23,7 +47,7 @@ extern "C" __attribute__((visibility("default"))) int pwsim_cli_main_v1(int argc
   app.require_subcommand(1);
   app.footer("Variants (--variant of render, --variants of tables): " + pwsim::variant_names() +
              ".\n`pwsim variants` describes each.");
-  std::vector<std::pair<CLI::App*, pwsim::cli::Runner>> subs;
+  Subcommands subs;
   {
     CLI::App& nb = *app.add_subcommand("netbench", "X-net and router micro-benchmarks on a platform");
     subs.emplace_back(&nb, pwsim::cli::add_netbench(nb));
@@ -49,20 +73,7 @@ extern "C" __attribute__((visibility("default"))) int pwsim_cli_main_v1(int argc
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // A first word that names no subcommand (CLI11 says only that one is
-    // required): name it and the subcommands.
-    std::string names;
-    bool known = false;
-    for (const auto& [sub, run] : subs) {
-      names += (names.empty() ? "" : ", ") + sub->get_name();
-      known = known || (argc > 1 && sub->get_name() == argv[1]);
-    }
-    if (argc > 1 && argv[1][0] != '-' && !known) {
-      std::cerr << "pwsim: '" << argv[1] << "' is not a subcommand (" << names << "; see pwsim --help)\n";
-      return 2;
-    }
-    std::cerr << "pwsim: " << e.what() << " (see pwsim --help)\n";
-    return 2;
+    return usage_error(e, subs, argc, argv);
   }
   try {
     for (auto& [sub, run] : subs)

@@ -35,6 +35,52 @@ void print_header(const Simulation& sim, const NetbenchArgs& a) {
               a.opt.bytes_per_pe, a.fidelity.c_str(), model.c_str());
 }
 
+// A MIMD platform's rows: its network's pairs and shifts, every PE at once.
+int run_mimd_rows(Simulation& sim, const NetbenchArgs& a) {
+  const auto& s = sim.spec();
+  std::printf("# pwsim %s netbench\n# platform %s: %s, %" PRId64 " PEs, MIMD %s\n", version(), s.file().c_str(),
+              s.text("machine").c_str(), s.integer("pe_count"), s.text("network_topology").c_str());
+  std::printf("# seed %" PRIu64 ", %u bytes per PE, every PE at once, message start-up included "
+              "(--fidelity and --only apply to SIMD platforms only)\n",
+              a.opt.seed, a.opt.bytes_per_pe);
+  const auto rows = run_mimd_netbench(sim, a.opt);
+  std::printf("%-8s %-12s %9s %14s %16s %10s\n", "network", "pattern", "messages", "simulated_s", "aggregate_B/s",
+              "wall_s");
+  for (const auto& r : rows)
+    std::printf("%-8s %-12s %9" PRIu64 " %14.6e %16.6e %10.4f\n", r.network.c_str(), r.pattern.c_str(), r.messages,
+                r.simulated_s, r.aggregate_bytes_per_s, r.wall_s);
+  std::printf("# peak memory %.1f MB\n", static_cast<double>(peak_rss_bytes()) / 1e6);
+  if (!a.json.empty())
+    write_file_atomically(a.json, rows_to_json(rows).dump(2) + "\n");
+  return 0;
+}
+
+// The SIMD rows of both fidelities side by side, with their relative difference.
+void print_both(const std::vector<BenchRow>& ref, const std::vector<BenchRow>& fast) {
+  std::printf("%-7s %-14s %9s %7s %10s %16s %16s %10s %10s %10s\n", "network", "pattern", "messages", "passes",
+              "collisions", "ref_simulated_s", "fast_simulated_s", "rel_diff", "ref_wall_s", "fast_wall_s");
+  double worst = 0;
+  for (size_t i = 0; i < fast.size(); ++i) {
+    const auto& r = ref[i];
+    const auto& f = fast[i];
+    const double rel = r.simulated_s > 0 ? std::fabs(f.simulated_s - r.simulated_s) / r.simulated_s : 0;
+    worst = std::max(worst, rel);
+    std::printf("%-7s %-14s %9" PRIu64 " %7" PRIu64 " %10" PRIu64 " %16.9e %16.9e %10.2e %10.4f %10.4f\n",
+                f.network.c_str(), f.pattern.c_str(), f.messages, f.passes, f.collisions, r.simulated_s,
+                f.simulated_s, rel, r.wall_s, f.wall_s);
+  }
+  std::printf("# largest relative difference fast vs reference: %.3e\n", worst);
+}
+
+void print_rows(const std::vector<BenchRow>& rows) {
+  std::printf("%-7s %-14s %9s %7s %10s %14s %16s %10s\n", "network", "pattern", "messages", "passes", "collisions",
+              "simulated_s", "aggregate_B/s", "wall_s");
+  for (const auto& r : rows)
+    std::printf("%-7s %-14s %9" PRIu64 " %7" PRIu64 " %10" PRIu64 " %14.6e %16.6e %10.4f\n", r.network.c_str(),
+                r.pattern.c_str(), r.messages, r.passes, r.collisions, r.simulated_s, r.aggregate_bytes_per_s,
+                r.wall_s);
+}
+
 int run(NetbenchArgs& a) {
   check_writable(a.json); // before the benchmarks
   a.opt.xnet = a.only != "router";
@@ -45,26 +91,9 @@ int run(NetbenchArgs& a) {
   // Family branch (one of two in cli/): each network has micro-benchmarks of
   // its own, the MIMD network's pairs and shifts against the SIMD X-net and
   // router rows with their two fidelities.
-  if (sim.mimd()) {
-    const auto& s = sim.spec();
-    std::printf("# pwsim %s netbench\n# platform %s: %s, %" PRId64 " PEs, MIMD %s\n", version(), s.file().c_str(),
-                s.text("machine").c_str(), s.integer("pe_count"), s.text("network_topology").c_str());
-    std::printf("# seed %" PRIu64 ", %u bytes per PE, every PE at once, message start-up included "
-                "(--fidelity and --only apply to SIMD platforms only)\n",
-                a.opt.seed, a.opt.bytes_per_pe);
-    const auto rows = run_mimd_netbench(sim, a.opt);
-    std::printf("%-8s %-12s %9s %14s %16s %10s\n", "network", "pattern", "messages", "simulated_s", "aggregate_B/s",
-                "wall_s");
-    for (const auto& r : rows)
-      std::printf("%-8s %-12s %9" PRIu64 " %14.6e %16.6e %10.4f\n", r.network.c_str(), r.pattern.c_str(), r.messages,
-                  r.simulated_s, r.aggregate_bytes_per_s, r.wall_s);
-    std::printf("# peak memory %.1f MB\n", static_cast<double>(peak_rss_bytes()) / 1e6);
-    if (!a.json.empty())
-      write_file_atomically(a.json, rows_to_json(rows).dump(2) + "\n");
-    return 0;
-  }
+  if (sim.mimd())
+    return run_mimd_rows(sim, a);
   print_header(sim, a);
-
   std::vector<BenchRow> ref, fast;
   sim.run([&](Machine& m) {
     if (a.fidelity == "reference" || a.fidelity == "both") {
@@ -76,30 +105,10 @@ int run(NetbenchArgs& a) {
       fast = run_netbench(m, a.opt);
     }
   });
-
-  if (a.fidelity == "both") {
-    std::printf("%-7s %-14s %9s %7s %10s %16s %16s %10s %10s %10s\n", "network", "pattern", "messages", "passes",
-                "collisions", "ref_simulated_s", "fast_simulated_s", "rel_diff", "ref_wall_s", "fast_wall_s");
-    double worst = 0;
-    for (size_t i = 0; i < fast.size(); ++i) {
-      const auto& r = ref[i];
-      const auto& f = fast[i];
-      const double rel = r.simulated_s > 0 ? std::fabs(f.simulated_s - r.simulated_s) / r.simulated_s : 0;
-      worst = std::max(worst, rel);
-      std::printf("%-7s %-14s %9" PRIu64 " %7" PRIu64 " %10" PRIu64 " %16.9e %16.9e %10.2e %10.4f %10.4f\n",
-                  f.network.c_str(), f.pattern.c_str(), f.messages, f.passes, f.collisions, r.simulated_s,
-                  f.simulated_s, rel, r.wall_s, f.wall_s);
-    }
-    std::printf("# largest relative difference fast vs reference: %.3e\n", worst);
-  } else {
-    const auto& rows = fast.empty() ? ref : fast;
-    std::printf("%-7s %-14s %9s %7s %10s %14s %16s %10s\n", "network", "pattern", "messages", "passes", "collisions",
-                "simulated_s", "aggregate_B/s", "wall_s");
-    for (const auto& r : rows)
-      std::printf("%-7s %-14s %9" PRIu64 " %7" PRIu64 " %10" PRIu64 " %14.6e %16.6e %10.4f\n", r.network.c_str(),
-                  r.pattern.c_str(), r.messages, r.passes, r.collisions, r.simulated_s, r.aggregate_bytes_per_s,
-                  r.wall_s);
-  }
+  if (a.fidelity == "both")
+    print_both(ref, fast);
+  else
+    print_rows(fast.empty() ? ref : fast);
   std::printf("# peak memory %.1f MB\n", static_cast<double>(peak_rss_bytes()) / 1e6);
   if (!a.json.empty()) {
     std::vector<BenchRow> all = ref;

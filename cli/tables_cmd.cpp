@@ -341,6 +341,27 @@ void format_table(const TablesArgs& a, const Scene& scene, const std::string& no
   }
 }
 
+// The table on stdout, and as Markdown, CSV and JSON where asked.
+void write_outputs(const TablesArgs& a, const Scene& scene, const std::string& note, const nlohmann::json& rows,
+                   std::chrono::steady_clock::time_point wall0) {
+  std::ostringstream md, csv;
+  format_table(a, scene, note, rows, read_paper(a.paper), md, csv);
+  std::fputs(md.str().c_str(), stdout);
+  std::printf("# %s; wall %.2f s in all\n", note.c_str(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+  if (!a.markdown.empty())
+    write_file_atomically(a.markdown, md.str());
+  if (!a.csv.empty())
+    write_file_atomically(a.csv, csv.str());
+  if (!a.json.empty())
+    write_file_atomically(a.json, nlohmann::json{{"volume", a.volume}, {"platform", a.platform},
+                                                 {"threshold", scene.threshold}, {"threshold_note", note},
+                                                 {"views", a.views},
+                                                 {"node_sampling", node_sampling_name(scene.render.node_sampling)},
+                                                 {"filter", filter_name(scene.render.filter)}, {"rows", rows}}
+                                          .dump(2) + "\n");
+}
+
 int run(const TablesArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   // Bad input before any loading: a bad path or list costs no simulation.
@@ -384,22 +405,7 @@ int run(const TablesArgs& a) {
   for (const Row& row : done)
     if (row.first)
       write_figures(t, row.variant, *row.first);
-  std::ostringstream md, csv;
-  format_table(a, scene, note, rows, read_paper(a.paper), md, csv);
-  std::fputs(md.str().c_str(), stdout);
-  std::printf("# %s; wall %.2f s in all\n", note.c_str(),
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
-  if (!a.markdown.empty())
-    write_file_atomically(a.markdown, md.str());
-  if (!a.csv.empty())
-    write_file_atomically(a.csv, csv.str());
-  if (!a.json.empty())
-    write_file_atomically(a.json, nlohmann::json{{"volume", a.volume}, {"platform", a.platform},
-                                                 {"threshold", scene.threshold}, {"threshold_note", note},
-                                                 {"views", a.views},
-                                                 {"node_sampling", node_sampling_name(scene.render.node_sampling)},
-                                                 {"filter", filter_name(scene.render.filter)}, {"rows", rows}}
-                                          .dump(2) + "\n");
+  write_outputs(a, scene, note, rows, wall0);
   return exit_after_outputs(0);
 }
 

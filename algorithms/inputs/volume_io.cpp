@@ -190,19 +190,10 @@ private:
   int saved_ = -1;
 };
 
-Volume load_nifti(const std::string& path) {
+// A NIfTI header's dims, once they are known to be one 3-D volume's whose
+// data the file holds; InputError naming the file otherwise.
+Dims checked_nifti_dims(const std::string& path, const nifti_image* nim) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw InputError("cannot read volume file '" + path + "': no such file");
-  nifti_set_debug_level(0);
-  QuietStderr quiet;
-  nifti_image* nim = nifti_image_read(path.c_str(), 0); // header only
-  if (!nim)
-    throw InputError(path + ": not a readable NIfTI file");
-  struct Free {
-    nifti_image* p;
-    ~Free() { nifti_image_free(p); }
-  } guard{nim};
   if (nim->dim[0] < 3 || nim->nx <= 0 || nim->ny <= 0 || nim->nz <= 0)
     throw InputError(path + ": NIfTI image is not 3-D");
   // nifticlib reads a dimension of 0 or below as 1 (a 16 x -16 x 16 header
@@ -228,6 +219,23 @@ Volume load_nifti(const std::string& path) {
       throw InputError(path + ": truncated NIfTI data (" + std::to_string(have) + " of " + std::to_string(want) +
                        " bytes)");
   }
+  return d;
+}
+
+Volume load_nifti(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InputError("cannot read volume file '" + path + "': no such file");
+  nifti_set_debug_level(0);
+  QuietStderr quiet;
+  nifti_image* nim = nifti_image_read(path.c_str(), 0); // header only
+  if (!nim)
+    throw InputError(path + ": not a readable NIfTI file");
+  struct Free {
+    nifti_image* p;
+    ~Free() { nifti_image_free(p); }
+  } guard{nim};
+  const Dims d = checked_nifti_dims(path, nim);
   if (nifti_image_load(nim) != 0 || !nim->data)
     throw InputError(path + ": cannot read the NIfTI data (truncated?)");
   Volume v;
