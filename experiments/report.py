@@ -9,6 +9,7 @@ import argparse
 import os
 import sys
 
+import display_images
 import settings
 from pwsim_run import ROOT
 
@@ -44,24 +45,85 @@ def tables_part(out, quick):
             read(os.path.join(out, "resampling_speedup.md")), "![](resampling_speedup.png)", ""]
 
 
+# Rendered 64^3 images are shown 4x, nearest neighbour (display copies in
+# figures/display/; the measured files stay as pwsim wrote them).
+DISPLAY_FACTOR = 4
+# Volumes whose images are dark at the tables' transfer function: shown
+# also with an exposure-scaled display copy, the scale written beside it.
+DARK_VOLUMES = ("brain64",)
+
+
+def image_table(labels, rows):
+    """A Markdown table: one column per label, one row per list of cells."""
+    md = ["| " + " | ".join(labels) + " |", "|" + "---|" * len(labels)]
+    md += ["| " + " | ".join(r) + " |" for r in rows]
+    return md + [""]
+
+
+def variant_images(fig, vol):
+    """(variant, image, difference x 8) of every variant the tables rendered."""
+    out = []
+    for v in ("0", "1", "2", "3", "4", "5", "dynamic"):
+        img = os.path.join(fig, "%s-v%s.png" % (vol, v))
+        if os.path.exists(img):
+            out.append((v, img, os.path.join(fig, "%s-v%s-diff-x8.png" % (vol, v))))
+    return out
+
+
+def display_copy(src, disp, suffix, make):
+    """The display copy's path (made by make(src, dst)), or the measured
+    file itself when the copy cannot be made (no matplotlib)."""
+    dst = os.path.join(disp, os.path.basename(src)[:-4] + suffix + ".png")
+    return dst if make(src, dst) else src
+
+
+def images_part(out, fig, vol):
+    """Figure 4.2 for one volume: every variant's image and its difference
+    from variant 0 x 8, 4x, labelled; a dark volume also exposure-scaled."""
+    rel = lambda p: os.path.relpath(p, out)
+    disp = os.path.join(fig, "display")
+    os.makedirs(disp, exist_ok=True)
+    found = variant_images(fig, vol)
+    if not found:
+        return []
+    big = lambda p: display_copy(p, disp, "-x%d" % DISPLAY_FACTOR,
+                                 lambda s, d: display_images.scaled_copy(s, d, DISPLAY_FACTOR))
+    rows = [["![%s variant %s](%s)" % (vol, v, rel(big(i))) for v, i, _ in found],
+            ["![difference x 8](%s)" % rel(big(d)) if os.path.exists(d) else "-" for _, _, d in found]]
+    labels = ["variant %s" % v for v, _, _ in found]
+    md = ["**%s**: each image %d x its 64 x 64 pixels, nearest neighbour; row 1 the image, row 2 its "
+          "difference from variant 0 x 8." % (vol, DISPLAY_FACTOR)]
+    scale = display_images.exposure_scale(found[0][1]) if vol in DARK_VOLUMES else None
+    if scale is not None:
+        # One scale for all the volume's images (variant 0's), so they compare.
+        make = lambda src, dst: display_images.exposure_copy(src, dst, DISPLAY_FACTOR, scale)
+        rows.append(["![exposure x %g](%s) exposure x %g" % (scale, rel(display_copy(i, disp, "-exposure-x%d" %
+                                                                                   DISPLAY_FACTOR, make)), scale)
+                     for _, i, _ in found])
+        md[-1] += (" Row 3 is a display copy at exposure x %g (every pixel times %g, clipped at white: variant 0's "
+                   "99.5th percentile of lit pixels brought to 95 %% white); the measured images (rows 1 and 2, "
+                   "`%s` and its neighbours) are unchanged." % (scale, scale, rel(found[0][1])))
+    md.append("")
+    return md + image_table(labels, rows)
+
+
 def figures_part(out):
     fig = os.path.join(out, "figures")
     rel = lambda p: os.path.relpath(p, out)
     md = ["## Figure 4.1: octree nodes per PE (64 x 64 PE grid)", ""]
     for vol in settings.VOLUMES:
+        labels, cells = [], []
         for v in ("3", "5"):
             b = os.path.join(fig, "%s-v%s-nodes-before.png" % (vol, v))
             a = os.path.join(fig, "%s-v%s-nodes-after.png" % (vol, v))
             if os.path.exists(b):
-                md.append("%s variant %s, before and after static balancing: ![](%s) ![](%s)" % (vol, v, rel(b), rel(a)))
-                md.append("")
-    md += ["## Figure 4.2: images (variant 0, variant 5, difference x 8)", ""]
+                labels += ["%s variant %s, before balancing" % (vol, v), "after static balancing"]
+                cells += ["![](%s)" % rel(b), "![](%s)" % rel(a)]
+        if labels:
+            md += image_table(labels, [cells])
+    md += ["## Figure 4.2: images (every variant, its difference from variant 0 x 8)", ""]
     for vol in settings.VOLUMES:
-        imgs = [os.path.join(fig, "%s-v0.png" % vol), os.path.join(fig, "%s-v5.png" % vol),
-                os.path.join(fig, "%s-v5-diff-x8.png" % vol)]
-        if all(os.path.exists(i) for i in imgs):
-            md.append("%s: %s" % (vol, " ".join("![](%s)" % rel(i) for i in imgs)))
-            md.append("")
+        md += images_part(out, fig, vol)
     return md
 
 
