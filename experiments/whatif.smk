@@ -1,0 +1,71 @@
+# What-if sweeps as a workflow (Snakemake 7): one job per point, then one
+# job per spec that writes its CSV, JSON, Markdown and plots. Started by
+# experiments/whatif.py (standalone) or included by experiments/Snakefile
+# (the main job's four studies), which sets WHATIF_SPECS, WHATIF_OUT,
+# WHATIF_FULL and WHATIF_BAND_JSON / WHATIF_BAND_INPUT before `include:`.
+#
+#   snakemake -s experiments/whatif.smk --cores 2 --config spec=A.toml,B.toml out=DIR [full=1] [band=F]
+import os
+import sys
+
+WHATIF_ROOT = os.path.dirname(os.path.abspath(workflow.snakefile)) + "/.."
+if "EXP" not in globals():
+    EXP = WHATIF_ROOT + "/experiments"
+sys.path.insert(0, EXP)
+import pwsim_run
+import whatif_spec
+
+if "WHATIF_SPECS" not in globals():
+    # Standalone: the specs, the output folder and the band from --config.
+    WHATIF_SPECS = {os.path.splitext(os.path.basename(p))[0]: os.path.abspath(p)
+                    for p in str(config["spec"]).split(",") if p}
+    WHATIF_OUT = config.get("out", WHATIF_ROOT + "/results/whatif")
+    WHATIF_FULL = bool(int(config.get("full", 0)))
+    WHATIF_BAND_JSON = config.get("band") or WHATIF_OUT + "/predictions/predictions.json"
+    WHATIF_BAND_INPUT = WHATIF_BAND_JSON if config.get("band") else WHATIF_OUT + "/predictions/predictions.md"
+    WHATIF_PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3"
+    WHATIF_PWSIM = pwsim_run.pwsim_path()
+
+    rule whatif_all:
+        input: expand(WHATIF_OUT + "/{study}/whatif.md", study=list(WHATIF_SPECS))
+
+    # No predictions.json given: the leave-one-out folds are made once here.
+    rule whatif_predictions:
+        input: WHATIF_PWSIM, EXP + "/predictions.py", EXP + "/crossval.py"
+        output: WHATIF_OUT + "/predictions/predictions.md"
+        log: WHATIF_OUT + "/predictions/predictions.txt"
+        shell: "{WHATIF_PY} {EXP}/predictions.py --skip-large --views 30,20,0 --out {WHATIF_OUT}/predictions > {log} 2>&1"
+else:
+    WHATIF_PY, WHATIF_PWSIM = PY, PWSIM
+
+WHATIF_FULL_ARG = "--full" if WHATIF_FULL else ""
+WHATIF_POINTS = {name: [p["id"] for p in whatif_spec.points(whatif_spec.load(path, WHATIF_FULL))]
+                 for name, path in WHATIF_SPECS.items()}
+WHATIF_CODE = [EXP + "/whatif.py", EXP + "/whatif_spec.py", EXP + "/whatif_point.py", EXP + "/whatif_fallback.py",
+               EXP + "/time_breakdown.py", WHATIF_ROOT + "/platforms/gen_platforms.py"]
+
+rule whatif_band:
+    input: WHATIF_BAND_INPUT, EXP + "/whatif.py"
+    output: WHATIF_OUT + "/error_band.json"
+    shell: "{WHATIF_PY} {EXP}/whatif.py band {WHATIF_BAND_JSON} {output}"
+
+rule whatif_point:
+    input: [WHATIF_PWSIM] + WHATIF_CODE
+    output: WHATIF_OUT + "/{study}/points/{pid}.json"
+    wildcard_constraints: study = "[^/]+", pid = "[^/]+"
+    params: spec = lambda w: WHATIF_SPECS[w.study]
+    shell: "{WHATIF_PY} {EXP}/whatif.py point {params.spec} '{wildcards.pid}' --out {WHATIF_OUT}/{wildcards.study} "
+           "{WHATIF_FULL_ARG} > /dev/null"
+
+rule whatif_collect:
+    input:
+        points = lambda w: expand(WHATIF_OUT + "/{study}/points/{pid}.json", study=w.study,
+                                  pid=WHATIF_POINTS[w.study]),
+        band = WHATIF_OUT + "/error_band.json",
+        code = [EXP + "/whatif_collect.py", EXP + "/whatif_studies.py"],
+        spec = lambda w: WHATIF_SPECS[w.study]
+    output: WHATIF_OUT + "/{study}/whatif.md"
+    wildcard_constraints: study = "[^/]+"
+    log: WHATIF_OUT + "/{study}/collect.log"
+    shell: "{WHATIF_PY} {EXP}/whatif.py collect {input.spec} --out {WHATIF_OUT}/{wildcards.study} "
+           "--band {input.band} {WHATIF_FULL_ARG} > {log} 2>&1"

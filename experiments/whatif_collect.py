@@ -1,0 +1,280 @@
+"""The what-if sweep's results: CSV, JSON, a Markdown table, the plots of
+frame time by kind against each swept parameter, and the crossovers.
+
+Crossovers, for every curve (one variant, every other dimension fixed):
+  communication  where X-net + router sends + collisions + fetches passes half
+                 of the frame (or falls below it), interpolated linearly
+                 between the two points that straddle it (in log x when the
+                 values span a factor of 8 or more);
+  overtaking     where one variant's frame time crosses another's.
+"no crossover in the range" when the sign never changes.
+
+Error band: every predicted time t is shown with the model's cross-validated
+band [t / (1 + e_max), t / (1 + e_min)], e the leave-one-out relative errors
+of experiments/predictions.py (model - published) / published over the
+paper's ten table rows (the 4096-PE MP-2: the band of a calibrated machine;
+machines far from it, and the uncalibrated MIMD ones, can be further off).
+"""
+import csv
+import io
+import itertools
+import json
+import math
+import os
+import re
+
+from pwsim_run import pyplot, save_figure, write_atomically
+from whatif_point import COMMUNICATION, KINDS
+
+
+def band_of(t, band):
+    if not band or t is None:
+        return None
+    return [t / (1 + band["max_rel"]), t / (1 + band["min_rel"])]
+
+
+def axis_value(rec, axis):
+    name, kind = axis
+    if kind == "parameter":
+        v = dict(rec["changes"])[name]
+        if name == "pe_grid":
+            r, c = str(v).split("x")
+            return int(r) * int(c)
+        return v
+    if kind == "volume":
+        m = re.search(r"(\d+)$", os.path.splitext(os.path.basename(rec["volume"]))[0])
+        return int(m.group(1)) if m else rec["volume"]
+    return rec["base"] if kind == "base" else rec["view"]
+
+
+def axis_label(axis):
+    name, kind = axis
+    return {"pe_grid": "PEs (pe_grid)", "volume": "volume side (voxels)"}.get(name, name)
+
+
+def curves(recs, axes, axis):
+    """{(variant, other dims...): [(x, rec), ...] sorted by x} for one axis."""
+    others = [a for a in axes if a != axis]
+    out = {}
+    for r in recs:
+        key = (r["variant"],) + tuple("%s=%s" % (a[0], axis_value(r, a)) for a in others)
+        out.setdefault(key, []).append((axis_value(r, axis), r))
+    for k in out:
+        out[k].sort(key=lambda xr: (isinstance(xr[0], str), xr[0]))
+    return out
+
+
+def numeric(xs):
+    return all(isinstance(x, (int, float)) for x in xs)
+
+
+def interpolate(x0, x1, y0, y1, level):
+    """Where the line through (x0, y0), (x1, y1) meets level (log x when the
+    two are positive and a factor of 8 or more apart)."""
+    f = (level - y0) / (y1 - y0)
+    if x0 > 0 and x1 > 0 and max(x0, x1) / min(x0, x1) >= 8:
+        return math.exp(math.log(x0) + f * (math.log(x1) - math.log(x0)))
+    return x0 + f * (x1 - x0)
+
+
+def fmt(x):
+    return "%.4g" % x if isinstance(x, (int, float)) else str(x)
+
+
+def crossing(pts, level, axis_name):
+    """The first crossing of `level` by [(x, y)]: (number or None, words)."""
+    for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+        if (y0 - level) * (y1 - level) < 0 or (y0 != level and y1 == level):
+            at = interpolate(x0, x1, y0, y1, level) if numeric([x0, x1]) else x1
+            return at, "between %s = %s and %s (at about %s)" % (axis_name, fmt(x0), fmt(x1), fmt(at))
+    return None, None
+
+
+def comm_crossover(key, pts, axis_name):
+    ran = [(x, r["communication_share"]) for x, r in pts if r["status"] == "ran"]
+    label = "variant %s%s" % (key[0], "".join(", " + k for k in key[1:]))
+    if len(ran) < 2:
+        return {"curve": label, "kind": "communication", "at": None,
+                "words": "%s: fewer than two points ran: no crossover can be read" % label}
+    at, where = crossing(ran, 0.5, axis_name)
+    lo, hi = min(s for _, s in ran), max(s for _, s in ran)
+    if at is None:
+        words = "%s: communication never crosses half the frame: no crossover in the range (%.0f-%.0f %% of the " \
+                "frame over %s = %s to %s)" % (label, 100 * lo, 100 * hi, axis_name, fmt(ran[0][0]), fmt(ran[-1][0]))
+    else:
+        rising = ran[-1][1] > ran[0][1]
+        words = "%s: communication %s half the frame %s as %s grows" % (
+            label, "passes" if rising else "falls below", where, axis_name)
+    return {"curve": label, "kind": "communication", "at": at, "words": words}
+
+
+def overtakes(curves_by_key, axis_name):
+    """Every pair of variants with the same other dimensions."""
+    out = []
+    groups = {}
+    for key, pts in curves_by_key.items():
+        groups.setdefault(key[1:], []).append((key[0], pts))
+    for rest, members in groups.items():
+        for (va, pa), (vb, pb) in itertools.combinations(members, 2):
+            ta = {x: r["total_s"] for x, r in pa if r["status"] == "ran"}
+            tb = {x: r["total_s"] for x, r in pb if r["status"] == "ran"}
+            xs = [x for x, _ in pa if x in ta and x in tb]
+            ctx = "".join(", " + k for k in rest)
+            if len(xs) < 2:
+                continue
+            d = [(x, ta[x] - tb[x]) for x in xs]
+            at, where = crossing(d, 0.0, axis_name)
+            if at is None:
+                faster = va if d[0][1] < 0 else vb
+                words = "variant %s against %s%s: no crossover in the range (variant %s faster from %s = %s to %s)" % (
+                    va, vb, ctx, faster, axis_name, fmt(xs[0]), fmt(xs[-1]))
+            else:
+                first, second = (vb, va) if d[0][1] > 0 else (va, vb)
+                words = "variant %s overtakes variant %s%s %s as %s grows" % (second, first, ctx, where, axis_name)
+            out.append({"curve": "%s vs %s%s" % (va, vb, ctx), "kind": "overtake", "at": at, "words": words})
+    return out
+
+
+def crossovers(recs, axes):
+    out = {}
+    for axis in axes:
+        cs = curves(recs, axes, axis)
+        items = [comm_crossover(k, pts, axis_label(axis)) for k, pts in cs.items()]
+        out[axis[0]] = items + overtakes(cs, axis_label(axis))
+    return out
+
+
+def csv_text(recs, band):
+    cols = ["id", "status", "base", "machine", "variant", "volume", "view", "total_s", "band_lo_s", "band_hi_s",
+            "communication_share"] + ["%s_s" % k for k in KINDS] + ["pes", "pe_bytes", "pe_bytes_used",
+                                                                   "elapsed_s", "reason"]
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(cols)
+    for r in recs:
+        b = band_of(r.get("total_s"), band) or [None, None]
+        kinds = r.get("kinds_s", {})
+        w.writerow([r["id"], r["status"], r["base"], r["machine"], r["variant"], r["volume"], r["view"],
+                    r.get("total_s"), b[0], b[1], r.get("communication_share")] +
+                   [kinds.get(k) for k in KINDS] + [r.get("pes"), r.get("pe_bytes"), r.get("pe_bytes_used"),
+                                                    round(r["elapsed_s"], 3), r.get("reason", "")])
+    return buf.getvalue()
+
+
+def changes_text(r):
+    return ", ".join("%s=%s" % (k, v) for k, v in r["changes"]) or "as shipped"
+
+
+def band_text(band):
+    if not band:
+        return "no cross-validated band: %s" % "results/predictions.json missing"
+    return ("Every predicted frame time carries the model's cross-validated band: the leave-one-out errors of "
+            "experiments/predictions.py over the paper's %d table rows run from %+.1f %% to %+.1f %% (model against "
+            "published), so a frame time t is read as t / (1 + e) for e in that range (`%s`). It is the band of "
+            "the calibrated 4096-PE MP-2; other machines, above all the uncalibrated MIMD ones, may be further off."
+            % (band["rows"], 100 * band["min_rel"], 100 * band["max_rel"], band["source"]))
+
+
+def markdown(spec, recs, axes, cross, band, plots):
+    ran = [r for r in recs if r["status"] == "ran"]
+    refused = [r for r in recs if r["status"] == "refused"]
+    md = ["<!-- experiments/whatif.py %s%s -->" % (os.path.basename(spec["path"]), " --full" if spec["full"] else ""),
+          "**%s**: %d points (%d ran, %d refused); swept: %s." % (
+              spec["title"], len(recs), len(ran), len(refused),
+              ", ".join(axis_label(a) for a in axes) or "nothing (one point per variant)"), ""]
+    if spec["note"]:
+        md += [spec["note"], ""]
+    md += [band_text(band), ""]
+    for axis in axes:
+        md += ["Crossovers against %s:" % axis_label(axis), ""]
+        md += ["- %s" % c["words"] for c in cross.get(axis[0], [])] + [""]
+    for p in plots:
+        md += ["![](%s)" % p, ""]
+    kinds = [k for k in KINDS if any(r.get("kinds_s", {}).get(k, 0) > 0 for r in ran)]
+    md += ["| machine | variant | volume | view | frame time s (band) | communication | " + " | ".join(kinds) +
+           " | wall s |", "|---|---|---|---|---|---|" + "---|" * len(kinds) + "---|"]
+    for r in recs:
+        if r["status"] != "ran":
+            md.append("| %s | %s | %s | %s | refused: %s | |" % (r["base"] + ": " + changes_text(r),
+                                                                r["variant"], r["volume"], r["view"], r["reason"]) +
+                      " |" * len(kinds) + " %.2f |" % r["elapsed_s"])
+            continue
+        b = band_of(r["total_s"], band)
+        md.append("| %s | %s | %s | %s | %.5f (%s) | %.0f %% | " % (
+            r["base"] + ": " + changes_text(r), r["variant"], r["volume"], r["view"],
+            r["total_s"], "%.5f-%.5f" % tuple(b) if b else "no band", 100 * r["communication_share"]) +
+            " | ".join("%.5f" % r["kinds_s"][k] for k in kinds) + " | %.2f |" % r["elapsed_s"])
+    return "\n".join(md) + "\n"
+
+
+COLOURS = {"resampling": "#4c72b0", "X-net": "#55a868", "router sends": "#c44e52", "collisions": "#8172b2",
+           "fetches": "#ccb974", "balancing": "#64b5cd", "compositing": "#937860", "network (MIMD)": "#da8bc3",
+           "other": "#bbbbbb"}
+
+
+def plot_axis(spec, recs, axes, axis, band, path, max_panels=9):
+    """One figure per swept axis: a stacked-area panel per curve (frame
+    time by kind) and a last panel with every curve's total and its band."""
+    plt = pyplot()
+    if plt is None:
+        return None
+    cs = [(k, [(x, r) for x, r in pts if r["status"] == "ran"]) for k, pts in curves(recs, axes, axis).items()]
+    cs = [(k, pts) for k, pts in cs if pts][:max_panels]
+    if not cs or not numeric([x for _, pts in cs for x, _ in pts]):
+        return None
+    n = len(cs) + 1
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig, axs = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.0 * rows), squeeze=False)
+    flat = [a for row in axs for a in row]
+    logx = min(x for _, pts in cs for x, _ in pts) > 0 and \
+        max(x for _, pts in cs for x, _ in pts) / min(x for _, pts in cs for x, _ in pts) >= 8
+    for ax, (key, pts) in zip(flat, cs):
+        xs = [x for x, _ in pts]
+        ys = [[r["kinds_s"][k] for _, r in pts] for k in KINDS]
+        ax.stackplot(xs, ys, labels=KINDS, colors=[COLOURS[k] for k in KINDS])
+        ax.set_title("variant %s%s" % (key[0], "".join("\n" + k for k in key[1:])), fontsize=7)
+        ax.set_xlabel(axis_label(axis), fontsize=7)
+        ax.set_ylabel("frame time (s)", fontsize=7)
+        ax.tick_params(labelsize=6)
+        if logx:
+            ax.set_xscale("log", base=2)
+    tot = flat[len(cs)]
+    for key, pts in cs:
+        xs, ts = [x for x, _ in pts], [r["total_s"] for _, r in pts]
+        line, = tot.plot(xs, ts, marker="o", ms=3, label="variant %s%s" % (key[0], "".join(", " + k for k in key[1:])))
+        if band:
+            tot.fill_between(xs, [band_of(t, band)[0] for t in ts], [band_of(t, band)[1] for t in ts],
+                             color=line.get_color(), alpha=0.2)
+    tot.set_title("frame time, cross-validated band", fontsize=7)
+    tot.set_xlabel(axis_label(axis), fontsize=7)
+    tot.set_yscale("log")
+    tot.tick_params(labelsize=6)
+    if logx:
+        tot.set_xscale("log", base=2)
+    tot.legend(fontsize=5)
+    flat[0].legend(fontsize=5, loc="best")
+    for ax in flat[len(cs) + 1:]:
+        ax.axis("off")
+    fig.suptitle("%s: frame time by kind against %s" % (spec["title"], axis_label(axis)), fontsize=8)
+    save_figure(fig, path)
+    plt.close(fig)
+    return path
+
+
+def write_outputs(spec, recs, band, out):
+    from whatif_spec import swept_axes
+    axes = swept_axes(spec)
+    cross = crossovers(recs, axes)
+    plots = []
+    for axis in axes:
+        name = "whatif-%s.png" % re.sub(r"[^A-Za-z0-9_-]", "_", axis[0])
+        if plot_axis(spec, recs, axes, axis, band, os.path.join(out, name)):
+            plots.append(name)
+    doc = {"spec": {k: v for k, v in spec.items() if k != "study"}, "band": band, "points": recs,
+           "crossovers": cross, "plots": plots}
+    write_atomically(os.path.join(out, "whatif.json"), json.dumps(doc, indent=1) + "\n")
+    write_atomically(os.path.join(out, "whatif.csv"), csv_text(recs, band))
+    text = markdown(spec, recs, axes, cross, band, plots)
+    write_atomically(os.path.join(out, "whatif.md"), text)
+    return doc, text

@@ -1,0 +1,223 @@
+"""One point of a what-if sweep: its machine, its frame, its time by kind.
+
+  make_machine(point, dir)   platforms/gen_platforms.py machine --base B [--pe-rows R --pe-cols C]
+                             [--set NAME=VALUE ...] --out DIR/MACHINE.xml; (path, None) or
+                             (None, reason) when the generator refuses (exit status 2)
+  precheck(point, xml)       a reason to refuse at once, or None: a lower bound of the
+                             PE memory the frame needs (docs/algorithms.md, the parts
+                             pwsim names in its own refusal: block with halo, table,
+                             samples, columns; octree and pending are known only after
+                             the octree is built, so pwsim itself refuses those)
+  run_point(spec, point, out)  the point's record (dict): "status" is "ran" or "refused"
+
+Time by kind (the frame, rotation + compositing): resampling, X-net, router
+sends, collisions, fetches, balancing, compositing, from the report's
+operations as experiments/time_breakdown.py splits them; an operation that
+moved data over the X-net (hop transfers, no router passes) counts as X-net.
+On a MIMD machine the operations' seconds are summed over the PEs: each
+kind is its mean over the PEs, and what the frame spends beyond the busiest
+PE's computing is "network (MIMD)", waiting for messages. Communication =
+X-net + router sends + collisions + fetches (+ network (MIMD)).
+"""
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+import time_breakdown
+from pwsim_run import ROOT, PwsimError, find_pwsim, platform
+
+GEN = os.path.join(ROOT, "platforms", "gen_platforms.py")
+PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
+KINDS = ["resampling", "X-net", "router sends", "collisions", "fetches", "balancing", "compositing",
+         "network (MIMD)", "other"]
+COMMUNICATION = ["X-net", "router sends", "collisions", "fetches", "network (MIMD)"]
+FROM_BREAKDOWN = {"resampling": "resampling", "sample sends": "router sends", "neighbour fetches": "fetches",
+                  "balancing in the frame": "balancing", "compositing": "compositing",
+                  time_breakdown.COLLISIONS: "collisions"}
+
+
+def generator_args(point, out):
+    args = ["machine", "--base", point["base"]]
+    for name, value in point["changes"]:
+        if name == "pe_grid":
+            r, c = str(value).split("x")
+            args += ["--pe-rows", r, "--pe-cols", c]
+        else:
+            args += ["--set", "%s=%s" % (name, value)]
+    return args + ["--out", out]
+
+
+def make_machine(point, machines_dir):
+    """The point's platform file (shared by the points of one machine)."""
+    os.makedirs(machines_dir, exist_ok=True)
+    xml = os.path.join(machines_dir, point["machine"] + ".xml")
+    if os.path.exists(xml):
+        return xml, None
+    fd, tmp = tempfile.mkstemp(suffix=".xml", dir=machines_dir)
+    os.close(fd)
+    try:
+        proc = subprocess.run([PY, GEN] + generator_args(point, tmp), capture_output=True, text=True)
+        if proc.returncode == 2 and "unrecognized arguments: machine" in proc.stderr:
+            return _fallback(point, tmp, xml)
+        if proc.returncode != 0:
+            lines = [l for l in proc.stderr.splitlines() if l.strip()]
+            reason = lines[-1] if lines else "the generator exited with status %d" % proc.returncode
+            if proc.returncode == 2:
+                return None, reason
+            raise PwsimError([GEN] + generator_args(point, xml), proc.returncode, proc.stderr)
+        os.replace(tmp, xml)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    return xml, None
+
+
+def _fallback(point, tmp, xml):
+    """The generator has no `machine` subcommand yet: whatif_fallback."""
+    import whatif_fallback
+    grid = dict(point["changes"]).get("pe_grid")
+    rows, cols = (int(x) for x in str(grid).split("x")) if grid else (None, None)
+    try:
+        text = whatif_fallback.machine_xml(point["base"], rows, cols,
+                                           [(k, v) for k, v in point["changes"] if k != "pe_grid"])
+    except whatif_fallback.Refused as e:
+        return None, str(e)
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, xml)
+    return xml, None
+
+
+def props(xml):
+    text = open(xml).read()
+    return dict(re.findall(r'<prop id="([^"]+)" value="([^"]*)"', text))
+
+
+def layout_sub(rows, cols, vol):
+    """The per-PE block of algorithms/core/layout.cpp (make_layout)."""
+    pes = rows * cols
+    k = pes.bit_length() - 1
+    bz = 1 << (k // 3)
+    tz = bz.bit_length() - 1
+    tx = 1 << ((tz + 1) // 2)
+    ty = bz // tx
+    if tx > cols or ty > rows:
+        tx = min(bz, cols)
+        ty = bz // tx
+    blocks = (cols // tx, rows // ty, bz)
+    return [-(-vol[i] // blocks[i]) for i in range(3)]
+
+
+def volume_side(volume):
+    m = re.fullmatch(r"[a-z]+?(64|128|256)", os.path.basename(volume))
+    return int(m.group(1)) if m else None
+
+
+def precheck(point, xml):
+    """A reason to refuse the point at once (it cannot fit PE memory even
+    before its octree), or None. SIMD platforms and built-in volumes only."""
+    p = props(xml)
+    n = volume_side(point["volume"])
+    if p.get("machine_model", "simd") != "simd" or n is None:
+        return None
+    rows, cols, mem = int(p["pe_rows"]), int(p["pe_cols"]), int(p["pe_memory_bytes"])
+    sub = layout_sub(rows, cols, (n, n, n))
+    halo = 3  # the trilinear filter's (pwsim's refusal names it); a lower bound for the others too
+    voxels = sub[0] * sub[1] * sub[2]
+    need = (sub[0] + 2 * halo) * (sub[1] + 2 * halo) * (sub[2] + 2 * halo) + 256 * 8 + voxels * 8 + sub[0] * sub[1] * 8
+    if point["variant"] == "precomposite":
+        need += voxels * 12
+    if need <= mem:
+        return None
+    return ("does not fit PE memory: variant %s needs at least %d bytes on its fullest PE (block %dx%dx%d with "
+            "halo %d, table, samples, columns; before its octree) but the machine has pe_memory_bytes = %d "
+            "(refused before running pwsim)" % (point["variant"], need, sub[0], sub[1], sub[2], halo, mem))
+
+
+def kinds_simd(report):
+    frame, _, _ = time_breakdown.breakdown(report)
+    k = {name: 0.0 for name in KINDS}
+    for src, dst in FROM_BREAKDOWN.items():
+        k[dst] += frame.get(src, 0.0)
+    for label, op in report["operations"].items():
+        kind = time_breakdown.kind_of(label, time_breakdown.FRAME)
+        if kind and op.get("hop_transfers", 0) > 0 and op.get("passes", 0) == 0 and op["simulated_s"] > 0:
+            k[FROM_BREAKDOWN[kind]] -= op["simulated_s"]
+            k["X-net"] += op["simulated_s"]
+    k["other"] = max(0.0, report["time_s"]["total"] - sum(k.values()))
+    return k
+
+
+def kinds_mimd(report):
+    pes = report["platform"]["pes"]
+    k = {name: 0.0 for name in KINDS}
+    mapping = {"rotation": "resampling", "sample_unpack": "resampling", "message_overhead": "router sends",
+               "composite_local": "compositing", "work_counter": "balancing", "lb_dynamic": "balancing"}
+    for label, op in report["operations"].items():
+        dst = next((v for key, v in mapping.items() if label.startswith(key)), None)
+        if dst:
+            k[dst] += op["simulated_s"] / pes
+    busy = report.get("mimd", {}).get("rotation_busy_max_s", 0.0)
+    computed = sum(k.values())
+    # Beyond the busiest PE's computing, the frame waits for the network.
+    k["network (MIMD)"] = max(0.0, report["time_s"]["total"] - max(computed, busy + k["compositing"]))
+    k["other"] = max(0.0, report["time_s"]["total"] - sum(k.values()))
+    return k
+
+
+def summary(report):
+    mimd = report["platform"].get("model") == "mimd"
+    kinds = kinds_mimd(report) if mimd else kinds_simd(report)
+    total = report["time_s"]["total"]
+    comm = sum(kinds[c] for c in COMMUNICATION)
+    return {"total_s": total, "rotation_s": report["time_s"]["rotation"],
+            "compositing_s": report["time_s"]["compositing"], "kinds_s": kinds,
+            "communication_s": comm, "communication_share": comm / total if total > 0 else 0.0,
+            "pes": report["platform"]["pes"], "model": "mimd" if mimd else "simd",
+            "pe_bytes": report.get("memory", {}).get("pe_bytes"),
+            "pe_bytes_used": report.get("memory", {}).get("pe_bytes_used"),
+            "nodes_total": report.get("nodes", {}).get("total"),
+            "image_digest": report.get("image", {}).get("float_digest"),
+            "pwsim_wall_s": report.get("wall_s")}
+
+
+def render(spec, point, xml):
+    """pwsim render for the point: (report, None) or (None, refusal reason)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        rep = os.path.join(tmp, "r.json")
+        vol = point["volume"]
+        args = [find_pwsim(), "render", "--platform", xml, "--volume", vol,
+                "--variants", point["variant"], "--view", point["view"], "--no-reference", "--keep-going",
+                "--report", rep] + spec["render"]
+        proc = subprocess.run(args, capture_output=True, text=True)
+        if proc.returncode == 2:
+            lines = [l for l in proc.stderr.splitlines() if l.strip()]
+            return None, lines[-1] if lines else "pwsim refused the point (exit status 2)"
+        if proc.returncode != 0:
+            raise PwsimError(args, proc.returncode, proc.stderr)
+        frame = json.load(open(rep))["frames"][0]
+        if "error" in frame:
+            return None, frame["error"]
+        return frame, None
+
+
+def run_point(spec, point, out):
+    t0 = time.monotonic()
+    rec = dict(point, changes=[[k, v] for k, v in point["changes"]])
+    xml, reason = make_machine(point, os.path.join(out, "machines"))
+    if xml and not reason:
+        reason = precheck(point, xml)
+    report = None
+    if not reason:
+        report, reason = render(spec, point, xml)
+    if reason:
+        rec.update(status="refused", reason=reason.replace("pwsim: ", "", 1))
+    else:
+        rec.update(status="ran", **summary(report))
+    rec["machine_file"] = os.path.relpath(xml, out) if xml else None
+    rec["elapsed_s"] = time.monotonic() - t0
+    return rec

@@ -1,0 +1,142 @@
+"""The what-if sweep's specification (a TOML file) and its points.
+
+A spec names a base machine (or a list of them: then the base is swept
+too), the variants, volumes and views, and the machine parameters to sweep:
+
+    title = "Router channel bandwidth on the 4096-PE MP-2"
+    base = "mp2-4096"                 # a shipped machine (platforms/NAME.xml), or a list
+    variants = ["0", "5"]
+    volumes = ["box64"]               # built-in names or volume files
+    views = ["30,20,0"]               # default: settings.VIEW
+    render = ["--threshold", "0"]     # extra `pwsim render` options, every point (optional)
+
+    [parameters]                      # each a list of values; the grid is their product
+    pe_grid = ["32x32", "64x64"]      # the PE grid: --pe-rows R --pe-cols C of the generator
+    router_channel_bits = [1, 2, 4]   # any other name: --set NAME=VALUE of the generator
+
+    [full]                            # optional: what `--full` adds (same keys as above)
+    volumes = ["box64", "box128"]
+
+Every point is one machine x variant x volume x view. Its id is readable
+and stable (the same point keeps its id, and its result, when the spec
+grows), e.g. `mp2-4096+router_channel_bits=2__box64__30_20_0__v5`.
+Standard library only (tomllib, Python 3.11).
+"""
+import itertools
+import os
+import re
+import tomllib
+
+import settings
+
+KEYS = {"title", "base", "variants", "volumes", "views", "render", "parameters", "full", "study", "note"}
+GRID = "pe_grid"
+
+
+class SpecError(Exception):
+    """A spec that cannot be read: one line naming the file and the key."""
+
+
+def _nearest(name, known):
+    import difflib
+    near = difflib.get_close_matches(name, sorted(known), n=1)
+    return " (nearest known: %s)" % near[0] if near else ""
+
+
+def _list(doc, key, path, default=None):
+    v = doc.get(key, default)
+    if v is None:
+        raise SpecError("%s: missing key '%s'" % (path, key))
+    v = v if isinstance(v, list) else [v]
+    if not v:
+        raise SpecError("%s: '%s' is an empty list" % (path, key))
+    return [str(x) if not isinstance(x, (int, float)) else x for x in v]
+
+
+def load(path, full=False):
+    """The spec as a dict with lists: bases, variants, volumes, views,
+    render (list), parameters {name: [values]}, title. full: apply [full]."""
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except OSError as e:
+        raise SpecError("%s: cannot read: %s" % (path, e.strerror))
+    except tomllib.TOMLDecodeError as e:
+        raise SpecError("%s: %s" % (path, e))
+    for k in doc:
+        if k not in KEYS:
+            raise SpecError("%s: unknown key '%s'%s" % (path, k, _nearest(k, KEYS)))
+    if full and isinstance(doc.get("full"), dict):
+        extra = doc["full"]
+        params = dict(doc.get("parameters", {}))
+        params.update(extra.get("parameters", {}))
+        doc = dict(doc, **{k: v for k, v in extra.items() if k != "parameters"})
+        doc["parameters"] = params
+    params = doc.get("parameters", {})
+    if not isinstance(params, dict):
+        raise SpecError("%s: [parameters] must be a table of lists" % path)
+    spec = {"path": os.path.abspath(path), "name": os.path.splitext(os.path.basename(path))[0],
+            "title": str(doc.get("title", os.path.basename(path))), "note": str(doc.get("note", "")),
+            "bases": [str(b) for b in _list(doc, "base", path)],
+            "variants": [str(v) for v in _list(doc, "variants", path)],
+            "volumes": [str(v) for v in _list(doc, "volumes", path)],
+            "views": [str(v) for v in _list(doc, "views", path, [settings.VIEW])],
+            "render": [str(a) for a in doc.get("render", [])],
+            "parameters": {}, "study": doc.get("study", {}), "full": full}
+    for name, values in params.items():
+        values = values if isinstance(values, list) else [values]
+        if not values:
+            raise SpecError("%s: parameter '%s' has no values" % (path, name))
+        if name == GRID:
+            for g in values:
+                if not re.fullmatch(r"\d+x\d+", str(g)):
+                    raise SpecError("%s: pe_grid value '%s' is not ROWSxCOLS (e.g. 64x64)" % (path, g))
+        spec["parameters"][name] = values
+    for v in spec["views"]:
+        if len(v.split(",")) != 3:
+            raise SpecError("%s: view '%s' is not RX,RY,RZ" % (path, v))
+    return spec
+
+
+def fmt_value(v):
+    """A parameter value as the generator and the id write it."""
+    if isinstance(v, float):
+        return ("%.12g" % v)
+    return str(v)
+
+
+def machine_id(base, changes):
+    """base+name=value+... (the machine's id: its file name too)."""
+    return "+".join([base] + ["%s=%s" % (k, fmt_value(v)) for k, v in changes])
+
+
+def points(spec):
+    """Every point of the grid, in a fixed order: dicts with id, base,
+    changes [(name, value)], machine (its id), variant, volume, view."""
+    names = list(spec["parameters"])
+    out = []
+    for base in spec["bases"]:
+        for combo in itertools.product(*[spec["parameters"][n] for n in names]):
+            changes = list(zip(names, combo))
+            mid = machine_id(base, changes)
+            for vol in spec["volumes"]:
+                for view in spec["views"]:
+                    for var in spec["variants"]:
+                        pid = "%s__%s__%s__v%s" % (mid, re.sub(r"[^A-Za-z0-9.-]", "_", os.path.basename(vol)),
+                                                   view.replace(",", "_"), var)
+                        out.append({"id": pid, "base": base, "changes": changes, "machine": mid,
+                                    "variant": var, "volume": vol, "view": view})
+    ids = [p["id"] for p in out]
+    if len(set(ids)) != len(ids):
+        raise SpecError("%s: two points share an id (a volume or value listed twice?)" % spec["path"])
+    return out
+
+
+def swept_axes(spec):
+    """The dimensions with more than one value, each (name, kind): kind is
+    'parameter', 'base', 'volume' or 'view'."""
+    axes = [("base", "base")] if len(spec["bases"]) > 1 else []
+    axes += [(n, "parameter") for n, v in spec["parameters"].items() if len(v) > 1]
+    axes += [("volume", "volume")] if len(spec["volumes"]) > 1 else []
+    axes += [("view", "view")] if len(spec["views"]) > 1 else []
+    return axes
