@@ -3,7 +3,7 @@
 and the images of one run of the workflow, embedded in one page. The last
 rule of experiments/Snakefile runs it; it runs nothing itself.
 
-Usage: experiments/report.py [--out DIR] [--quick]
+Usage: experiments/report.py [--out DIR] [--quick] [--full]
 """
 import argparse
 import os
@@ -151,8 +151,19 @@ def network_part(out):
         + [read(os.path.join(out, "netbench-%s.txt" % m)) for m in settings.MIMD_MACHINES] + ["```", ""]
 
 
-def write_report(out, quick):
-    md = tables_part(out, quick) + figures_part(out) + sweeps_part(out) + network_part(out)
+def studies_part(out, full):
+    import whatif_studies
+    md = ["## What-if studies: machines from parameters", "",
+          "Four questions of the paper asked of machines made from parameters (`experiments/whatif.py` on "
+          "`experiments/studies/*.toml`, one workflow job per point%s). Each frame time carries the model's "
+          "cross-validated band (the leave-one-out errors of the predictions above)." % (
+              ", at full sizes (`--full`)" if full else "; `experiments/run_all.py --full` adds what is listed "
+              "as left out"), ""]
+    return md + whatif_studies.section(os.path.join(out, "whatif"), os.path.join(ROOT, "experiments", "studies"), out)
+
+
+def write_report(out, quick, full=False):
+    md = tables_part(out, quick) + figures_part(out) + sweeps_part(out) + studies_part(out, full) + network_part(out)
     report = os.path.join(out, "report.md")
     with open(report + ".tmp", "w") as f:
         f.write("\n".join(md))
@@ -165,8 +176,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     ap.add_argument("--quick", action="store_true", help="the results are of a --quick run (said in the report)")
+    ap.add_argument("--full", action="store_true", help="the studies are of a --full run (said in the report)")
     args = ap.parse_args()
-    return write_report(args.out, args.quick)
+    return write_report(args.out, args.quick, args.full)
 
 
 if __name__ == "__main__":

@@ -7,13 +7,16 @@ and 4.2 (tables.py), the view-angle sweep (view_sweep.py), the
 pre-compositing sweep (one_run.py per machine and volume, precomposite_sweep.py), the
 published figures the calibration did not use (predictions.py), balancing
 on SIMD and MIMD machines (mimd_balancing.py, compare_platforms.py), and
-last results/report.md (report.py). Independent jobs run on every core; a
+the four what-if studies (experiments/studies/*.toml through whatif.smk:
+router bandwidth, strong scaling, pre-compositing break-even, PE memory),
+and last results/report.md (report.py). Independent jobs run on every core; a
 rerun redoes only what changed.
 
 --quick runs the same jobs on reduced sizes (one view, 64^3 and 128^3).
+--full runs the what-if studies at their full sizes (their [full] tables).
 Arguments after `--` go to snakemake as they are (e.g. `-- -n` for a dry run).
 
-Usage: experiments/run_all.py [--quick] [--out DIR] [--cores N] [--report-only] [-- SNAKEMAKE-ARGS...]
+Usage: experiments/run_all.py [--quick] [--full] [--out DIR] [--cores N] [--report-only] [-- SNAKEMAKE-ARGS...]
 """
 import argparse
 import os
@@ -34,6 +37,8 @@ def parse(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                  epilog="Arguments after -- go to snakemake as they are (e.g. -- --dry-run).")
     ap.add_argument("--quick", action="store_true", help="reduced sizes: one view, 64^3 and 128^3")
+    ap.add_argument("--full", action="store_true",
+                    help="the what-if studies at their full sizes (each spec's [full] table; longer than 6 minutes)")
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     ap.add_argument("--cores", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--report-only", action="store_true",
@@ -47,7 +52,7 @@ def snakemake_cmd(args):
     # --rerun-incomplete: outputs of a job that was killed midway are redone,
     # never trusted (Snakemake records which jobs did not finish).
     return ["snakemake", "-s", os.path.join(HERE, "Snakefile"), "--cores", str(args.cores),
-            "--config", "out=" + os.path.abspath(args.out), "quick=%d" % int(args.quick),
+            "--config", "out=" + os.path.abspath(args.out), "quick=%d" % int(args.quick), "full=%d" % int(args.full),
             "--printshellcmds", "--rerun-incomplete"] + args.snakemake_args
 
 
@@ -93,7 +98,7 @@ def main():
     args = parse(sys.argv[1:])
     os.makedirs(args.out, exist_ok=True)
     if args.report_only:
-        return report.write_report(args.out, args.quick)
+        return report.write_report(args.out, args.quick, args.full)
     if not shutil.which("snakemake"):
         print("run_all.py: snakemake is not installed (Debian package `snakemake`; tools/main.sh installs it)",
               file=sys.stderr)

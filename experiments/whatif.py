@@ -94,9 +94,6 @@ def cmd_collect(argv):
     recs = [json.load(open(os.path.join(a.out, "points", p["id"] + ".json"))) for p in whatif_spec.points(spec)]
     band = json.load(open(a.band)) if a.band and os.path.exists(a.band) else None
     doc, text = whatif_collect.write_outputs(spec, recs, band, a.out)
-    if spec["study"]:
-        import whatif_studies
-        whatif_studies.finish(spec, doc, a.out)
     print(text)
     return 0
 

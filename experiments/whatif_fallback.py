@@ -44,9 +44,9 @@ def _simd(gen, entry, rows, cols, sets):
     _pow2(rows, "pe_rows")
     _pow2(cols, "pe_cols")
     channel_bits = 1
-    known = set(m) | set(gen.COMMON) | {"cycles_" + k for k in m["cycles"]} | {"router_channel_bits"}
+    known = set(m) | set(gen.COMMON) | {"cycles_" + k for k in m["cycles"]} | {"router_channel_bits_per_cycle"}
     for k, v in sets:
-        if k == "router_channel_bits":
+        if k == "router_channel_bits_per_cycle":
             channel_bits = float(v)
         elif k.startswith("cycles_") and k[7:] in m["cycles"]:
             m["cycles"][k[7:]] = _value(v)

@@ -43,6 +43,8 @@ FROM_BREAKDOWN = {"resampling": "resampling", "sample sends": "router sends", "n
 def generator_args(point, out):
     args = ["machine", "--base", point["base"]]
     for name, value in point["changes"]:
+        if "." in name:
+            continue  # a scene value: pwsim render --set
         if name == "pe_grid":
             r, c = str(value).split("x")
             args += ["--pe-rows", r, "--pe-cols", c]
@@ -83,7 +85,7 @@ def _fallback(point, tmp, xml):
     rows, cols = (int(x) for x in str(grid).split("x")) if grid else (None, None)
     try:
         text = whatif_fallback.machine_xml(point["base"], rows, cols,
-                                           [(k, v) for k, v in point["changes"] if k != "pe_grid"])
+                                           [(k, v) for k, v in point["changes"] if k != "pe_grid" and "." not in k])
     except whatif_fallback.Refused as e:
         return None, str(e)
     with open(tmp, "w") as f:
@@ -193,6 +195,9 @@ def render(spec, point, xml):
         args = [find_pwsim(), "render", "--platform", xml, "--volume", vol,
                 "--variants", point["variant"], "--view", point["view"], "--no-reference", "--keep-going",
                 "--report", rep] + spec["render"]
+        for name, value in point["changes"]:
+            if "." in name:
+                args += ["--set", "%s=%s" % (name, value)]
         proc = subprocess.run(args, capture_output=True, text=True)
         if proc.returncode == 2:
             lines = [l for l in proc.stderr.splitlines() if l.strip()]

@@ -12,7 +12,8 @@ too), the variants, volumes and views, and the machine parameters to sweep:
 
     [parameters]                      # each a list of values; the grid is their product
     pe_grid = ["32x32", "64x64"]      # the PE grid: --pe-rows R --pe-cols C of the generator
-    router_channel_bits = [1, 2, 4]   # any other name: --set NAME=VALUE of the generator
+    router_channel_bits_per_cycle = [1, 2, 4]   # any other name: --set NAME=VALUE of the generator
+    "render.surrounding_voxels" = ["stored", "fetched"]   # SECTION.KEY: pwsim render --set (a scene value)
 
     [full]                            # optional: what `--full` adds (same keys as above)
     volumes = ["box64", "box128"]
@@ -118,11 +119,12 @@ def points(spec):
     for base in spec["bases"]:
         for combo in itertools.product(*[spec["parameters"][n] for n in names]):
             changes = list(zip(names, combo))
-            mid = machine_id(base, changes)
+            mid = machine_id(base, [c for c in changes if "." not in c[0]])
+            scene = "".join("+%s=%s" % (k, fmt_value(v)) for k, v in changes if "." in k)
             for vol in spec["volumes"]:
                 for view in spec["views"]:
                     for var in spec["variants"]:
-                        pid = "%s__%s__%s__v%s" % (mid, re.sub(r"[^A-Za-z0-9.-]", "_", os.path.basename(vol)),
+                        pid = "%s%s__%s__%s__v%s" % (mid, scene, re.sub(r"[^A-Za-z0-9.-]", "_", os.path.basename(vol)),
                                                    view.replace(",", "_"), var)
                         out.append({"id": pid, "base": base, "changes": changes, "machine": mid,
                                     "variant": var, "volume": vol, "view": view})

@@ -1,6 +1,260 @@
-"""The main job's four studies (issue 29 item 4): what each adds to its
-sweep's results beyond whatif_collect. Filled in below."""
+"""The main job's four studies (issue 29 item 4), each a plot and a sentence
+of finding, from the what-if sweeps of experiments/studies/*.toml (run by
+experiments/Snakefile through whatif.smk). report.py calls section().
+
+  router        router channel bandwidth x1/4 to x16 on the 4K MP-2: where the
+                router stops mattering (the frame within 5 % of its x16 time)
+  scaling       strong scaling at 256^3: parallel efficiency and the share of
+                communication, the SIMD machine, the T3D-like torus, a dragonfly
+  precomposite  the break-even n (voxels per PE side) of pre-compositing
+  memory        the largest volume each variant fits, 16 KB to 1 MB of PE memory,
+                and what storing the surrounding voxels costs there
+"""
+import json
+import math
+import os
+
+from pwsim_run import pyplot, save_figure
+
+STUDIES = [("router", ["router"]), ("scaling", ["scaling_simd", "scaling_t3d", "scaling_dragonfly"]),
+           ("precomposite", ["precomposite_simd", "precomposite_mimd"]), ("memory", ["memory"])]
+SPECS = [s for _, specs in STUDIES for s in specs]
+MATTERS = 0.05   # the router "matters" while the frame is more than 5 % above its x16 time
+MEMORIES = [16384, 32768, 65536, 131072, 262144, 524288, 1048576]
 
 
-def finish(spec, doc, out):
+def ran(doc):
+    return [r for r in doc["points"] if r["status"] == "ran"]
+
+
+def param(r, name):
+    return dict(r["changes"]).get(name)
+
+
+def side(r):
+    return int("".join(c for c in os.path.basename(r["volume"]) if c.isdigit()))
+
+
+def router(docs, out):
+    doc = docs["router"]
+    recs = ran(doc)
+    at1 = {r["variant"]: r for r in recs if float(param(r, "router_channel_bits_per_cycle")) == 1}
+    if "0" not in at1:
+        return "variant 0 did not run at x1: no finding.", None
+    same = [v for v, r in at1.items() if v != "0" and r["image_digest"] == at1["0"]["image_digest"]]
+    lossy = [v for v in at1 if v != "0" and v not in same]
+    pick = [("variant 0", "0")]
+    if same:
+        pick.append(("fastest lossless (%s)" % min(same, key=lambda v: at1[v]["total_s"]),
+                     min(same, key=lambda v: at1[v]["total_s"])))
+    if lossy:
+        pick.append(("fastest lossy (%s)" % min(lossy, key=lambda v: at1[v]["total_s"]),
+                     min(lossy, key=lambda v: at1[v]["total_s"])))
+    words, curves = [], []
+    for label, v in pick:
+        pts = sorted((float(param(r, "router_channel_bits_per_cycle")), r) for r in recs if r["variant"] == v)
+        best = pts[-1][1]["total_s"]
+        stop = next(b for b, r in pts if r["total_s"] <= (1 + MATTERS) * best)
+        words.append("%s stops gaining from the router at x%g (within 5 %% of its x%g frame, %.4f s; communication "
+                     "%.0f %% of the frame at x1, %.0f %% at x%g)" % (
+                         label, stop, pts[-1][0], best, 100 * at1[v]["communication_share"],
+                         100 * pts[-1][1]["communication_share"], pts[-1][0]))
+        curves.append((label, pts))
+    png = plot_lines(out, "study_router.png", curves, "router channel bandwidth (x the MP-2's 1 bit per clock)",
+                     doc["band"], log2=True)
+    return "Finding: " + "; ".join(words) + ".", png
+
+
+def efficiency_rows(doc, count):
+    recs = sorted(ran(doc), key=count)
+    if not recs:
+        return []
+    p0, t0 = count(recs[0]), recs[0]["total_s"]
+    return [(count(r), r["total_s"], t0 * p0 / (r["total_s"] * count(r)), r["communication_share"]) for r in recs]
+
+
+def scaling(docs, out):
+    words, curves = [], []
+    for spec, label in (("scaling_simd", "SIMD MP-2"), ("scaling_t3d", "T3D-like torus"),
+                        ("scaling_dragonfly", "dragonfly")):
+        doc = docs.get(spec)
+        if not doc:
+            continue
+        rows = efficiency_rows(doc, lambda r: r["pes"])
+        refused = [r for r in doc["points"] if r["status"] == "refused"]
+        if rows:
+            words.append("%s: %d to %d PEs, efficiency %.0f %% at %d PEs against %d, communication %.0f-%.0f %%" % (
+                label, rows[0][0], rows[-1][0], 100 * rows[-1][2], rows[-1][0], rows[0][0],
+                100 * min(r[3] for r in rows), 100 * max(r[3] for r in rows)))
+            curves.append((label, rows))
+        for r in refused:
+            words.append("%s stops at %s: %s" % (label, ", ".join("%s=%s" % c for c in r["changes"]), r["reason"][:160]))
+    png = plot_scaling(out, curves)
+    return "Finding: " + "; ".join(words) + ".", png
+
+
+def break_even(pairs):
+    """pairs [(n, precomposite / variant 0)], sorted by n: the n where the
+    ratio falls through 1 (log-interpolated), or None."""
+    for (n0, q0), (n1, q1) in zip(pairs, pairs[1:]):
+        if (q0 - 1) * (q1 - 1) <= 0 and q0 != q1:
+            f = (1 - q0) / (q1 - q0)
+            return math.exp(math.log(n0) + f * (math.log(n1) - math.log(n0)))
     return None
+
+
+def precomposite(docs, out):
+    words, curves = [], []
+    doc = docs.get("precomposite_simd")
+    for base in (doc["spec"]["bases"] if doc else []):
+        t = {}
+        for r in ran(doc):
+            if r["base"] == base:
+                t.setdefault(r["pes"], {})[r["variant"]] = r
+        pairs = sorted((side(v["0"]) / v["0"]["pes"] ** (1 / 3), v["precomposite"]["total_s"] / v["0"]["total_s"])
+                       for v in t.values() if "0" in v and "precomposite" in v)
+        if not pairs:
+            continue
+        n = break_even(pairs)
+        words.append("%s: %s (pre-composited / plain frame %.2f at n = %.1f, %.2f at n = %.1f)" % (
+            base, "break-even at n = %.1f voxels per PE side" % n if n else "no break-even for n = %.1f to %.1f" % (
+                pairs[0][0], pairs[-1][0]), pairs[0][1], pairs[0][0], pairs[-1][1], pairs[-1][0]))
+        curves.append((base, [(a, {"total_s": b}) for a, b in pairs]))
+    mimd = docs.get("precomposite_mimd")
+    for base in (mimd["spec"]["bases"] if mimd else []):
+        refused = [r for r in mimd["points"] if r["base"] == base and r["status"] == "refused"]
+        if refused:
+            words.append("%s: no n can be given, pwsim refuses pre-compositing there (%s)" % (base, refused[0]["reason"][:140]))
+    png = plot_lines(out, "study_precomposite.png", curves, "n, voxels per PE side", None, log2=True,
+                     ylabel="pre-composited / plain frame time", hline=1.0)
+    return "Finding: " + "; ".join(words) + ".", png
+
+
+def memory(docs, out):
+    doc = docs["memory"]
+    recs = ran(doc)
+    need = {}
+    for r in recs:
+        need.setdefault((r["variant"], param(r, "render.surrounding_voxels")), {})[side(r)] = r
+    rows, words = [], []
+    for (v, mode), by_n in sorted(need.items()):
+        fits = []
+        for m in MEMORIES:
+            ok = [n for n, r in by_n.items() if r["pe_bytes_used"] <= m]
+            fits.append(max(ok) if ok else None)
+        rows.append((v, mode, fits, by_n))
+    md = ["| variant | surrounding voxels | " + " | ".join("%d KB" % (m // 1024) for m in MEMORIES) +
+          " | PE bytes used per volume |", "|---|---|" + "---|" * len(MEMORIES) + "---|"]
+    for v, mode, fits, by_n in rows:
+        md.append("| %s | %s | " % (v, mode) + " | ".join("%d^3" % f if f else "none" for f in fits) + " | " +
+                  ", ".join("%d^3: %d" % (n, by_n[n]["pe_bytes_used"]) for n in sorted(by_n)) + " |")
+    tried = sorted({side(r) for r in recs})
+    for v in sorted({k[0] for k in need}):
+        s, f = need.get((v, "stored")), need.get((v, "fetched"))
+        if s and f:
+            n = max(set(s) & set(f))
+            db = s[n]["pe_bytes_used"] - f[n]["pe_bytes_used"]
+            dt = f[n]["total_s"] - s[n]["total_s"]
+            if db or abs(dt) > 1e-12:
+                words.append("variant %s at %d^3: storing the surrounding voxels costs %d bytes a PE and saves %.4f s "
+                             "of frame (%+.0f %%)" % (v, n, db, dt, 100 * dt / f[n]["total_s"]))
+    png = plot_memory(out, rows)
+    finding = ("Finding (volumes tried: %s; a bigger one needs --full): at 64 KB, the MP-2's memory, the largest "
+               "volume that fits is %s; " % (", ".join("%d^3" % n for n in tried), ", ".join(
+                   "variant %s %s" % (v, ("%d^3" % fits[2]) if fits[2] else "none") for v, mode, fits, _ in rows
+                   if mode == "stored")) + ("; ".join(words) or "the surrounding-voxel storage changes nothing "
+                                            "measurable here") + ".")
+    return finding + "\n\n" + "\n".join(md) + "\n", png
+
+
+def plot_lines(out, name, curves, xlabel, band, log2=False, ylabel="frame time (s)", hline=None):
+    plt = pyplot()
+    if plt is None or not curves:
+        return None
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for label, pts in curves:
+        xs, ts = [x for x, _ in pts], [r["total_s"] for _, r in pts]
+        line, = ax.plot(xs, ts, marker="o", label=label)
+        if band:
+            ax.fill_between(xs, [t / (1 + band["max_rel"]) for t in ts], [t / (1 + band["min_rel"]) for t in ts],
+                            color=line.get_color(), alpha=0.2)
+    if hline:
+        ax.axhline(hline, color="grey", lw=0.8, ls="--")
+    if log2:
+        ax.set_xscale("log", base=2)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel + (" (shaded: cross-validated band)" if band else ""), fontsize=8)
+    ax.legend(fontsize=7)
+    save_figure(fig, os.path.join(out, name))
+    plt.close(fig)
+    return name
+
+
+def plot_scaling(out, curves):
+    plt = pyplot()
+    if plt is None or not curves:
+        return None
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.4))
+    for label, rows in curves:
+        a.plot([r[0] for r in rows], [r[2] for r in rows], marker="o", label=label)
+        b.plot([r[0] for r in rows], [r[3] for r in rows], marker="o", label=label)
+    for ax, yl in ((a, "parallel efficiency (vs the fewest PEs that ran)"), (b, "communication share of the frame")):
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("PEs")
+        ax.set_ylabel(yl, fontsize=8)
+    a.legend(fontsize=7)
+    save_figure(fig, os.path.join(out, "study_scaling.png"))
+    plt.close(fig)
+    return "study_scaling.png"
+
+
+def plot_memory(out, rows):
+    plt = pyplot()
+    if plt is None or not rows:
+        return None
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for v, mode, fits, _ in rows:
+        ax.plot([m / 1024 for m in MEMORIES], [f or 0 for f in fits], marker="o", label="variant %s, %s" % (v, mode))
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("PE memory (KB)")
+    ax.set_ylabel("largest volume side that fits (of those tried)", fontsize=8)
+    ax.legend(fontsize=6)
+    save_figure(fig, os.path.join(out, "study_memory.png"))
+    plt.close(fig)
+    return "study_memory.png"
+
+
+def left_out(spec_path):
+    """What the spec's [full] table adds (the default run leaves it out)."""
+    import whatif_spec
+    a, b = whatif_spec.load(spec_path), whatif_spec.load(spec_path, True)
+    extra = len(whatif_spec.points(b)) - len(whatif_spec.points(a))
+    if extra <= 0:
+        return None
+    diffs = [k for k in ("bases", "variants", "volumes", "views", "parameters") if a[k] != b[k]]
+    return "%s: %d more points with --full (%s)" % (a["name"], extra, "; ".join(
+        "%s %s" % (k, b[k]) for k in diffs))
+
+
+def section(whatif_dir, specs_dir, out):
+    """The report's four studies as Markdown (plots written into out)."""
+    md = []
+    titles = {"router": "Router channel bandwidth", "scaling": "Strong scaling at 256^3",
+              "precomposite": "Pre-compositing break-even per machine", "memory": "PE memory and the largest volume"}
+    for study, specs in STUDIES:
+        docs = {}
+        for s in specs:
+            p = os.path.join(whatif_dir, s, "whatif.json")
+            if os.path.exists(p):
+                docs[s] = json.load(open(p))
+        md += ["### %s" % titles[study], ""]
+        if not docs:
+            md += ["(missing: %s)" % ", ".join(specs), ""]
+            continue
+        text, png = globals()[study](docs, out)
+        md += [text, ""] + (["![](%s)" % png, ""] if png else [])
+        md += ["Sweeps: %s." % ", ".join("[%s](%s)" % (s, os.path.relpath(os.path.join(whatif_dir, s, "whatif.md"), out))
+                                         for s in docs), ""]
+        gone = [left_out(os.path.join(specs_dir, s + ".toml")) for s in specs]
+        md += ["Left out of the default run: %s." % "; ".join(g for g in gone if g), ""] if any(gone) else []
+    return md
