@@ -16,7 +16,8 @@ operations as experiments/time_breakdown.py splits them; an operation that
 moved data over the X-net (hop transfers, no router passes) counts as X-net.
 On a MIMD machine the operations' seconds are summed over the PEs: each
 kind is its mean over the PEs, and what the frame spends beyond the busiest
-PE's computing is "network (MIMD)", waiting for messages. Communication =
+PE's computing is "network (MIMD)", waiting for messages, and the busiest
+PE's computing beyond the mean is "imbalance (MIMD)". Communication =
 X-net + router sends + collisions + fetches (+ network (MIMD)).
 """
 import json
@@ -33,7 +34,7 @@ from pwsim_run import ROOT, PwsimError, find_pwsim, platform
 GEN = os.path.join(ROOT, "platforms", "gen_platforms.py")
 PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
 KINDS = ["resampling", "X-net", "router sends", "collisions", "fetches", "balancing", "compositing",
-         "network (MIMD)", "other"]
+         "network (MIMD)", "imbalance (MIMD)", "other"]
 COMMUNICATION = ["X-net", "router sends", "collisions", "fetches", "network (MIMD)"]
 FROM_BREAKDOWN = {"resampling": "resampling", "sample sends": "router sends", "neighbour fetches": "fetches",
                   "balancing in the frame": "balancing", "compositing": "compositing",
@@ -119,6 +120,15 @@ def volume_side(volume):
     return int(m.group(1)) if m else None
 
 
+def lower_bound_bytes(rows, cols, n, variant, halo=3):
+    """PE bytes an n^3 frame needs at least on a rows x cols grid (exact for
+    variant 0: no octree), and the block: (bytes, sub)."""
+    sub = layout_sub(rows, cols, (n, n, n))
+    voxels = sub[0] * sub[1] * sub[2]
+    need = (sub[0] + 2 * halo) * (sub[1] + 2 * halo) * (sub[2] + 2 * halo) + 256 * 8 + voxels * 8 + sub[0] * sub[1] * 8
+    return need + (voxels * 12 if variant == "precomposite" else 0), sub
+
+
 def precheck(point, xml):
     """A reason to refuse the point at once (it cannot fit PE memory even
     before its octree), or None. SIMD platforms and built-in volumes only."""
@@ -127,12 +137,8 @@ def precheck(point, xml):
     if p.get("machine_model", "simd") != "simd" or n is None:
         return None
     rows, cols, mem = int(p["pe_rows"]), int(p["pe_cols"]), int(p["pe_memory_bytes"])
-    sub = layout_sub(rows, cols, (n, n, n))
     halo = 3  # the trilinear filter's (pwsim's refusal names it); a lower bound for the others too
-    voxels = sub[0] * sub[1] * sub[2]
-    need = (sub[0] + 2 * halo) * (sub[1] + 2 * halo) * (sub[2] + 2 * halo) + 256 * 8 + voxels * 8 + sub[0] * sub[1] * 8
-    if point["variant"] == "precomposite":
-        need += voxels * 12
+    need, sub = lower_bound_bytes(rows, cols, n, point["variant"], halo)
     if need <= mem:
         return None
     return ("does not fit PE memory: variant %s needs at least %d bytes on its fullest PE (block %dx%dx%d with "
@@ -167,7 +173,8 @@ def kinds_mimd(report):
     computed = sum(k.values())
     # Beyond the busiest PE's computing, the frame waits for the network.
     k["network (MIMD)"] = max(0.0, report["time_s"]["total"] - max(computed, busy + k["compositing"]))
-    k["other"] = max(0.0, report["time_s"]["total"] - sum(k.values()))
+    # The busiest PE's rotation beyond the mean: the others wait for it.
+    k["imbalance (MIMD)"] = max(0.0, report["time_s"]["total"] - sum(k.values()))
     return k
 
 

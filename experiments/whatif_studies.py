@@ -55,10 +55,12 @@ def router(docs, out):
         pts = sorted((float(param(r, "router_channel_bits_per_cycle")), r) for r in recs if r["variant"] == v)
         best = pts[-1][1]["total_s"]
         stop = next(b for b, r in pts if r["total_s"] <= (1 + MATTERS) * best)
-        words.append("%s stops gaining from the router at x%g (within 5 %% of its x%g frame, %.4f s; communication "
-                     "%.0f %% of the frame at x1, %.0f %% at x%g)" % (
-                         label, stop, pts[-1][0], best, 100 * at1[v]["communication_share"],
-                         100 * pts[-1][1]["communication_share"], pts[-1][0]))
+        where = ("the router stops mattering at x%g (the frame within 5 %% of its x%g time, %.4f s)" % (
+            stop, pts[-1][0], best)) if stop < pts[-1][0] else (
+            "the router still matters up to x%g (more than 5 %% gained by its last doubling; %.4f s there)" % (
+                pts[-1][0], best))
+        words.append("%s: %s; communication %.0f %% of the frame at x1, %.0f %% at x%g" % (
+            label, where, 100 * at1[v]["communication_share"], 100 * pts[-1][1]["communication_share"], pts[-1][0]))
         curves.append((label, pts))
     png = plot_lines(out, "study_router.png", curves, "router channel bandwidth (x the MP-2's 1 bit per clock)",
                      doc["band"], log2=True)
@@ -88,7 +90,7 @@ def scaling(docs, out):
                 100 * min(r[3] for r in rows), 100 * max(r[3] for r in rows)))
             curves.append((label, rows))
         for r in refused:
-            words.append("%s stops at %s: %s" % (label, ", ".join("%s=%s" % c for c in r["changes"]), r["reason"][:160]))
+            words.append("%s stops at %s: %s" % (label, ", ".join("%s=%s" % tuple(c) for c in r["changes"]), r["reason"][:160]))
     png = plot_scaling(out, curves)
     return "Finding: " + "; ".join(words) + ".", png
 
@@ -159,12 +161,33 @@ def memory(docs, out):
                 words.append("variant %s at %d^3: storing the surrounding voxels costs %d bytes a PE and saves %.4f s "
                              "of frame (%+.0f %%)" % (v, n, db, dt, 100 * dt / f[n]["total_s"]))
     png = plot_memory(out, rows)
-    finding = ("Finding (volumes tried: %s; a bigger one needs --full): at 64 KB, the MP-2's memory, the largest "
+    words += bounds_beyond(doc, tried)
+    finding = ("Finding (volumes run: %s; a bigger one runs with --full): at 64 KB, the MP-2's memory, the largest "
                "volume that fits is %s; " % (", ".join("%d^3" % n for n in tried), ", ".join(
                    "variant %s %s" % (v, ("%d^3" % fits[2]) if fits[2] else "none") for v, mode, fits, _ in rows
                    if mode == "stored")) + ("; ".join(words) or "the surrounding-voxel storage changes nothing "
                                             "measurable here") + ".")
     return finding + "\n\n" + "\n".join(md) + "\n", png
+
+
+def bounds_beyond(doc, tried):
+    """For the sides not run, the PE memory they need at least (exact for
+    variant 0: whatif_point.lower_bound_bytes)."""
+    from whatif_point import lower_bound_bytes
+    recs = ran(doc)
+    if not recs:
+        return []
+    grid = param(recs[0], "pe_grid") or "64x64"
+    rows, cols = (int(x) for x in str(grid).split("x"))
+    out = []
+    for n in (64, 128, 256, 512):
+        if n in tried:
+            continue
+        need, _ = lower_bound_bytes(rows, cols, n, "0")
+        fit = next((m for m in MEMORIES if m >= need), None)
+        out.append("%d^3 (not run) needs at least %d bytes a PE (variant 0 exactly; the octree variants more): %s" % (
+            n, need, "%d KB or more" % (fit // 1024) if fit else "more than 1 MB"))
+    return out
 
 
 def plot_lines(out, name, curves, xlabel, band, log2=False, ylabel="frame time (s)", hline=None):
