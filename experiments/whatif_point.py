@@ -23,6 +23,7 @@ X-net + router sends + collisions + fetches (+ network (MIMD)).
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -60,8 +61,10 @@ def make_machine(point, machines_dir):
     xml = os.path.join(machines_dir, point["machine"] + ".xml")
     if os.path.exists(xml):
         return xml, None
-    fd, tmp = tempfile.mkstemp(suffix=".xml", dir=machines_dir)
-    os.close(fd)
+    # Written under its final name in a folder of its own (the generator names
+    # the zone after the file), then renamed: a concurrent job sees it whole.
+    tmpdir = tempfile.mkdtemp(dir=machines_dir, prefix=".tmp-")
+    tmp = os.path.join(tmpdir, os.path.basename(xml))
     try:
         proc = subprocess.run([PY, GEN] + generator_args(point, tmp), capture_output=True, text=True)
         if proc.returncode == 2 and "unrecognized arguments: machine" in proc.stderr:
@@ -74,8 +77,7 @@ def make_machine(point, machines_dir):
             raise PwsimError([GEN] + generator_args(point, xml), proc.returncode, proc.stderr)
         os.replace(tmp, xml)
     finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+        shutil.rmtree(tmpdir, ignore_errors=True)
     return xml, None
 
 

@@ -110,6 +110,11 @@ set_tests_properties(ResamplingSpeedupQuick PROPERTIES LABELS quick)
 add_test(NAME WorkflowRenderJob COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/check_one_run.py $<TARGET_FILE:pwsim>)
 set_tests_properties(WorkflowRenderJob PROPERTIES LABELS quick)
 
+# A four-point what-if sweep end to end (tests/check_whatif.py, about 10 s):
+# outputs, refused points with their reasons, the crossover sentence, the band.
+add_test(NAME WhatifSweep COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_whatif.py $<TARGET_FILE:pwsim>)
+set_tests_properties(WhatifSweep PROPERTIES LABELS quick SKIP_RETURN_CODE 77)
+
 # Interrupted main jobs resume (SIGKILL and SIGINT midway, then a rerun;
 # about three quick main jobs): label workflow, outside the quick suite.
 add_test(NAME WorkflowResumesAfterKill COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_resume.py $<TARGET_FILE:pwsim>)
