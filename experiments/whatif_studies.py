@@ -62,6 +62,10 @@ def router(docs, out):
         words.append("%s: %s; communication %.0f %% of the frame at x1, %.0f %% at x%g" % (
             label, where, 100 * at1[v]["communication_share"], 100 * pts[-1][1]["communication_share"], pts[-1][0]))
         curves.append((label, pts))
+    refused = sorted({float(param(r, "router_channel_bits_per_cycle")): r["reason"] for r in doc["points"]
+                      if r["status"] == "refused"}.items())
+    if refused:
+        words.append("x%s refused (%s)" % (", x".join("%g" % b for b, _ in refused), refused[0][1]))
     png = plot_lines(out, "study_router.png", curves, "router channel bandwidth (x the MP-2's 1 bit per clock)",
                      doc["band"], log2=True)
     return "Finding: " + "; ".join(words) + ".", png
@@ -85,12 +89,15 @@ def scaling(docs, out):
         rows = efficiency_rows(doc, lambda r: r["pes"])
         refused = [r for r in doc["points"] if r["status"] == "refused"]
         if rows:
-            words.append("%s: %d to %d PEs, efficiency %.0f %% at %d PEs against %d, communication %.0f-%.0f %%" % (
-                label, rows[0][0], rows[-1][0], 100 * rows[-1][2], rows[-1][0], rows[0][0],
-                100 * min(r[3] for r in rows), 100 * max(r[3] for r in rows)))
+            words.append("%s: %d to %d PEs ran, parallel efficiency %.0f %% at %d PEs against %d, communication "
+                         "%.0f-%.0f %% of the frame (%s)" % (
+                             label, rows[0][0], rows[-1][0], 100 * rows[-1][2], rows[-1][0], rows[0][0],
+                             100 * min(r[3] for r in rows), 100 * max(r[3] for r in rows),
+                             ", ".join("%d PEs %.4f s" % (r[0], r[1]) for r in rows)))
             curves.append((label, rows))
         for r in refused:
-            words.append("%s stops at %s: %s" % (label, ", ".join("%s=%s" % tuple(c) for c in r["changes"]), r["reason"][:160]))
+            words.append("%s refused %s: %s" % (label, ", ".join("%s=%s" % tuple(c) for c in r["changes"]),
+                                                r["reason"][:200]))
     png = plot_scaling(out, curves)
     return "Finding: " + "; ".join(words) + ".", png
 
