@@ -41,7 +41,7 @@ else:
 WHATIF_FULL_ARG = "--full" if WHATIF_FULL else ""
 WHATIF_POINTS = {name: [p["id"] for p in whatif_spec.points(whatif_spec.load(path, WHATIF_FULL))]
                  for name, path in WHATIF_SPECS.items()}
-WHATIF_CODE = [EXP + "/whatif.py", EXP + "/whatif_spec.py", EXP + "/whatif_point.py", EXP + "/whatif_fallback.py",
+WHATIF_CODE = [EXP + "/whatif.py", EXP + "/whatif_spec.py", EXP + "/whatif_point.py",
                EXP + "/time_breakdown.py", WHATIF_ROOT + "/platforms/gen_platforms.py"]
 
 rule whatif_band:

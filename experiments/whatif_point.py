@@ -67,8 +67,6 @@ def make_machine(point, machines_dir):
     tmp = os.path.join(tmpdir, os.path.basename(xml))
     try:
         proc = subprocess.run([PY, GEN] + generator_args(point, tmp), capture_output=True, text=True)
-        if proc.returncode == 2 and "unrecognized arguments: machine" in proc.stderr:
-            return _fallback(point, tmp, xml)
         if proc.returncode != 0:
             lines = [l for l in proc.stderr.splitlines() if l.strip()]
             reason = lines[-1] if lines else "the generator exited with status %d" % proc.returncode
@@ -78,22 +76,6 @@ def make_machine(point, machines_dir):
         os.replace(tmp, xml)
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
-    return xml, None
-
-
-def _fallback(point, tmp, xml):
-    """The generator has no `machine` subcommand yet: whatif_fallback."""
-    import whatif_fallback
-    grid = dict(point["changes"]).get("pe_grid")
-    rows, cols = (int(x) for x in str(grid).split("x")) if grid else (None, None)
-    try:
-        text = whatif_fallback.machine_xml(point["base"], rows, cols,
-                                           [(k, v) for k, v in point["changes"] if k != "pe_grid" and "." not in k])
-    except whatif_fallback.Refused as e:
-        return None, str(e)
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, xml)
     return xml, None
 
 
