@@ -3,7 +3,8 @@
 the 4096-PE MP-2's base): its CSV, JSON, Markdown and plot exist; the two
 points that cannot run are recorded as refused with their reasons (a 4x4
 grid whose blocks do not fit 64 KB of PE memory; a 63x64 grid, not a power
-of two) while the two others ran; every curve has its crossover sentence;
+of two) while the two others ran; the pre-check's PE-memory bound is
+pwsim's own figure for variant 0; every curve has its crossover sentence;
 the error band of the given leave-one-out errors is applied exactly.
 
 Usage: tests/check_whatif.py PWSIM
@@ -65,6 +66,19 @@ def main():
             if p["status"] != "refused" or why not in p.get("reason", ""):
                 return fail("%s: expected refused (%s), got %s %s" % (grid, why, p["status"], p.get("reason")))
             print("refused %s in %.2f s: %s" % (grid, p["elapsed_s"], p["reason"][:100]))
+        # The pre-check mirrors pwsim's own memory check (algorithms/core/memory.cpp):
+        # for variant 0 (no octree) its bound is pwsim's figure exactly.
+        sys.path.insert(0, os.path.join(ROOT, "experiments"))
+        from whatif_point import lower_bound_bytes
+        xml = os.path.join(d, status["4x4"]["machine_file"] or "")
+        if not os.path.exists(xml):
+            return fail("the refused 4x4 point's machine file is not kept")
+        run = subprocess.run([env["PWSIM"], "render", "--platform", xml, "--volume", "box64", "--variant", "0",
+                              "--no-reference"], capture_output=True, text=True)
+        m = re.search(r"needs (\d+) bytes", run.stderr)
+        if run.returncode != 2 or not m or int(m.group(1)) != lower_bound_bytes(4, 4, 64, "0")[0]:
+            return fail("pwsim's refusal (%d: %s) against the pre-check's %d bytes" % (
+                run.returncode, run.stderr.strip()[-200:], lower_bound_bytes(4, 4, 64, "0")[0]))
         rows = list(csv.DictReader(open(os.path.join(d, "whatif.csv"))))
         if len(rows) != 4 or sum(r["status"] == "refused" for r in rows) != 2:
             return fail("CSV rows %s" % [(r["id"], r["status"]) for r in rows])
