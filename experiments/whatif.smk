@@ -42,7 +42,8 @@ WHATIF_FULL_ARG = "--full" if WHATIF_FULL else ""
 WHATIF_POINTS = {name: [p["id"] for p in whatif_spec.points(whatif_spec.load(path, WHATIF_FULL))]
                  for name, path in WHATIF_SPECS.items()}
 WHATIF_CODE = [EXP + "/whatif.py", EXP + "/whatif_spec.py", EXP + "/whatif_point.py",
-               EXP + "/time_breakdown.py", WHATIF_ROOT + "/platforms/gen_platforms.py"]
+               EXP + "/time_breakdown.py", WHATIF_ROOT + "/platforms/gen_platforms.py",
+               WHATIF_ROOT + "/platforms/machines.py", WHATIF_ROOT + "/platforms/platform_writer.py"]
 
 rule whatif_band:
     input: WHATIF_BAND_INPUT, EXP + "/whatif.py"

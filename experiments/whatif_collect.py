@@ -178,9 +178,10 @@ def band_text(band):
 def markdown(spec, recs, axes, cross, band, plots):
     ran = [r for r in recs if r["status"] == "ran"]
     refused = [r for r in recs if r["status"] == "refused"]
+    failed = [r for r in recs if r["status"] == "failed"]
     md = ["<!-- experiments/whatif.py %s%s -->" % (os.path.basename(spec["path"]), " --full" if spec["full"] else ""),
-          "**%s**: %d points (%d ran, %d refused); swept: %s." % (
-              spec["title"], len(recs), len(ran), len(refused),
+          "**%s**: %d points (%d ran, %d refused%s); swept: %s." % (
+              spec["title"], len(recs), len(ran), len(refused), ", %d FAILED" % len(failed) if failed else "",
               ", ".join(axis_label(a) for a in axes) or "nothing (one point per variant)"), ""]
     if spec["note"]:
         md += [spec["note"], ""]
@@ -195,8 +196,8 @@ def markdown(spec, recs, axes, cross, band, plots):
            " | wall s |", "|---|---|---|---|---|---|" + "---|" * len(kinds) + "---|"]
     for r in recs:
         if r["status"] != "ran":
-            md.append("| %s | %s | %s | %s | refused: %s | |" % (r["base"] + ": " + changes_text(r),
-                                                                r["variant"], r["volume"], r["view"], r["reason"]) +
+            md.append("| %s | %s | %s | %s | %s: %s | |" % (r["base"] + ": " + changes_text(r), r["variant"],
+                                                            r["volume"], r["view"], r["status"], r["reason"]) +
                       " |" * len(kinds) + " %.2f |" % r["elapsed_s"])
             continue
         b = band_of(r["total_s"], band)

@@ -8,7 +8,8 @@
                              pwsim names in its own refusal: block with halo, table,
                              samples, columns; octree and pending are known only after
                              the octree is built, so pwsim itself refuses those)
-  run_point(spec, point, out)  the point's record (dict): "status" is "ran" or "refused"
+  run_point(spec, point, out)  the point's record (dict): "status" is "ran", "refused" (it cannot
+                             run: the reason), or "failed" (pwsim crashed or was killed)
 
 Time by kind (the frame, rotation + compositing): resampling, X-net, router
 sends, collisions, fetches, balancing, compositing, from the report's
@@ -194,7 +195,12 @@ def render(spec, point, xml):
             lines = [l for l in proc.stderr.splitlines() if l.strip()]
             return None, lines[-1] if lines else "pwsim refused the point (exit status 2)"
         if proc.returncode != 0:
-            raise PwsimError(args, proc.returncode, proc.stderr)
+            # Not a refusal: a crash, or the kernel's out-of-memory killer
+            # (a negative status is the signal). Recorded as failed; the sweep goes on.
+            err = PwsimError(args, proc.returncode, proc.stderr)
+            return None, "FAILED: pwsim %s: %s" % (
+                "killed by signal %d (out of memory?)" % -proc.returncode if proc.returncode < 0 else
+                "exited with status %d" % proc.returncode, err.reason())
         frame = json.load(open(rep))["frames"][0]
         if "error" in frame:
             return None, frame["error"]
@@ -210,7 +216,9 @@ def run_point(spec, point, out):
     report = None
     if not reason:
         report, reason = render(spec, point, xml)
-    if reason:
+    if reason and reason.startswith("FAILED: "):
+        rec.update(status="failed", reason=reason[len("FAILED: "):])
+    elif reason:
         rec.update(status="refused", reason=reason.replace("pwsim: ", "", 1))
     else:
         rec.update(status="ran", **summary(report))

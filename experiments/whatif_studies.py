@@ -87,7 +87,7 @@ def scaling(docs, out):
         if not doc:
             continue
         rows = efficiency_rows(doc, lambda r: r["pes"])
-        refused = [r for r in doc["points"] if r["status"] == "refused"]
+        refused = [r for r in doc["points"] if r["status"] != "ran"]
         if rows:
             words.append("%s: %d to %d PEs ran, parallel efficiency %.0f %% at %d PEs against %d, communication "
                          "%.0f-%.0f %% of the frame (%s)" % (
@@ -96,7 +96,7 @@ def scaling(docs, out):
                              ", ".join("%d PEs %.4f s" % (r[0], r[1]) for r in rows)))
             curves.append((label, rows))
         for r in refused:
-            words.append("%s refused %s: %s" % (label, ", ".join("%s=%s" % tuple(c) for c in r["changes"]),
+            words.append("%s %s %s: %s" % (label, r["status"], ", ".join("%s=%s" % tuple(c) for c in r["changes"]),
                                                 r["reason"][:200]))
     png = plot_scaling(out, curves)
     return "Finding: " + "; ".join(words) + ".", png
