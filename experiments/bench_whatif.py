@@ -47,8 +47,12 @@ def main():
         cmd = ["/usr/bin/python3", os.path.join(HERE, "whatif.py"), spec, "--out", out, "--cores", str(a.cores),
                "--band", band]
         t0 = time.monotonic()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         wall = time.monotonic() - t0
+        if proc.returncode != 0:
+            sys.stderr.write(proc.stderr[-3000:])
+            print("bench_whatif.py: whatif.py exited with status %d" % proc.returncode, file=sys.stderr)
+            return 1
         doc = json.load(open(os.path.join(out, "bench", "whatif.json")))
         n = len(doc["points"])
         ran = sum(p["status"] == "ran" for p in doc["points"])
