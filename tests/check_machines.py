@@ -9,6 +9,8 @@
 * a 256-PE MP-2 with a doubled router channel width loads, says "set by the
   user", and netbench's conflict-free router row follows the closed form
   16 passes x (router_setup_cycles + 32 / width) cycles at 80 ns;
+* `pwsim netbench --machine router_channel_bits_per_cycle=2` (and the X-net
+  width) follows the same closed form on the shipped 4096-PE file;
 * the dragonfly: netbench's pairs row on dragonfly-16 is the start-up, two
   link latencies and the bytes over one link;
 * bad input (a base, a property, a value): exit 2, one line, the nearest name.
@@ -115,6 +117,16 @@ def check_router_width(pwsim, tmp, bad):
                 width, rows[width]["simulated_s"], rows[width]["passes"], want))
 
 
+def check_machine_option(pwsim, tmp, bad):
+    """pwsim's --machine on a width carries it to the cluster's bw, as the generator does."""
+    mp2 = os.path.join(PLATFORMS, "mp2-4096.xml")
+    for name, pattern, width, want in (("router_channel_bits_per_cycle", "conflict-free", 2, 16 * (7 + 16) * 80e-9),
+                                       ("xnet_link_bits_per_cycle", "shift-1-E", 4, (3 + 32 / 4) * 80e-9)):
+        row = netbench(pwsim, mp2, tmp, ["--machine", "%s=%d" % (name, width)])[pattern]
+        if not close(row["simulated_s"], want):
+            bad.append("--machine %s=%d: %s %s s, closed form %s s" % (name, width, pattern, row["simulated_s"], want))
+
+
 def check_dragonfly(pwsim, tmp, bad):
     B = 65536
     rows = netbench(pwsim, os.path.join(PLATFORMS, "dragonfly-16.xml"), tmp, ["--bytes", str(B)])
@@ -153,7 +165,8 @@ def main():
     pwsim = sys.argv[1]
     bad = []
     with tempfile.TemporaryDirectory() as tmp:
-        for check in (check_regeneration, check_names, check_router_width, check_dragonfly, check_bad_input):
+        for check in (check_regeneration, check_names, check_router_width, check_machine_option, check_dragonfly,
+                      check_bad_input):
             check(pwsim, tmp, bad)
     for b in bad:
         print("FAIL:", b)
