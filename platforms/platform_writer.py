@@ -46,13 +46,13 @@ SIMD_INPUTS = {
     "pe_cols": ("pow2", "PE grid columns (X-net torus width)"),
     "pe_memory_bytes": ("int", "data memory per PE"),
     "pe_alu_bits": ("int", "PE ALU width"),
-    "xnet_link_bits_per_cycle": ("int", "bits an X-net link moves per clock (generator input: the xnet cluster's bw "
+    "xnet_link_bits_per_cycle": ("real", "bits an X-net link moves per clock (generator input: the xnet cluster's bw "
                                         "is this x clock_hz bit/s)"),
     "xnet_hop_latency_cycles": ("real", "cycles of a hop beyond the bit-times (generator input: the xnet link "
                                         "latency is half of it)"),
     "router_cluster_rows": ("int", "a router cluster is a block of PEs this many rows high"),
     "router_cluster_cols": ("int", "and this many columns wide; it shares one channel"),
-    "router_channel_bits_per_cycle": ("int", "bits a router channel moves per clock (generator input: the router "
+    "router_channel_bits_per_cycle": ("real", "bits a router channel moves per clock (generator input: the router "
                                              "cluster's bw is this x clock_hz bit/s)"),
     "router_setup_cycles": ("real", "circuit set-up per pass (generator input: the router link latency is half of it)"),
     "router_fetch_request_bytes": ("int", "a fetch request carries the 32-bit remote address"),
