@@ -47,7 +47,7 @@ set_target_properties(pwsim_imageio PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIREC
 target_compile_definitions(pwsim_core PRIVATE PWSIM_IMAGEIO_MODULE_PATH="$<TARGET_FILE:pwsim_imageio>")
 add_dependencies(pwsim_core pwsim_imageio)
 
-add_library(pwsim_inputs inputs/volume_io.cpp inputs/scene.cpp)
+add_library(pwsim_inputs inputs/volume_io.cpp inputs/volume_header.cpp inputs/scene.cpp)
 target_include_directories(pwsim_inputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inputs)
 target_include_directories(pwsim_inputs SYSTEM PRIVATE /usr/include/nifti)
 target_link_libraries(pwsim_inputs PUBLIC pwsim_core nlohmann_json::nlohmann_json
@@ -89,7 +89,7 @@ if(GIT_FOUND)
 endif()
 configure_file(run/build_info_values.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info_values.hpp @ONLY)
 
-add_library(pwsim_run run/variants.cpp run/run_result.cpp run/report.cpp run/render.cpp run/report_diff.cpp
+add_library(pwsim_run run/variants.cpp run/run_result.cpp run/report.cpp run/render.cpp run/admission.cpp run/report_diff.cpp
             run/build_info.cpp)
 target_include_directories(pwsim_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

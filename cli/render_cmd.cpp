@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 
+#include "admission.hpp"
 #include "commands.hpp"
 #include "frame_child.hpp"
 #include "progress.hpp"
@@ -261,6 +262,7 @@ int run(const RenderArgs& a) {
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   PlatformSpec spec = PlatformSpec::load(a.platform);
+  admit_frame(spec, req.scene, req.variant); // what the dims decide, before the volume is read (admission.hpp)
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, {req.variant}, true);
@@ -329,6 +331,9 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
   for (const auto& f : frames)
     variants.push_back(f.first);
   PlatformSpec spec = PlatformSpec::load(a.platform);
+  for (const auto& f : frames) // without --keep-going a refusal stops the run: before the volume is read
+    if (!a.keep_going)
+      admit_frame(spec, req.scene, f.first);
   // The volume, its classification and the frames' octrees are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, variants, false);

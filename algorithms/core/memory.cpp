@@ -16,14 +16,21 @@ MemoryUse frame_memory(const Layout& L, int64_t h, bool byte_valued, uint64_t ex
 }
 
 void check_memory(uint64_t pe_memory_bytes, const std::string& platform_file, const MemoryUse& u,
-                  const std::string& what) {
+                  const std::string& what, const std::string& note) {
   if (u.total() <= pe_memory_bytes)
     return;
-  throw InputError(what + " needs " + std::to_string(u.total()) + " bytes on its fullest PE (block with halo " +
+  throw InputError(what + " needs " + std::to_string(u.total()) + " bytes on its fullest PE" + note + " (block with halo " +
                    std::to_string(u.block) + ", classification table " + std::to_string(u.table) + ", samples " +
                    std::to_string(u.samples) + ", columns " + std::to_string(u.columns) + ", octree and pending " +
                    std::to_string(u.extra) + ") but " + platform_file + " gives pe_memory_bytes = " +
                    std::to_string(pe_memory_bytes) + "; use a smaller volume or [render] halo, or more PEs");
+}
+
+void check_mimd_memory(uint64_t pe_memory_bytes, const std::string& platform_file, const MemoryUse& u,
+                       const std::string& filter_and_halo, const std::string& note) {
+  if (u.total() > pe_memory_bytes)
+    throw InputError("the frame" + filter_and_halo + " needs " + std::to_string(u.total()) + " bytes on a PE" + note +
+                     " but " + platform_file + " gives pe_memory_bytes = " + std::to_string(pe_memory_bytes));
 }
 
 } // namespace pwsim

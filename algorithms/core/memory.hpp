@@ -21,8 +21,13 @@ struct MemoryUse {
 };
 MemoryUse frame_memory(const Layout& L, int64_t halo, bool byte_valued, uint64_t extra);
 // InputError naming the platform file and the parts when `use` exceeds
-// the PE memory.
+// the PE memory; `note` ends its first clause (run/admission.cpp: that the
+// figure is a lower bound).
 void check_memory(uint64_t pe_memory_bytes, const std::string& platform_file, const MemoryUse& use,
-                  const std::string& what);
+                  const std::string& what, const std::string& note = "");
+// The same for a MIMD frame, in its own words; `filter_and_halo` as
+// frame.hpp's filter_and_halo gives it.
+void check_mimd_memory(uint64_t pe_memory_bytes, const std::string& platform_file, const MemoryUse& use,
+                       const std::string& filter_and_halo, const std::string& note = "");
 
 } // namespace pwsim

@@ -2,6 +2,7 @@
 // naming the file and what is wrong.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,17 @@ struct RawFormat {
   std::string type; // uint8, uint16, float32
 };
 Volume load_volume_file(const std::string& path, const RawFormat& raw);
+
+// What a volume's header (or a built-in's name) says before any voxel is
+// read (volume_header.cpp): its dims, and whether its type makes every
+// value a whole number in 0..255 (Classified::byte_valued; nullopt: only
+// the voxels can say). nullopt when the header cannot say (the file is
+// missing, bad, truncated or of no known kind): loading it says why.
+struct VolumeHeader {
+  Dims dims{0, 0, 0};
+  std::optional<bool> byte_valued;
+};
+std::optional<VolumeHeader> peek_volume(const std::string& source, const RawFormat& raw);
 
 // Area-weighted (box) down-sampling of a volume to the cube n^3: the volume
 // is centred in a cube of its largest side (padding 0), then each output

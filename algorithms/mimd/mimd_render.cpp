@@ -747,11 +747,8 @@ void check_memory(const MimdMachine& m, const Layout& layout, const Classified& 
                   const FrameOptions& opt) {
   const uint64_t pending = uint64_t{layout.voxels_per_pe()} * sizeof(SampleRecord) + shading_memory(opt, layout, halo);
   const MemoryUse mu = frame_memory(layout, halo, classified.byte_valued, pending);
-  const auto mem = static_cast<uint64_t>(m.spec().integer("pe_memory_bytes"));
-  if (mu.total() > mem)
-    throw InputError("the frame" + filter_and_halo(opt, halo) + " needs " + std::to_string(mu.total()) +
-                     " bytes on a PE but " + m.spec().file() +
-                     " gives pe_memory_bytes = " + std::to_string(mem));
+  check_mimd_memory(static_cast<uint64_t>(m.spec().integer("pe_memory_bytes")), m.spec().file(), mu,
+                    filter_and_halo(opt, halo));
 }
 
 } // namespace

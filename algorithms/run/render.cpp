@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "admission.hpp"
 #include "errors.hpp"
 #include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
@@ -57,16 +58,6 @@ PlatformFacts platform_facts(Simulation& sim) {
   p.props = s.props();
   p.simgrid_config = s.simgrid_config();
   return p;
-}
-
-void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, bool mimd) {
-  if (v.octree && L.padded())
-    throw InputError("variant " + v.name + " needs volume dims divisible by the machine's " +
-                     std::to_string(L.blocks[0]) + "x" + std::to_string(L.blocks[1]) + "x" +
-                     std::to_string(L.blocks[2]) + " blocks (the octrees are per full block); variant 0 and "
-                     "precomposite take any dims");
-  if (mimd && !v.mimd)
-    throw InputError(v.why_not_mimd);
 }
 
 // SIMD: the program as the controller actor; the machine's counters summed
