@@ -45,6 +45,7 @@ struct RenderArgs {
   std::string timeline_pes; // --timeline-pes LIST
   bool keep_going = false;  // --keep-going: a refused frame is listed, the run goes on
   unsigned host_threads = 0; // --host-threads: 0 = every core
+  AdmissionOptions admission; // --host-memory, --ignore-host-memory
 };
 
 std::string replace_ext(const std::string& path, const std::string& ext) {
@@ -262,7 +263,7 @@ int run(const RenderArgs& a) {
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   PlatformSpec spec = PlatformSpec::load(a.platform);
-  admit_frame(spec, req.scene, req.variant); // what the dims decide, before the volume is read (admission.hpp)
+  admit_run(spec, req.scene, {req.variant}, a.admission); // what the dims decide, before the volume is read
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, {req.variant}, true);
@@ -289,6 +290,7 @@ int run(const RenderArgs& a) {
   write_timeline(timeline.get(), a.timeline, j);
   write_frame_images(a, out.image, "", 0, j);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  j["host_memory_estimate_bytes"] = host_memory_estimate_bytes(sim.spec(), out.volume_dims, *out.variant);
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
   print_summary(a, out);
@@ -315,6 +317,7 @@ nlohmann::json run_one_frame(const RenderArgs& a, Simulation& sim, const RenderR
     RenderOutcome out = render(sim, fr);
     write_timeline(timeline.get(), tl, out.report);
     out.report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    out.report["host_memory_estimate_bytes"] = host_memory_estimate_bytes(sim.spec(), out.volume_dims, *out.variant);
     print_summary(a, out);
     return FrameOutput{std::move(out.report), std::move(out.image)};
   });
@@ -331,9 +334,9 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
   for (const auto& f : frames)
     variants.push_back(f.first);
   PlatformSpec spec = PlatformSpec::load(a.platform);
-  for (const auto& f : frames) // without --keep-going a refusal stops the run: before the volume is read
-    if (!a.keep_going)
-      admit_frame(spec, req.scene, f.first);
+  AdmissionOptions admission = a.admission; // before the volume is read (admission.hpp)
+  admission.keep_going = a.keep_going;
+  admit_run(spec, req.scene, variants, admission);
   // The volume, its classification and the frames' octrees are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, variants, false);
@@ -465,6 +468,11 @@ Runner add_render(CLI::App& app) {
       ->capture_default_str();
   add_mimd_options(app, a->mimd);
   add_host_threads_option(app, a->host_threads);
+  app.add_option("--host-memory", a->admission.host_memory_bytes,
+                 "bytes of host memory a run may take (default: MemAvailable of /proc/meminfo); a run whose estimate "
+                 "(the report's host_memory_estimate_bytes) exceeds it is refused before it starts");
+  app.add_flag("--ignore-host-memory", a->admission.ignore_host_memory,
+               "run even when the host-memory estimate exceeds the host's memory");
   return [a] { return run(*a); };
 }
 

@@ -90,4 +90,22 @@ TEST(CliAdmission, ManyFramesRefusedBeforeTheVolume) {
   EXPECT_EQ(r.err, box512_v0);
 }
 
+TEST(CliAdmission, HostMemoryEstimateRefusesBeforeTheVoxelsAndIsReported) {
+  const std::string dir = pwsim::test::temp_dir("admission_host");
+  // 64^3 on 4096 PEs: about 75 MB (admission.cpp); 50 MB refuses, before the read.
+  const auto refused = render(header_without_voxels(dir, "64 64 64"), "--host-memory 50000000");
+  EXPECT_EQ(refused.exit_status, 2);
+  EXPECT_NE(refused.err.find("the run needs about 75148288 bytes of host memory (estimate for variant 0, 64x64x64 "
+                             "voxels on"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_NE(refused.err.find("--ignore-host-memory"), std::string::npos) << refused.err;
+  // --ignore-host-memory runs it; the report carries the estimate, which
+  // stays above the run's own peak (measured 68-70 MB).
+  const std::string report = dir + "/r.json";
+  const auto ran = render("box64", "--host-memory 50000000 --ignore-host-memory --report " + report);
+  ASSERT_EQ(ran.exit_status, 0) << ran.err;
+  EXPECT_NE(pwsim::test::read_text(report).find("\"host_memory_estimate_bytes\": 75148288"), std::string::npos);
+}
+
 } // namespace

@@ -5,7 +5,9 @@
 // numbers are the ones said here.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "layout.hpp"
 #include "platform_spec.hpp"
@@ -31,5 +33,26 @@ void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, bool mimd);
 // that it is a lower bound. Nothing when the header cannot say: the load
 // says what is wrong.
 void admit_frame(const PlatformSpec& spec, const Scene& scene, const std::string& variant);
+
+// The host memory a run of one frame of `v` on `dims` on `spec` takes at
+// its peak, estimated from measurements of whole runs on this kind of
+// machine (admission.cpp: a base, the SimGrid platform's bytes a PE, and a
+// frame's bytes a voxel by kind of variant; docs/architecture.md).
+uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v);
+// MemAvailable of /proc/meminfo in bytes; 0 when it cannot be read.
+uint64_t available_host_memory_bytes();
+
+struct AdmissionOptions {
+  bool keep_going = false;         // a frame's own refusals are left to the frame (render --keep-going)
+  uint64_t host_memory_bytes = 0;  // host memory a run may take; 0: available_host_memory_bytes()
+  bool ignore_host_memory = false; // --ignore-host-memory: no host-memory refusal
+};
+
+// Before a run of frames of `variants`: admit_frame for each (unless
+// keep_going), then, when the volume's header gives its dims, an
+// InputError when the largest frame's host_memory_estimate_bytes exceeds
+// the host memory (unless ignore_host_memory).
+void admit_run(const PlatformSpec& spec, const Scene& scene, const std::vector<std::string>& variants,
+               const AdmissionOptions& options);
 
 } // namespace pwsim
