@@ -21,7 +21,7 @@ several GB), the 1024^3 point (refused before it starts when the host-memory
 estimate exceeds the memory available) and platforms of up to 1024 x 1024
 PEs (several minutes and up to about 8 GB).
 
-Usage: experiments/bench_scale.py [--out DIR] [--large] [--variants 0,5]
+Usage: experiments/bench_scale.py [--out DIR] [--large] [--variants 0,5] [--series per_pe,volume,...]
 """
 import json
 import math
@@ -94,9 +94,9 @@ def frame(out, n, pes, variant):
         row.update(simulated_s=r["time_s"]["total"], estimate_mb=r["host_memory_estimate_bytes"] / 1e6)
     else:
         row["refused"] = err
-    print("  %-6s %8d PEs  v%-3s %8.2f s %9.1f MB  %s" % ("%d^3" % n, pes, variant, wall, peak,
-          row.get("refused", "simulated %.4f s, estimate %.0f MB" % (row["simulated_s"], row["estimate_mb"]))),
-          flush=True)
+    said = row["refused"] if "refused" in row else "simulated %.4f s, estimate %.0f MB" % (row["simulated_s"],
+                                                                                       row["estimate_mb"])
+    print("  %-6s %8d PEs  v%-3s %8.2f s %9.1f MB  %s" % ("%d^3" % n, pes, variant, wall, peak, said), flush=True)
     return row
 
 
@@ -178,7 +178,9 @@ def plot(doc, path):
 def main():
     args = parse_with_out(__doc__, lambda ap: (
         ap.add_argument("--large", action="store_true", help="add 256^3, 512^3, 1024^3 and up to 1M PEs"),
-        ap.add_argument("--variants", default="0,5", help="variants to run (default 0,5)")))
+        ap.add_argument("--variants", default="0,5", help="variants to run (default 0,5)"),
+        ap.add_argument("--series", default="per_pe,largest,volume,platform,refusal",
+                        help="the series to run, of per_pe,largest,volume,platform,refusal (default all)")))
     out = os.path.join(args.out, "bench_scale")
     os.makedirs(out, exist_ok=True)
     variants = args.variants.split(",")
@@ -186,16 +188,23 @@ def main():
     per_pe_pes = {n: max(256, n ** 3 // VOXELS_PER_PE) for n in sizes}
     volume_pes = [1024, 4096, 16384] + ([65536, 262144] if args.large else [])
     platform_pes = [1024, 4096, 16384, 65536] + ([262144, 1048576] if args.large else [])
-    doc = {"view_deg": VIEW, "voxels_per_pe": VOXELS_PER_PE, "large": args.large}
-    print("fixed voxels per PE (%d):" % VOXELS_PER_PE)
-    doc["per_pe"] = [frame(out, n, per_pe_pes[n], v) for n in sizes if per_pe_pes[n] in GRIDS for v in variants]
-    if args.large:  # 1024^3 on 1024 x 1024 PEs: the host-memory estimate decides
+    series = args.series.split(",")
+    doc = {"view_deg": VIEW, "voxels_per_pe": VOXELS_PER_PE, "large": args.large, "series": series,
+           "per_pe": [], "volume": [], "platform": []}
+    if "per_pe" in series:
+        print("fixed voxels per PE (%d):" % VOXELS_PER_PE)
+        doc["per_pe"] = [frame(out, n, per_pe_pes[n], v) for n in sizes if per_pe_pes[n] in GRIDS for v in variants]
+    if args.large and "largest" in series:  # 1024^3 on 1024 x 1024 PEs: the host-memory estimate decides
+        print("1024^3 on 1048576 PEs:")
         doc["largest"] = [frame(out, 1024, 1048576, v) for v in variants]
-    print("fixed volume (128^3):")
-    doc["volume"] = [frame(out, 128, p, v) for p in volume_pes for v in variants]
-    print("platform load alone:")
-    doc["platform"] = [platform_load(out, p) for p in platform_pes]
-    doc["refusal"] = refusal(out)
+    if "volume" in series:
+        print("fixed volume (128^3):")
+        doc["volume"] = [frame(out, 128, p, v) for p in volume_pes for v in variants]
+    if "platform" in series:
+        print("platform load alone:")
+        doc["platform"] = [platform_load(out, p) for p in platform_pes]
+    if "refusal" in series:
+        doc["refusal"] = refusal(out)
     doc["fits"] = {"per_pe": fits(doc["per_pe"], "voxels", variants), "volume": fits(doc["volume"], "pes", variants),
                    "platform": {y: exponent([r["pes"] for r in doc["platform"]], [r[y] for r in doc["platform"]])
                                 for y in ("wall_s", "peak_mb")}}

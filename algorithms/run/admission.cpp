@@ -31,12 +31,13 @@ void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, bool mimd) {
 namespace {
 
 // The FrameOptions fields PE memory depends on, as render.cpp's
-// frame_options sets them (tests CliRender.EarlyRefusal* hold the two to
-// the same words).
+// frame_options sets them (the scene's settings with the variant's fixed
+// ones; tests CliAdmission.* hold the two to the same words).
 FrameOptions memory_options(const Scene& sc, const VariantInfo& v) {
   FrameOptions fo;
-  parse_filter(sc.filter, fo.filter); // an unknown one: the frame refuses it
-  fo.halo = sc.halo;
+  const RenderSettings rs = v.settings_for(sc.render);
+  fo.filter = rs.filter;
+  fo.halo = rs.halo;
   fo.precomposite = v.precomposite;
   fo.table_shading = sc.shading && sc.shading->table();
   fo.shading_table_entries = fo.table_shading ? sc.shading->table_entries() : 0;
