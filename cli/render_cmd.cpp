@@ -244,6 +244,7 @@ int run(const RenderArgs& a) {
   check_outputs(a, {{req.variant, req.scene.view_deg}}, false);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
+  so.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
   PlatformSpec spec = PlatformSpec::load(a.platform);
   admit_run(spec, req.scene, {req.variant}, a.admission); // what the dims decide, before the volume is read
   // The volume, its classification and the frame's VP plan are made on a
@@ -312,6 +313,7 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
                std::chrono::steady_clock::time_point wall0) {
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
+  so.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
   std::vector<std::string> variants;
   for (const auto& f : frames)
     variants.push_back(f.first);

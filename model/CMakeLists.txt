@@ -15,6 +15,7 @@ add_library(pwsim_model
   mimd_machine.cpp
   simgrid_settings.cpp
   simulation.cpp
+  lean_xnet.cpp
   netbench.cpp
 )
 target_include_directories(pwsim_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <stdexcept>
 
 #include <simgrid/s4u.hpp>
 
 #include "errors.hpp"
+#include "lean_xnet.hpp"
 #include "tracing.hpp"
 
 namespace sg4 = simgrid::s4u;
@@ -40,7 +42,7 @@ std::pair<LinkParams, LinkParams> private_links(const sg4::Host* h, const std::s
 
 } // namespace
 
-Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine)
+Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet)
     : spec_(spec), topo_(spec.topology()), clusters_(topo_), clock_hz_(spec.real("clock_hz")),
       fetch_request_bytes_(static_cast<uint32_t>(spec.integer("router_fetch_request_bytes"))) {
   const uint32_t pes = topo_.pe_count();
@@ -49,12 +51,23 @@ Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine)
   xnet_up_.resize(pes);
   xnet_down_.resize(pes);
   pe_speed_.resize(pes);
+  std::pair<uint32_t, uint32_t> lean_classes{0, 0}; // the stand-ins' links: every PE's
+  if (lean_xnet) {
+    for (int k = 0; k < 2; ++k)
+      stand_in_[k] = host_or_throw(engine, spec.file(), lean_xnet_stand_in(spec, k));
+    const auto [up, down] = private_links(stand_in_[0], spec.file());
+    lean_classes = {class_of(up), class_of(down)};
+  }
   for (uint32_t p = 0; p < pes; ++p) {
     sg4::Host* h = host_or_throw(engine, spec.file(), spec.xnet().prefix + std::to_string(p));
     hosts_.push_back(h);
-    const auto [up, down] = private_links(h, spec.file());
-    xnet_up_[p] = class_of(up);
-    xnet_down_[p] = class_of(down);
+    if (lean_xnet) {
+      std::tie(xnet_up_[p], xnet_down_[p]) = lean_classes;
+    } else {
+      const auto [up, down] = private_links(h, spec.file());
+      xnet_up_[p] = class_of(up);
+      xnet_down_[p] = class_of(down);
+    }
     pe_speed_[p] = h->get_speed();
   }
   port0_ = pes;
@@ -93,6 +106,9 @@ void Machine::run_phase(const std::vector<Flow>& flows, double bytes) {
   const auto size = static_cast<uint64_t>(std::llround(bytes));
   std::vector<sg4::CommPtr> comms;
   if (fidelity_ == Fidelity::reference) {
+    if (stand_in_[0])
+      throw std::logic_error("the reference fidelity needs every PE's X-net links: load " + spec_.file() +
+                             " without SimulationOptions::lean_xnet");
     comms.reserve(flows.size());
     for (const auto& f : flows)
       comms.push_back(start_sendto(hosts_[f.src_host], hosts_[f.dst_host], size, *category_));
@@ -106,7 +122,13 @@ void Machine::run_phase(const std::vector<Flow>& flows, double bytes) {
       if (std::find(seen.begin(), seen.end(), key) != seen.end())
         continue;
       seen.push_back(key);
-      comms.push_back(start_sendto(hosts_[f.src_host], hosts_[f.dst_host], size, *category_));
+      sg4::Host* src = hosts_[f.src_host];
+      sg4::Host* dst = hosts_[f.dst_host];
+      if (stand_in_[0] && f.src_host < port0_ && f.dst_host < port0_) { // PE to PE: over the stand-ins' links
+        src = stand_in_[0];
+        dst = stand_in_[f.src_host == f.dst_host ? 0 : 1];
+      }
+      comms.push_back(start_sendto(src, dst, size, *category_));
     }
   }
   sg4::Comm::wait_all(comms);

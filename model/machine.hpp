@@ -12,6 +12,7 @@
 // step. Both use the same router pass schedule, so counts are identical.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -60,7 +61,9 @@ class TracingCategories;
 
 class Machine {
 public:
-  Machine(const PlatformSpec& spec, simgrid::s4u::Engine& engine);
+  // lean_xnet: the platform was loaded with the lean X-net (lean_xnet.hpp):
+  // the fast fidelity only.
+  Machine(const PlatformSpec& spec, simgrid::s4u::Engine& engine, bool lean_xnet = false);
   ~Machine();
   Machine(const Machine&) = delete;
   Machine& operator=(const Machine&) = delete;
@@ -164,6 +167,9 @@ private:
   Stats stats_;
 
   std::vector<simgrid::s4u::Host*> hosts_; // PEs, then router ports, then the ACU
+  // The lean X-net's two stand-ins (lean_xnet.hpp), which carry the PEs'
+  // representative flows; null with a PE's links of its own.
+  std::array<simgrid::s4u::Host*, 2> stand_in_{nullptr, nullptr};
   uint32_t port0_ = 0, acu_ = 0;
   std::vector<LinkParams> link_class_;
   std::vector<uint32_t> xnet_up_, xnet_down_, port_up_, port_down_;

@@ -1,5 +1,6 @@
 #include "simulation.hpp"
 
+#include <cstdio>
 #include <exception>
 #include <map>
 #include <stdexcept>
@@ -10,6 +11,7 @@
 #include <xbt/config.hpp>
 
 #include "errors.hpp"
+#include "lean_xnet.hpp"
 #include "simgrid_settings.hpp"
 
 namespace sg4 = simgrid::s4u;
@@ -60,8 +62,22 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
     simgrid::config::set_value("tracing/platform/topology", false);
     seal_clusters_as_parsed(*spec_);
   }
+  // The lean X-net: the file with the X-net reduced to its stand-ins, the
+  // PE hosts made in C++ (lean_xnet.hpp); the whole file when it cannot be.
+  std::string lean_file;
+  if (options.lean_xnet && !spec_->mimd() && !simgrid::config::get_value<bool>("tracing"))
+    lean_file = write_lean_platform(*spec_);
+  struct Remove {
+    const std::string& path;
+    ~Remove() {
+      if (!path.empty())
+        std::remove(path.c_str());
+    }
+  } remove_lean{lean_file};
+  if (!lean_file.empty())
+    add_pe_hosts_with_root(*spec_);
   try {
-    engine_->load_platform(platform_file);
+    engine_->load_platform(lean_file.empty() ? platform_file : lean_file);
   } catch (const simgrid::ParseError& e) {
     throw InputError(std::string("SimGrid refused the platform: ") + e.what());
   } catch (const std::invalid_argument& e) {
@@ -73,7 +89,7 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
   if (spec_->mimd())
     mimd_ = std::make_unique<MimdMachine>(*spec_);
   else
-    machine_ = std::make_unique<Machine>(*spec_, *engine_);
+    machine_ = std::make_unique<Machine>(*spec_, *engine_, !lean_file.empty());
   // SimGrid seals the platform (every host's and link's model) when it
   // first runs; here, that work is done while the caller's host work may
   // still be going on another thread (render_cmd: HostInputsAhead).

@@ -26,6 +26,11 @@ struct SimulationOptions {
   std::vector<std::string> simgrid_cfg;
   // SimGrid's log threshold (critical, error, warning, info, ...).
   std::string log_threshold = "warning";
+  // SIMD platforms, fast fidelity only: the X-net without a private link a
+  // PE (lean_xnet.hpp); a million PEs load in half the time and memory.
+  // Not with SimGrid's tracing (it draws every link); the machine then
+  // refuses the reference fidelity.
+  bool lean_xnet = false;
 };
 
 class Simulation {

@@ -43,7 +43,7 @@ add_dependencies(test_cli pwsim)
 # The programs on the machine models: SIMD and MIMD variants, node
 # sampling, stability, scenes and volumes.
 pwsim_test(test_render test_render.cpp test_variant_images.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
-           test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp test_timeline.cpp)
+           test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp test_timeline.cpp test_lean_xnet.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
                       ${TEEM_LIBRARY})
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)

@@ -1,0 +1,83 @@
+#include "lean_xnet.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <regex>
+#include <sstream>
+
+#include <unistd.h>
+
+#include <simgrid/s4u.hpp>
+
+namespace sg4 = simgrid::s4u;
+
+namespace pwsim {
+
+std::string lean_xnet_stand_in(const PlatformSpec& spec, int k) {
+  return spec.xnet().prefix + "rep-" + std::to_string(k);
+}
+
+namespace {
+
+// The X-net cluster's element, from its line to the end of the tag,
+// with its prefix and radical replaced; false when they are not there.
+bool reduce_cluster(std::string& text, const PlatformSpec& spec) {
+  size_t at = 0;
+  for (int line = 1; line < spec.xnet().line && at != std::string::npos; ++line)
+    at = text.find('\n', at) + 1;
+  const size_t from = at == std::string::npos ? at : text.find("<cluster", at);
+  const size_t to = from == std::string::npos ? from : text.find('>', from);
+  if (to == std::string::npos)
+    return false;
+  std::string tag = text.substr(from, to - from);
+  const std::regex prefix(R"(\bprefix\s*=\s*"[^"]*")"), radical(R"(\bradical\s*=\s*"[^"]*")"),
+      id(R"(\bid\s*=\s*")" + spec.xnet().id + "\"");
+  if (!std::regex_search(tag, id) || !std::regex_search(tag, prefix) || !std::regex_search(tag, radical))
+    return false;
+  tag = std::regex_replace(tag, prefix, "prefix=\"" + spec.xnet().prefix + "rep-\"");
+  tag = std::regex_replace(tag, radical, "radical=\"0-1\"");
+  text.replace(from, to - from, tag);
+  return true;
+}
+
+} // namespace
+
+std::string write_lean_platform(const PlatformSpec& spec) {
+  std::ifstream in(spec.file(), std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  if (!in || !reduce_cluster(text, spec))
+    return "";
+  std::string path = (std::filesystem::temp_directory_path() / "pwsim-lean-XXXXXX.xml").string();
+  const int fd = mkstemps(path.data(), 4);
+  if (fd < 0)
+    return "";
+  const bool ok = write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  close(fd);
+  if (!ok) {
+    std::filesystem::remove(path);
+    return "";
+  }
+  return path;
+}
+
+void add_pe_hosts_with_root(const PlatformSpec& spec) {
+  const ClusterSpec x = spec.xnet();
+  auto done = std::make_shared<bool>(false);
+  // The first zone SimGrid creates is the file's root zone.
+  sg4::NetZone::on_creation_cb([x, done](const sg4::NetZone& root) {
+    if (*done)
+      return;
+    *done = true;
+    sg4::NetZone* pes = sg4::create_empty_zone(x.id + "-pes");
+    pes->set_parent(&root);
+    for (uint32_t p = 0; p < x.count; ++p)
+      pes->create_host(x.prefix + std::to_string(p), x.speed_flops);
+    pes->seal();
+  });
+}
+
+} // namespace pwsim
