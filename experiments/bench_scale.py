@@ -17,7 +17,7 @@ Each series is fitted on a log-log scale, y = a x^k, by least squares; the
 exponents k are printed, written to OUT/bench_scale.json and drawn in
 OUT/bench_scale.png. The default run is short (about a minute here: 64^3 and
 128^3, up to 16384 PEs); --large adds 256^3 and 512^3 (up to 262144 PEs,
-several GB), the 1024^3 point (refused before it starts when the host-memory
+several GB; the fixed volume up to 1048576 PEs), the 1024^3 point (refused before it starts when the host-memory
 estimate exceeds the memory available) and platforms of up to 1024 x 1024
 PEs (several minutes and up to about 8 GB).
 
@@ -186,7 +186,7 @@ def main():
     variants = args.variants.split(",")
     sizes = [64, 128] + ([256, 512] if args.large else [])
     per_pe_pes = {n: max(256, n ** 3 // VOXELS_PER_PE) for n in sizes}
-    volume_pes = [1024, 4096, 16384] + ([65536, 262144] if args.large else [])
+    volume_pes = [1024, 4096, 16384] + ([65536, 262144, 1048576] if args.large else [])
     platform_pes = [1024, 4096, 16384, 65536] + ([262144, 1048576] if args.large else [])
     series = args.series.split(",")
     doc = {"view_deg": VIEW, "voxels_per_pe": VOXELS_PER_PE, "large": args.large, "series": series,
