@@ -10,6 +10,7 @@
 #include "frame_child.hpp"
 #include "progress.hpp"
 #include "errors.hpp"
+#include "machine_change.hpp"
 #include "render.hpp"
 #include "setting_options.hpp"
 #include "variants.hpp"
@@ -26,6 +27,7 @@ struct RenderArgs {
   std::string view;
   std::string variants; // --variants V,V,...: several frames in one process
   std::string views;    // --views "RX,RY,RZ;...": the same
+  std::vector<std::string> machine; // --machine NAME=VALUE
   SettingOptions settings; // --set and the render settings' options (setting_options.hpp)
   std::optional<double> threshold;
   std::string image;
@@ -245,7 +247,7 @@ int run(const RenderArgs& a) {
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   so.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
-  PlatformSpec spec = PlatformSpec::load(a.platform);
+  PlatformSpec spec = load_platform(a.platform, a.machine);
   admit_run(spec, req.scene, {req.variant}, a.admission); // what the dims decide, before the volume is read
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
@@ -317,7 +319,7 @@ int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pa
   std::vector<std::string> variants;
   for (const auto& f : frames)
     variants.push_back(f.first);
-  PlatformSpec spec = PlatformSpec::load(a.platform);
+  PlatformSpec spec = load_platform(a.platform, a.machine);
   AdmissionOptions admission = a.admission; // before the volume is read (admission.hpp)
   admission.keep_going = a.keep_going;
   admit_run(spec, req.scene, variants, admission);
@@ -406,6 +408,7 @@ Runner add_render(CLI::App& app) {
                "the report as {\"variant\", \"view_deg\", \"error\"} and said on stderr, and the other frames run "
                "(exit status 0, also when every frame is refused: the list says so)");
   a->settings.add_to(app);
+  add_machine_option(app, a->machine);
   app.add_option("--image", a->image, "write the image: PNG (8-bit), and the float image beside it (.exr)");
   app.add_option("--float-image", a->float_image, "where to write the float image (.exr, .tif): C in channel Y (premultiplied grey) and A");
   app.add_option("--report", a->report, "write the JSON run report");

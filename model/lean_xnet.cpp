@@ -45,7 +45,7 @@ bool reduce_cluster(std::string& text, const PlatformSpec& spec) {
 } // namespace
 
 std::string write_lean_platform(const PlatformSpec& spec) {
-  std::ifstream in(spec.file(), std::ios::binary);
+  std::ifstream in(spec.load_path(), std::ios::binary); // with any --machine change
   std::stringstream ss;
   ss << in.rdbuf();
   std::string text = ss.str();

@@ -18,10 +18,10 @@ namespace pwsim {
 // The stand-in hosts' names.
 std::string lean_xnet_stand_in(const PlatformSpec& spec, int k);
 
-// A copy of spec's file with the X-net cluster reduced to its two
-// stand-ins, written to a fresh temporary file (the caller removes it);
-// "" when the cluster's element cannot be found as expected (then the
-// whole file is loaded).
+// A copy of spec's file (its load_path: with any --machine change) with
+// the X-net cluster reduced to its two stand-ins, written to a fresh
+// temporary file (the caller removes it); "" when the cluster's element
+// cannot be found as expected (then the whole file is loaded).
 std::string write_lean_platform(const PlatformSpec& spec);
 
 // Makes the PE hosts (spec's X-net names and speed) in a zone of their own

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 
@@ -62,6 +63,14 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
     simgrid::config::set_value("tracing/platform/topology", false);
     seal_clusters_as_parsed(*spec_);
   }
+  struct RemoveCopy { // a --machine copy goes once SimGrid has read it, however that ends
+    const PlatformSpec& s;
+    ~RemoveCopy() {
+      std::error_code ec;
+      if (s.temporary_copy())
+        std::filesystem::remove(s.load_path(), ec);
+    }
+  } remove_copy{*spec_};
   // The lean X-net: the file with the X-net reduced to its stand-ins, the
   // PE hosts made in C++ (lean_xnet.hpp); the whole file when it cannot be.
   std::string lean_file;
@@ -77,7 +86,7 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
   if (!lean_file.empty())
     add_pe_hosts_with_root(*spec_);
   try {
-    engine_->load_platform(lean_file.empty() ? platform_file : lean_file);
+    engine_->load_platform(lean_file.empty() ? spec_->load_path() : lean_file);
   } catch (const simgrid::ParseError& e) {
     throw InputError(std::string("SimGrid refused the platform: ") + e.what());
   } catch (const std::invalid_argument& e) {
