@@ -88,7 +88,10 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
   try {
     engine_->load_platform(lean_file.empty() ? spec_->load_path() : lean_file);
   } catch (const simgrid::ParseError& e) {
-    throw InputError(std::string("SimGrid refused the platform: ") + e.what());
+    std::string what = e.what(); // it names the file it parsed: the lean copy's name is not the user's
+    for (size_t at; !lean_file.empty() && (at = what.find(lean_file)) != std::string::npos;)
+      what.replace(at, lean_file.size(), spec_->load_path());
+    throw InputError("SimGrid refused the platform: " + what);
   } catch (const std::invalid_argument& e) {
     throw InputError(platform_file + ": SimGrid refused the platform: " + e.what());
   } catch (const std::out_of_range& e) { // e.g. an unknown <config> setting; a list of every setting follows

@@ -11,6 +11,7 @@
 #include <nifti/nifti1_io.h>
 #include <teem/nrrd.h>
 
+#include "quiet_stderr.hpp"
 #include "volume_io.hpp"
 
 namespace pwsim {
@@ -72,6 +73,7 @@ std::optional<VolumeHeader> peek_nifti(const std::string& path) {
   if (file_size(path) == 0)
     return std::nullopt;
   nifti_set_debug_level(0);
+  QuietStderr quiet;
   int swapped = 0;
   nifti_1_header* h = nifti_read_header(path.c_str(), &swapped, 1);
   if (!h)
@@ -93,13 +95,14 @@ std::optional<VolumeHeader> peek_nrrd(const std::string& path) {
   NrrdIoState* nio = nrrdIoStateNew();
   nrrdIoStateSet(nio, nrrdIoStateSkipData, 1);
   std::optional<VolumeHeader> out;
-  if (nrrdLoad(nrrd, path.c_str(), nio) == 0 && nrrd->dim == 3 && nrrd->axis[0].size <= UINT32_MAX &&
+  const bool read = nrrdLoad(nrrd, path.c_str(), nio) == 0;
+  if (!read)
+    free(biffGetDone(NRRD)); // the load says it
+  if (read && nrrd->dim == 3 && nrrd->axis[0].size <= UINT32_MAX &&
       nrrd->axis[1].size <= UINT32_MAX && nrrd->axis[2].size <= UINT32_MAX) {
     const Dims d{static_cast<uint32_t>(nrrd->axis[0].size), static_cast<uint32_t>(nrrd->axis[1].size),
                  static_cast<uint32_t>(nrrd->axis[2].size)};
     out = checked(d, nrrd->type == nrrdTypeUChar ? std::optional<bool>(true) : std::nullopt);
-  } else {
-    free(biffGetDone(NRRD)); // the load says it
   }
   nrrdNuke(nrrd);
   nrrdIoStateNix(nio);

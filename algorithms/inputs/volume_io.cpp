@@ -19,6 +19,7 @@
 #include <teem/nrrd.h>
 
 #include "errors.hpp"
+#include "quiet_stderr.hpp"
 
 namespace pwsim {
 
@@ -161,34 +162,6 @@ Volume load_den(const std::string& path) {
   convert<uint8_t>(b + header, len, v.v);
   return v;
 }
-
-// nifticlib writes "** ERROR: ..." lines to stderr whatever its debug
-// level; pwsim reports one line of its own, so stderr is closed around its
-// calls (restored on every path).
-class QuietStderr {
-public:
-  QuietStderr() {
-    std::fflush(stderr);
-    saved_ = dup(2);
-    const int null = open("/dev/null", O_WRONLY);
-    if (null >= 0) {
-      dup2(null, 2);
-      close(null);
-    }
-  }
-  ~QuietStderr() {
-    std::fflush(stderr);
-    if (saved_ >= 0) {
-      dup2(saved_, 2);
-      close(saved_);
-    }
-  }
-  QuietStderr(const QuietStderr&) = delete;
-  QuietStderr& operator=(const QuietStderr&) = delete;
-
-private:
-  int saved_ = -1;
-};
 
 Volume load_nifti(const std::string& path) {
   std::error_code ec;
