@@ -86,8 +86,9 @@ std::array<uint32_t, 3> MimdMachine::node_coords(uint32_t node) const {
 uint32_t MimdMachine::hops(uint32_t a, uint32_t b) const {
   if (node_of(a) == node_of(b))
     return 0;
-  if (spec_.fat_tree()) {
-    // Up to the nearest common switch and down again: the links SimGrid routes.
+  if (!spec_.torus()) {
+    // The links SimGrid routes: a fat tree's up to the nearest common switch
+    // and down again, a dragonfly's minimal route between groups.
     std::vector<sg4::Link*> links;
     double lat = 0;
     impl_->host_of(*this, a)->route_to(impl_->host_of(*this, b), links, &lat);
@@ -152,6 +153,7 @@ void MimdMachine::put(uint32_t pe, uint32_t dst, uint32_t box, std::unique_ptr<P
   pe_[pe].messages += 1;
   pe_[pe].bytes += wire_bytes;
   OpCounters oc;
+  oc.unit = MachineUnit::network;
   oc.messages = 1;
   oc.bytes = wire_bytes;
   oc.hop_transfers = hops(pe, dst);
@@ -198,6 +200,7 @@ void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, co
   pe_[pe].messages += 2;
   pe_[pe].bytes += request_bytes_ + reply_bytes;
   OpCounters oc;
+  oc.unit = MachineUnit::network;
   oc.messages = 2;
   oc.bytes = request_bytes_ + reply_bytes;
   oc.hop_transfers = 2 * uint64_t{hops(pe, dst)};

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "errors.hpp"
+#include "family.hpp"
 #include "frame.hpp"
 #include "memory.hpp"
 #include "octree.hpp"
@@ -13,14 +14,14 @@
 
 namespace pwsim {
 
-void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, bool mimd) {
+void refuse_before_the_read(const VariantInfo& v, const Layout& L, const MachineFamily& family) {
   if (v.octree && L.padded())
     throw InputError("variant " + v.name + " needs volume dims divisible by the machine's " +
                      std::to_string(L.blocks[0]) + "x" + std::to_string(L.blocks[1]) + "x" +
                      std::to_string(L.blocks[2]) + " blocks (the octrees are per full block); variant 0 and "
                      "precomposite take any dims");
-  if (mimd && !v.mimd)
-    throw InputError(v.why_not_mimd);
+  if (!family.runs(v))
+    throw InputError(family.why_not(v));
   if (v.octree && std::max({L.sub[0], L.sub[1], L.sub[2]}) > 256)
     throw InputError("variant " + v.name + " needs sub-volumes of at most 256 voxels a side (32-bit octree codes), "
                      "but " + std::to_string(L.vol[0]) + "x" + std::to_string(L.vol[1]) + "x" +
@@ -182,7 +183,7 @@ void admit_frame(const PlatformSpec& spec, const Scene& scene, const std::string
   if (!header)
     return;
   const Layout L = frame_layout(spec, header->dims);
-  refuse_what_cannot_run(v, L, spec.mimd());
+  refuse_before_the_read(v, L, family_of(spec));
   admit_memory(spec, scene, v, L, header->byte_valued);
 }
 

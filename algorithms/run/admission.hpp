@@ -16,15 +16,18 @@
 
 namespace pwsim {
 
-// InputError for a registry row that cannot run on layout L: an octree
-// variant on dims its blocks do not divide, or on blocks above 256 voxels
-// a side (32-bit octree codes); a row without a MIMD program on a MIMD
-// platform.
-void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, bool mimd);
+class MachineFamily; // family.hpp
+
+// InputError for a registry row that cannot run on layout L, in the words
+// of render.cpp's refuse_what_cannot_run: an octree variant on dims its
+// blocks do not divide, a row the machine family does not run; and an
+// octree variant on blocks above 256 voxels a side (32-bit octree codes,
+// refused here only: the frame would throw std::invalid_argument, exit 1).
+void refuse_before_the_read(const VariantInfo& v, const Layout& L, const MachineFamily& family);
 
 // For a frame of `variant` with `scene` on `spec`, in render()'s order: an
 // unknown variant; then, when the volume's header (or built-in name) gives
-// its dims (peek_volume), the layout on the PE grid, refuse_what_cannot_run
+// its dims (peek_volume), the layout on the PE grid, refuse_before_the_read
 // and the PE memory of the variant, filter and halo (check_memory's
 // words). Exact for variant 0, precomposite, variant 1 and every MIMD
 // frame when the volume's type fixes how its values are stored; otherwise
