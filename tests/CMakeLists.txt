@@ -41,7 +41,7 @@ target_link_libraries(test_settings PRIVATE pwsim_run)
 pwsim_test(test_machine test_machine.cpp)
 target_link_libraries(test_machine PRIVATE pwsim_model pwsim_test_harness)
 
-pwsim_test(test_cli test_cli.cpp test_cli_paths.cpp test_simgrid_tracing.cpp test_machine_change.cpp)
+pwsim_test(test_cli test_cli.cpp test_cli_paths.cpp test_simgrid_tracing.cpp test_machine_change.cpp test_admission.cpp)
 target_link_libraries(test_cli PRIVATE pwsim_model pwsim_test_harness)
 add_dependencies(test_cli pwsim)
 
@@ -49,7 +49,7 @@ add_dependencies(test_cli pwsim)
 # sampling, stability, scenes and volumes.
 pwsim_test(test_render test_render.cpp test_variant_images.cpp test_simd.cpp test_node_sampling.cpp test_filters_render.cpp test_assignment.cpp test_scene_volume.cpp
            test_step_schedule.cpp test_octree.cpp test_stability.cpp test_mimd.cpp test_dragonfly.cpp test_timeline.cpp
-           test_published_numbers.cpp)
+           test_published_numbers.cpp test_lean_xnet.cpp)
 target_link_libraries(test_render PRIVATE pwsim_algorithms pwsim_test_harness ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY}
                       ${TEEM_LIBRARY})
 target_include_directories(test_render SYSTEM PRIVATE /usr/include/nifti)

@@ -11,7 +11,8 @@ PKGS=(cmake g++ make pkg-config python3
       googletest libgtest-dev
       nlohmann-json3-dev libcli11-dev libtomlplusplus-dev libpugixml-dev libdivide-dev
       libnifti2-dev libniftiio-dev libteem-dev mricron-data libvolpack1-dev
-      pajeng)
+      pajeng
+      python3-numpy python3-matplotlib snakemake)  # the experiment checks of the quick suite (WhatifSweep, ...)
 
 missing=()
 for p in "${PKGS[@]}"; do

@@ -1,0 +1,61 @@
+// Refusals before the work: what the platform, the scene and the volume's
+// dims decide about a frame, said before the volume is read, classified or
+// rendered (docs/architecture.md, "Refusals before the work"). The frame
+// itself makes the same checks again; where the dims decide, its words and
+// numbers are the ones said here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "layout.hpp"
+#include "platform_spec.hpp"
+#include "scene.hpp"
+#include "variants.hpp"
+
+namespace pwsim {
+
+class MachineFamily; // family.hpp
+
+// InputError for a registry row that cannot run on layout L, in the words
+// of render.cpp's refuse_what_cannot_run: an octree variant on dims its
+// blocks do not divide, a row the machine family does not run; and an
+// octree variant on blocks above 256 voxels a side (32-bit octree codes,
+// refused here only: the frame would throw std::invalid_argument, exit 1).
+void refuse_before_the_read(const VariantInfo& v, const Layout& L, const MachineFamily& family);
+
+// For a frame of `variant` with `scene` on `spec`, in render()'s order: an
+// unknown variant; then, when the volume's header (or built-in name) gives
+// its dims (peek_volume), the layout on the PE grid, refuse_before_the_read
+// and the PE memory of the variant, filter and halo (check_memory's
+// words). Exact for variant 0, precomposite, variant 1 and every MIMD
+// frame when the volume's type fixes how its values are stored; otherwise
+// the least the frame could need (values taken as bytes or float32,
+// whichever is smaller; an octree without its nodes), refused with a note
+// that it is a lower bound. Nothing when the header cannot say: the load
+// says what is wrong.
+void admit_frame(const PlatformSpec& spec, const Scene& scene, const std::string& variant);
+
+// The host memory a run of one frame of `v` on `dims` on `spec` takes at
+// its peak, estimated from measurements of whole runs on this kind of
+// machine (admission.cpp: a base, the SimGrid platform's bytes a PE, and a
+// frame's bytes a voxel by kind of variant; docs/architecture.md).
+uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v);
+// MemAvailable of /proc/meminfo in bytes; 0 when it cannot be read.
+uint64_t available_host_memory_bytes();
+
+struct AdmissionOptions {
+  bool keep_going = false;         // a frame's own refusals are left to the frame (render --keep-going)
+  uint64_t host_memory_bytes = 0;  // host memory a run may take; 0: available_host_memory_bytes()
+  bool ignore_host_memory = false; // --ignore-host-memory: no host-memory refusal
+};
+
+// Before a run of frames of `variants`: admit_frame for each (unless
+// keep_going), then, when the volume's header gives its dims, an
+// InputError when the largest frame's host_memory_estimate_bytes exceeds
+// the host memory (unless ignore_host_memory).
+void admit_run(const PlatformSpec& spec, const Scene& scene, const std::vector<std::string>& variants,
+               const AdmissionOptions& options);
+
+} // namespace pwsim
