@@ -38,10 +38,12 @@ TEST(LeanXnet, FastOnItEqualsReferenceOnTheWholeFile) {
     const json ref = frame("platforms/mp1-1024.xml", variant, Fidelity::reference, false);
     const json lean = frame("platforms/mp1-1024.xml", variant, Fidelity::fast, true);
     ASSERT_GT(ref["time_s"]["total"].get<double>(), 0.0) << variant;
-    for (const auto& [k, v] : ref["time_s"].items())
-      if (v.is_number())
+    for (const auto& [k, v] : ref["time_s"].items()) {
+      if (v.is_number()) {
         EXPECT_NEAR(lean["time_s"][k].get<double>(), v.get<double>(), 1e-9 * std::fabs(v.get<double>()))
             << variant << " " << k;
+      }
+    }
     EXPECT_EQ(lean["router"], ref["router"]) << variant;
     EXPECT_EQ(lean["xnet"], ref["xnet"]) << variant;
     EXPECT_EQ(lean["image"], ref["image"]) << variant;
