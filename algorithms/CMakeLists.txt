@@ -47,7 +47,8 @@ set_target_properties(pwsim_imageio PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIREC
 target_compile_definitions(pwsim_core PRIVATE PWSIM_IMAGEIO_MODULE_PATH="$<TARGET_FILE:pwsim_imageio>")
 add_dependencies(pwsim_core pwsim_imageio)
 
-add_library(pwsim_inputs inputs/volume_io.cpp inputs/volume_header.cpp inputs/scene.cpp inputs/settings.cpp)
+add_library(pwsim_inputs inputs/volume_io.cpp inputs/volume_header.cpp inputs/scene.cpp inputs/scene_writer.cpp
+            inputs/settings.cpp)
 target_include_directories(pwsim_inputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inputs)
 target_include_directories(pwsim_inputs SYSTEM PRIVATE /usr/include/nifti)
 target_link_libraries(pwsim_inputs PUBLIC pwsim_core nlohmann_json::nlohmann_json

@@ -22,11 +22,11 @@ namespace pwsim {
 Simulation::Simulation(const std::string& platform_file, const SimulationOptions& options)
     : Simulation(PlatformSpec::load(platform_file), options) {}
 
-Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
-    : spec_(std::make_unique<PlatformSpec>(std::move(spec))) {
-  const std::string& platform_file = spec_->file();
-  if (sg4::Engine::has_instance())
-    throw std::logic_error("a process holds one pwsim::Simulation at a time (SimGrid's engine is a singleton)");
+namespace {
+
+// SimGrid's engine with pwsim's logging and the --cfg settings; a setting
+// SimGrid refuses is an InputError naming it.
+std::unique_ptr<sg4::Engine> make_engine(const SimulationOptions& options) {
   std::vector<std::string> args{"pwsim", "--log=root.thres:" + options.log_threshold,
                                 "--log=root.fmt:[%10.6r]%e[%c/%p]%e%m%n"};
   std::string given; // the settings as given, for SimGrid's own refusals
@@ -41,7 +41,7 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
   argv.push_back(nullptr);
   int argc = static_cast<int>(args.size());
   try {
-    engine_ = std::make_unique<sg4::Engine>(&argc, argv.data());
+    return std::make_unique<sg4::Engine>(&argc, argv.data());
   } catch (const std::exception& e) {
     // An unknown name, or a value of the wrong type: SimGrid's first line
     // (a list of every setting follows an unknown name).
@@ -49,20 +49,55 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
     throw InputError((given.empty() ? std::string("SimGrid") : given + ": SimGrid") + " refused a setting: " +
                      what.substr(0, what.find('\n')));
   }
+}
+
+// SimGrid's tracing as far as SimGrid 3.32 can do it on this platform;
+// true when the SIMD clusters are to be sealed as parsed (Simulation).
+bool prepare_tracing(const PlatformSpec& spec, const SimulationOptions& options) {
   // SimGrid 3.32 records categorised utilisation under the uncategorised
   // variables, and dies when they are not declared (tracing.hpp).
   if (simgrid::config::get_value<bool>("tracing/categorized"))
     simgrid::config::set_value("tracing/uncategorized", true);
-  if (simgrid::config::get_value<bool>("tracing") && !spec_->mimd()) {
-    // SimGrid 3.32 cannot draw the topology graph of a flat <cluster>
-    // (the SIMD platforms' X-net, router and ACU): it crashes.
-    for (const auto& c : options.simgrid_cfg)
-      if (c.starts_with("tracing/platform/topology:") && !c.ends_with(":no") && !c.ends_with(":0"))
-        throw InputError("--cfg " + c + ": SimGrid 3.32 crashes drawing the topology of " + platform_file +
-                         "'s clusters; SIMD platforms trace with tracing/platform/topology:no (the default here)");
-    simgrid::config::set_value("tracing/platform/topology", false);
-    seal_clusters_as_parsed(*spec_);
+  if (!simgrid::config::get_value<bool>("tracing") || spec.mimd())
+    return false;
+  // SimGrid 3.32 cannot draw the topology graph of a flat <cluster>
+  // (the SIMD platforms' X-net, router and ACU): it crashes.
+  for (const auto& c : options.simgrid_cfg)
+    if (c.starts_with("tracing/platform/topology:") && !c.ends_with(":no") && !c.ends_with(":0"))
+      throw InputError("--cfg " + c + ": SimGrid 3.32 crashes drawing the topology of " + spec.file() +
+                       "'s clusters; SIMD platforms trace with tracing/platform/topology:no (the default here)");
+  simgrid::config::set_value("tracing/platform/topology", false);
+  return true;
+}
+
+// SimGrid loads `path` (the file, its --machine copy or its lean copy
+// `lean_file`); what it refuses is an InputError naming the user's file.
+void load_into(sg4::Engine& engine, const std::string& path, const PlatformSpec& spec, const std::string& lean_file) {
+  const std::string& platform_file = spec.file();
+  try {
+    engine.load_platform(path);
+  } catch (const simgrid::ParseError& e) {
+    std::string what = e.what(); // it names the file it parsed: the lean copy's name is not the user's
+    for (size_t at; !lean_file.empty() && (at = what.find(lean_file)) != std::string::npos;)
+      what.replace(at, lean_file.size(), spec.load_path());
+    throw InputError("SimGrid refused the platform: " + what);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(platform_file + ": SimGrid refused the platform: " + e.what());
+  } catch (const std::out_of_range& e) { // e.g. an unknown <config> setting; a list of every setting follows
+    const std::string what = e.what();
+    throw InputError(platform_file + ": SimGrid refused the platform: " + what.substr(0, what.find('\n')));
   }
+}
+
+} // namespace
+
+Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
+    : spec_(std::make_unique<PlatformSpec>(std::move(spec))) {
+  if (sg4::Engine::has_instance())
+    throw std::logic_error("a process holds one pwsim::Simulation at a time (SimGrid's engine is a singleton)");
+  engine_ = make_engine(options);
+  if (prepare_tracing(*spec_, options))
+    seal_clusters_as_parsed(*spec_);
   struct RemoveCopy { // a --machine copy goes once SimGrid has read it, however that ends
     const PlatformSpec& s;
     ~RemoveCopy() {
@@ -85,19 +120,7 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
   } remove_lean{lean_file};
   if (!lean_file.empty())
     add_pe_hosts_with_root(*spec_);
-  try {
-    engine_->load_platform(lean_file.empty() ? spec_->load_path() : lean_file);
-  } catch (const simgrid::ParseError& e) {
-    std::string what = e.what(); // it names the file it parsed: the lean copy's name is not the user's
-    for (size_t at; !lean_file.empty() && (at = what.find(lean_file)) != std::string::npos;)
-      what.replace(at, lean_file.size(), spec_->load_path());
-    throw InputError("SimGrid refused the platform: " + what);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(platform_file + ": SimGrid refused the platform: " + e.what());
-  } catch (const std::out_of_range& e) { // e.g. an unknown <config> setting; a list of every setting follows
-    const std::string what = e.what();
-    throw InputError(platform_file + ": SimGrid refused the platform: " + what.substr(0, what.find('\n')));
-  }
+  load_into(*engine_, lean_file.empty() ? spec_->load_path() : lean_file, *spec_, lean_file);
   if (spec_->mimd())
     mimd_ = std::make_unique<MimdMachine>(*spec_);
   else

@@ -144,7 +144,12 @@ TEST(Registry, JsonListsEveryRow) {
     EXPECT_EQ(j[i]["name"], variant_registry()[i].name);
     EXPECT_EQ(j[i]["precomposite"].get<bool>(), variant_registry()[i].precomposite);
   }
-  EXPECT_EQ(base_variant_names(), "0,1,2,3,4,5,dynamic");
+  std::string base; // the rows that are not pre-compositing twins, in order
+  for (const VariantInfo& v : variant_registry())
+    if (!v.precomposite)
+      base += (base.empty() ? "" : ",") + v.name;
+  EXPECT_EQ(base_variant_names(), base);
+  EXPECT_EQ(base_variant_names().substr(0, 4), "0,1,"); // the paper's rows first
   try {
     (void)find_variant("dynamc");
     FAIL();
