@@ -31,20 +31,6 @@ void refuse_before_the_read(const VariantInfo& v, const Layout& L, const Machine
 
 namespace {
 
-// The FrameOptions fields PE memory depends on, as render.cpp's
-// frame_options sets them (the scene's settings with the variant's fixed
-// ones; tests CliAdmission.* hold the two to the same words).
-FrameOptions memory_options(const Scene& sc, const VariantInfo& v) {
-  FrameOptions fo;
-  const RenderSettings rs = v.settings_for(sc.render);
-  fo.filter = rs.filter;
-  fo.halo = rs.halo;
-  fo.precomposite = v.precomposite;
-  fo.table_shading = sc.shading && sc.shading->table();
-  fo.shading_table_entries = fo.table_shading ? sc.shading->table_entries() : 0;
-  return fo;
-}
-
 // What a frame needs of a PE besides its block, table, samples and
 // columns, from the dims alone; `exact` false when the voxels add to it.
 struct Extra {
@@ -77,7 +63,7 @@ std::string frame_what(const VariantInfo& v, const FrameOptions& fo, int64_t h, 
 
 void admit_memory(const PlatformSpec& spec, const Scene& scene, const VariantInfo& v, const Layout& L,
                   std::optional<bool> byte_valued) {
-  const FrameOptions fo = memory_options(scene, v);
+  const FrameOptions fo = frame_options(scene, v); // as the frame will have them
   const int64_t h = frame_halo(fo, L);
   const Extra extra = extra_bytes(v, fo, L, h, spec.mimd());
   MemoryUse use = frame_memory(L, h, byte_valued.value_or(true), extra.bytes);

@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "errors.hpp"
+#include "admission.hpp"
 #include "family.hpp"
 #include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
@@ -21,6 +22,38 @@ Volume load_scene_volume(const Scene& s) {
 }
 
 namespace {
+
+PlatformFacts platform_facts(Simulation& sim, const MachineFamily& family) {
+  const PlatformSpec& s = sim.spec();
+  PlatformFacts p;
+  p.file = s.file();
+  p.pes = s.integer("pe_count");
+  p.machine = s.text("machine");
+  p.mimd = sim.mimd();
+  p.pe_memory_bytes = s.integer("pe_memory_bytes");
+  family.describe(sim, p);
+  p.props = s.props();
+  p.simgrid_config = s.simgrid_config();
+  p.machine_changes = s.machine_changes();
+  return p;
+}
+
+// What the layout and the family refuse of the variant: the checks made
+// before the volume is read (admission.hpp), made again for a run whose
+// volume came another way.
+void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, const MachineFamily& family) {
+  refuse_before_the_read(v, L, family);
+}
+
+void check_image(const Classified& cls, RunResult& r) {
+  ImageCheck ic;
+  r.reference = raycast(cls, r.scene.view_deg, filter_name(r.scene.render.filter), &ic.raycaster,
+                        r.scene.render.early_termination);
+  ic.vs_reference = compare_images(r.image, r.reference);
+  r.check = ic;
+}
+
+} // namespace
 
 // The frame's options: the scene's settings with the variant's fixed ones
 // (VariantInfo::fixes) applied.
@@ -41,41 +74,6 @@ FrameOptions frame_options(const Scene& sc, const VariantInfo& v) {
   fo.shading_table_entries = fo.table_shading ? sc.shading->table_entries() : 0;
   return fo;
 }
-
-PlatformFacts platform_facts(Simulation& sim, const MachineFamily& family) {
-  const PlatformSpec& s = sim.spec();
-  PlatformFacts p;
-  p.file = s.file();
-  p.pes = s.integer("pe_count");
-  p.machine = s.text("machine");
-  p.mimd = sim.mimd();
-  p.pe_memory_bytes = s.integer("pe_memory_bytes");
-  family.describe(sim, p);
-  p.props = s.props();
-  p.simgrid_config = s.simgrid_config();
-  p.machine_changes = s.machine_changes();
-  return p;
-}
-
-void refuse_what_cannot_run(const VariantInfo& v, const Layout& L, const MachineFamily& family) {
-  if (v.octree && L.padded())
-    throw InputError("variant " + v.name + " needs volume dims divisible by the machine's " +
-                     std::to_string(L.blocks[0]) + "x" + std::to_string(L.blocks[1]) + "x" +
-                     std::to_string(L.blocks[2]) + " blocks (the octrees are per full block); variant 0 and "
-                     "precomposite take any dims");
-  if (!family.runs(v))
-    throw InputError(family.why_not(v));
-}
-
-void check_image(const Classified& cls, RunResult& r) {
-  ImageCheck ic;
-  r.reference = raycast(cls, r.scene.view_deg, filter_name(r.scene.render.filter), &ic.raycaster,
-                        r.scene.render.early_termination);
-  ic.vs_reference = compare_images(r.image, r.reference);
-  r.check = ic;
-}
-
-} // namespace
 
 Layout frame_layout(const PlatformSpec& spec, const Dims& dims) {
   return family_of(spec).layout(spec, dims);

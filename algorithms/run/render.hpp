@@ -56,6 +56,10 @@ struct RenderOutcome : RunResult {
 
 Volume load_scene_volume(const Scene& s);
 
+// The frame's options: the scene's settings with the variant's fixed ones
+// (VariantInfo::fixes) applied, and what the variant itself decides.
+FrameOptions frame_options(const Scene& sc, const VariantInfo& v);
+
 // The layout of a volume on a platform's PEs (InputError when it cannot have one).
 Layout frame_layout(const PlatformSpec& spec, const Dims& dims);
 
