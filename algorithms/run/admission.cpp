@@ -31,59 +31,29 @@ void refuse_before_the_read(const VariantInfo& v, const Layout& L, const Machine
 
 namespace {
 
-// What a frame needs of a PE besides its block, table, samples and
-// columns, from the dims alone; `exact` false when the voxels add to it.
-struct Extra {
-  uint64_t bytes = 0;
-  bool exact = true;
-};
-
-Extra extra_bytes(const VariantInfo& v, const FrameOptions& fo, const Layout& L, int64_t h, bool mimd) {
-  const uint64_t V = L.voxels_per_pe(), shading = shading_memory(fo, L, h);
-  if (mimd) // mimd_render.cpp's check_memory: the pending records
-    return {V * sizeof(SampleRecord) + shading, true};
-  if (!v.octree) // variant0.cpp's preprocess
-    return {(fo.precomposite ? V * 12 : 0) + shading, true};
-  // octree_variants.cpp's check_memory_before_rotation: every voxel a node
-  // only without empty removal and condensation (variant 1).
-  const bool every_voxel = !v.octree->remove_empty && v.octree->condensation == Condensation::none;
-  if (!every_voxel)
-    return {shading, false};
-  return {V * octree_node_bytes + (fo.precomposite ? V * 12 : 0) + shading, true};
-}
-
-// What the frame's own check names it by.
-std::string frame_what(const VariantInfo& v, const FrameOptions& fo, int64_t h, bool mimd) {
-  if (mimd)
-    return filter_and_halo(fo, h);
-  if (!v.octree)
-    return std::string("variant ") + (fo.precomposite ? "precomposite" : "0") + filter_and_halo(fo, h);
-  return "variant " + v.octree->name + (fo.precomposite ? " with pre-compositing" : "") + filter_and_halo(fo, h);
-}
-
+// The frame's PE memory from the dims alone (its family's need beyond the
+// block), refused in the frame's own words when it cannot fit.
 void admit_memory(const PlatformSpec& spec, const Scene& scene, const VariantInfo& v, const Layout& L,
                   std::optional<bool> byte_valued) {
   const FrameOptions fo = frame_options(scene, v); // as the frame will have them
   const int64_t h = frame_halo(fo, L);
-  const Extra extra = extra_bytes(v, fo, L, h, spec.mimd());
-  MemoryUse use = frame_memory(L, h, byte_valued.value_or(true), extra.bytes);
+  const MachineFamily& family = family_of(spec);
+  const FrameMemoryNeed extra = family.memory_need(v, fo, L, h);
+  MemoryUse use = frame_memory(L, h, byte_valued.value_or(true), extra.extra_bytes);
   if (!byte_valued) { // the smaller of the two ways the values may be stored
-    const MemoryUse as_float = frame_memory(L, h, false, extra.bytes);
+    const MemoryUse as_float = frame_memory(L, h, false, extra.extra_bytes);
     if (as_float.total() < use.total())
       use = as_float;
   }
   const auto limit = static_cast<uint64_t>(spec.integer("pe_memory_bytes"));
   if (use.total() <= limit)
     return;
-  const std::string what = frame_what(v, fo, h, spec.mimd());
+  const std::string& what = extra.what;
   const bool exact = extra.exact && byte_valued.has_value();
   const std::string note =
       exact ? "" : " (at least: " + std::string(!byte_valued ? "how the values are stored" : "the octree's nodes") +
                        " known only once the volume is read)";
-  if (spec.mimd())
-    check_mimd_memory(limit, spec.file(), use, what, note);
-  else
-    check_memory(limit, spec.file(), use, what, note);
+  family.check_pe_memory(limit, spec.file(), use, what, note);
 }
 
 // Peak resident memory of whole runs (`/usr/bin/time -v`, --no-reference,
@@ -96,25 +66,13 @@ void admit_memory(const PlatformSpec& spec, const Scene& scene, const VariantInf
 // the estimate takes the most measured). MIMD (t3d-256) variant 0 box64 and
 // box128: 84 MB and 289 MB (112 a voxel), variant 5 box128 150 MB.
 // Rounded up so the estimate stays above what was measured.
-constexpr uint64_t base_bytes = 48'000'000;
-constexpr uint64_t simd_platform_bytes_per_pe = 3'300;
-constexpr uint64_t mimd_platform_bytes_per_pe = 64'000; // an actor a PE, its stack touched
-uint64_t frame_bytes_per_voxel(const VariantInfo& v, bool mimd) {
-  if (mimd)
-    return v.octree ? 80 : 120;
-  if (v.octree)
-    return 80;
-  return v.precomposite ? 68 : 52;
-}
-
+constexpr uint64_t base_bytes = 48'000'000; // the process before any platform or volume
 } // namespace
 
 uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v) {
-  const bool mimd = spec.mimd();
   const auto pes = static_cast<uint64_t>(spec.integer("pe_count"));
   const uint64_t voxels = uint64_t{dims[0]} * dims[1] * dims[2];
-  return base_bytes + pes * (mimd ? mimd_platform_bytes_per_pe : simd_platform_bytes_per_pe) +
-         voxels * frame_bytes_per_voxel(v, mimd);
+  return base_bytes + family_of(spec).host_bytes(pes, voxels, v);
 }
 
 uint64_t available_host_memory_bytes() {

@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "memory.hpp"
 #include "run_result.hpp"
 #include "timeline.hpp"
 
@@ -23,6 +24,16 @@ class PlatformSpec;
 class Simulation;
 class Timeline;
 struct FrameInputs;
+
+// A frame's PE memory as the family's programs check it, from the dims
+// alone (admission.hpp): what a PE needs besides its block, table, samples
+// and columns (`exact` false when the voxels add to it), and the words the
+// frame's own check names it by.
+struct FrameMemoryNeed {
+  uint64_t extra_bytes = 0;
+  bool exact = true;
+  std::string what;
+};
 
 // Load balancing as the report's load_balancing section gives it.
 struct BalancingFigures {
@@ -53,6 +64,14 @@ public:
   virtual std::string why_not(const VariantInfo& v) const = 0;
   // A --timeline's options for a machine of `pes` PEs: which PEs get tracks.
   virtual void timeline_options(TimelineOptions& to, uint32_t pes) const = 0;
+  // Admission before the volume is read (admission.cpp): the frame's PE
+  // memory beyond its block, the refusal in the family's frame's own
+  // words, and the host bytes a run of `voxels` on `pes` PEs needs.
+  virtual FrameMemoryNeed memory_need(const VariantInfo& v, const FrameOptions& fo, const Layout& L,
+                                      int64_t halo) const = 0;
+  virtual void check_pe_memory(uint64_t limit, const std::string& file, const MemoryUse& use,
+                               const std::string& what, const std::string& note) const = 0;
+  virtual uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v) const = 0;
   // What the report's "fidelity" says.
   virtual std::string fidelity(const RunResult& r) const = 0;
 

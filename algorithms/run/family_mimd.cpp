@@ -46,6 +46,21 @@ public:
   std::string why_not(const VariantInfo& v) const override { return v.why_not_mimd; }
   void timeline_options(TimelineOptions&, uint32_t) const override {} // every PE a track, up to the limit
 
+  FrameMemoryNeed memory_need(const VariantInfo&, const FrameOptions& fo, const Layout& L,
+                              int64_t h) const override {
+    // mimd_render.cpp's check_memory: the pending records
+    return {L.voxels_per_pe() * sizeof(SampleRecord) + shading_memory(fo, L, h), true, filter_and_halo(fo, h)};
+  }
+  void check_pe_memory(uint64_t limit, const std::string& file, const MemoryUse& use, const std::string& what,
+                       const std::string& note) const override {
+    check_mimd_memory(limit, file, use, what, note);
+  }
+  // Measured peaks (admission.cpp): an actor a PE with its stack touched,
+  // 64 KB; 120 bytes a voxel for variant 0, 80 for the octree variants.
+  uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v) const override {
+    return pes * 64'000 + voxels * (v.octree ? 80 : 120);
+  }
+
   std::string fidelity(const RunResult&) const override { return "mimd (one actor per PE)"; }
 
   uint64_t nodes_total(const RunResult& r) const override {

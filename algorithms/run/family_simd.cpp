@@ -55,6 +55,32 @@ public:
     to.trace_up_to = pes; // SIMD PE tracks exist only where an arrow ends
   }
 
+  FrameMemoryNeed memory_need(const VariantInfo& v, const FrameOptions& fo, const Layout& L,
+                              int64_t h) const override {
+    const uint64_t V = L.voxels_per_pe(), shading = shading_memory(fo, L, h);
+    const std::string fh = filter_and_halo(fo, h);
+    if (!v.octree) // variant0.cpp's preprocess
+      return {(fo.precomposite ? V * 12 : 0) + shading, true,
+              std::string("variant ") + (fo.precomposite ? "precomposite" : "0") + fh};
+    const std::string what = "variant " + v.octree->name + (fo.precomposite ? " with pre-compositing" : "") + fh;
+    // octree_variants.cpp's check_memory_before_rotation: every voxel a node
+    // only without empty removal and condensation (variant 1).
+    const bool every_voxel = !v.octree->remove_empty && v.octree->condensation == Condensation::none;
+    if (!every_voxel)
+      return {shading, false, what};
+    return {V * octree_node_bytes + (fo.precomposite ? V * 12 : 0) + shading, true, what};
+  }
+  void check_pe_memory(uint64_t limit, const std::string& file, const MemoryUse& use, const std::string& what,
+                       const std::string& note) const override {
+    check_memory(limit, file, use, what, note);
+  }
+  // Measured peaks (admission.cpp says which runs): 3.3 KB of SimGrid
+  // platform a PE; 52 bytes a voxel for variant 0, 68 pre-composited, 80
+  // for the octree variants (the most measured: many nodes).
+  uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v) const override {
+    return pes * 3'300 + voxels * (v.octree ? 80 : v.precomposite ? 68 : 52);
+  }
+
   std::string fidelity(const RunResult& r) const override { return std::string(fidelity_name(r.fidelity)); }
 
   uint64_t nodes_total(const RunResult& r) const override {
