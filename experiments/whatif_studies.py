@@ -23,6 +23,14 @@ MATTERS = 0.05   # the router "matters" while the frame is more than 5 % above i
 MEMORIES = [16384, 32768, 65536, 131072, 262144, 524288, 1048576]
 
 
+
+def short_reason(text, limit=260):
+    """A refusal's reason for a finding: whole, or cut at a word with an
+    ellipsis (never mid-word; the whole reason is in the sweep's table)."""
+    if len(text) <= limit:
+        return text
+    return text[:limit].rsplit(" ", 1)[0] + " ..."
+
 def ran(doc):
     return [r for r in doc["points"] if r["status"] == "ran"]
 
@@ -97,7 +105,7 @@ def scaling(docs, out):
             curves.append((label, rows))
         for r in refused:
             words.append("%s %s %s: %s" % (label, r["status"], ", ".join("%s=%s" % tuple(c) for c in r["changes"]),
-                                                r["reason"][:200]))
+                                                short_reason(r["reason"])))
     png = plot_scaling(out, curves)
     return "Finding: " + "; ".join(words) + ".", png
 
@@ -133,7 +141,7 @@ def precomposite(docs, out):
     for base in (mimd["spec"]["bases"] if mimd else []):
         refused = [r for r in mimd["points"] if r["base"] == base and r["status"] == "refused"]
         if refused:
-            words.append("%s: no n can be given, pwsim refuses pre-compositing there (%s)" % (base, refused[0]["reason"][:140]))
+            words.append("%s: no n can be given, pwsim refuses pre-compositing there (%s)" % (base, short_reason(refused[0]["reason"])))
     png = plot_lines(out, "study_precomposite.png", curves, "n, voxels per PE side", None, log2=True,
                      ylabel="pre-composited / plain frame time", hline=1.0)
     return "Finding: " + "; ".join(words) + ".", png
