@@ -142,7 +142,6 @@ public:
 
   // Link parameters (for closed-form checks and reports).
   LinkParams xnet_out(uint32_t pe) const { return link_class_[xnet_up_[pe]]; }
-  LinkParams xnet_in(uint32_t pe) const { return link_class_[xnet_down_[pe]]; }
   LinkParams channel_out(uint32_t ch) const { return link_class_[port_up_[ch]]; }
   LinkParams channel_in(uint32_t ch) const { return link_class_[port_down_[ch]]; }
 

@@ -10,13 +10,6 @@ constexpr std::array<int, 8> dcol{0, 1, 1, 1, 0, -1, -1, -1};
 
 std::string_view dir_name(Dir d) { return names[static_cast<size_t>(d)]; }
 
-std::optional<Dir> dir_from_name(std::string_view name) {
-  for (size_t i = 0; i < names.size(); ++i)
-    if (names[i] == name)
-      return static_cast<Dir>(i);
-  return std::nullopt;
-}
-
 int dir_drow(Dir d) { return drow[static_cast<size_t>(d)]; }
 int dir_dcol(Dir d) { return dcol[static_cast<size_t>(d)]; }
 

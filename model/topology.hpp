@@ -17,7 +17,6 @@ inline constexpr std::array<Dir, 8> all_dirs{Dir::N, Dir::NE, Dir::E, Dir::SE,
                                              Dir::S, Dir::SW, Dir::W, Dir::NW};
 
 std::string_view dir_name(Dir d);
-std::optional<Dir> dir_from_name(std::string_view name);
 int dir_drow(Dir d);
 int dir_dcol(Dir d);
 
