@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "harness.hpp"
+#include "netbench_rows.hpp"
 #include "platform_spec.hpp"
 
 using namespace pwsim;
@@ -52,19 +53,8 @@ std::string with_cluster_attr(std::string text, const std::string& id, const std
   return text;
 }
 
-json run_json(const std::string& platform, const std::string& extra) {
-  const std::string out = test::temp_dir("json") + "/rows.json";
-  const auto r = test::run_command(pwsim_cmd("netbench --platform " + platform + " --json " + out + " " + extra));
-  EXPECT_EQ(r.exit_status, 0) << r.err;
-  return json::parse(test::read_text(out));
-}
-
-const json& row(const json& rows, const std::string& pattern) {
-  for (const auto& r : rows)
-    if (r["pattern"] == pattern)
-      return r;
-  throw std::runtime_error("no row " + pattern);
-}
+using test::row;
+json run_json(const std::string& platform, const std::string& extra) { return test::netbench_rows(platform, extra); }
 
 } // namespace
 

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "harness.hpp"
+#include "netbench_rows.hpp"
 #include "machine_change.hpp"
 #include "platform_spec.hpp"
 
@@ -20,19 +21,8 @@ namespace {
 
 std::string pwsim_cmd(const std::string& args) { return std::string(PWSIM_BINARY) + " " + args; }
 
-json netbench(const std::string& platform, const std::string& extra) {
-  const std::string out = test::temp_dir("machine_change") + "/rows.json";
-  const auto r = test::run_command(pwsim_cmd("netbench --platform " + platform + " --json " + out + " " + extra));
-  EXPECT_EQ(r.exit_status, 0) << r.err;
-  return json::parse(test::read_text(out));
-}
-
-const json& row(const json& rows, const std::string& pattern) {
-  for (const auto& r : rows)
-    if (r["pattern"] == pattern)
-      return r;
-  throw std::runtime_error("no row " + pattern);
-}
+using test::row;
+json netbench(const std::string& platform, const std::string& extra) { return test::netbench_rows(platform, extra); }
 
 std::string mp1_1024() { return test::source_path("platforms/mp1-1024.xml"); }
 
