@@ -16,7 +16,8 @@ a sample in two stages counts for the first listed), so the next
 bottleneck is visible. Wall time and peak memory come from the same run.
 
 Usage: experiments/bench_host_stages.py [--machine mp2-4096] [--volume box64] [--variant 0]
-                                        [--view RX,RY,RZ] [--image] [--reference] [--freq HZ]
+                                        [--threshold T] [--view RX,RY,RZ] [--image] [--reference]
+                                        [--freq HZ]
 """
 import argparse
 import collections
@@ -46,7 +47,12 @@ STAGES = [
     ("tap gathering", ["gather_corners"]),
     ("router pass schedule", ["schedule_router", "run_router"]),
     ("compositing", ["composite"]),
-    ("octree build and balancing", ["build_octree", "balance", "OctreeFrame::preprocess"]),
+    ("octree build", ["build_octree", "pe_octree", "quantise_block", "held_nodes", "OctreeStore"]),
+    ("octree balancing", ["balance_static", "move_static", "take_nodes", "final_holdings", "dynamic_step",
+                          "carry_gives", "plan_static_balance", "plan_dynamic", "play_dynamic"]),
+    ("octree node sampling", ["sample_nodes", "sample_exact", "node_sample_point", "sample_region"]),
+    ("octree sample sends (host side)", ["OctreeFrame::send_samples", "queue_pending"]),
+    ("octree pre-processing", ["OctreeFrame::preprocess"]),
     ("classification", ["pwsim::classify"]),
     ("SimGrid engine (simulated time)", ["EngineImpl::run", "simgrid::kernel::actor", "lmm::"]),
     ("platform load (SimGrid XML)", ["Simulation::Simulation", "load_platform", "surf_parse"]),
@@ -87,6 +93,7 @@ def main():
     ap.add_argument("--machine", default=settings.PAPER_MACHINE)
     ap.add_argument("--volume", default="box64")
     ap.add_argument("--variant", default="0")
+    ap.add_argument("--threshold", help="the volume's threshold (render --threshold; default the scene's)")
     ap.add_argument("--view", default=settings.VIEW)
     ap.add_argument("--image", action="store_true", help="also write the PNG and the float image")
     ap.add_argument("--reference", action="store_true", help="also run the ray caster and compare")
@@ -98,6 +105,8 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [pw, "render", "--platform", platform(args.machine), "--volume", args.volume, "--variant",
                args.variant, "--view", args.view]
+        if args.threshold is not None:
+            cmd += ["--threshold", args.threshold]
         if not args.reference:
             cmd.append("--no-reference")
         if args.image:
@@ -111,8 +120,9 @@ def main():
         peak_mb = int(open(os.path.join(tmp, "mem")).read().split()[-1]) / 1024
         count = collections.Counter(attribute(s) for s in stacks(data))
     total = sum(count.values())
-    print("# %s (%s, variant %s, view %s)%s%s: %d samples; wall %.2f s under perf, peak %.0f MB" % (
-        args.volume, args.machine, args.variant, args.view, ", images" if args.image else "",
+    print("# %s (%s, variant %s, view %s%s)%s%s: %d samples; wall %.2f s under perf, peak %.0f MB" % (
+        args.volume, args.machine, args.variant, args.view,
+        "" if args.threshold is None else ", threshold " + args.threshold, ", images" if args.image else "",
         ", ray caster" if args.reference else "", total, wall, peak_mb))
     print("%-42s %7s" % ("stage", "share"))
     for name, n in count.most_common():
