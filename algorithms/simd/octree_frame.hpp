@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 
 #include "balance_plan.hpp"
 #include "geometry.hpp"
+#include "host_team.hpp"
 #include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
 #include "mimd_balance_plan.hpp"
@@ -26,7 +28,24 @@ struct Packed {
   uint32_t wire_bytes = 0;
 };
 
-Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, bool carry, Filter f);
+// Appends to `out` (emptied first, its buffer kept).
+void take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, bool carry, Filter f, Packed& out);
+
+// The host threads beside the frame's own (FrameOptions::host_threads - 1),
+// helping on a HostTeam until the frame ends; get() is nullptr without any.
+// The work they share writes per PE, so every result is the one thread's.
+class FrameTeam {
+public:
+  explicit FrameTeam(unsigned threads);
+  ~FrameTeam();
+  FrameTeam(const FrameTeam&) = delete;
+  FrameTeam& operator=(const FrameTeam&) = delete;
+  HostTeam* get() { return helpers_.empty() ? nullptr : &team_; }
+
+private:
+  HostTeam team_;
+  std::vector<std::thread> helpers_;
+};
 
 // One PE's nodes in a frame: the list it holds and the one it runs next.
 // Balancing takes nodes only from beyond `next`, so held[i] is final once
@@ -82,10 +101,16 @@ private:
   void carry_gives(int dir, const std::vector<NodeGive>& gives);
   void node_step();
   // Per active PE, the values of its node's voxels' destination points: one
-  // value for the whole node (centre sampling) or one per voxel (exact).
-  using NodeValues = std::vector<std::vector<Voxel2>>;
-  NodeValues sample_nodes(uint32_t* max_k);
-  NodeValues sample_exact(uint32_t max_k);
+  // value for the whole node (centre sampling: one[p]) or one per voxel
+  // (exact: each[p][v]). Kept by the frame and refilled every step.
+  struct NodeValues {
+    std::vector<Voxel2> one;
+    std::vector<std::vector<Voxel2>> each; // exact sampling only
+    const Voxel2& of(uint32_t p, uint32_t v) const { return each.empty() ? one[p] : each[p][v]; }
+  };
+  void sample_nodes(uint32_t* max_k);
+  void sample_node_points(uint32_t lo, uint32_t hi);
+  void sample_exact(uint32_t max_k);
   void sample_exact_point(uint32_t v, NodeValues& value);
   void queue_pending(const NodeValues& value);
   void send_samples(const NodeValues& value, uint32_t max_k);
@@ -115,6 +140,7 @@ private:
   const Filter filter_;
   TapGather gather_; // gather_corners' buffers, reused every step
   const NeighbourFn nb_;
+  FrameTeam team_;
 
   FrameResult r_;
   OctreeReport rep_;
@@ -128,6 +154,17 @@ private:
   Vec3 ctr_{};
   uint64_t cyc_step_ = 0, send_cycles_ = 0;
   std::vector<uint8_t> active_;                      // PEs that run a node this step
+  std::vector<uint32_t> act_;                        // the same, listed (ascending)
+  // A node step's buffers, reused: per PE its node's sample point, the
+  // point again where its own block (and fetches) serve it (else not
+  // inside), whether a moved node's carried voxels serve it; the values.
+  std::vector<SamplePoint> sp_, own_;
+  std::vector<uint8_t> carried_;
+  NodeValues value_;
+  std::vector<RouterRequest> send_req_; // send_samples' buffers, reused every step
+  std::vector<SampleRecord> send_rec_;
+  Packed packed_;                // a balancing transfer's nodes, reused
+  std::vector<std::byte> wire_;  // and its records
   std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns

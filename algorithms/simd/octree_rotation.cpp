@@ -72,7 +72,8 @@ void OctreeFrame::carry_gives(int dir, const std::vector<NodeGive>& gives) {
   for (const NodeGive& g : gives) {
     sending[g.donor] = 1;
     PeNodes& donor = pe_[g.donor];
-    Packed pk = take_nodes(donor.held, donor.next + 1, g.count, !opt_.fetch_surrounding, filter_);
+    Packed pk;
+    take_nodes(donor.held, donor.next + 1, g.count, !opt_.fetch_surrounding, filter_, pk);
     wire = std::max(wire, pk.wire_bytes);
     moves.push_back({g.requester, std::move(pk)});
   }
@@ -93,78 +94,93 @@ void OctreeFrame::carry_gives(int dir, const std::vector<NodeGive>& gives) {
 // for pre-compositing).
 void OctreeFrame::node_step() {
   uint32_t max_k = 0;
-  NodeValues value = sample_nodes(&max_k);
+  sample_nodes(&max_k);
   if (opt_.exact_node_sampling)
-    value = sample_exact(max_k);
+    sample_exact(max_k);
   if (opt_.precomposite)
-    queue_pending(value); // no per-step sends
+    queue_pending(value_); // no per-step sends
   else
-    send_samples(value, max_k);
-  for (uint32_t p = 0; p < P_; ++p)
-    if (active_[p])
-      ++pe_[p].next;
+    send_samples(value_, max_k);
+  for (const uint32_t p : act_)
+    ++pe_[p].next;
 }
 
-// The samples of the active PEs' nodes; *max_k = the largest node's voxels.
-OctreeFrame::NodeValues OctreeFrame::sample_nodes(uint32_t* max_k) {
-  std::vector<SamplePoint> sp(P_);
-  // Own nodes sample from the halo'd block (fetching beyond it); moved
-  // nodes from the voxels they brought where those suffice, else as own
-  // nodes do.
-  std::vector<SamplePoint> own(P_);
+// The samples of the active PEs' nodes into value_; *max_k = the largest
+// node's voxels. The host's per-PE work goes in parts on the frame's team.
+void OctreeFrame::sample_nodes(uint32_t* max_k) {
+  act_.clear();
   for (uint32_t p = 0; p < P_; ++p) {
     active_[p] = pe_[p].has_node();
-    if (!active_[p])
-      continue;
-    const HeldNode& hn = pe_[p].current();
-    sp[p] = node_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, filter_);
-    *max_k = std::max(*max_k, hn.node.voxels());
-    if (!carried_holds(hn, sp[p]))
-      own[p] = sp[p];
+    if (active_[p]) {
+      act_.push_back(p);
+      *max_k = std::max(*max_k, pe_[p].current().node.voxels());
+    }
   }
+  if (sp_.size() != P_) {
+    sp_.resize(P_);
+    own_.resize(P_);
+    carried_.resize(P_);
+    value_.one.resize(P_);
+  }
+  for (uint32_t p = 0; p < P_; ++p)
+    own_[p].inside = own_[p].inside && active_[p]; // an idle PE fetches nothing
+  const size_t least = std::max<size_t>(1, act_.size() / 8);
+  for_parts(team_.get(), act_.size(), least, [this](size_t lo, size_t hi) {
+    sample_node_points(static_cast<uint32_t>(lo), static_cast<uint32_t>(hi));
+  });
   m_.compute_all(cyc_step_, active_, "node_visit");
-  NodeValues value(P_);
   if (opt_.exact_node_sampling)
-    return value; // sample_exact samples every destination point
-  const TapBlock& taps = gather_corners(m_, L_, blk_, own, filter_, &r_.remote_fetches, gather_);
+    return; // sample_exact samples every destination point
+  const TapBlock& taps = gather_corners(m_, L_, blk_, own_, filter_, &r_.remote_fetches, gather_);
   m_.compute_all(sample_cycles(k_, opt_), active_, "resample");
-  for (uint32_t p = 0; p < P_; ++p) {
-    if (!active_[p])
-      continue;
+  for_parts(team_.get(), act_.size(), least, [this, &taps](size_t lo, size_t hi) {
+    for (size_t k = lo; k < hi; ++k) {
+      const uint32_t p = act_[k];
+      value_.one[p] = carried_[p] ? sample_region(c_, pe_[p].current(), sp_[p], filter_)
+                                  : interpolate(sp_[p], taps.of(p), filter_);
+    }
+  });
+}
+
+// Active PEs act_[lo, hi): each node's sample point. Own nodes sample from
+// the halo'd block (fetching beyond it); moved nodes from the voxels they
+// brought where those suffice, else as own nodes do.
+void OctreeFrame::sample_node_points(uint32_t lo, uint32_t hi) {
+  for (uint32_t k = lo; k < hi; ++k) {
+    const uint32_t p = act_[k];
     const HeldNode& hn = pe_[p].current();
-    value[p] = {carried_holds(hn, sp[p]) ? sample_region(c_, hn, sp[p], filter_) : interpolate(sp[p], taps.of(p), filter_)};
+    sp_[p] = node_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, filter_);
+    carried_[p] = carried_holds(hn, sp_[p]);
+    own_[p] = carried_[p] ? SamplePoint{} : sp_[p];
   }
-  return value;
 }
 
 void OctreeFrame::queue_pending(const NodeValues& value) {
-  for (uint32_t p = 0; p < P_; ++p) {
-    if (!active_[p])
-      continue;
+  for (const uint32_t p : act_) {
     const HeldNode& hn = pe_[p].current();
     for (uint32_t v = 0; v < hn.node.voxels(); ++v) {
       const auto q = node_voxel(hn, v);
       const ScreenTarget t = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
-      pending_[p].push_back({t.pe, t.slot, value[p].size() == 1 ? value[p][0] : value[p][v]});
+      pending_[p].push_back({t.pe, t.slot, value.of(p, v)});
     }
   }
 }
 
 // The sends: voxel v of every active PE's node, for v < the largest node.
 void OctreeFrame::send_samples(const NodeValues& value, uint32_t max_k) {
+  std::vector<RouterRequest>& req = send_req_;
+  std::vector<SampleRecord>& rec = send_rec_;
   for (uint32_t v = 0; v < max_k; ++v) {
-    std::vector<RouterRequest> req;
-    std::vector<SampleRecord> rec;
-    for (uint32_t p = 0; p < P_; ++p) {
-      if (!active_[p])
-        continue;
+    req.clear();
+    rec.clear();
+    for (const uint32_t p : act_) {
       const HeldNode& hn = pe_[p].current();
       if (v >= hn.node.voxels())
         continue;
       const auto q = node_voxel(hn, v);
       const ScreenTarget t = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
       req.push_back({p, t.pe});
-      const Voxel2& x = value[p].size() == 1 ? value[p][0] : value[p][v];
+      const Voxel2& x = value.of(p, v);
       rec.push_back({x.i, x.a, t.slot});
     }
     const OpCounters sc =
@@ -183,14 +199,13 @@ void OctreeFrame::send_samples(const NodeValues& value, uint32_t max_k) {
 // voxels all lie in the node takes the node's value, any other is
 // interpolated from the surrounding voxels (the halo'd block or the voxels
 // a moved node carries, else fetched from the PEs holding them).
-OctreeFrame::NodeValues OctreeFrame::sample_exact(uint32_t max_k) {
-  NodeValues value(P_);
+void OctreeFrame::sample_exact(uint32_t max_k) {
+  NodeValues& value = value_;
+  value.each.resize(P_);
   for (uint32_t p = 0; p < P_; ++p)
-    if (active_[p])
-      value[p].assign(pe_[p].current().node.voxels(), Voxel2{0, 0});
+    value.each[p].assign(active_[p] ? pe_[p].current().node.voxels() : 0, Voxel2{0, 0});
   for (uint32_t v = 0; v < max_k; ++v)
     sample_exact_point(v, value);
-  return value;
 }
 
 void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
@@ -198,14 +213,14 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
   std::vector<SamplePoint> sp(P_), need(P_);
   ExactSamplingReport& ex = rep_.exact_sampling;
   for (uint32_t p = 0; p < P_; ++p) {
-    if (!active_[p] || v >= value[p].size())
+    if (!active_[p] || v >= value.each[p].size())
       continue;
     const HeldNode& hn = pe_[p].current();
     on[p] = 1;
     sp[p] = node_voxel_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, v, filter_);
     if (!sp[p].inside || reads_only_node(sp[p], hn, filter_)) {
       homog[p] = sp[p].inside;
-      value[p][v] = sp[p].inside ? node_value(c_, hn) : Voxel2{0, 0};
+      value.each[p][v] = sp[p].inside ? node_value(c_, hn) : Voxel2{0, 0};
       ex.points_without_interpolation += homog[p];
       continue;
     }
@@ -213,7 +228,7 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
     ++ex.points_interpolated;
     ++not_within_[p];
     if (hn.carries_region && region_holds(hn, sp[p], filter_, L_.vol))
-      value[p][v] = sample_region(c_, hn, sp[p], filter_);
+      value.each[p][v] = sample_region(c_, hn, sp[p], filter_);
     else
       need[p] = sp[p];
   }
@@ -235,7 +250,7 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
     m_.compute_all(k_.memory_word, homog, "node_value");
   for (uint32_t p = 0; p < P_; ++p)
     if (need[p].inside)
-      value[p][v] = interpolate(need[p], taps.of(p), filter_);
+      value.each[p][v] = interpolate(need[p], taps.of(p), filter_);
 }
 
 // Whether PE p's halo'd block holds every voxel the sample at sp reads.

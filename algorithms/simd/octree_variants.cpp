@@ -1,21 +1,39 @@
 #include "octree_frame.hpp"
 
+#include <system_error>
+
 namespace pwsim {
 
 namespace octree_detail {
 
-Packed take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, bool carry, Filter f) {
-  Packed p;
+void take_nodes(std::vector<HeldNode>& from, size_t keep_from, uint32_t count, bool carry, Filter f, Packed& out) {
+  out.nodes.clear();
+  out.wire_bytes = 0;
   while (count > 0 && from.size() > keep_from) {
     HeldNode h = std::move(from.back());
     from.pop_back();
     if (!h.carries_region && carry)
       carry_region(h, f); // the donor reads the voxels around it from its halo'd block
-    p.wire_bytes += octree_node_bytes + (carry ? region_bytes_raw(h.node, f) : 0);
-    p.nodes.push_back(std::move(h));
+    out.wire_bytes += octree_node_bytes + (carry ? region_bytes_raw(h.node, f) : 0);
+    out.nodes.push_back(std::move(h));
     --count;
   }
-  return p;
+}
+
+FrameTeam::FrameTeam(unsigned threads) {
+  for (unsigned t = 1; t < threads; ++t) {
+    try {
+      helpers_.emplace_back([this] { team_.help(); });
+    } catch (const std::system_error&) {
+      break; // no thread to be had: fewer helpers (the results are the same)
+    }
+  }
+}
+
+FrameTeam::~FrameTeam() {
+  team_.close();
+  for (std::thread& t : helpers_)
+    t.join();
 }
 
 OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
@@ -26,12 +44,12 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
       V_(L.voxels_per_pe()), h_(frame_halo(opt, L)),
       filter_(opt.filter),
       nb_([this](uint32_t p, int d) { return topo_.neighbour(p, all_dirs[static_cast<size_t>(d)]); }),
-      pe_(P_), active_(P_), not_within_(P_, 0) {
+      team_(std::max(1u, opt.host_threads)), pe_(P_), active_(P_), not_within_(P_, 0) {
   r_.halo_used = static_cast<uint32_t>(h_);
   r_.schedule = opt.nodes_by_size ? "node order, largest first" : "node order";
   // The view's assignment (host work: no simulated time); exact sampling
   // needs it before the octrees are built.
-  asg_ = make_assignment(L_.vol, view_deg_);
+  asg_ = make_assignment(L_.vol, view_deg_, false, team_.get()); // the same for any team
   r_.paired_voxels = asg_.paired;
   R_ = rotation_matrix(view_deg_);
   ctr_ = volume_centre(L_.vol);
@@ -60,7 +78,8 @@ void OctreeFrame::preprocess() {
 }
 
 // Each PE's octree: from the run's store when it holds this setting's
-// (OctreeStore), built here otherwise.
+// (OctreeStore), built here otherwise. Each PE's is its own: the PEs go in
+// parts on the frame's team (a million voxels or more a part).
 void OctreeFrame::build_octrees() {
   // Exact sampling keeps every voxel whose destination's reconstruction
   // reads a voxel of non-zero opacity (each PE: one transform and a read per filter tap, a voxel).
@@ -68,20 +87,27 @@ void OctreeFrame::build_octrees() {
   if (keep)
     m_.compute_all((k_.transform + uint64_t(tap_count(filter_)) * k_.memory_word) * V_, {}, "exact_keep_flags");
   const auto* stored = store_ ? store_->find(vol_, L_, variant_, threshold_) : nullptr;
-  std::vector<uint8_t> flags;
-  for (uint32_t p = 0; p < P_; ++p) {
-    if (keep) {
+  std::vector<uint64_t> rule_nodes(keep ? P_ : 0); // exact: the nodes without the kept voxels, per PE
+  const size_t least = std::max<size_t>(1, kHostPartLeast / std::max(V_, 1u));
+  for_parts(team_.get(), P_, least, [&](size_t lo, size_t hi) {
+    std::vector<uint8_t> flags;
+    for (auto p = static_cast<uint32_t>(lo); p < hi; ++p) {
+      if (!keep) {
+        pe_[p].held = held_nodes(stored ? (*stored)[p] : pe_octree(vol_, L_, p, variant_, threshold_), L_, p);
+        continue;
+      }
       const std::vector<uint8_t> values = quantise_block(vol_, L_, p);
       OctreeOptions oo = octree_options(variant_, threshold_);
-      rep_.exact_sampling.nodes_threshold_rule +=
-          stored ? (*stored)[p].size() : build_octree(values, L_.sub, oo).size();
+      rule_nodes[p] = stored ? (*stored)[p].size() : build_octree(values, L_.sub, oo).size();
       flags = exact_keep_flags(L_, c_, R_, ctr_, asg_.ss_of_voxel, p, filter_);
       oo.keep = &flags;
       pe_[p].held = held_nodes(build_octree(values, L_.sub, oo), L_, p);
-    } else {
-      pe_[p].held = held_nodes(stored ? (*stored)[p] : pe_octree(vol_, L_, p, variant_, threshold_), L_, p);
     }
+  });
+  for (uint32_t p = 0; p < P_; ++p) {
     rep_.nodes_total += pe_[p].held.size();
+    if (keep)
+      rep_.exact_sampling.nodes_threshold_rule += rule_nodes[p];
   }
 }
 
@@ -135,10 +161,11 @@ void OctreeFrame::balance_static_by_work() {
 // One move by router send, each node with the voxels around it that
 // sampling needs; the receiver classifies the voxels that came.
 void OctreeFrame::move_static(const NodeMove& mv) {
-  Packed pk = take_nodes(pe_[mv.from].held, 0, mv.count, !opt_.fetch_surrounding, filter_);
-  std::vector<std::byte> wire(pk.wire_bytes);
+  Packed& pk = packed_;
+  take_nodes(pe_[mv.from].held, 0, mv.count, !opt_.fetch_surrounding, filter_, pk);
+  wire_.assign(pk.wire_bytes, std::byte{0});
   const RouterRequest req{mv.from, mv.to};
-  const OpCounters oc = m_.router_send_data({&req, 1}, wire, pk.wire_bytes, pk.wire_bytes, "lb_static");
+  const OpCounters oc = m_.router_send_data({&req, 1}, wire_, pk.wire_bytes, pk.wire_bytes, "lb_static");
   rep_.balance.collisions += oc.collisions;
   rep_.balance.nodes_moved += pk.nodes.size();
   rep_.balance.bytes += pk.wire_bytes;
