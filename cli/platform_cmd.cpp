@@ -15,6 +15,7 @@ struct PlatformArgs {
   std::string platform;
   bool list_params = false;
   bool json = false;
+  std::string fidelity = "reference";
 };
 
 const char* kind_name(ParamDecl::Kind k) {
@@ -65,7 +66,10 @@ int run(const PlatformArgs& a) {
     return 2;
   }
   // Load it into SimGrid too: a file pwsim accepts must also load there.
-  Simulation sim(a.platform);
+  // --fidelity fast loads it as a fast render does (SIMD: the lean X-net).
+  SimulationOptions options;
+  options.lean_xnet = a.fidelity == "fast";
+  Simulation sim(a.platform, options);
   const auto& s = sim.spec();
   std::printf("# %s (zone %s)\n", s.file().c_str(), s.zone_id().c_str());
   for (const auto& d : s.params())
@@ -91,6 +95,11 @@ Runner add_platform(CLI::App& app) {
   app.add_flag("--json", a->json,
                "with --list-params: print them as JSON ({\"properties\": [{name, family, kind, unit, meaning, "
                "required}]})");
+  app.add_option("--fidelity", a->fidelity,
+                 "load the file as a render of this fidelity would: reference (the default) loads the whole file; "
+                 "fast loads a SIMD file's X-net as its stand-ins and the PE hosts without their private links "
+                 "(the lean X-net: what render --fidelity fast loads)")
+      ->check(CLI::IsMember({"fast", "reference"}));
   return [a] { return run(*a); };
 }
 

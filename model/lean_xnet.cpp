@@ -1,11 +1,13 @@
 #include "lean_xnet.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <regex>
 #include <sstream>
+#include <vector>
 
 #include <unistd.h>
 
@@ -42,6 +44,18 @@ bool reduce_cluster(std::string& text, const PlatformSpec& spec) {
   return true;
 }
 
+// prefix0 .. prefix(count-1), each with its number, in the order of their names: SimGrid keeps its
+// hosts and netpoints in maps by name, and a name that follows the last
+// one goes where the last went (its path through the tree is in cache).
+// A million PEs in numeric order cost about a cache miss per tree level.
+std::vector<std::pair<std::string, uint32_t>> names_in_order(const std::string& prefix, uint32_t count) {
+  std::vector<std::pair<std::string, uint32_t>> names(count);
+  for (uint32_t p = 0; p < count; ++p)
+    names[p] = {prefix + std::to_string(p), p};
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 } // namespace
 
 std::string write_lean_platform(const PlatformSpec& spec) {
@@ -64,20 +78,21 @@ std::string write_lean_platform(const PlatformSpec& spec) {
   return path;
 }
 
-void add_pe_hosts_with_root(const PlatformSpec& spec) {
+std::shared_ptr<std::vector<sg4::Host*>> add_pe_hosts_with_root(const PlatformSpec& spec) {
   const ClusterSpec x = spec.xnet();
-  auto done = std::make_shared<bool>(false);
+  auto hosts = std::make_shared<std::vector<sg4::Host*>>();
   // The first zone SimGrid creates is the file's root zone.
-  sg4::NetZone::on_creation_cb([x, done](const sg4::NetZone& root) {
-    if (*done)
+  sg4::NetZone::on_creation_cb([x, hosts](const sg4::NetZone& root) {
+    if (!hosts->empty())
       return;
-    *done = true;
+    hosts->resize(x.count); // first: the zone made next calls this again
     sg4::NetZone* pes = sg4::create_empty_zone(x.id + "-pes");
     pes->set_parent(&root);
-    for (uint32_t p = 0; p < x.count; ++p)
-      pes->create_host(x.prefix + std::to_string(p), x.speed_flops);
+    for (const auto& [name, p] : names_in_order(x.prefix, x.count))
+      (*hosts)[p] = pes->create_host(name, x.speed_flops);
     pes->seal();
   });
+  return hosts;
 }
 
 } // namespace pwsim

@@ -9,7 +9,11 @@
 // every PE's links: the whole file. A million PEs: 2 million links fewer.
 #pragma once
 
+#include <memory>
 #include <string>
+#include <vector>
+
+#include <simgrid/forward.h>
 
 #include "platform_spec.hpp"
 
@@ -26,7 +30,8 @@ std::string write_lean_platform(const PlatformSpec& spec);
 
 // Makes the PE hosts (spec's X-net names and speed) in a zone of their own
 // under the root zone, when SimGrid creates the root zone of the next
-// platform it loads.
-void add_pe_hosts_with_root(const PlatformSpec& spec);
+// platform it loads; the vector then holds them by PE number (so the
+// machine need not look a million names up).
+std::shared_ptr<std::vector<simgrid::s4u::Host*>> add_pe_hosts_with_root(const PlatformSpec& spec);
 
 } // namespace pwsim

@@ -42,7 +42,8 @@ std::pair<LinkParams, LinkParams> private_links(const sg4::Host* h, const std::s
 
 } // namespace
 
-Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet)
+Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet,
+                 const std::vector<sg4::Host*>* pe_hosts)
     : spec_(spec), topo_(spec.topology()), clusters_(topo_), clock_hz_(spec.real("clock_hz")),
       fetch_request_bytes_(static_cast<uint32_t>(spec.integer("router_fetch_request_bytes"))) {
   const uint32_t pes = topo_.pe_count();
@@ -59,7 +60,9 @@ Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet)
     lean_classes = {class_of(up), class_of(down)};
   }
   for (uint32_t p = 0; p < pes; ++p) {
-    sg4::Host* h = host_or_throw(engine, spec.file(), spec.xnet().prefix + std::to_string(p));
+    sg4::Host* h = pe_hosts && p < pe_hosts->size() && (*pe_hosts)[p]
+                       ? (*pe_hosts)[p]
+                       : host_or_throw(engine, spec.file(), spec.xnet().prefix + std::to_string(p));
     hosts_.push_back(h);
     if (lean_xnet) {
       std::tie(xnet_up_[p], xnet_down_[p]) = lean_classes;

@@ -62,8 +62,10 @@ class TracingCategories;
 class Machine {
 public:
   // lean_xnet: the platform was loaded with the lean X-net (lean_xnet.hpp):
-  // the fast fidelity only.
-  Machine(const PlatformSpec& spec, simgrid::s4u::Engine& engine, bool lean_xnet = false);
+  // the fast fidelity only. pe_hosts: the PE hosts by number when the
+  // caller made them (else they are looked up by name).
+  Machine(const PlatformSpec& spec, simgrid::s4u::Engine& engine, bool lean_xnet = false,
+          const std::vector<simgrid::s4u::Host*>* pe_hosts = nullptr);
   ~Machine();
   Machine(const Machine&) = delete;
   Machine& operator=(const Machine&) = delete;

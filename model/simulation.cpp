@@ -118,13 +118,14 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
         std::remove(path.c_str());
     }
   } remove_lean{lean_file};
+  std::shared_ptr<std::vector<sg4::Host*>> pe_hosts;
   if (!lean_file.empty())
-    add_pe_hosts_with_root(*spec_);
+    pe_hosts = add_pe_hosts_with_root(*spec_);
   load_into(*engine_, lean_file.empty() ? spec_->load_path() : lean_file, *spec_, lean_file);
   if (spec_->mimd())
     mimd_ = std::make_unique<MimdMachine>(*spec_);
   else
-    machine_ = std::make_unique<Machine>(*spec_, *engine_, !lean_file.empty());
+    machine_ = std::make_unique<Machine>(*spec_, *engine_, !lean_file.empty(), pe_hosts.get());
   // SimGrid seals the platform (every host's and link's model) when it
   // first runs; here, that work is done while the caller's host work may
   // still be going on another thread (render_cmd: HostInputsAhead).
