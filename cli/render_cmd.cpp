@@ -8,6 +8,7 @@
 #include "admission.hpp"
 #include "commands.hpp"
 #include "frame_child.hpp"
+#include "frame_runner.hpp"
 #include "progress.hpp"
 #include "errors.hpp"
 #include "family.hpp"
@@ -133,7 +134,7 @@ std::vector<std::string> split_list(const std::string& text, char sep, const std
 
 // The frames of a run: each (variant, view) of --variants x --views, or
 // the one of --variant and --view (or the scene's view).
-std::vector<std::pair<std::string, Vec3>> frames_of(const RenderArgs& a, const Vec3& scene_view) {
+std::vector<FrameSpec> frames_of(const RenderArgs& a, const Vec3& scene_view) {
   // --variant names one variant; --variants a list (unknown names: one
   // line, exit 2).
   std::vector<std::string> variants = a.variants.empty() ? std::vector<std::string>{a.variant}
@@ -146,7 +147,7 @@ std::vector<std::pair<std::string, Vec3>> frames_of(const RenderArgs& a, const V
   else
     for (const auto& v : split_list(a.views, ';', "--views"))
       views.push_back(parse_view(v, "--views"));
-  std::vector<std::pair<std::string, Vec3>> frames;
+  std::vector<FrameSpec> frames;
   for (const auto& variant : variants)
     for (const Vec3& view : views)
       frames.push_back({variant, view});
@@ -177,10 +178,10 @@ std::pair<std::string, std::string> frame_images(const RenderArgs& a, const std:
 // Every file a run writes, checked before it runs (a bad path or name
 // costs no simulation, and is not taken for a frame --keep-going lists as
 // refused): the report, each frame's images and timeline.
-void check_outputs(const RenderArgs& a, const std::vector<std::pair<std::string, Vec3>>& frames, bool many) {
+void check_outputs(const RenderArgs& a, const std::vector<FrameSpec>& frames, bool many) {
   check_writable(a.report);
   for (size_t k = 0; k < frames.size(); ++k) {
-    const std::string variant = many ? frames[k].first : std::string();
+    const std::string variant = many ? frames[k].variant : std::string();
     const auto [png, exr] = frame_images(a, variant, k);
     for (const std::string& image : {png, exr})
       if (!image.empty()) {
@@ -205,7 +206,7 @@ void write_frame_images(const RenderArgs& a, const Image& img, const std::string
   }
 }
 
-int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pair<std::string, Vec3>>& frames,
+int run_frames(const RenderArgs& a, const RenderRequest& req, std::vector<FrameSpec> frames,
                std::chrono::steady_clock::time_point wall0);
 
 int run(const RenderArgs& a) {
@@ -269,80 +270,49 @@ int run(const RenderArgs& a) {
   return exit_after_outputs(0);
 }
 
-// Several frames in one process: the platform loaded, the volume read and
-// classified, and the octree variants' octrees built, once (each frame
-// still builds its own assignment), each frame then run in a child
-// process of its own (frame_child.hpp: its numbers are a lone run's, bit
-// for bit); --report holds {"frames": [...]}, one report per frame in
-// order; --image and --float-image get -<variant>-<k> before their
-// extension. With --keep-going a frame pwsim refuses (bad input for that
-// frame: it does not fit, the variant cannot run there) is listed as
-// {"variant", "view_deg", "error"} and the run goes on; without it the run
-// stops there, as a single frame's would.
-nlohmann::json run_one_frame(const RenderArgs& a, Simulation& sim, const RenderRequest& req, size_t k) {
-  const auto t0 = std::chrono::steady_clock::now();
-  FrameOutput f = run_in_child([&] {
-    const std::string tl = frame_file(a.timeline, req.variant, k, true);
-    const auto timeline = make_timeline(a, tl, sim, req);
-    RenderRequest fr = req;
-    fr.timeline = timeline.get();
-    RenderOutcome out = render(sim, fr);
-    write_timeline(timeline.get(), tl, out.report);
-    out.report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    out.report["host_memory_estimate_bytes"] = host_memory_estimate_bytes(sim.spec(), out.volume_dims, *out.variant);
-    print_summary(out);
-    return FrameOutput{std::move(out.report), std::move(out.image)};
-  });
-  write_frame_images(a, f.image, req.variant, k, f.report);
-  f.report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return std::move(f.report);
-}
-
-int run_frames(const RenderArgs& a, RenderRequest req, const std::vector<std::pair<std::string, Vec3>>& frames,
+// Several frames in one process, by the runner `tables` shares
+// (frame_runner.hpp): the platform loaded, the volume read and classified,
+// and the octree variants' octrees built, once (each frame still builds
+// its own assignment), each frame then run in a child process of its own
+// (its numbers are a lone run's, bit for bit); --report holds {"frames":
+// [...]}, one report per frame in order; --image and --float-image get
+// -<variant>-<k> before their extension; each frame's summary is printed
+// and its timeline written. With --keep-going a frame pwsim refuses (bad
+// input for that frame: it does not fit, the variant cannot run there) is
+// listed as {"variant", "view_deg", "error"} and the run goes on; without
+// it the run stops there, as a single frame's would.
+int run_frames(const RenderArgs& a, const RenderRequest& req, std::vector<FrameSpec> frames,
                std::chrono::steady_clock::time_point wall0) {
-  SimulationOptions so;
-  so.simgrid_cfg = a.cfg;
-  so.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
-  std::vector<std::string> variants;
-  for (const auto& f : frames)
-    variants.push_back(f.first);
-  PlatformSpec spec = load_platform(a.platform, a.machine);
-  AdmissionOptions admission = a.admission; // before the volume is read (admission.hpp)
-  admission.keep_going = a.keep_going;
-  admit_run(spec, req.scene, variants, admission);
-  // The volume, its classification and the frames' octrees are made on a
-  // thread of their own while SimGrid loads the platform on this one.
-  HostInputsAhead ahead(spec, req, variants, false);
-  Simulation sim(std::move(spec), so);
-  const std::unique_ptr<HostInputs> host = ahead.get();
-  host->lend_to(req);
-  nlohmann::json all = nlohmann::json::array();
-  size_t refused = 0;
-  Progress progress("render", "frames", frames.size());
-  for (size_t k = 0; k < frames.size(); ++k) {
-    req.variant = frames[k].first;
-    req.scene.view_deg = frames[k].second;
-    try {
-      all.push_back(run_one_frame(a, sim, req, k));
-    } catch (const InputError& e) {
-      if (!a.keep_going)
-        throw;
-      const Vec3& v = req.scene.view_deg;
-      std::fprintf(stderr, "pwsim render: frame %zu (variant %s, view %g,%g,%g) refused: %s\n", k,
-                   req.variant.c_str(), v[0], v[1], v[2], e.what());
-      all.push_back({{"variant", req.variant}, {"view_deg", {v[0], v[1], v[2]}}, {"error", e.what()}});
-      ++refused;
-    }
-    progress.step(k + 1);
-    progress.finish();
-  }
-  if (refused > 0)
-    std::fprintf(stderr, "pwsim render: %zu of %zu frames refused (--keep-going; listed in the report)\n", refused,
-                 frames.size());
-  const nlohmann::json j{{"frames", std::move(all)},
-                         {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()}};
+  FrameRunSetup setup;
+  setup.command = "render";
+  setup.platform = a.platform;
+  setup.machine = a.machine;
+  setup.request = req;
+  setup.simulation.simgrid_cfg = a.cfg;
+  setup.simulation.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
+  setup.admission = a.admission;
+  setup.admission.keep_going = a.keep_going;
+  FrameRunner runner(std::move(setup), std::move(frames));
+  FrameHooks hooks;
+  hooks.run = [&a](Simulation& sim, const RenderRequest& fr, size_t k) {
+    const std::string tl = frame_file(a.timeline, fr.variant, k, true);
+    const auto timeline = make_timeline(a, tl, sim, fr);
+    RenderRequest with = fr;
+    with.timeline = timeline.get();
+    RenderOutcome out = render(sim, with);
+    write_timeline(timeline.get(), tl, out.report);
+    return out;
+  };
+  hooks.print = print_summary;
+  hooks.done = [&a](FrameOutput& f, const FrameSpec& frame, size_t k) {
+    write_frame_images(a, f.image, frame.variant, k, f.report);
+  };
+  const std::vector<FrameRecord> records = runner.run(hooks);
   if (!a.report.empty())
-    write_file_atomically(a.report, j.dump(2) + "\n");
+    write_file_atomically(a.report, frames_json(records, std::chrono::duration<double>(
+                                                             std::chrono::steady_clock::now() - wall0)
+                                                             .count())
+                                        .dump(2) + "\n");
   // With --keep-going a refusal is a result (the workflow records that a
   // configuration does not fit), even when every frame is refused.
   return exit_after_outputs(0);
@@ -419,11 +389,7 @@ Runner add_render(CLI::App& app) {
       ->capture_default_str();
   add_mimd_options(app, a->mimd);
   add_host_threads_option(app, a->host_threads);
-  app.add_option("--host-memory", a->admission.host_memory_bytes,
-                 "bytes of host memory a run may take (default: MemAvailable of /proc/meminfo); a run whose estimate "
-                 "(the report's host_memory_estimate_bytes) exceeds it is refused before it starts");
-  app.add_flag("--ignore-host-memory", a->admission.ignore_host_memory,
-               "run even when the host-memory estimate exceeds the host's memory");
+  add_admission_options(app, a->admission);
   return [a] { return run(*a); };
 }
 

@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -21,7 +22,7 @@
 #include "errors.hpp"
 #include "numbers.hpp"
 #include "figures.hpp"
-#include "frame_child.hpp"
+#include "frame_runner.hpp"
 #include "octree.hpp"
 #include "progress.hpp"
 #include "raycast.hpp"
@@ -48,6 +49,8 @@ struct TablesArgs {
   // defaults are the paper's: centre sampling, trilinear, slack 4.
   SettingOptions settings;
   std::vector<std::string> machine; // --machine NAME=VALUE
+  std::string report;         // --report: every frame's run report, as render --views/--variants writes them
+  AdmissionOptions admission; // --host-memory, --ignore-host-memory
 };
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -123,114 +126,80 @@ std::vector<Vec3> table_views(const std::string& text) {
   return views;
 }
 
-// What the table needs of the runs, shared by every variant.
+// What the table needs beside the frames' reports: the ray caster's image
+// of each view, and variant 0's once its row is made.
 struct TableContext {
   const TablesArgs& args;
   Simulation& sim;
-  const Scene& scene;
-  const Volume& vol;
-  const Classified& cls;
-  const OctreeStore& octrees; // every octree variant's, built before the rows
   const std::vector<Vec3>& views;
   std::vector<Image> reference; // the ray caster's, per view
   std::vector<Image> base;      // variant 0's, per view, once it has run
-  Progress* progress = nullptr; // frames done, on a terminal
-  uint64_t frames_done = 0;
 };
 
-// What the table takes from one frame, made in the frame's child process
-// (frame_child.hpp) from its run: "view", the frame's own figures, which
-// the row averages; "variant", the counts that do not depend on the view,
-// which the row takes as they are; with `node_maps` (for the figures) the
-// nodes per PE before and after balancing.
-nlohmann::json frame_cells(const RunResult& r, bool node_maps) {
-  const auto& oct = r.variant->octree;
-  nlohmann::json j;
-  j["view"] = {{"rotation_s", r.frame.rotation_s},
-               {"compositing_s", r.frame.compositing_s},
-               {"router_messages", r.traffic.router_messages},
-               {"collisions", r.traffic.router_collisions}};
-  j["variant"] = {{"nodes", r.nodes_total()},
-                  {"max_nodes_per_pe", r.max_nodes_per_pe()},
-                  {"max_nodes_per_pe_before_balancing", r.max_nodes_per_pe_before()},
-                  {"condensation", oct ? condensation_name(oct->condensation) : "-"},
-                  {"empty_removed", oct ? oct->remove_empty : false},
-                  {"balancing", oct ? balancing_name(oct->balancing) : "-"},
-                  {"balancing_transfers", r.balancing_transfers()},
-                  {"balancing_nodes_moved", r.balancing_nodes_moved()},
-                  {"balancing_bytes", r.balancing_bytes()},
-                  {"balancing_s", r.balancing_s()},
-                  {"largest_node_voxels", oct ? r.octree.largest_node_voxels : 1u}};
-  if (node_maps && r.octree_variant()) {
-    j["nodes_per_pe_before"] = r.nodes_per_pe_before();
-    j["nodes_per_pe_after"] = r.nodes_per_pe_after();
-  }
-  return j;
+// What the table takes from a frame's run report (the report `render
+// --variants` writes of the same frame: frame_runner.hpp) that does not
+// depend on the view, which the row takes from its last view as it is.
+nlohmann::json variant_cells(const nlohmann::json& r) {
+  const bool oct = r.contains("octree"); // an octree variant
+  const nlohmann::json& lb = r["load_balancing"];
+  return {{"nodes", r["nodes"]["total"]},
+          {"max_nodes_per_pe", r["nodes"]["max_per_pe"]},
+          {"max_nodes_per_pe_before_balancing", r["nodes"]["max_per_pe_before_balancing"]},
+          {"condensation", oct ? r["octree"]["condensation"] : nlohmann::json("-")},
+          {"empty_removed", oct ? r["octree"]["empty_removed"] : nlohmann::json(false)},
+          {"balancing", oct ? r["octree"]["balancing"] : nlohmann::json("-")},
+          {"balancing_transfers", lb["transfers"]},
+          {"balancing_nodes_moved", lb["nodes_moved"]},
+          {"balancing_bytes", lb["bytes"]},
+          {"balancing_s", lb["time_s"]},
+          {"largest_node_voxels", r["nodes"].value("largest_node_voxels", 1u)}};
 }
 
 // One row: the variant's figures averaged over the views.
 struct Row {
   std::string variant;
-  nlohmann::json last; // the last view's frame_cells "variant": counts that do not depend on the view
-  std::optional<FrameOutput> first; // the first view's, kept for the figures (with --figures)
+  nlohmann::json last; // the last view's variant_cells: counts that do not depend on the view
   double rotation_s = 0, compositing_s = 0, rmse_vs_v0 = 0, rmse_vs_raycaster = 0;
   double router_messages = 0, collisions = 0, wall_s = 0;
 };
 
+// With --figures: the first view's image, its difference from variant 0's
+// and, for an octree variant, the heat maps of its nodes per PE.
 void write_figures(const TableContext& t, const std::string& variant, const FrameOutput& f) {
   std::filesystem::create_directories(t.args.figures);
   const std::string stem = t.args.figures + "/" + t.args.volume + "-v" + variant;
   write_image(f.image, stem + ".png");
   if (!t.base.empty())
     write_difference(f.image, t.base[0], 8.0, stem + "-diff-x8.png");
-  if (!f.report.contains("nodes_per_pe_before"))
+  if (!f.report.contains("nodes_per_pe"))
     return;
-  const auto before = f.report["nodes_per_pe_before"].get<std::vector<uint32_t>>();
-  const auto after = f.report["nodes_per_pe_after"].get<std::vector<uint32_t>>();
+  const auto before = f.report["nodes_per_pe"]["before_balancing"].get<std::vector<uint32_t>>();
+  const auto after = f.report["nodes_per_pe"]["after_balancing"].get<std::vector<uint32_t>>();
   const uint32_t mx = *std::max_element(before.begin(), before.end());
   write_heat_map(grid_of(t.sim.machine().topology()), before, mx, 4, stem + "-nodes-before.png");
   write_heat_map(grid_of(t.sim.machine().topology()), after, mx, 4, stem + "-nodes-after.png");
 }
 
-// Each frame runs in a child process of its own, as a lone `pwsim render`
-// would: its numbers are the lone run's, bit for bit (frame_child.hpp).
-// The figures are written after the last frame, so the image module's
-// threads never exist before a fork.
-Row run_row(TableContext& t, const std::string& variant) {
+// A variant's row from its frames (one a view, in the views' order), as
+// the shared runner gave them back.
+Row make_row(TableContext& t, std::span<const FrameRecord> frames) {
   Row row;
-  row.variant = variant;
-  for (size_t k = 0; k < t.views.size(); ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    RenderRequest req;
-    req.scene = t.scene;
-    req.scene.view_deg = t.views[k];
-    req.variant = variant;
-    req.compare_with_raycaster = false;
-    req.volume = &t.vol;
-    req.classified = &t.cls;
-    req.octrees = &t.octrees;
-    req.host_threads = host_threads(t.args.host_threads);
-    FrameOutput out = run_in_child([&] {
-      RenderOutcome o = render(t.sim, req);
-      return FrameOutput{frame_cells(o, !t.args.figures.empty() && k == 0), std::move(o.image)};
-    });
-    if (t.progress)
-      t.progress->step(++t.frames_done);
-    row.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const auto& c = out.report["view"];
-    row.rotation_s += c["rotation_s"].get<double>();
-    row.compositing_s += c["compositing_s"].get<double>();
-    row.router_messages += c["router_messages"].get<double>();
-    row.collisions += c["collisions"].get<double>();
-    if (variant == reference_variant().name && t.base.size() < t.views.size())
+  row.variant = frames.front().frame.variant;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const FrameOutput& out = frames[k].output;
+    const nlohmann::json& r = out.report;
+    row.wall_s += r["wall_s"].get<double>();
+    row.rotation_s += r["time_s"]["rotation"].get<double>();
+    row.compositing_s += r["time_s"]["compositing"].get<double>();
+    row.router_messages += r["router"]["messages"].get<double>();
+    row.collisions += r["router"]["collisions"].get<double>();
+    if (row.variant == reference_variant().name && t.base.size() < t.views.size())
       t.base.push_back(out.image);
     if (!t.base.empty() && k < t.base.size())
       row.rmse_vs_v0 += compare_images(out.image, t.base[k]).rmse_8bit;
     row.rmse_vs_raycaster += compare_images(out.image, t.reference[k]).rmse_8bit;
-    if (!t.args.figures.empty() && k == 0)
-      row.first = out;
-    row.last = std::move(out.report["variant"]);
   }
+  row.last = variant_cells(frames.back().output.report);
   return row;
 }
 
@@ -362,10 +331,49 @@ void write_outputs(const TablesArgs& a, const Scene& scene, const std::string& n
                                           .dump(2) + "\n");
 }
 
+// The run as the shared runner takes it: the table's scene (its threshold
+// from the volume with "auto"), no ray caster in the frames (the table's
+// own, once a view), SIMD platforms only.
+FrameRunSetup table_setup(const TablesArgs& a, std::string* note) {
+  FrameRunSetup s;
+  s.command = "tables";
+  s.platform = a.platform;
+  s.machine = a.machine;
+  s.simulation.lean_xnet = true; // the fast fidelity's X-net, as render's (lean_xnet.hpp)
+  s.admission = a.admission;
+  s.request.scene = a.settings.load(""); // the scene before the volume: what the admission sees
+  s.request.scene.volume_source = a.volume;
+  s.request.compare_with_raycaster = false;
+  s.request.host_threads = host_threads(a.host_threads);
+  s.request.command_line = command_line();
+  // Family branch (one of two in cli/): the paper's tables and heat maps are
+  // of a SIMD PE grid.
+  s.check_platform = [file = a.platform](const PlatformSpec& spec) {
+    if (spec.mimd())
+      throw InputError(file + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
+                              "this is a MIMD platform: use render, or experiments/mimd_balancing.py");
+  };
+  s.scene_of = [&a, note](const Volume& vol) { return table_scene(a, vol, note); };
+  return s;
+}
+
+// The frames, variant by variant, each at every view; the rows made of
+// them, with have_base as each row found it (a row before variant 0's has
+// nothing to compare with).
+nlohmann::json make_rows(TableContext& t, const std::vector<FrameRecord>& records, size_t variants) {
+  nlohmann::json rows = nlohmann::json::array();
+  const size_t n = t.views.size();
+  for (size_t i = 0; i < variants; ++i) {
+    const Row row = make_row(t, std::span(records).subspan(i * n, n));
+    rows.push_back(row_json(row, n, !t.base.empty()));
+  }
+  return rows;
+}
+
 int run(const TablesArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   // Bad input before any loading: a bad path or list costs no simulation.
-  for (const std::string* out : {&a.markdown, &a.csv, &a.json})
+  for (const std::string* out : {&a.markdown, &a.csv, &a.json, &a.report})
     check_writable(*out);
   const auto variants = split(a.variants, ',');
   if (variants.empty())
@@ -373,39 +381,30 @@ int run(const TablesArgs& a) {
   double threshold = 0;
   if (a.threshold != "auto" && !parse_finite(a.threshold, threshold))
     throw InputError("--threshold '" + a.threshold + "' is not a finite number or auto");
-  Simulation sim(load_platform(a.platform, a.machine));
-  // Family branch (one of two in cli/): the paper's tables and heat maps are
-  // of a SIMD PE grid.
-  if (sim.mimd())
-    throw InputError(a.platform + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
-                     "this is a MIMD platform: use render, or experiments/mimd_balancing.py");
-  Scene probe;
-  probe.volume_source = a.volume;
-  const Volume vol = load_scene_volume(probe);
-  std::string note;
-  const Scene scene = table_scene(a, vol, &note);
   const std::vector<Vec3> views = table_views(a.views);
-  const Classified cls = classify(vol, scene.opacity, scene.intensity, scene.shading);
-  OctreeStore octrees;
-  add_octrees(octrees, sim.spec(), vol, scene.threshold, variants);
-  TableContext t{a, sim, scene, vol, cls, octrees, views, {}, {}};
+  std::vector<FrameSpec> frames;
+  for (const auto& variant : variants)
+    for (const Vec3& view : views)
+      frames.push_back({variant, view});
+  std::string note;
+  FrameRunner runner(table_setup(a, &note), std::move(frames));
+  const Scene& scene = runner.inputs().scene;
+  TableContext t{a, runner.sim(), views, {}, {}};
   for (const auto& v : views)
-    t.reference.push_back(raycast(cls, v, filter_name(scene.render.filter), nullptr, scene.render.early_termination));
-
-  nlohmann::json rows = nlohmann::json::array();
-  Progress progress("tables", "frames", variants.size() * views.size());
-  t.progress = &progress;
-  std::vector<Row> done;
-  for (const auto& variant : variants) {
-    done.push_back(run_row(t, variant));
-    rows.push_back(row_json(done.back(), views.size(), !t.base.empty()));
-  }
-  t.progress = nullptr;
-  progress.finish();
-  for (const Row& row : done)
-    if (row.first)
-      write_figures(t, row.variant, *row.first);
+    t.reference.push_back(raycast(runner.inputs().classified, v, filter_name(scene.render.filter), nullptr,
+                                  scene.render.early_termination));
+  const std::vector<FrameRecord> records = runner.run();
+  const nlohmann::json rows = make_rows(t, records, variants.size());
+  // The figures after the last frame, so the image module's threads never
+  // exist before a fork.
+  for (size_t i = 0; i < variants.size() && !a.figures.empty(); ++i)
+    write_figures(t, variants[i], records[i * views.size()].output);
   write_outputs(a, scene, note, rows, wall0);
+  if (!a.report.empty())
+    write_file_atomically(a.report, frames_json(records, std::chrono::duration<double>(
+                                                             std::chrono::steady_clock::now() - wall0)
+                                                             .count())
+                                        .dump(2) + "\n");
   return exit_after_outputs(0);
 }
 
@@ -428,6 +427,10 @@ Runner add_tables(CLI::App& app) {
   app.add_option("--json", a->json, "write the rows as JSON");
   app.add_option("--figures", a->figures, "write the images, difference images and heat maps into this folder");
   add_host_threads_option(app, a->host_threads);
+  add_admission_options(app, a->admission);
+  app.add_option("--report", a->report,
+                 "write every frame's run report, {\"frames\": [...]}, as render --views/--variants --report does (the "
+                 "same frames, the same runner)");
   app.add_option("--paper", a->paper, "JSON of the published rows to print beside ours (experiments/paper_tables.json)");
   return [a] { return run(*a); };
 }

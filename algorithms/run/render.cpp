@@ -166,7 +166,8 @@ namespace {
 // once `stop` is requested.
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
                                              const std::vector<std::string>& variants, bool lone_frame,
-                                             std::stop_token stop, unsigned threads, HostTeam* team) {
+                                             const SceneOfVolume& scene_of, std::stop_token stop, unsigned threads,
+                                             HostTeam* team) {
   const auto go_on = [&stop] {
     if (stop.stop_requested())
       throw Stopped();
@@ -175,11 +176,13 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
   auto h = std::make_unique<HostInputs>();
   h->volume = load_scene_volume(req.scene);
+  h->scene = scene_of ? scene_of(h->volume) : req.scene;
+  const Scene& sc = h->scene;
   go_on();
-  h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading, team);
+  h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team);
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
-    add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
+    add_octrees(h->octrees, spec, h->volume, sc.threshold, variants);
   if (!lone || lone->octree || !family_of(spec).takes_host_plans())
     return h;
   go_on();
@@ -190,15 +193,16 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   } catch (const InputError&) {
     return h; // the frame refuses it, as without
   }
-  const FrameOptions fo = frame_options(req.scene, *lone);
-  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, threads, stop, team);
+  const FrameOptions fo = frame_options(sc, *lone);
+  h->vp_plan = plan_vp_order(L, sc.view_deg, fo.schedule, threads, stop, team);
   return h;
 }
 
 } // namespace
 
 HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req,
-                                 const std::vector<std::string>& variants, bool lone_frame) {
+                                 const std::vector<std::string>& variants, bool lone_frame,
+                                 SceneOfVolume scene_of) {
   // The thread has its own copies: the caller's may go (a refused platform).
   // One host thread (--host-threads 1): none of its own, the work at get().
   if (req.host_threads > 1) {
@@ -209,15 +213,15 @@ HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& 
           HostTeam& team;
           ~Closing() { team.close(); }
         } closing{*team};
-        return make_host_inputs(spec, req, variants, lone_frame, stop, req.host_threads - 1, team.get());
+        return make_host_inputs(spec, req, variants, lone_frame, scene_of, stop, req.host_threads - 1, team.get());
       });
       return;
     } catch (const std::system_error&) {
       team_.reset();
     }
   }
-  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token(),
-                     req.host_threads, nullptr);
+  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, std::move(scene_of),
+                     stop_.get_token(), req.host_threads, nullptr);
 }
 
 HostInputsAhead::~HostInputsAhead() {

@@ -5,6 +5,7 @@
 // and the report (report.hpp).
 #pragma once
 
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -80,6 +81,7 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // platform (HostInputsAhead), they cost the run nothing but the
 // longer of the two.
 struct HostInputs {
+  Scene scene; // the scene they were made with: the request's, or the one SceneOfVolume made
   Volume volume;
   Classified classified;
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
@@ -87,7 +89,13 @@ struct HostInputs {
   void lend_to(RenderRequest& req) const;
 };
 
-// The HostInputs of frames of `variants` with `req`'s scene on `spec`,
+// The scene a run's frames render, made from their volume once it is read
+// and before it is classified (tables' threshold "auto", which the values
+// decide). Called on HostInputsAhead's thread.
+using SceneOfVolume = std::function<Scene(const Volume&)>;
+
+// The HostInputs of frames of `variants` with `req`'s scene on `spec`
+// (with `scene_of`, the scene it makes of the volume),
 // made on a thread of its own from construction (at get() instead with
 // one host thread, req.host_threads, or when no thread can be had).
 // `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
@@ -102,7 +110,7 @@ struct HostInputs {
 class HostInputsAhead {
 public:
   HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req, const std::vector<std::string>& variants,
-                  bool lone_frame);
+                  bool lone_frame, SceneOfVolume scene_of = {});
   ~HostInputsAhead();
   HostInputsAhead(const HostInputsAhead&) = delete;
   HostInputsAhead& operator=(const HostInputsAhead&) = delete;
