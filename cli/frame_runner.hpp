@@ -41,8 +41,8 @@ struct FrameRunSetup {
   // Optional: on the platform as loaded, before anything else refuses it
   // (tables takes SIMD platforms only).
   std::function<void(const PlatformSpec&)> check_platform;
-  // Optional: the frames' scene made from the volume once it is read
-  // (tables' threshold "auto"); the admission sees request.scene.
+  // Optional: what the volume decides of request.scene, set once it is
+  // read (tables' threshold "auto"); the admission sees the scene before.
   SceneOfVolume scene_of;
 };
 

@@ -51,6 +51,7 @@ struct TablesArgs {
   std::vector<std::string> machine; // --machine NAME=VALUE
   std::string report;         // --report: every frame's run report, as render --views/--variants writes them
   AdmissionOptions admission; // --host-memory, --ignore-host-memory
+  bool keep_going = false;    // --keep-going: a refused frame's variant has no row, the others run
 };
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -92,11 +93,10 @@ std::string fmt(double x, int prec = 6) {
 // A cell that may be absent (null): "-".
 std::string fmt_or_dash(const nlohmann::json& x, int prec) { return x.is_null() ? "-" : fmt(x.get<double>(), prec); }
 
-// The scene every row of the table renders: the volume, and the threshold
-// (a number, or "auto": the one that gives variant 3 the target node count).
-Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
-  Scene scene = a.settings.load("");
-  scene.volume_source = a.volume;
+// What the volume decides of the scene every row of the table renders: the
+// threshold (a number, or "auto": the one that gives variant 3 the target
+// node count) and the opacity that goes with it.
+void table_threshold(const TablesArgs& a, const Volume& vol, Scene& scene, std::string* note) {
   if (a.threshold == "auto") {
     uint64_t count = 0;
     scene.threshold = auto_threshold(vol, a.auto_nodes, &count);
@@ -114,7 +114,6 @@ Scene table_scene(const TablesArgs& a, const Volume& vol, std::string* note) {
     scene.opacity.points = {{0, 0.0}, {scene.threshold, 0.0}, {255, 0.1}};
     *note += "; opacity 0 up to the threshold, 0.1 at 255";
   }
-  return scene;
 }
 
 std::vector<Vec3> table_views(const std::string& text) {
@@ -311,10 +310,16 @@ void format_table(const TablesArgs& a, const Scene& scene, const std::string& no
 }
 
 // The table on stdout, and as Markdown, CSV and JSON where asked.
+// With --keep-going, the refused frames: a comment line each below the
+// Markdown table, and "refused" in the JSON (neither when none was).
 void write_outputs(const TablesArgs& a, const Scene& scene, const std::string& note, const nlohmann::json& rows,
-                   std::chrono::steady_clock::time_point wall0) {
+                   const nlohmann::json& refused, std::chrono::steady_clock::time_point wall0) {
   std::ostringstream md, csv;
   format_table(a, scene, note, rows, read_paper(a.paper), md, csv);
+  for (const auto& r : refused)
+    md << "<!-- refused (--keep-going): variant " << r["variant"].get<std::string>() << ", view "
+       << r["view_deg"][0].get<double>() << "," << r["view_deg"][1].get<double>() << ","
+       << r["view_deg"][2].get<double>() << ": " << r["error"].get<std::string>() << " -->\n";
   std::fputs(md.str().c_str(), stdout);
   std::printf("# %s; wall %.2f s in all\n", note.c_str(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
@@ -322,13 +327,19 @@ void write_outputs(const TablesArgs& a, const Scene& scene, const std::string& n
     write_file_atomically(a.markdown, md.str());
   if (!a.csv.empty())
     write_file_atomically(a.csv, csv.str());
-  if (!a.json.empty())
-    write_file_atomically(a.json, nlohmann::json{{"volume", a.volume}, {"platform", a.platform},
-                                                 {"threshold", scene.threshold}, {"threshold_note", note},
-                                                 {"views", a.views},
-                                                 {"node_sampling", node_sampling_name(scene.render.node_sampling)},
-                                                 {"filter", filter_name(scene.render.filter)}, {"rows", rows}}
-                                          .dump(2) + "\n");
+  if (a.json.empty())
+    return;
+  nlohmann::json j{{"volume", a.volume},
+                   {"platform", a.platform},
+                   {"threshold", scene.threshold},
+                   {"threshold_note", note},
+                   {"views", a.views},
+                   {"node_sampling", node_sampling_name(scene.render.node_sampling)},
+                   {"filter", filter_name(scene.render.filter)},
+                   {"rows", rows}};
+  if (!refused.empty())
+    j["refused"] = refused;
+  write_file_atomically(a.json, j.dump(2) + "\n");
 }
 
 // The run as the shared runner takes it: the table's scene (its threshold
@@ -341,6 +352,7 @@ FrameRunSetup table_setup(const TablesArgs& a, std::string* note) {
   s.machine = a.machine;
   s.simulation.lean_xnet = true; // the fast fidelity's X-net, as render's (lean_xnet.hpp)
   s.admission = a.admission;
+  s.admission.keep_going = a.keep_going;
   s.request.scene = a.settings.load(""); // the scene before the volume: what the admission sees
   s.request.scene.volume_source = a.volume;
   s.request.compare_with_raycaster = false;
@@ -353,18 +365,31 @@ FrameRunSetup table_setup(const TablesArgs& a, std::string* note) {
       throw InputError(file + ": tables reproduces the paper's tables on a SIMD PE grid (heat maps of the grid); "
                               "this is a MIMD platform: use render, or experiments/mimd_balancing.py");
   };
-  s.scene_of = [&a, note](const Volume& vol) { return table_scene(a, vol, note); };
+  s.scene_of = [&a, note](const Volume& vol, Scene& scene) { table_threshold(a, vol, scene, note); };
   return s;
+}
+
+bool any_refused(std::span<const FrameRecord> frames) {
+  return std::any_of(frames.begin(), frames.end(), [](const FrameRecord& f) { return f.refused; });
 }
 
 // The frames, variant by variant, each at every view; the rows made of
 // them, with have_base as each row found it (a row before variant 0's has
-// nothing to compare with).
-nlohmann::json make_rows(TableContext& t, const std::vector<FrameRecord>& records, size_t variants) {
+// nothing to compare with). With --keep-going a variant with a refused
+// frame has no row; its refused frames go in `refused`.
+nlohmann::json make_rows(TableContext& t, const std::vector<FrameRecord>& records, size_t variants,
+                         nlohmann::json& refused) {
   nlohmann::json rows = nlohmann::json::array();
   const size_t n = t.views.size();
   for (size_t i = 0; i < variants; ++i) {
-    const Row row = make_row(t, std::span(records).subspan(i * n, n));
+    const auto frames = std::span(records).subspan(i * n, n);
+    if (any_refused(frames)) {
+      for (const FrameRecord& f : frames)
+        if (f.refused)
+          refused.push_back(f.output.report);
+      continue;
+    }
+    const Row row = make_row(t, frames);
     rows.push_back(row_json(row, n, !t.base.empty()));
   }
   return rows;
@@ -394,12 +419,14 @@ int run(const TablesArgs& a) {
     t.reference.push_back(raycast(runner.inputs().classified, v, filter_name(scene.render.filter), nullptr,
                                   scene.render.early_termination));
   const std::vector<FrameRecord> records = runner.run();
-  const nlohmann::json rows = make_rows(t, records, variants.size());
+  nlohmann::json refused = nlohmann::json::array();
+  const nlohmann::json rows = make_rows(t, records, variants.size(), refused);
   // The figures after the last frame, so the image module's threads never
   // exist before a fork.
   for (size_t i = 0; i < variants.size() && !a.figures.empty(); ++i)
-    write_figures(t, variants[i], records[i * views.size()].output);
-  write_outputs(a, scene, note, rows, wall0);
+    if (const auto frames = std::span(records).subspan(i * views.size(), views.size()); !any_refused(frames))
+      write_figures(t, variants[i], frames[0].output);
+  write_outputs(a, scene, note, rows, refused, wall0);
   if (!a.report.empty())
     write_file_atomically(a.report, frames_json(records, std::chrono::duration<double>(
                                                              std::chrono::steady_clock::now() - wall0)
@@ -428,6 +455,10 @@ Runner add_tables(CLI::App& app) {
   app.add_option("--figures", a->figures, "write the images, difference images and heat maps into this folder");
   add_host_threads_option(app, a->host_threads);
   add_admission_options(app, a->admission);
+  app.add_flag("--keep-going", a->keep_going,
+               "a frame pwsim refuses (it does not fit, the variant cannot run there) is said on stderr as render "
+               "--keep-going says it; its variant has no row (the refusal is in the JSON's \"refused\", a comment "
+               "below the Markdown table and --report) and the other variants run (exit status 0)");
   app.add_option("--report", a->report,
                  "write every frame's run report, {\"frames\": [...]}, as render --views/--variants --report does (the "
                  "same frames, the same runner)");

@@ -41,7 +41,7 @@ target_link_libraries(test_settings PRIVATE pwsim_run)
 pwsim_test(test_machine test_machine.cpp)
 target_link_libraries(test_machine PRIVATE pwsim_model pwsim_test_harness)
 
-pwsim_test(test_cli test_cli.cpp test_cli_paths.cpp test_simgrid_tracing.cpp test_machine_change.cpp test_admission.cpp)
+pwsim_test(test_cli test_cli.cpp test_cli_paths.cpp test_tables_runner.cpp test_simgrid_tracing.cpp test_machine_change.cpp test_admission.cpp)
 target_link_libraries(test_cli PRIVATE pwsim_model pwsim_test_harness)
 add_dependencies(test_cli pwsim)
 

@@ -176,7 +176,9 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
   auto h = std::make_unique<HostInputs>();
   h->volume = load_scene_volume(req.scene);
-  h->scene = scene_of ? scene_of(h->volume) : req.scene;
+  h->scene = req.scene;
+  if (scene_of)
+    scene_of(h->volume, h->scene);
   const Scene& sc = h->scene;
   go_on();
   h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team);

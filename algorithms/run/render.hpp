@@ -81,7 +81,7 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // platform (HostInputsAhead), they cost the run nothing but the
 // longer of the two.
 struct HostInputs {
-  Scene scene; // the scene they were made with: the request's, or the one SceneOfVolume made
+  Scene scene; // the scene they were made with: the request's, with what SceneOfVolume set
   Volume volume;
   Classified classified;
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
@@ -89,13 +89,14 @@ struct HostInputs {
   void lend_to(RenderRequest& req) const;
 };
 
-// The scene a run's frames render, made from their volume once it is read
-// and before it is classified (tables' threshold "auto", which the values
-// decide). Called on HostInputsAhead's thread.
-using SceneOfVolume = std::function<Scene(const Volume&)>;
+// What a run's volume decides of its frames' scene, set in the request's
+// scene once the volume is read and before it is classified (tables'
+// threshold "auto", which the values decide). Called on HostInputsAhead's
+// thread.
+using SceneOfVolume = std::function<void(const Volume&, Scene&)>;
 
 // The HostInputs of frames of `variants` with `req`'s scene on `spec`
-// (with `scene_of`, the scene it makes of the volume),
+// (with what `scene_of` sets in it),
 // made on a thread of its own from construction (at get() instead with
 // one host thread, req.host_threads, or when no thread can be had).
 // `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
