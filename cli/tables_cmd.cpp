@@ -11,7 +11,6 @@
 #include <fstream>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <span>
 #include <sstream>
 
@@ -23,8 +22,6 @@
 #include "numbers.hpp"
 #include "figures.hpp"
 #include "frame_runner.hpp"
-#include "octree.hpp"
-#include "progress.hpp"
 #include "raycast.hpp"
 #include "machine_kernels.hpp"
 #include "render.hpp"
