@@ -3,13 +3,15 @@
 
 Every point is one whole `pwsim render` process under /usr/bin/time (wall
 seconds, peak resident memory), box volumes, view 30,20,0, --no-reference,
-fast fidelity, on MP-2-like platforms written by platforms/gen_platforms.py's
-platform_xml() (the MP-2's parameters on any PE grid) into OUT/platforms/.
+fast fidelity, on MP-2-like platforms (the shipped mp2-16384's parameters on
+any PE grid, as `platforms/gen_platforms.py machine --pe-rows R --pe-cols C`
+writes them) in OUT/platforms/.
 Series:
 
   per_pe    fixed voxels per PE (512 = 8^3): N^3 on N^3/512 PEs
   volume    fixed volume (128^3) on more and more PEs
-  platform  `pwsim platform` alone (SimGrid's platform load), PE count growing
+  platform  `pwsim platform` alone (SimGrid's platform load), PE count growing:
+            the whole file, and --fidelity fast (the lean X-net a fast render loads)
   refusal   the box512 scene on the 4096-PE MP-2, which does not fit 64 KB a PE:
             refused from the header before the volume is read (median of 5)
 
@@ -33,10 +35,12 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "platforms"))
 import gen_platforms  # noqa: E402
+import platform_writer  # noqa: E402
 from pwsim_run import find_pwsim, guard, parse_with_out, pyplot, save_figure, write_atomically  # noqa: E402
 
 VIEW = "30,20,0"
 VOXELS_PER_PE = 512
+BASE = "mp2-16384"  # the shipped machine whose parameters every PE grid takes
 # PE grids (rows, cols) by PE count: as square as a power of two allows.
 GRIDS = {2 ** k: (2 ** (k // 2), 2 ** (k - k // 2)) for k in range(8, 21)}
 
@@ -47,8 +51,11 @@ def platform_file(out, pes):
     path = os.path.join(out, "platforms", "mp2-like-%d.xml" % pes)
     if not os.path.exists(path):
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        title = "MP-2-like, %d x %d PEs (bench_scale.py; not a real MasPar)" % (rows, cols)
-        write_atomically(path, gen_platforms.platform_xml("mp2-like-%d" % pes, title, gen_platforms.MP2, rows, cols))
+        # As `gen_platforms.py machine --base BASE --pe-rows R --pe-cols C`
+        # writes it, unchecked here: pwsim checks it as it loads it.
+        model, vals = gen_platforms.bases()[BASE]
+        vals = platform_writer.apply_changes(BASE, model, vals, [("pe_rows", str(rows)), ("pe_cols", str(cols))])
+        write_atomically(path, platform_writer.platform_xml("mp2-like-%d" % pes, model, vals))
     return path
 
 
@@ -101,9 +108,16 @@ def frame(out, n, pes, variant):
 
 
 def platform_load(out, pes):
-    wall, peak, status, err = timed(["platform", "--platform", platform_file(out, pes)])
-    print("  platform %8d PEs %8.2f s %9.1f MB%s" % (pes, wall, peak, "" if status == 0 else "  " + err), flush=True)
-    return {"pes": pes, "wall_s": wall, "peak_mb": peak}
+    """`pwsim platform` on the whole file (as it checks a file, and as the
+    reference fidelity loads it) and with --fidelity fast (the lean X-net,
+    as a fast render loads it)."""
+    row = {"pes": pes}
+    for key, extra in (("", []), ("fast_", ["--fidelity", "fast"])):
+        wall, peak, status, err = timed(["platform", "--platform", platform_file(out, pes)] + extra)
+        print("  platform %-9s %8d PEs %8.2f s %9.1f MB%s" % (key.rstrip("_") or "whole", pes, wall, peak,
+                                                            "" if status == 0 else "  " + err), flush=True)
+        row.update({key + "wall_s": wall, key + "peak_mb": peak})
+    return row
 
 
 def refusal(out):
@@ -166,9 +180,11 @@ def plot(doc, path):
         k = doc["fits"]["platform"]
         axes[2].loglog([r["pes"] for r in pl], [r["wall_s"] for r in pl], "o-",
                        label="wall s (k = %s)" % ("-" if k["wall_s"] is None else "%.2f" % k["wall_s"]))
-        axes[2].loglog([r["pes"] for r in pl], [r["peak_mb"] for r in pl], "s--",
-                       label="peak MB (k = %s)" % ("-" if k["peak_mb"] is None else "%.2f" % k["peak_mb"]))
-        axes[2].set_xlabel("PEs (pwsim platform, no frame)")
+        for y, style, what in (("peak_mb", "s--", "peak MB"), ("fast_wall_s", "o:", "fast: wall s"),
+                               ("fast_peak_mb", "s:", "fast: peak MB")):
+            axes[2].loglog([r["pes"] for r in pl], [r[y] for r in pl], style,
+                           label="%s (k = %s)" % (what, "-" if k[y] is None else "%.2f" % k[y]))
+        axes[2].set_xlabel("PEs (pwsim platform, no frame; fast: --fidelity fast, the lean X-net)")
         axes[2].legend(fontsize=8)
         axes[2].grid(True, which="both", alpha=0.3)
     fig.suptitle("pwsim host cost: whole processes under /usr/bin/time; y = a x^k fitted on logs")
@@ -207,7 +223,7 @@ def main():
         doc["refusal"] = refusal(out)
     doc["fits"] = {"per_pe": fits(doc["per_pe"], "voxels", variants), "volume": fits(doc["volume"], "pes", variants),
                    "platform": {y: exponent([r["pes"] for r in doc["platform"]], [r[y] for r in doc["platform"]])
-                                for y in ("wall_s", "peak_mb")}}
+                                for y in ("wall_s", "peak_mb", "fast_wall_s", "fast_peak_mb")}}
     print("fitted exponents (y = a x^k):", json.dumps(doc["fits"]))
     write_atomically(os.path.join(args.out, "bench_scale.json"), json.dumps(doc, indent=2) + "\n")
     plot(doc, os.path.join(args.out, "bench_scale.png"))

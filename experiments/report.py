@@ -6,6 +6,7 @@ rule of experiments/Snakefile runs it; it runs nothing itself.
 Usage: experiments/report.py [--out DIR] [--quick] [--full]
 """
 import argparse
+import json
 import os
 import sys
 
@@ -162,8 +163,61 @@ def studies_part(out, full):
     return md + whatif_studies.section(os.path.join(out, "whatif"), os.path.join(ROOT, "experiments", "studies"), out)
 
 
+def fmt_k(k):
+    return "-" if k is None else "%.2f" % k
+
+
+def bench_rows(rows):
+    md = ["| volume | PEs | variant | wall | peak memory | simulated |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        said = r["refused"] if "refused" in r else "%.4f s" % r["simulated_s"]
+        md.append("| %d^3 | %d | %s | %.2f s | %.0f MB | %s |" % (r["n"], r["pes"], r["variant"], r["wall_s"],
+                                                                  r["peak_mb"], said))
+    return md + [""]
+
+
+def benchmark_part(out):
+    """The benchmark section: bench_scale.py's host cost growth."""
+    path = os.path.join(out, "bench_scale.json")
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        doc = json.load(f)
+    fits = doc["fits"]
+    md = ["## Benchmark: how pwsim's host cost grows", "",
+          "Whole `pwsim` processes under `/usr/bin/time` (`experiments/bench_scale.py%s`), run with every core "
+          "held by this one job; fitted y = a x^k on logs. Target (issue 30): k at most 1.1 in the voxels at "
+          "fixed voxels per PE. %s" % (" --large" if doc["large"] else "",
+                                     "" if doc["large"] else "This default run stops at 128^3 and 16384 PEs; "
+                                     "`experiments/run_all.py --full` runs it `--large` (256^3 to 1024^3, up to "
+                                     "a million PEs)."), "",
+          "| series | variant | k of wall | k of peak memory |", "|---|---|---|---|"]
+    for series, x in (("per_pe", "voxels, %d a PE" % doc["voxels_per_pe"]), ("volume", "PEs, 128^3")):
+        for v, k in fits[series].items():
+            md.append("| %s (%s) | %s | %s | %s |" % (series, x, v, fmt_k(k["wall_s"]), fmt_k(k["peak_mb"])))
+    pk = fits["platform"]
+    md.append("| platform alone (PEs), whole file / fast | - | %s / %s | %s / %s |" % (
+        fmt_k(pk["wall_s"]), fmt_k(pk.get("fast_wall_s")), fmt_k(pk["peak_mb"]), fmt_k(pk.get("fast_peak_mb"))))
+    md += ["", "Fixed voxels per PE:", ""] + bench_rows(doc["per_pe"] + doc.get("largest", []))
+    md += ["Fixed volume:", ""] + bench_rows(doc["volume"])
+    md += ["`pwsim platform` alone (whole file; `--fidelity fast`, the lean X-net a fast render loads):", "",
+           "| PEs | wall | peak | fast wall | fast peak |", "|---|---|---|---|---|"]
+    md += ["| %d | %.2f s | %.0f MB | %s | %s |" % (r["pes"], r["wall_s"], r["peak_mb"],
+                                                  "%.2f s" % r["fast_wall_s"] if "fast_wall_s" in r else "-",
+                                                  "%.0f MB" % r["fast_peak_mb"] if "fast_peak_mb" in r else "-")
+           for r in doc["platform"]]
+    if "refusal" in doc:
+        r = doc["refusal"]
+        md += ["", "The box512 scene on the 4096-PE MP-2 (does not fit): refused in %.3f s and %.0f MB (median "
+               "of 5), exit %d." % (r["wall_s"], r["peak_mb"], r["status"])]
+    if os.path.exists(os.path.join(out, "bench_scale.png")):
+        md += ["", "![host cost growth](bench_scale.png)"]
+    return md + [""]
+
+
 def write_report(out, quick, full=False):
     md = tables_part(out, quick) + figures_part(out) + sweeps_part(out) + studies_part(out, full) + network_part(out)
+    md += benchmark_part(out)
     report = os.path.join(out, "report.md")
     with open(report + ".tmp", "w") as f:
         f.write("\n".join(md))
