@@ -5,6 +5,7 @@
 // and the report (report.hpp).
 #pragma once
 
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -80,6 +81,7 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // platform (HostInputsAhead), they cost the run nothing but the
 // longer of the two.
 struct HostInputs {
+  Scene scene; // the scene they were made with: the request's, with what SceneOfVolume set
   Volume volume;
   Classified classified;
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
@@ -87,7 +89,14 @@ struct HostInputs {
   void lend_to(RenderRequest& req) const;
 };
 
-// The HostInputs of frames of `variants` with `req`'s scene on `spec`,
+// What a run's volume decides of its frames' scene, set in the request's
+// scene once the volume is read and before it is classified (tables'
+// threshold "auto", which the values decide). Called on HostInputsAhead's
+// thread.
+using SceneOfVolume = std::function<void(const Volume&, Scene&)>;
+
+// The HostInputs of frames of `variants` with `req`'s scene on `spec`
+// (with what `scene_of` sets in it),
 // made on a thread of its own from construction (at get() instead with
 // one host thread, req.host_threads, or when no thread can be had).
 // `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
@@ -102,7 +111,7 @@ struct HostInputs {
 class HostInputsAhead {
 public:
   HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req, const std::vector<std::string>& variants,
-                  bool lone_frame);
+                  bool lone_frame, SceneOfVolume scene_of = {});
   ~HostInputsAhead();
   HostInputsAhead(const HostInputsAhead&) = delete;
   HostInputsAhead& operator=(const HostInputsAhead&) = delete;
