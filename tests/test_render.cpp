@@ -192,6 +192,30 @@ TEST(Variant0, HostThreadsChangeNoNumber) {
     EXPECT_EQ(run(threads), one) << threads << " threads";
 }
 
+// The octree frames share their per-PE host work (the node steps' sample
+// points and values, the octree build, the assignment) with the host
+// threads (simd/octree_frame.hpp, FrameTeam): every number and the image
+// stay the one thread's. brain64 on 4096 PEs: up to 4096 active PEs a node
+// step, so the node steps go in up to 4 parts.
+TEST(OctreeVariants, HostThreadsChangeNoNumber) {
+  for (const std::string variant : {"5", "dynamic", "precomposite-5"}) {
+    const auto run = [&](unsigned threads) {
+      return test::run_isolated([&] {
+        Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+        RenderRequest req = request("brain64", {30, 20, 0}, variant);
+        req.host_threads = threads;
+        json r = render(sim, req).report;
+        r.erase("wall_s");
+        return r.dump();
+      });
+    };
+    const std::string one = run(1);
+    ASSERT_GT(json::parse(one)["nodes"]["total"].get<double>(), 0.0) << variant;
+    for (unsigned threads : {2u, 3u})
+      EXPECT_EQ(run(threads), one) << variant << ", " << threads << " threads";
+  }
+}
+
 // The host's inputs made ahead (on their own thread, while SimGrid loads
 // the platform: the CLI's way) give a frame the report it makes alone.
 // Variant 0 and precomposite get a VP plan; a lone octree frame builds its

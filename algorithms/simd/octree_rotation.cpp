@@ -124,7 +124,7 @@ void OctreeFrame::sample_nodes(uint32_t* max_k) {
   }
   for (uint32_t p = 0; p < P_; ++p)
     own_[p].inside = own_[p].inside && active_[p]; // an idle PE fetches nothing
-  const size_t least = std::max<size_t>(1, act_.size() / 8);
+  const size_t least = std::max<size_t>(1024, act_.size() / 8); // fewer PEs: one part, no hand-off
   for_parts(team_.get(), act_.size(), least, [this](size_t lo, size_t hi) {
     sample_node_points(static_cast<uint32_t>(lo), static_cast<uint32_t>(hi));
   });
