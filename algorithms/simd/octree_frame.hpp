@@ -114,6 +114,8 @@ private:
   void sample_exact_point(uint32_t v, NodeValues& value);
   void queue_pending(const NodeValues& value);
   void send_samples(const NodeValues& value, uint32_t max_k);
+  void find_targets(uint32_t v0, uint32_t v1);
+  void send_voxel_step(const NodeValues& value, uint32_t v, const ScreenTarget* targets);
   void finish_exact_report();
 
 public:
@@ -163,6 +165,7 @@ private:
   NodeValues value_;
   std::vector<RouterRequest> send_req_; // send_samples' buffers, reused every step
   std::vector<SampleRecord> send_rec_;
+  std::vector<ScreenTarget> targets_; // [(v - v0) * active PEs + k]: where act_[k]'s voxel v's sample goes
   Packed packed_;                // a balancing transfer's nodes, reused
   std::vector<std::byte> wire_;  // and its records
   std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot

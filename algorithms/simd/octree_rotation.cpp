@@ -167,31 +167,56 @@ void OctreeFrame::queue_pending(const NodeValues& value) {
 }
 
 // The sends: voxel v of every active PE's node, for v < the largest node.
+// The targets are found first, for a run of voxel steps at a time (at most
+// about a million), in parts of PEs on the frame's team.
 void OctreeFrame::send_samples(const NodeValues& value, uint32_t max_k) {
+  const size_t n = std::max<size_t>(act_.size(), 1);
+  const auto run = static_cast<uint32_t>(std::clamp<size_t>((size_t{1} << 20) / n, 1, std::max(max_k, 1u)));
+  for (uint32_t v0 = 0; v0 < max_k; v0 += run) {
+    const uint32_t v1 = std::min(max_k, v0 + run);
+    find_targets(v0, v1);
+    for (uint32_t v = v0; v < v1; ++v)
+      send_voxel_step(value, v, targets_.data() + size_t(v - v0) * act_.size());
+  }
+}
+
+void OctreeFrame::find_targets(uint32_t v0, uint32_t v1) {
+  const size_t n = act_.size();
+  targets_.resize(n * (v1 - v0));
+  for_parts(team_.get(), n, std::max<size_t>(1024, n / 8), [&](size_t lo, size_t hi) {
+    for (size_t k = lo; k < hi; ++k) {
+      const HeldNode& hn = pe_[act_[k]].current();
+      for (uint32_t v = v0; v < std::min(v1, hn.node.voxels()); ++v) {
+        const auto q = node_voxel(hn, v);
+        targets_[size_t(v - v0) * n + k] = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
+      }
+    }
+  });
+}
+
+// Voxel step v: one router send of every active PE whose node has a v-th voxel.
+void OctreeFrame::send_voxel_step(const NodeValues& value, uint32_t v, const ScreenTarget* targets) {
   std::vector<RouterRequest>& req = send_req_;
   std::vector<SampleRecord>& rec = send_rec_;
-  for (uint32_t v = 0; v < max_k; ++v) {
-    req.clear();
-    rec.clear();
-    for (const uint32_t p : act_) {
-      const HeldNode& hn = pe_[p].current();
-      if (v >= hn.node.voxels())
-        continue;
-      const auto q = node_voxel(hn, v);
-      const ScreenTarget t = screen_target(L_, asg_.ss_of_voxel, q[0], q[1], q[2]);
-      req.push_back({p, t.pe});
-      const Voxel2& x = value.of(p, v);
-      rec.push_back({x.i, x.a, t.slot});
-    }
-    const OpCounters sc =
-        m_.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
-    r_.sample_sends.messages += sc.messages;
-    r_.sample_sends.bytes += sc.bytes;
-    r_.sample_sends.passes += sc.passes;
-    r_.ideal_send_passes += conflict_free_passes(m_.clusters(), req);
-    for (size_t k = 0; k < req.size(); ++k)
-      ss_[req[k].dst_pe][rec[k].slot] = rec[k];
+  req.clear();
+  rec.clear();
+  for (size_t k = 0; k < act_.size(); ++k) {
+    const uint32_t p = act_[k];
+    if (v >= pe_[p].current().node.voxels())
+      continue;
+    const ScreenTarget t = targets[k];
+    req.push_back({p, t.pe});
+    const Voxel2& x = value.of(p, v);
+    rec.push_back({x.i, x.a, t.slot});
   }
+  const OpCounters sc =
+      m_.router_send_data(req, bytes_of(rec), sizeof(SampleRecord), sample_wire_bytes, "sample_send");
+  r_.sample_sends.messages += sc.messages;
+  r_.sample_sends.bytes += sc.bytes;
+  r_.sample_sends.passes += sc.passes;
+  r_.ideal_send_passes += conflict_free_passes(m_.clusters(), req);
+  for (size_t k = 0; k < req.size(); ++k)
+    ss_[req[k].dst_pe][rec[k].slot] = rec[k];
 }
 
 // Exact sampling: voxel step v of every active PE's node computes the
