@@ -13,11 +13,12 @@ namespace pwsim {
 
 namespace {
 
-// One edge of the multigraph being split: its endpoints (the right one
-// offset by `left`, so both index one vertex array) and its index in the
-// caller's list.
+// One edge of the multigraph being split: its right end (offset by
+// `left`, so both ends index one vertex array) and its index in the
+// caller's list. Its left end is implied by the index: the caller lists
+// each left vertex's edges together, `degree` of them (id >> shift).
 struct WalkEdge {
-  uint32_t lo, hi, id;
+  uint32_t hi, id;
 };
 
 // An edge as seen from one of its ends: the edge's index in the caller's
@@ -34,6 +35,9 @@ constexpr uint32_t kTaken = 0x80000000u;
 // range's first half becomes the edges of one colour class, its second half
 // the other's, each in the order the walks took them. The walks read only
 // the half-edge lists, so they write the halves straight over the range.
+// Every colour class is a perfect matching of the left vertices, so at the
+// end colour c's edges are es[c * left, (c + 1) * left): the array is the
+// colouring, and no colour is written per edge while the lists exist.
 // Every range is a regular graph on every vertex (the input is, and each
 // half of a split), so vertex v's d half-edges sit at [v * d, (v + 1) * d)
 // of the lists: nothing to count. A splitter's lists are a span of
@@ -46,29 +50,27 @@ constexpr uint32_t kTaken = 0x80000000u;
 // recursion, so the colours do not depend on who colours what.
 class EulerSplitter {
 public:
-  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, std::stop_token stop, HostTeam* team)
-      : pos_(vertices), lists_(lists), stop_(std::move(stop)), team_(team) {}
+  // `shift`: log2 of the caller's degree (WalkEdge).
+  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, int shift, std::stop_token stop, HostTeam* team)
+      : pos_(vertices), lists_(lists), shift_(shift), stop_(std::move(stop)), team_(team) {}
 
-  // out[e.id] for every edge of `es` (`degree`-regular on every vertex),
-  // in [base, base + degree).
-  void colour(std::span<WalkEdge> es, uint32_t degree, uint32_t base, std::span<uint32_t> out) {
+  // Orders `es` (`degree`-regular on every vertex) by colour: its k-th
+  // `degree`-th part is one colour class.
+  void colour(std::span<WalkEdge> es, uint32_t degree) {
     if (stop_.stop_requested())
       throw Stopped();
-    if (degree == 1) {
-      for (const WalkEdge& e : es)
-        out[e.id] = base;
+    if (degree == 1)
       return;
-    }
     if (degree == 2) {
-      colour_cycles(es, base, out);
+      colour_cycles(es);
       return;
     }
     split(es, degree);
     const auto first = es.first(es.size() / 2), second = es.subspan(es.size() / 2);
     const uint32_t d = degree / 2;
     if (!team_) {
-      colour(first, d, base, out);
-      colour(second, d, base + d, out);
+      colour(first, d);
+      colour(second, d);
       return;
     }
     // The first half's lists: the second vertices x d of this splitter's
@@ -76,10 +78,10 @@ public:
     const auto vertices = static_cast<uint32_t>(pos_.size());
     const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
     HostTeam::Task half;
-    half.run = [=, this] { EulerSplitter(vertices, lists, stop_, team_).colour(first, d, base, out); };
+    half.run = [=, this] { EulerSplitter(vertices, lists, shift_, stop_, team_).colour(first, d); };
     team_->offer(half);
     try {
-      colour(second, d, base + d, out);
+      colour(second, d);
     } catch (...) {
       team_->withdraw(half);
       throw;
@@ -89,22 +91,23 @@ public:
 
 private:
   // The last split, of a 2-regular graph (disjoint cycles), and its two
-  // colours at once: split's walks, each edge given base or base + 1 by its
-  // place in its walk. A walk enters a vertex by one of its two half-edges
+  // colours at once: split's walks, each edge put in the first or the
+  // second half by its place in its walk. A walk enters a vertex by one of its two half-edges
   // and leaves by the other (twin ^ 1), the only one not taken, which is
   // the one split's search finds; a walk ends when that half-edge is its
   // start's first. Its start's first half-edge is marked taken here, where
   // split moves its search past it instead.
-  void colour_cycles(std::span<const WalkEdge> es, uint32_t base, std::span<uint32_t> out) {
+  void colour_cycles(std::span<WalkEdge> es) {
     const auto vertices = static_cast<uint32_t>(pos_.size());
     const std::span<HalfEdge> adj = lists_.first(size_t{vertices} * 2);
     for (uint32_t v = 0; v < vertices; ++v)
       pos_[v] = v * 2;
     for (const WalkEdge& e : es) {
-      const uint32_t a = pos_[e.lo]++, b = pos_[e.hi]++;
+      const uint32_t a = pos_[e.id >> shift_]++, b = pos_[e.hi]++;
       adj[a] = {e.id, b};
       adj[b] = {e.id, a};
     }
+    size_t na = 0, nb = es.size() / 2; // as split's
     for (uint32_t v0 = 0; v0 < vertices; ++v0) {
       uint32_t p = v0 * 2;
       if (adj[p].twin & kTaken)
@@ -114,7 +117,7 @@ private:
         const HalfEdge h = adj[p];
         adj[p].twin |= kTaken;
         adj[h.twin].twin |= kTaken;
-        out[h.id] = base + colour;
+        es[colour ? nb++ : na++] = {std::max(p, h.twin) >> 1, h.id};
         colour ^= 1;
         p = h.twin ^ 1;
         if (adj[p].twin & kTaken)
@@ -135,7 +138,7 @@ private:
     for (uint32_t v = 0; v < vertices; ++v)
       pos_[v] = v * d;
     for (const WalkEdge& e : es) {
-      const uint32_t a = pos_[e.lo]++, b = pos_[e.hi]++;
+      const uint32_t a = pos_[e.id >> shift_]++, b = pos_[e.hi]++;
       adj[a] = {e.id, b};
       adj[b] = {e.id, a};
     }
@@ -160,7 +163,7 @@ private:
           const HalfEdge h = adj[p];
           const uint32_t other = h.twin >> shift; // untaken: the top bit is clear
           adj[h.twin].twin |= kTaken;
-          es[colour ? nb++ : na++] = {std::min(cur, other), std::max(cur, other), h.id};
+          es[colour ? nb++ : na++] = {std::max(cur, other), h.id};
           colour ^= 1;
           moved = true;
           cur = other;
@@ -173,6 +176,7 @@ private:
 
   std::vector<uint32_t> pos_;
   std::span<HalfEdge> lists_;
+  int shift_;
   std::stop_token stop_;
   HostTeam* team_;
 };
@@ -219,22 +223,33 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   // The edges and the lists, made in parts a team may share: a 256^3
   // frame's are 470 MB of fresh memory, and the kernel's zeroing of it as
   // it is first touched took a second on one thread.
-  UnfilledArray<WalkEdge> es(sinks.size());
-  for_parts(team, es.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
+  const size_t n = sinks.size();
+  UnfilledArray<WalkEdge> es(n);
+  for_parts(team, n, kHostPartLeast, [&](size_t lo, size_t hi) {
     for (size_t i = lo; i < hi; ++i)
-      es.data()[i] = {static_cast<uint32_t>(i / degree), left + sinks[i], static_cast<uint32_t>(i)};
+      es.data()[i] = {left + sinks[i], static_cast<uint32_t>(i)};
   });
-  // The sinks are read: their memory takes the colours (every edge is given
-  // one), and is moved out.
-  const uint32_t vertices = left + right;
-  UnfilledArray<HalfEdge> lists(size_t{vertices} * degree);
-  // The splits write the lists before they read them: these zeros are
-  // only their first touch, made in parts.
-  for_parts(team, lists.size(), kHostPartLeast,
-            [&](size_t lo, size_t hi) { std::fill(lists.data() + lo, lists.data() + hi, HalfEdge{}); });
-  EulerSplitter(vertices, {lists.data(), lists.size()}, std::move(stop), team)
-      .colour({es.data(), es.size()}, degree, 0, sinks);
-  return sinks;
+  std::vector<uint32_t>().swap(sinks); // read: its memory goes before the lists come
+  {
+    const uint32_t vertices = left + right;
+    UnfilledArray<HalfEdge> lists(size_t{vertices} * degree);
+    // The splits write the lists before they read them: these zeros are
+    // only their first touch, made in parts.
+    for_parts(team, lists.size(), kHostPartLeast,
+              [&](size_t lo, size_t hi) { std::fill(lists.data() + lo, lists.data() + hi, HalfEdge{}); });
+    EulerSplitter(vertices, {lists.data(), lists.size()}, std::countr_zero(degree), std::move(stop), team)
+        .colour({es.data(), es.size()}, degree);
+  }
+  // The lists are gone; colour c's edges are es[c * left, (c + 1) * left).
+  std::vector<uint32_t> colour(n);
+  for_parts(team, n, kHostPartLeast, [&](size_t lo, size_t hi) {
+    for (size_t k = lo; k < hi;) {
+      const size_t c = k / left, end = std::min(hi, (c + 1) * left);
+      for (; k < end; ++k)
+        colour[es.data()[k].id] = static_cast<uint32_t>(c);
+    }
+  });
+  return colour;
 }
 
 } // namespace pwsim

@@ -30,8 +30,9 @@ struct Stopped : std::runtime_error {
 // sinks[e] (left * degree edges, each left vertex's together). Returns
 // colour[e] in [0, degree) for every edge; empty when the multigraph is not
 // `degree`-regular or degree is not a power of two. `sinks` is taken by
-// value: a caller done with it moves it in, and its memory holds the
-// colours. `threads` threads colour it (this one and threads - 1 of its
+// value: a caller done with it moves it in, and its memory is freed once
+// the walks' edges are made from it (the colours come after the walks'
+// lists are gone: the largest of the three is never beside the others). `threads` threads colour it (this one and threads - 1 of its
 // own); with a `team`, its halves are offered there, so that other
 // threads may help too. The colours are the same for any number of
 // threads. Throws Stopped, at the next split, once `stop` is requested.
