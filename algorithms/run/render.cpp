@@ -12,6 +12,7 @@
 #include "machine_kernels.hpp"
 #include "report.hpp"
 #include "step_schedule.hpp"
+#include "volume_io.hpp"
 
 namespace pwsim {
 
@@ -162,8 +163,27 @@ void HostInputs::lend_to(RenderRequest& req) const {
 
 namespace {
 
+// A lone frame's VP plan on `dims`, or none when the layout refuses it
+// (the frame refuses it, as without).
+std::optional<VpPlan> plan_ahead(const PlatformSpec& spec, const RenderRequest& req, const VariantInfo& lone,
+                                 const Dims& dims, std::stop_token stop, unsigned threads, HostTeam* team) {
+  Layout L;
+  try {
+    L = frame_layout(spec, dims);
+    refuse_what_cannot_run(lone, L, family_of(spec));
+  } catch (const InputError&) {
+    return std::nullopt;
+  }
+  const FrameOptions fo = frame_options(req.scene, lone);
+  return plan_vp_order(L, req.scene.view_deg, fo.schedule, threads, std::move(stop), team);
+}
+
 // HostInputsAhead's work, in render()'s order; Stopped between its steps
-// once `stop` is requested.
+// once `stop` is requested. A lone frame's VP plan is made first when the
+// volume's header gives its dims, so that the colouring's lists are gone
+// before the volume and its classification come (they were the run's peak
+// beside them); its program (variant 0's) reads the classified volume
+// only, so the voxels go once classified.
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
                                              const std::vector<std::string>& variants, bool lone_frame,
                                              std::stop_token stop, unsigned threads, HostTeam* team) {
@@ -173,25 +193,27 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   };
   go_on();
   const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
+  const bool plans = lone && !lone->octree && family_of(spec).takes_host_plans();
   auto h = std::make_unique<HostInputs>();
+  if (plans)
+    if (const auto header = peek_volume(req.scene.volume_source, req.scene.raw))
+      h->vp_plan = plan_ahead(spec, req, *lone, header->dims, stop, threads, team);
+  go_on();
   h->volume = load_scene_volume(req.scene);
   go_on();
   h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading, team);
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
     add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
-  if (!lone || lone->octree || !family_of(spec).takes_host_plans())
+  if (!plans)
     return h;
-  go_on();
-  Layout L;
-  try {
-    L = frame_layout(spec, h->volume.dims);
-    refuse_what_cannot_run(*lone, L, family_of(spec));
-  } catch (const InputError&) {
-    return h; // the frame refuses it, as without
+  std::vector<float>().swap(h->volume.v); // dims, source and resampling stay for the report
+  if (h->vp_plan && h->vp_plan->layout.vol != h->volume.dims)
+    h->vp_plan.reset(); // the header's dims were not the volume's (a resampled one)
+  if (!h->vp_plan) {
+    go_on();
+    h->vp_plan = plan_ahead(spec, req, *lone, h->volume.dims, stop, threads, team);
   }
-  const FrameOptions fo = frame_options(req.scene, *lone);
-  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, threads, stop, team);
   return h;
 }
 

@@ -78,7 +78,9 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // plan. A request that points at them (lend_to) gives the
 // same report as one without, bit for bit; made while SimGrid loads the
 // platform (HostInputsAhead), they cost the run nothing but the
-// longer of the two.
+// longer of the two. For the lone frame of a VP plan, `volume` keeps its
+// dims, source and resampling but not its voxels: its program reads the
+// classified volume only.
 struct HostInputs {
   Volume volume;
   Classified classified;

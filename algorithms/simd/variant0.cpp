@@ -20,8 +20,9 @@ namespace {
 constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at this step
 
 // VpPlan::visits, in the schedule's order. `used` names the order:
-// coloured when asked for and the message graph allows it.
-std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const std::string& schedule,
+// coloured when asked for and the message graph allows it. Empties
+// asg.ss_of_voxel once the visits hold it.
+std::vector<uint32_t> vp_visits(const Layout& L, Assignment& asg, const std::string& schedule,
                                 unsigned threads, std::string& used, std::stop_token stop, HostTeam* team) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
   // Each pass below goes PE by PE, in parts a team may share (above a
@@ -44,6 +45,7 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Assignment& asg, const st
             *out++ = L.present({x, y, z}) ? asg.ss_of_voxel[linear_index(L.vol, x, y, z)] : kNoVoxel;
     }
   });
+  std::vector<uint32_t>().swap(asg.ss_of_voxel); // the visits hold it now (VpPlan)
   used = "natural";
   if (schedule != "coloured" || L.padded()) // padded: blocks of unequal sizes, the message graph is not regular
     return visits;

@@ -35,7 +35,8 @@ struct VpPlan {
   Layout layout;
   Vec3 view_deg{0, 0, 0};
   std::string schedule_asked;
-  // The plan.
+  // The plan. Of the assignment, its count of paired voxels: its map
+  // (ss_of_voxel) is emptied once the visits hold it, in their order.
   Assignment assignment;
   // visits[p * V + step]: the screen-space point (lattice index) of the
   // voxel PE p visits at that step, UINT32_MAX for padding.
