@@ -256,6 +256,10 @@ int run(const RenderArgs& a) {
   req.timeline = timeline.get();
   const std::unique_ptr<HostInputs> host = ahead.get();
   host->lend_to(req);
+  req.release_classified = [&host] { // a frame whose blocks hold it (variant 0) frees it before its rotation
+    std::vector<float>().swap(host->classified.opacity);
+    std::vector<float>().swap(host->classified.intensity);
+  };
   RenderOutcome out = render(sim, req);
   progress.reset();
   auto& j = out.report;

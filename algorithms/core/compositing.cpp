@@ -2,8 +2,16 @@
 
 namespace pwsim {
 
-std::vector<ColumnCA> composite_columns(const Layout& L, const std::vector<SampleRecord>& ss, double termination,
-                                        uint64_t* composited) {
+namespace {
+
+float opacity_of(const SampleRecord& s) { return s.opacity; }
+float intensity_of(const SampleRecord& s) { return s.intensity; }
+float opacity_of(const Voxel2& s) { return s.a; }
+float intensity_of(const Voxel2& s) { return s.i; }
+
+template <class Sample>
+std::vector<ColumnCA> columns_of(const Layout& L, std::span<const Sample> ss, double termination,
+                                 uint64_t* composited) {
   const uint32_t cols = L.sub[0] * L.sub[1];
   const bool ert = termination < 1.0;
   std::vector<ColumnCA> col(cols, ColumnCA{0, 0});
@@ -13,9 +21,9 @@ std::vector<ColumnCA> composite_columns(const Layout& L, const std::vector<Sampl
     for (uint32_t z = 0; z < L.sub[2]; ++z) {
       if (ert && A >= termination)
         break;
-      const auto& smp = ss[z * cols + k];
-      C += (1 - A) * smp.opacity * smp.intensity;
-      A += (1 - A) * smp.opacity;
+      const Sample& smp = ss[z * cols + k];
+      C += (1 - A) * opacity_of(smp) * intensity_of(smp);
+      A += (1 - A) * opacity_of(smp);
       ++done;
     }
     col[k] = {C, A};
@@ -23,6 +31,18 @@ std::vector<ColumnCA> composite_columns(const Layout& L, const std::vector<Sampl
   if (composited)
     *composited = done;
   return col;
+}
+
+} // namespace
+
+std::vector<ColumnCA> composite_columns(const Layout& L, const std::vector<SampleRecord>& ss, double termination,
+                                        uint64_t* composited) {
+  return columns_of(L, std::span<const SampleRecord>(ss), termination, composited);
+}
+
+std::vector<ColumnCA> composite_columns(const Layout& L, std::span<const Voxel2> ss, double termination,
+                                        uint64_t* composited) {
+  return columns_of(L, ss, termination, composited);
 }
 
 void combine_columns(std::span<ColumnCA> front, std::span<const ColumnCA> back, double termination) {

@@ -21,6 +21,10 @@ struct ColumnCA {
 // (early termination as composite_frame); *composited = samples used.
 std::vector<ColumnCA> composite_columns(const Layout& L, const std::vector<SampleRecord>& ss, double termination,
                                         uint64_t* composited);
+// The same from the samples' values alone (variant 0 keeps no slot: a
+// sample's slot is its place).
+std::vector<ColumnCA> composite_columns(const Layout& L, std::span<const Voxel2> ss, double termination,
+                                        uint64_t* composited);
 // front = front over back, column by column (a terminated front stays).
 void combine_columns(std::span<ColumnCA> front, std::span<const ColumnCA> back, double termination);
 // The image from the columns of the z = 0 blocks' PEs.

@@ -71,6 +71,11 @@ struct FrameOptions {
   // takes a range of PEs a thread); the frame's numbers do not depend on it.
   unsigned host_threads = 1;
   FrameProgress progress; // empty: none
+  // Called once the frame reads the classified volume no more (variant 0:
+  // its blocks made, the halo exchanged, its PE memory checked); empty:
+  // not at all. The driver frees the classified volume there when nothing
+  // after the frame reads it.
+  std::function<void()> classified_read;
 };
 
 // Exact node sampling: how the destination points of the nodes were

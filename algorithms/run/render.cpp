@@ -141,6 +141,8 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   fo.balance_by_work = req.mimd.balance_by_work;
   fo.progress = req.progress;
   fo.host_threads = req.host_threads;
+  if (!req.compare_with_raycaster)
+    fo.classified_read = req.release_classified;
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes},

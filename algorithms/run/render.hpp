@@ -5,6 +5,7 @@
 // and the report (report.hpp).
 #pragma once
 
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -37,6 +38,10 @@ struct RenderRequest {
   // If set, the VP plan made beforehand (variant0.hpp); a frame it was not
   // made for makes its own.
   const VpPlan* vp_plan = nullptr;
+  // If set, frees `classified`: called once the frame reads it no more
+  // (FrameOptions::classified_read) when nothing after the frame does (no
+  // ray caster to compare with).
+  std::function<void()> release_classified;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
   // Host threads a frame may use (FrameOptions::host_threads); the results

@@ -197,14 +197,16 @@ uint64_t conflict_free_passes(const ClusterIndex& c, std::span<const RouterReque
   return std::max(*std::max_element(out.begin(), out.end()), *std::max_element(in.begin(), in.end()));
 }
 
-Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss,
-                      double termination) {
+namespace {
+
+// composite_frame from PE p's columns, columns_of(p, &done).
+template <class Columns> Image composite_pes(Machine& m, const Layout& L, double termination, Columns columns_of) {
   const uint32_t P = m.topology().pe_count();
   std::vector<std::vector<ColumnCA>> col(P);
   std::vector<uint64_t> work(P, uint64_t{L.voxels_per_pe()});
   for (uint32_t p = 0; p < P; ++p) {
     uint64_t done = 0;
-    col[p] = composite_columns(L, ss[p], termination, &done);
+    col[p] = columns_of(p, &done);
     if (termination < 1.0)
       work[p] = done;
   }
@@ -213,6 +215,21 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
     w *= cyc;
   m.compute(work, "composite_local");
   return composite_tree(m, L, col, termination);
+}
+
+} // namespace
+
+Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss,
+                      double termination) {
+  return composite_pes(m, L, termination,
+                       [&](uint32_t p, uint64_t* done) { return composite_columns(L, ss[p], termination, done); });
+}
+
+Image composite_frame(Machine& m, const Layout& L, std::span<const Voxel2> ss, double termination) {
+  const size_t V = L.voxels_per_pe();
+  return composite_pes(m, L, termination, [&](uint32_t p, uint64_t* done) {
+    return composite_columns(L, ss.subspan(p * V, V), termination, done);
+  });
 }
 
 Image composite_tree(Machine& m, const Layout& L, std::vector<std::vector<ColumnCA>>& col, double termination) {

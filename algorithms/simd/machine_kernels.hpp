@@ -92,6 +92,9 @@ uint64_t conflict_free_passes(const ClusterIndex& c, std::span<const RouterReque
 // step then costs each PE only the samples it composited. 1 = off.
 Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector<SampleRecord>>& ss,
                       double termination = 1.0);
+// The same from one array of every PE's sample values, PE p's V at
+// [p * V, (p + 1) * V) by slot (variant 0's: 8 bytes a sample, no slot).
+Image composite_frame(Machine& m, const Layout& L, std::span<const Voxel2> ss, double termination = 1.0);
 
 // The tree over z-blocks, from every PE's composited columns; returns the
 // image read from the roots.

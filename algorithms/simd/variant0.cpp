@@ -139,7 +139,7 @@ private:
   Vec3 ctr_{};
   TapOffsets offsets_;
   std::array<Ahead, 2> ahead_; // the steps being run, and the next ones being sampled
-  std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
+  std::vector<Voxel2> ss_;                           // PE p's screen-space samples by slot at [p * V, (p + 1) * V)
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<uint32_t> dst_count_;
   std::vector<RouterRequest> send_req_; // send_samples' buffers, reused every step
@@ -174,6 +174,8 @@ void Variant0Frame::preprocess() {
       frame_memory(L_, h_, c_.byte_valued, (opt_.precomposite ? uint64_t{V_} * 12 : 0) + shading_memory(opt_, L_, h_));
   r_.pe_memory_bytes = mu.total();
   check_memory(m_, mu, std::string("variant ") + (opt_.precomposite ? "precomposite" : "0") + filter_and_halo(opt_, h_));
+  if (opt_.classified_read)
+    opt_.classified_read(); // the blocks hold all the frame reads of it
 }
 
 void Variant0Frame::rotate() {
@@ -183,7 +185,7 @@ void Variant0Frame::rotate() {
   R_ = rotation_matrix(view_deg_);
   ctr_ = volume_centre(L_.vol);
   offsets_ = TapOffsets(blk_, filter_);
-  ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
+  ss_.assign(size_t{P_} * V_, Voxel2{0, 0});
   pending_.resize(opt_.precomposite ? P_ : 0);
   // The steps in runs of steps_ahead(): while one run's steps go, the next
   // run is sampled on a thread of its own (with one host thread, or none to
@@ -357,7 +359,7 @@ void Variant0Frame::send_samples(std::span<const Vp> vp) {
   std::fill(dst_count_.begin(), dst_count_.end(), 0u);
   for (size_t k = 0; k < req.size(); ++k) {
     r_.step_destination_conflicts += dst_count_[req[k].dst_pe]++ > 0;
-    ss_[req[k].dst_pe][rec[k].slot] = rec[k];
+    ss_[size_t{req[k].dst_pe} * V_ + rec[k].slot] = {rec[k].opacity, rec[k].intensity};
   }
 }
 
