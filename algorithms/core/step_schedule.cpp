@@ -21,15 +21,25 @@ struct WalkEdge {
   uint32_t hi, id;
 };
 
-// An edge as seen from one of its ends: the edge's index in the caller's
-// list and where the same edge sits in the other end's list (its twin),
-// with the top bit set once a walk has taken the edge. The other end is
-// the vertex whose list holds the twin (twin / d). A walk reads only its
-// current vertex's list and marks the twin in the list it goes to next.
+// An edge as seen from its left end: the edge's index in the caller's
+// list and where the same edge sits in its right end's list (its twin),
+// with the top bit set once a walk has taken the edge. The right end is
+// the right vertex whose list holds the twin (twin / d). A right end's
+// list holds the twins alone (where the edge sits in its left end's list,
+// the top bit the same mark): the edge's index is read there. A walk
+// reads only its current vertex's list and marks the twin in the list it
+// goes to next.
 struct HalfEdge {
   uint32_t id, twin;
 };
 constexpr uint32_t kTaken = 0x80000000u;
+
+// A splitter's half-edge lists: every left vertex's (ids and twins) and
+// every right vertex's (twins).
+struct EdgeLists {
+  std::span<HalfEdge> left;
+  std::span<uint32_t> right;
+};
 
 // The Euler-split recursion over one array of edges, split in place: a
 // range's first half becomes the edges of one colour class, its second half
@@ -40,7 +50,7 @@ constexpr uint32_t kTaken = 0x80000000u;
 // colouring, and no colour is written per edge while the lists exist.
 // Every range is a regular graph on every vertex (the input is, and each
 // half of a split), so vertex v's d half-edges sit at [v * d, (v + 1) * d)
-// of the lists: nothing to count. A splitter's lists are a span of
+// of its side's lists: nothing to count. A splitter's lists are spans of
 // vertices x d half-edges, reused by every smaller range it splits.
 //
 // The two halves of a split are independent graphs (no edge in common), so
@@ -51,8 +61,9 @@ constexpr uint32_t kTaken = 0x80000000u;
 class EulerSplitter {
 public:
   // `shift`: log2 of the caller's degree (WalkEdge).
-  EulerSplitter(uint32_t vertices, std::span<HalfEdge> lists, int shift, std::stop_token stop, HostTeam* team)
-      : pos_(vertices), lists_(lists), shift_(shift), stop_(std::move(stop)), team_(team) {}
+  EulerSplitter(uint32_t left, uint32_t right, EdgeLists lists, int shift, std::stop_token stop, HostTeam* team)
+      : left_(left), right_(right), pos_(size_t{left} + right), lists_(lists), shift_(shift),
+        stop_(std::move(stop)), team_(team) {}
 
   // Orders `es` (`degree`-regular on every vertex) by colour: its k-th
   // `degree`-th part is one colour class.
@@ -75,10 +86,10 @@ public:
     }
     // The first half's lists: the second vertices x d of this splitter's
     // (a split of the other half uses only the first).
-    const auto vertices = static_cast<uint32_t>(pos_.size());
-    const std::span<HalfEdge> lists = lists_.subspan(size_t{vertices} * d, size_t{vertices} * d);
+    const EdgeLists lists{lists_.left.subspan(size_t{left_} * d, size_t{left_} * d),
+                          lists_.right.subspan(size_t{right_} * d, size_t{right_} * d)};
     HostTeam::Task half;
-    half.run = [=, this] { EulerSplitter(vertices, lists, shift_, stop_, team_).colour(first, d); };
+    half.run = [=, this] { EulerSplitter(left_, right_, lists, shift_, stop_, team_).colour(first, d); };
     team_->offer(half);
     try {
       colour(second, d);
@@ -90,37 +101,51 @@ public:
   }
 
 private:
-  // The last split, of a 2-regular graph (disjoint cycles), and its two
-  // colours at once: split's walks, each edge put in the first or the
-  // second half by its place in its walk. A walk enters a vertex by one of its two half-edges
-  // and leaves by the other (twin ^ 1), the only one not taken, which is
-  // the one split's search finds; a walk ends when that half-edge is its
-  // start's first. Its start's first half-edge is marked taken here, where
-  // split moves its search past it instead.
-  void colour_cycles(std::span<WalkEdge> es) {
-    const auto vertices = static_cast<uint32_t>(pos_.size());
-    const std::span<HalfEdge> adj = lists_.first(size_t{vertices} * 2);
-    for (uint32_t v = 0; v < vertices; ++v)
-      pos_[v] = v * 2;
+  // The lists of the d-regular range `es`: vertex v's half-edges in the
+  // order of `es`, at v * d of its side's (a right vertex: v - left).
+  void make_lists(std::span<const WalkEdge> es, uint32_t d, const EdgeLists& adj) {
+    for (uint32_t v = 0; v < left_; ++v)
+      pos_[v] = v * d;
+    for (uint32_t r = 0; r < right_; ++r)
+      pos_[left_ + r] = r * d;
     for (const WalkEdge& e : es) {
       const uint32_t a = pos_[e.id >> shift_]++, b = pos_[e.hi]++;
-      adj[a] = {e.id, b};
-      adj[b] = {e.id, a};
+      adj.left[a] = {e.id, b};
+      adj.right[b] = a;
     }
+  }
+
+  // The last split, of a 2-regular graph (disjoint cycles), and its two
+  // colours at once: split's walks, each edge put in the first or the
+  // second half by its place in its walk. A walk enters a vertex by one of
+  // its two half-edges and leaves by the other (twin ^ 1), the only one
+  // not taken, which is the one split's search finds; a walk ends when that
+  // half-edge is its start's first. Its start's first half-edge is marked
+  // taken here, where split moves its search past it instead. Every cycle
+  // has a left vertex, so walks start at left vertices only (the right
+  // ones' edges are all taken by then).
+  void colour_cycles(std::span<WalkEdge> es) {
+    const EdgeLists adj{lists_.left.first(size_t{left_} * 2), lists_.right.first(size_t{right_} * 2)};
+    make_lists(es, 2, adj);
     size_t na = 0, nb = es.size() / 2; // as split's
-    for (uint32_t v0 = 0; v0 < vertices; ++v0) {
+    for (uint32_t v0 = 0; v0 < left_; ++v0) {
       uint32_t p = v0 * 2;
-      if (adj[p].twin & kTaken)
+      if (adj.left[p].twin & kTaken)
         continue; // on an earlier walk's cycle
-      uint32_t colour = 0;
       for (;;) {
-        const HalfEdge h = adj[p];
-        adj[p].twin |= kTaken;
-        adj[h.twin].twin |= kTaken;
-        es[colour ? nb++ : na++] = {std::max(p, h.twin) >> 1, h.id};
-        colour ^= 1;
-        p = h.twin ^ 1;
-        if (adj[p].twin & kTaken)
+        const HalfEdge h = adj.left[p]; // from a left vertex: the first colour
+        adj.left[p].twin |= kTaken;
+        adj.right[h.twin] |= kTaken;
+        es[na++] = {left_ + (h.twin >> 1), h.id};
+        const uint32_t q = h.twin ^ 1; // and on from its right end: the second
+        if (adj.right[q] & kTaken)
+          break;
+        const uint32_t a = adj.right[q];
+        adj.right[q] |= kTaken;
+        adj.left[a].twin |= kTaken;
+        es[nb++] = {left_ + (q >> 1), adj.left[a].id};
+        p = a ^ 1;
+        if (adj.left[p].twin & kTaken)
           break; // back at v0
       }
     }
@@ -128,24 +153,21 @@ private:
 
   // Alternates the edges of closed walks (every degree is even, so a walk
   // returns to where it began) into two halves, each d/2-regular, so each
-  // holds half the edges. Walks start at vertex 0, 1, ... in turn; at a
-  // vertex the lowest-placed edge not yet taken is taken.
+  // holds half the edges. Walks start at vertex 0, 1, ... in turn (every
+  // edge has a left end, so the left vertices are all there are to start
+  // from); at a vertex the lowest-placed edge not yet taken is taken. A
+  // walk alternates the sides: a step from a left vertex and one from a
+  // right vertex.
   void split(std::span<WalkEdge> es, uint32_t d) {
-    const auto n = static_cast<uint32_t>(es.size());
-    const auto vertices = static_cast<uint32_t>(pos_.size());
     const int shift = std::countr_zero(d); // d is a power of two: twin / d
-    const std::span<HalfEdge> adj = lists_.first(size_t{vertices} * d);
-    for (uint32_t v = 0; v < vertices; ++v)
+    const EdgeLists adj{lists_.left.first(size_t{left_} * d), lists_.right.first(size_t{right_} * d)};
+    make_lists(es, d, adj);
+    for (uint32_t v = 0; v < left_; ++v)
       pos_[v] = v * d;
-    for (const WalkEdge& e : es) {
-      const uint32_t a = pos_[e.id >> shift_]++, b = pos_[e.hi]++;
-      adj[a] = {e.id, b};
-      adj[b] = {e.id, a};
-    }
-    for (uint32_t v = 0; v < vertices; ++v)
-      pos_[v] = v * d;
-    size_t na = 0, nb = n / 2; // the first colour fills [0, n/2), the second [n/2, n)
-    for (uint32_t v0 = 0; v0 < vertices; ++v0) {
+    for (uint32_t r = 0; r < right_; ++r)
+      pos_[left_ + r] = r * d;
+    size_t na = 0, nb = es.size() / 2; // the first colour fills [0, n/2), the second [n/2, n)
+    for (uint32_t v0 = 0; v0 < left_; ++v0) {
       for (;;) {
         uint32_t cur = v0;
         int colour = 0;
@@ -153,20 +175,33 @@ private:
         for (;;) {
           uint32_t p = pos_[cur];
           const uint32_t end = (cur + 1) * d;
-          while (p < end && (adj[p].twin & kTaken))
+          while (p < end && (adj.left[p].twin & kTaken))
             ++p;
           if (p == end) {
             pos_[cur] = p;
             break;
           }
           pos_[cur] = p + 1;
-          const HalfEdge h = adj[p];
-          const uint32_t other = h.twin >> shift; // untaken: the top bit is clear
-          adj[h.twin].twin |= kTaken;
-          es[colour ? nb++ : na++] = {std::max(cur, other), h.id};
+          const HalfEdge h = adj.left[p];
+          const uint32_t r = left_ + (h.twin >> shift); // untaken: the top bit is clear
+          adj.right[h.twin] |= kTaken;
+          es[colour ? nb++ : na++] = {r, h.id};
           colour ^= 1;
           moved = true;
-          cur = other;
+          uint32_t q = pos_[r];
+          const uint32_t rend = (r - left_ + 1) * d;
+          while (q < rend && (adj.right[q] & kTaken))
+            ++q;
+          if (q == rend) {
+            pos_[r] = q;
+            break;
+          }
+          pos_[r] = q + 1;
+          const uint32_t a = adj.right[q];
+          adj.left[a].twin |= kTaken;
+          es[colour ? nb++ : na++] = {r, adj.left[a].id};
+          colour ^= 1;
+          cur = a >> shift;
         }
         if (!moved)
           break;
@@ -174,8 +209,9 @@ private:
     }
   }
 
+  uint32_t left_, right_;
   std::vector<uint32_t> pos_;
-  std::span<HalfEdge> lists_;
+  EdgeLists lists_;
   int shift_;
   std::stop_token stop_;
   HostTeam* team_;
@@ -231,13 +267,16 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   });
   std::vector<uint32_t>().swap(sinks); // read: its memory goes before the lists come
   {
-    const uint32_t vertices = left + right;
-    UnfilledArray<HalfEdge> lists(size_t{vertices} * degree);
+    UnfilledArray<HalfEdge> lefts(size_t{left} * degree);
+    UnfilledArray<uint32_t> rights(size_t{right} * degree);
     // The splits write the lists before they read them: these zeros are
     // only their first touch, made in parts.
-    for_parts(team, lists.size(), kHostPartLeast,
-              [&](size_t lo, size_t hi) { std::fill(lists.data() + lo, lists.data() + hi, HalfEdge{}); });
-    EulerSplitter(vertices, {lists.data(), lists.size()}, std::countr_zero(degree), std::move(stop), team)
+    for_parts(team, lefts.size(), kHostPartLeast,
+              [&](size_t lo, size_t hi) { std::fill(lefts.data() + lo, lefts.data() + hi, HalfEdge{}); });
+    for_parts(team, rights.size(), kHostPartLeast,
+              [&](size_t lo, size_t hi) { std::fill(rights.data() + lo, rights.data() + hi, 0u); });
+    const EdgeLists lists{{lefts.data(), lefts.size()}, {rights.data(), rights.size()}};
+    EulerSplitter(left, right, lists, std::countr_zero(degree), std::move(stop), team)
         .colour({es.data(), es.size()}, degree);
   }
   // The lists are gone; colour c's edges are es[c * left, (c + 1) * left).
