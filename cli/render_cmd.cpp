@@ -255,11 +255,7 @@ int run(const RenderArgs& a) {
   const auto timeline = make_timeline(a, a.timeline, sim, req); // its refusals come before the frame's, as ever
   req.timeline = timeline.get();
   const std::unique_ptr<HostInputs> host = ahead.get();
-  host->lend_to(req);
-  req.release_classified = [&host] { // a frame whose blocks hold it (variant 0) frees it before its rotation
-    std::vector<float>().swap(host->classified.opacity);
-    std::vector<float>().swap(host->classified.intensity);
-  };
+  host->lend_to_lone_frame(req);
   RenderOutcome out = render(sim, req);
   progress.reset();
   auto& j = out.report;

@@ -163,6 +163,14 @@ void HostInputs::lend_to(RenderRequest& req) const {
   req.vp_plan = vp_plan ? &*vp_plan : nullptr;
 }
 
+void HostInputs::lend_to_lone_frame(RenderRequest& req) {
+  lend_to(req);
+  req.release_classified = [this] {
+    std::vector<float>().swap(classified.opacity);
+    std::vector<float>().swap(classified.intensity);
+  };
+}
+
 namespace {
 
 // A lone frame's VP plan on `dims`, or none when the layout refuses it

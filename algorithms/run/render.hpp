@@ -92,6 +92,9 @@ struct HostInputs {
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
   std::optional<VpPlan> vp_plan;
   void lend_to(RenderRequest& req) const;
+  // lend_to, and `classified` may be freed once the frame reads it no more
+  // (RenderRequest::release_classified): the lone frame's.
+  void lend_to_lone_frame(RenderRequest& req);
 };
 
 // The HostInputs of frames of `variants` with `req`'s scene on `spec`,
