@@ -227,6 +227,42 @@ TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
   }
 }
 
+// A lone variant-0 frame without the ray caster keeps neither the voxels
+// (freed once classified) nor their classification (freed once its blocks
+// hold it), and its report is the one of a frame that keeps both; an
+// octree variant's frame keeps both.
+TEST(HostInputs, ALoneVariant0FrameFreesTheVolumeOnceItsBlocksHoldIt) {
+  for (const std::string variant : {"0", "5"}) {
+    const auto run = [&](bool ahead) {
+      return json::parse(test::run_isolated([&] {
+        PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
+        RenderRequest req = request("brain64", {30, 20, 0}, variant);
+        req.compare_with_raycaster = false;
+        req.host_threads = 2;
+        HostInputsAhead made(spec, req, {variant}, true);
+        Simulation sim(std::move(spec));
+        const auto host = made.get();
+        if (ahead)
+          host->lend_to_lone_frame(req);
+        json r = render(sim, req).report;
+        r.erase("wall_s");
+        r["test_voxels_kept"] = !host->volume.v.empty();
+        r["test_classified_kept"] = !host->classified.opacity.empty() && !host->classified.intensity.empty();
+        return r.dump();
+      }));
+    };
+    json alone = run(false), ahead = run(true);
+    EXPECT_EQ(ahead["test_voxels_kept"], variant != "0") << variant;
+    EXPECT_EQ(ahead["test_classified_kept"], variant != "0") << variant;
+    EXPECT_EQ(alone["test_classified_kept"], true) << variant;
+    for (json* r : {&alone, &ahead}) {
+      r->erase("test_voxels_kept");
+      r->erase("test_classified_kept");
+    }
+    EXPECT_EQ(ahead.dump(), alone.dump()) << variant;
+  }
+}
+
 // A VP plan made for another view is not taken: the frame makes its own.
 TEST(HostInputs, APlanMadeForAnotherViewIsNotUsed) {
   const auto run = [](bool other_plan) {
