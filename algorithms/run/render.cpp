@@ -175,7 +175,7 @@ namespace {
 
 // A lone frame's VP plan on `dims`, or none when the layout refuses it
 // (the frame refuses it, as without).
-std::optional<VpPlan> plan_ahead(const PlatformSpec& spec, const RenderRequest& req, const VariantInfo& lone,
+std::optional<VpPlan> plan_ahead(const PlatformSpec& spec, const Scene& scene, const VariantInfo& lone,
                                  const Dims& dims, std::stop_token stop, unsigned threads, HostTeam* team) {
   Layout L;
   try {
@@ -184,8 +184,8 @@ std::optional<VpPlan> plan_ahead(const PlatformSpec& spec, const RenderRequest& 
   } catch (const InputError&) {
     return std::nullopt;
   }
-  const FrameOptions fo = frame_options(req.scene, lone);
-  return plan_vp_order(L, req.scene.view_deg, fo.schedule, threads, std::move(stop), team);
+  const FrameOptions fo = frame_options(scene, lone);
+  return plan_vp_order(L, scene.view_deg, fo.schedule, threads, std::move(stop), team);
 }
 
 // HostInputsAhead's work, in render()'s order; Stopped between its steps
@@ -196,7 +196,8 @@ std::optional<VpPlan> plan_ahead(const PlatformSpec& spec, const RenderRequest& 
 // only, so the voxels go once classified.
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
                                              const std::vector<std::string>& variants, bool lone_frame,
-                                             std::stop_token stop, unsigned threads, HostTeam* team) {
+                                             const SceneOfVolume& scene_of, std::stop_token stop, unsigned threads,
+                                             HostTeam* team) {
   const auto go_on = [&stop] {
     if (stop.stop_requested())
       throw Stopped();
@@ -205,16 +206,20 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
   const bool plans = lone && !lone->octree && family_of(spec).takes_host_plans();
   auto h = std::make_unique<HostInputs>();
-  if (plans)
+  if (plans && !scene_of) // what the volume decides of the scene is not known before it is read
     if (const auto header = peek_volume(req.scene.volume_source, req.scene.raw))
-      h->vp_plan = plan_ahead(spec, req, *lone, header->dims, stop, threads, team);
+      h->vp_plan = plan_ahead(spec, req.scene, *lone, header->dims, stop, threads, team);
   go_on();
   h->volume = load_scene_volume(req.scene);
+  h->scene = req.scene;
+  if (scene_of)
+    scene_of(h->volume, h->scene);
+  const Scene& sc = h->scene;
   go_on();
-  h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading, team);
+  h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team);
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
-    add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
+    add_octrees(h->octrees, spec, h->volume, sc.threshold, variants);
   if (!plans)
     return h;
   std::vector<float>().swap(h->volume.v); // dims, source and resampling stay for the report
@@ -222,7 +227,7 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
     h->vp_plan.reset(); // the header's dims were not the volume's (a resampled one)
   if (!h->vp_plan) {
     go_on();
-    h->vp_plan = plan_ahead(spec, req, *lone, h->volume.dims, stop, threads, team);
+    h->vp_plan = plan_ahead(spec, sc, *lone, h->volume.dims, stop, threads, team);
   }
   return h;
 }
@@ -230,7 +235,8 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
 } // namespace
 
 HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req,
-                                 const std::vector<std::string>& variants, bool lone_frame) {
+                                 const std::vector<std::string>& variants, bool lone_frame,
+                                 SceneOfVolume scene_of) {
   // The thread has its own copies: the caller's may go (a refused platform).
   // One host thread (--host-threads 1): none of its own, the work at get().
   if (req.host_threads > 1) {
@@ -241,15 +247,15 @@ HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& 
           HostTeam& team;
           ~Closing() { team.close(); }
         } closing{*team};
-        return make_host_inputs(spec, req, variants, lone_frame, stop, req.host_threads - 1, team.get());
+        return make_host_inputs(spec, req, variants, lone_frame, scene_of, stop, req.host_threads - 1, team.get());
       });
       return;
     } catch (const std::system_error&) {
       team_.reset();
     }
   }
-  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token(),
-                     req.host_threads, nullptr);
+  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, std::move(scene_of),
+                     stop_.get_token(), req.host_threads, nullptr);
 }
 
 HostInputsAhead::~HostInputsAhead() {

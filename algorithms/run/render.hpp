@@ -87,6 +87,7 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // dims, source and resampling but not its voxels: its program reads the
 // classified volume only.
 struct HostInputs {
+  Scene scene; // the scene they were made with: the request's, with what SceneOfVolume set
   Volume volume;
   Classified classified;
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
@@ -97,7 +98,14 @@ struct HostInputs {
   void lend_to_lone_frame(RenderRequest& req);
 };
 
-// The HostInputs of frames of `variants` with `req`'s scene on `spec`,
+// What a run's volume decides of its frames' scene, set in the request's
+// scene once the volume is read and before it is classified (tables'
+// threshold "auto", which the values decide). Called on HostInputsAhead's
+// thread.
+using SceneOfVolume = std::function<void(const Volume&, Scene&)>;
+
+// The HostInputs of frames of `variants` with `req`'s scene on `spec`
+// (with what `scene_of` sets in it),
 // made on a thread of its own from construction (at get() instead with
 // one host thread, req.host_threads, or when no thread can be had).
 // `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
@@ -112,7 +120,7 @@ struct HostInputs {
 class HostInputsAhead {
 public:
   HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req, const std::vector<std::string>& variants,
-                  bool lone_frame);
+                  bool lone_frame, SceneOfVolume scene_of = {});
   ~HostInputsAhead();
   HostInputsAhead(const HostInputsAhead&) = delete;
   HostInputsAhead& operator=(const HostInputsAhead&) = delete;
