@@ -256,7 +256,7 @@ int run(const RenderArgs& a) {
   const auto timeline = make_timeline(a, a.timeline, sim, req); // its refusals come before the frame's, as ever
   req.timeline = timeline.get();
   const std::unique_ptr<HostInputs> host = ahead.get();
-  host->lend_to(req);
+  host->lend_to_lone_frame(req);
   RenderOutcome out = render(sim, req);
   progress.reset();
   auto& j = out.report;

@@ -38,6 +38,10 @@ struct RenderRequest {
   // If set, the VP plan made beforehand (variant0.hpp); a frame it was not
   // made for makes its own.
   const VpPlan* vp_plan = nullptr;
+  // If set, frees `classified`: called once the frame reads it no more
+  // (FrameOptions::classified_read) when nothing after the frame does (no
+  // ray caster to compare with).
+  std::function<void()> release_classified;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
   // Host threads a frame may use (FrameOptions::host_threads); the results
@@ -79,7 +83,9 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // plan. A request that points at them (lend_to) gives the
 // same report as one without, bit for bit; made while SimGrid loads the
 // platform (HostInputsAhead), they cost the run nothing but the
-// longer of the two.
+// longer of the two. For the lone frame of a VP plan, `volume` keeps its
+// dims, source and resampling but not its voxels: its program reads the
+// classified volume only.
 struct HostInputs {
   Scene scene; // the scene they were made with: the request's, with what SceneOfVolume set
   Volume volume;
@@ -87,6 +93,9 @@ struct HostInputs {
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
   std::optional<VpPlan> vp_plan;
   void lend_to(RenderRequest& req) const;
+  // lend_to, and `classified` may be freed once the frame reads it no more
+  // (RenderRequest::release_classified): the lone frame's.
+  void lend_to_lone_frame(RenderRequest& req);
 };
 
 // What a run's volume decides of its frames' scene, set in the request's
