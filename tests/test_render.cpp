@@ -195,13 +195,13 @@ TEST(Variant0, HostThreadsChangeNoNumber) {
 // The octree frames share their per-PE host work (the node steps' sample
 // points and values, the octree build, the assignment) with the host
 // threads (simd/octree_frame.hpp, FrameTeam): every number and the image
-// stay the one thread's. brain64 on 4096 PEs: up to 4096 active PEs a node
-// step, so the node steps go in up to 4 parts.
+// stay the one thread's. brain64 on 16384 PEs: up to 16384 active PEs a
+// node step, so the node steps go in up to 4 parts.
 TEST(OctreeVariants, HostThreadsChangeNoNumber) {
   for (const std::string variant : {"5", "dynamic", "precomposite-5"}) {
     const auto run = [&](unsigned threads) {
       return test::run_isolated([&] {
-        Simulation sim(test::source_path("platforms/mp2-4096.xml"));
+        Simulation sim(test::source_path("platforms/mp2-16384.xml"));
         RenderRequest req = request("brain64", {30, 20, 0}, variant);
         req.host_threads = threads;
         json r = render(sim, req).report;

@@ -47,6 +47,12 @@ private:
   std::vector<std::thread> helpers_;
 };
 
+// The least active PEs in a part of a node step's host work shared on the
+// frame's team: below it (a 4096-PE machine and smaller) one part, on the
+// frame's thread: there, on this 2-core host, the hand-offs showed no
+// gain over the noise and perhaps a loss.
+constexpr size_t kNodeStepPartLeast = 4096;
+
 // One PE's nodes in a frame: the list it holds and the one it runs next.
 // Balancing takes nodes only from beyond `next`, so held[i] is final once
 // node step i has run it.

@@ -124,7 +124,7 @@ void OctreeFrame::sample_nodes(uint32_t* max_k) {
   }
   for (uint32_t p = 0; p < P_; ++p)
     own_[p].inside = own_[p].inside && active_[p]; // an idle PE fetches nothing
-  const size_t least = std::max<size_t>(1024, act_.size() / 8); // fewer PEs: one part, no hand-off
+  const size_t least = std::max<size_t>(kNodeStepPartLeast, act_.size() / 8);
   for_parts(team_.get(), act_.size(), least, [this](size_t lo, size_t hi) {
     sample_node_points(static_cast<uint32_t>(lo), static_cast<uint32_t>(hi));
   });
@@ -183,7 +183,7 @@ void OctreeFrame::send_samples(const NodeValues& value, uint32_t max_k) {
 void OctreeFrame::find_targets(uint32_t v0, uint32_t v1) {
   const size_t n = act_.size();
   targets_.resize(n * (v1 - v0));
-  for_parts(team_.get(), n, std::max<size_t>(1024, n / 8), [&](size_t lo, size_t hi) {
+  for_parts(team_.get(), n, std::max<size_t>(kNodeStepPartLeast, n / 8), [&](size_t lo, size_t hi) {
     for (size_t k = lo; k < hi; ++k) {
       const HeldNode& hn = pe_[act_[k]].current();
       for (uint32_t v = v0; v < std::min(v1, hn.node.voxels()); ++v) {
