@@ -33,7 +33,7 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "platforms"))
 import gen_platforms  # noqa: E402
-from pwsim_run import find_pwsim, guard, parse_with_out, pyplot, save_figure, write_atomically  # noqa: E402
+from pwsim_run import find_pwsim, guard, parse_with_out, pyplot, save_figure, volume_args, write_atomically  # noqa: E402
 
 VIEW = "30,20,0"
 VOXELS_PER_PE = 512
@@ -54,21 +54,8 @@ def platform_file(out, pes):
 
 def box_volume(out, n):
     """A built-in box (up to 256), else OUT/volumes/boxN.raw: the built-in's
-    box (31/64 of the side at 16/64), uint8, x fastest."""
-    if n <= 256:
-        return ["--volume", "box%d" % n]
-    path = os.path.join(out, "volumes", "box%d.raw" % n)
-    if not os.path.exists(path):
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        side, off = 31 * n // 64, 16 * n // 64
-        empty = bytes(n)
-        full = bytes(off) + b"\xff" * side + bytes(n - off - side)
-        with open(path + ".tmp", "wb") as f:
-            for z in range(n):
-                inside = off <= z < off + side
-                f.write(b"".join(full if inside and off <= y < off + side else empty for y in range(n)))
-        os.replace(path + ".tmp", path)
-    return ["--volume", path, "--set", "volume.dims=[%d,%d,%d]" % (n, n, n), "--set", "volume.type=uint8"]
+    box as a raw file (pwsim_run.volume_args)."""
+    return volume_args("box%d" % n, os.path.join(out, "volumes"))
 
 
 def timed(args):

@@ -6,6 +6,9 @@
   tables(...)    `pwsim tables ... --json F`: the parsed JSON
   netbench(...)  `pwsim netbench ... --json F`: (rows, process)
   diff(a, b)     `pwsim diff A B`: (exit status 0 or 1, its output)
+  volume_args(v, dir)  pwsim's --volume options for a volume name: a built-in
+                 (box64 ... 256), a file, or a generated box boxN (N > 256, e.g.
+                 box512: DIR/boxN.raw, written once, with its dims)
   guard(main)    runs a script's main(): exit status 1 and one line on stderr
                  for a failed pwsim run, 2 for bad usage of the script
 
@@ -17,6 +20,7 @@ Standard library only (any python3 runs it).
 """
 import json
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -175,6 +179,54 @@ def parse_no_options(doc):
     its docstring's first line, anything else is bad usage (status 2)."""
     import argparse
     argparse.ArgumentParser(description=doc.splitlines()[0]).parse_args()
+
+
+BUILTIN_SIDES = (64, 128, 256)
+
+
+def generated_box_side(name):
+    """N for "boxN" with N above the built-ins' 256 (a box pwsim has no
+    built-in for, written as a raw file by write_box), else None."""
+    m = re.fullmatch(r"box(\d+)", name)
+    n = int(m.group(1)) if m else 0
+    return n if n > max(BUILTIN_SIDES) else None
+
+
+def write_box(path, n):
+    """The built-in box of side n (algorithms/inputs/volume_io.cpp, make_box:
+    255 in the cube of side 31n/64 from 16n/64, 0 elsewhere) as an n^3 uint8
+    raw file, x fastest. Sparse: only the cube's rows are written. Written
+    under a name of its own, then renamed: concurrent jobs may race for it."""
+    side, off = 31 * n // 64, 16 * n // 64
+    row = b"\xff" * side
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path) or ".", prefix=".box-")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.truncate(n ** 3)
+            for z in range(off, off + side):
+                for y in range(off, off + side):
+                    f.seek((z * n + y) * n + off)
+                    f.write(row)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path
+
+
+def volume_args(volume, folder):
+    """pwsim's volume options for a spec's volume: ["--volume", NAME] for a
+    built-in or a file; for a generated box (generated_box_side) the raw
+    file FOLDER/boxN.raw (written if missing) with its dims and type."""
+    n = generated_box_side(volume)
+    if n is None:
+        return ["--volume", volume]
+    path = os.path.join(folder, "box%d.raw" % n)
+    if not os.path.exists(path):
+        os.makedirs(folder, exist_ok=True)
+        write_box(path, n)
+    return ["--volume", path, "--set", "volume.dims=[%d,%d,%d]" % (n, n, n), "--set", "volume.type=uint8"]
 
 
 def write_atomically(path, text):

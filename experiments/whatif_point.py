@@ -31,7 +31,7 @@ import tempfile
 import time
 
 import time_breakdown
-from pwsim_run import ROOT, PwsimError, find_pwsim, platform
+from pwsim_run import ROOT, PwsimError, find_pwsim, generated_box_side, platform, volume_args
 
 GEN = os.path.join(ROOT, "platforms", "gen_platforms.py")
 PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
@@ -101,8 +101,10 @@ def layout_sub(rows, cols, vol):
 
 
 def volume_side(volume):
+    """The side of a built-in volume (box64 ... brain256) or of a generated
+    box (box512: pwsim_run.generated_box_side), else None (a file)."""
     m = re.fullmatch(r"[a-z]+?(64|128|256)", os.path.basename(volume))
-    return int(m.group(1)) if m else None
+    return int(m.group(1)) if m else generated_box_side(volume)
 
 
 def lower_bound_bytes(rows, cols, n, variant, halo=3):
@@ -183,8 +185,9 @@ def render(spec, point, xml):
     """pwsim render for the point: (report, None) or (None, refusal reason)."""
     with tempfile.TemporaryDirectory() as tmp:
         rep = os.path.join(tmp, "r.json")
-        vol = point["volume"]
-        args = [find_pwsim(), "render", "--platform", xml, "--volume", vol,
+        # A generated box (box512) is written into the temporary folder
+        # (sparse, under a second for 512^3) and goes with it.
+        args = [find_pwsim(), "render", "--platform", xml] + volume_args(point["volume"], tmp) + [
                 "--variants", point["variant"], "--view", point["view"], "--no-reference", "--keep-going",
                 "--report", rep] + spec["render"]
         for name, value in point["changes"]:

@@ -6,7 +6,8 @@ too), the variants, volumes and views, and the machine parameters to sweep:
     title = "Router channel bandwidth on the 4096-PE MP-2"
     base = "mp2-4096"                 # a shipped machine (platforms/NAME.xml), or a list
     variants = ["0", "5"]
-    volumes = ["box64"]               # built-in names or volume files
+    volumes = ["box64"]               # built-in names, volume files, or boxN with N > 256 (e.g.
+                                      # box512: the built-in box's shape, written as a raw file)
     views = ["30,20,0"]               # default: settings.VIEW
     render = ["--threshold", "0"]     # extra `pwsim render` options, every point (optional)
 

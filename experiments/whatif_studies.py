@@ -4,7 +4,7 @@ experiments/Snakefile through whatif.smk). report.py calls section().
 
   router        router channel bandwidth x1/4 to x16 on the 4K MP-2: where the
                 router stops mattering (the frame within 5 % of its x16 time)
-  scaling       strong scaling at 256^3: parallel efficiency and the share of
+  scaling       strong scaling at 256^3 (512^3 with --full): parallel efficiency and the share of
                 communication, the SIMD machine, the T3D-like torus, a dragonfly
   precomposite  the break-even n (voxels per PE side) of pre-compositing
   memory        the largest volume each variant fits, 16 KB to 1 MB of PE memory,
@@ -79,12 +79,22 @@ def router(docs, out):
     return "Finding: " + "; ".join(words) + ".", png
 
 
-def efficiency_rows(doc, count):
-    recs = sorted(ran(doc), key=count)
+def efficiency_rows(recs, count):
+    """[(PEs, frame s, parallel efficiency against the fewest PEs that ran,
+    communication share)] of one curve's records."""
+    recs = sorted(recs, key=count)
     if not recs:
         return []
     p0, t0 = count(recs[0]), recs[0]["total_s"]
     return [(count(r), r["total_s"], t0 * p0 / (r["total_s"] * count(r)), r["communication_share"]) for r in recs]
+
+
+def scaling_curves(doc):
+    """The spec's records that ran, one curve per (volume side, variant)."""
+    groups = {}
+    for r in ran(doc):
+        groups.setdefault((side(r), r["variant"]), []).append(r)
+    return sorted(groups.items())
 
 
 def scaling(docs, out):
@@ -94,20 +104,40 @@ def scaling(docs, out):
         doc = docs.get(spec)
         if not doc:
             continue
-        rows = efficiency_rows(doc, lambda r: r["pes"])
-        refused = [r for r in doc["points"] if r["status"] != "ran"]
-        if rows:
+        groups = scaling_curves(doc)
+        many = len(groups) > 1
+        for (n, v), recs in groups:
+            rows = efficiency_rows(recs, lambda r: r["pes"])
+            name = "%s %d^3%s" % (label, n, " variant %s" % v if many else "")
             words.append("%s: %d to %d PEs ran, parallel efficiency %.0f %% at %d PEs against %d, communication "
                          "%.0f-%.0f %% of the frame (%s)" % (
-                             label, rows[0][0], rows[-1][0], 100 * rows[-1][2], rows[-1][0], rows[0][0],
+                             name, rows[0][0], rows[-1][0], 100 * rows[-1][2], rows[-1][0], rows[0][0],
                              100 * min(r[3] for r in rows), 100 * max(r[3] for r in rows),
                              ", ".join("%d PEs %.4f s" % (r[0], r[1]) for r in rows)))
-            curves.append((label, rows))
-        for r in refused:
-            words.append("%s %s %s: %s" % (label, r["status"], ", ".join("%s=%s" % tuple(c) for c in r["changes"]),
-                                                short_reason(r["reason"])))
+            curves.append((name, rows))
+        words += refusals(doc, label)
+        if doc["spec"].get("note"):
+            words.append("%s: %s" % (label, doc["spec"]["note"]))
     png = plot_scaling(out, curves)
     return "Finding: " + "; ".join(words) + ".", png
+
+
+def refusals(doc, label):
+    """The points that did not run, those with one reason named together."""
+    by_reason = {}
+    for r in doc["points"]:
+        if r["status"] != "ran":
+            what = ", ".join("%s=%s" % tuple(c) for c in r["changes"]) + " %s v%s" % (
+                os.path.basename(r["volume"]), r["variant"])
+            by_reason.setdefault((r["status"], reason_kind(r["reason"])), []).append((what, r["reason"]))
+    return ["%s %s (%s): %s" % (label, status, "; ".join(w for w, _ in items), short_reason(items[0][1]))
+            for (status, _), items in by_reason.items()]
+
+
+def reason_kind(text):
+    """A refusal's reason without its figures (points refused for the same
+    cause share it)."""
+    return "".join(c for c in text if not c.isdigit())[:60]
 
 
 def break_even(pairs):
@@ -277,7 +307,7 @@ def left_out(spec_path):
 def section(whatif_dir, specs_dir, out):
     """The report's four studies as Markdown (plots written into out)."""
     md = []
-    titles = {"router": "Router channel bandwidth", "scaling": "Strong scaling at 256^3",
+    titles = {"router": "Router channel bandwidth", "scaling": "Strong scaling at 256^3 (512^3 with --full)",
               "precomposite": "Pre-compositing break-even per machine", "memory": "PE memory and the largest volume"}
     for study, specs in STUDIES:
         docs = {}
