@@ -53,7 +53,8 @@ def snakemake_cmd(args):
     # never trusted (Snakemake records which jobs did not finish).
     return ["snakemake", "-s", os.path.join(HERE, "Snakefile"), "--cores", str(args.cores),
             "--config", "out=" + os.path.abspath(args.out), "quick=%d" % int(args.quick), "full=%d" % int(args.full),
-            "--printshellcmds", "--rerun-incomplete"] + args.snakemake_args
+            # One what-if point of a 512^3 frame at a time (experiments/whatif.smk).
+            "--printshellcmds", "--rerun-incomplete", "--resources=big_frame=1"] + args.snakemake_args
 
 
 def live_workflows():

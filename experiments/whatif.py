@@ -142,7 +142,7 @@ def main():
     cfg = ["spec=" + ",".join(os.path.abspath(s) for s in a.specs), "out=" + os.path.abspath(a.out),
            "full=%d" % int(a.full), "band=" + (os.path.abspath(band) if band else "")]
     cmd = ["snakemake", "-s", os.path.join(HERE, "whatif.smk"), "--cores", str(a.cores), "--config"] + cfg + \
-        ["--rerun-incomplete", "--quiet", "rules"] + a.snakemake_args
+        ["--rerun-incomplete", "--resources=big_frame=1", "--quiet", "rules"] + a.snakemake_args
     print("$ " + shlex.join(cmd), flush=True)
     os.makedirs(a.out, exist_ok=True)
     status = subprocess.call(cmd, cwd=a.out)

@@ -50,11 +50,19 @@ rule whatif_band:
     output: WHATIF_OUT + "/error_band.json"
     shell: "{WHATIF_PY} {EXP}/whatif.py band {WHATIF_BAND_JSON} {output}"
 
+# A frame of a generated box of 512^3 or more takes 5-7 GB of host memory:
+# such points hold the resource big_frame, of which whatif.py and run_all.py
+# give one (--resources big_frame=1), so two of them never run at once (the
+# second would be refused for host memory, or both be killed).
+WHATIF_BIG = {p["id"] for path in WHATIF_SPECS.values() for p in whatif_spec.points(whatif_spec.load(path, WHATIF_FULL))
+              if pwsim_run.generated_box_side(p["volume"]) is not None}
+
 rule whatif_point:
     input: [WHATIF_PWSIM] + WHATIF_CODE
     output: WHATIF_OUT + "/{study}/points/{pid}.json"
     wildcard_constraints: study = "[^/]+", pid = "[^/]+"
     params: spec = lambda w: WHATIF_SPECS[w.study]
+    resources: big_frame = lambda w: int(w.pid in WHATIF_BIG)
     shell: "{WHATIF_PY} {EXP}/whatif.py point {params.spec} '{wildcards.pid}' --out {WHATIF_OUT}/{wildcards.study} "
            "{WHATIF_FULL_ARG} > /dev/null"
 
