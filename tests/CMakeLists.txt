@@ -121,6 +121,11 @@ set_tests_properties(WorkflowRenderJob PROPERTIES LABELS quick)
 add_test(NAME WhatifSweep COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_whatif.py $<TARGET_FILE:pwsim>)
 set_tests_properties(WhatifSweep PROPERTIES LABELS quick SKIP_RETURN_CODE 77)
 
+# The sweeps' generated box (box512): the built-in box's image bit for bit
+# at 64, and its refusal before pwsim runs (tests/check_generated_box.py, about 2 s).
+add_test(NAME WhatifGeneratedBox COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_generated_box.py $<TARGET_FILE:pwsim>)
+set_tests_properties(WhatifGeneratedBox PROPERTIES LABELS quick)
+
 # Interrupted main jobs resume (SIGKILL and SIGINT midway, then a rerun;
 # about three quick main jobs): label workflow, outside the quick suite.
 add_test(NAME WorkflowResumesAfterKill COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_resume.py $<TARGET_FILE:pwsim>)
