@@ -154,19 +154,25 @@ def precomposite(docs, out):
     words, curves = [], []
     doc = docs.get("precomposite_simd")
     for base in (doc["spec"]["bases"] if doc else []):
+        # One curve per volume: n = side / PEs^(1/3) (points of two volumes
+        # at the same PEs are different n; --full has box64 and box128).
         t = {}
         for r in ran(doc):
             if r["base"] == base:
-                t.setdefault(r["pes"], {})[r["variant"]] = r
-        pairs = sorted((side(v["0"]) / v["0"]["pes"] ** (1 / 3), v["precomposite"]["total_s"] / v["0"]["total_s"])
-                       for v in t.values() if "0" in v and "precomposite" in v)
-        if not pairs:
-            continue
-        n = break_even(pairs)
-        words.append("%s: %s (pre-composited / plain frame %.2f at n = %.1f, %.2f at n = %.1f)" % (
-            base, "break-even at n = %.1f voxels per PE side" % n if n else "no break-even for n = %.1f to %.1f" % (
-                pairs[0][0], pairs[-1][0]), pairs[0][1], pairs[0][0], pairs[-1][1], pairs[-1][0]))
-        curves.append((base, [(a, {"total_s": b}) for a, b in pairs]))
+                t.setdefault(side(r), {}).setdefault(r["pes"], {})[r["variant"]] = r
+        many = len(t) > 1
+        for vol_side, by_pes in sorted(t.items()):
+            pairs = sorted((vol_side / v["0"]["pes"] ** (1 / 3), v["precomposite"]["total_s"] / v["0"]["total_s"])
+                           for v in by_pes.values() if "0" in v and "precomposite" in v)
+            if not pairs:
+                continue
+            n = break_even(pairs)
+            label = "%s%s" % (base, " %d^3" % vol_side if many else "")
+            words.append("%s: %s (pre-composited / plain frame %.2f at n = %.1f, %.2f at n = %.1f)" % (
+                label, "break-even at n = %.1f voxels per PE side" % n if n else
+                "no break-even for n = %.1f to %.1f" % (pairs[0][0], pairs[-1][0]),
+                pairs[0][1], pairs[0][0], pairs[-1][1], pairs[-1][0]))
+            curves.append((label, [(a, {"total_s": b}) for a, b in pairs]))
     mimd = docs.get("precomposite_mimd")
     for base in (mimd["spec"]["bases"] if mimd else []):
         refused = [r for r in mimd["points"] if r["base"] == base and r["status"] == "refused"]
@@ -203,12 +209,14 @@ def memory(docs, out):
             db = s[n]["pe_bytes_used"] - f[n]["pe_bytes_used"]
             dt = f[n]["total_s"] - s[n]["total_s"]
             if db or abs(dt) > 1e-12:
-                words.append("variant %s at %d^3: storing the surrounding voxels costs %d bytes a PE and saves %.4f s "
-                             "of frame (%+.0f %%)" % (v, n, db, dt, 100 * dt / f[n]["total_s"]))
+                words.append("variant %s at %d^3: storing the surrounding voxels costs %d bytes a PE and %s %.4f s "
+                             "of frame (%+.0f %%)" % (v, n, db, "saves" if dt >= 0 else "adds", abs(dt),
+                                                      100 * dt / f[n]["total_s"]))
     png = plot_memory(out, rows)
     words += bounds_beyond(doc, tried)
-    finding = ("Finding (volumes run: %s; a bigger one runs with --full): at 64 KB, the MP-2's memory, the largest "
-               "volume that fits is %s; " % (", ".join("%d^3" % n for n in tried), ", ".join(
+    finding = ("Finding (volumes run: %s%s): at 64 KB, the MP-2's memory, the largest "
+               "volume that fits is %s; " % (", ".join("%d^3" % n for n in tried),
+                                              "" if doc["spec"].get("full") else "; a bigger one runs with --full", ", ".join(
                    "variant %s %s" % (v, ("%d^3" % fits[2]) if fits[2] else "none") for v, mode, fits, _ in rows
                    if mode == "stored")) + ("; ".join(words) or "the surrounding-voxel storage changes nothing "
                                             "measurable here") + ".")
