@@ -126,6 +126,11 @@ set_tests_properties(WhatifSweep PROPERTIES LABELS quick SKIP_RETURN_CODE 77)
 add_test(NAME WhatifGeneratedBox COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_generated_box.py $<TARGET_FILE:pwsim>)
 set_tests_properties(WhatifGeneratedBox PROPERTIES LABELS quick)
 
+# The study findings on made-up records of --full's shapes: one scaling curve
+# per variant and volume, a break-even n per volume (tests/check_whatif_studies.py).
+add_test(NAME WhatifStudyFindings COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_whatif_studies.py)
+set_tests_properties(WhatifStudyFindings PROPERTIES LABELS quick)
+
 # Interrupted main jobs resume (SIGKILL and SIGINT midway, then a rerun;
 # about three quick main jobs): label workflow, outside the quick suite.
 add_test(NAME WorkflowResumesAfterKill COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_resume.py $<TARGET_FILE:pwsim>)

@@ -1,0 +1,65 @@
+#!/usr/bin/python3
+"""The main job's study findings (experiments/whatif_studies.py) on made-up
+sweep records, for the shapes --full gives them:
+
+- strong scaling with two variants and two volumes: one curve each (the
+  efficiency of a curve is against its own fewest PEs; mixing variants
+  once gave variant 0's time over variant 5's as an "efficiency"), and the
+  refusals of one cause named together;
+- pre-compositing with two volumes at the same PE counts: a break-even n
+  per volume (the second volume's points once overwrote the first's).
+
+Usage: tests/check_whatif_studies.py   (no pwsim; under a second)
+"""
+import os
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "experiments"))
+import whatif_studies  # noqa: E402
+
+
+def rec(volume, variant, pes, total, base="mp2-4096", share=0.5, status="ran", reason=None):
+    r = {"volume": volume, "variant": variant, "pes": pes, "total_s": total, "base": base, "status": status,
+         "communication_share": share, "changes": [["pe_grid", "%dx%d" % (pes, 1)]]}
+    if reason:
+        r["reason"] = reason
+    return r
+
+
+def main():
+    bad = []
+    pts = [rec("box256", "5", 1024, 1.0), rec("box256", "5", 4096, 0.5), rec("box256", "0", 1024, 4.0),
+           rec("box256", "0", 4096, 1.0), rec("box512", "5", 65536, 0.4), rec("box512", "5", 262144, 0.2),
+           rec("box512", "0", 1024, None, status="refused", reason="does not fit PE memory: needs 1253208 bytes"),
+           rec("box512", "5", 1024, None, status="refused", reason="does not fit PE memory: needs 1253212 bytes")]
+    docs = {"scaling_simd": {"points": pts, "spec": {"note": ""}}}
+    with tempfile.TemporaryDirectory() as tmp:
+        text, _ = whatif_studies.scaling(docs, tmp)
+        # v5 at 256^3: 1.0 s on 1024 PEs, 0.5 s on 4096: efficiency 1.0 * 1024 / (0.5 * 4096) = 50 %;
+        # v0: 4.0 / (1.0 * 4) = 100 %; v5 at 512^3: 0.4 / (0.2 * 4) = 50 %.
+        for want in ("SIMD MP-2 256^3 variant 0: 1024 to 4096 PEs ran, parallel efficiency 100 %",
+                     "SIMD MP-2 256^3 variant 5: 1024 to 4096 PEs ran, parallel efficiency 50 %",
+                     "SIMD MP-2 512^3 variant 5: 65536 to 262144 PEs ran, parallel efficiency 50 %"):
+            if want not in text:
+                bad.append("scaling: no '%s' in: %s" % (want, text))
+        if text.count("refused (") != 1 or "box512 v0; pe_grid=1024x1 box512 v5" not in text:
+            bad.append("scaling: the two refusals of one cause are not named together: %s" % text)
+        pre = []
+        for vol, pes_ratio in (("box64", ((64, 1.02), (4096, 0.98))), ("box128", ((64, 1.05), (4096, 1.01)))):
+            for pes, ratio in pes_ratio:
+                pre += [rec(vol, "0", pes, 1.0), rec(vol, "precomposite", pes, ratio)]
+        docs = {"precomposite_simd": {"points": pre, "spec": {"bases": ["mp2-4096"]}}}
+        text, _ = whatif_studies.precomposite(docs, tmp)
+        # box64: n = 64 / 64^(1/3) = 16 and 64 / 16 = 4; the ratio crosses 1 between them.
+        if "mp2-4096 64^3: break-even at n =" not in text or "mp2-4096 128^3: no break-even" not in text:
+            bad.append("precomposite: %s" % text)
+    for b in bad:
+        print("FAIL: " + b)
+    print("ok" if not bad else "%d failures" % len(bad))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
