@@ -60,8 +60,20 @@ def curves(recs, axes, axis):
         key = (r["variant"],) + tuple("%s=%s" % (a[0], axis_value(r, a)) for a in others)
         out.setdefault(key, []).append((axis_value(r, axis), r))
     for k in out:
-        out[k].sort(key=lambda xr: (isinstance(xr[0], str), xr[0]))
+        out[k].sort(key=lambda xr: order_key(xr[0]))
     return out
+
+
+def order_key(x):
+    """Numbers by value, then strings; a string of numbers (a torus's
+    "8,16,8", a dragonfly's "4,1;4,1;8,1;8") by its numbers in turn, so
+    "16,16,8" comes after "8,16,8", not before "2,2,2"."""
+    if not isinstance(x, str):
+        return (0, x, ())
+    parts = re.split(r"[,;x]", x)
+    if all(p.isdigit() for p in parts):
+        return (1, 0, tuple(int(p) for p in parts))
+    return (2, 0, (x,))
 
 
 def numeric(xs):

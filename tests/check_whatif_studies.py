@@ -7,7 +7,10 @@ sweep records, for the shapes --full gives them:
   once gave variant 0's time over variant 5's as an "efficiency"), and the
   refusals of one cause named together;
 - pre-compositing with two volumes at the same PE counts: a break-even n
-  per volume (the second volume's points once overwrote the first's).
+  per volume (the second volume's points once overwrote the first's);
+- a sweep's curve along a torus's or a dragonfly's shape runs in the
+  order of its numbers (experiments/whatif_collect.py; "16,16,8" once
+  sorted before "2,2,2").
 
 Usage: tests/check_whatif_studies.py   (no pwsim; under a second)
 """
@@ -17,6 +20,7 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "experiments"))
+import whatif_collect  # noqa: E402
 import whatif_studies  # noqa: E402
 
 
@@ -55,6 +59,11 @@ def main():
         # box64: n = 64 / 64^(1/3) = 16 and 64 / 16 = 4; the ratio crosses 1 between them.
         if "mp2-4096 64^3: break-even at n =" not in text or "mp2-4096 128^3: no break-even" not in text:
             bad.append("precomposite: %s" % text)
+    recs = [{"variant": "5", "changes": [["torus_dims", t]], "status": "ran"} for t in
+            ("16,16,8", "2,2,2", "8,16,8", "4,8,4")]
+    order = [x for x, _ in whatif_collect.curves(recs, [("torus_dims", "parameter")], ("torus_dims", "parameter"))[("5",)]]
+    if order != ["2,2,2", "4,8,4", "8,16,8", "16,16,8"]:
+        bad.append("torus_dims curve order %s" % order)
     for b in bad:
         print("FAIL: " + b)
     print("ok" if not bad else "%d failures" % len(bad))
