@@ -12,6 +12,7 @@
 #include "machine_kernels.hpp"
 #include "report.hpp"
 #include "step_schedule.hpp"
+#include "volume_io.hpp"
 
 namespace pwsim {
 
@@ -140,6 +141,8 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   fo.balance_by_work = req.mimd.balance_by_work;
   fo.progress = req.progress;
   fo.host_threads = req.host_threads;
+  if (!req.compare_with_raycaster)
+    fo.classified_read = req.release_classified;
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes},
@@ -160,45 +163,80 @@ void HostInputs::lend_to(RenderRequest& req) const {
   req.vp_plan = vp_plan ? &*vp_plan : nullptr;
 }
 
+void HostInputs::lend_to_lone_frame(RenderRequest& req) {
+  lend_to(req);
+  req.release_classified = [this] {
+    std::vector<float>().swap(classified.opacity);
+    std::vector<float>().swap(classified.intensity);
+  };
+}
+
 namespace {
 
+// A lone frame's VP plan on `dims`, or none when the layout refuses it
+// (the frame refuses it, as without).
+std::optional<VpPlan> plan_ahead(const PlatformSpec& spec, const Scene& scene, const VariantInfo& lone,
+                                 const Dims& dims, std::stop_token stop, unsigned threads, HostTeam* team) {
+  Layout L;
+  try {
+    L = frame_layout(spec, dims);
+    refuse_what_cannot_run(lone, L, family_of(spec));
+  } catch (const InputError&) {
+    return std::nullopt;
+  }
+  const FrameOptions fo = frame_options(scene, lone);
+  return plan_vp_order(L, scene.view_deg, fo.schedule, threads, std::move(stop), team);
+}
+
 // HostInputsAhead's work, in render()'s order; Stopped between its steps
-// once `stop` is requested.
+// once `stop` is requested. A lone frame's VP plan is made first when the
+// volume's header gives its dims, so that the colouring's lists are gone
+// before the volume and its classification come (they were the run's peak
+// beside them); its program (variant 0's) reads the classified volume
+// only, so the voxels go once classified.
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
                                              const std::vector<std::string>& variants, bool lone_frame,
-                                             std::stop_token stop, unsigned threads, HostTeam* team) {
+                                             const SceneOfVolume& scene_of, std::stop_token stop, unsigned threads,
+                                             HostTeam* team) {
   const auto go_on = [&stop] {
     if (stop.stop_requested())
       throw Stopped();
   };
   go_on();
   const VariantInfo* lone = lone_frame ? &find_variant(req.variant) : nullptr;
+  const bool plans = lone && !lone->octree && family_of(spec).takes_host_plans();
   auto h = std::make_unique<HostInputs>();
-  h->volume = load_scene_volume(req.scene);
+  if (plans && !scene_of) // what the volume decides of the scene is not known before it is read
+    if (const auto header = peek_volume(req.scene.volume_source, req.scene.raw))
+      h->vp_plan = plan_ahead(spec, req.scene, *lone, header->dims, stop, threads, team);
   go_on();
-  h->classified = classify(h->volume, req.scene.opacity, req.scene.intensity, req.scene.shading, team);
+  h->volume = load_scene_volume(req.scene);
+  h->scene = req.scene;
+  if (scene_of)
+    scene_of(h->volume, h->scene);
+  const Scene& sc = h->scene;
+  go_on();
+  h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team);
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
-    add_octrees(h->octrees, spec, h->volume, req.scene.threshold, variants);
-  if (!lone || lone->octree || !family_of(spec).takes_host_plans())
+    add_octrees(h->octrees, spec, h->volume, sc.threshold, variants);
+  if (!plans)
     return h;
-  go_on();
-  Layout L;
-  try {
-    L = frame_layout(spec, h->volume.dims);
-    refuse_what_cannot_run(*lone, L, family_of(spec));
-  } catch (const InputError&) {
-    return h; // the frame refuses it, as without
+  std::vector<float>().swap(h->volume.v); // dims, source and resampling stay for the report
+  if (h->vp_plan && h->vp_plan->layout.vol != h->volume.dims)
+    h->vp_plan.reset(); // the header's dims were not the volume's (a resampled one)
+  if (!h->vp_plan) {
+    go_on();
+    h->vp_plan = plan_ahead(spec, sc, *lone, h->volume.dims, stop, threads, team);
   }
-  const FrameOptions fo = frame_options(req.scene, *lone);
-  h->vp_plan = plan_vp_order(L, req.scene.view_deg, fo.schedule, threads, stop, team);
   return h;
 }
 
 } // namespace
 
 HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req,
-                                 const std::vector<std::string>& variants, bool lone_frame) {
+                                 const std::vector<std::string>& variants, bool lone_frame,
+                                 SceneOfVolume scene_of) {
   // The thread has its own copies: the caller's may go (a refused platform).
   // One host thread (--host-threads 1): none of its own, the work at get().
   if (req.host_threads > 1) {
@@ -209,15 +247,15 @@ HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& 
           HostTeam& team;
           ~Closing() { team.close(); }
         } closing{*team};
-        return make_host_inputs(spec, req, variants, lone_frame, stop, req.host_threads - 1, team.get());
+        return make_host_inputs(spec, req, variants, lone_frame, scene_of, stop, req.host_threads - 1, team.get());
       });
       return;
     } catch (const std::system_error&) {
       team_.reset();
     }
   }
-  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, stop_.get_token(),
-                     req.host_threads, nullptr);
+  made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, std::move(scene_of),
+                     stop_.get_token(), req.host_threads, nullptr);
 }
 
 HostInputsAhead::~HostInputsAhead() {

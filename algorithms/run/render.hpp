@@ -5,6 +5,7 @@
 // and the report (report.hpp).
 #pragma once
 
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -37,6 +38,10 @@ struct RenderRequest {
   // If set, the VP plan made beforehand (variant0.hpp); a frame it was not
   // made for makes its own.
   const VpPlan* vp_plan = nullptr;
+  // If set, frees `classified`: called once the frame reads it no more
+  // (FrameOptions::classified_read) when nothing after the frame does (no
+  // ray caster to compare with).
+  std::function<void()> release_classified;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
   // Host threads a frame may use (FrameOptions::host_threads); the results
@@ -78,16 +83,29 @@ void add_octrees(OctreeStore& store, const PlatformSpec& spec, const Volume& vol
 // plan. A request that points at them (lend_to) gives the
 // same report as one without, bit for bit; made while SimGrid loads the
 // platform (HostInputsAhead), they cost the run nothing but the
-// longer of the two.
+// longer of the two. For the lone frame of a VP plan, `volume` keeps its
+// dims, source and resampling but not its voxels: its program reads the
+// classified volume only.
 struct HostInputs {
+  Scene scene; // the scene they were made with: the request's, with what SceneOfVolume set
   Volume volume;
   Classified classified;
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
   std::optional<VpPlan> vp_plan;
   void lend_to(RenderRequest& req) const;
+  // lend_to, and `classified` may be freed once the frame reads it no more
+  // (RenderRequest::release_classified): the lone frame's.
+  void lend_to_lone_frame(RenderRequest& req);
 };
 
-// The HostInputs of frames of `variants` with `req`'s scene on `spec`,
+// What a run's volume decides of its frames' scene, set in the request's
+// scene once the volume is read and before it is classified (tables'
+// threshold "auto", which the values decide). Called on HostInputsAhead's
+// thread.
+using SceneOfVolume = std::function<void(const Volume&, Scene&)>;
+
+// The HostInputs of frames of `variants` with `req`'s scene on `spec`
+// (with what `scene_of` sets in it),
 // made on a thread of its own from construction (at get() instead with
 // one host thread, req.host_threads, or when no thread can be had).
 // `lone_frame`: `variants` is req.variant alone, run as one frame: its VP
@@ -102,7 +120,7 @@ struct HostInputs {
 class HostInputsAhead {
 public:
   HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req, const std::vector<std::string>& variants,
-                  bool lone_frame);
+                  bool lone_frame, SceneOfVolume scene_of = {});
   ~HostInputsAhead();
   HostInputsAhead(const HostInputsAhead&) = delete;
   HostInputsAhead& operator=(const HostInputsAhead&) = delete;
