@@ -50,7 +50,7 @@ rule whatif_band:
     output: WHATIF_OUT + "/error_band.json"
     shell: "{WHATIF_PY} {EXP}/whatif.py band {WHATIF_BAND_JSON} {output}"
 
-# A frame of a generated box of 512^3 or more takes 5-7 GB of host memory:
+# A frame of a generated box of 512^3 or more takes several GB of host memory:
 # such points hold the resource big_frame, of which whatif.py and run_all.py
 # give one (--resources big_frame=1), so two of them never run at once (the
 # second would be refused for host memory, or both be killed).
