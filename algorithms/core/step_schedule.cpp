@@ -217,23 +217,47 @@ private:
   HostTeam* team_;
 };
 
+// Every left vertex has `degree` edges (by the sinks' count), every right
+// one as many, and the degree is a power of two the lists can index.
+bool is_regular_bipartite(uint32_t left, uint32_t right, const std::vector<uint32_t>& sinks, uint32_t degree) {
+  if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
+      sinks.size() >= kTaken / 2) // twin places have 31 bits
+    return false;
+  std::vector<uint32_t> dr(right, 0);
+  for (uint32_t r : sinks) {
+    if (r >= right)
+      return false;
+    ++dr[r];
+  }
+  for (uint32_t d : dr)
+    if (d != degree)
+      return false;
+  return true;
+}
+
+// The Euler splits on lists of their own, freed on return: they leave
+// colour c's edges at es[c * left, (c + 1) * left).
+void split_in_place(uint32_t left, uint32_t right, uint32_t degree, std::span<WalkEdge> es, std::stop_token stop,
+                    HostTeam* team) {
+  UnfilledArray<HalfEdge> lefts(size_t{left} * degree);
+  UnfilledArray<uint32_t> rights(size_t{right} * degree);
+  // The splits write the lists before they read them: these zeros are
+  // only their first touch, made in parts.
+  for_parts(team, lefts.size(), kHostPartLeast,
+            [&](size_t lo, size_t hi) { std::fill(lefts.data() + lo, lefts.data() + hi, HalfEdge{}); });
+  for_parts(team, rights.size(), kHostPartLeast,
+            [&](size_t lo, size_t hi) { std::fill(rights.data() + lo, rights.data() + hi, 0u); });
+  const EdgeLists lists{{lefts.data(), lefts.size()}, {rights.data(), rights.size()}};
+  EulerSplitter(left, right, lists, std::countr_zero(degree), std::move(stop), team).colour(es, degree);
+}
+
 } // namespace
 
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
                                                     uint32_t degree, unsigned threads, std::stop_token stop,
                                                     HostTeam* team) {
-  if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
-      sinks.size() >= kTaken / 2) // twin places have 31 bits
+  if (!is_regular_bipartite(left, right, sinks, degree))
     return {};
-  std::vector<uint32_t> dr(right, 0);
-  for (uint32_t r : sinks) {
-    if (r >= right)
-      return {};
-    ++dr[r];
-  }
-  for (uint32_t d : dr)
-    if (d != degree)
-      return {};
   // threads - 1 helpers of its own, on the caller's team or on one made
   // here; they leave when this colouring is over.
   HostTeam own;
@@ -266,19 +290,7 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
       es.data()[i] = {left + sinks[i], static_cast<uint32_t>(i)};
   });
   std::vector<uint32_t>().swap(sinks); // read: its memory goes before the lists come
-  {
-    UnfilledArray<HalfEdge> lefts(size_t{left} * degree);
-    UnfilledArray<uint32_t> rights(size_t{right} * degree);
-    // The splits write the lists before they read them: these zeros are
-    // only their first touch, made in parts.
-    for_parts(team, lefts.size(), kHostPartLeast,
-              [&](size_t lo, size_t hi) { std::fill(lefts.data() + lo, lefts.data() + hi, HalfEdge{}); });
-    for_parts(team, rights.size(), kHostPartLeast,
-              [&](size_t lo, size_t hi) { std::fill(rights.data() + lo, rights.data() + hi, 0u); });
-    const EdgeLists lists{{lefts.data(), lefts.size()}, {rights.data(), rights.size()}};
-    EulerSplitter(left, right, lists, std::countr_zero(degree), std::move(stop), team)
-        .colour({es.data(), es.size()}, degree);
-  }
+  split_in_place(left, right, degree, {es.data(), es.size()}, std::move(stop), team);
   // The lists are gone; colour c's edges are es[c * left, (c + 1) * left).
   std::vector<uint32_t> colour(n);
   for_parts(team, n, kHostPartLeast, [&](size_t lo, size_t hi) {
