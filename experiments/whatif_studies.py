@@ -4,7 +4,7 @@ experiments/Snakefile through whatif.smk). report.py calls section().
 
   router        router channel bandwidth x1/4 to x16 on the 4K MP-2: where the
                 router stops mattering (the frame within 5 % of its x16 time)
-  scaling       strong scaling at 256^3: parallel efficiency and the share of
+  scaling       strong scaling at 256^3 (512^3 with --full): parallel efficiency and the share of
                 communication, the SIMD machine, the T3D-like torus, a dragonfly
   precomposite  the break-even n (voxels per PE side) of pre-compositing
   memory        the largest volume each variant fits, 16 KB to 1 MB of PE memory,
@@ -79,12 +79,22 @@ def router(docs, out):
     return "Finding: " + "; ".join(words) + ".", png
 
 
-def efficiency_rows(doc, count):
-    recs = sorted(ran(doc), key=count)
+def efficiency_rows(recs, count):
+    """[(PEs, frame s, parallel efficiency against the fewest PEs that ran,
+    communication share)] of one curve's records."""
+    recs = sorted(recs, key=count)
     if not recs:
         return []
     p0, t0 = count(recs[0]), recs[0]["total_s"]
     return [(count(r), r["total_s"], t0 * p0 / (r["total_s"] * count(r)), r["communication_share"]) for r in recs]
+
+
+def scaling_curves(doc):
+    """The spec's records that ran, one curve per (volume side, variant)."""
+    groups = {}
+    for r in ran(doc):
+        groups.setdefault((side(r), r["variant"]), []).append(r)
+    return sorted(groups.items())
 
 
 def scaling(docs, out):
@@ -94,20 +104,40 @@ def scaling(docs, out):
         doc = docs.get(spec)
         if not doc:
             continue
-        rows = efficiency_rows(doc, lambda r: r["pes"])
-        refused = [r for r in doc["points"] if r["status"] != "ran"]
-        if rows:
+        groups = scaling_curves(doc)
+        many = len(groups) > 1
+        for (n, v), recs in groups:
+            rows = efficiency_rows(recs, lambda r: r["pes"])
+            name = "%s %d^3%s" % (label, n, " variant %s" % v if many else "")
             words.append("%s: %d to %d PEs ran, parallel efficiency %.0f %% at %d PEs against %d, communication "
                          "%.0f-%.0f %% of the frame (%s)" % (
-                             label, rows[0][0], rows[-1][0], 100 * rows[-1][2], rows[-1][0], rows[0][0],
+                             name, rows[0][0], rows[-1][0], 100 * rows[-1][2], rows[-1][0], rows[0][0],
                              100 * min(r[3] for r in rows), 100 * max(r[3] for r in rows),
                              ", ".join("%d PEs %.4f s" % (r[0], r[1]) for r in rows)))
-            curves.append((label, rows))
-        for r in refused:
-            words.append("%s %s %s: %s" % (label, r["status"], ", ".join("%s=%s" % tuple(c) for c in r["changes"]),
-                                                short_reason(r["reason"])))
+            curves.append((name, rows))
+        words += refusals(doc, label)
+        if doc["spec"].get("note"):
+            words.append("%s: %s" % (label, doc["spec"]["note"]))
     png = plot_scaling(out, curves)
     return "Finding: " + "; ".join(words) + ".", png
+
+
+def refusals(doc, label):
+    """The points that did not run, those with one reason named together."""
+    by_reason = {}
+    for r in doc["points"]:
+        if r["status"] != "ran":
+            what = ", ".join("%s=%s" % tuple(c) for c in r["changes"]) + " %s v%s" % (
+                os.path.basename(r["volume"]), r["variant"])
+            by_reason.setdefault((r["status"], reason_kind(r["reason"])), []).append((what, r["reason"]))
+    return ["%s %s (%s): %s" % (label, status, "; ".join(w for w, _ in items), short_reason(items[0][1]))
+            for (status, _), items in by_reason.items()]
+
+
+def reason_kind(text):
+    """A refusal's reason without its figures (points refused for the same
+    cause share it)."""
+    return "".join(c for c in text if not c.isdigit())[:60]
 
 
 def break_even(pairs):
@@ -124,19 +154,25 @@ def precomposite(docs, out):
     words, curves = [], []
     doc = docs.get("precomposite_simd")
     for base in (doc["spec"]["bases"] if doc else []):
+        # One curve per volume: n = side / PEs^(1/3) (points of two volumes
+        # at the same PEs are different n; --full has box64 and box128).
         t = {}
         for r in ran(doc):
             if r["base"] == base:
-                t.setdefault(r["pes"], {})[r["variant"]] = r
-        pairs = sorted((side(v["0"]) / v["0"]["pes"] ** (1 / 3), v["precomposite"]["total_s"] / v["0"]["total_s"])
-                       for v in t.values() if "0" in v and "precomposite" in v)
-        if not pairs:
-            continue
-        n = break_even(pairs)
-        words.append("%s: %s (pre-composited / plain frame %.2f at n = %.1f, %.2f at n = %.1f)" % (
-            base, "break-even at n = %.1f voxels per PE side" % n if n else "no break-even for n = %.1f to %.1f" % (
-                pairs[0][0], pairs[-1][0]), pairs[0][1], pairs[0][0], pairs[-1][1], pairs[-1][0]))
-        curves.append((base, [(a, {"total_s": b}) for a, b in pairs]))
+                t.setdefault(side(r), {}).setdefault(r["pes"], {})[r["variant"]] = r
+        many = len(t) > 1
+        for vol_side, by_pes in sorted(t.items()):
+            pairs = sorted((vol_side / v["0"]["pes"] ** (1 / 3), v["precomposite"]["total_s"] / v["0"]["total_s"])
+                           for v in by_pes.values() if "0" in v and "precomposite" in v)
+            if not pairs:
+                continue
+            n = break_even(pairs)
+            label = "%s%s" % (base, " %d^3" % vol_side if many else "")
+            words.append("%s: %s (pre-composited / plain frame %.2f at n = %.1f, %.2f at n = %.1f)" % (
+                label, "break-even at n = %.1f voxels per PE side" % n if n else
+                "no break-even for n = %.1f to %.1f" % (pairs[0][0], pairs[-1][0]),
+                pairs[0][1], pairs[0][0], pairs[-1][1], pairs[-1][0]))
+            curves.append((label, [(a, {"total_s": b}) for a, b in pairs]))
     mimd = docs.get("precomposite_mimd")
     for base in (mimd["spec"]["bases"] if mimd else []):
         refused = [r for r in mimd["points"] if r["base"] == base and r["status"] == "refused"]
@@ -173,12 +209,14 @@ def memory(docs, out):
             db = s[n]["pe_bytes_used"] - f[n]["pe_bytes_used"]
             dt = f[n]["total_s"] - s[n]["total_s"]
             if db or abs(dt) > 1e-12:
-                words.append("variant %s at %d^3: storing the surrounding voxels costs %d bytes a PE and saves %.4f s "
-                             "of frame (%+.0f %%)" % (v, n, db, dt, 100 * dt / f[n]["total_s"]))
+                words.append("variant %s at %d^3: storing the surrounding voxels costs %d bytes a PE and %s %.4f s "
+                             "of frame (%+.0f %%)" % (v, n, db, "saves" if dt >= 0 else "adds", abs(dt),
+                                                      100 * dt / f[n]["total_s"]))
     png = plot_memory(out, rows)
     words += bounds_beyond(doc, tried)
-    finding = ("Finding (volumes run: %s; a bigger one runs with --full): at 64 KB, the MP-2's memory, the largest "
-               "volume that fits is %s; " % (", ".join("%d^3" % n for n in tried), ", ".join(
+    finding = ("Finding (volumes run: %s%s): at 64 KB, the MP-2's memory, the largest "
+               "volume that fits is %s; " % (", ".join("%d^3" % n for n in tried),
+                                              "" if doc["spec"].get("full") else "; a bigger one runs with --full", ", ".join(
                    "variant %s %s" % (v, ("%d^3" % fits[2]) if fits[2] else "none") for v, mode, fits, _ in rows
                    if mode == "stored")) + ("; ".join(words) or "the surrounding-voxel storage changes nothing "
                                             "measurable here") + ".")
@@ -277,7 +315,7 @@ def left_out(spec_path):
 def section(whatif_dir, specs_dir, out):
     """The report's four studies as Markdown (plots written into out)."""
     md = []
-    titles = {"router": "Router channel bandwidth", "scaling": "Strong scaling at 256^3",
+    titles = {"router": "Router channel bandwidth", "scaling": "Strong scaling at 256^3 (512^3 with --full)",
               "precomposite": "Pre-compositing break-even per machine", "memory": "PE memory and the largest volume"}
     for study, specs in STUDIES:
         docs = {}
