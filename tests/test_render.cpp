@@ -251,17 +251,27 @@ TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
   }
 }
 
-// A lone variant-0 frame without the ray caster keeps neither the voxels
-// (freed once classified) nor their classification (freed once its blocks
-// hold it), and its report is the one of a frame that keeps both; an
-// octree variant's frame keeps both.
-TEST(HostInputs, ALoneVariant0FrameFreesTheVolumeOnceItsBlocksHoldIt) {
-  for (const std::string variant : {"0", "5"}) {
+// A lone frame without the ray caster keeps neither the voxels nor their
+// classification once it reads them no more (variant 0: the voxels once
+// classified, the classification once its blocks hold it; the octree
+// variants: the voxels once the octrees are built, the classification once
+// the blocks are made, moved nodes then reading their voxels from their
+// owners' blocks), and its report is the one of a frame that keeps both.
+// The octree cases move nodes with their voxels (static and dynamic
+// balancing) and sample exactly (node values and fetched regions).
+TEST(HostInputs, ALoneFrameFreesTheVolumeOnceItReadsItNoMore) {
+  struct Case {
+    std::string variant;
+    bool exact;
+  };
+  for (const Case& c : {Case{"0", false}, Case{"5", false}, Case{"dynamic", true}, Case{"precomposite-5", false}}) {
+    const std::string& variant = c.variant;
     const auto run = [&](bool ahead) {
       return json::parse(test::run_isolated([&] {
         PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
         RenderRequest req = request("brain64", {30, 20, 0}, variant);
-        req.compare_with_raycaster = false;
+        if (c.exact)
+          req.scene.render.node_sampling = NodeSampling::exact;
         req.host_threads = 2;
         HostInputsAhead made(spec, req, {variant}, true);
         Simulation sim(std::move(spec));
@@ -276,9 +286,13 @@ TEST(HostInputs, ALoneVariant0FrameFreesTheVolumeOnceItsBlocksHoldIt) {
       }));
     };
     json alone = run(false), ahead = run(true);
-    EXPECT_EQ(ahead["test_voxels_kept"], variant != "0") << variant;
-    EXPECT_EQ(ahead["test_classified_kept"], variant != "0") << variant;
+    EXPECT_EQ(ahead["test_voxels_kept"], false) << variant;
+    EXPECT_EQ(ahead["test_classified_kept"], false) << variant;
+    EXPECT_EQ(alone["test_voxels_kept"], variant != "0") << variant; // variant 0's inputs drop the voxels anyway
     EXPECT_EQ(alone["test_classified_kept"], true) << variant;
+    if (variant != "0") {
+      EXPECT_GT(alone["load_balancing"]["nodes_moved"].get<uint64_t>(), 0u) << variant;
+    }
     for (json* r : {&alone, &ahead}) {
       r->erase("test_voxels_kept");
       r->erase("test_classified_kept");

@@ -74,8 +74,13 @@ struct FrameOptions {
   // Called once the frame reads the classified volume no more (variant 0:
   // its blocks made, the halo exchanged, its PE memory checked); empty:
   // not at all. The driver frees the classified volume there when nothing
-  // after the frame reads it.
+  // after the frame reads it. The octree variants: their blocks made, their
+  // octrees built (moved nodes then read their voxels from the blocks).
   std::function<void()> classified_read;
+  // Called once the frame reads the volume's voxels no more (the octree
+  // variants: their octrees built); empty: not at all. The driver frees
+  // the voxels there (dims, source and resampling stay for the report).
+  std::function<void()> volume_read;
 };
 
 // Exact node sampling: how the destination points of the nodes were

@@ -105,10 +105,47 @@ bool region_holds(const HeldNode& hn, const SamplePoint& sp, Filter f, const Dim
   });
 }
 
-Voxel2 node_value(const Classified& c, const HeldNode& hn) {
-  const uint64_t gi = linear_index(c.dims, uint32_t(hn.origin[0]), uint32_t(hn.origin[1]), uint32_t(hn.origin[2]));
-  return {c.opacity[gi], c.intensity[gi]};
+namespace {
+
+// The classified pair of in-volume voxel q: from the classified volume, or
+// from the block of the PE that owns q.
+struct FromClassified {
+  const Classified& c;
+  Voxel2 operator()(const std::array<int64_t, 3>& q) const {
+    const uint64_t gi = linear_index(c.dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]));
+    return {c.opacity[gi], c.intensity[gi]};
+  }
+};
+struct FromBlocks {
+  const PeBlocks& blk;
+  const Layout& L;
+  Voxel2 operator()(const std::array<int64_t, 3>& q) const {
+    return blk[L.pe_of_point(uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))].at(q[0], q[1], q[2]);
+  }
+};
+
+// sample_region with the pairs read by `read`.
+template <class Read> Voxel2 sample_region_by(Read read, const Dims& vol, const HeldNode& hn, const SamplePoint& sp,
+                                              Filter f) {
+  std::array<Voxel2, max_taps> taps{};
+  if (sp.inside) {
+    const int64_t m = hn.margin, e = hn.node.size + 2 * m;
+    for (int k = 0; k < tap_count(f); ++k) {
+      const auto q = tap_voxel(sp, f, k);
+      const int64_t x = q[0] - (hn.origin[0] - m), y = q[1] - (hn.origin[1] - m), z = q[2] - (hn.origin[2] - m);
+      if (x < 0 || y < 0 || z < 0 || x >= e || y >= e || z >= e || !in_volume(vol, q))
+        continue; // outside the carried voxels, or outside the volume (0 in the region)
+      taps[k] = read(q);
+    }
+  }
+  return interpolate(sp, taps, f);
 }
+
+} // namespace
+
+Voxel2 node_value(const Classified& c, const HeldNode& hn) { return FromClassified{c}(hn.origin); }
+
+Voxel2 node_value(const PeBlocks& blk, const Layout& L, const HeldNode& hn) { return FromBlocks{blk, L}(hn.origin); }
 
 std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, const Mat3& R, const Vec3& ctr,
                                       const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, Filter f) {
@@ -137,19 +174,11 @@ void order_by_size(std::vector<HeldNode>& nodes) {
 }
 
 Voxel2 sample_region(const Classified& c, const HeldNode& hn, const SamplePoint& sp, Filter f) {
-  std::array<Voxel2, max_taps> taps{};
-  if (sp.inside) {
-    const int64_t m = hn.margin, e = hn.node.size + 2 * m;
-    for (int k = 0; k < tap_count(f); ++k) {
-      const auto q = tap_voxel(sp, f, k);
-      const int64_t x = q[0] - (hn.origin[0] - m), y = q[1] - (hn.origin[1] - m), z = q[2] - (hn.origin[2] - m);
-      if (x < 0 || y < 0 || z < 0 || x >= e || y >= e || z >= e || !in_volume(c.dims, q))
-        continue; // outside the carried voxels, or outside the volume (0 in the region)
-      const uint64_t gi = linear_index(c.dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]));
-      taps[k] = {c.opacity[gi], c.intensity[gi]};
-    }
-  }
-  return interpolate(sp, taps, f);
+  return sample_region_by(FromClassified{c}, c.dims, hn, sp, f);
+}
+
+Voxel2 sample_region(const PeBlocks& blk, const Layout& L, const HeldNode& hn, const SamplePoint& sp, Filter f) {
+  return sample_region_by(FromBlocks{blk, L}, L.vol, hn, sp, f);
 }
 
 std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v) {

@@ -77,6 +77,11 @@ bool region_holds(const HeldNode& hn, const SamplePoint& sp, Filter f, const Dim
 // voxel (every voxel of a node has the node's 1-byte value; on 8-bit
 // volumes they are all this value).
 Voxel2 node_value(const Classified& c, const HeldNode& hn);
+// The same from the PE blocks (classified volume freed): a voxel's pair is
+// read from the block of the PE that owns it, whose own voxels are the
+// classified volume's bit for bit (a halo changed in transit is never its
+// own voxels).
+Voxel2 node_value(const PeBlocks& blk, const Layout& L, const HeldNode& hn);
 // One flag per voxel of PE pe's block: 1 where removing the voxel would
 // lose a sample, because its destination's reconstruction reads a voxel of
 // non-zero opacity. Empty-space removal keeps flagged voxels under exact
@@ -93,6 +98,8 @@ void order_by_size(std::vector<HeldNode>& nodes);
 // Its sample from the voxels it carries (a moved node): the classified
 // volume's inside the region and the volume, 0 elsewhere.
 Voxel2 sample_region(const Classified& c, const HeldNode& hn, const SamplePoint& sp, Filter f);
+// The same from the PE blocks, as node_value(blk, L, hn) reads them.
+Voxel2 sample_region(const PeBlocks& blk, const Layout& L, const HeldNode& hn, const SamplePoint& sp, Filter f);
 // Global coordinates of the node's v-th voxel, x fastest.
 std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v);
 

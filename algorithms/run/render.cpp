@@ -141,8 +141,10 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   fo.balance_by_work = req.mimd.balance_by_work;
   fo.progress = req.progress;
   fo.host_threads = req.host_threads;
-  if (!req.compare_with_raycaster)
+  if (!req.compare_with_raycaster) {
     fo.classified_read = req.release_classified;
+    fo.volume_read = req.release_volume;
+  }
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
                        out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes},
@@ -168,6 +170,9 @@ void HostInputs::lend_to_lone_frame(RenderRequest& req) {
   req.release_classified = [this] {
     std::vector<float>().swap(classified.opacity);
     std::vector<float>().swap(classified.intensity);
+  };
+  req.release_volume = [this] {
+    std::vector<float>().swap(volume.v); // dims, source and resampling stay for the report
   };
 }
 

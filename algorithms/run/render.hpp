@@ -42,6 +42,9 @@ struct RenderRequest {
   // (FrameOptions::classified_read) when nothing after the frame does (no
   // ray caster to compare with).
   std::function<void()> release_classified;
+  // If set, frees the voxels of `volume`: called once the frame reads them
+  // no more (FrameOptions::volume_read) when no ray caster runs after it.
+  std::function<void()> release_volume;
   MimdOptions mimd;               // MIMD platforms: buffering and work stealing (its seed is in the report)
   std::vector<std::string> command_line; // the program's arguments, for the report (rerun.command_line)
   // Host threads a frame may use (FrameOptions::host_threads); the results
@@ -93,8 +96,9 @@ struct HostInputs {
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
   std::optional<VpPlan> vp_plan;
   void lend_to(RenderRequest& req) const;
-  // lend_to, and `classified` may be freed once the frame reads it no more
-  // (RenderRequest::release_classified): the lone frame's.
+  // lend_to, and `classified` and the voxels of `volume` may be freed once
+  // the frame reads them no more (RenderRequest::release_classified,
+  // release_volume): the lone frame's.
   void lend_to_lone_frame(RenderRequest& req);
 };
 

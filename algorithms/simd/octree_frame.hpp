@@ -100,6 +100,10 @@ public:
 
 private:
   void build_octrees();
+  void assign_view();
+  // Exact sampling with empty-space removal: the octrees keep the voxels
+  // whose destinations read non-zero opacity (exact_keep_flags).
+  bool keeps_exact_voxels() const { return opt_.exact_node_sampling && variant_.remove_empty; }
   void move_static(const NodeMove& mv);
   uint64_t predicted_cycles(const HeldNode& hn) const;
   std::vector<Holding> final_holdings() const;
@@ -134,8 +138,8 @@ private:
   Machine& m_;
   const Topology& topo_;
   const Layout& L_;
-  const Volume& vol_;
-  const Classified& c_;
+  const Volume& vol_;    // its voxels read by build_octrees only (then perhaps freed: FrameOptions::volume_read)
+  const Classified& c_; // read in preprocess only (then perhaps freed: FrameOptions::classified_read)
   const Vec3 view_deg_;
   const FrameOptions& opt_;
   const OctreeVariant& variant_;
@@ -174,7 +178,7 @@ private:
   std::vector<ScreenTarget> targets_; // [(v - v0) * active PEs + k]: where act_[k]'s voxel v's sample goes
   Packed packed_;                // a balancing transfer's nodes, reused
   std::vector<std::byte> wire_;  // and its records
-  std::vector<std::vector<SampleRecord>> ss_;        // per PE: its screen-space samples by slot
+  std::vector<Voxel2> ss_;                           // PE p's screen-space samples by slot at [p * V, (p + 1) * V)
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns
   double dyn_time_ = 0;

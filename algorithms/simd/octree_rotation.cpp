@@ -8,7 +8,7 @@ void OctreeFrame::rotate() {
   m_.set_phase(phase::rotation);
   const double t_rot = m_.now_s();
   build_shading_table(m_, k_, opt_);
-  ss_.assign(P_, std::vector<SampleRecord>(V_, SampleRecord{0, 0, 0}));
+  ss_.assign(size_t{P_} * V_, Voxel2{0, 0});
   pending_.resize(opt_.precomposite ? P_ : 0);
   const auto any_left = [&] {
     return std::any_of(pe_.begin(), pe_.end(), [](const PeNodes& n) { return n.has_node(); });
@@ -136,7 +136,7 @@ void OctreeFrame::sample_nodes(uint32_t* max_k) {
   for_parts(team_.get(), act_.size(), least, [this, &taps](size_t lo, size_t hi) {
     for (size_t k = lo; k < hi; ++k) {
       const uint32_t p = act_[k];
-      value_.one[p] = carried_[p] ? sample_region(c_, pe_[p].current(), sp_[p], filter_)
+      value_.one[p] = carried_[p] ? sample_region(blk_, L_, pe_[p].current(), sp_[p], filter_)
                                   : interpolate(sp_[p], taps.of(p), filter_);
     }
   });
@@ -216,7 +216,7 @@ void OctreeFrame::send_voxel_step(const NodeValues& value, uint32_t v, const Scr
   r_.sample_sends.passes += sc.passes;
   r_.ideal_send_passes += conflict_free_passes(m_.clusters(), req);
   for (size_t k = 0; k < req.size(); ++k)
-    ss_[req[k].dst_pe][rec[k].slot] = rec[k];
+    ss_[size_t{req[k].dst_pe} * V_ + rec[k].slot] = Voxel2{rec[k].opacity, rec[k].intensity};
 }
 
 // Exact sampling: voxel step v of every active PE's node computes the
@@ -245,7 +245,7 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
     sp[p] = node_voxel_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, v, filter_);
     if (!sp[p].inside || reads_only_node(sp[p], hn, filter_)) {
       homog[p] = sp[p].inside;
-      value.each[p][v] = sp[p].inside ? node_value(c_, hn) : Voxel2{0, 0};
+      value.each[p][v] = sp[p].inside ? node_value(blk_, L_, hn) : Voxel2{0, 0};
       ex.points_without_interpolation += homog[p];
       continue;
     }
@@ -253,7 +253,7 @@ void OctreeFrame::sample_exact_point(uint32_t v, NodeValues& value) {
     ++ex.points_interpolated;
     ++not_within_[p];
     if (hn.carries_region && region_holds(hn, sp[p], filter_, L_.vol))
-      value.each[p][v] = sample_region(c_, hn, sp[p], filter_);
+      value.each[p][v] = sample_region(blk_, L_, hn, sp[p], filter_);
     else
       need[p] = sp[p];
   }

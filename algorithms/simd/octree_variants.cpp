@@ -47,10 +47,6 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
       team_(std::max(1u, opt.host_threads)), pe_(P_), active_(P_), not_within_(P_, 0) {
   r_.halo_used = static_cast<uint32_t>(h_);
   r_.schedule = opt.nodes_by_size ? "node order, largest first" : "node order";
-  // The view's assignment (host work: no simulated time); exact sampling
-  // needs it before the octrees are built.
-  asg_ = make_assignment(L_.vol, view_deg_, false, team_.get()); // the same for any team
-  r_.paired_voxels = asg_.paired;
   R_ = rotation_matrix(view_deg_);
   ctr_ = volume_centre(L_.vol);
   rep_.exact = opt.exact_node_sampling;
@@ -63,13 +59,31 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
                  static_cast<uint64_t>(std::llround(m.spec().real("router_setup_cycles") + record_cycles));
 }
 
+// The host's work is in the order that lets the inputs go early (the
+// octrees first, then the volume's voxels are freed, then the blocks, then
+// the classified volume is freed, then the view's assignment), the
+// machine's in the program's (classification and halo exchange, then the
+// octrees): the host's parts read none of the machine's results.
 void OctreeFrame::preprocess() {
   m_.set_phase(phase::preprocessing);
   const double t_pre = m_.now_s();
-  blk_ = classify_and_exchange(m_, L_, c_, k_, opt_, h_);
+  const bool keep = keeps_exact_voxels();
+  if (keep)
+    assign_view(); // exact sampling keeps voxels by their destinations
   build_octrees();
+  if (opt_.volume_read)
+    opt_.volume_read();
+  blk_ = classify_and_exchange(m_, L_, c_, k_, opt_, h_);
+  // Exact sampling keeps every voxel whose destination's reconstruction
+  // reads a voxel of non-zero opacity (each PE: one transform and a read per filter tap, a voxel).
+  if (keep)
+    m_.compute_all((k_.transform + uint64_t(tap_count(filter_)) * k_.memory_word) * V_, {}, "exact_keep_flags");
   // Building visits every voxel once (the sort and merge of the paper).
   m_.compute_all(k_.octree_node_visit * V_, {}, "octree_build");
+  if (opt_.classified_read)
+    opt_.classified_read(); // the rotation reads the blocks (moved nodes' voxels: their owners')
+  if (!keep)
+    assign_view();
   rep_.nodes_per_pe_before.resize(P_);
   for (uint32_t p = 0; p < P_; ++p)
     rep_.nodes_per_pe_before[p] = static_cast<uint32_t>(pe_[p].held.size());
@@ -80,12 +94,9 @@ void OctreeFrame::preprocess() {
 // Each PE's octree: from the run's store when it holds this setting's
 // (OctreeStore), built here otherwise. Each PE's is its own: the PEs go in
 // parts on the frame's team (a million voxels or more a part).
+// Host work only (preprocess charges its cycles).
 void OctreeFrame::build_octrees() {
-  // Exact sampling keeps every voxel whose destination's reconstruction
-  // reads a voxel of non-zero opacity (each PE: one transform and a read per filter tap, a voxel).
-  const bool keep = opt_.exact_node_sampling && variant_.remove_empty;
-  if (keep)
-    m_.compute_all((k_.transform + uint64_t(tap_count(filter_)) * k_.memory_word) * V_, {}, "exact_keep_flags");
+  const bool keep = keeps_exact_voxels();
   const auto* stored = store_ ? store_->find(vol_, L_, variant_, threshold_) : nullptr;
   std::vector<uint64_t> rule_nodes(keep ? P_ : 0); // exact: the nodes without the kept voxels, per PE
   const size_t least = std::max<size_t>(1, kHostPartLeast / std::max(V_, 1u));
@@ -109,6 +120,12 @@ void OctreeFrame::build_octrees() {
     if (keep)
       rep_.exact_sampling.nodes_threshold_rule += rule_nodes[p];
   }
+}
+
+// The view's assignment (host work: no simulated time; the same for any team).
+void OctreeFrame::assign_view() {
+  asg_ = make_assignment(L_.vol, view_deg_, false, team_.get());
+  r_.paired_voxels = asg_.paired;
 }
 
 void OctreeFrame::balance_static() {
