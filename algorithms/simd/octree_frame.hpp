@@ -16,6 +16,7 @@
 #include "machine_kernels.hpp"
 #include "mimd_balance_plan.hpp"
 #include "octree_variants.hpp"
+#include "zeroed_buffer.hpp"
 
 namespace pwsim::octree_detail {
 
@@ -178,7 +179,9 @@ private:
   std::vector<ScreenTarget> targets_; // [(v - v0) * active PEs + k]: where act_[k]'s voxel v's sample goes
   Packed packed_;                // a balancing transfer's nodes, reused
   std::vector<std::byte> wire_;  // and its records
-  std::vector<Voxel2> ss_;                           // PE p's screen-space samples by slot at [p * V, (p + 1) * V)
+  // PE p's screen-space samples by slot at [p * V, (p + 1) * V), zero pages
+  // from the kernel: a page no sample lands on is never touched.
+  ZeroedBuffer<Voxel2> ss_;
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns
   double dyn_time_ = 0;

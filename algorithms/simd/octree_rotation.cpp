@@ -8,7 +8,8 @@ void OctreeFrame::rotate() {
   m_.set_phase(phase::rotation);
   const double t_rot = m_.now_s();
   build_shading_table(m_, k_, opt_);
-  ss_.assign(size_t{P_} * V_, Voxel2{0, 0});
+  if (!opt_.precomposite) // pre-compositing keeps its samples in pending_
+    ss_ = ZeroedBuffer<Voxel2>(size_t{P_} * V_);
   pending_.resize(opt_.precomposite ? P_ : 0);
   const auto any_left = [&] {
     return std::any_of(pe_.begin(), pe_.end(), [](const PeNodes& n) { return n.has_node(); });
@@ -216,7 +217,7 @@ void OctreeFrame::send_voxel_step(const NodeValues& value, uint32_t v, const Scr
   r_.sample_sends.passes += sc.passes;
   r_.ideal_send_passes += conflict_free_passes(m_.clusters(), req);
   for (size_t k = 0; k < req.size(); ++k)
-    ss_[size_t{req[k].dst_pe} * V_ + rec[k].slot] = Voxel2{rec[k].opacity, rec[k].intensity};
+    ss_.data()[size_t{req[k].dst_pe} * V_ + rec[k].slot] = Voxel2{rec[k].opacity, rec[k].intensity};
 }
 
 // Exact sampling: voxel step v of every active PE's node computes the

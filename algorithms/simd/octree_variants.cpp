@@ -258,10 +258,12 @@ FrameResult OctreeFrame::finish(OctreeReport* rep_out) {
   report_nodes();
   if (opt_.exact_node_sampling)
     finish_exact_report();
+  blk_ = PeBlocks(); // the compositing reads the samples alone
+  asg_ = Assignment();
   m_.set_phase(phase::compositing);
   const double t_comp = m_.now_s();
   r_.image = opt_.precomposite ? composite_tree(m_, L_, pre_col_, opt_.early_termination)
-                               : composite_frame(m_, L_, ss_, opt_.early_termination);
+                               : composite_frame(m_, L_, {ss_.data(), ss_.size()}, opt_.early_termination);
   r_.compositing_s = m_.now_s() - t_comp + r_.precomposite.merge_s;
   if (rep_out)
     *rep_out = std::move(rep_);
