@@ -13,7 +13,7 @@ using namespace pwsim;
 namespace {
 
 // A node of edge `size` at global origin `o`.
-HeldNode node_at(std::array<int64_t, 3> o, uint8_t size) {
+HeldNode node_at(std::array<int32_t, 3> o, uint8_t size) {
   HeldNode h{};
   h.node.size = size;
   h.origin = o;

@@ -7,6 +7,8 @@
 
 namespace pwsim {
 
+static_assert(sizeof(HeldNode) <= 28, "a frame holds one HeldNode a node: keep it small");
+
 std::vector<uint8_t> quantise_block(const Volume& vol, const Layout& L, uint32_t pe) {
   std::vector<uint8_t> out(L.voxels_per_pe());
   const auto o = L.point_of(pe, 0); // the block's first voxel; slots run x fastest, row by row
@@ -33,10 +35,11 @@ void carry_region(HeldNode& h, Filter f) {
 std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Layout& L, uint32_t pe) {
   const auto b = L.block_of_pe(pe);
   const std::array<int64_t, 3> base{int64_t(b[0]) * L.sub[0], int64_t(b[1]) * L.sub[1], int64_t(b[2]) * L.sub[2]};
+  const auto at = [&](int i, uint8_t o) { return static_cast<int32_t>(base[size_t(i)] + o); };
   std::vector<HeldNode> out;
   out.reserve(nodes.size());
   for (const auto& n : nodes)
-    out.push_back({n, {base[0] + n.origin[0], base[1] + n.origin[1], base[2] + n.origin[2]}, {}});
+    out.push_back({n, {at(0, n.origin[0]), at(1, n.origin[1]), at(2, n.origin[2])}, {}});
   return out;
 }
 
@@ -143,9 +146,11 @@ template <class Read> Voxel2 sample_region_by(Read read, const Dims& vol, const 
 
 } // namespace
 
-Voxel2 node_value(const Classified& c, const HeldNode& hn) { return FromClassified{c}(hn.origin); }
+Voxel2 node_value(const Classified& c, const HeldNode& hn) { return FromClassified{c}(hn.origin64()); }
 
-Voxel2 node_value(const PeBlocks& blk, const Layout& L, const HeldNode& hn) { return FromBlocks{blk, L}(hn.origin); }
+Voxel2 node_value(const PeBlocks& blk, const Layout& L, const HeldNode& hn) {
+  return FromBlocks{blk, L}(hn.origin64());
+}
 
 std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, const Mat3& R, const Vec3& ctr,
                                       const std::vector<uint32_t>& ss_of_voxel, uint32_t pe, Filter f) {

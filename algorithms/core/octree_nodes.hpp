@@ -32,16 +32,19 @@ struct OctreeVariant {
 // needs came with it. Those voxels are the classified volume's, cut out by
 // the donor: the host reads them from the volume (sample_region) instead
 // of keeping a copy per moved node (1 GB for brain256 on 16K PEs).
+// 28 bytes: a frame holds one a node (6.9 million for brain256 at
+// threshold 0 on 16384 PEs), and MIMD variant 0 one a voxel.
 struct HeldNode {
   OctreeNode node;
-  std::array<int64_t, 3> origin; // global
+  std::array<int32_t, 3> origin; // global (a volume side is at most 2^31 - 1)
   bool carries_region = false;   // (size + 2 margin)^3 voxels around it came with it; false for the PE's own nodes
-  int64_t margin = 1;            // voxels of the region beyond each face (region_margin)
+  int8_t margin = 1;             // voxels of the region beyond each face (region_margin)
+  std::array<int64_t, 3> origin64() const { return {origin[0], origin[1], origin[2]}; }
 };
 // How far beyond a node's faces its samples read: 1 voxel (the paper: "the
 // re-sample points are guaranteed to be within 1 voxel distance from the
 // given octree node"), plus the filter's reach (tricubic: 1 more).
-inline int64_t region_margin(Filter f) { return 1 + filter_reach(f); }
+inline int8_t region_margin(Filter f) { return static_cast<int8_t>(1 + filter_reach(f)); }
 // PE pe's octree nodes as it holds them (origins made global).
 std::vector<HeldNode> held_nodes(const std::vector<OctreeNode>& nodes, const Layout& L, uint32_t pe);
 // Bytes of the voxels that travel with a moved node (1 byte a voxel).

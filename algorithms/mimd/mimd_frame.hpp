@@ -40,7 +40,7 @@ template <class T> T read_pod(const std::vector<std::byte>& in, size_t& off) {
 
 struct MovedNode {
   OctreeNode node;
-  std::array<int64_t, 3> origin;
+  decltype(HeldNode::origin) origin;
 };
 
 // The frame's mailboxes on every PE (MimdMachine::set_mailboxes), by index:

@@ -98,7 +98,7 @@ void Frame::build_work_list(uint32_t p) {
       const auto q = layout.point_of(p, s);
       OctreeNode n;
       n.size = 1;
-      work.push_back({n, {int64_t(q[0]), int64_t(q[1]), int64_t(q[2])}, {}});
+      work.push_back({n, {int32_t(q[0]), int32_t(q[1]), int32_t(q[2])}, {}});
     }
     return;
   }
