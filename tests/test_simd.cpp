@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "balance_plan.hpp"
+#include "classify.hpp"
 #include "errors.hpp"
 #include "harness.hpp"
 #include "layout.hpp"
@@ -207,17 +208,13 @@ TEST(SimdHalo, SlabsOfEveryShapeFitTheRecordsBuffer) {
 // halo 2: the 4 PEs in the destination's column of blocks (x) hold the
 // changed value, the 4 in the sender's the volume's. Every other voxel of
 // every window is the classified volume's (0 beyond it), compared exactly.
-TEST(SimdHalo, ARecordChangedInTransitReachesOnlyThePesItIsSentTo) {
-  const json r = json::parse(test::run_isolated([&] {
+namespace {
+
+// The transit check below on classified volume `c`: what each window
+// holds where the changed record went, and every other voxel compared.
+json halo_with_a_record_changed(const Classified& c) {
+  return json::parse(test::run_isolated([&] {
     Simulation sim(test::source_path("platforms/mp2-4096.xml"));
-    Classified c;
-    c.dims = {64, 64, 64};
-    c.opacity.resize(64 * 64 * 64);
-    c.intensity.resize(c.opacity.size());
-    for (size_t i = 0; i < c.opacity.size(); ++i) { // every voxel different
-      c.opacity[i] = float(i % 1000) / 1000.0f;
-      c.intensity[i] = float(i) / float(c.opacity.size());
-    }
     const Layout L = make_layout(sim.machine().topology(), c.dims);
     uint32_t src = 0, dst = 0;
     bool done = false;
@@ -261,14 +258,63 @@ TEST(SimdHalo, ARecordChangedInTransitReachesOnlyThePesItIsSentTo) {
             }
       }
       j = {{"changed_in_dst_column", changed_in_dst_column}, {"volume_in_src_column", volume_in_src_column},
-           {"wrong", wrong}, {"checked", checked}};
+           {"wrong", wrong}, {"checked", checked}, {"coded", blk.coded()}};
     });
     j["done"] = done;
     return j.dump();
   }));
+}
+
+void expect_only_the_sent_to_pes_changed(const json& r) {
   ASSERT_TRUE(r["done"].get<bool>()) << "no halo_x+ message from an interior block";
   EXPECT_EQ(r["changed_in_dst_column"].get<uint64_t>(), 4u);
   EXPECT_EQ(r["volume_in_src_column"].get<uint64_t>(), 4u);
   EXPECT_EQ(r["wrong"].get<uint64_t>(), 0u);
   EXPECT_GT(r["checked"].get<uint64_t>(), uint64_t{4096} * 8 * 8 * 8 - 10); // 4^3 blocks, halo 2, q left out
+}
+
+} // namespace
+
+TEST(SimdHalo, ARecordChangedInTransitReachesOnlyThePesItIsSentTo) {
+  Classified c;
+  c.dims = {64, 64, 64};
+  c.opacity.resize(64 * 64 * 64);
+  c.intensity.resize(c.opacity.size());
+  for (size_t i = 0; i < c.opacity.size(); ++i) { // every voxel different
+    c.opacity[i] = float(i % 1000) / 1000.0f;
+    c.intensity[i] = float(i) / float(c.opacity.size());
+  }
+  const json r = halo_with_a_record_changed(c);
+  EXPECT_FALSE(r["coded"].get<bool>());
+  expect_only_the_sent_to_pes_changed(r);
+}
+
+// The same with the blocks' store of codes (an unshaded volume of byte
+// values whose value 0 classifies to (0, 0)): the record changed in
+// transit (a pair no code stands for) reaches the same PEs, and every
+// other voxel of every window reads the classified floats bit for bit.
+TEST(SimdHalo, ACodedStoreReadsTheClassifiedPairsAndTakesAChangedRecord) {
+  Volume v;
+  v.dims = {64, 64, 64};
+  v.v.resize(v.size());
+  for (size_t i = 0; i < v.v.size(); ++i)
+    v.v[i] = float((i * 7) % 251); // neighbours differ
+  const TransferFunction opacity{{{0, 0}, {250, 0.9}}}, intensity{{{0, 0}, {100, 1}, {250, 0.3}}};
+  const Classified c = classify(v, opacity, intensity, std::nullopt);
+  ASSERT_TRUE(c.coded());
+  const json r = halo_with_a_record_changed(c);
+  EXPECT_TRUE(r["coded"].get<bool>());
+  expect_only_the_sent_to_pes_changed(r);
+}
+
+// Without a code for (0, 0) (what the padding must read) the blocks keep
+// the pairs: a transfer function whose opacity is never 0.
+TEST(SimdHalo, NoCodeForZeroKeepsThePairs) {
+  Volume v;
+  v.dims = {64, 64, 64};
+  v.v.assign(v.size(), 3.0f);
+  const Classified c = classify(v, TransferFunction{{{0, 0.5}}}, TransferFunction{{{0, 1}}}, std::nullopt);
+  ASSERT_TRUE(c.coded());
+  const Layout L = make_layout(PeGrid{64, 64}, c.dims);
+  EXPECT_FALSE(PeBlocks(L, c, 2).coded());
 }

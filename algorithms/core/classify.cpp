@@ -108,6 +108,24 @@ void shade(const Volume& v, const Shading& s, Classified& c, HostTeam* team) {
   });
 }
 
+// Classified::code of an unshaded byte-valued volume: each voxel's value,
+// and the pair of each value as the pass above computes it (the same
+// expressions of the same float), so that code_*[code[i]] is c's pair of
+// voxel i bit for bit.
+void add_codes(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity, Classified& c,
+               HostTeam* team) {
+  for (int b = 0; b < 256; ++b) {
+    const float value = static_cast<float>(b);
+    c.code_opacity[size_t(b)] = static_cast<float>(opacity(value));
+    c.code_intensity[size_t(b)] = static_cast<float>(intensity(value));
+  }
+  c.code.resize(v.size());
+  for_parts(team, v.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
+    for (size_t i = lo; i < hi; ++i)
+      c.code[i] = static_cast<uint8_t>(v.v[i]);
+  });
+}
+
 } // namespace
 
 uint32_t normal_index(const Vec3& n, uint32_t side) {
@@ -156,6 +174,8 @@ Classified classify(const Volume& v, const TransferFunction& opacity, const Tran
   c.byte_valued = byte_valued.load();
   if (shading)
     shade(v, *shading, c, team);
+  else if (c.byte_valued)
+    add_codes(v, opacity, intensity, c, team);
   return c;
 }
 

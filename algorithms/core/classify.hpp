@@ -3,6 +3,8 @@
 // lights, and is computed only when the scene has a [shading] section.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -57,6 +59,14 @@ struct Classified {
   bool byte_valued = false; // every voxel value a whole number in 0..255
   std::vector<float> opacity;
   std::vector<float> intensity;
+  // Without shading, a byte-valued voxel's pair is a function of its value
+  // alone: `code` then holds every voxel's value (else it is empty), and
+  // code_opacity[b], code_intensity[b] are the floats above of a voxel of
+  // value b, bit for bit. The PE blocks keep these bytes instead of the
+  // floats (PeBlocks), an eighth of the memory.
+  std::vector<uint8_t> code;
+  std::array<float, 256> code_opacity{}, code_intensity{};
+  bool coded() const { return !code.empty(); }
 };
 
 // `team` (may be nullptr): threads that may share the passes (each part

@@ -1,6 +1,7 @@
 #include "sampling.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace pwsim {
@@ -32,16 +33,31 @@ LocalBlock block_frame(const Layout& L, uint32_t p, int64_t h) {
 }
 
 // The block's own voxels from `c`, row by row; padding beyond the volume
-// and the halo are left as they are (0).
-void fill_own(LocalBlock& lb, const Layout& L, const Classified& c) {
+// and the halo are left as they are (0). `put(i, row, x)` writes voxel i
+// of `c` at x of the row whose first voxel is at `row` (the block's index).
+template <class Put> void fill_rows(const LocalBlock& lb, const Layout& L, const Classified& c, Put put) {
   const int64_t x0 = lb.origin[0], nx = std::min<int64_t>(L.sub[0], int64_t{c.dims[0]} - x0);
   for (int64_t z = lb.origin[2]; z < std::min<int64_t>(lb.origin[2] + L.sub[2], c.dims[2]); ++z)
     for (int64_t y = lb.origin[1]; y < std::min<int64_t>(lb.origin[1] + L.sub[1], c.dims[1]); ++y) {
       const uint64_t gi = linear_index(c.dims, uint32_t(x0), uint32_t(y), uint32_t(z));
-      Voxel2* row = &lb.at(x0, y, z);
+      const size_t row = lb.index(x0, y, z);
       for (int64_t x = 0; x < nx; ++x)
-        row[x] = {c.opacity[gi + x], c.intensity[gi + x]};
+        put(gi + uint64_t(x), row + size_t(x));
     }
+}
+
+void fill_own(LocalBlock& lb, const Layout& L, const Classified& c) {
+  fill_rows(lb, L, c, [&](uint64_t i, size_t at) { lb.data[at] = {c.opacity[i], c.intensity[i]}; });
+}
+
+// The code whose pair is (0, 0) bit for bit (what the zero padding must
+// read), or -1 when there is none.
+int zero_code(const Classified& c) {
+  for (int b = 0; b < 256; ++b)
+    if (std::bit_cast<uint32_t>(c.code_opacity[size_t(b)]) == 0 &&
+        std::bit_cast<uint32_t>(c.code_intensity[size_t(b)]) == 0)
+      return b;
+  return -1;
 }
 
 } // namespace
@@ -65,13 +81,31 @@ PeBlocks::PeBlocks(const Layout& L, const Classified& c, int64_t h) {
   std::array<int64_t, 3> n{};
   for (int i = 0; i < 3; ++i)
     n[i] = int64_t{L.blocks[i]} * L.sub[i] + 2 * h;
-  store_ = ZeroedBuffer<Voxel2>(size_t(n[0] * n[1] * n[2]));
+  const size_t count = size_t(n[0] * n[1] * n[2]);
+  const int zero = c.coded() ? zero_code(c) : -1;
+  if (zero >= 0) {
+    codes_ = ZeroedBuffer<uint8_t>(count);
+    lut_.resize(256);
+    for (int b = 0; b < 256; ++b) // stored byte b ^ zero is the code b
+      lut_[size_t(b ^ zero)] = {c.code_opacity[size_t(b)], c.code_intensity[size_t(b)]};
+  } else {
+    store_ = ZeroedBuffer<Voxel2>(count);
+  }
   blocks_.reserve(P);
   for (uint32_t p = 0; p < P; ++p) {
     LocalBlock lb = block_frame(L, p, h);
     lb.stride = {n[0], n[0] * n[1]};
-    lb.data = store_.data() + (lb.origin[2] * n[1] + lb.origin[1]) * n[0] + lb.origin[0];
-    fill_own(lb, L, c);
+    const size_t first = size_t((lb.origin[2] * n[1] + lb.origin[1]) * n[0] + lb.origin[0]);
+    if (zero >= 0) {
+      lb.codes = codes_.data() + first;
+      lb.lut = lut_.data();
+      uint8_t* out = codes_.data() + first;
+      const auto z = static_cast<uint8_t>(zero);
+      fill_rows(lb, L, c, [&](uint64_t i, size_t at) { out[at] = c.code[i] ^ z; });
+    } else {
+      lb.data = store_.data() + first;
+      fill_own(lb, L, c);
+    }
     blocks_.push_back(std::move(lb));
   }
 }
@@ -83,8 +117,11 @@ void PeBlocks::hold_own(uint32_t p) {
   lb.storage.resize(lb.voxels());
   Voxel2* out = lb.storage.data();
   for (int64_t z = 0; z < lb.ext[2]; ++z)
-    for (int64_t y = 0; y < lb.ext[1]; ++y, out += lb.ext[0])
-      std::copy_n(lb.data + z * lb.stride[1] + y * lb.stride[0], lb.ext[0], out);
+    for (int64_t y = 0; y < lb.ext[1]; ++y)
+      for (int64_t x = 0; x < lb.ext[0]; ++x)
+        *out++ = lb.at(lb.origin[0] - lb.h + x, lb.origin[1] - lb.h + y, lb.origin[2] - lb.h + z);
+  lb.codes = nullptr;
+  lb.lut = nullptr;
   lb.use_storage();
 }
 

@@ -31,16 +31,19 @@ struct SampleRecord {
 inline constexpr uint32_t sample_wire_bytes = 10;
 
 // A PE's classified block with its halo: the (n + 2h)^3 voxels it holds,
-// x fastest, read through `data` with strides `stride` (voxels from one
-// row, and one plane, to the next). The voxels live in the block's own
-// storage (own_block, or a PeBlocks copy of its own) or in the PeBlocks's
-// shared store (strides of the padded volume). Move-only (it may point
-// into its own storage).
+// x fastest, with strides `stride` (voxels from one row, and one plane,
+// to the next). The voxels live in the block's own storage (own_block, or
+// a PeBlocks copy of its own), read and written through `data`, or in the
+// PeBlocks's shared store (strides of the padded volume): pairs through
+// `data`, or bytes through `codes`, each the pair lut[code] (a coded
+// store, read only). Move-only (it may point into its own storage).
 struct LocalBlock {
   std::array<int64_t, 3> origin; // global coordinates of the block's first voxel
   std::array<int64_t, 3> ext;    // n + 2h
   int64_t h;
-  Voxel2* data = nullptr;         // the voxel at origin - h
+  Voxel2* data = nullptr;         // the voxel at origin - h (nullptr when coded)
+  const uint8_t* codes = nullptr; // a coded store: the code of the voxel at origin - h
+  const Voxel2* lut = nullptr;    // and the pair of each code
   std::array<int64_t, 2> stride{}; // y, z
   std::vector<Voxel2> storage;    // the block's own; empty when it reads a shared store
   LocalBlock() = default;
@@ -52,8 +55,13 @@ struct LocalBlock {
     return x >= origin[0] - h && x < origin[0] - h + ext[0] && y >= origin[1] - h && y < origin[1] - h + ext[1] &&
            z >= origin[2] - h && z < origin[2] - h + ext[2];
   }
-  Voxel2& at(int64_t x, int64_t y, int64_t z) { return data[index(x, y, z)]; }
-  const Voxel2& at(int64_t x, int64_t y, int64_t z) const { return data[index(x, y, z)]; }
+  // The voxel's pair, from either store.
+  Voxel2 at(int64_t x, int64_t y, int64_t z) const {
+    const size_t i = index(x, y, z);
+    return codes ? lut[codes[i]] : data[i];
+  }
+  // A writable voxel: a block of pairs only (not coded).
+  Voxel2& ref(int64_t x, int64_t y, int64_t z) { return data[index(x, y, z)]; }
   size_t index(int64_t x, int64_t y, int64_t z) const {
     const int64_t lx = x - origin[0] + h, ly = y - origin[1] + h, lz = z - origin[2] + h;
     return static_cast<size_t>(lz * stride[1] + ly * stride[0] + lx);
@@ -75,9 +83,11 @@ LocalBlock own_block(const Layout& L, const Classified& c, uint32_t p, int64_t h
 // volume), so every PE's block is a window of one store, the classified
 // volume padded by h voxels of 0 on every side: the host keeps the volume
 // once instead of P halo'd copies (4 to 27 times the voxels on thin
-// sub-volumes). A PE whose halo receives other values than its window
-// holds (a record changed in transit) gets a copy of its own first
-// (hold_own). Move-only.
+// sub-volumes). When `c` is coded (Classified::code) and a code stands for
+// the pair (0, 0), the store holds the codes, 1 byte a voxel instead of 8,
+// and a table of their pairs; every read gives the same pair. A PE whose
+// halo receives other values than its window holds (a record changed in
+// transit) gets a copy of its own first (hold_own), of pairs. Move-only.
 class PeBlocks {
 public:
   PeBlocks() = default;
@@ -85,11 +95,14 @@ public:
   LocalBlock& operator[](uint32_t p) { return blocks_[p]; }
   const LocalBlock& operator[](uint32_t p) const { return blocks_[p]; }
   size_t size() const { return blocks_.size(); }
+  bool coded() const { return !lut_.empty(); }
   // PE p's block from now on in storage of its own (a copy of its window).
   void hold_own(uint32_t p);
 
 private:
   ZeroedBuffer<Voxel2> store_;
+  ZeroedBuffer<uint8_t> codes_; // a coded store: code ^ zero_code, so that its zeros are the pair (0, 0)
+  std::vector<Voxel2> lut_;     // and the pair of each stored byte
   std::vector<LocalBlock> blocks_;
 };
 // The h-thick slab a PE sends in one halo phase: next to face `sign` along

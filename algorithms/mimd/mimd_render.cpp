@@ -162,7 +162,7 @@ void Frame::exchange_halo(uint32_t p) {
       for (int64_t z = hb.lo[2]; z < hb.hi[2]; ++z)
         for (int64_t y = hb.lo[1]; y < hb.hi[1]; ++y)
           for (int64_t x = hb.lo[0]; x < hb.hi[0]; ++x)
-            lb.at(x, y, z) = read_pod<Voxel2>(pk->data, off);
+            lb.ref(x, y, z) = read_pod<Voxel2>(pk->data, off);
       machine.compute(p, cost.memory_word * 2 * hb.count(), "halo_unpack");
     }
     machine.wait_sends(p, sends);

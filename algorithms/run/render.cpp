@@ -168,6 +168,7 @@ void HostInputs::lend_to_lone_frame(RenderRequest& req) {
   req.release_classified = [this] {
     std::vector<float>().swap(classified.opacity);
     std::vector<float>().swap(classified.intensity);
+    std::vector<uint8_t>().swap(classified.code);
   };
 }
 

@@ -35,10 +35,10 @@ namespace {
 // The voxels of `box` (global coordinates, within b's halo'd extent), x
 // fastest, row by row, out of the block into `records`.
 void pack_box(const LocalBlock& b, const HaloBox& box, Voxel2* records) {
-  const int64_t nx = box.hi[0] - box.lo[0];
   for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
-    for (int64_t y = box.lo[1]; y < box.hi[1]; ++y, records += nx)
-      std::copy_n(&b.at(box.lo[0], y, z), nx, records);
+    for (int64_t y = box.lo[1]; y < box.hi[1]; ++y)
+      for (int64_t x = box.lo[0]; x < box.hi[0]; ++x)
+        *records++ = b.at(x, y, z);
 }
 
 // The records of `box` into PE p's block. Where its block reads the shared
@@ -46,16 +46,15 @@ void pack_box(const LocalBlock& b, const HaloBox& box, Voxel2* records) {
 // a record changed in transit, nothing is written; otherwise the PE first
 // takes a copy of its own, so no other PE's voxels change.
 void deliver_box(PeBlocks& blk, uint32_t p, const HaloBox& box, const Voxel2* records) {
-  const int64_t nx = box.hi[0] - box.lo[0];
-  const size_t row_bytes = size_t(nx) * sizeof(Voxel2);
   for (int64_t z = box.lo[2]; z < box.hi[2]; ++z)
-    for (int64_t y = box.lo[1]; y < box.hi[1]; ++y, records += nx) {
-      Voxel2* row = &blk[p].at(box.lo[0], y, z);
-      if (std::memcmp(row, records, row_bytes) == 0)
-        continue;
-      blk.hold_own(p);
-      std::copy_n(records, nx, &blk[p].at(box.lo[0], y, z));
-    }
+    for (int64_t y = box.lo[1]; y < box.hi[1]; ++y)
+      for (int64_t x = box.lo[0]; x < box.hi[0]; ++x, ++records) {
+        const Voxel2 held = blk[p].at(x, y, z);
+        if (std::memcmp(&held, records, sizeof(Voxel2)) == 0)
+          continue;
+        blk.hold_own(p);
+        blk[p].ref(x, y, z) = *records;
+      }
 }
 
 } // namespace
@@ -137,9 +136,16 @@ bool TapOffsets::read_local(const Layout& L, const LocalBlock& b, const SamplePo
     }
     return true;
   }
-  const Voxel2* first = &b.at(lo[0], lo[1], lo[2]);
+  const size_t first = b.index(lo[0], lo[1], lo[2]);
+  if (b.codes) {
+    const uint8_t* codes = b.codes + first;
+    for (int c = 0; c < tap_count(filter); ++c)
+      out[c] = b.lut[codes[offset[c]]];
+    return true;
+  }
+  const Voxel2* pairs = b.data + first;
   for (int c = 0; c < tap_count(filter); ++c)
-    out[c] = first[offset[c]];
+    out[c] = pairs[offset[c]];
   return true;
 }
 
