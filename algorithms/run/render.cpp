@@ -170,6 +170,7 @@ void HostInputs::lend_to_lone_frame(RenderRequest& req) {
   req.release_classified = [this] {
     std::vector<float>().swap(classified.opacity);
     std::vector<float>().swap(classified.intensity);
+    std::vector<uint8_t>().swap(classified.code);
   };
   req.release_volume = [this] {
     std::vector<float>().swap(volume.v); // dims, source and resampling stay for the report
