@@ -282,12 +282,14 @@ TEST(HostInputs, ALoneFrameFreesTheVolumeOnceItReadsItNoMore) {
         r.erase("wall_s");
         r["test_voxels_kept"] = !host->volume.v.empty();
         r["test_classified_kept"] = !host->classified.opacity.empty() && !host->classified.intensity.empty();
+        r["test_any_classified_kept"] = !host->classified.opacity.empty() || !host->classified.intensity.empty() ||
+                                        !host->classified.code.empty();
         return r.dump();
       }));
     };
     json alone = run(false), ahead = run(true);
     EXPECT_EQ(ahead["test_voxels_kept"], false) << variant;
-    EXPECT_EQ(ahead["test_classified_kept"], false) << variant;
+    EXPECT_EQ(ahead["test_any_classified_kept"], false) << variant;
     EXPECT_EQ(alone["test_voxels_kept"], variant != "0") << variant; // variant 0's inputs drop the voxels anyway
     EXPECT_EQ(alone["test_classified_kept"], true) << variant;
     if (variant != "0") {
@@ -296,6 +298,7 @@ TEST(HostInputs, ALoneFrameFreesTheVolumeOnceItReadsItNoMore) {
     for (json* r : {&alone, &ahead}) {
       r->erase("test_voxels_kept");
       r->erase("test_classified_kept");
+      r->erase("test_any_classified_kept");
     }
     EXPECT_EQ(ahead.dump(), alone.dump()) << variant;
   }
