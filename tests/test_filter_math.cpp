@@ -6,6 +6,8 @@
 #include <random>
 #include <thread>
 
+#include <bit>
+
 #include <gtest/gtest.h>
 
 #include "classify.hpp"
@@ -191,4 +193,43 @@ TEST(Classify, ATeamGivesTheOneThreadNumbers) {
     EXPECT_EQ(shared.opacity, one.opacity);
     EXPECT_EQ(shared.intensity, one.intensity);
   }
+}
+
+// An unshaded byte volume's codes stand for its pairs bit for bit; asked
+// for codes where they do, classify makes no pairs when a code is (0, 0),
+// and the pairs as ever when shaded, not of bytes, or without such a code.
+TEST(Classify, CodesStandForThePairsAndReplaceThemWhereTheyDo) {
+  Volume v;
+  v.dims = {40, 30, 20};
+  v.v.resize(v.size());
+  for (uint64_t i = 0; i < v.size(); ++i)
+    v.v[i] = static_cast<float>((i * 2654435761u) % 256);
+  const TransferFunction op{{{0, 0.0}, {90, 0.3}, {255, 0.7}}}, in{{{0, 0.0}, {255, 1.0}}};
+  const Classified pairs = classify(v, op, in, std::nullopt);
+  ASSERT_TRUE(pairs.coded());
+  EXPECT_EQ(pairs.code_of_zero(), 0);
+  uint64_t differ = 0;
+  for (uint64_t i = 0; i < v.size(); ++i) {
+    const uint8_t b = pairs.code[i];
+    differ += std::bit_cast<uint32_t>(pairs.code_opacity[b]) != std::bit_cast<uint32_t>(pairs.opacity[i]) ||
+              std::bit_cast<uint32_t>(pairs.code_intensity[b]) != std::bit_cast<uint32_t>(pairs.intensity[i]);
+  }
+  EXPECT_EQ(differ, 0u);
+  const Classified codes = classify(v, op, in, std::nullopt, nullptr, ClassifyFor::codes_when_they_do);
+  EXPECT_TRUE(codes.opacity.empty() && codes.intensity.empty());
+  EXPECT_EQ(codes.code, pairs.code);
+  EXPECT_TRUE(codes.byte_valued);
+  Shading s;
+  s.lights = {{{0.3, 0.4, -1}, 1.0}};
+  const Classified shaded = classify(v, op, in, s, nullptr, ClassifyFor::codes_when_they_do);
+  EXPECT_FALSE(shaded.coded());
+  EXPECT_EQ(shaded.opacity.size(), v.size());
+  const Classified no_zero =
+      classify(v, TransferFunction{{{0, 0.1}, {255, 0.7}}}, in, std::nullopt, nullptr, ClassifyFor::codes_when_they_do);
+  EXPECT_EQ(no_zero.code_of_zero(), -1);
+  EXPECT_EQ(no_zero.opacity.size(), v.size());
+  v.v[7] = 0.5f;
+  const Classified not_bytes = classify(v, op, in, std::nullopt, nullptr, ClassifyFor::codes_when_they_do);
+  EXPECT_FALSE(not_bytes.coded());
+  EXPECT_EQ(not_bytes.opacity.size(), v.size());
 }

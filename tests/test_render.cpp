@@ -253,37 +253,45 @@ TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
 
 // A lone variant-0 frame without the ray caster keeps neither the voxels
 // (freed once classified) nor their classification (freed once its blocks
-// hold it), and its report is the one of a frame that keeps both; an
-// octree variant's frame keeps both.
+// hold it; of a byte volume only the codes are made), and its report is the
+// one of a frame that keeps both; an octree variant's frame keeps both.
 TEST(HostInputs, ALoneVariant0FrameFreesTheVolumeOnceItsBlocksHoldIt) {
+  for (const std::string volume : {"brain64", "box64"})
   for (const std::string variant : {"0", "5"}) {
     const auto run = [&](bool ahead) {
       return json::parse(test::run_isolated([&] {
         PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
-        RenderRequest req = request("brain64", {30, 20, 0}, variant);
+        RenderRequest req = request(volume, {30, 20, 0}, variant);
         req.compare_with_raycaster = false;
         req.host_threads = 2;
         HostInputsAhead made(spec, req, {variant}, true);
         Simulation sim(std::move(spec));
         const auto host = made.get();
+        const bool codes_only = host->classified.coded() && host->classified.opacity.empty();
         if (ahead)
           host->lend_to_lone_frame(req);
         json r = render(sim, req).report;
         r.erase("wall_s");
+        r["test_codes_only"] = codes_only;
         r["test_voxels_kept"] = !host->volume.v.empty();
         r["test_classified_kept"] = !host->classified.opacity.empty() && !host->classified.intensity.empty();
         return r.dump();
       }));
     };
     json alone = run(false), ahead = run(true);
-    EXPECT_EQ(ahead["test_voxels_kept"], variant != "0") << variant;
-    EXPECT_EQ(ahead["test_classified_kept"], variant != "0") << variant;
-    EXPECT_EQ(alone["test_classified_kept"], true) << variant;
+    EXPECT_EQ(ahead["test_voxels_kept"], variant != "0") << volume << ", " << variant;
+    EXPECT_EQ(ahead["test_classified_kept"], variant != "0") << volume << ", " << variant;
+    EXPECT_EQ(alone["test_classified_kept"], !alone["test_codes_only"].get<bool>()) << volume << ", " << variant;
+    // box64 is of bytes and its value 0 classifies to (0, 0): variant 0's
+    // blocks read the codes, so the pairs were never made (brain64's
+    // values are not all whole numbers: pairs)
+    EXPECT_EQ(ahead["test_codes_only"], variant == "0" && volume == "box64") << volume << ", " << volume << ", " << variant;
     for (json* r : {&alone, &ahead}) {
+      r->erase("test_codes_only");
       r->erase("test_voxels_kept");
       r->erase("test_classified_kept");
     }
-    EXPECT_EQ(ahead.dump(), alone.dump()) << variant;
+    EXPECT_EQ(ahead.dump(), alone.dump()) << volume << ", " << variant;
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 
@@ -108,17 +109,30 @@ void shade(const Volume& v, const Shading& s, Classified& c, HostTeam* team) {
   });
 }
 
+// Whether every value is a whole number in 0..255.
+bool byte_valued(const Volume& v, HostTeam* team) {
+  std::atomic<bool> yes{true}; // cleared by any part that finds a voxel that is not
+  for_parts(team, v.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
+    const float* values = v.v.data();
+    if (!std::all_of(values + lo, values + hi, [](float x) { return x >= 0 && x <= 255 && x == std::floor(x); }))
+      yes.store(false, std::memory_order_relaxed);
+  });
+  return yes.load();
+}
+
 // Classified::code of an unshaded byte-valued volume: each voxel's value,
-// and the pair of each value as the pass above computes it (the same
-// expressions of the same float), so that code_*[code[i]] is c's pair of
-// voxel i bit for bit.
+// and the pair of each value as classify's pass computes it (the same
+// expressions of the same float), so that code_*[code[i]] is the pair of
+// voxel i bit for bit. Without `codes`, the tables only.
 void add_codes(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity, Classified& c,
-               HostTeam* team) {
+               HostTeam* team, bool codes = true) {
   for (int b = 0; b < 256; ++b) {
     const float value = static_cast<float>(b);
     c.code_opacity[size_t(b)] = static_cast<float>(opacity(value));
     c.code_intensity[size_t(b)] = static_cast<float>(intensity(value));
   }
+  if (!codes)
+    return;
   c.code.resize(v.size());
   for_parts(team, v.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
     for (size_t i = lo; i < hi; ++i)
@@ -155,23 +169,35 @@ Vec3 normal_of_index(uint32_t index, uint32_t side) {
   return unit(n);
 }
 
+int Classified::code_of_zero() const {
+  for (int b = 0; b < 256; ++b)
+    if (std::bit_cast<uint32_t>(code_opacity[size_t(b)]) == 0 && std::bit_cast<uint32_t>(code_intensity[size_t(b)]) == 0)
+      return b;
+  return -1;
+}
+
 Classified classify(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity,
-                    const std::optional<Shading>& shading, HostTeam* team) {
+                    const std::optional<Shading>& shading, HostTeam* team, ClassifyFor want) {
   Classified c;
   c.dims = v.dims;
+  const bool whole = byte_valued(v, team);
+  if (whole && !shading && want == ClassifyFor::codes_when_they_do) {
+    add_codes(v, opacity, intensity, c, team, false);
+    if (c.code_of_zero() >= 0) { // the codes do: no pairs
+      c.byte_valued = true;
+      add_codes(v, opacity, intensity, c, team);
+      return c;
+    }
+  }
   c.opacity.resize(v.size());
   c.intensity.resize(v.size());
-  std::atomic<bool> byte_valued{true}; // cleared by any part that finds a voxel that is not
   for_parts(team, v.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
-    const float* values = v.v.data();
-    if (!std::all_of(values + lo, values + hi, [](float x) { return x >= 0 && x <= 255 && x == std::floor(x); }))
-      byte_valued.store(false, std::memory_order_relaxed);
     for (size_t i = lo; i < hi; ++i) {
       c.opacity[i] = static_cast<float>(opacity(v.v[i]));
       c.intensity[i] = static_cast<float>(intensity(v.v[i]));
     }
   });
-  c.byte_valued = byte_valued.load();
+  c.byte_valued = whole;
   if (shading)
     shade(v, *shading, c, team);
   else if (c.byte_valued)

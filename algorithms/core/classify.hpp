@@ -67,11 +67,21 @@ struct Classified {
   std::vector<uint8_t> code;
   std::array<float, 256> code_opacity{}, code_intensity{};
   bool coded() const { return !code.empty(); }
+  // The code whose pair is (0, 0) bit for bit (what a zero padding reads),
+  // or -1 when there is none.
+  int code_of_zero() const;
 };
+
+// What a caller reads of a classification: the pairs (opacity, intensity)
+// of every voxel; or the codes alone when there are codes (Classified::code)
+// and one of them is (0, 0) (the PE blocks then need nothing else), the
+// pairs otherwise.
+enum class ClassifyFor { pairs, codes_when_they_do };
 
 // `team` (may be nullptr): threads that may share the passes (each part
 // writes its own voxels; the result is the same).
 Classified classify(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity,
-                    const std::optional<Shading>& shading, HostTeam* team = nullptr);
+                    const std::optional<Shading>& shading, HostTeam* team = nullptr,
+                    ClassifyFor want = ClassifyFor::pairs);
 
 } // namespace pwsim

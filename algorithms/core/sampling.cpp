@@ -1,7 +1,6 @@
 #include "sampling.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 
 namespace pwsim {
@@ -50,16 +49,6 @@ void fill_own(LocalBlock& lb, const Layout& L, const Classified& c) {
   fill_rows(lb, L, c, [&](uint64_t i, size_t at) { lb.data[at] = {c.opacity[i], c.intensity[i]}; });
 }
 
-// The code whose pair is (0, 0) bit for bit (what the zero padding must
-// read), or -1 when there is none.
-int zero_code(const Classified& c) {
-  for (int b = 0; b < 256; ++b)
-    if (std::bit_cast<uint32_t>(c.code_opacity[size_t(b)]) == 0 &&
-        std::bit_cast<uint32_t>(c.code_intensity[size_t(b)]) == 0)
-      return b;
-  return -1;
-}
-
 } // namespace
 
 void LocalBlock::use_storage() {
@@ -82,7 +71,7 @@ PeBlocks::PeBlocks(const Layout& L, const Classified& c, int64_t h) {
   for (int i = 0; i < 3; ++i)
     n[i] = int64_t{L.blocks[i]} * L.sub[i] + 2 * h;
   const size_t count = size_t(n[0] * n[1] * n[2]);
-  const int zero = c.coded() ? zero_code(c) : -1;
+  const int zero = c.coded() ? c.code_of_zero() : -1;
   if (zero >= 0) {
     codes_ = ZeroedBuffer<uint8_t>(count);
     lut_.resize(256);

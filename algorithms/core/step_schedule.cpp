@@ -41,6 +41,27 @@ struct EdgeLists {
   std::span<uint32_t> right;
 };
 
+// How a split reads and writes its left vertices' lists. Paired: ids and
+// twins (HalfEdge). Twins alone: the first split's, whose edges are in the
+// order of their ids (each left vertex's together), so an edge's place in
+// its left end's list is its id: half the lists' bytes.
+struct PairedLeft {
+  HalfEdge* l;
+  uint32_t id(uint32_t a) const { return l[a].id; }
+  uint32_t& twin(uint32_t a) const { return l[a].twin; }
+  void set(uint32_t a, uint32_t id, uint32_t twin) const { l[a] = {id, twin}; }
+};
+struct TwinLeft {
+  uint32_t* l;
+  uint32_t id(uint32_t a) const { return a; }
+  uint32_t& twin(uint32_t a) const { return l[a]; }
+  void set(uint32_t a, uint32_t id, uint32_t twin) const {
+    if (id != a)
+      throw std::logic_error("EulerSplitter: a twins-only list of edges not in the order of their ids");
+    l[a] = twin;
+  }
+};
+
 // The Euler-split recursion over one array of edges, split in place: a
 // range's first half becomes the edges of one colour class, its second half
 // the other's, each in the order the walks took them. The walks read only
@@ -103,15 +124,15 @@ public:
 private:
   // The lists of the d-regular range `es`: vertex v's half-edges in the
   // order of `es`, at v * d of its side's (a right vertex: v - left).
-  void make_lists(std::span<const WalkEdge> es, uint32_t d, const EdgeLists& adj) {
+  template <class Left> void make_lists(std::span<const WalkEdge> es, uint32_t d, Left left, std::span<uint32_t> right) {
     for (uint32_t v = 0; v < left_; ++v)
       pos_[v] = v * d;
     for (uint32_t r = 0; r < right_; ++r)
       pos_[left_ + r] = r * d;
     for (const WalkEdge& e : es) {
       const uint32_t a = pos_[e.id >> shift_]++, b = pos_[e.hi]++;
-      adj.left[a] = {e.id, b};
-      adj.right[b] = a;
+      left.set(a, e.id, b);
+      right[b] = a;
     }
   }
 
@@ -126,7 +147,7 @@ private:
   // ones' edges are all taken by then).
   void colour_cycles(std::span<WalkEdge> es) {
     const EdgeLists adj{lists_.left.first(size_t{left_} * 2), lists_.right.first(size_t{right_} * 2)};
-    make_lists(es, 2, adj);
+    make_lists(es, 2, PairedLeft{adj.left.data()}, adj.right);
     size_t na = 0, nb = es.size() / 2; // as split's
     for (uint32_t v0 = 0; v0 < left_; ++v0) {
       uint32_t p = v0 * 2;
@@ -159,9 +180,23 @@ private:
   // walk alternates the sides: a step from a left vertex and one from a
   // right vertex.
   void split(std::span<WalkEdge> es, uint32_t d) {
+    split_on(es, d, PairedLeft{lists_.left.data()}, lists_.right.first(size_t{right_} * d));
+  }
+
+public:
+  // split() of the whole multigraph in the caller's order (the first
+  // split), on lists of twins alone: `left` and `right` hold left * d and
+  // right * d of them.
+  void split_first(std::span<WalkEdge> es, uint32_t d, std::span<uint32_t> left, std::span<uint32_t> right) {
+    if (stop_.stop_requested())
+      throw Stopped();
+    split_on(es, d, TwinLeft{left.data()}, right);
+  }
+
+private:
+  template <class Left> void split_on(std::span<WalkEdge> es, uint32_t d, Left left, std::span<uint32_t> right) {
     const int shift = std::countr_zero(d); // d is a power of two: twin / d
-    const EdgeLists adj{lists_.left.first(size_t{left_} * d), lists_.right.first(size_t{right_} * d)};
-    make_lists(es, d, adj);
+    make_lists(es, d, left, right);
     for (uint32_t v = 0; v < left_; ++v)
       pos_[v] = v * d;
     for (uint32_t r = 0; r < right_; ++r)
@@ -175,31 +210,31 @@ private:
         for (;;) {
           uint32_t p = pos_[cur];
           const uint32_t end = (cur + 1) * d;
-          while (p < end && (adj.left[p].twin & kTaken))
+          while (p < end && (left.twin(p) & kTaken))
             ++p;
           if (p == end) {
             pos_[cur] = p;
             break;
           }
           pos_[cur] = p + 1;
-          const HalfEdge h = adj.left[p];
-          const uint32_t r = left_ + (h.twin >> shift); // untaken: the top bit is clear
-          adj.right[h.twin] |= kTaken;
-          es[colour ? nb++ : na++] = {r, h.id};
+          const uint32_t twin = left.twin(p);
+          const uint32_t r = left_ + (twin >> shift); // untaken: the top bit is clear
+          right[twin] |= kTaken;
+          es[colour ? nb++ : na++] = {r, left.id(p)};
           colour ^= 1;
           moved = true;
           uint32_t q = pos_[r];
           const uint32_t rend = (r - left_ + 1) * d;
-          while (q < rend && (adj.right[q] & kTaken))
+          while (q < rend && (right[q] & kTaken))
             ++q;
           if (q == rend) {
             pos_[r] = q;
             break;
           }
           pos_[r] = q + 1;
-          const uint32_t a = adj.right[q];
-          adj.left[a].twin |= kTaken;
-          es[colour ? nb++ : na++] = {r, adj.left[a].id};
+          const uint32_t a = right[q];
+          left.twin(a) |= kTaken;
+          es[colour ? nb++ : na++] = {r, left.id(a)};
           colour ^= 1;
           cur = a >> shift;
         }
@@ -221,7 +256,7 @@ private:
 // one as many, and the degree is a power of two the lists can index.
 bool is_regular_bipartite(uint32_t left, uint32_t right, const std::vector<uint32_t>& sinks, uint32_t degree) {
   if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
-      sinks.size() >= kTaken / 2) // twin places have 31 bits
+      sinks.size() > kTaken) // an edge's places in its ends' lists have 31 bits
     return false;
   std::vector<uint32_t> dr(right, 0);
   for (uint32_t r : sinks) {
@@ -235,20 +270,43 @@ bool is_regular_bipartite(uint32_t left, uint32_t right, const std::vector<uint3
   return true;
 }
 
+// Fresh memory for a splitter's lists, touched first in parts a team may
+// share (the splits write the lists before they read them: these zeros are
+// only the kernel's page clearing, a second on one thread for a 256^3
+// frame's 470 MB).
+template <class T> UnfilledArray<T> touched(size_t count, HostTeam* team) {
+  UnfilledArray<T> a(count);
+  for_parts(team, a.size(), kHostPartLeast, [&](size_t lo, size_t hi) { std::fill(a.data() + lo, a.data() + hi, T{}); });
+  return a;
+}
+
 // The Euler splits on lists of their own, freed on return: they leave
-// colour c's edges at es[c * left, (c + 1) * left).
+// colour c's edges at es[c * left, (c + 1) * left). The first split (of
+// `degree` >= 4) runs on lists of twins alone (TwinLeft), 8 bytes an edge;
+// their memory goes before the halves' lists (12 bytes an edge of a half)
+// come, and the halves are coloured one after the other, each on the same
+// lists (their halves, and so on, shared with a team): at most 8 bytes an
+// edge of lists at any time, beside the edges' 8.
 void split_in_place(uint32_t left, uint32_t right, uint32_t degree, std::span<WalkEdge> es, std::stop_token stop,
                     HostTeam* team) {
-  UnfilledArray<HalfEdge> lefts(size_t{left} * degree);
-  UnfilledArray<uint32_t> rights(size_t{right} * degree);
-  // The splits write the lists before they read them: these zeros are
-  // only their first touch, made in parts.
-  for_parts(team, lefts.size(), kHostPartLeast,
-            [&](size_t lo, size_t hi) { std::fill(lefts.data() + lo, lefts.data() + hi, HalfEdge{}); });
-  for_parts(team, rights.size(), kHostPartLeast,
-            [&](size_t lo, size_t hi) { std::fill(rights.data() + lo, rights.data() + hi, 0u); });
+  const int shift = std::countr_zero(degree);
+  uint32_t d = degree;
+  if (degree >= 4) {
+    {
+      UnfilledArray<uint32_t> lefts = touched<uint32_t>(size_t{left} * degree, team);
+      UnfilledArray<uint32_t> rights = touched<uint32_t>(size_t{right} * degree, team);
+      EulerSplitter(left, right, {}, shift, stop, team)
+          .split_first(es, degree, {lefts.data(), lefts.size()}, {rights.data(), rights.size()});
+    }
+    d = degree / 2;
+  }
+  UnfilledArray<HalfEdge> lefts = touched<HalfEdge>(size_t{left} * d, team);
+  UnfilledArray<uint32_t> rights = touched<uint32_t>(size_t{right} * d, team);
   const EdgeLists lists{{lefts.data(), lefts.size()}, {rights.data(), rights.size()}};
-  EulerSplitter(left, right, lists, std::countr_zero(degree), std::move(stop), team).colour(es, degree);
+  EulerSplitter splitter(left, right, lists, shift, std::move(stop), team);
+  const size_t part = size_t{left} * d; // the edges of one colour class of the first split
+  for (size_t at = 0; at < es.size(); at += part)
+    splitter.colour(es.subspan(at, part), d);
 }
 
 } // namespace

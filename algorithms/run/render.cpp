@@ -217,7 +217,10 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
     scene_of(h->volume, h->scene);
   const Scene& sc = h->scene;
   go_on();
-  h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team);
+  // A lone variant-0 frame without the ray caster reads the classification
+  // through its PE blocks only: the codes do when there are.
+  const ClassifyFor want = plans && !req.compare_with_raycaster ? ClassifyFor::codes_when_they_do : ClassifyFor::pairs;
+  h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team, want);
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
     add_octrees(h->octrees, spec, h->volume, sc.threshold, variants);

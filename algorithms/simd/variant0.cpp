@@ -19,10 +19,25 @@ namespace {
 
 constexpr uint32_t kNoVoxel = UINT32_MAX; // padding: no virtual processor at this step
 
+// Each voxel of PE p's block in slot order (x fastest: L.point_of's
+// order): f(j, its point under `ss_of_voxel`, or kNoVoxel for padding).
+template <class F> void each_slot(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, uint32_t p, F f) {
+  const auto b = L.block_of_pe(p);
+  uint32_t j = 0;
+  for (uint32_t z = b[2] * L.sub[2]; z < (b[2] + 1) * L.sub[2]; ++z)
+    for (uint32_t y = b[1] * L.sub[1]; y < (b[1] + 1) * L.sub[1]; ++y)
+      for (uint32_t x = b[0] * L.sub[0]; x < (b[0] + 1) * L.sub[0]; ++x)
+        f(j++, L.present({x, y, z}) ? ss_of_voxel[linear_index(L.vol, x, y, z)] : kNoVoxel);
+}
+
 // VpPlan::visits, in the schedule's order. `used` names the order:
 // coloured when asked for and the message graph allows it. Empties
-// asg.ss_of_voxel once the visits hold it.
-std::vector<uint32_t> vp_visits(const Layout& L, Assignment& asg, const std::string& schedule,
+// asg.ss_of_voxel once the visits hold it. For the colouring, the graph's
+// sinks come from the assignment, which then goes: the colouring's edges
+// and lists are the plan's peak, and nothing else is beside them; the
+// visits are made after it from the same assignment made again (`view_deg`:
+// make_assignment is a function of the dims and the view).
+std::vector<uint32_t> vp_visits(const Layout& L, const Vec3& view_deg, Assignment& asg, const std::string& schedule,
                                 unsigned threads, std::string& used, std::stop_token stop, HostTeam* team) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
   // Each pass below goes PE by PE, in parts a team may share (above a
@@ -32,43 +47,40 @@ std::vector<uint32_t> vp_visits(const Layout& L, Assignment& asg, const std::str
     for_parts(team, P, least,
               [&part](size_t lo, size_t hi) { part(static_cast<uint32_t>(lo), static_cast<uint32_t>(hi)); });
   };
-  // In slot order first (x fastest: L.point_of's order), block by block:
-  // each voxel's point is looked up once.
-  std::vector<uint32_t> visits(uint64_t{P} * V);
-  pe_parts([&](uint32_t p0, uint32_t p1) {
-    for (uint32_t p = p0; p < p1; ++p) {
-      const auto b = L.block_of_pe(p);
-      uint32_t* out = visits.data() + uint64_t{p} * V;
-      for (uint32_t z = b[2] * L.sub[2]; z < (b[2] + 1) * L.sub[2]; ++z)
-        for (uint32_t y = b[1] * L.sub[1]; y < (b[1] + 1) * L.sub[1]; ++y)
-          for (uint32_t x = b[0] * L.sub[0]; x < (b[0] + 1) * L.sub[0]; ++x)
-            *out++ = L.present({x, y, z}) ? asg.ss_of_voxel[linear_index(L.vol, x, y, z)] : kNoVoxel;
-    }
-  });
-  std::vector<uint32_t>().swap(asg.ss_of_voxel); // the visits hold it now (VpPlan)
+  // The visits in `order` (each PE's slot j to its place order[p * V + j],
+  // or slot order), from `ss`, which goes once they hold it (VpPlan).
+  const auto visits_of = [&](std::vector<uint32_t>& ss, const std::vector<uint32_t>* order) {
+    std::vector<uint32_t> visits(uint64_t{P} * V);
+    pe_parts([&](uint32_t p0, uint32_t p1) {
+      for (uint32_t p = p0; p < p1; ++p) {
+        uint32_t* out = visits.data() + uint64_t{p} * V;
+        const uint32_t* to = order ? order->data() + uint64_t{p} * V : nullptr;
+        each_slot(L, ss, p, [&](uint32_t j, uint32_t s) { out[to ? to[j] : j] = s; });
+      }
+    });
+    std::vector<uint32_t>().swap(ss);
+    return visits;
+  };
   used = "natural";
   if (schedule != "coloured" || L.padded()) // padded: blocks of unequal sizes, the message graph is not regular
-    return visits;
+    return visits_of(asg.ss_of_voxel, nullptr);
   const LayoutIndex idx(L);
   std::vector<uint32_t> sinks(uint64_t{P} * V); // the message of PE k / V's slot k % V goes to PE sinks[k]
   pe_parts([&](uint32_t p0, uint32_t p1) {
-    for (uint64_t k = uint64_t{p0} * V; k < uint64_t{p1} * V; ++k)
-      sinks[k] = idx.pe_of_point(idx.lattice_point(visits[k]));
-  });
-  const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads, std::move(stop), team);
-  if (colour.empty())
-    return visits; // V not a power of two: the natural order
-  used = "coloured";
-  pe_parts([&](uint32_t p0, uint32_t p1) {
-    std::vector<uint32_t> slots(V); // one PE's points in slot order
     for (uint32_t p = p0; p < p1; ++p) {
-      const uint64_t at = uint64_t{p} * V;
-      std::copy_n(visits.begin() + at, V, slots.begin());
-      for (uint32_t j = 0; j < V; ++j)
-        visits[at + colour[at + j]] = slots[j];
+      uint32_t* out = sinks.data() + uint64_t{p} * V;
+      each_slot(L, asg.ss_of_voxel, p, [&](uint32_t j, uint32_t s) { out[j] = idx.pe_of_point(idx.lattice_point(s)); });
     }
   });
-  return visits;
+  std::vector<uint32_t>().swap(asg.ss_of_voxel);
+  const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads, stop, team);
+  if (stop.stop_requested())
+    throw Stopped();
+  Assignment again = make_assignment(L.vol, view_deg, false, team);
+  if (colour.empty())
+    return visits_of(again.ss_of_voxel, nullptr); // V not a power of two: the natural order
+  used = "coloured";
+  return visits_of(again.ss_of_voxel, &colour);
 }
 
 // One frame of variant 0, one method per phase of the SIMD program.
@@ -400,7 +412,7 @@ VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& s
   VpPlan p{L, view_deg, schedule, make_assignment(L.vol, view_deg, false, team), {}, {}};
   if (stop.stop_requested())
     throw Stopped();
-  p.visits = vp_visits(L, p.assignment, schedule, threads, p.schedule, std::move(stop), team);
+  p.visits = vp_visits(L, view_deg, p.assignment, schedule, threads, p.schedule, std::move(stop), team);
   return p;
 }
 
