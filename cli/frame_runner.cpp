@@ -62,7 +62,8 @@ FrameOutput FrameRunner::run_frame(const RenderRequest& req, const FrameHooks& h
   FrameOutput f = run_in_child([&] {
     RenderOutcome out = hooks.run ? hooks.run(sim, req, k) : render(sim, req);
     out.report["wall_s"] = seconds_since(t0);
-    out.report["host_memory_estimate_bytes"] = host_memory_estimate_bytes(sim.spec(), out.volume_dims, *out.variant);
+    out.report["host_memory_estimate_bytes"] = host_memory_estimate_bytes(
+        sim.spec(), out.volume_dims, *out.variant, host_case_of(req.scene, setup_.admission.host_case));
     if (hooks.print)
       hooks.print(out);
     return FrameOutput{std::move(out.report), std::move(out.image)};

@@ -236,7 +236,10 @@ int run(const RenderArgs& a) {
   so.simgrid_cfg = a.cfg;
   so.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
   PlatformSpec spec = load_platform(a.platform, a.machine);
-  admit_run(spec, req.scene, {req.variant}, a.admission); // what the dims decide, before the volume is read
+  AdmissionOptions admission = a.admission;
+  admission.host_case.lone_without_reference = !req.compare_with_raycaster;
+  admission.host_case.lean_platform = so.lean_xnet;
+  admit_run(spec, req.scene, {req.variant}, admission); // what the dims decide, before the volume is read
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, {req.variant}, true);
@@ -263,7 +266,8 @@ int run(const RenderArgs& a) {
   write_timeline(timeline.get(), a.timeline, j);
   write_frame_images(a, out.image, "", 0, j);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  j["host_memory_estimate_bytes"] = host_memory_estimate_bytes(sim.spec(), out.volume_dims, *out.variant);
+  j["host_memory_estimate_bytes"] = host_memory_estimate_bytes(sim.spec(), out.volume_dims, *out.variant,
+                                                               host_case_of(req.scene, admission.host_case));
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
   print_summary(out);
@@ -292,6 +296,7 @@ int run_frames(const RenderArgs& a, const RenderRequest& req, std::vector<FrameS
   setup.simulation.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
   setup.admission = a.admission;
   setup.admission.keep_going = a.keep_going;
+  setup.admission.host_case.lean_platform = setup.simulation.lean_xnet;
   FrameRunner runner(std::move(setup), std::move(frames));
   FrameHooks hooks;
   hooks.run = [&a](Simulation& sim, const RenderRequest& fr, size_t k) {

@@ -350,6 +350,7 @@ FrameRunSetup table_setup(const TablesArgs& a, std::string* note) {
   s.simulation.lean_xnet = true; // the fast fidelity's X-net, as render's (lean_xnet.hpp)
   s.admission = a.admission;
   s.admission.keep_going = a.keep_going;
+  s.admission.host_case.lean_platform = s.simulation.lean_xnet;
   s.request.scene = a.settings.load(""); // the scene before the volume: what the admission sees
   s.request.scene.volume_source = a.volume;
   s.request.compare_with_raycaster = false;

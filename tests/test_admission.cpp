@@ -92,20 +92,31 @@ TEST(CliAdmission, ManyFramesRefusedBeforeTheVolume) {
 
 TEST(CliAdmission, HostMemoryEstimateRefusesBeforeTheVoxelsAndIsReported) {
   const std::string dir = pwsim::test::temp_dir("admission_host");
-  // 64^3 on 4096 PEs: about 75 MB (admission.cpp); 50 MB refuses, before the read.
+  // 64^3 of bytes on 4096 PEs, a lone frame without the ray caster on the
+  // fast fidelity's platform: about 60 MB (admission.cpp); 50 MB refuses,
+  // before the read.
   const auto refused = render(header_without_voxels(dir, "64 64 64"), "--host-memory 50000000");
   EXPECT_EQ(refused.exit_status, 2);
-  EXPECT_NE(refused.err.find("the run needs about 75148288 bytes of host memory (estimate for variant 0, 64x64x64 "
+  EXPECT_NE(refused.err.find("the run needs about 60091392 bytes of host memory (estimate for variant 0, 64x64x64 "
                              "voxels on"),
             std::string::npos)
       << refused.err;
   EXPECT_NE(refused.err.find("--ignore-host-memory"), std::string::npos) << refused.err;
   // --ignore-host-memory runs it; the report carries the estimate, which
-  // stays above the run's own peak (measured 68-70 MB).
+  // stays above the run's own peak (measured 51-53 MB).
   const std::string report = dir + "/r.json";
   const auto ran = render("box64", "--host-memory 50000000 --ignore-host-memory --report " + report);
   ASSERT_EQ(ran.exit_status, 0) << ran.err;
-  EXPECT_NE(pwsim::test::read_text(report).find("\"host_memory_estimate_bytes\": 75148288"), std::string::npos);
+  EXPECT_NE(pwsim::test::read_text(report).find("\"host_memory_estimate_bytes\": 60091392"), std::string::npos);
+  // With the ray caster the frame keeps the volume and its pairs: 52 bytes
+  // a voxel; the whole platform (the reference fidelity) 3.3 KB a PE.
+  const auto with_ray_caster =
+      run_command(pwsim_cmd("render --platform " + mp2() + " --volume " + header_without_voxels(dir, "64 64 64") +
+                            " --host-memory 50000000"));
+  EXPECT_NE(with_ray_caster.err.find("needs about 69004288 bytes"), std::string::npos) << with_ray_caster.err;
+  const auto reference =
+      render(header_without_voxels(dir, "64 64 64"), "--fidelity reference --host-memory 50000000");
+  EXPECT_NE(reference.err.find("needs about 66235392 bytes"), std::string::npos) << reference.err;
 }
 
 } // namespace

@@ -69,10 +69,17 @@ void admit_memory(const PlatformSpec& spec, const Scene& scene, const VariantInf
 constexpr uint64_t base_bytes = 48'000'000; // the process before any platform or volume
 } // namespace
 
-uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v) {
+uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v,
+                                    const HostMemoryCase& how) {
   const auto pes = static_cast<uint64_t>(spec.integer("pe_count"));
   const uint64_t voxels = uint64_t{dims[0]} * dims[1] * dims[2];
-  return base_bytes + family_of(spec).host_bytes(pes, voxels, v);
+  return base_bytes + family_of(spec).host_bytes(pes, voxels, v, how);
+}
+
+HostMemoryCase host_case_of(const Scene& scene, HostMemoryCase how) {
+  const std::optional<VolumeHeader> header = peek_volume(scene.volume_source, scene.raw);
+  how.byte_volume = header && header->byte_valued.value_or(false);
+  return how;
 }
 
 uint64_t available_host_memory_bytes() {
@@ -106,7 +113,9 @@ void admit_run(const PlatformSpec& spec, const Scene& scene, const std::vector<s
     } catch (const InputError&) {
       continue; // its frame says so
     }
-    const uint64_t n = host_memory_estimate_bytes(spec, header->dims, *v);
+    HostMemoryCase how = o.host_case;
+    how.byte_volume = header->byte_valued.value_or(false);
+    const uint64_t n = host_memory_estimate_bytes(spec, header->dims, *v, how);
     if (n > need) {
       need = n;
       worst = v->name;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "family.hpp"
 #include "layout.hpp"
 #include "platform_spec.hpp"
 #include "scene.hpp"
@@ -41,11 +42,16 @@ void admit_frame(const PlatformSpec& spec, const Scene& scene, const std::string
 // its peak, estimated from measurements of whole runs on this kind of
 // machine (admission.cpp: a base, the SimGrid platform's bytes a PE, and a
 // frame's bytes a voxel by kind of variant; docs/architecture.md).
-uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v);
+uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v,
+                                    const HostMemoryCase& how = {});
+// `how` with byte_volume from the scene's volume header (false when it
+// cannot say).
+HostMemoryCase host_case_of(const Scene& scene, HostMemoryCase how);
 // MemAvailable of /proc/meminfo in bytes; 0 when it cannot be read.
 uint64_t available_host_memory_bytes();
 
 struct AdmissionOptions {
+  HostMemoryCase host_case;        // the run's case for the estimate (its byte_volume from the header)
   bool keep_going = false;         // a frame's own refusals are left to the frame (render --keep-going)
   uint64_t host_memory_bytes = 0;  // host memory a run may take; 0: available_host_memory_bytes()
   bool ignore_host_memory = false; // --ignore-host-memory: no host-memory refusal

@@ -29,6 +29,14 @@ struct FrameInputs;
 // alone (admission.hpp): what a PE needs besides its block, table, samples
 // and columns (`exact` false when the voxels add to it), and the words the
 // frame's own check names it by.
+// What the host-memory estimate knows of a run beside the platform, the
+// dims and the variant.
+struct HostMemoryCase {
+  bool lone_without_reference = false; // one frame, no ray caster: it frees what it has read (render.cpp)
+  bool lean_platform = false;          // the fast fidelity's platform: no private link a PE (lean_xnet.hpp)
+  bool byte_volume = false;            // the volume's values are bytes (its header says so)
+};
+
 struct FrameMemoryNeed {
   uint64_t extra_bytes = 0;
   bool exact = true;
@@ -71,7 +79,7 @@ public:
                                       int64_t halo) const = 0;
   virtual void check_pe_memory(uint64_t limit, const std::string& file, const MemoryUse& use,
                                const std::string& what, const std::string& note) const = 0;
-  virtual uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v) const = 0;
+  virtual uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v, const HostMemoryCase& how) const = 0;
   // What the report's "fidelity" says.
   virtual std::string fidelity(const RunResult& r) const = 0;
 

@@ -57,7 +57,7 @@ public:
   }
   // Measured peaks (admission.cpp): an actor a PE with its stack touched,
   // 64 KB; 120 bytes a voxel for variant 0, 80 for the octree variants.
-  uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v) const override {
+  uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v, const HostMemoryCase&) const override {
     return pes * 64'000 + voxels * (v.octree ? 80 : 120);
   }
 
