@@ -257,29 +257,35 @@ TEST(HostInputs, MadeAheadTheyGiveTheReportOfALoneFrame) {
 // variants: the voxels once the octrees are built, the classification once
 // the blocks are made, moved nodes then reading their voxels from their
 // owners' blocks), and its report is the one of a frame that keeps both.
-// The octree cases move nodes with their voxels (static and dynamic
-// balancing) and sample exactly (node values and fetched regions).
+// Of a byte volume (box64) only the codes are made. The octree cases move
+// nodes with their voxels (static and dynamic balancing) and sample
+// exactly (node values, the keep flags from the codes, fetched regions).
 TEST(HostInputs, ALoneFrameFreesTheVolumeOnceItReadsItNoMore) {
   struct Case {
-    std::string variant;
+    std::string volume, variant;
     bool exact;
   };
-  for (const Case& c : {Case{"0", false}, Case{"5", false}, Case{"dynamic", true}, Case{"precomposite-5", false}}) {
+  for (const Case& c : {Case{"brain64", "0", false}, Case{"box64", "0", false}, Case{"brain64", "5", false},
+                        Case{"brain64", "dynamic", true}, Case{"box64", "dynamic", true},
+                        Case{"brain64", "precomposite-5", false}}) {
     const std::string& variant = c.variant;
+    const std::string& volume = c.volume;
     const auto run = [&](bool ahead) {
       return json::parse(test::run_isolated([&] {
         PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
-        RenderRequest req = request("brain64", {30, 20, 0}, variant);
+        RenderRequest req = request(volume, {30, 20, 0}, variant);
         if (c.exact)
           req.scene.render.node_sampling = NodeSampling::exact;
         req.host_threads = 2;
         HostInputsAhead made(spec, req, {variant}, true);
         Simulation sim(std::move(spec));
         const auto host = made.get();
+        const bool codes_only = host->classified.coded() && host->classified.opacity.empty();
         if (ahead)
           host->lend_to_lone_frame(req);
         json r = render(sim, req).report;
         r.erase("wall_s");
+        r["test_codes_only"] = codes_only;
         r["test_voxels_kept"] = !host->volume.v.empty();
         r["test_classified_kept"] = !host->classified.opacity.empty() && !host->classified.intensity.empty();
         r["test_any_classified_kept"] = !host->classified.opacity.empty() || !host->classified.intensity.empty() ||
@@ -288,19 +294,25 @@ TEST(HostInputs, ALoneFrameFreesTheVolumeOnceItReadsItNoMore) {
       }));
     };
     json alone = run(false), ahead = run(true);
-    EXPECT_EQ(ahead["test_voxels_kept"], false) << variant;
-    EXPECT_EQ(ahead["test_any_classified_kept"], false) << variant;
-    EXPECT_EQ(alone["test_voxels_kept"], variant != "0") << variant; // variant 0's inputs drop the voxels anyway
-    EXPECT_EQ(alone["test_classified_kept"], true) << variant;
+    const std::string what = volume + ", " + variant;
+    EXPECT_EQ(ahead["test_voxels_kept"], false) << what;
+    EXPECT_EQ(ahead["test_any_classified_kept"], false) << what;
+    EXPECT_EQ(alone["test_voxels_kept"], variant != "0") << what; // variant 0's inputs drop the voxels anyway
+    EXPECT_EQ(alone["test_classified_kept"], !alone["test_codes_only"].get<bool>()) << what;
+    // box64 is of bytes and its value 0 classifies to (0, 0): the blocks
+    // read the codes, so the pairs were never made (brain64's values are
+    // not all whole numbers: pairs)
+    EXPECT_EQ(ahead["test_codes_only"], volume == "box64") << what;
     if (variant != "0") {
-      EXPECT_GT(alone["load_balancing"]["nodes_moved"].get<uint64_t>(), 0u) << variant;
+      EXPECT_GT(alone["load_balancing"]["nodes_moved"].get<uint64_t>(), 0u) << what;
     }
     for (json* r : {&alone, &ahead}) {
+      r->erase("test_codes_only");
       r->erase("test_voxels_kept");
       r->erase("test_classified_kept");
       r->erase("test_any_classified_kept");
     }
-    EXPECT_EQ(ahead.dump(), alone.dump()) << variant;
+    EXPECT_EQ(ahead.dump(), alone.dump()) << what;
   }
 }
 

@@ -112,11 +112,19 @@ namespace {
 
 // The classified pair of in-volume voxel q: from the classified volume, or
 // from the block of the PE that owns q.
+// Voxel gi's pair: from the pairs, or from the codes where only they were
+// made (ClassifyFor::codes_when_they_do), bit for bit the same.
+Voxel2 pair_of(const Classified& c, uint64_t gi) {
+  if (!c.opacity.empty())
+    return {c.opacity[gi], c.intensity[gi]};
+  const uint8_t b = c.code[gi];
+  return {c.code_opacity[b], c.code_intensity[b]};
+}
+
 struct FromClassified {
   const Classified& c;
   Voxel2 operator()(const std::array<int64_t, 3>& q) const {
-    const uint64_t gi = linear_index(c.dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]));
-    return {c.opacity[gi], c.intensity[gi]};
+    return pair_of(c, linear_index(c.dims, uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2])));
   }
 };
 struct FromBlocks {
@@ -166,7 +174,7 @@ std::vector<uint8_t> exact_keep_flags(const Layout& L, const Classified& c, cons
     const bool all_clear = each_tap(sp, f, [&](int64_t x, int64_t y, int64_t z) {
       if (beyond_volume(L.vol, x, y, z))
         return true;
-      return c.opacity[linear_index(c.dims, uint32_t(x), uint32_t(y), uint32_t(z))] == 0.0f;
+      return pair_of(c, linear_index(c.dims, uint32_t(x), uint32_t(y), uint32_t(z))).a == 0.0f;
     });
     keep[slot] = all_clear ? 0 : 1;
   }

@@ -222,7 +222,13 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
     scene_of(h->volume, h->scene);
   const Scene& sc = h->scene;
   go_on();
-  h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team);
+  // A lone SIMD frame without the ray caster reads the classification
+  // through its PE blocks only (an octree frame's moved nodes and exact
+  // keep flags too): the codes do when there are.
+  const bool simd_lone = lone && family_of(spec).takes_host_plans();
+  const ClassifyFor want =
+      simd_lone && !req.compare_with_raycaster ? ClassifyFor::codes_when_they_do : ClassifyFor::pairs;
+  h->classified = classify(h->volume, sc.opacity, sc.intensity, sc.shading, team, want);
   go_on();
   if (!lone) // a lone frame builds its own, a PE at a time: a store holds every PE's for the run
     add_octrees(h->octrees, spec, h->volume, sc.threshold, variants);
