@@ -14,23 +14,30 @@
 
 namespace pwsim {
 
-// `bytes` of zeroed anonymous memory, transparent huge pages asked for.
-inline void* map_huge_pages(size_t bytes) {
+// `bytes` of zeroed anonymous memory, transparent huge pages asked for
+// (unless `huge` is false).
+inline void* map_huge_pages(size_t bytes, bool huge = true) {
   void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (p == MAP_FAILED)
     throw std::bad_alloc();
-  madvise(p, bytes, MADV_HUGEPAGE); // a hint: without huge pages it still works
+  if (huge)
+    madvise(p, bytes, MADV_HUGEPAGE); // a hint: without huge pages it still works
   return p;
 }
+
+// What a ZeroedBuffer's pages are: huge pages (fewer faults where every
+// page is written), or small ones for a sparse buffer (a page no write
+// touches costs nothing, and reads of it see the kernel's zero page).
+enum class Pages { huge, small };
 
 template <class T> class ZeroedBuffer {
 public:
   ZeroedBuffer() = default;
-  explicit ZeroedBuffer(size_t count) : count_(count) {
+  explicit ZeroedBuffer(size_t count, Pages pages = Pages::huge) : count_(count) {
     if (count == 0)
       return;
     bytes_ = (count * sizeof(T) + huge_page - 1) / huge_page * huge_page;
-    data_ = static_cast<T*>(map_huge_pages(bytes_));
+    data_ = static_cast<T*>(map_huge_pages(bytes_, pages == Pages::huge));
   }
   ZeroedBuffer(ZeroedBuffer&& o) noexcept { swap(o); }
   ZeroedBuffer& operator=(ZeroedBuffer&& o) noexcept {

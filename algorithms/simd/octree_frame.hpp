@@ -180,7 +180,7 @@ private:
   Packed packed_;                // a balancing transfer's nodes, reused
   std::vector<std::byte> wire_;  // and its records
   // PE p's screen-space samples by slot at [p * V, (p + 1) * V), zero pages
-  // from the kernel: a page no sample lands on is never touched.
+  // from the kernel, small ones: a page no sample lands on is never touched.
   ZeroedBuffer<Voxel2> ss_;
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns

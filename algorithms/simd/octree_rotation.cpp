@@ -9,7 +9,7 @@ void OctreeFrame::rotate() {
   const double t_rot = m_.now_s();
   build_shading_table(m_, k_, opt_);
   if (!opt_.precomposite) // pre-compositing keeps its samples in pending_
-    ss_ = ZeroedBuffer<Voxel2>(size_t{P_} * V_);
+    ss_ = ZeroedBuffer<Voxel2>(size_t{P_} * V_, Pages::small); // empty space sends nothing
   pending_.resize(opt_.precomposite ? P_ : 0);
   const auto any_left = [&] {
     return std::any_of(pe_.begin(), pe_.end(), [](const PeNodes& n) { return n.has_node(); });
