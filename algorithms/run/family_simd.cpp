@@ -77,13 +77,18 @@ public:
   // Measured peaks (admission.cpp says which runs): 3.3 KB of SimGrid
   // platform a PE, 1.8 KB lean; 52 bytes a voxel for variant 0, 68
   // pre-composited, 80 for the octree variants (the most measured: many
-  // nodes). A lone variant-0 frame without the ray caster: 18 bytes a
-  // voxel of bytes (the colouring's 16 at its peak), 22 of floats (its
-  // blocks' pairs, 8.3, beside the visits and samples).
+  // nodes). A lone frame without the ray caster frees what it has read:
+  // variant 0 18 bytes a voxel of bytes (the colouring's 16 at its peak),
+  // 22 of floats (its blocks' pairs, 8.3, beside the visits and samples);
+  // an octree variant 40 (brain256 at threshold 0, 6.9 million nodes, 35
+  // with the platform; box512 7.3: the nodes decide, and they are not known
+  // before the volume is read).
   uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v, const HostMemoryCase& how) const override {
     const uint64_t per_pe = how.lean_platform ? 1'800 : 3'300;
     uint64_t per_voxel = v.octree ? 80 : v.precomposite ? 68 : 52;
-    if (!v.octree && !v.precomposite && how.lone_without_reference)
+    if (how.lone_without_reference && v.octree)
+      per_voxel = 40;
+    else if (how.lone_without_reference && !v.precomposite)
       per_voxel = how.byte_volume ? 18 : 22;
     return pes * per_pe + voxels * per_voxel;
   }
