@@ -299,12 +299,17 @@ TEST(SimdHalo, ACodedStoreReadsTheClassifiedPairsAndTakesAChangedRecord) {
   v.v.resize(v.size());
   for (size_t i = 0; i < v.v.size(); ++i)
     v.v[i] = float((i * 7) % 251); // neighbours differ
-  const TransferFunction opacity{{{0, 0}, {250, 0.9}}}, intensity{{{0, 0}, {100, 1}, {250, 0.3}}};
-  const Classified c = classify(v, opacity, intensity, std::nullopt);
-  ASSERT_TRUE(c.coded());
-  const json r = halo_with_a_record_changed(c);
-  EXPECT_TRUE(r["coded"].get<bool>());
-  expect_only_the_sent_to_pes_changed(r);
+  // Value 0 classifies to (0, 0), and (a store of the codes XOR 10) only 10 does.
+  for (const double at_zero : {0.0, 0.25}) {
+    const TransferFunction opacity{{{0, at_zero}, {10, 0}, {250, 0.9}}},
+        intensity{{{0, at_zero}, {10, 0}, {100, 1}, {250, 0.3}}};
+    const Classified c = classify(v, opacity, intensity, std::nullopt);
+    ASSERT_TRUE(c.coded());
+    EXPECT_EQ(c.code_of_zero(), at_zero == 0 ? 0 : 10);
+    const json r = halo_with_a_record_changed(c);
+    EXPECT_TRUE(r["coded"].get<bool>()) << at_zero;
+    expect_only_the_sent_to_pes_changed(r);
+  }
 }
 
 // Without a code for (0, 0) (what the padding must read) the blocks keep

@@ -9,7 +9,9 @@
 #include <gtest/gtest.h>
 
 #include "patterns.hpp"
+#include "layout_index.hpp"
 #include "step_schedule.hpp"
+#include "variant0.hpp"
 
 using namespace pwsim;
 
@@ -264,4 +266,44 @@ TEST(StepSchedule, AColouringMadeInPartsGivesTheOneThreadColours) {
   EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, 1, {}, &team), one);
   EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, 2), one);
   team.close();
+}
+
+// Variant 0's VP plan (variant0.hpp), coloured: each PE visits its own
+// points, each once, as in the natural order, and at every step the PEs'
+// samples go to distinct PEs (a permutation: every step free of
+// destination conflicts), which the natural order's are not. The visits
+// are made after the colouring from the assignment made again: this
+// checks that they follow the colours.
+TEST(StepSchedule, AColouredPlanSendsEveryStepToDistinctPes) {
+  const Layout L = make_layout(PeGrid{64, 64}, {64, 64, 64});
+  const VpPlan coloured = plan_vp_order(L, {30, 20, 0}, "coloured", 1);
+  const VpPlan natural = plan_vp_order(L, {30, 20, 0}, "natural", 1);
+  ASSERT_EQ(coloured.schedule, "coloured");
+  ASSERT_EQ(natural.schedule, "natural");
+  const LayoutIndex idx(L);
+  const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
+  const auto steps_with_a_clash = [&](const VpPlan& plan) {
+    uint32_t clashes = 0;
+    std::vector<uint8_t> seen(P);
+    for (uint32_t step = 0; step < V; ++step) {
+      std::fill(seen.begin(), seen.end(), 0);
+      bool clash = false;
+      for (uint32_t p = 0; p < P; ++p) {
+        const uint32_t to = idx.pe_of_point(idx.lattice_point(plan.visits[uint64_t{p} * V + step]));
+        clash = clash || seen[to];
+        seen[to] = 1;
+      }
+      clashes += clash;
+    }
+    return clashes;
+  };
+  EXPECT_EQ(steps_with_a_clash(coloured), 0u);
+  EXPECT_GT(steps_with_a_clash(natural), 0u);
+  for (uint32_t p = 0; p < P; ++p) {
+    std::vector<uint32_t> a(coloured.visits.begin() + uint64_t{p} * V, coloured.visits.begin() + uint64_t{p + 1} * V);
+    std::vector<uint32_t> b(natural.visits.begin() + uint64_t{p} * V, natural.visits.begin() + uint64_t{p + 1} * V);
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    ASSERT_EQ(a, b) << "PE " << p;
+  }
 }
