@@ -93,11 +93,11 @@ TEST(CliAdmission, ManyFramesRefusedBeforeTheVolume) {
 TEST(CliAdmission, HostMemoryEstimateRefusesBeforeTheVoxelsAndIsReported) {
   const std::string dir = pwsim::test::temp_dir("admission_host");
   // 64^3 of bytes on 4096 PEs, a lone frame without the ray caster on the
-  // fast fidelity's platform: about 60 MB (admission.cpp); 50 MB refuses,
+  // fast fidelity's platform: about 62 MB (admission.cpp); 50 MB refuses,
   // before the read.
   const auto refused = render(header_without_voxels(dir, "64 64 64"), "--host-memory 50000000");
   EXPECT_EQ(refused.exit_status, 2);
-  EXPECT_NE(refused.err.find("the run needs about 60091392 bytes of host memory (estimate for variant 0, 64x64x64 "
+  EXPECT_NE(refused.err.find("the run needs about 61664256 bytes of host memory (estimate for variant 0, 64x64x64 "
                              "voxels on"),
             std::string::npos)
       << refused.err;
@@ -107,7 +107,7 @@ TEST(CliAdmission, HostMemoryEstimateRefusesBeforeTheVoxelsAndIsReported) {
   const std::string report = dir + "/r.json";
   const auto ran = render("box64", "--host-memory 50000000 --ignore-host-memory --report " + report);
   ASSERT_EQ(ran.exit_status, 0) << ran.err;
-  EXPECT_NE(pwsim::test::read_text(report).find("\"host_memory_estimate_bytes\": 60091392"), std::string::npos);
+  EXPECT_NE(pwsim::test::read_text(report).find("\"host_memory_estimate_bytes\": 61664256"), std::string::npos);
   // With the ray caster the frame keeps the volume and its pairs: 52 bytes
   // a voxel; the whole platform (the reference fidelity) 3.3 KB a PE.
   const auto with_ray_caster =
@@ -116,7 +116,7 @@ TEST(CliAdmission, HostMemoryEstimateRefusesBeforeTheVoxelsAndIsReported) {
   EXPECT_NE(with_ray_caster.err.find("needs about 69004288 bytes"), std::string::npos) << with_ray_caster.err;
   const auto reference =
       render(header_without_voxels(dir, "64 64 64"), "--fidelity reference --host-memory 50000000");
-  EXPECT_NE(reference.err.find("needs about 66235392 bytes"), std::string::npos) << reference.err;
+  EXPECT_NE(reference.err.find("needs about 67808256 bytes"), std::string::npos) << reference.err;
 }
 
 } // namespace

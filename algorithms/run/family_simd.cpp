@@ -83,14 +83,19 @@ public:
   // an octree variant 40 (brain256 at threshold 0, 6.9 million nodes, 35
   // with the platform; box512 7.3: the nodes decide, and they are not known
   // before the volume is read).
+  // Variant 0 also samples ahead of the lock-step: two runs of up to 2^21
+  // samples (at least a step, at most an eighth of the steps), 48 bytes a
+  // sample of the two (256^3 on 32768 PEs: 101 MB of its 434).
   uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v, const HostMemoryCase& how) const override {
     const uint64_t per_pe = how.lean_platform ? 1'800 : 3'300;
-    uint64_t per_voxel = v.octree ? 80 : v.precomposite ? 68 : 52;
-    if (how.lone_without_reference && v.octree)
+    uint64_t per_voxel = v.octree ? 80 : v.precomposite ? 68 : 52, ahead = 0;
+    if (how.lone_without_reference && v.octree) {
       per_voxel = 40;
-    else if (how.lone_without_reference && !v.precomposite)
+    } else if (how.lone_without_reference && !v.precomposite) {
       per_voxel = how.byte_volume ? 18 : 22;
-    return pes * per_pe + voxels * per_voxel;
+      ahead = 48 * std::min<uint64_t>(uint64_t{1} << 21, std::max<uint64_t>(pes, voxels / 8));
+    }
+    return pes * per_pe + voxels * per_voxel + ahead;
   }
 
   std::string fidelity(const RunResult& r) const override { return std::string(fidelity_name(r.fidelity)); }
