@@ -209,6 +209,21 @@ void write_frame_images(const RenderArgs& a, const Image& img, const std::string
 int run_frames(const RenderArgs& a, const RenderRequest& req, std::vector<FrameSpec> frames,
                std::chrono::steady_clock::time_point wall0);
 
+// A lone frame's admission: the options, and what the host-memory
+// estimate knows of the run (HostMemoryCase).
+AdmissionOptions lone_admission(const RenderArgs& a, const RenderRequest& req, const SimulationOptions& so) {
+  AdmissionOptions admission = a.admission;
+  admission.host_case.lone_without_reference = !req.compare_with_raycaster;
+  admission.host_case.lean_platform = so.lean_xnet;
+  return admission;
+}
+
+void check_float_image_name(const RenderArgs& a) {
+  if (!a.float_image.empty() && !a.float_image.ends_with(".exr") && !a.float_image.ends_with(".tif") &&
+      !a.float_image.ends_with(".tiff"))
+    throw InputError("--float-image '" + a.float_image + "': the float image is .exr or .tif (--image writes the PNG)");
+}
+
 int run(const RenderArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   RenderRequest req = make_request(a);
@@ -221,9 +236,7 @@ int run(const RenderArgs& a) {
   }
   if (a.platform.empty())
     throw InputError("render: --platform FILE is required (only --dump-scene runs without it)");
-  if (!a.float_image.empty() && !a.float_image.ends_with(".exr") && !a.float_image.ends_with(".tif") &&
-      !a.float_image.ends_with(".tiff"))
-    throw InputError("--float-image '" + a.float_image + "': the float image is .exr or .tif (--image writes the PNG)");
+  check_float_image_name(a);
   // --views or --variants: a run of frames, even of one, so the frame is
   // the one named and the report the list the options promise.
   if (!a.views.empty() || !a.variants.empty()) {
@@ -236,9 +249,7 @@ int run(const RenderArgs& a) {
   so.simgrid_cfg = a.cfg;
   so.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
   PlatformSpec spec = load_platform(a.platform, a.machine);
-  AdmissionOptions admission = a.admission;
-  admission.host_case.lone_without_reference = !req.compare_with_raycaster;
-  admission.host_case.lean_platform = so.lean_xnet;
+  const AdmissionOptions admission = lone_admission(a, req, so);
   admit_run(spec, req.scene, {req.variant}, admission); // what the dims decide, before the volume is read
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
