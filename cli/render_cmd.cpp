@@ -254,6 +254,7 @@ int run(const RenderArgs& a) {
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, {req.variant}, true);
+  ahead.plan_before_platform(); // a big frame's colouring first, alone: the run's peak
   Simulation sim(std::move(spec), so);
   // A progress line for frames above 128^3 voxels (a VP step a voxel of
   // every PE), on a terminal (cli/progress.hpp).

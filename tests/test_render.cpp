@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -429,4 +430,27 @@ TEST(Precomposite, CountsWhereMIsKnownByHand) {
     EXPECT_LE(r["max_abs_vs_v0"].get<double>(), 1e-5);
     EXPECT_LE(r["max_abs_vs_rc"].get<double>(), 1e-6);
   }
+}
+
+// A lone variant-0 frame whose colouring outweighs the platform 8 times
+// (box512 of bytes on the 4096-PE MP-2: 2.1 GB of lists against about 60
+// MB) makes its plan before the platform is loaded; a small one (box64),
+// an octree variant (no colouring), a run of frames, and a volume whose
+// dims come only once it is read (a scene hook) load it beside the plan.
+TEST(HostInputs, ABigColouringIsMadeBeforeThePlatform) {
+  const std::string dir = test::temp_dir("plan_first");
+  const std::string raw = dir + "/box512.raw";
+  test::write_text(raw, "");
+  std::filesystem::resize_file(raw, uint64_t{512} * 512 * 512); // sparse: only its size is read
+  const PlatformSpec spec = PlatformSpec::load(test::source_path("platforms/mp2-4096.xml"));
+  RenderRequest big = request(raw, {30, 20, 0}, "0");
+  big.scene.raw.dims = {512, 512, 512};
+  big.scene.raw.type = "uint8";
+  EXPECT_TRUE(colouring_outweighs_platform(spec, big, true, {}));
+  EXPECT_FALSE(colouring_outweighs_platform(spec, big, false, {}));
+  EXPECT_FALSE(colouring_outweighs_platform(spec, big, true, [](const Volume&, Scene&) {}));
+  RenderRequest octree = big;
+  octree.variant = "5";
+  EXPECT_FALSE(colouring_outweighs_platform(spec, octree, true, {}));
+  EXPECT_FALSE(colouring_outweighs_platform(spec, request("box64", {30, 20, 0}, "0"), true, {}));
 }

@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "errors.hpp"
 #include "admission.hpp"
+#include "errors.hpp"
 #include "family.hpp"
 #include "kernel_costs.hpp"
 #include "machine_kernels.hpp"
@@ -203,7 +203,7 @@ std::optional<VpPlan> plan_ahead(const PlatformSpec& spec, const Scene& scene, c
 std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const RenderRequest& req,
                                              const std::vector<std::string>& variants, bool lone_frame,
                                              const SceneOfVolume& scene_of, std::stop_token stop, unsigned threads,
-                                             HostTeam* team) {
+                                             HostTeam* team, bool* planned) {
   const auto go_on = [&stop] {
     if (stop.stop_requested())
       throw Stopped();
@@ -215,6 +215,8 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   if (plans && !scene_of) // what the volume decides of the scene is not known before it is read
     if (const auto header = peek_volume(req.scene.volume_source, req.scene.raw))
       h->vp_plan = plan_ahead(spec, req.scene, *lone, header->dims, stop, threads, team);
+  if (planned && team)
+    team->end(*planned); // HostInputsAhead::plan_before_platform
   go_on();
   h->volume = load_scene_volume(req.scene);
   h->scene = req.scene;
@@ -246,20 +248,43 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
 
 } // namespace
 
+// Whether a lone frame's colouring (its edges and lists, 16 bytes a
+// voxel) outweighs the platform's host-memory estimate 8 times
+// (HostInputsAhead::plan_before_platform).
+bool colouring_outweighs_platform(const PlatformSpec& spec, const RenderRequest& req, bool lone_frame,
+                                  const SceneOfVolume& scene_of) {
+  if (!lone_frame || scene_of)
+    return false;
+  try {
+    const VariantInfo& v = find_variant(req.variant);
+    const auto header = peek_volume(req.scene.volume_source, req.scene.raw);
+    if (v.octree || !family_of(spec).takes_host_plans() || !header)
+      return false;
+    const uint64_t voxels = uint64_t{header->dims[0]} * header->dims[1] * header->dims[2];
+    HostMemoryCase lean;
+    lean.lean_platform = true;
+    return 16 * voxels > 8 * host_memory_estimate_bytes(spec, {0, 0, 0}, v, lean);
+  } catch (const InputError&) {
+    return false; // the frame says what is wrong
+  }
+}
+
 HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req,
                                  const std::vector<std::string>& variants, bool lone_frame,
                                  SceneOfVolume scene_of) {
   // The thread has its own copies: the caller's may go (a refused platform).
   // One host thread (--host-threads 1): none of its own, the work at get().
   if (req.host_threads > 1) {
+    plan_first_ = colouring_outweighs_platform(spec, req, lone_frame, scene_of);
     try {
       team_ = std::make_shared<HostTeam>();
-      made_ = std::async(std::launch::async, [=, team = team_, stop = stop_.get_token()] {
+      made_ = std::async(std::launch::async, [=, team = team_, stop = stop_.get_token(), planned = &planned_] {
         struct Closing { // however the work ends, get()'s caller stops helping
           HostTeam& team;
           ~Closing() { team.close(); }
         } closing{*team};
-        return make_host_inputs(spec, req, variants, lone_frame, scene_of, stop, req.host_threads - 1, team.get());
+        return make_host_inputs(spec, req, variants, lone_frame, scene_of, stop, req.host_threads - 1, team.get(),
+                                planned); // this outlives the thread: its destructor waits for it
       });
       return;
     } catch (const std::system_error&) {
@@ -267,7 +292,12 @@ HostInputsAhead::HostInputsAhead(const PlatformSpec& spec, const RenderRequest& 
     }
   }
   made_ = std::async(std::launch::deferred, make_host_inputs, spec, req, variants, lone_frame, std::move(scene_of),
-                     stop_.get_token(), req.host_threads, nullptr);
+                     stop_.get_token(), req.host_threads, nullptr, nullptr);
+}
+
+void HostInputsAhead::plan_before_platform() {
+  if (team_ && plan_first_)
+    team_->help(&planned_); // until the plan is made (or the thread's work is over: close)
 }
 
 HostInputsAhead::~HostInputsAhead() {

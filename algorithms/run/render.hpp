@@ -121,6 +121,12 @@ using SceneOfVolume = std::function<void(const Volume&, Scene&)>;
 // (the platform refused), it asks the thread to stop and waits only for
 // the step it is in: a refusal is not kept waiting for a 256^3 frame's
 // colouring.
+// Whether a lone frame's colouring (its edges and lists, 16 bytes a
+// voxel) outweighs the platform's host-memory estimate 8 times, from the
+// volume's header: HostInputsAhead::plan_before_platform waits for it.
+bool colouring_outweighs_platform(const PlatformSpec& spec, const RenderRequest& req, bool lone_frame,
+                                  const SceneOfVolume& scene_of);
+
 class HostInputsAhead {
 public:
   HostInputsAhead(const PlatformSpec& spec, const RenderRequest& req, const std::vector<std::string>& variants,
@@ -129,11 +135,20 @@ public:
   HostInputsAhead(const HostInputsAhead&) = delete;
   HostInputsAhead& operator=(const HostInputsAhead&) = delete;
   std::unique_ptr<HostInputs> get();
+  // Before the platform is loaded: returns once a lone frame's VP plan is
+  // made, helping its colouring meanwhile, when the colouring's edges and
+  // lists (16 bytes a voxel) outweigh the platform's estimate 8 times (the
+  // run's peak is then the colouring alone: the platform comes after its
+  // lists are gone); at once otherwise (the load goes beside the plan), or
+  // without a thread of its own.
+  void plan_before_platform();
 
 private:
   std::stop_source stop_;
   std::shared_ptr<HostTeam> team_; // nullptr: no thread of its own
   std::future<std::unique_ptr<HostInputs>> made_;
+  bool plan_first_ = false; // plan_before_platform waits
+  bool planned_ = false;    // set (HostTeam::end) once the plan made ahead is made, or none will be
 };
 
 // Runs inside `sim` (calls Simulation::run or run_mimd). InputError on bad input.
