@@ -120,19 +120,19 @@ bool byte_valued(const Volume& v, HostTeam* team) {
   return yes.load();
 }
 
-// Classified::code of an unshaded byte-valued volume: each voxel's value,
-// and the pair of each value as classify's pass computes it (the same
-// expressions of the same float), so that code_*[code[i]] is the pair of
-// voxel i bit for bit. Without `codes`, the tables only.
-void add_codes(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity, Classified& c,
-               HostTeam* team, bool codes = true) {
+// Classified::code_* of an unshaded byte-valued volume: the pair of each
+// value as classify's pass computes it (the same expressions of the same
+// float), so that code_*[code[i]] is the pair of voxel i bit for bit.
+void add_code_tables(const TransferFunction& opacity, const TransferFunction& intensity, Classified& c) {
   for (int b = 0; b < 256; ++b) {
     const float value = static_cast<float>(b);
     c.code_opacity[size_t(b)] = static_cast<float>(opacity(value));
     c.code_intensity[size_t(b)] = static_cast<float>(intensity(value));
   }
-  if (!codes)
-    return;
+}
+
+// Classified::code: each voxel's value as a byte.
+void add_codes(const Volume& v, Classified& c, HostTeam* team) {
   c.code.resize(v.size());
   for_parts(team, v.size(), kHostPartLeast, [&](size_t lo, size_t hi) {
     for (size_t i = lo; i < hi; ++i)
@@ -180,14 +180,13 @@ Classified classify(const Volume& v, const TransferFunction& opacity, const Tran
                     const std::optional<Shading>& shading, HostTeam* team, ClassifyFor want) {
   Classified c;
   c.dims = v.dims;
-  const bool whole = byte_valued(v, team);
-  if (whole && !shading && want == ClassifyFor::codes_when_they_do) {
-    add_codes(v, opacity, intensity, c, team, false);
-    if (c.code_of_zero() >= 0) { // the codes do: no pairs
-      c.byte_valued = true;
-      add_codes(v, opacity, intensity, c, team);
-      return c;
-    }
+  c.byte_valued = byte_valued(v, team);
+  const bool coded = c.byte_valued && !shading;
+  if (coded)
+    add_code_tables(opacity, intensity, c);
+  if (coded && want == ClassifyFor::codes_when_they_do && c.code_of_zero() >= 0) { // the codes do: no pairs
+    add_codes(v, c, team);
+    return c;
   }
   c.opacity.resize(v.size());
   c.intensity.resize(v.size());
@@ -197,11 +196,10 @@ Classified classify(const Volume& v, const TransferFunction& opacity, const Tran
       c.intensity[i] = static_cast<float>(intensity(v.v[i]));
     }
   });
-  c.byte_valued = whole;
   if (shading)
     shade(v, *shading, c, team);
-  else if (c.byte_valued)
-    add_codes(v, opacity, intensity, c, team);
+  if (coded)
+    add_codes(v, c, team);
   return c;
 }
 
