@@ -99,7 +99,47 @@ uint32_t Machine::class_of(const LinkParams& p) {
   return static_cast<uint32_t>(link_class_.size() - 1);
 }
 
-double Machine::now_s() const { return sg4::Engine::get_clock(); }
+double Machine::now_s() const { return sg4::Engine::get_clock() + deferred_s_; }
+
+void Machine::settle() {
+  if (deferred_s_ <= 0)
+    return;
+  const double d = deferred_s_;
+  deferred_s_ = 0;
+  sg4::this_actor::sleep_for(d);
+}
+
+bool Machine::reusing() const { return reuse_timings_ && fidelity_ == Fidelity::fast && !tracing_->counting(); }
+
+template <class Run>
+void Machine::timed_phase(Run&& start_and_wait) {
+  const bool reuse = reusing();
+  if (reuse) {
+    if (const double* d = memo_.find()) {
+      deferred_s_ += *d;
+      op_reused_s_ += *d;
+      ++phases_reused_;
+      return;
+    }
+  }
+  settle();
+  op_timed_ = true;
+  const double t0 = sg4::Engine::get_clock();
+  start_and_wait();
+  ++phases_timed_;
+  if (reuse)
+    memo_.keep(sg4::Engine::get_clock() - t0);
+}
+
+// One execution of `flops` on host `host`, the whole phase.
+void Machine::exec_on(uint32_t host, double flops, PhaseMemo::Kind kind) {
+  if (reusing()) {
+    auto& key = memo_.begin(kind);
+    key.push_back(PhaseMemo::key_word(hosts_[host]->get_speed()));
+    key.push_back(PhaseMemo::key_word(flops));
+  }
+  timed_phase([&] { start_exec(hosts_[host], flops, *category_)->wait(); });
+}
 
 void Machine::run_phase(const std::vector<Flow>& flows, double bytes) {
   if (flows.empty())
@@ -112,29 +152,45 @@ void Machine::run_phase(const std::vector<Flow>& flows, double bytes) {
     if (stand_in_[0])
       throw std::logic_error("the reference fidelity needs every PE's X-net links: load " + spec_.file() +
                              " without SimulationOptions::lean_xnet");
-    comms.reserve(flows.size());
-    for (const auto& f : flows)
-      comms.push_back(start_sendto(hosts_[f.src_host], hosts_[f.dst_host], size, *category_));
-  } else {
-    // The flows of a phase share no link, so each one's duration depends
-    // only on its own route: one representative per (UP class, DOWN class)
-    // gives the phase's duration exactly.
-    std::vector<std::pair<uint32_t, uint32_t>> seen;
-    for (const auto& f : flows) {
-      const std::pair<uint32_t, uint32_t> key{f.up_class, f.down_class};
-      if (std::find(seen.begin(), seen.end(), key) != seen.end())
-        continue;
-      seen.push_back(key);
-      sg4::Host* src = hosts_[f.src_host];
-      sg4::Host* dst = hosts_[f.dst_host];
-      if (stand_in_[0] && f.src_host < port0_ && f.dst_host < port0_) { // PE to PE: over the stand-ins' links
-        src = stand_in_[0];
-        dst = stand_in_[f.src_host == f.dst_host ? 0 : 1];
-      }
-      comms.push_back(start_sendto(src, dst, size, *category_));
-    }
+    timed_phase([&] {
+      comms.reserve(flows.size());
+      for (const auto& f : flows)
+        comms.push_back(start_sendto(hosts_[f.src_host], hosts_[f.dst_host], size, *category_));
+      sg4::Comm::wait_all(comms);
+    });
+    return;
   }
-  sg4::Comm::wait_all(comms);
+  // The flows of a phase share no link, so each one's duration depends
+  // only on its own route: one representative per (UP class, DOWN class)
+  // gives the phase's duration exactly.
+  struct Representative {
+    std::pair<uint32_t, uint32_t> classes;
+    sg4::Host *src, *dst;
+  };
+  std::vector<Representative> seen;
+  for (const auto& f : flows) {
+    const std::pair<uint32_t, uint32_t> key{f.up_class, f.down_class};
+    if (std::any_of(seen.begin(), seen.end(), [&](const Representative& r) { return r.classes == key; }))
+      continue;
+    sg4::Host* src = hosts_[f.src_host];
+    sg4::Host* dst = hosts_[f.dst_host];
+    if (stand_in_[0] && f.src_host < port0_ && f.dst_host < port0_) { // PE to PE: over the stand-ins' links
+      src = stand_in_[0];
+      dst = stand_in_[f.src_host == f.dst_host ? 0 : 1];
+    }
+    seen.push_back({key, src, dst});
+  }
+  if (reusing()) {
+    auto& key = memo_.begin(flows.front().src_host < port0_ ? PhaseMemo::xnet : PhaseMemo::router);
+    key.push_back(size);
+    for (const Representative& r : seen)
+      key.push_back(uint64_t{r.classes.first} << 33 | uint64_t{r.classes.second} << 1 | (r.src == r.dst ? 1u : 0u));
+  }
+  timed_phase([&] {
+    for (const Representative& r : seen)
+      comms.push_back(start_sendto(r.src, r.dst, size, *category_));
+    sg4::Comm::wait_all(comms);
+  });
 }
 
 OpCounters Machine::compute(std::span<const uint64_t> cycles, std::string_view label) {
@@ -144,9 +200,13 @@ OpCounters Machine::compute(std::span<const uint64_t> cycles, std::string_view l
   const double t0 = now_s();
   std::vector<sg4::ExecPtr> execs;
   if (fidelity_ == Fidelity::reference) {
-    for (uint32_t p = 0; p < cycles.size(); ++p)
-      if (cycles[p] > 0)
-        execs.push_back(start_exec(hosts_[p], static_cast<double>(cycles[p]), *category_));
+    timed_phase([&] {
+      for (uint32_t p = 0; p < cycles.size(); ++p)
+        if (cycles[p] > 0)
+          execs.push_back(start_exec(hosts_[p], static_cast<double>(cycles[p]), *category_));
+      for (auto& e : execs)
+        e->wait();
+    });
   } else {
     // Lock-step: only the slowest PE of each speed class can end the step.
     std::map<double, uint32_t> slowest; // speed -> PE with the most cycles
@@ -157,11 +217,24 @@ OpCounters Machine::compute(std::span<const uint64_t> cycles, std::string_view l
       if (!fresh && cycles[p] > cycles[it->second])
         it->second = p;
     }
-    for (const auto& [speed, p] : slowest)
-      execs.push_back(start_exec(hosts_[p], static_cast<double>(cycles[p]), *category_));
+    if (slowest.size() == 1) { // as compute_one's, the same phase
+      exec_on(slowest.begin()->second, static_cast<double>(cycles[slowest.begin()->second]), PhaseMemo::pe_compute);
+    } else if (!slowest.empty()) {
+      if (reusing()) {
+        auto& key = memo_.begin(PhaseMemo::pe_compute);
+        for (const auto& [speed, p] : slowest) {
+          key.push_back(PhaseMemo::key_word(speed));
+          key.push_back(PhaseMemo::key_word(static_cast<double>(cycles[p])));
+        }
+      }
+      timed_phase([&] {
+        for (const auto& [speed, p] : slowest)
+          execs.push_back(start_exec(hosts_[p], static_cast<double>(cycles[p]), *category_));
+        for (auto& e : execs)
+          e->wait();
+      });
+    }
   }
-  for (auto& e : execs)
-    e->wait();
   return end_compute(t0, label, [&] {
     return static_cast<uint32_t>(cycles.size() - std::count(cycles.begin(), cycles.end(), uint64_t{0}));
   });
@@ -173,14 +246,14 @@ OpCounters Machine::compute_one(uint32_t pe, uint64_t cycles, std::string_view l
   begin_op(label);
   const double t0 = now_s();
   if (cycles > 0)
-    start_exec(hosts_[pe], static_cast<double>(cycles), *category_)->wait();
+    exec_on(pe, static_cast<double>(cycles), PhaseMemo::pe_compute);
   return end_compute(t0, label, [&] { return cycles > 0 ? 1u : 0u; });
 }
 
 OpCounters Machine::end_compute(double t0, std::string_view label, const std::function<uint32_t()>& active) {
   OpCounters c;
   c.ops = 1;
-  c.simulated_s = now_s() - t0;
+  c.simulated_s = elapsed_since(t0);
   c.unit = MachineUnit::pe_array;
   stats_.record(label, c);
   if (timeline_ || tracing_->counting()) // the count is for them only
@@ -224,7 +297,7 @@ OpCounters Machine::xnet_shift(Dir d, uint32_t distance, uint32_t bytes, std::sp
   c.bytes = senders.size() * uint64_t{bytes};
   c.hop_transfers = senders.size() * uint64_t{distance};
   c.passes = senders.empty() ? 0 : distance;
-  c.simulated_s = now_s() - t0;
+  c.simulated_s = elapsed_since(t0);
   c.unit = MachineUnit::xnet;
   stats_.record(label, c);
   note(MachineUnit::xnet, label, c, static_cast<uint32_t>(senders.size()));
@@ -282,7 +355,7 @@ OpCounters Machine::run_router(std::span<const RouterRequest> requests, uint32_t
   c.bytes = requests.size() * uint64_t{bytes};
   c.passes = sched.passes;
   c.collisions = sched.collisions;
-  c.simulated_s = now_s() - t0;
+  c.simulated_s = elapsed_since(t0);
   c.unit = MachineUnit::router;
   stats_.record(label, c);
   note(MachineUnit::router, label, c, static_cast<uint32_t>(requests.size()));
@@ -354,10 +427,10 @@ OpCounters Machine::xnet_shift_data(Dir d, uint32_t distance, std::span<const ui
 OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
   const double t0 = now_s();
   begin_op(label);
-  start_exec(hosts_[acu_], spec_.real("acu_broadcast_cycles") * words, *category_)->wait();
+  exec_on(acu_, spec_.real("acu_broadcast_cycles") * words, PhaseMemo::acu_compute);
   OpCounters c;
   c.ops = 1;
-  c.simulated_s = now_s() - t0;
+  c.simulated_s = elapsed_since(t0);
   c.unit = MachineUnit::acu;
   stats_.record(label, c);
   note(MachineUnit::acu, label, c, pe_count());
@@ -368,17 +441,26 @@ OpCounters Machine::acu_reduce(uint32_t words, std::string_view label) {
   const double levels = std::ceil(std::log2(static_cast<double>(topo_.pe_count())));
   const double t0 = now_s();
   begin_op(label);
-  start_exec(hosts_[acu_], spec_.real("acu_reduce_cycles_per_level") * levels * words, *category_)->wait();
+  exec_on(acu_, spec_.real("acu_reduce_cycles_per_level") * levels * words, PhaseMemo::acu_compute);
   OpCounters c;
   c.ops = 1;
-  c.simulated_s = now_s() - t0;
+  c.simulated_s = elapsed_since(t0);
   c.unit = MachineUnit::acu;
   stats_.record(label, c);
   note(MachineUnit::acu, label, c, pe_count());
   return c;
 }
 
-void Machine::begin_op(std::string_view label) { category_ = &tracing_->of(label); }
+void Machine::begin_op(std::string_view label) {
+  category_ = &tracing_->of(label);
+  op_timed_ = false;
+  op_reused_s_ = 0;
+}
+
+// An operation's time: the clock's advance, or, when it reused every
+// phase, the sum of their durations (exact, where the clock's difference
+// would round at its magnitude).
+double Machine::elapsed_since(double t0) const { return op_timed_ ? now_s() - t0 : op_reused_s_; }
 
 void Machine::note(MachineUnit unit, std::string_view label, const OpCounters& c, uint32_t active) {
   const double t1 = now_s();

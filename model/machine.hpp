@@ -23,6 +23,7 @@
 #include <string_view>
 #include <vector>
 
+#include "phase_memo.hpp"
 #include "platform_spec.hpp"
 #include "router_schedule.hpp"
 #include "stats.hpp"
@@ -77,7 +78,19 @@ public:
   double clock_hz() const { return clock_hz_; }
   Fidelity fidelity() const { return fidelity_; }
   void set_fidelity(Fidelity f) { fidelity_ = f; }
+  // Simulated time: SimGrid's clock and the phases reused since it last ran.
   double now_s() const;
+
+  // The fast fidelity times each distinct phase once by SimGrid and then
+  // reuses its duration (phase_memo.hpp; docs/model.md, "Timed once"), unless
+  // SimGrid's tracing is on (it draws every activity). On by default; off,
+  // SimGrid times every phase.
+  void set_reuse_timings(bool on) { reuse_timings_ = on; }
+  uint64_t phases_timed() const { return phases_timed_; }   // phases SimGrid ran
+  uint64_t phases_reused() const { return phases_reused_; } // phases that took a duration kept
+  // Brings SimGrid's clock up to now_s(); from the controller actor
+  // (Simulation::run calls it when the program returns).
+  void settle();
   Stats& stats() { return stats_; }
   const Stats& stats() const { return stats_; }
 
@@ -154,6 +167,13 @@ private:
   };
   // Time a set of flows that share no link (one lock-step phase).
   void run_phase(const std::vector<Flow>& flows, double bytes);
+  // Whether the phase now keyed in memo_ may take a duration kept.
+  bool reusing() const;
+  // Runs `start_and_wait` under SimGrid, or reuses the duration of the
+  // phase keyed in memo_ (when reusing()); defined in machine.cpp.
+  template <class Run>
+  void timed_phase(Run&& start_and_wait);
+  void exec_on(uint32_t host, double flops, PhaseMemo::Kind kind);
   uint32_t class_of(const LinkParams& p);
   OpCounters run_router(std::span<const RouterRequest> requests, uint32_t bytes, bool fetch,
                         std::string_view label, RouterSchedule* schedule);
@@ -176,11 +196,18 @@ private:
   std::vector<uint32_t> xnet_up_, xnet_down_, port_up_, port_down_;
   std::vector<double> pe_speed_;
   std::vector<Flow> scratch_;
+  PhaseMemo memo_;
+  double deferred_s_ = 0; // the reused phases' time SimGrid's clock has not seen
+  uint64_t phases_timed_ = 0, phases_reused_ = 0;
+  bool reuse_timings_ = true;
   TransitHook transit_hook_;
   Timeline* timeline_ = nullptr;
   std::unique_ptr<TracingCategories> tracing_;
   const std::string* category_ = nullptr; // the running operation's (tracing.hpp)
   void begin_op(std::string_view label);
+  double elapsed_since(double t0) const;
+  bool op_timed_ = false;   // the running operation had SimGrid time a phase
+  double op_reused_s_ = 0;  // its reused phases' time
   // A compute's counters, once its executions are done (`active`: the PEs
   // that worked, asked only when a timeline or tracing counts them).
   OpCounters end_compute(double t0, std::string_view label, const std::function<uint32_t()>& active);

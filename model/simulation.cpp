@@ -182,6 +182,7 @@ void Simulation::run(const std::function<void(Machine&)>& program) {
   sg4::Actor::create("acu-controller", acu, [this, &program, &failure] {
     try {
       program(*machine_);
+      machine_->settle(); // SimGrid's clock ends where the machine's does
     } catch (...) {
       failure = std::current_exception();
     }

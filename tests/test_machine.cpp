@@ -275,3 +275,80 @@ TEST(Platforms, EveryCommittedFileLoadsInSimGrid) {
     EXPECT_DOUBLE_EQ(out["router_lat"].get<double>(), s.router().lat_s) << f;
   }
 }
+
+namespace {
+
+// A program that meets each of its phases four times: shifts, router sends
+// and fetches, plural and one-PE compute, ACU operations. Each operation's
+// simulated time, in order, then the machine's phase counts.
+json repeated_program(Fidelity f, bool reuse) {
+  return json::parse(test::run_isolated([&] {
+    Simulation sim(test::source_path("platforms/mp1-1024.xml"));
+    json j;
+    sim.run([&](Machine& m) {
+      m.set_fidelity(f);
+      m.set_reuse_timings(reuse);
+      const uint32_t P = m.pe_count();
+      std::vector<RouterRequest> perm(P);
+      for (uint32_t p = 0; p < P; ++p)
+        perm[p] = {p, (p * 7 + 3) % P};
+      std::vector<uint64_t> cycles(P, 10);
+      cycles[P / 3] = 777;
+      for (int rep = 0; rep < 4; ++rep) {
+        j["ops"].push_back(m.xnet_shift(Dir::E, 2, 16).simulated_s);
+        j["ops"].push_back(m.router_send(perm, 8).simulated_s);
+        j["ops"].push_back(m.router_fetch(perm, 4).simulated_s);
+        j["ops"].push_back(m.compute(cycles).simulated_s);
+        j["ops"].push_back(m.compute_one(9, 777).simulated_s); // the plural step's phase
+        j["ops"].push_back(m.acu_reduce(1).simulated_s);
+        j["ops"].push_back(m.acu_broadcast(3).simulated_s);
+        if (rep == 0)
+          j["timed_in_round_one"] = m.phases_timed();
+      }
+      j["now_s"] = m.now_s();
+      j["timed"] = m.phases_timed();
+      j["reused"] = m.phases_reused();
+    });
+    sim.run([&](Machine& m) { j["clock_after"] = m.now_s(); }); // SimGrid's clock, settled
+    return j.dump();
+  }));
+}
+
+} // namespace
+
+// docs/model.md ("Timed once"): the fast fidelity times a phase by SimGrid
+// the first time and reuses that duration; every operation lasts what it
+// lasts with SimGrid timing every phase, and what the reference fidelity
+// gives, to rel_tol (the reused duration was measured at another clock
+// value: rounding of the event dates only). Only distinct phases are
+// timed, and SimGrid's clock is brought to the machine's when the program
+// returns.
+TEST(TimedOnce, AReusedPhaseLastsWhatSimGridGaveIt) {
+  const json reused = repeated_program(Fidelity::fast, true);
+  const json every = repeated_program(Fidelity::fast, false);
+  const json ref = repeated_program(Fidelity::reference, true);
+  ASSERT_EQ(reused["ops"].size(), 28u);
+  ASSERT_EQ(every["ops"].size(), 28u);
+  ASSERT_EQ(ref["ops"].size(), 28u);
+  for (size_t i = 0; i < 28; ++i) {
+    const double r = ref["ops"][i];
+    EXPECT_GT(r, 0.0) << "operation " << i;
+    EXPECT_NEAR(reused["ops"][i].get<double>(), r, rel_tol * r) << "operation " << i;
+    EXPECT_NEAR(every["ops"][i].get<double>(), r, rel_tol * r) << "operation " << i;
+  }
+  const uint64_t all = every["timed"];
+  EXPECT_EQ(every["reused"].get<uint64_t>(), 0u);
+  EXPECT_EQ(ref["reused"].get<uint64_t>(), 0u); // the reference fidelity times every phase
+  EXPECT_EQ(reused["timed"].get<uint64_t>() + reused["reused"].get<uint64_t>(), all);
+  // Every distinct phase is met in round one: the three others reuse all.
+  // On this homogeneous platform a shift's hops are one phase, a send's
+  // passes one or two (a pass whose first circuit ends at its own channel
+  // is a phase of its own), a fetch's twice that, and the one-PE step is
+  // the plural step's: at most 9 phases timed.
+  EXPECT_EQ(reused["timed"].get<uint64_t>(), reused["timed_in_round_one"].get<uint64_t>());
+  EXPECT_LE(reused["timed"].get<uint64_t>(), 9u);
+  EXPECT_GT(all, 4 * 9u);
+  const double end = every["now_s"];
+  EXPECT_NEAR(reused["now_s"].get<double>(), end, rel_tol * end);
+  EXPECT_NEAR(reused["clock_after"].get<double>(), reused["now_s"].get<double>(), rel_tol * end);
+}
