@@ -107,9 +107,17 @@ def fmt_value(v):
     return str(v)
 
 
+def id_value(v):
+    """A value as an id writes it: without ',' or ';' (a torus's 2,2,2 is
+    2x2x2, a dragonfly's 2,1;2,1;2,1;2 is 2x1_2x1_2x1_2), which Snakemake
+    cannot take in a job's wildcards when it submits the job to Slurm
+    (--target-jobs splits them at every comma)."""
+    return fmt_value(v).replace(",", "x").replace(";", "_")
+
+
 def machine_id(base, changes):
     """base+name=value+... (the machine's id: its file name too)."""
-    return "+".join([base] + ["%s=%s" % (k, fmt_value(v)) for k, v in changes])
+    return "+".join([base] + ["%s=%s" % (k, id_value(v)) for k, v in changes])
 
 
 def points(spec):
@@ -121,7 +129,7 @@ def points(spec):
         for combo in itertools.product(*[spec["parameters"][n] for n in names]):
             changes = list(zip(names, combo))
             mid = machine_id(base, [c for c in changes if "." not in c[0]])
-            scene = "".join("+%s=%s" % (k, fmt_value(v)) for k, v in changes if "." in k)
+            scene = "".join("+%s=%s" % (k, id_value(v)) for k, v in changes if "." in k)
             for vol in spec["volumes"]:
                 for view in spec["views"]:
                     for var in spec["variants"]:
