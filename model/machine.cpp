@@ -83,8 +83,10 @@ Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet,
     port_up_[c] = class_of(up);
     port_down_[c] = class_of(down);
   }
+  one_pe_speed_ = std::all_of(pe_speed_.begin(), pe_speed_.end(), [&](double v) { return v == pe_speed_[0]; });
   acu_ = pes + channels;
   hosts_.push_back(host_or_throw(engine, spec.file(), spec.acu().prefix + "0"));
+  acu_speed_ = hosts_.back()->get_speed();
   tracing_ = std::make_unique<TracingCategories>();
   category_ = &tracing_->of("");
 }
@@ -135,7 +137,7 @@ void Machine::timed_phase(Run&& start_and_wait) {
 void Machine::exec_on(uint32_t host, double flops, PhaseMemo::Kind kind) {
   if (reusing()) {
     auto& key = memo_.begin(kind);
-    key.push_back(PhaseMemo::key_word(hosts_[host]->get_speed()));
+    key.push_back(PhaseMemo::key_word(host < port0_ ? pe_speed_[host] : acu_speed_)); // SimGrid's get_speed costs
     key.push_back(PhaseMemo::key_word(flops));
   }
   timed_phase([&] { start_exec(hosts_[host], flops, *category_)->wait(); });
@@ -262,6 +264,24 @@ OpCounters Machine::end_compute(double t0, std::string_view label, const std::fu
 }
 
 OpCounters Machine::compute_all(uint64_t cycles, std::span<const uint8_t> active, std::string_view label) {
+  if (fidelity_ == Fidelity::fast && one_pe_speed_) {
+    // compute() of `cycles` at every active PE: on PEs of one speed, the
+    // first active PE's execution, without a vector of the PEs.
+    if (!active.empty() && active.size() != topo_.pe_count())
+      throw std::invalid_argument("compute: need one cycle count per PE");
+    begin_op(label);
+    const double t0 = now_s();
+    const auto first = static_cast<uint32_t>(
+        active.empty() ? 0 : std::find_if(active.begin(), active.end(), [](uint8_t a) { return a != 0; }) - active.begin());
+    if (cycles > 0 && first < topo_.pe_count())
+      exec_on(first, static_cast<double>(cycles), PhaseMemo::pe_compute);
+    return end_compute(t0, label, [&] {
+      return cycles == 0 ? 0u
+                         : active.empty() ? topo_.pe_count()
+                                          : static_cast<uint32_t>(std::count_if(active.begin(), active.end(),
+                                                                                [](uint8_t a) { return a != 0; }));
+    });
+  }
   std::vector<uint64_t> per_pe(topo_.pe_count(), 0);
   for (uint32_t p = 0; p < per_pe.size(); ++p)
     if (active.empty() || active[p])

@@ -195,6 +195,8 @@ private:
   std::vector<LinkParams> link_class_;
   std::vector<uint32_t> xnet_up_, xnet_down_, port_up_, port_down_;
   std::vector<double> pe_speed_;
+  bool one_pe_speed_ = false; // every PE computes at one speed
+  double acu_speed_ = 0;
   std::vector<Flow> scratch_;
   PhaseMemo memo_;
   double deferred_s_ = 0; // the reused phases' time SimGrid's clock has not seen

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "geometry.hpp"
 
@@ -133,6 +134,32 @@ struct FromBlocks {
   Voxel2 operator()(const std::array<int64_t, 3>& q) const {
     return blk[L.pe_of_point(uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2]))].at(q[0], q[1], q[2]);
   }
+  // Every tap of `sp`, read as operator() reads them, when the taps' box
+  // lies in the volume, in the carried voxels [lo, lo + e) on every axis and
+  // in one PE's own voxels (so that PE owns every tap): true. Else false,
+  // nothing read. One owner found for all the taps instead of one a tap.
+  bool read_all(const SamplePoint& sp, Filter f, const std::array<int64_t, 3>& lo, int64_t e, Voxel2* taps) const {
+    const int span = taps_per_axis(f) - 1;
+    const auto a = tap_voxel(sp, f, 0);
+    std::array<uint32_t, 3> owner{};
+    for (int ax = 0; ax < 3; ++ax) {
+      const int64_t b = a[ax] + span;
+      if (a[ax] < lo[ax] || b >= lo[ax] + e || a[ax] < 0 || b >= int64_t{L.vol[ax]})
+        return false;
+      owner[ax] = uint32_t(a[ax]) / L.sub[ax];
+      if (uint32_t(b) / L.sub[ax] != owner[ax])
+        return false;
+    }
+    const LocalBlock& ob = blk[L.pe_of_block(owner[0], owner[1], owner[2])];
+    const size_t first = ob.index(a[0], a[1], a[2]);
+    const int fo = first_tap(f);
+    for (int k = 0; k < tap_count(f); ++k) {
+      const auto o = tap_offset(f, k);
+      const size_t i = first + size_t((o[2] - fo) * ob.stride[1] + (o[1] - fo) * ob.stride[0] + (o[0] - fo));
+      taps[k] = ob.codes ? ob.lut[ob.codes[i]] : ob.data[i];
+    }
+    return true;
+  }
 };
 
 // sample_region with the pairs read by `read`.
@@ -141,6 +168,10 @@ template <class Read> Voxel2 sample_region_by(Read read, const Dims& vol, const 
   std::array<Voxel2, max_taps> taps{};
   if (sp.inside) {
     const int64_t m = hn.margin, e = hn.node.size + 2 * m;
+    if constexpr (std::is_same_v<Read, FromBlocks>) {
+      if (read.read_all(sp, f, {hn.origin[0] - m, hn.origin[1] - m, hn.origin[2] - m}, e, taps.data()))
+        return interpolate(sp, taps, f);
+    }
     for (int k = 0; k < tap_count(f); ++k) {
       const auto q = tap_voxel(sp, f, k);
       const int64_t x = q[0] - (hn.origin[0] - m), y = q[1] - (hn.origin[1] - m), z = q[2] - (hn.origin[2] - m);
