@@ -117,6 +117,42 @@ TEST(Octree, CarriedRegionReadsTheVolumeWithinRegionAndVolume) {
   EXPECT_EQ(sample_region(c, h, SamplePoint{}, Filter::trilinear).a, 0.0f); // outside: nothing read
 }
 
+// sample_region from the PEs' blocks reads each tap from its owner's
+// block, as from the classified volume: the same sample, bit for bit, for
+// nodes of 1 and 2 voxels whose sample points' taps fall inside the
+// region, beyond it (0), beyond the volume (0) and across PE blocks (the
+// one-owner shortcut must not take those). 8^3 volume (opacity 1 + linear
+// index) on a 2 x 2 PE grid, trilinear.
+TEST(Octree, CarriedRegionFromTheBlocksIsTheVolumesBitForBit) {
+  Classified c;
+  c.dims = {8, 8, 8};
+  for (uint32_t i = 0; i < 512; ++i) {
+    c.opacity.push_back(1.0f + float(i));
+    c.intensity.push_back(0.25f + float(i % 7));
+  }
+  const Layout L = make_layout(PeGrid{2, 2}, c.dims);
+  const PeBlocks blk(L, c, 1);
+  int straddling = 0, beyond = 0;
+  for (const auto& [origin, size] : {std::pair{std::array<int32_t, 3>{3, 3, 2}, 1u}, {{2, 4, 4}, 2u}, {{6, 0, 7}, 1u}}) {
+    HeldNode h{OctreeNode{}, origin};
+    h.node.size = size;
+    carry_region(h, Filter::trilinear);
+    for (int64_t x = -1; x <= 8; ++x)
+      for (int64_t y = -1; y <= 8; ++y)
+        for (int64_t z = -1; z <= 8; ++z) {
+          const SamplePoint sp{true, {x, y, z}, {0.375, 0.5, 0.625}};
+          const Voxel2 want = sample_region(c, h, sp, Filter::trilinear);
+          const Voxel2 got = sample_region(blk, L, h, sp, Filter::trilinear);
+          ASSERT_EQ(got.a, want.a) << x << "," << y << "," << z;
+          ASSERT_EQ(got.i, want.i) << x << "," << y << "," << z;
+          straddling += (x % 4 == 3 || y % 4 == 3) && want.a > 0;
+          beyond += x < origin[0] - 1 && want.a == 0;
+        }
+  }
+  EXPECT_GT(straddling, 0); // the sweep has taps in two PEs' blocks
+  EXPECT_GT(beyond, 0);     // and taps beyond the region
+}
+
 TEST(Octree, GargantiniCodes) {
   std::vector<uint8_t> v(64, 0);
   v[1] = 9; // voxel (1, 0, 0)
