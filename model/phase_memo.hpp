@@ -38,7 +38,7 @@ public:
     if (seen_.size() < capacity)
       seen_.emplace(key_, duration_s);
   }
-  static constexpr size_t capacity = size_t{1} << 20;
+  static constexpr size_t capacity = size_t{1} << 16; // a few MB at most
 
 private:
   struct Hash {
