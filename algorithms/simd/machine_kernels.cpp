@@ -231,10 +231,13 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
                        [&](uint32_t p, uint64_t* done) { return composite_columns(L, ss[p], termination, done); });
 }
 
-Image composite_frame(Machine& m, const Layout& L, std::span<const Voxel2> ss, double termination) {
+Image composite_frame(Machine& m, const Layout& L, std::span<const Voxel2> ss, double termination,
+                      std::span<const uint8_t> written) {
   const size_t V = L.voxels_per_pe();
+  const std::vector<Voxel2> zeros(written.empty() ? 0 : V, Voxel2{0, 0}); // a PE that received nothing
   return composite_pes(m, L, termination, [&](uint32_t p, uint64_t* done) {
-    return composite_columns(L, ss.subspan(p * V, V), termination, done);
+    const bool none = !written.empty() && !written[p];
+    return composite_columns(L, none ? std::span<const Voxel2>(zeros) : ss.subspan(p * V, V), termination, done);
   });
 }
 

@@ -94,7 +94,11 @@ Image composite_frame(Machine& m, const Layout& L, const std::vector<std::vector
                       double termination = 1.0);
 // The same from one array of every PE's sample values, PE p's V at
 // [p * V, (p + 1) * V) by slot (variant 0's: 8 bytes a sample, no slot).
-Image composite_frame(Machine& m, const Layout& L, std::span<const Voxel2> ss, double termination = 1.0);
+// `written`, when given: a PE p with written[p] == 0 received no sample, so
+// its V are zero and are not read (an array of zero pages never touched
+// costs a page fault a page to read).
+Image composite_frame(Machine& m, const Layout& L, std::span<const Voxel2> ss, double termination = 1.0,
+                      std::span<const uint8_t> written = {});
 
 // The tree over z-blocks, from every PE's composited columns; returns the
 // image read from the roots.

@@ -182,6 +182,7 @@ private:
   // PE p's screen-space samples by slot at [p * V, (p + 1) * V), zero pages
   // from the kernel, small ones: a page no sample lands on is never touched.
   ZeroedBuffer<Voxel2> ss_;
+  std::vector<uint8_t> ss_written_; // whether PE p received a sample (its part of ss_ is read)
   std::vector<std::vector<PendingSample>> pending_;  // pre-compositing: per PE, its samples
   std::vector<std::vector<ColumnCA>> pre_col_;       // pre-compositing: per PE, the merged columns
   double dyn_time_ = 0;

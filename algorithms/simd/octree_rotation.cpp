@@ -8,8 +8,10 @@ void OctreeFrame::rotate() {
   m_.set_phase(phase::rotation);
   const double t_rot = m_.now_s();
   build_shading_table(m_, k_, opt_);
-  if (!opt_.precomposite) // pre-compositing keeps its samples in pending_
+  if (!opt_.precomposite) { // pre-compositing keeps its samples in pending_
     ss_ = ZeroedBuffer<Voxel2>(size_t{P_} * V_, Pages::small); // empty space sends nothing
+    ss_written_.assign(P_, 0);
+  }
   pending_.resize(opt_.precomposite ? P_ : 0);
   const auto any_left = [&] {
     return std::any_of(pe_.begin(), pe_.end(), [](const PeNodes& n) { return n.has_node(); });
@@ -216,8 +218,10 @@ void OctreeFrame::send_voxel_step(const NodeValues& value, uint32_t v, const Scr
   r_.sample_sends.bytes += sc.bytes;
   r_.sample_sends.passes += sc.passes;
   r_.ideal_send_passes += conflict_free_passes(m_.clusters(), req);
-  for (size_t k = 0; k < req.size(); ++k)
+  for (size_t k = 0; k < req.size(); ++k) {
     ss_.data()[size_t{req[k].dst_pe} * V_ + rec[k].slot] = Voxel2{rec[k].opacity, rec[k].intensity};
+    ss_written_[req[k].dst_pe] = 1;
+  }
 }
 
 // Exact sampling: voxel step v of every active PE's node computes the

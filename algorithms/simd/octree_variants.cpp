@@ -263,7 +263,7 @@ FrameResult OctreeFrame::finish(OctreeReport* rep_out) {
   m_.set_phase(phase::compositing);
   const double t_comp = m_.now_s();
   r_.image = opt_.precomposite ? composite_tree(m_, L_, pre_col_, opt_.early_termination)
-                               : composite_frame(m_, L_, {ss_.data(), ss_.size()}, opt_.early_termination);
+                               : composite_frame(m_, L_, {ss_.data(), ss_.size()}, opt_.early_termination, ss_written_);
   r_.compositing_s = m_.now_s() - t_comp + r_.precomposite.merge_s;
   if (rep_out)
     *rep_out = std::move(rep_);
