@@ -219,9 +219,14 @@ STRAY=$(find "$TMP/slurm" "$ROOT" -maxdepth 1 -name "slurm-*.out" | head -3)
 
 # report.md without what differs between any two runs: the host's wall-clock
 # seconds (the last column of the tables headed "Wall (s)" or "wall_s"), its
-# peak memory ("# peak memory" lines) and the results folder's own path.
+# peak memory ("# peak memory" lines), the benchmark sections (headed
+# "## Benchmark: ", every figure in them the host's: bench_scale's walls,
+# peaks and their fitted exponents) and the results folder's own path.
 figures() { # REPORT OUT_DIR
   sed "s|$2/|OUT/|g" "$1" | awk '
+    /^## Benchmark: / { bench = 1; print; next }
+    bench && /^## / { bench = 0 }
+    bench { next }
     /^# peak memory / { next }
     /(\| Wall \(s\) \||wall_s)$/ { wall = 1; print; next }
     wall && (NF == 0 || /^```/) { wall = 0 }
