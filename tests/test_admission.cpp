@@ -117,6 +117,11 @@ TEST(CliAdmission, HostMemoryEstimateRefusesBeforeTheVoxelsAndIsReported) {
   const auto reference =
       render(header_without_voxels(dir, "64 64 64"), "--fidelity reference --host-memory 50000000");
   EXPECT_NE(reference.err.find("needs about 67808256 bytes"), std::string::npos) << reference.err;
+  // A lone octree frame: 44 bytes a voxel, the densest octree's (a node a
+  // voxel; family_simd.cpp), whatever the volume holds.
+  const auto octree = render(header_without_voxels(dir, "64 64 64"), "--variant 5 --host-memory 50000000");
+  EXPECT_NE(octree.err.find("needs about 66907136 bytes of host memory (estimate for variant 5,"), std::string::npos)
+      << octree.err;
 }
 
 } // namespace

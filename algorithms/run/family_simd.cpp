@@ -80,9 +80,11 @@ public:
   // nodes). A lone frame without the ray caster frees what it has read:
   // variant 0 18 bytes a voxel of bytes (the colouring's 16 at its peak),
   // 22 of floats (its blocks' pairs, 8.3, beside the visits and samples);
-  // an octree variant 40 (brain256 at threshold 0, 6.9 million nodes, 35
-  // with the platform; box512 7.3: the nodes decide, and they are not known
-  // before the volume is read).
+  // an octree variant 44 (the densest octree there is, a node a voxel: a
+  // 256^3 volume of random bytes 1-255 at threshold 0 on 16384 PEs peaked
+  // at 761 MB, 45 bytes a voxel with the platform and program; brain256 at
+  // threshold 0, 6.9 million nodes, 35; box512 7.3: the nodes decide, and
+  // they are not known before the volume is read).
   // Variant 0 also samples ahead of the lock-step: two runs of up to 2^21
   // samples (at least a step, at most an eighth of the steps), 48 bytes a
   // sample of the two (256^3 on 32768 PEs: 101 MB of its 434).
@@ -90,7 +92,7 @@ public:
     const uint64_t per_pe = how.lean_platform ? 1'800 : 3'300;
     uint64_t per_voxel = v.octree ? 80 : v.precomposite ? 68 : 52, ahead = 0;
     if (how.lone_without_reference && v.octree) {
-      per_voxel = 40;
+      per_voxel = 44;
     } else if (how.lone_without_reference && !v.precomposite) {
       per_voxel = how.byte_volume ? 18 : 22;
       ahead = 48 * std::min<uint64_t>(uint64_t{1} << 21, std::max<uint64_t>(pes, voxels / 8));
