@@ -9,7 +9,16 @@ void OctreeFrame::rotate() {
   const double t_rot = m_.now_s();
   build_shading_table(m_, k_, opt_);
   if (!opt_.precomposite) { // pre-compositing keeps its samples in pending_
-    ss_ = ZeroedBuffer<Voxel2>(size_t{P_} * V_, Pages::small); // empty space sends nothing
+    // Empty space sends nothing: small pages, so that a page no sample
+    // lands on costs nothing. When the nodes' voxels (a sample each) are
+    // half the slots or more nearly every page is written, and huge pages
+    // save the faults (about 11 us a 4 KiB page here).
+    uint64_t sent = 0;
+    for (const PeNodes& n : pe_)
+      for (const HeldNode& hn : n.held)
+        sent += hn.node.voxels();
+    const uint64_t slots = uint64_t{P_} * V_;
+    ss_ = ZeroedBuffer<Voxel2>(slots, 2 * sent >= slots ? Pages::huge : Pages::small);
     ss_written_.assign(P_, 0);
   }
   pending_.resize(opt_.precomposite ? P_ : 0);
