@@ -87,6 +87,10 @@ Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet,
   acu_ = pes + channels;
   hosts_.push_back(host_or_throw(engine, spec.file(), spec.acu().prefix + "0"));
   acu_speed_ = hosts_.back()->get_speed();
+  // Read once: the balancing makes millions of ACU operations.
+  acu_broadcast_cycles_ = spec.real("acu_broadcast_cycles");
+  acu_reduce_cycles_per_level_ = spec.real("acu_reduce_cycles_per_level");
+  reduce_levels_ = std::ceil(std::log2(static_cast<double>(pes)));
   tracing_ = std::make_unique<TracingCategories>();
   category_ = &tracing_->of("");
 }
@@ -447,7 +451,7 @@ OpCounters Machine::xnet_shift_data(Dir d, uint32_t distance, std::span<const ui
 OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
   const double t0 = now_s();
   begin_op(label);
-  exec_on(acu_, spec_.real("acu_broadcast_cycles") * words, PhaseMemo::acu_compute);
+  exec_on(acu_, acu_broadcast_cycles_ * words, PhaseMemo::acu_compute);
   OpCounters c;
   c.ops = 1;
   c.simulated_s = elapsed_since(t0);
@@ -458,10 +462,9 @@ OpCounters Machine::acu_broadcast(uint32_t words, std::string_view label) {
 }
 
 OpCounters Machine::acu_reduce(uint32_t words, std::string_view label) {
-  const double levels = std::ceil(std::log2(static_cast<double>(topo_.pe_count())));
   const double t0 = now_s();
   begin_op(label);
-  exec_on(acu_, spec_.real("acu_reduce_cycles_per_level") * levels * words, PhaseMemo::acu_compute);
+  exec_on(acu_, acu_reduce_cycles_per_level_ * reduce_levels_ * words, PhaseMemo::acu_compute);
   OpCounters c;
   c.ops = 1;
   c.simulated_s = elapsed_since(t0);

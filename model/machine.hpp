@@ -197,6 +197,7 @@ private:
   std::vector<double> pe_speed_;
   bool one_pe_speed_ = false; // every PE computes at one speed
   double acu_speed_ = 0;
+  double acu_broadcast_cycles_ = 0, acu_reduce_cycles_per_level_ = 0, reduce_levels_ = 0;
   std::vector<Flow> scratch_;
   PhaseMemo memo_;
   double deferred_s_ = 0; // the reused phases' time SimGrid's clock has not seen
