@@ -169,11 +169,8 @@ void Machine::run_phase(const std::vector<Flow>& flows, double bytes) {
   // The flows of a phase share no link, so each one's duration depends
   // only on its own route: one representative per (UP class, DOWN class)
   // gives the phase's duration exactly.
-  struct Representative {
-    std::pair<uint32_t, uint32_t> classes;
-    sg4::Host *src, *dst;
-  };
-  std::vector<Representative> seen;
+  std::vector<Representative>& seen = reps_; // reused: a frame runs millions of phases
+  seen.clear();
   for (const auto& f : flows) {
     const std::pair<uint32_t, uint32_t> key{f.up_class, f.down_class};
     if (std::any_of(seen.begin(), seen.end(), [&](const Representative& r) { return r.classes == key; }))

@@ -21,6 +21,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "phase_memo.hpp"
@@ -199,6 +200,11 @@ private:
   double acu_speed_ = 0;
   double acu_broadcast_cycles_ = 0, acu_reduce_cycles_per_level_ = 0, reduce_levels_ = 0;
   std::vector<Flow> scratch_;
+  struct Representative { // run_phase's, in the fast fidelity: one flow a (UP class, DOWN class)
+    std::pair<uint32_t, uint32_t> classes;
+    simgrid::s4u::Host *src, *dst;
+  };
+  std::vector<Representative> reps_;
   PhaseMemo memo_;
   double deferred_s_ = 0; // the reused phases' time SimGrid's clock has not seen
   uint64_t phases_timed_ = 0, phases_reused_ = 0;
