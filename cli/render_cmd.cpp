@@ -21,6 +21,14 @@ namespace pwsim::cli {
 
 namespace {
 
+// Where a render option acts: MIMD platforms only or both families, and
+// the balancing of the rows it acts on (none: every row).
+struct OptionScope {
+  bool mimd_only = true;
+  std::optional<Balancing> balancing;
+  std::string words; // "MIMD platforms, dynamically balanced variants"
+};
+
 struct RenderArgs {
   std::string platform;
   std::string scene;
@@ -48,6 +56,9 @@ struct RenderArgs {
   bool keep_going = false;  // --keep-going: a refused frame is listed, the run goes on
   unsigned host_threads = 0; // --host-threads: 0 = every core
   AdmissionOptions admission; // --host-memory, --ignore-host-memory
+  // The MIMD program's options and --balance-by, as parsed: where each acts
+  // (refuse_options_acting_nowhere).
+  std::vector<std::pair<const CLI::Option*, OptionScope>> scoped;
 };
 
 std::string replace_ext(const std::string& path, const std::string& ext) {
@@ -241,6 +252,8 @@ void check_float_image_name(const RenderArgs& a) {
     throw InputError("--float-image '" + a.float_image + "': the float image is .exr or .tif (--image writes the PNG)");
 }
 
+void refuse_options_acting_nowhere(const RenderArgs& a);
+
 int run(const RenderArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   RenderRequest req = make_request(a);
@@ -254,6 +267,7 @@ int run(const RenderArgs& a) {
   if (a.platform.empty())
     throw InputError("render: --platform FILE is required (only --dump-scene runs without it)");
   check_float_image_name(a);
+  refuse_options_acting_nowhere(a);
   // --views or --variants: a run of frames, even of one, so the frame is
   // the one named and the report the list the options promise.
   if (a.ablate && !a.ideal.empty())
@@ -263,7 +277,7 @@ int run(const RenderArgs& a) {
     check_outputs(a, frames, true);
     return run_frames(a, req, frames, wall0);
   }
-  check_outputs(a, {{req.variant, req.scene.view_deg}}, false);
+  check_outputs(a, {{req.variant, req.scene.view_deg, std::nullopt}}, false);
   SimulationOptions so;
   so.simgrid_cfg = a.cfg;
   so.lean_xnet = a.fidelity != "reference"; // no private link a PE (lean_xnet.hpp)
@@ -403,25 +417,65 @@ void add_ablations(std::vector<FrameRecord>& records) {
 }
 
 // The MIMD platforms' options: the work-stealing seed, the send buffering
-// and the stealing's chunks and patience.
-void add_mimd_options(CLI::App& app, MimdOptions& m) {
+// and the stealing's chunks and patience. Each but the seed (the run's,
+// printed in every MIMD report) records where it acts.
+void add_mimd_options(CLI::App& app, RenderArgs& a) {
+  MimdOptions& m = a.mimd;
   app.add_option("--seed", m.seed, "MIMD platforms: seed of the work-stealing victim choice (printed, in the report)")
       ->check(seed_number())
       ->capture_default_str();
-  app.add_option("--flush-records", m.flush_records,
-                 "MIMD platforms: samples a PE buffers per destination before it sends them")
-      ->check(CLI::Range(1u, 1u << 24))
-      ->capture_default_str();
-  app.add_option("--own-chunk", m.own_chunk, "MIMD platforms: items a PE takes from its own list at a time")
-      ->check(CLI::Range(1u, 1u << 24))
-      ->capture_default_str();
-  app.add_option("--steal-chunk", m.steal_chunk, "MIMD platforms, variant dynamic: most items one steal takes")
-      ->check(CLI::Range(1u, 1u << 24))
-      ->capture_default_str();
-  app.add_option("--steal-attempts", m.steal_attempts,
-                 "MIMD platforms, variant dynamic: failed probes in a row before a PE stops stealing")
-      ->check(CLI::Range(0u, 1u << 24))
-      ->capture_default_str();
+  const OptionScope every{true, std::nullopt, "MIMD platforms"};
+  const OptionScope stealing{true, Balancing::dynamic, "MIMD platforms, dynamically balanced variants"};
+  a.scoped.emplace_back(app.add_option("--flush-records", m.flush_records,
+                                       "MIMD platforms: samples a PE buffers per destination before it sends them")
+                            ->check(CLI::Range(1u, 1u << 24))
+                            ->capture_default_str(),
+                        every);
+  a.scoped.emplace_back(app.add_option("--own-chunk", m.own_chunk,
+                                       "MIMD platforms: items a PE takes from its own list at a time")
+                            ->check(CLI::Range(1u, 1u << 24))
+                            ->capture_default_str(),
+                        every);
+  a.scoped.emplace_back(app.add_option("--steal-chunk", m.steal_chunk,
+                                       "MIMD platforms, variant dynamic: most items one steal takes")
+                            ->check(CLI::Range(1u, 1u << 24))
+                            ->capture_default_str(),
+                        stealing);
+  a.scoped.emplace_back(
+      app.add_option("--steal-attempts", m.steal_attempts,
+                     "MIMD platforms, variant dynamic: failed probes in a row before a PE stops stealing")
+          ->check(CLI::Range(0u, 1u << 24))
+          ->capture_default_str(),
+      stealing);
+}
+
+// A scoped option given on a run none of whose frames it acts on is
+// refused before anything runs, naming where it does act (as a render
+// setting is: admission.hpp, refuse_settings_acting_nowhere).
+void refuse_options_acting_nowhere(const RenderArgs& a) {
+  std::vector<const std::pair<const CLI::Option*, OptionScope>*> given;
+  for (const auto& s : a.scoped)
+    if (s.first->count() > 0)
+      given.push_back(&s);
+  if (given.empty())
+    return;
+  const bool mimd = load_platform(a.platform, a.machine).mimd();
+  const std::vector<std::string> variants =
+      a.variants.empty() ? std::vector<std::string>{a.variant} : split_list(a.variants, ',', "--variants");
+  for (const auto* s : given) {
+    const OptionScope& scope = s->second;
+    bool acts = false;
+    for (const auto& name : variants) {
+      const VariantInfo& v = find_variant(name);
+      const bool family = !scope.mimd_only || mimd;
+      const bool row = !scope.balancing || (v.octree && v.octree->balancing == *scope.balancing);
+      acts = acts || (family && row);
+    }
+    if (!acts)
+      throw InputError("render: " + s->first->get_name() + " acts on no frame of this run (" +
+                       (a.variants.empty() ? "variant " + a.variant : "variants " + a.variants) + " on a " +
+                       (mimd ? "MIMD" : "SIMD") + " platform, " + a.platform + "): it acts on " + scope.words);
+  }
 }
 
 } // namespace
@@ -473,12 +527,14 @@ Runner add_render(CLI::App& app) {
                "saves the most");
   app.add_flag("--no-reference", a->no_reference, "do not run the sequential ray caster to compare");
   app.add_option("--cfg", a->cfg, "SimGrid setting name:value (repeatable)");
-  app.add_option("--balance-by", a->balance_by,
-                 "static balancing: nodes (the paper's criterion) or work (the rotation's predicted cycles; on SIMD "
-                 "platforms resampling plus sends from the platform's cycle costs)")
-      ->check(CLI::IsMember({"nodes", "work"}))
-      ->capture_default_str();
-  add_mimd_options(app, a->mimd);
+  a->scoped.emplace_back(
+      app.add_option("--balance-by", a->balance_by,
+                     "static balancing: nodes (the paper's criterion) or work (the rotation's predicted cycles; on "
+                     "SIMD platforms resampling plus sends from the platform's cycle costs)")
+          ->check(CLI::IsMember({"nodes", "work"}))
+          ->capture_default_str(),
+      OptionScope{false, Balancing::static_slack, "statically balanced variants"});
+  add_mimd_options(app, *a);
   add_host_threads_option(app, a->host_threads);
   add_admission_options(app, a->admission);
   return [a] { return run(*a); };

@@ -103,6 +103,30 @@ TEST(Cli, VariantsListsTheRegistry) {
   EXPECT_NE(bad.err.find(variant_names()), std::string::npos) << bad.err;
 }
 
+// The MIMD program's options and --balance-by are refused likewise where
+// no frame of the run uses them; --seed, the run's, is taken everywhere.
+TEST(CliSettingScope, AnOptionActingOnNoFrameIsRefusedNamingWhereItActs) {
+  const std::string mp2 = "render --platform " + test::source_path("platforms/mp2-4096.xml") + " --volume box64 ";
+  const std::string t3d = "render --platform " + test::source_path("platforms/t3d-16.xml") + " --volume box64 ";
+  expect_bad_input(mp2 + "--variant 0 --own-chunk 3",
+                   "--own-chunk acts on no frame of this run (variant 0 on a SIMD platform, ");
+  expect_bad_input(mp2 + "--variant dynamic --flush-records 16", "): it acts on MIMD platforms");
+  expect_bad_input(t3d + "--variant 5 --steal-chunk 4",
+                   "(variant 5 on a MIMD platform, " + test::source_path("platforms/t3d-16.xml") +
+                       "): it acts on MIMD platforms, dynamically balanced variants");
+  expect_bad_input(t3d + "--variants 0,4 --steal-attempts 2",
+                   "--steal-attempts acts on no frame of this run (variants 0,4");
+  expect_bad_input(mp2 + "--variant 4 --balance-by work", "it acts on statically balanced variants");
+  const std::string ok = " --no-reference --report " + test::temp_dir("scope-options") + "/r.json ";
+  const std::vector<std::string> taken{t3d + "--variants 4,dynamic --steal-chunk 4",
+                                       t3d + "--variant 5 --balance-by work", mp2 + "--variant 5 --balance-by work",
+                                       t3d + "--variant 0 --seed 3 --own-chunk 2", mp2 + "--variant 0 --seed 3"};
+  for (const std::string& args : taken) {
+    const auto r = test::run_command(pwsim_cmd(args + ok));
+    EXPECT_EQ(r.exit_status, 0) << args << "\n" << r.err;
+  }
+}
+
 // A render setting given a value other than its default where no frame of
 // the run uses it is refused in one line naming where it acts; a run with
 // one frame it acts on takes it, and so does its default given explicitly.
