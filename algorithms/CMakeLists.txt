@@ -28,6 +28,7 @@ add_library(pwsim_core
   core/step_schedule.cpp
   core/host_team.cpp
   core/raycast.cpp
+  core/shear_warp.cpp
   core/image.cpp
   core/figures.cpp
   core/balance_plan.cpp

@@ -222,3 +222,11 @@ endforeach()
 # replaced in place, the hand-recorded part kept.
 add_test(NAME PerfPageWriter COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_perf_page.py)
 set_tests_properties(PerfPageWriter PROPERTIES LABELS quick)
+
+# Shear-warp (algorithms/core/shear_warp.*): its factorisation, its options'
+# effects, and its images against VolPack's (libvolpack1-dev, a static
+# library), which volpack_render draws in pwsim's conventions (also run by
+# experiments/shear_warp_check.py).
+find_library(VOLPACK_LIBRARY NAMES libvolpack.a volpack REQUIRED)
+add_executable(volpack_render volpack_render.cpp)
+target_link_libraries(volpack_render PRIVATE pwsim_inputs ${VOLPACK_LIBRARY} m)
