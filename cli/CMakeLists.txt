@@ -3,7 +3,7 @@
 # loading costs about 50 ms that printing the version should not pay.
 add_library(pwsim_cli MODULE main.cpp netbench_cmd.cpp platform_cmd.cpp render_cmd.cpp tables_cmd.cpp variants_cmd.cpp
                              diff_cmd.cpp output.cpp frame_child.cpp frame_runner.cpp
-                             setting_options.cpp settings_cmd.cpp)
+                             setting_options.cpp settings_cmd.cpp shear_warp_cmd.cpp)
 target_link_libraries(pwsim_cli PRIVATE pwsim_model pwsim_algorithms CLI11::CLI11)
 set_target_properties(pwsim_cli PROPERTIES PREFIX "lib")
 # The static libraries' symbols stay inside the module: calls among them

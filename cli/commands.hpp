@@ -23,6 +23,7 @@ Runner add_render(CLI::App& app);
 Runner add_tables(CLI::App& app);
 Runner add_variants(CLI::App& app);
 Runner add_settings(CLI::App& app);
+Runner add_shear_warp(CLI::App& app);
 
 // Writes `text` to `path` atomically (a temporary file, then rename), so an
 // interrupted run never leaves a half-written file. InputError on failure.

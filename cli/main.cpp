@@ -63,6 +63,8 @@ extern "C" __attribute__((visibility("default"))) int pwsim_cli_main_v1(int argc
     subs.emplace_back(&st, pwsim::cli::add_settings(st));
     CLI::App& df = *app.add_subcommand("diff", "two run reports field by field: exit 0 within tolerance, 1 otherwise");
     subs.emplace_back(&df, pwsim::cli::add_diff(df));
+    CLI::App& sw = *app.add_subcommand("shear-warp", "draw a scene by sequential shear-warp, beside the ray caster");
+    subs.emplace_back(&sw, pwsim::cli::add_shear_warp(sw));
   }
   try {
     app.parse(argc, argv);

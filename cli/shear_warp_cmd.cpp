@@ -1,0 +1,135 @@
+// `pwsim shear-warp`: a scene drawn by the sequential shear-warp renderer
+// (algorithms/core/shear_warp.hpp), no machine simulated: the image, its
+// factorisation and its work, and its distance from the ray caster.
+// docs/shear-warp.md compares it with VolPack and permutation warping.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "classify.hpp"
+#include "commands.hpp"
+#include "errors.hpp"
+#include "image.hpp"
+#include "raycast.hpp"
+#include "render.hpp"
+#include "scene.hpp"
+#include "shear_warp.hpp"
+
+namespace pwsim::cli {
+
+namespace {
+
+struct ShearWarpArgs {
+  std::string scene, volume, view, image, json;
+  std::vector<std::string> sets;
+  bool rle = false, premultiplied = false, no_correction = false, no_clip = false, no_reference = false;
+  double termination = 1.0;
+};
+
+nlohmann::json factors_json(const ShearWarpFactors& f) {
+  const char* axes = "xyz";
+  return {{"principal_axis", std::string(1, axes[f.principal])},
+          {"image_axes", std::string{axes[f.axis_i], axes[f.axis_j]}},
+          {"front_to_back", f.ascending ? "increasing" : "decreasing"},
+          {"shear", f.shear},
+          {"offset", f.offset},
+          {"intermediate", {f.width, f.height}},
+          {"step", f.step},
+          {"warp", f.warp}};
+}
+
+int run(const ShearWarpArgs& a) {
+  Scene sc = load_scene(a.scene, a.sets);
+  if (!a.volume.empty())
+    sc.volume_source = a.volume;
+  if (sc.volume_source.empty())
+    throw InputError("shear-warp: give --scene FILE or --volume NAME (or --set volume.source=NAME)");
+  if (!a.view.empty())
+    sc.view_deg = parse_view(a.view, "--view");
+  if (!a.image.empty())
+    check_image_name(a.image);
+  check_writable(a.json);
+  const Volume vol = load_scene_volume(sc);
+  const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
+  ShearWarpOptions o;
+  o.rle = a.rle;
+  o.termination = a.termination;
+  o.premultiplied = a.premultiplied;
+  o.opacity_correction = !a.no_correction;
+  o.clip_depth = !a.no_clip;
+  ShearWarpStats st;
+  const Image img = shear_warp(cls, sc.view_deg, o, &st);
+  const ShearWarpFactors f = shear_warp_factors(cls.dims, sc.view_deg);
+  nlohmann::json out{{"pwsim_version", version()},
+                     {"volume", {{"source", sc.volume_source}, {"dims", cls.dims}}},
+                     {"view_deg", sc.view_deg},
+                     {"factors", factors_json(f)},
+                     {"options",
+                      {{"rle", o.rle},
+                       {"early_termination", o.termination},
+                       {"opacity_correction", o.opacity_correction},
+                       {"resampling", o.premultiplied ? "premultiplied" : "separate"},
+                       {"clip_depth", o.clip_depth}}},
+                     {"work",
+                      {{"samples", st.samples},
+                       {"skipped_by_rle", st.skipped_by_rle},
+                       {"skipped_by_termination", st.terminated},
+                       {"warp_pixels", st.warp_pixels}}},
+                     {"image", {{"width", img.width()}, {"height", img.height()}, {"float_digest", image_digest(img)}}},
+                     {"wall_s", st.wall_s},
+                     {"command_line", command_line()}};
+  if (!a.no_reference) {
+    const Image ref = raycast(cls, sc.view_deg, filter_name(sc.render.filter));
+    const ImageComparison cmp = compare_images(img, ref);
+    out["image"]["rmse_vs_reference"] = cmp.rmse_8bit;
+    out["image"]["psnr_db_vs_reference"] = std::isfinite(cmp.psnr_8bit_db) ? cmp.psnr_8bit_db : 999.0;
+    out["image"]["max_abs_diff_vs_reference"] = cmp.max_abs_diff_float;
+  }
+  if (!a.image.empty()) {
+    write_image(img, a.image);
+    out["image"]["file"] = a.image;
+  }
+  if (!a.json.empty())
+    write_file_atomically(a.json, out.dump(2) + "\n");
+  const Vec3& v = sc.view_deg;
+  std::printf("pwsim %s shear-warp: %s, view %g,%g,%g: principal axis %c, intermediate %ux%u, %llu samples "
+              "(%llu skipped by RLE, %llu by termination)\n",
+              version(), sc.volume_source.c_str(), v[0], v[1], v[2], "xyz"[f.principal], f.width, f.height,
+              static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.skipped_by_rle),
+              static_cast<unsigned long long>(st.terminated));
+  if (!a.no_reference)
+    std::printf("  vs ray caster: RMSE(8-bit) %.4f, PSNR %.1f dB\n", out["image"]["rmse_vs_reference"].get<double>(),
+                out["image"]["psnr_db_vs_reference"].get<double>());
+  return exit_after_outputs(0);
+}
+
+} // namespace
+
+Runner add_shear_warp(CLI::App& app) {
+  auto a = std::make_shared<ShearWarpArgs>();
+  app.add_option("--scene", a->scene, "scene file (TOML)");
+  app.add_option("--volume", a->volume, "volume: a built-in (box64, brain64, brainsmall64, ...) or a file; overrides the scene");
+  app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
+  app.add_option("--set", a->sets, "SECTION.KEY=VALUE: one scene value, as in the file (repeatable)");
+  app.add_option("--image", a->image, "write the image: PNG (8-bit), or .exr / .tif (float C and A)");
+  app.add_option("--json", a->json, "write the factorisation, the work and the comparison as JSON");
+  app.add_flag("--rle", a->rle, "skip samples whose four voxels are all transparent (run-length coded slices; "
+                                "the image is the same bit for bit)");
+  app.add_option("--early-termination", a->termination,
+                 "stop a pixel's compositing once its opacity reaches this (1: off)")
+      ->check(finite_number(0, true, 1));
+  app.add_flag("--premultiplied", a->premultiplied,
+               "VolPack's resampling: each voxel's corrected opacity and opacity-weighted intensity interpolated, "
+               "instead of opacity and intensity each");
+  app.add_flag("--no-opacity-correction", a->no_correction,
+               "composite the slices' opacities uncorrected for their spacing along the ray");
+  app.add_flag("--no-depth-clip", a->no_clip,
+               "composite every slice (VolPack's choice), not only the screen-space lattice's depths as the ray "
+               "caster does");
+  app.add_flag("--no-reference", a->no_reference, "do not compare with the ray caster");
+  return [a] { return run(*a); };
+}
+
+} // namespace pwsim::cli
