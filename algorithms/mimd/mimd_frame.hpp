@@ -12,6 +12,7 @@
 #include <cstring>
 #include <numeric>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include "compositing.hpp"
@@ -70,24 +71,80 @@ struct PeState {
   double precomposite_s = 0, merge_s = 0; // pre-compositing: its local compositing, its merge
 };
 
-// A PE's rotation output: one sample buffer per destination PE, and its puts in flight.
+// A PE's rotation output: one sample buffer per destination PE it has
+// sampled for (a PE reaches a few of the machine's PEs: the buffers are
+// kept for those only, in the order first reached), and its puts in flight.
 // With pre-compositing the buffers keep every sample until the rotation's
 // end; `plain` counts per destination the records a plain buffer would hold
 // (geometric zeros included), to count the messages it would have sent.
+// `due` lists the buffers whose count reached `flush_at` since the last
+// check (Frame::run_items sends them, in destination order).
 struct Outbox {
-  explicit Outbox(uint32_t pes) : buffers(pes), plain(pes, 0) {}
-  std::vector<std::vector<SampleRecord>> buffers;
-  std::vector<uint32_t> plain;
+  struct Dest {
+    uint32_t pe = 0;
+    std::vector<SampleRecord> buffer;
+    uint32_t plain = 0;
+  };
+  Outbox(uint32_t flush_records, bool keep_all) : flush_at(flush_records), keep(keep_all) {}
+  const uint32_t flush_at;
+  const bool keep; // pre-compositing: `plain` reaching flush_at is due, not the buffer
+  std::vector<Dest> dests;                     // in the order first reached
+  std::unordered_map<uint32_t, uint32_t> slot; // destination PE -> its index in dests
+  std::vector<uint32_t> due;                   // indices into dests
   uint64_t geometric_zeros = 0; // pre-compositing: samples outside the volume by geometry, kept out
   PendingSends sends;
   void add(uint32_t dst, const SampleRecord& r) {
-    buffers[dst].push_back(r);
-    ++plain[dst];
+    const uint32_t i = index(dst);
+    Dest& d = dests[i];
+    d.buffer.push_back(r);
+    ++d.plain;
+    if ((keep ? d.plain : d.buffer.size()) == flush_at)
+      due.push_back(i);
   }
   void zero(uint32_t dst) {
-    ++plain[dst];
+    const uint32_t i = index(dst);
+    if (++dests[i].plain == flush_at)
+      due.push_back(i);
     ++geometric_zeros;
   }
+  // The indices of `due` (every destination: all) in increasing destination
+  // PE, as a loop over every PE would meet them.
+  std::vector<uint32_t> in_pe_order(bool all) {
+    std::vector<uint32_t> order;
+    if (all) {
+      order.resize(dests.size());
+      std::iota(order.begin(), order.end(), 0u);
+    } else {
+      order.swap(due);
+    }
+    std::sort(order.begin(), order.end(), [this](uint32_t a, uint32_t b) { return dests[a].pe < dests[b].pe; });
+    return order;
+  }
+
+private:
+  uint32_t last_pe_ = UINT32_MAX, last_ = 0; // the last destination looked up, and its index
+  uint32_t index(uint32_t dst) {
+    if (dst == last_pe_)
+      return last_;
+    const auto [it, fresh] = slot.try_emplace(dst, static_cast<uint32_t>(dests.size()));
+    if (fresh)
+      dests.push_back({dst, {}, 0});
+    last_pe_ = dst;
+    last_ = it->second;
+    return last_;
+  }
+};
+
+// Static balancing's all-gathered loads and its plan, which every PE would
+// compute alike: kept once for the frame. Each PE writes its own load
+// before its first all-gather message, so once any PE has finished the
+// all-gather (every other PE's load reached it through the messages) the
+// loads are complete; the first PE to get there makes the plan.
+struct SharedBalance {
+  std::vector<uint64_t> load;          // [pe]
+  std::vector<BalanceMove> plan;       // plan_balance(load): donors in increasing PE order
+  std::vector<uint32_t> transfers_to;  // [pe]: the moves it receives
+  bool planned = false;
 };
 
 // Everything the PEs of one frame share: each PE's memory (pe[p]) and the
@@ -130,6 +187,7 @@ struct Frame {
   const uint64_t request_bytes; // a remote request's bytes (the steal's reservation)
 
   std::vector<PeState> pe;
+  SharedBalance balance;           // static balancing's loads and plan
   PrecompositeReport precomposite; // pre-compositing's counts, per PE and in all
   uint64_t precomposite_zeros = 0;  // pre-compositing: samples zero by geometry, not sent
   // Simulated times of the phase boundaries (PE 0 records them after the barriers).
@@ -180,8 +238,11 @@ struct Frame {
   void build_work_list(uint32_t p);
   void exchange_halo(uint32_t p);
   void balance_static(uint32_t p);
-  // The all-gather of every PE's load (`own` is p's) in `word`-byte words.
-  std::vector<uint64_t> gather_loads(uint32_t p, uint64_t own, uint32_t word);
+  // The all-gather of every PE's load (`own` is p's) in `word`-byte words:
+  // its messages, then every PE's load (balance.load, the frame's).
+  const std::vector<uint64_t>& gather_loads(uint32_t p, uint64_t own, uint32_t word);
+  // The plan of balance.load, made once (after an all-gather has ended).
+  const SharedBalance& balance_plan();
   // p's moves as donor: its last nodes, as many as nodes_per_move says.
   void send_nodes(uint32_t p, const std::vector<BalanceMove>& plan, const std::vector<uint64_t>& weights,
                   PendingSends& sends);
@@ -205,9 +266,10 @@ struct Frame {
   OctreeOptions octree_options(uint32_t p, const std::vector<uint8_t>& values, std::vector<uint8_t>& flags);
   // The item's sample at `sp` from p's block, remote gets beyond it.
   Voxel2 sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp);
-  void flush(uint32_t p, uint32_t dst, Outbox& out);
-  // Pre-compositing: counts the message a plain buffer for dst would send now.
-  void count_plain(uint32_t dst, Outbox& out);
+  // Sends d's buffer (if it holds any) as one message.
+  void flush(uint32_t p, Outbox::Dest& d, PendingSends& sends);
+  // Pre-compositing: counts the message a plain buffer for d would send now.
+  void count_plain(Outbox::Dest& d);
   // Pre-compositing (paper, Figure 4.3): the PE's kept samples composited
   // into ray segments per destination and column, one message per destination.
   void send_segments(uint32_t p, Outbox& out);

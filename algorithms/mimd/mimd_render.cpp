@@ -184,43 +184,53 @@ void Frame::balance_static(uint32_t p) {
   const uint64_t own = std::accumulate(weights.begin(), weights.end(), uint64_t{0});
   if (mimd.balance_by_work)
     machine.compute(p, cost.vp_loop_iteration * work.size(), "lb_weigh");
-  const std::vector<uint64_t> load = gather_loads(p, own, mimd.balance_by_work ? 8 : 4);
-  // Every PE computes the same plan (core/mimd_balance_plan.hpp).
+  gather_loads(p, own, mimd.balance_by_work ? 8 : 4);
+  // Every PE computes the same plan (core/mimd_balance_plan.hpp): charged
+  // to each, made once on the host.
   machine.compute(p, cost.vp_loop_iteration * pes, "lb_plan");
-  const std::vector<BalanceMove> plan = plan_balance(load);
+  const SharedBalance& b = balance_plan();
+  // p's moves as donor: the plan lists the donors in increasing PE order.
+  const auto [lo, hi] = std::equal_range(b.plan.begin(), b.plan.end(), BalanceMove{p, 0, 0},
+                                         [](const BalanceMove& x, const BalanceMove& y) { return x.from < y.from; });
   PendingSends sends;
-  send_nodes(p, plan, weights, sends);
-  receive_nodes(p, static_cast<uint32_t>(
-                       std::count_if(plan.begin(), plan.end(), [p](const BalanceMove& mv) { return mv.to == p; })));
+  send_nodes(p, std::vector<BalanceMove>(lo, hi), weights, sends);
+  receive_nodes(p, b.transfers_to[p]);
   machine.wait_sends(p, sends);
   pe[p].tail = static_cast<uint32_t>(work.size());
 }
 
-std::vector<uint64_t> Frame::gather_loads(uint32_t p, uint64_t own, uint32_t word) {
+const std::vector<uint64_t>& Frame::gather_loads(uint32_t p, uint64_t own, uint32_t word) {
   // Recursive doubling: in round r, PE p and PE p ^ 2^r swap the 2^r loads
-  // each holds (those of its aligned block of 2^r PEs).
-  std::vector<uint64_t> load(pes, 0);
-  load[p] = own;
+  // each holds (those of its aligned block of 2^r PEs). The messages carry
+  // their bytes on the wire only: every PE's load is in balance.load, which
+  // each PE fills in before it sends (SharedBalance).
+  if (balance.load.size() != pes)
+    balance.load.assign(pes, 0);
+  balance.load[p] = own;
   for (uint32_t r = 0; (1u << r) < pes; ++r) {
     const uint32_t partner = p ^ (1u << r);
-    const uint32_t lo = p & ~((1u << r) - 1);
     auto pk = std::make_unique<Packet>();
     pk->tag = r;
-    for (uint32_t k = 0; k < (1u << r); ++k)
-      append_pod(pk->data, load[lo + k]);
     const uint64_t bytes = uint64_t{word} << r;
     PendingSends sends;
     report.balance_messages += 1;
     report.balance_bytes += bytes;
     machine.put(p, partner, box_balance, std::move(pk), bytes, "lb_allgather", sends);
-    auto in = get_matching(p, box_balance, [&](const Packet& x) { return x.tag == r && x.src == partner; });
-    size_t off = 0;
-    const uint32_t partner_lo = partner & ~((1u << r) - 1);
-    for (uint32_t k = 0; k < (1u << r); ++k)
-      load[partner_lo + k] = read_pod<uint64_t>(in->data, off);
+    get_matching(p, box_balance, [&](const Packet& x) { return x.tag == r && x.src == partner; });
     machine.wait_sends(p, sends);
   }
-  return load;
+  return balance.load;
+}
+
+const SharedBalance& Frame::balance_plan() {
+  if (!balance.planned) {
+    balance.plan = plan_balance(balance.load);
+    balance.transfers_to.assign(pes, 0);
+    for (const BalanceMove& mv : balance.plan)
+      ++balance.transfers_to[mv.to];
+    balance.planned = true;
+  }
+  return balance;
 }
 
 void Frame::send_nodes(uint32_t p, const std::vector<BalanceMove>& plan, const std::vector<uint64_t>& weights,

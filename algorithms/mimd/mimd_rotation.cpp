@@ -105,8 +105,8 @@ Voxel2 Frame::sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp)
   return interpolate(sp, corner, filter);
 }
 
-void Frame::flush(uint32_t p, uint32_t dst, Outbox& out) {
-  auto& buf = out.buffers[dst];
+void Frame::flush(uint32_t p, Outbox::Dest& d, PendingSends& sends) {
+  auto& buf = d.buffer;
   if (buf.empty())
     return;
   auto pk = std::make_unique<Packet>();
@@ -116,18 +116,18 @@ void Frame::flush(uint32_t p, uint32_t dst, Outbox& out) {
   report.sample_messages += 1;
   report.sample_bytes += wire;
   report.sample_records += buf.size();
-  machine.put(p, dst, box_samples, std::move(pk), wire, "sample_send", out.sends);
+  machine.put(p, d.pe, box_samples, std::move(pk), wire, "sample_send", sends);
   buf.clear();
 }
 
-void Frame::count_plain(uint32_t dst, Outbox& out) {
-  const uint32_t n = out.plain[dst];
+void Frame::count_plain(Outbox::Dest& d) {
+  const uint32_t n = d.plain;
   if (n == 0)
     return;
   report.messages_without += 1;
   report.bytes_without += n * uint64_t{sample_wire_bytes};
   report.records_without += n;
-  out.plain[dst] = 0;
+  d.plain = 0;
 }
 
 void Frame::run_items(uint32_t p, const std::vector<HeldNode>& list, uint32_t from, uint32_t to, Outbox& out) {
@@ -137,28 +137,28 @@ void Frame::run_items(uint32_t p, const std::vector<HeldNode>& list, uint32_t fr
     ++pe[p].items_done;
   }
   machine.compute(p, cyc, "rotation");
-  if (precompositing()) { // nothing is sent before the rotation's end
-    for (uint32_t d = 0; d < pes; ++d)
-      if (out.plain[d] >= mimd.flush_records)
-        count_plain(d, out);
-    return;
+  // The buffers that reached flush_records, in destination order (with
+  // pre-compositing nothing is sent before the rotation's end: counted only).
+  for (const uint32_t i : out.in_pe_order(false)) {
+    if (precompositing())
+      count_plain(out.dests[i]);
+    else
+      flush(p, out.dests[i], out.sends);
   }
-  for (uint32_t d = 0; d < pes; ++d)
-    if (out.buffers[d].size() >= mimd.flush_records)
-      flush(p, d, out);
 }
 
 void Frame::send_segments(uint32_t p, Outbox& out) {
   const double t0 = machine.now_s();
   std::vector<PendingSample> pend;
   size_t kept = 0;
-  for (const auto& b : out.buffers)
-    kept += b.size();
+  for (const auto& d : out.dests)
+    kept += d.buffer.size();
   pend.reserve(kept);
-  for (uint32_t d = 0; d < pes; ++d) {
-    for (const SampleRecord& r : out.buffers[d])
-      pend.push_back({d, r.slot, {r.opacity, r.intensity}});
-    std::vector<SampleRecord>().swap(out.buffers[d]);
+  for (const uint32_t i : out.in_pe_order(true)) {
+    Outbox::Dest& d = out.dests[i];
+    for (const SampleRecord& r : d.buffer)
+      pend.push_back({d.pe, r.slot, {r.opacity, r.intensity}});
+    std::vector<SampleRecord>().swap(d.buffer);
   }
   const uint32_t cols = layout.sub[0] * layout.sub[1];
   const std::vector<Segment> seg = group_segments(pend, cols, options.early_termination, p, &precomposite);
@@ -189,18 +189,18 @@ void Frame::rotate(uint32_t p) {
     machine.compute(p, cost.shade_table_entry * options.shading_table_entries * std::max<uint32_t>(1, options.lights),
                     "shading_table");
   const double busy0 = machine.pe_stats()[p].compute_s;
-  Outbox out(pes);
+  Outbox out(mimd.flush_records, precompositing());
   take_own_work(p, out);
   if (balancing(Balancing::dynamic) && pes > 1)
     steal_work(p, out);
   if (precompositing()) {
-    for (uint32_t d = 0; d < pes; ++d)
-      count_plain(d, out);
+    for (const uint32_t i : out.in_pe_order(true))
+      count_plain(out.dests[i]);
     precomposite_zeros += out.geometric_zeros;
     send_segments(p, out);
   } else {
-    for (uint32_t d = 0; d < pes; ++d)
-      flush(p, d, out);
+    for (const uint32_t i : out.in_pe_order(true))
+      flush(p, out.dests[i], out.sends);
   }
   pe[p].busy_s = machine.pe_stats()[p].compute_s - busy0;
   pe[p].done_at_s = machine.now_s();
