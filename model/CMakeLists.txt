@@ -18,6 +18,7 @@ add_library(pwsim_model
   tracing.cpp
   machine.cpp
   mimd_machine.cpp
+  fast_network.cpp
   simgrid_settings.cpp
   simulation.cpp
   lean_xnet.cpp

@@ -9,8 +9,10 @@
 #include <unordered_map>
 
 #include <simgrid/s4u.hpp>
+#include <xbt/config.hpp>
 
 #include "errors.hpp"
+#include "fast_network.hpp"
 #include "tracing.hpp"
 
 namespace sg4 = simgrid::s4u;
@@ -33,61 +35,49 @@ size_t PendingSends::size() const { return impl_ ? impl_->comms.size() + impl_->
 
 namespace {
 
-// The fast fidelity's network (MimdMachine::set_fidelity). Every link that
-// shares its bandwidth (all but FATPIPE ones) shares it among the messages
-// crossing it as CM02 shares it among flows, in inverse proportion to each
-// one's sharing penalty, its route's latency (weighted processor sharing,
-// each link on its own): a message's bytes join its route's links after the
-// route's latency (as CM02 starts a flow's bytes after its latency); it has
-// arrived when every one of them has served it, and never before its time
-// alone on the route (its narrowest link's rate, FATPIPE links included). A
-// message put later on a busy link delays those it joins, as a new SimGrid
-// flow slows the others: arrivals only move later, and whoever waits for
-// one looks again when it wakes. Alone, a message takes exactly what one
-// SimGrid communication takes (CM02, factors 1); several sharing one
-// bottleneck end as max-min ends them. Where max-min would give a flow held
-// back on one link more on another, the links' own sharing does not: the
-// difference is what the agreement tests and the benchmark measure.
+// The fast fidelity's network (MimdMachine::set_fidelity; FastNetwork):
+// one flow a message over the shared links (all but FATPIPE ones) of the
+// route SimGrid gives, shared by weighted max-min as CM02 shares them: the
+// flow joins its links after its route's latency (times the latency
+// factor), its sharing penalty is the route's latency (plus weight-S over
+// each link's bandwidth; 1 on a route of no latency), its rate at most its
+// narrowest link's bandwidth (FATPIPE links included) and TCP-gamma / (2 x
+// latency). A timer actor runs the flows with the clock and wakes the PEs
+// waiting for a message that has arrived; a put that makes something happen
+// sooner wakes the timer.
 struct FastRoute {
-  double latency = 0, narrowest = std::numeric_limits<double>::infinity();
-  std::vector<uint32_t> shared; // indices into FastNet's links
-};
-
-// One link's weighted processor sharing, by virtual time: while messages
-// of weights w_i cross it, v grows at bandwidth / sum w_i and message i is
-// served at w_i times that; one that joined at virtual time v0 with b bytes
-// and weight w is served when v reaches v0 + b / w (its key).
-struct FastShare {
-  double key = 0, weight = 1;
-  uint32_t message = 0;
-  bool operator<(const FastShare& o) const { return key != o.key ? key < o.key : message < o.message; }
-};
-struct FastLink {
-  double bandwidth = 0;
-  double t = 0, v = 0;          // the link's clock and virtual time at it
-  double weights = 0;           // of the active messages
-  std::vector<FastShare> active; // by key
+  double latency = 0, penalty = 1, bound = std::numeric_limits<double>::infinity();
+  std::vector<uint32_t> shared; // FastNetwork's links
 };
 
 struct FastMessage {
-  double served = 0;        // when its links have served its bytes: it has arrived
   Packet* packet = nullptr; // nullptr: a round trip's request or reply
-  double arrival() const { return served; }
+  uint32_t flow = 0;
+  bool has_flow = false, arrived = false;
+  double arrival = 0; // once arrived
 };
 
 struct FastNet {
-  std::unordered_map<const sg4::Link*, uint32_t> index;
-  std::vector<FastLink> links;
-  std::unordered_map<uint64_t, FastRoute> routes;        // by node pair
+  FastNetwork flows;
+  std::unordered_map<const sg4::Link*, uint32_t> index;  // SimGrid's link -> flows' link
+  std::unordered_map<uint64_t, FastRoute> routes;       // by node pair
   std::vector<FastMessage> messages;                     // this run's, by id
+  std::vector<uint32_t> message_of;                      // [flow]
+  std::unordered_multimap<uint32_t, uint32_t> waiters;  // message -> PEs suspended until it arrives
   std::vector<std::vector<std::deque<uint32_t>>> inbox; // [pe][box]: messages put, not yet taken, in put order
   std::vector<uint32_t> waiting;                         // [pe]: 1 + the box its actor is suspended on, 0 none
   std::vector<sg4::ActorPtr> actors;                     // [pe], during a run
+  // The timer: it waits on `wake` until the flows' next event.
+  sg4::MutexPtr mutex;
+  sg4::ConditionVariablePtr wake;
+  double armed = std::numeric_limits<double>::infinity(); // when the timer wakes next
+  // CM02's settings as SimGrid read them (routes() fills them).
+  double latency_factor = 1, weight_s = 0, tcp_gamma = 0;
 
   void forget_links() {
     index.clear();
-    links.clear();
     routes.clear();
+    flows = FastNetwork();
   }
   void drop_packets() {
     for (auto& boxes : inbox)
@@ -99,48 +89,33 @@ struct FastNet {
   }
   ~FastNet() { drop_packets(); }
 
-  // Link l's clock brought to `t` (no earlier than it is): the messages it
-  // has served by then leave it.
-  void advance(FastLink& l, double t) {
-    size_t done = 0;
-    const size_t n = l.active.size();
-    double at = l.t, v = l.v, w = l.weights;
-    while (done < n) {
-      const double end = at + (l.active[done].key - v) * w / l.bandwidth;
-      if (end > t)
-        break;
-      at = end;
-      v = l.active[done].key;
-      w -= l.active[done].weight;
-      ++done;
-    }
-    if (done < n)
-      v += (t - at) * l.bandwidth / w;
-    l.active.erase(l.active.begin(), l.active.begin() + static_cast<std::ptrdiff_t>(done));
-    l.weights = done < n ? w : 0;
-    l.t = t;
-    l.v = v;
+  // The flows run to now: the messages that arrived by then wake their PEs.
+  // Waking one is a simcall, which lets other actors run (and sync): the
+  // PEs are woken once the state is whole again.
+  void sync(double now) {
+    std::vector<sg4::ActorPtr> wake_up;
+    flows.advance_to(now, [this, &wake_up](uint32_t flow, double at) {
+      const uint32_t m = message_of[flow];
+      messages[m].arrived = true;
+      messages[m].arrival = at;
+      const auto [from, to] = waiters.equal_range(m);
+      for (auto it = from; it != to; ++it)
+        if (actors[it->second])
+          wake_up.push_back(actors[it->second]);
+      waiters.erase(from, to);
+    });
+    for (const sg4::ActorPtr& a : wake_up)
+      a->resume();
   }
-  // Message m's `bytes` join link l (already advanced to its joining time)
-  // with `weight`; every message on it then ends no earlier than its share says.
-  void join(FastLink& l, uint32_t m, double bytes, double weight) {
-    const FastShare share{l.v + bytes / weight, weight, m};
-    l.active.insert(std::upper_bound(l.active.begin(), l.active.end(), share), share);
-    l.weights += weight;
-    double at = l.t, v = l.v, w = l.weights;
-    for (const FastShare& a : l.active) {
-      at += (a.key - v) * w / l.bandwidth;
-      v = a.key;
-      w -= a.weight;
-      double& served = messages[a.message].served;
-      served = std::max(served, at);
+  // After a put: the timer wakes sooner if something now happens sooner.
+  void rearm() {
+    if (wake && flows.next_event() < armed) {
+      armed = flows.next_event();
+      wake->notify_one();
     }
   }
 };
 
-// Delivered packets arrive at most this much after the clock reads (SimGrid
-// merges events closer than its surf/precision, 1e-9 s).
-constexpr double arrival_slack_s = 1e-9;
 
 } // namespace
 
@@ -254,57 +229,86 @@ void MimdMachine::set_fidelity(Fidelity f) {
   impl_->fast.forget_links();
 }
 
-uint32_t MimdMachine::fast_message(uint32_t a, uint32_t b, uint64_t bytes, Packet* packet, double* alone) {
+uint32_t MimdMachine::fast_message(uint32_t a, uint32_t b, uint64_t bytes, Packet* packet, double* alone,
+                                   uint32_t box) {
   FastNet& net = impl_->fast;
-  const auto id = static_cast<uint32_t>(net.messages.size());
   const double now = now_s();
+  // Waking a PE is a simcall that lets the others run (and put): the flows
+  // are brought to now first, and the message is then made whole (its id,
+  // its flow, its place in the receiver's mailbox) before anything yields.
+  net.sync(now);
   if (ideal_.network) { // free: arrived at once
-    net.messages.push_back({now, packet});
+    const auto id = static_cast<uint32_t>(net.messages.size());
+    net.messages.push_back({packet, 0, false, true, now});
+    if (packet)
+      net.inbox[b][box].push_back(id);
     if (alone)
       *alone = 0;
     return id;
+  }
+  if (net.routes.empty()) { // CM02's settings, as SimGrid has read them
+    if (simgrid::config::get_value<double>("network/bandwidth-factor") != 1.0 ||
+        simgrid::config::get_value<bool>("network/crosstraffic") ||
+        simgrid::config::get_value<std::string>("network/model") == "SMPI" ||
+        simgrid::config::get_value<std::string>("network/model") == "IB")
+      throw InputError(spec_.file() +
+                       ": the fast MIMD fidelity models CM02 with network/bandwidth-factor 1 and "
+                       "network/crosstraffic 0 (use --fidelity reference)");
+    net.latency_factor = simgrid::config::get_value<double>("network/latency-factor");
+    net.weight_s = simgrid::config::get_value<double>("network/weight-S");
+    net.tcp_gamma = simgrid::config::get_value<double>("network/TCP-gamma");
   }
   const uint64_t key = uint64_t{node_of(a)} << 32 | node_of(b);
   auto it = net.routes.find(key);
   if (it == net.routes.end()) {
     std::vector<sg4::Link*> links;
     FastRoute r;
-    impl_->host_of(*this, a)->route_to(impl_->host_of(*this, b), links, &r.latency);
+    double latency = 0;
+    impl_->host_of(*this, a)->route_to(impl_->host_of(*this, b), links, &latency);
+    // CM02: the penalty is the route's latency (plus weight-S over each
+    // link's bandwidth), the bound its narrowest link and TCP-gamma over
+    // twice the latency, the latency paid times the latency factor.
+    double penalty = latency;
     for (const sg4::Link* l : links) {
-      r.narrowest = std::min(r.narrowest, l->get_bandwidth());
+      r.bound = std::min(r.bound, l->get_bandwidth());
+      if (net.weight_s > 0)
+        penalty += net.weight_s / l->get_bandwidth();
       if (l->get_sharing_policy() == sg4::Link::SharingPolicy::FATPIPE)
         continue; // every flow gets its whole bandwidth
-      const auto [at, fresh] = net.index.emplace(l, static_cast<uint32_t>(net.links.size()));
+      const auto [at, fresh] = net.index.emplace(l, static_cast<uint32_t>(net.flows.link_count()));
       if (fresh)
-        net.links.push_back({l->get_bandwidth(), 0, 0, 0, {}});
+        net.flows.add_link(l->get_bandwidth());
       r.shared.push_back(at->second);
     }
+    if (latency > 0 && net.tcp_gamma > 0)
+      r.bound = std::min(r.bound, net.tcp_gamma / (2 * latency));
+    r.penalty = penalty > 0 ? penalty : 1.0;
+    r.latency = latency * net.latency_factor;
     it = net.routes.emplace(key, std::move(r)).first;
   }
-  // Its weight on every link of its route is 1 / its route's latency:
-  // CM02 shares a link among flows in inverse proportion to their sharing
-  // penalty, the sum of their route's latencies (a flow of no latency: 1).
   const FastRoute& r = it->second;
   const double size = static_cast<double>(bytes);
-  const double from = now + r.latency; // CM02: the latency first, then the bytes
-  net.messages.push_back({from + size / r.narrowest, packet});
-  const double weight = 1.0 / (r.latency > 0 ? r.latency : 1.0);
-  for (const uint32_t l : r.shared) {
-    FastLink& link = net.links[l];
-    net.advance(link, std::max(from, link.t));
-    net.join(link, id, size, weight);
-  }
+  const auto id = static_cast<uint32_t>(net.messages.size());
+  const uint32_t flow = net.flows.add_flow(now + r.latency, r.shared, r.penalty, r.bound, size);
+  net.message_of.resize(std::max<size_t>(net.message_of.size(), flow + 1));
+  net.message_of[flow] = id;
+  net.messages.push_back({packet, flow, true, false, 0});
+  if (packet)
+    net.inbox[b][box].push_back(id);
   if (alone)
-    *alone = r.latency + size / r.narrowest;
+    *alone = r.latency + size / r.bound;
+  if (r.latency <= 0)
+    net.sync(now); // it joins now
+  net.rearm();
   return id;
 }
 
-void MimdMachine::fast_wait(uint32_t m) {
-  const FastNet& net = impl_->fast;
-  double reached = now_s();
-  while (net.messages[m].arrival() > reached) { // a later put may have moved it: look again
-    reached = net.messages[m].arrival();
-    sg4::this_actor::sleep_until(reached);
+void MimdMachine::fast_wait(uint32_t pe, uint32_t m) {
+  FastNet& net = impl_->fast;
+  net.sync(now_s());
+  while (!net.messages[m].arrived) { // the timer wakes it when it has
+    net.waiters.emplace(m, pe);
+    sg4::this_actor::suspend();
   }
 }
 
@@ -318,7 +322,7 @@ std::unique_ptr<Packet> MimdMachine::fast_get(uint32_t pe, uint32_t box) {
   // The first put, once it has arrived: a SimGrid mailbox with a permanent
   // receiver hands its communications over in the order they were put.
   const uint32_t m = q.front();
-  fast_wait(m);
+  fast_wait(pe, m);
   q.pop_front();
   std::unique_ptr<Packet> p(net.messages[m].packet);
   net.messages[m].packet = nullptr;
@@ -423,9 +427,8 @@ void MimdMachine::put(uint32_t pe, uint32_t dst, uint32_t box, std::unique_ptr<P
   if (fidelity_ == Fidelity::fast) {
     double alone = 0;
     sends.impl_->start_s.push_back(now_s());
-    const uint32_t m = fast_message(pe, dst, wire_bytes, raw, &alone);
+    const uint32_t m = fast_message(pe, dst, wire_bytes, raw, &alone, box);
     FastNet& net = impl_->fast;
-    net.inbox[dst][box].push_back(m);
     sends.impl_->fast.push_back(m);
     sends.impl_->fast_alone_s.push_back(alone);
     if (net.waiting[dst] == box + 1) {
@@ -466,8 +469,8 @@ void MimdMachine::wait_sends(uint32_t pe, PendingSends& sends) {
     sends.impl_->alone_s.clear();
     auto& fast = sends.impl_->fast;
     for (size_t i = 0; i < fast.size(); ++i) {
-      fast_wait(fast[i]);
-      const double took = impl_->fast.messages[fast[i]].arrival() - sends.impl_->start_s[i];
+      fast_wait(pe, fast[i]);
+      const double took = impl_->fast.messages[fast[i]].arrival - sends.impl_->start_s[i];
       beyond = std::max(beyond, took - sends.impl_->fast_alone_s[i]);
     }
     fast.clear();
@@ -498,9 +501,12 @@ std::unique_ptr<Packet> MimdMachine::get(uint32_t pe, uint32_t box) {
 
 bool MimdMachine::ready(uint32_t pe, uint32_t box) const {
   if (fidelity_ == Fidelity::fast) {
-    const FastNet& net = impl_->fast;
+    FastNet& net = impl_->fast;
     const std::deque<uint32_t>& q = net.inbox.at(pe).at(box);
-    return !q.empty() && net.messages[q.front()].arrival() <= now_s() + arrival_slack_s; // as a mailbox's front
+    if (q.empty())
+      return false;
+    net.sync(now_s());
+    return net.messages[q.front()].arrived; // as a mailbox's front
   }
   return impl_->boxes.at(pe).at(box)->ready();
 }
@@ -516,7 +522,7 @@ void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, co
   const bool fast = fidelity_ == Fidelity::fast;
   if (!ideal_.network) {
     if (fast)
-      fast_wait(fast_message(pe, dst, request_bytes_, nullptr, nullptr));
+      fast_wait(pe, fast_message(pe, dst, request_bytes_, nullptr, nullptr));
     else
       start_sendto(here, there, request_bytes_, cat)->wait();
   }
@@ -524,7 +530,7 @@ void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, co
     at_target();
   if (!ideal_.network) {
     if (fast)
-      fast_wait(fast_message(dst, pe, reply, nullptr, nullptr));
+      fast_wait(pe, fast_message(dst, pe, reply, nullptr, nullptr));
     else
       start_sendto(there, here, reply, cat)->wait();
   }
@@ -579,9 +585,30 @@ void MimdMachine::start_pes(const Program& program, std::exception_ptr& failure)
   FastNet& net = impl_->fast;
   net.drop_packets();
   net.messages.clear();
-  for (FastLink& l : net.links) {
-    l.active.clear();
-    l.t = l.v = l.weights = 0;
+  net.message_of.clear();
+  net.waiters.clear();
+  net.flows.clear_flows();
+  net.armed = FastNetwork::never;
+  net.mutex = nullptr;
+  net.wake = nullptr;
+  if (fidelity_ == Fidelity::fast) {
+    // The timer: runs the flows to their next event, when it wakes the PEs
+    // whose messages arrived (FastNet::sync); a daemon, gone with the PEs.
+    net.mutex = sg4::Mutex::create();
+    net.wake = sg4::ConditionVariable::create();
+    sg4::Actor::create("fast-network", impl_->hosts.front(), [this] {
+      sg4::Actor::self()->daemonize();
+      FastNet& n = impl_->fast;
+      std::unique_lock<sg4::Mutex> lock(*n.mutex);
+      for (;;) {
+        n.sync(now_s());
+        n.armed = n.flows.next_event();
+        if (n.armed == FastNetwork::never)
+          n.wake->wait(lock);
+        else
+          n.wake->wait_until(lock, n.armed);
+      }
+    });
   }
   for (uint32_t pe = 0; pe < pes_; ++pe)
     sg4::Actor::create("pe" + std::to_string(pe), impl_->host_of(*this, pe), [this, &program, &failure, pe] {

@@ -21,9 +21,10 @@
 //
 // Two fidelities (docs/model.md, "MIMD fidelities"): the reference times
 // every message as its own SimGrid communication, shared by max-min with
-// whatever else is in flight; the fast one times it without SimGrid, each
-// link shared equally by the messages crossing it (MimdMachine::set_fidelity). Computing, barriers and the counts are the
-// same in both.
+// whatever else is in flight; the fast one times it without SimGrid
+// communications, by the same weighted max-min sharing solved in our own
+// code (fast_network.hpp; MimdMachine::set_fidelity). Computing, barriers
+// and the counts are the same in both.
 #pragma once
 
 #include <array>
@@ -155,8 +156,8 @@ public:
   const IdealParts& ideal() const { return ideal_; }
 
   // How messages are timed: reference, one SimGrid communication a message
-  // (max-min sharing); fast, each link shared equally by the messages
-  // crossing it, no SimGrid communication (docs/model.md). Call it outside a run.
+  // (max-min sharing); fast, the same sharing solved by FastNetwork, no
+  // SimGrid communication (docs/model.md). Call it outside a run.
   void set_fidelity(Fidelity f);
   Fidelity fidelity() const { return fidelity_; }
 
@@ -194,9 +195,10 @@ private:
   }
 
   // The fast fidelity: a message of `bytes` put now from a to b (its id),
-  // and its time alone on its route; waiting until it has arrived.
-  uint32_t fast_message(uint32_t a, uint32_t b, uint64_t bytes, Packet* packet, double* alone);
-  void fast_wait(uint32_t message);
+  // and its time alone on its route, a packet put in b's mailbox `box`; PE
+  // pe waiting until it has arrived.
+  uint32_t fast_message(uint32_t a, uint32_t b, uint64_t bytes, Packet* packet, double* alone, uint32_t box = 0);
+  void fast_wait(uint32_t pe, uint32_t message);
   // The fast fidelity's receive: the earliest packet in (pe, box), waiting for one.
   std::unique_ptr<Packet> fast_get(uint32_t pe, uint32_t box);
 
