@@ -57,7 +57,6 @@ constexpr uint32_t transfer_tag = 1u << 30;
 
 // What lives in one PE's memory during the frame.
 struct PeState {
-  LocalBlock block;                 // its block of the classified volume, with the halo
   std::vector<HeldNode> work;       // the work list: voxels as 1-voxel nodes (variant 0) or octree nodes
   uint32_t head = 0, tail = 0;      // work[head, tail) not yet taken: the owner takes at head, thieves at tail
   std::vector<SampleRecord> samples; // its screen block, by slot: the samples sent to it
@@ -157,7 +156,7 @@ struct Frame {
       : machine(m), layout(l), volume(v), classified(cl), options(o), variant(var), threshold(thr), mimd(mo),
         pes(m.pe_count()), voxels_per_pe(l.voxels_per_pe()), rotation(rotation_matrix(view)),
         centre(volume_centre(l.vol)), assignment(make_assignment(l.vol, view)), filter(o.filter),
-        halo(frame_halo(o, l)), cost(KernelCosts::from(m.spec())),
+        halo(frame_halo(o, l)), blocks(l, cl, halo), cost(KernelCosts::from(m.spec())),
         sample_cycles(cost.sample(o.filter)),
         request_bytes(static_cast<uint64_t>(m.spec().integer("remote_request_bytes"))), pe(pes) {
     if (o.precomposite) {
@@ -181,6 +180,12 @@ struct Frame {
   const Assignment assignment;
   const Filter filter;
   const int64_t halo; // the halo width used: the option, at most a block's smallest side
+  // Every PE's block of the classified volume with its halo, as one store
+  // of the volume (PeBlocks): a block's halo, once exchanged, holds its
+  // neighbours' voxels, which the store holds from the start. The halo
+  // exchange's messages carry their bytes on the wire only; no PE reads its
+  // halo before its exchange has ended.
+  const PeBlocks blocks;
   // The platform's cycle costs, read once (the work loop uses them per item).
   const KernelCosts cost;
   const uint64_t sample_cycles; // one sample with the frame's filter

@@ -8,6 +8,10 @@
 #include <string>
 #include <utility>
 
+#include <fstream>
+
+#include <simgrid/s4u/Engine.hpp>
+
 #include "compositing.hpp"
 #include "errors.hpp"
 #include "geometry.hpp"
@@ -87,7 +91,6 @@ void Frame::preprocess(uint32_t p) {
     machine.compute(p, cost.quantise_normal * voxels_per_pe, "quantise_normal");
   else if (options.shading)
     machine.compute(p, cost.shade * voxels_per_pe * std::max<uint32_t>(1, options.lights), "shade");
-  pe[p].block = own_block(layout, classified, p, halo);
   exchange_halo(p);
   build_work_list(p);
   pe[p].tail = static_cast<uint32_t>(pe[p].work.size());
@@ -133,7 +136,7 @@ OctreeOptions Frame::octree_options(uint32_t p, const std::vector<uint8_t>& valu
 }
 
 void Frame::exchange_halo(uint32_t p) {
-  LocalBlock& lb = pe[p].block;
+  const LocalBlock& lb = blocks[p];
   for (int axis = 0; axis < 3; ++axis) {
     PendingSends sends;
     uint32_t expected = 0;
@@ -148,11 +151,7 @@ void Frame::exchange_halo(uint32_t p) {
       const uint32_t dst = layout.pe_of_block(b[0], b[1], b[2]);
       const HaloBox hb = halo_send_box(lb, layout, axis, sign);
       auto pk = std::make_unique<Packet>();
-      append_pod(pk->data, hb);
-      for (int64_t z = hb.lo[2]; z < hb.hi[2]; ++z)
-        for (int64_t y = hb.lo[1]; y < hb.hi[1]; ++y)
-          for (int64_t x = hb.lo[0]; x < hb.hi[0]; ++x)
-            append_pod(pk->data, lb.at(x, y, z));
+      append_pod(pk->data, hb); // the box; its voxels are the store's (Frame::blocks)
       machine.compute(p, cost.memory_word * 2 * hb.count(), "halo_pack");
       // With table shading each voxel's 16-bit normal index travels beside its values.
       const uint64_t bytes = hb.count() * (sizeof(Voxel2) + (options.table_shading ? 2 : 0));
@@ -164,10 +163,6 @@ void Frame::exchange_halo(uint32_t p) {
       auto pk = machine.get(p, box);
       size_t off = 0;
       const auto hb = read_pod<HaloBox>(pk->data, off);
-      for (int64_t z = hb.lo[2]; z < hb.hi[2]; ++z)
-        for (int64_t y = hb.lo[1]; y < hb.hi[1]; ++y)
-          for (int64_t x = hb.lo[0]; x < hb.hi[0]; ++x)
-            lb.ref(x, y, z) = read_pod<Voxel2>(pk->data, off);
       machine.compute(p, cost.memory_word * 2 * hb.count(), "halo_unpack");
     }
     machine.wait_sends(p, sends);
@@ -410,6 +405,22 @@ void check_memory(const MimdMachine& m, const Layout& layout, const Classified& 
 
 using namespace mimd_detail;
 
+namespace {
+
+// SimGrid puts a guard page below each actor's stack (contexts/guard-size),
+// which makes two memory mappings an actor: past the kernel's limit
+// (/proc/sys/vm/max_map_count, 65530 by default), at about 32,000 PEs,
+// SimGrid stops ("Failed to protect stack"). Frames with that many actors
+// run without the guard pages; the simulated results do not depend on them.
+void drop_stack_guards_beyond_map_limit(uint32_t actors) {
+  uint64_t limit = 65530;
+  std::ifstream("/proc/sys/vm/max_map_count") >> limit;
+  if (2 * uint64_t{actors} + 4096 > limit)
+    simgrid::s4u::Engine::set_config("contexts/guard-size:0");
+}
+
+} // namespace
+
 uint64_t mimd_pending_bytes(const FrameOptions& opt, const Layout& layout, int64_t halo) {
   const uint64_t v = layout.voxels_per_pe();
   return v * sizeof(SampleRecord) + (opt.precomposite ? v * sizeof(PendingSample) : 0) +
@@ -426,6 +437,7 @@ FrameResult render_mimd(Simulation& sim, const Layout& layout, const Volume& vol
   m.set_mailboxes(box_names());
   m.clear_stats();
   const double t0 = m.now_s();
+  drop_stack_guards_beyond_map_limit(m.pe_count());
   sim.run_mimd([&f](MimdMachine&, uint32_t pe) { f.program(pe); });
   FrameResult r = f.result(t0);
   if (report)

@@ -91,8 +91,8 @@ Voxel2 Frame::sample_held(uint32_t p, const HeldNode& it, const SamplePoint& sp)
     if (!in_volume(dims, q))
       continue; // outside the volume: reads 0
     const int64_t x = q[0], y = q[1], z = q[2];
-    if (pe[p].block.contains(x, y, z)) {
-      corner[k] = pe[p].block.at(x, y, z);
+    if (blocks[p].contains(x, y, z)) {
+      corner[k] = blocks[p].at(x, y, z);
       continue;
     }
     // Beyond the halo: a remote get from the owner.
