@@ -49,7 +49,7 @@ double FastNetwork::next_event() {
 }
 
 void FastNetwork::bring(Flow& f) const {
-  if (f.since < clock_) {
+  if (f.since < clock_ && f.rate > 0) {
     f.remaining = std::max(0.0, f.remaining - f.rate * (clock_ - f.since));
     f.since = clock_;
   }
@@ -66,7 +66,9 @@ void FastNetwork::activate(uint32_t id) {
     route_pos_[k] = static_cast<uint32_t>(l.flows.size());
     l.flows.push_back(id);
     l.slot.push_back(k);
+    l.bounds += f.bound;
   }
+  f.rate = -1; // not solved yet: never frozen
   if (f.count == 0) { // no shared link: its bound alone
     f.rate = f.bound;
     f.end = clock_ + f.remaining / f.rate;
@@ -88,6 +90,7 @@ void FastNetwork::finish(uint32_t id, double at) {
     route_pos_[last_slot] = pos;
     l.flows.pop_back();
     l.slot.pop_back();
+    l.bounds = l.flows.empty() ? 0 : l.bounds - f.bound;
   }
   const uint32_t moved = active_.back();
   active_[f.active_at] = moved;
@@ -104,6 +107,7 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
     clock_ = std::max(clock_, next);
     const double upto = next + merge_s_;
     seeds.clear();
+    double below = never; // the flows of lower levels keep their rates (solve)
     // The flows due within merge_s end now, in the order they were due.
     while (!ends_.empty() && ends_.top().first <= upto) {
       const auto [at, id] = ends_.top();
@@ -113,6 +117,7 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
         continue; // replaced by a later solve
       for (uint32_t k = f.first; k < f.first + f.count; ++k)
         seeds.push_back(route_[k]);
+      below = std::min(below, f.rate * f.penalty); // its level
       finish(id, clock_);
       ended(id, clock_);
     }
@@ -121,10 +126,20 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
       joins_.pop();
       activate(id);
       const Flow& f = flows_[id];
-      for (uint32_t k = f.first; k < f.first + f.count; ++k)
+      double lowest = f.bound * f.penalty; // no lower than its level will be
+      for (uint32_t k = f.first; k < f.first + f.count; ++k) {
         seeds.push_back(route_[k]);
+        const Link& l = links_[route_[k]];
+        if (contended(l)) {
+          double weights = 0;
+          for (const uint32_t o : l.flows)
+            weights += 1.0 / flows_[o].penalty;
+          lowest = std::min(lowest, l.capacity / weights);
+        }
+      }
+      below = std::min(below, lowest);
     }
-    solve(seeds);
+    solve(seeds, below);
   }
   clock_ = std::max(clock_, t);
   // Keep the heap of ends near the active flows' number.
@@ -138,36 +153,41 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
   }
 }
 
-void FastNetwork::solve(const std::vector<uint32_t>& seed_links) {
-  // The component: links and flows reachable from the seeds.
+void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
+  // Frozen: a flow whose level (rate x penalty) is below `below` (by more
+  // than rounding); a new flow never is.
+  const double freeze = below * (1 - 1e-12);
+  const auto frozen = [&](const Flow& f) { return f.rate >= 0 && f.rate * f.penalty < freeze; };
+  // The component: the flows on the seed links, and those reachable from
+  // them through contended links; the contended links among them.
   ++mark_;
   comp_links_.clear();
   comp_flows_.clear();
   stack_.clear();
-  for (const uint32_t l : seed_links)
-    if (links_[l].mark != mark_) {
-      links_[l].mark = mark_;
-      stack_.push_back(l);
+  const auto visit_link = [&](uint32_t li) {
+    if (links_[li].mark != mark_) {
+      links_[li].mark = mark_;
+      stack_.push_back(li);
     }
+  };
+  for (const uint32_t l : seed_links)
+    visit_link(l);
   while (!stack_.empty()) {
     const uint32_t li = stack_.back();
     stack_.pop_back();
-    if (links_[li].flows.empty())
-      continue;
-    comp_links_.push_back(li);
-    for (const uint32_t id : links_[li].flows) {
+    const Link& here = links_[li];
+    const bool coupling = contended(here);
+    if (coupling)
+      comp_links_.push_back(li);
+    for (const uint32_t id : here.flows) {
       Flow& f = flows_[id];
-      if (f.mark == mark_)
+      if (f.mark == mark_ || frozen(f))
         continue;
       f.mark = mark_;
       comp_flows_.push_back(id);
-      for (uint32_t k = f.first; k < f.first + f.count; ++k) {
-        Link& o = links_[route_[k]];
-        if (o.mark != mark_) {
-          o.mark = mark_;
-          stack_.push_back(route_[k]);
-        }
-      }
+      for (uint32_t k = f.first; k < f.first + f.count; ++k)
+        if (contended(links_[route_[k]]))
+          visit_link(route_[k]);
     }
   }
   if (comp_flows_.empty())
@@ -177,39 +197,67 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links) {
 
   // Progressive filling: lambda grows; flow f runs at lambda / penalty_f.
   using Level = std::pair<double, uint64_t>; // lambda, link << 32 | version
-  std::priority_queue<Level, std::vector<Level>, std::greater<>> full;
+  std::vector<Level> levels;
+  levels.reserve(comp_links_.size());
   const auto level_of = [](const Link& l) { return std::max(0.0, l.left) / l.weights; };
   for (const uint32_t li : comp_links_) {
     Link& l = links_[li];
     l.left = l.capacity;
     l.weights = 0;
-    for (const uint32_t id : l.flows)
-      l.weights += 1.0 / flows_[id].penalty;
-    l.unfixed = static_cast<uint32_t>(l.flows.size());
+    l.unfixed = 0;
+    for (const uint32_t id : l.flows) {
+      const Flow& f = flows_[id];
+      if (f.mark != mark_) { // frozen: its rate stays
+        l.left -= f.rate;
+      } else {
+        l.weights += 1.0 / f.penalty;
+        ++l.unfixed;
+      }
+    }
+    l.solving = mark_;
+    l.dirty = false;
     ++l.version;
-    full.emplace(level_of(l), uint64_t{li} << 32 | l.version);
+    levels.emplace_back(level_of(l), uint64_t{li} << 32 | l.version);
   }
+  std::priority_queue<Level, std::vector<Level>, std::greater<>> full(std::greater<>(), std::move(levels));
   bounded_.clear();
   for (const uint32_t id : comp_flows_) {
     Flow& f = flows_[id];
     bring(f);
-    f.rate = -1; // unfixed
-    if (f.bound < never)
+    bool limited = false; // by a contended link
+    for (uint32_t k = f.first; k < f.first + f.count && !limited; ++k)
+      limited = links_[route_[k]].solving == mark_;
+    f.rate = limited ? -1 : f.bound; // -1: unfixed
+    if (limited && f.bound < never)
       bounded_.emplace_back(f.bound * f.penalty, id);
   }
   std::sort(bounded_.begin(), bounded_.end());
   size_t next_bounded = 0;
   double lambda = 0;
+  // Fixing a flow takes its rate from its links; their levels are pushed
+  // again once a batch of fixes is done (push_dirty).
   const auto fix = [&](uint32_t id, double rate) {
     Flow& f = flows_[id];
     f.rate = rate;
     const double w = 1.0 / f.penalty;
     for (uint32_t k = f.first; k < f.first + f.count; ++k) {
-      const uint32_t li = route_[k];
-      Link& l = links_[li];
+      Link& l = links_[route_[k]];
+      if (l.solving != mark_)
+        continue; // not contended: it limits nothing
       l.left -= rate;
       l.weights -= w;
-      if (--l.unfixed == 0)
+      --l.unfixed;
+      if (!l.dirty) {
+        l.dirty = true;
+        dirty_.push_back(route_[k]);
+      }
+    }
+  };
+  const auto push_dirty = [&] {
+    for (const uint32_t li : dirty_) {
+      Link& l = links_[li];
+      l.dirty = false;
+      if (l.unfixed == 0)
         continue;
       if (!(l.weights > 0)) { // rounding: sum the unfixed again
         l.weights = 0;
@@ -220,6 +268,7 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links) {
       ++l.version;
       full.emplace(level_of(l), uint64_t{li} << 32 | l.version);
     }
+    dirty_.clear();
   };
   for (;;) {
     while (!full.empty()) { // drop stale levels
@@ -239,6 +288,7 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links) {
       const uint32_t id = bounded_[next_bounded++].second;
       lambda = std::max(lambda, by_bound);
       fix(id, flows_[id].bound);
+      push_dirty();
       continue;
     }
     const uint32_t li = static_cast<uint32_t>(full.top().second >> 32);
@@ -250,6 +300,7 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links) {
       if (flows_[id].rate < 0)
         fix(id, std::min(flows_[id].bound, lambda / flows_[id].penalty));
     }
+    push_dirty();
   }
   for (const uint32_t id : comp_flows_) {
     Flow& f = flows_[id];

@@ -12,7 +12,10 @@
 // a flow joins or ends, as SimGrid's solver does. Only the flows that share
 // links, directly or through others, with a flow that joined or ended are
 // solved again (a connected component of the flow-link graph): the others
-// keep their rates, as they would in a whole solve.
+// keep their rates, as they would in a whole solve. A link whose flows'
+// bounds sum to no more than its capacity can limit none of them (each
+// flow's bound is at most its narrowest link): it neither joins flows into
+// one component nor enters the solve.
 //
 // No SimGrid, no clock of its own beyond the times it is given: the caller
 // (MimdMachine) runs it up to its simulation's clock and wakes whoever waits
@@ -79,16 +82,24 @@ private:
     double capacity = 0;
     std::vector<uint32_t> flows; // active flows on it
     std::vector<uint32_t> slot;  // their entry in route_
+    double bounds = 0;           // the sum of their bounds: above the capacity, the link is contended
     // solve()'s scratch
     double left = 0, weights = 0;
-    uint32_t unfixed = 0, mark = 0, version = 0;
+    uint32_t unfixed = 0, mark = 0, version = 0, solving = 0;
+    bool dirty = false;
   };
 
   void activate(uint32_t f);
   void finish(uint32_t f, double at);
-  // Solves the rates of the flows connected to `seeds` (their links).
-  void solve(const std::vector<uint32_t>& seed_links);
+  // Solves the rates of the flows connected to `seeds` (their links),
+  // those of levels (rate x penalty) below `below` left as they are: a flow
+  // that ends at level L, or joins where no flow can be fixed below L,
+  // changes nothing that progressive filling fixes below L.
+  void solve(const std::vector<uint32_t>& seed_links, double below);
   void bring(Flow& f) const; // f's remaining brought to clock_
+  // A link whose flows' bounds fit in its capacity limits none of them and
+  // couples none: the solve leaves it out.
+  static bool contended(const Link& l) { return l.bounds > l.capacity * (1 + 1e-9); }
 
   double merge_s_;
   double clock_ = 0;
@@ -103,7 +114,7 @@ private:
   uint32_t mark_ = 0;
   uint64_t solves_ = 0, flows_solved_ = 0;
   // solve()'s scratch
-  std::vector<uint32_t> comp_links_, comp_flows_, stack_;
+  std::vector<uint32_t> comp_links_, comp_flows_, stack_, dirty_;
   std::vector<std::pair<double, uint32_t>> bounded_;
 };
 
