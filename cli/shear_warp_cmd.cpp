@@ -16,13 +16,15 @@
 #include "render.hpp"
 #include "scene.hpp"
 #include "shear_warp.hpp"
+#include "shear_warp_mimd.hpp"
+#include "simulation.hpp"
 
 namespace pwsim::cli {
 
 namespace {
 
 struct ShearWarpArgs {
-  std::string scene, volume, view, image, json;
+  std::string scene, volume, view, image, json, platform;
   std::vector<std::string> sets;
   bool rle = false, premultiplied = false, no_correction = false, no_clip = false, no_reference = false;
   double termination = 1.0;
@@ -60,7 +62,32 @@ int run(const ShearWarpArgs& a) {
   o.opacity_correction = !a.no_correction;
   o.clip_depth = !a.no_clip;
   ShearWarpStats st;
-  const Image img = shear_warp(cls, sc.view_deg, o, &st);
+  Image img = shear_warp(cls, sc.view_deg, o, &st);
+  nlohmann::json machine;
+  if (!a.platform.empty()) {
+    // The distributed-memory formulation on a MIMD platform (shear_warp_mimd.hpp).
+    if (o.rle || !o.clip_depth || o.premultiplied || !o.opacity_correction)
+      throw InputError("shear-warp --platform: the parallel program takes pwsim's choices only (no --rle, "
+                       "--premultiplied, --no-opacity-correction or --no-depth-clip)");
+    Simulation sim(a.platform);
+    if (!sim.mimd())
+      throw InputError("shear-warp --platform " + a.platform + ": a MIMD platform is needed (the parallel "
+                       "shear-warp is an actor program per PE)");
+    FrameOptions fo;
+    fo.early_termination = o.termination;
+    MimdReport rep;
+    const FrameResult fr = render_shear_warp_mimd(sim, cls, sc.view_deg, fo, &rep);
+    img = fr.image;
+    machine = {{"file", a.platform},
+               {"pes", sim.mimd_machine().pe_count()},
+               {"time_s",
+                {{"rotation", fr.rotation_s}, {"compositing", fr.compositing_s},
+                 {"total", fr.rotation_s + fr.compositing_s}}},
+               {"messages", fr.sample_sends.messages},
+               {"bytes", fr.sample_sends.bytes},
+               {"busy_max_s", rep.busy_max_s},
+               {"busy_mean_s", rep.busy_mean_s}};
+  }
   const ShearWarpFactors f = shear_warp_factors(cls.dims, sc.view_deg);
   nlohmann::json out{{"pwsim_version", version()},
                      {"volume", {{"source", sc.volume_source}, {"dims", cls.dims}}},
@@ -79,6 +106,7 @@ int run(const ShearWarpArgs& a) {
                        {"warp_pixels", st.warp_pixels}}},
                      {"image", {{"width", img.width()}, {"height", img.height()}, {"float_digest", image_digest(img)}}},
                      {"wall_s", st.wall_s},
+                     {"machine", machine},
                      {"command_line", command_line()}};
   if (!a.no_reference) {
     const Image ref = raycast(cls, sc.view_deg, filter_name(sc.render.filter));
@@ -99,6 +127,12 @@ int run(const ShearWarpArgs& a) {
               version(), sc.volume_source.c_str(), v[0], v[1], v[2], "xyz"[f.principal], f.width, f.height,
               static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.skipped_by_rle),
               static_cast<unsigned long long>(st.terminated));
+  if (!machine.is_null())
+    std::printf("  on %s (%u PEs): rotation %.6f s, compositing %.6f s, total %.6f s; %llu messages, %llu bytes\n",
+                a.platform.c_str(), machine["pes"].get<uint32_t>(), machine["time_s"]["rotation"].get<double>(),
+                machine["time_s"]["compositing"].get<double>(), machine["time_s"]["total"].get<double>(),
+                static_cast<unsigned long long>(machine["messages"].get<uint64_t>()),
+                static_cast<unsigned long long>(machine["bytes"].get<uint64_t>()));
   if (!a.no_reference)
     std::printf("  vs ray caster: RMSE(8-bit) %.4f, PSNR %.1f dB\n", out["image"]["rmse_vs_reference"].get<double>(),
                 out["image"]["psnr_db_vs_reference"].get<double>());
@@ -113,6 +147,9 @@ Runner add_shear_warp(CLI::App& app) {
   app.add_option("--volume", a->volume, "volume: a built-in (box64, brain64, brainsmall64, ...) or a file; overrides the scene");
   app.add_option("--view", a->view, "view rotation RX,RY,RZ in degrees; overrides the scene");
   app.add_option("--set", a->sets, "SECTION.KEY=VALUE: one scene value, as in the file (repeatable)");
+  app.add_option("--platform", a->platform,
+                 "a MIMD platform: run the parallel shear-warp on it (slabs, binary-tree compositing) and report "
+                 "its simulated time");
   app.add_option("--image", a->image, "write the image: PNG (8-bit), or .exr / .tif (float C and A)");
   app.add_option("--json", a->json, "write the factorisation, the work and the comparison as JSON");
   app.add_flag("--rle", a->rle, "skip samples whose four voxels are all transparent (run-length coded slices; "

@@ -234,3 +234,8 @@ pwsim_test(test_shear_warp test_shear_warp.cpp)
 target_link_libraries(test_shear_warp PRIVATE pwsim_inputs)
 target_compile_definitions(test_shear_warp PRIVATE PWSIM_VOLPACK_RENDER="$<TARGET_FILE:volpack_render>")
 add_dependencies(test_shear_warp volpack_render)
+
+# Parallel shear-warp on the MIMD machines: its image against the
+# sequential one at several PE counts, its messages against the tree's closed form.
+pwsim_test(test_shear_warp_mimd test_shear_warp_mimd.cpp)
+target_link_libraries(test_shear_warp_mimd PRIVATE pwsim_inputs pwsim_mimd pwsim_test_harness)
