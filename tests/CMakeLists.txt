@@ -239,3 +239,8 @@ add_dependencies(test_shear_warp volpack_render)
 # sequential one at several PE counts, its messages against the tree's closed form.
 pwsim_test(test_shear_warp_mimd test_shear_warp_mimd.cpp)
 target_link_libraries(test_shear_warp_mimd PRIVATE pwsim_inputs pwsim_mimd pwsim_test_harness)
+
+# The MIMD fast fidelity's network alone, and frames with it against the
+# reference on 16- and 64-PE tori, fat trees and dragonflies.
+pwsim_test(test_mimd_fast_network test_mimd_fast_network.cpp)
+target_link_libraries(test_mimd_fast_network PRIVATE pwsim_algorithms pwsim_test_harness)

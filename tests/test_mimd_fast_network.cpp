@@ -1,0 +1,150 @@
+// The MIMD fast fidelity's network (model/fast_network.hpp) on its own, and
+// frames with it against the reference (one SimGrid communication per
+// message) on small machines of every MIMD family.
+//
+// The machines of 16 and 64 PEs not shipped in platforms/ are in
+// tests/mimd_platforms/, written by `platforms/gen_platforms.py machine
+// --base B --set ...` as experiments/bench_mimd_scale.py writes them
+// (torus-64: t3d-256 with torus_dims=4,4,2; fat-tree-16 and -64: cs2-256
+// with 4-ary fat_tree_parameters of 2 and 3 levels; dragonfly-64:
+// dragonfly-256 with dragonfly_parameters=2,1;2,1;4,1;4).
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "fast_network.hpp"
+#include "harness.hpp"
+#include "render.hpp"
+#include "simulation.hpp"
+
+using namespace pwsim;
+using nlohmann::json;
+
+namespace {
+
+// Runs `net` until nothing is left; each flow's end.
+std::vector<double> ends(FastNetwork& net) {
+  std::vector<double> at(net.flow_count(), -1);
+  for (double t = net.next_event(); t < FastNetwork::never; t = net.next_event())
+    net.advance_to(t, [&](uint32_t f, double when) { at[f] = when; });
+  return at;
+}
+
+} // namespace
+
+// Max-min, not each link on its own: flow 1 on link A, flow 2 on A and B,
+// flows 3 and 4 on B (capacity 1, penalty 1, 1 byte each). B gives 2, 3, 4
+// a third each; A then gives flow 1 the two thirds flow 2 leaves (a link's
+// own fair share would give it a half). Flow 1 ends at 1.5; the others at
+// 3 (B's share does not change when flow 1 ends). Exact in binary floating
+// point to rounding: 1e-12.
+TEST(FastNetwork, SharesByMaxMinNotLinkByLink) {
+  FastNetwork net;
+  const uint32_t a = net.add_link(1), b = net.add_link(1);
+  net.add_flow(0, {a}, 1, 10, 1);
+  net.add_flow(0, {a, b}, 1, 10, 1);
+  net.add_flow(0, {b}, 1, 10, 1);
+  net.add_flow(0, {b}, 1, 10, 1);
+  const std::vector<double> at = ends(net);
+  EXPECT_NEAR(at[0], 1.5, 1e-12);
+  for (int f : {1, 2, 3})
+    EXPECT_NEAR(at[f], 3.0, 1e-12) << f;
+}
+
+// CM02's weights: on one link of capacity 3, a flow of penalty 1 and one
+// of penalty 2 run at 2 and 1 (rate = lambda / penalty); with 2 bytes
+// each, the first ends at 1, the second then alone at 3 B/s, at 1 + 1/3.
+// A flow's bound holds it below its share: bound 1 on a link of 4 with a
+// second flow leaves that one 3. And a flow joins at its join time.
+TEST(FastNetwork, PenaltiesBoundsAndJoins) {
+  {
+    FastNetwork net;
+    const uint32_t l = net.add_link(3);
+    net.add_flow(0, {l}, 1, 10, 2);
+    net.add_flow(0, {l}, 2, 10, 2);
+    const std::vector<double> at = ends(net);
+    EXPECT_NEAR(at[0], 1.0, 1e-12);
+    EXPECT_NEAR(at[1], 1.0 + 1.0 / 3, 1e-12);
+  }
+  {
+    FastNetwork net;
+    const uint32_t l = net.add_link(4);
+    net.add_flow(0, {l}, 1, 1, 1);
+    net.add_flow(0, {l}, 1, 10, 3);
+    const std::vector<double> at = ends(net);
+    EXPECT_NEAR(at[0], 1.0, 1e-12);
+    EXPECT_NEAR(at[1], 1.0, 1e-12);
+  }
+  {
+    FastNetwork net;
+    const uint32_t l = net.add_link(2);
+    net.add_flow(0, {l}, 1, 10, 2);   // alone at 2 until 0.5, then at 1
+    net.add_flow(0.5, {l}, 1, 10, 1); // from 0.5 at 1: ends at 1.5
+    const std::vector<double> at = ends(net);
+    EXPECT_NEAR(at[0], 1.5, 1e-12);
+    EXPECT_NEAR(at[1], 1.5, 1e-12);
+  }
+}
+
+namespace {
+
+json frames(const std::string& platform, Fidelity f, const std::string& volume, const std::vector<std::string>& variants,
+            double threshold) {
+  return json::parse(test::run_isolated([&] {
+    SimulationOptions so;
+    so.mimd_fidelity = f;
+    Simulation sim(test::source_path(platform), so);
+    json out = json::array();
+    for (const std::string& v : variants) {
+      RenderRequest req;
+      req.scene.volume_source = volume;
+      req.scene.view_deg = {30, 20, 0};
+      req.scene.threshold = threshold;
+      req.variant = v;
+      req.compare_with_raycaster = false;
+      out.push_back(render(sim, req).report);
+    }
+    return out.dump();
+  }));
+}
+
+} // namespace
+
+// Frames with the fast fidelity against the reference on the torus, the
+// fat tree and the dragonfly at 16 and 64 PEs, box64 and brain64,
+// variants 5 and precomposite: every frame and set-up time within 1 %, the
+// fast fidelity's target (measured here: 7e-4 at most, brain64 on
+// dragonfly-64; what is left is SimGrid's own rounding, its 1e-9 s merging
+// of events and its 1e-5 saturation precision, and the order of events it
+// merges), and every count equal: the network's messages and bytes, the
+// sample records, the nodes and the balancing's moves, which follow the
+// program's clock when a PE's received nodes order its work list.
+TEST(MimdFastNetwork, FramesAgreeWithTheReferenceWithinOnePercentCountsEqual) {
+  const std::vector<std::string> variants = {"5", "precomposite"};
+  for (const char* platform : {"platforms/t3d-16.xml", "tests/mimd_platforms/torus-64.xml",
+                               "tests/mimd_platforms/fat-tree-16.xml", "tests/mimd_platforms/fat-tree-64.xml",
+                               "platforms/dragonfly-16.xml", "tests/mimd_platforms/dragonfly-64.xml"})
+    for (const auto& [volume, threshold] : {std::pair<const char*, double>{"box64", 0}, {"brain64", 97}}) {
+      const json ref = frames(platform, Fidelity::reference, volume, variants, threshold);
+      const json fast = frames(platform, Fidelity::fast, volume, variants, threshold);
+      ASSERT_EQ(ref.size(), variants.size());
+      ASSERT_EQ(fast.size(), variants.size());
+      for (size_t i = 0; i < variants.size(); ++i) {
+        const std::string what = std::string(platform) + " " + volume + " variant " + variants[i];
+        const json &r = ref[i], &f = fast[i];
+        for (const char* t : {"rotation", "compositing", "total", "preprocessing", "load_balancing"}) {
+          const double rv = r["time_s"][t].get<double>(), fv = f["time_s"][t].get<double>();
+          EXPECT_NEAR(fv, rv, 0.01 * rv) << what << " " << t;
+        }
+        for (const char* n : {"messages", "bytes", "sample_records"})
+          EXPECT_EQ(f["network"][n], r["network"][n]) << what << " " << n;
+        EXPECT_EQ(f["nodes"]["total"], r["nodes"]["total"]) << what;
+        EXPECT_EQ(f["nodes"]["max_per_pe"], r["nodes"]["max_per_pe"]) << what;
+        for (const char* n : {"bytes", "nodes_moved", "transfers", "steals"})
+          EXPECT_EQ(f["load_balancing"][n], r["load_balancing"][n]) << what << " " << n;
+      }
+    }
+}
