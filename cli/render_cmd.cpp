@@ -243,6 +243,7 @@ AdmissionOptions lone_admission(const RenderArgs& a, const RenderRequest& req, c
   AdmissionOptions admission = a.admission;
   admission.host_case.lone_without_reference = !req.compare_with_raycaster;
   admission.host_case.lean_platform = so.lean_xnet;
+  admission.refined_after_read = true; // admit_volume, once the volume is read
   return admission;
 }
 
@@ -284,7 +285,11 @@ int run(const RenderArgs& a) {
   so.mimd_fidelity = a.fidelity == "fast" ? Fidelity::fast : Fidelity::reference; // MIMD: reference unless asked
   PlatformSpec spec = load_platform(a.platform, a.machine);
   const AdmissionOptions admission = lone_admission(a, req, so);
-  admit_run(spec, req.scene, {req.variant}, admission); // what the dims decide, before the volume is read
+  const uint64_t have = admit_run(spec, req.scene, {req.variant}, admission); // what the dims decide, before the read
+  // What the volume decides (its octree's nodes), once read and before the heavy work.
+  req.admit_volume = [spec, admission, have, variant = req.variant](const Volume& vol, const Scene& sc, HostTeam* team) {
+    return admit_volume(spec, sc, vol, variant, admission, have, team);
+  };
   // The volume, its classification and the frame's VP plan are made on a
   // thread of their own while SimGrid loads the platform on this one.
   HostInputsAhead ahead(spec, req, {req.variant}, true);
@@ -312,8 +317,8 @@ int run(const RenderArgs& a) {
   write_timeline(timeline.get(), a.timeline, j);
   write_frame_images(a, out.image, "", 0, j);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  j["host_memory_estimate_bytes"] = host_memory_estimate_bytes(sim.spec(), out.volume_dims, *out.variant,
-                                                               host_case_of(req.scene, admission.host_case));
+  j["host_memory_estimate_bytes"] = host_memory_estimate_bytes(
+      sim.spec(), out.volume_dims, *out.variant, host->host_case.value_or(host_case_of(req.scene, admission.host_case)));
   if (!a.report.empty())
     write_file_atomically(a.report, j.dump(2) + "\n");
   print_summary(out);

@@ -15,6 +15,11 @@ Series:
   refusal   the box512 scene on the 4096-PE MP-2, which does not fit 64 KB a PE:
             refused from the header before the volume is read (median of 5)
 
+Every frame's peak is set against its host-memory estimate (the report's
+host_memory_estimate_bytes; an octree frame's refined once the volume is
+read from the nodes it makes) in a table: each should lie within 0.67 to
+1.0 times it (ESTIMATE_BAND); one outside is a missed target (exit 1).
+
 Each series is fitted on a log-log scale, y = a x^k, by least squares; the
 exponents k are printed, written to OUT/bench_scale.json and drawn in
 OUT/bench_scale.png. The default run is short (about a minute here: 64^3 and
@@ -94,6 +99,32 @@ def frame(out, n, pes, variant):
                                                                                        row["estimate_mb"])
     print("  %-6s %8d PEs  v%-3s %8.2f s %9.1f MB  %s" % ("%d^3" % n, pes, variant, wall, peak, said), flush=True)
     return row
+
+
+ESTIMATE_BAND = (0.67, 1.0)  # every run's peak over its host-memory estimate (the report's)
+
+
+def estimate_table(doc):
+    """The frames' peaks against their host-memory estimates (the
+    report's host_memory_estimate_bytes: for an octree frame refined from
+    the nodes its volume makes, algorithms/run/admission.hpp), printed as a
+    table; returns the rows outside ESTIMATE_BAND (a refused frame has no
+    estimate to hold)."""
+    rows = [r for key in ("per_pe", "largest", "volume") for r in doc.get(key, []) if "refused" not in r]
+    lo, hi = ESTIMATE_BAND
+    print("peak against the host-memory estimate (target %.2f-%.2f x):" % (lo, hi))
+    print("  %-7s %8s %-4s %10s %12s %6s" % ("volume", "PEs", "v", "peak MiB", "estimate MB", "ratio"))
+    missed = []
+    for r in rows:
+        ratio = r["peak_mb"] * 2 ** 20 / (r["estimate_mb"] * 1e6)  # peak_mb in MiB (time's KiB / 1024), estimate in MB
+        r["peak_over_estimate"] = ratio
+        out = not lo <= ratio <= hi
+        if out:
+            missed.append(r)
+        print("  %-7s %8d %-4s %10.1f %12.1f %6.3f%s" % ("%d^3" % r["n"], r["pes"], r["variant"], r["peak_mb"],
+                                                         r["estimate_mb"], ratio, "  OUTSIDE" if out else ""))
+    print("  %d of %d runs within %.2f-%.2f x of their estimate" % (len(rows) - len(missed), len(rows), lo, hi))
+    return missed
 
 
 def platform_load(out, pes):
@@ -215,9 +246,11 @@ def main():
                    "platform": {y: exponent([r["pes"] for r in doc["platform"]], [r[y] for r in doc["platform"]])
                                 for y in ("wall_s", "peak_mb", "fast_wall_s", "fast_peak_mb")}}
     print("fitted exponents (y = a x^k):", json.dumps(doc["fits"]))
+    missed = estimate_table(doc)
+
     write_atomically(os.path.join(args.out, "bench_scale.json"), json.dumps(doc, indent=2) + "\n")
     plot(doc, os.path.join(args.out, "bench_scale.png"))
-    return 0
+    return 1 if missed else 0
 
 
 if __name__ == "__main__":

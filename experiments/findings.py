@@ -173,23 +173,45 @@ def communication_half(label, pts, axis_name, scale, band):
         error_words(c["apart"], band)))
 
 
-def overtake(va, vb, context, pts, axis_name, scale, band):
+def overtake(va, vb, context, pts, axis_name, scale, band, named=lambda v: "variant %s" % v):
     """Where variant va's frame time crosses variant vb's along one curve.
     pts [(x, t_a, t_b)] sorted by x, at least two. {"curve", "kind", "at",
-    "words"}; the same number whichever of the two is va."""
+    "words"}; the same number whichever of the two is va. named(v): how a
+    curve is called in the sentence (a variant; setting_overtake: a
+    setting's value)."""
     ctx = "".join(", " + k for k in context)
     out = {"curve": "%s vs %s%s" % (va, vb, ctx), "kind": "overtake"}
     c = crossing(pts, scale)
     if c is None:
         faster = va if pts[0][1] < pts[0][2] else vb
         ratios = [apart(a, b) for _, a, b in pts]
-        return dict(out, at=None, words="variant %s against %s%s: no crossover in the range (variant %s faster "
-                    "from %s = %s to %s; %s)" % (va, vb, ctx, faster, axis_name, fmt(pts[0][0]), fmt(pts[-1][0]),
-                                                 error_words(ratios, band)))
+        return dict(out, at=None, words="%s against %s%s: no crossover in the range (%s faster "
+                    "from %s = %s to %s; %s)" % (named(va), vb, ctx, named(faster), axis_name, fmt(pts[0][0]),
+                                                 fmt(pts[-1][0]), error_words(ratios, band)))
     # rising: t_a - t_b goes from below to above zero, so b overtakes a.
     first, second = (va, vb) if c["rising"] else (vb, va)
-    return dict(out, at=c["at"], words="variant %s overtakes variant %s%s %s%s; %s" % (
-        second, first, ctx, where_words(c, axis_name), grows(scale, axis_name), error_words(c["apart"], band)))
+    return dict(out, at=c["at"], words="%s overtakes %s%s %s%s; %s" % (
+        named(second), named(first), ctx, where_words(c, axis_name), grows(scale, axis_name),
+        error_words(c["apart"], band)))
+
+
+def setting_overtake(setting, va, vb, context, pts, axis_name, scale, band):
+    """Where one value of a render setting overtakes another along one
+    curve (overtake's rule and number), pts [(x, t_a, t_b)]: each t the
+    frame and its static balancing together (set-up timed apart from the
+    frame, time_s.load_balancing), so that a setting of the balancing is
+    weighed by what it costs. kind "setting"; "at" the first crossing, and
+    each later one (the curves may cross back) in the words after "then"."""
+    ctx = tuple(context) + ("the frame and its static balancing",)
+    named = lambda v: "%s = %s" % (setting, v)
+    out = overtake(va, vb, ctx, pts, axis_name, scale, band, named=named)
+    words, c = [out["words"]], crossing(pts, scale)
+    while c is not None:
+        pts = pts[[x for x, _, _ in pts].index(c["x1"]):]
+        c = crossing(pts, scale) if len(pts) > 1 else None
+        if c is not None:
+            words.append("then " + overtake(va, vb, ctx, pts, axis_name, scale, band, named=named)["words"])
+    return dict(out, kind="setting", curve="%s: %s" % (setting, out["curve"]), words="; ".join(words))
 
 
 def break_even(label, pts, scale, band, axis_name="PEs", n_of=None):

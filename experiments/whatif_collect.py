@@ -6,7 +6,10 @@ stated by experiments/findings.py (the rule and its axes are described
 there; the report's studies use the same functions):
   communication  where the point's communication share (as its record gives
                  it) passes half of the frame or falls below it;
-  overtaking     where one variant's frame time crosses another's.
+  overtaking     where one variant's frame time crosses another's;
+  a setting      where one value of a swept render setting overtakes another
+                 on the frame and its static balancing together (set-up timed
+                 apart from the frame: a balancing setting is weighed by it).
 A number is interpolated linearly in x on a linear axis and in log x on a
 log axis (PE counts, bandwidths, memory sizes, volume sides), and the
 sentence says which; across a categorical axis (bases, views, torus and
@@ -118,6 +121,35 @@ def overtakes(curves_by_key, axis_name, scale, band):
     return out
 
 
+def setting_overtakes(recs, axes, axis, scale, band):
+    """Along `axis`, where one value of a swept render setting (a
+    "render.KEY" parameter) overtakes another on the frame and its static
+    balancing (findings.setting_overtake), every other dimension fixed."""
+    out = []
+    for setting in axes:
+        if setting == axis or not setting[0].startswith("render."):
+            continue
+        others = [a for a in axes if a not in (axis, setting)]
+        groups = {}
+        for r in recs:
+            if r["status"] != "ran":
+                continue
+            key = ("variant %s" % r["variant"],) + tuple("%s=%s" % (a[0], axis_value(r, a)) for a in others)
+            by_value = groups.setdefault(key, {"base": r["base"], "values": {}})["values"]
+            by_value.setdefault(axis_value(r, setting), {})[axis_value(r, axis)] = (
+                r["total_s"] + (r.get("balancing_s") or 0.0))
+        for key, g in groups.items():
+            values = sorted(g["values"], key=order_key)
+            for va, vb in itertools.combinations(values, 2):
+                ta, tb = g["values"][va], g["values"][vb]
+                xs = sorted(set(ta) & set(tb), key=order_key)
+                if len(xs) < 2:
+                    continue
+                out.append(findings.setting_overtake(setting[0], va, vb, key, [(x, ta[x], tb[x]) for x in xs],
+                                                     axis_label(axis), scale, findings.band_for(band, g["base"])))
+    return out
+
+
 def crossovers(recs, axes, band=None):
     out = {}
     for axis in axes:
@@ -125,6 +157,8 @@ def crossovers(recs, axes, band=None):
         scale = scale_of(recs, axis)
         items = [comm_crossover(k, pts, axis_label(axis), scale, band) for k, pts in cs.items()]
         out[axis[0]] = items + overtakes(cs, axis_label(axis), scale, band)
+        if scale != "categorical":
+            out[axis[0]] += setting_overtakes(recs, axes, axis, scale, band)
     return out
 
 

@@ -221,7 +221,8 @@ def summary(report, ablations=None):
            "pe_bytes_used": report.get("memory", {}).get("pe_bytes_used"),
            "nodes_total": report.get("nodes", {}).get("total"),
            "image_digest": report.get("image", {}).get("float_digest"),
-           "pwsim_wall_s": report.get("wall_s")}
+           "pwsim_wall_s": report.get("wall_s"),
+           "balancing_s": report["time_s"].get("load_balancing")}
     if by_kind:
         out["by_kind_s"] = dict(by_kind)
     abl = {part: r["time_s"]["total"] for part, r in zip(ABLATED, ablations) if r and "time_s" in r}

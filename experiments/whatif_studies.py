@@ -9,6 +9,9 @@ experiments/Snakefile through whatif.smk). report.py calls section().
   precomposite  the break-even n (voxels per PE side) of pre-compositing
   memory        the largest volume each variant fits, 16 KB to 1 MB of PE memory,
                 and what storing the surrounding voxels costs there
+  balancing     the paper's static balancing (one transfer at a time) against one
+                round of prefix sums and router passes, 4096 PEs up (1048576 with
+                --full): where one overtakes the other on the frame and its set-up
 
 Every statement is made by experiments/findings.py, the functions whatif.md's
 crossovers use too (a crossover is one number in both): the fastest variant
@@ -26,7 +29,8 @@ import whatif_collect
 from pwsim_run import pyplot, save_figure
 
 STUDIES = [("router", ["router"]), ("scaling", ["scaling_simd", "scaling_t3d", "scaling_cs2", "scaling_dragonfly"]),
-           ("precomposite", ["precomposite_simd", "precomposite_mimd"]), ("memory", ["memory"])]
+           ("precomposite", ["precomposite_simd", "precomposite_mimd"]), ("memory", ["memory"]),
+           ("balancing", ["balancing"])]
 SPECS = [s for _, specs in STUDIES for s in specs]
 MATTERS = 0.05   # the router "matters" while the frame is more than 5 % above its x16 time
 MEMORIES = [16384, 32768, 65536, 131072, 262144, 524288, 1048576]
@@ -99,6 +103,38 @@ def router(docs, out):
     png = plot_lines(out, "study_router.png", curves, "router channel bandwidth (x the MP-2's 1 bit per clock)",
                      findings.band_for(doc.get("band"), at1[ref]["base"]), log2=True)
     return "Finding: " + "; ".join(words) + ".", png
+
+
+BALANCING_AXES = [("pe_grid", "parameter"), ("render.static_balancing", "parameter")]
+
+
+def balancing(docs, out):
+    """The static balancing's two settings against each other along the PE
+    count: the frame and its static balancing (set-up timed apart) together,
+    by findings.setting_overtake (whatif.md's sentence), with each one's
+    set-up at the ends."""
+    doc = docs["balancing"]
+    recs = ran(doc)
+    if not recs:
+        return "no point ran: no finding.", None
+    axis = BALANCING_AXES[0]
+    scale = findings.axis_scale(axis, [whatif_collect.axis_value(r, axis) for r in recs])
+    said = whatif_collect.setting_overtakes(recs, BALANCING_AXES, axis, scale, doc.get("band"))
+    setup = {}
+    for r in recs:
+        setup.setdefault(param(r, BALANCING_AXES[1][0]), []).append(
+            (whatif_collect.axis_value(r, axis), r.get("balancing_s") or 0.0, r["total_s"]))
+    ends = []
+    for value, pts in sorted(setup.items()):
+        pts.sort()
+        ends.append("%s: set-up %.4g s at %d PEs, %.4g s at %d (frame %.4g s there)" % (
+            value, pts[0][1], pts[0][0], pts[-1][1], pts[-1][0], pts[-1][2]))
+    curves = [("static_balancing = %s (frame + set-up)" % value,
+               [(x, {"total_s": t + b, "communication_share": 0}) for x, b, t in pts])
+              for value, pts in sorted(setup.items())]
+    png = plot_lines(out, "study_balancing.png", curves, "PEs", findings.band_for(doc.get("band"), recs[0]["base"]),
+                     log2=True, ylabel="frame + static balancing (s)")
+    return "Finding: " + "; ".join([c["words"] for c in said] + ends) + ".", png
 
 
 def efficiency_rows(recs, count):
@@ -396,7 +432,8 @@ def section(whatif_dir, specs_dir, out):
     """The report's four studies as Markdown (plots written into out)."""
     md = []
     titles = {"router": "Router channel bandwidth", "scaling": "Strong scaling at 256^3 (512^3 with --full)",
-              "precomposite": "Pre-compositing break-even per machine", "memory": "PE memory and the largest volume"}
+              "precomposite": "Pre-compositing break-even per machine", "memory": "PE memory and the largest volume",
+              "balancing": "Static balancing: serial transfers against router passes"}
     for study, specs in STUDIES:
         docs = {}
         for s in specs:

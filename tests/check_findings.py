@@ -208,6 +208,26 @@ def main():
         base_cross = [c for c in cross["base"] if c["kind"] == "overtake"]
         check(all(c["at"] is None and "at about" not in c["words"] for c in base_cross), "base axis: %s" % base_cross)
 
+        # A render setting's values against each other on the frame and its
+        # static balancing: serial 1.0 + 0.1 at 2048 PEs and 0.5 + 2.0 at 8192,
+        # passes 1.0 + 0.5 and 0.5 + 0.1: the gap -0.4 and +1.9, so passes
+        # overtakes serial where -0.4 + 2.3 f = 0, f = 0.4 / 2.3 of the way in log x.
+        bal = []
+        for grid, pes, frame, serial, passes in (("32x64", 2048, 1.0, 0.1, 0.5), ("64x128", 8192, 0.5, 2.0, 0.1)):
+            for value, setup in (("serial", serial), ("passes", passes)):
+                bal.append({"variant": "5", "status": "ran", "base": "mp2-4096", "volume": "box128", "view": "v",
+                            "pes": pes, "changes": [["pe_grid", grid], ["render.static_balancing", value]],
+                            "total_s": frame, "balancing_s": setup, "communication_share": 0.5})
+        axes = [("pe_grid", "parameter"), ("render.static_balancing", "parameter")]
+        setting = [c for c in whatif_collect.crossovers(bal, axes, BAND)["pe_grid"] if c["kind"] == "setting"]
+        want = math.exp(math.log(2048) + 0.4 / 2.3 * (math.log(8192) - math.log(2048)))
+        check(len(setting) == 1 and close(setting[0]["at"], want), "setting crossover %s, expected %s" % (setting, want))
+        check(setting and "render.static_balancing = passes overtakes render.static_balancing = serial, variant 5, "
+              "the frame and its static balancing between PEs (pe_grid) = 2048 and 8192" in setting[0]["words"],
+              "setting crossover words: %s" % setting)
+        text, _ = whatif_studies.balancing({"balancing": {"points": bal, "band": BAND}}, tmp)
+        check(setting and setting[0]["words"] in text, "balancing study lacks whatif.md's sentence: %s" % text)
+
         # MIMD strong scaling names its imbalance (and old records still work).
         sc = [{"volume": "box256", "variant": "5", "pes": p, "total_s": t, "base": "t3d-256", "status": "ran",
                "model": "mimd", "communication_share": 0.1, "changes": [["torus_dims", d]],

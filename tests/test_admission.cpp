@@ -5,6 +5,9 @@
 // comes out instead of the loader's complaint. The speed of such a refusal
 // is measured in experiments/bench_scale.py, not here.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
 
 #include <filesystem>
 #include <string>
@@ -117,11 +120,58 @@ TEST(CliAdmission, HostMemoryEstimateRefusesBeforeTheVoxelsAndIsReported) {
   const auto reference =
       render(header_without_voxels(dir, "64 64 64"), "--fidelity reference --host-memory 50000000");
   EXPECT_NE(reference.err.find("needs about 67808256 bytes"), std::string::npos) << reference.err;
-  // A lone octree frame: 44 bytes a voxel, the densest octree's (a node a
-  // voxel; family_simd.cpp), whatever the volume holds.
+  // A lone octree frame before the read: the least it can take, without
+  // its octree's nodes and with a coded classification (family_simd.cpp):
+  // 48 MB + 4096 x 1.8 KB + 12 MB + 262144 x 7 bytes.
   const auto octree = render(header_without_voxels(dir, "64 64 64"), "--variant 5 --host-memory 50000000");
-  EXPECT_NE(octree.err.find("needs about 66907136 bytes of host memory (estimate for variant 5,"), std::string::npos)
+  EXPECT_EQ(octree.exit_status, 2);
+  EXPECT_NE(octree.err.find("needs at least 69207808 bytes of host memory (estimate for variant 5, 64x64x64 voxels on"),
+            std::string::npos)
       << octree.err;
+  EXPECT_NE(octree.err.find("without its octree's nodes, counted once the volume is read"), std::string::npos)
+      << octree.err;
+}
+
+// Once the volume is read, before its classification and octrees, the
+// octree frame's estimate takes the nodes its octrees have (counted a PE
+// at a time, none kept): 40 bytes a node instead of a node a voxel. The
+// report carries that estimate; a run that fits it runs, although the
+// densest octree's estimate (79693568 bytes: 47 a voxel) would not fit;
+// one byte less is refused after the read, in one line, with no report.
+TEST(CliAdmission, OctreeEstimateRefinedFromTheVolumeRead) {
+  const std::string dir = pwsim::test::temp_dir("admission_nodes");
+  const std::string report = dir + "/r.json";
+  const auto ran = render("box64", "--variant 5 --report " + report);
+  ASSERT_EQ(ran.exit_status, 0) << ran.err;
+  const auto rep = nlohmann::json::parse(pwsim::test::read_text(report));
+  const uint64_t nodes = rep["nodes"]["total"].get<uint64_t>();
+  ASSERT_GT(nodes, 0u);
+  const uint64_t refined = 69207808 + 40 * nodes;
+  EXPECT_EQ(rep["host_memory_estimate_bytes"].get<uint64_t>(), refined);
+  ASSERT_LT(refined, 79693568u);
+  std::filesystem::remove(report);
+  const auto fits = render("box64", "--variant 5 --report " + report + " --host-memory " + std::to_string(refined));
+  EXPECT_EQ(fits.exit_status, 0) << fits.err;
+  EXPECT_TRUE(std::filesystem::exists(report));
+  std::filesystem::remove(report);
+  const auto refused =
+      render("box64", "--variant 5 --report " + report + " --host-memory " + std::to_string(refined - 1));
+  EXPECT_EQ(refused.exit_status, 2);
+  EXPECT_NE(refused.err.find("the run needs about " + std::to_string(refined) +
+                             " bytes of host memory (estimate for variant 5, 64x64x64 voxels on"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_NE(refused.err.find("its octree's " + std::to_string(nodes) + " nodes counted from the volume) but "
+                             "--host-memory gives " + std::to_string(refined - 1) + " bytes"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(report));
+  // With the ray caster the volume and its pairs stay: no refinement, 80
+  // bytes a voxel beside the lean platform's 1.8 KB a PE.
+  const auto with_ray_caster = run_command(pwsim_cmd("render --platform " + mp2() +
+                                                     " --volume box64 --variant 5 --host-memory 50000000"));
+  EXPECT_NE(with_ray_caster.err.find("needs about 76344320 bytes"), std::string::npos) << with_ray_caster.err;
 }
 
 } // namespace

@@ -235,3 +235,95 @@ TEST(StaticBalancePlan, MatchesAScanOfEveryPeOnTiedLoads) {
     EXPECT_EQ(got.moves, want) << "slack " << slack;
   }
 }
+
+namespace {
+
+// The loads after `moves`.
+std::vector<uint32_t> after_moves(std::vector<uint32_t> held, const std::vector<NodeMove>& moves) {
+  for (const NodeMove& m : moves) {
+    held[m.from] -= m.count;
+    held[m.to] += m.count;
+  }
+  return held;
+}
+
+// Every pass's moves have distinct senders and distinct receivers, and
+// every move is in exactly one pass.
+void expect_conflict_free(const PassPlan& plan) {
+  std::vector<int> seen(plan.moves.size(), 0);
+  for (const auto& pass : plan.passes) {
+    std::vector<uint32_t> from, to;
+    for (uint32_t i : pass) {
+      ++seen[i];
+      from.push_back(plan.moves[i].from);
+      to.push_back(plan.moves[i].to);
+    }
+    std::sort(from.begin(), from.end());
+    std::sort(to.begin(), to.end());
+    EXPECT_EQ(std::adjacent_find(from.begin(), from.end()), from.end()) << "a sender twice in one pass";
+    EXPECT_EQ(std::adjacent_find(to.begin(), to.end()), to.end()) << "a receiver twice in one pass";
+  }
+  EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int n) { return n == 1; }));
+}
+
+} // namespace
+
+TEST(StaticPassesPlan, OnePeHoldingAllInPasses) {
+  // 8 nodes on 4 PEs: cap 2. PE 0's excess 6 goes to PEs 1, 2, 3 (deficit
+  // 2 each), in PE order: three moves of one sender, three passes.
+  const PassPlan plan = plan_static_passes({8, 0, 0, 0});
+  EXPECT_EQ(plan.moves, (std::vector<NodeMove>{{0, 1, 2}, {0, 2, 2}, {0, 3, 2}}));
+  EXPECT_EQ(plan.passes, (std::vector<std::vector<uint32_t>>{{0}, {1}, {2}}));
+  // {5, 5, 0, 0, 2}: cap 3; PE 0's excess 2 fills PE 2 to 2 of its 3, PE 1's
+  // excess 2 gives PE 2 its last one and PE 3 one (PE 3: 1 of 3).
+  const PassPlan two = plan_static_passes({5, 5, 0, 0, 2});
+  EXPECT_EQ(two.moves, (std::vector<NodeMove>{{0, 2, 2}, {1, 2, 1}, {1, 3, 1}}));
+  // Move 0 in pass 0; move 1 shares receiver 2 with it: pass 1; move 2
+  // shares sender 1 with move 1 (pass 1) but not with pass 0: pass 0.
+  EXPECT_EQ(two.passes, (std::vector<std::vector<uint32_t>>{{0, 2}, {1}}));
+  EXPECT_TRUE(plan_static_passes({2, 2, 2}).moves.empty());
+  EXPECT_TRUE(plan_static_passes({}).passes.empty());
+}
+
+TEST(StaticPassesPlan, ReachesThePapersLargestLoadInFewPasses) {
+  // Loads like an octree's on a grid of PEs (many empty PEs, a few heavy
+  // ones) and random ones, on several machine sizes: the paper's one
+  // transfer at a time and the passes end with the same largest count (the
+  // cap ceil(total / PEs): neither can go below it, and neither stops above
+  // it), each PE within one node of the mean or below it, and the passes
+  // are conflict-free and far fewer than the paper's transfers.
+  uint64_t state = 987654321;
+  const auto next = [&state] {
+    state = state * 6364136223846793005u + 1442695040888963407u;
+    return uint32_t(state >> 33);
+  };
+  for (uint32_t pes : {64u, 1024u, 4096u, 16384u}) {
+    for (int kind = 0; kind < 2; ++kind) {
+      std::vector<uint32_t> held(pes);
+      for (uint32_t p = 0; p < pes; ++p)
+        held[p] = kind == 0 ? (p % 7 == 0 ? next() % 200 : next() % 3) : next() % 50;
+      const uint64_t total = std::accumulate(held.begin(), held.end(), uint64_t{0});
+      const auto cap = static_cast<uint32_t>((total + pes - 1) / pes);
+      const StaticPlan paper = plan_static_balance(held, 4);
+      const PassPlan passes = plan_static_passes(held);
+      const auto by_paper = after_moves(held, paper.moves), by_passes = after_moves(held, passes.moves);
+      const uint32_t most_paper = *std::max_element(by_paper.begin(), by_paper.end());
+      const uint32_t most_passes = *std::max_element(by_passes.begin(), by_passes.end());
+      EXPECT_EQ(most_passes, cap) << pes << " PEs, kind " << kind;
+      EXPECT_EQ(most_paper, most_passes) << pes << " PEs, kind " << kind;
+      EXPECT_EQ(std::accumulate(by_passes.begin(), by_passes.end(), uint64_t{0}), total);
+      expect_conflict_free(passes);
+      if (pes >= 1024) // a sender's fan-out bounds the passes, not the PE count
+        EXPECT_LT(passes.passes.size() * 4, passes.moves.size()) << pes << " PEs, kind " << kind;
+      EXPECT_LE(passes.moves.size(), paper.moves.size()) << pes << " PEs, kind " << kind;
+    }
+  }
+}
+
+TEST(RouterPasses, GreedyColouringOfAnyMoves) {
+  // A sender to three receivers and a receiver from two senders: the
+  // first free pass of both ends, in order.
+  const std::vector<NodeMove> moves{{0, 1, 1}, {0, 2, 1}, {3, 2, 1}, {0, 4, 1}, {5, 6, 1}};
+  const auto passes = router_passes(moves);
+  EXPECT_EQ(passes, (std::vector<std::vector<uint32_t>>{{0, 2, 4}, {1}, {3}}));
+}

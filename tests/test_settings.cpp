@@ -213,3 +213,23 @@ TEST(Registry, AnOctreeRowsSettingsAreNamedByTheRow) {
     }
   EXPECT_EQ(find_variant("precomposite-5").octree->name, "5"); // a twin's octree is its base row's
 }
+
+// static_balancing: static balancing's, a SIMD one, as slack; added after
+// reports were published, a scene written out holds it only when it is not
+// the default (written_at_default), so a default run's rerun.scene is as
+// it was, and a written "passes" reads back.
+TEST(SettingScope, StaticBalancingActsWhereSlackDoesAndIsWrittenOnlyWhenSet) {
+  const SettingDecl& d = *find_setting("static_balancing");
+  for (const VariantInfo& v : variant_registry())
+    for (const bool mimd : {false, true})
+      EXPECT_EQ(setting_acts(d, v, mimd), setting_acts(*find_setting("slack"), v, mimd)) << v.name << " " << mimd;
+  EXPECT_EQ(d.text(RenderSettings{}), "serial");
+  EXPECT_EQ(static_balancing_name(StaticBalancing::passes), "passes");
+  const Scene plain = load_scene("", {"render.filter=trilinear"});
+  EXPECT_EQ(scene_toml(plain).find("static_balancing"), std::string::npos) << scene_toml(plain);
+  const Scene set = load_scene("", {"render.static_balancing=passes"});
+  EXPECT_EQ(set.render.static_balancing, StaticBalancing::passes);
+  EXPECT_NE(scene_toml(set).find("static_balancing = \"passes\""), std::string::npos) << scene_toml(set);
+  // Every other setting is written at its default too.
+  EXPECT_NE(scene_toml(plain).find("slack = 4"), std::string::npos) << scene_toml(plain);
+}

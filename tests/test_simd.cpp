@@ -1,6 +1,7 @@
 // The SIMD octree program against its pure parts: the PE memory check
 // before the rotation, and the balancing plans (core/balance_plan.hpp) as
 // the machine carries them out.
+#include <algorithm>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -163,6 +164,65 @@ TEST(SimdBalancing, ByPredictedCostKeepsTheImage) {
   EXPECT_EQ(r[1]["lb"]["balance_by"], "work");
   EXPECT_GT(r[1]["lb"]["nodes_moved"].get<uint64_t>(), 0u);
   EXPECT_NE(r[0]["lb"]["nodes_moved"], r[1]["lb"]["nodes_moved"]);
+}
+
+// [render] static_balancing = "passes" against the paper's serial
+// transfers, on several volumes and machine sizes: the same nodes, the
+// same largest count after balancing (the cap ceil(total / PEs), which
+// neither goes below nor stops above; exact: they are counts), no PE above
+// it, the same image (balancing moves work, not samples: tolerance 0), its
+// transfers in router passes (each a plural send: at least one, at most
+// the transfers) and timed as set-up the same way (load_balancing.time_s
+// is time_s.load_balancing); on 16384 PEs in less simulated time than
+// one transfer at a time.
+TEST(SimdBalancing, PassesReachThePapersBalancedLoad) {
+  struct Case {
+    const char* platform;
+    const char* volume;
+    double threshold;
+  };
+  for (const Case& c : {Case{"platforms/mp2-4096.xml", "box64", 0}, Case{"platforms/mp2-4096.xml", "brain64", 97},
+                        Case{"platforms/mp1-1024.xml", "brain64", 97}, Case{"platforms/mp2-16384.xml", "box128", 0}}) {
+    const json r = json::parse(test::run_isolated([&] {
+      Simulation sim(test::source_path(c.platform));
+      json out = json::array();
+      for (const char* how : {"serial", "passes"}) {
+        RenderRequest req;
+        req.scene.volume_source = c.volume;
+        req.scene.threshold = c.threshold;
+        req.scene.view_deg = {30, 20, 0};
+        set_setting(req.scene.render, "static_balancing", how);
+        req.variant = "5";
+        req.compare_with_raycaster = false;
+        const RenderOutcome o = render(sim, req);
+        out.push_back({{"digest", o.report["image"]["float_digest"]},
+                       {"lb", o.report["load_balancing"]},
+                       {"setup_s", o.report["time_s"]["load_balancing"]},
+                       {"nodes", o.report["nodes"]["total"]},
+                       {"after", o.report["nodes_per_pe"]["after_balancing"]}});
+      }
+      return out.dump();
+    }));
+    const std::string where = std::string(c.volume) + " on " + c.platform;
+    const json &serial = r[0], &passes = r[1];
+    EXPECT_EQ(serial["digest"], passes["digest"]) << where;
+    ASSERT_EQ(serial["nodes"], passes["nodes"]) << where;
+    const auto a = serial["after"].get<std::vector<uint32_t>>(), b = passes["after"].get<std::vector<uint32_t>>();
+    const uint64_t total = serial["nodes"].get<uint64_t>();
+    const auto cap = static_cast<uint32_t>((total + b.size() - 1) / b.size());
+    EXPECT_EQ(*std::max_element(a.begin(), a.end()), *std::max_element(b.begin(), b.end())) << where;
+    EXPECT_EQ(*std::max_element(b.begin(), b.end()), cap) << where;
+    EXPECT_FALSE(serial["lb"].contains("passes")) << where; // the default report as it was
+    const uint64_t transfers = passes["lb"]["transfers"].get<uint64_t>();
+    ASSERT_GT(transfers, 0u) << where;
+    EXPECT_GE(passes["lb"]["passes"].get<uint64_t>(), 1u) << where;
+    EXPECT_LE(passes["lb"]["passes"].get<uint64_t>(), transfers) << where;
+    EXPECT_EQ(passes["lb"]["iterations"].get<uint64_t>(), 1u) << where;
+    EXPECT_EQ(passes["lb"]["time_s"], passes["setup_s"]) << where;
+    EXPECT_GT(passes["setup_s"].get<double>(), 0.0) << where;
+    if (std::string(c.platform).find("16384") != std::string::npos)
+      EXPECT_LT(passes["setup_s"].get<double>(), serial["setup_s"].get<double>()) << where;
+  }
 }
 
 // A sub-volume longer in z than the halo'd x-y face (32x32x160 on 4096

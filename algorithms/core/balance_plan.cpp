@@ -4,6 +4,9 @@
 #include <bit>
 #include <cmath>
 #include <numeric>
+#include <unordered_map>
+
+#include "mimd_balance_plan.hpp"
 
 namespace pwsim {
 
@@ -71,6 +74,35 @@ StaticPlan plan_static_balance(std::vector<uint32_t> held, uint32_t slack) {
     ext.changed(pmax);
     ext.changed(pmin);
   }
+  return plan;
+}
+
+std::vector<std::vector<uint32_t>> router_passes(std::span<const NodeMove> moves) {
+  std::vector<std::vector<uint32_t>> passes;
+  // Per PE, the passes its moves took so far as a sender and as a
+  // receiver, each list sorted.
+  std::unordered_map<uint32_t, std::vector<uint32_t>> sent, received;
+  const auto taken = [](const std::vector<uint32_t>& v, uint32_t k) { return std::binary_search(v.begin(), v.end(), k); };
+  for (uint32_t i = 0; i < moves.size(); ++i) {
+    std::vector<uint32_t>& s = sent[moves[i].from];
+    std::vector<uint32_t>& r = received[moves[i].to];
+    uint32_t k = 0;
+    while (taken(s, k) || taken(r, k))
+      ++k;
+    if (k == passes.size())
+      passes.emplace_back();
+    passes[k].push_back(i);
+    s.insert(std::upper_bound(s.begin(), s.end(), k), k);
+    r.insert(std::upper_bound(r.begin(), r.end(), k), k);
+  }
+  return passes;
+}
+
+PassPlan plan_static_passes(const std::vector<uint32_t>& nodes_per_pe) {
+  PassPlan plan;
+  for (const BalanceMove& m : plan_balance(std::vector<uint64_t>(nodes_per_pe.begin(), nodes_per_pe.end())))
+    plan.moves.push_back({m.from, m.to, static_cast<uint32_t>(m.amount)});
+  plan.passes = router_passes(plan.moves);
   return plan;
 }
 

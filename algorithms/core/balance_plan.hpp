@@ -34,6 +34,28 @@ struct StaticPlan {
 // total / PEs (rounded down), at least 1 and at most half the difference.
 StaticPlan plan_static_balance(std::vector<uint32_t> nodes_per_pe, uint32_t slack);
 
+// ---- Static balancing in router passes ([render] static_balancing = "passes").
+
+// Moves grouped into router passes: every pass's moves have distinct
+// senders and distinct receivers (one plural router send each).
+struct PassPlan {
+  std::vector<NodeMove> moves;               // in the plan's order
+  std::vector<std::vector<uint32_t>> passes; // indices into `moves`, pass after pass, each rising
+};
+// The passes of `moves`: each move, in order, in the first pass in which
+// neither its sender nor its receiver has a move yet (a greedy colouring
+// of the moves' graph: at most the most moves of one PE as a sender plus
+// the most of one PE as a receiver, less one).
+std::vector<std::vector<uint32_t>> router_passes(std::span<const NodeMove> moves);
+// The whole static balancing of `nodes_per_pe` in one round: from the
+// prefix sums of the loads' excesses over the cap ceil(total / PEs) and of
+// the deficits under it, every PE above the cap gives its excess to the
+// PEs below it whose deficits cover that range of the prefix (the MIMD
+// plan's matching, mimd_balance_plan.hpp: donors and receivers in PE
+// order), in router passes (router_passes). Afterwards no PE is above the
+// cap: the largest count is the paper's (plan_static_balance's).
+PassPlan plan_static_passes(const std::vector<uint32_t>& nodes_per_pe);
+
 // ---- Dynamic balancing (before each node step of a frame).
 
 // The 8 X-net directions by index 0..7: N, NE, E, SE, S, SW, W, NW (the

@@ -142,6 +142,8 @@ void add_codes(const Volume& v, Classified& c, HostTeam* team) {
 
 } // namespace
 
+bool volume_byte_valued(const Volume& v, HostTeam* team) { return byte_valued(v, team); }
+
 uint32_t normal_index(const Vec3& n, uint32_t side) {
   // Octahedral map: project onto |x| + |y| + |z| = 1, fold the lower half
   // over the upper, then cells of the square [-1, 1]^2.

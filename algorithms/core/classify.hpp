@@ -78,6 +78,10 @@ struct Classified {
 // pairs otherwise.
 enum class ClassifyFor { pairs, codes_when_they_do };
 
+// Whether every voxel value is a whole number in 0..255
+// (Classified::byte_valued), on `team` (may be nullptr).
+bool volume_byte_valued(const Volume& v, HostTeam* team = nullptr);
+
 // `team` (may be nullptr): threads that may share the passes (each part
 // writes its own voxels; the result is the same).
 Classified classify(const Volume& v, const TransferFunction& opacity, const TransferFunction& intensity,

@@ -138,13 +138,15 @@ struct FrameResult {
 struct BalanceOptions {
   uint32_t slack = 4;       // static: nodes moved per step while the difference exceeds it
   uint32_t dynamic_n = 2;   // dynamic: nodes asked for
+  bool passes = false;      // static: [render] static_balancing = "passes" (one round of router passes)
 };
 
 struct BalanceReport {
   uint64_t nodes_moved = 0;
   uint64_t bytes = 0;
   uint64_t transfers = 0;  // router sends (static) or X-net shifts with data (dynamic)
-  uint64_t iterations = 0; // static: max/min rounds
+  uint64_t iterations = 0; // static: max/min rounds (passes: its one round)
+  uint64_t passes = 0;     // static, static_balancing = "passes": the router passes of its transfers
   bool by_work = false;     // static: balanced by predicted cost, not node count
   uint64_t collisions = 0;
   double time_s = 0;

@@ -29,8 +29,11 @@ toml::array points_array(const TransferFunction& tf) {
 // [render] as load_scene reads it: a choice by its name, a whole number
 // as an integer, a real one as a float.
 toml::table render_table(const RenderSettings& r) {
+  const RenderSettings defaults;
   toml::table t;
   for (const auto& d : render_settings()) {
+    if (!d.written_at_default && d.get(r) == d.get(defaults))
+      continue; // SettingDecl::written_at_default
     if (d.kind == SettingKind::choice)
       t.insert(d.key, d.text(r));
     else if (d.kind == SettingKind::whole)

@@ -95,6 +95,13 @@ std::vector<SettingDecl> make_settings() {
       {{"stored", "the voxels around the node travel and stay with it"},
        {"fetched", "fetched from the PEs holding them when a sample needs them"}},
       both_families(octree_rows)));
+  SettingDecl sb = choice<&R::static_balancing>(
+      "static_balancing", "--static-balancing", "static balancing: how the moves are found and made",
+      {{"serial", "the paper's: the most and the fewest nodes found, one transfer at a time"},
+       {"passes", "from prefix sums of the loads at once, each transfer in one of a few router passes"}},
+      simd_only(static_octree_rows));
+  sb.written_at_default = false;
+  d.push_back(std::move(sb));
   return d;
 }
 
@@ -239,5 +246,6 @@ std::string_view schedule_name(Schedule s) { return name_of("schedule", s); }
 std::string_view node_sampling_name(NodeSampling s) { return name_of("node_sampling", s); }
 std::string_view node_order_name(NodeOrder s) { return name_of("node_order", s); }
 std::string_view surrounding_voxels_name(SurroundingVoxels s) { return name_of("surrounding_voxels", s); }
+std::string_view static_balancing_name(StaticBalancing s) { return name_of("static_balancing", s); }
 
 } // namespace pwsim

@@ -30,6 +30,7 @@ enum class Schedule : uint8_t { natural, coloured };
 enum class NodeSampling : uint8_t { centre, exact };
 enum class NodeOrder : uint8_t { given, size };
 enum class SurroundingVoxels : uint8_t { stored, fetched };
+enum class StaticBalancing : uint8_t { serial, passes };
 
 // The [render] section of a scene, parsed: enums, not strings.
 struct RenderSettings {
@@ -42,6 +43,7 @@ struct RenderSettings {
   NodeSampling node_sampling = NodeSampling::centre;
   NodeOrder node_order = NodeOrder::given;
   SurroundingVoxels surrounding_voxels = SurroundingVoxels::stored;
+  StaticBalancing static_balancing = StaticBalancing::serial;
 };
 
 struct SettingChoice {
@@ -87,6 +89,11 @@ struct SettingDecl {
   double (*get)(const RenderSettings&);
   void (*set)(RenderSettings&, double);
   SettingScope acts; // the frames whose programs read it
+  // Whether a scene written out (scene_writer.cpp: --dump-scene, the
+  // report's rerun.scene) holds the setting at its default value; false
+  // for a setting added after reports were published, so that theirs stay
+  // as they were (a scene without it reads its default).
+  bool written_at_default = true;
 
   // The value as the scene file and the report write it: a choice's name,
   // a number as text.
@@ -112,5 +119,6 @@ std::string_view schedule_name(Schedule s);
 std::string_view node_sampling_name(NodeSampling s);
 std::string_view node_order_name(NodeOrder s);
 std::string_view surrounding_voxels_name(SurroundingVoxels s);
+std::string_view static_balancing_name(StaticBalancing s);
 
 } // namespace pwsim

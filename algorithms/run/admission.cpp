@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <fstream>
+#include <numeric>
 
+#include "classify.hpp"
 #include "errors.hpp"
 #include "family.hpp"
 #include "frame.hpp"
@@ -148,39 +150,106 @@ void refuse_settings_acting_nowhere(const PlatformSpec& spec, const Scene& scene
   }
 }
 
-void admit_run(const PlatformSpec& spec, const Scene& scene, const std::vector<std::string>& variants,
-               const AdmissionOptions& o) {
+namespace {
+
+// The refusal of a run whose estimate `need` (of frame `worst`, on `dims`)
+// exceeds `have`: "about" it, or "at least" (`least`: before the octree's
+// nodes are known); `note` says what the estimate knew of the nodes.
+[[noreturn]] void refuse_host_memory(const PlatformSpec& spec, const AdmissionOptions& o, uint64_t need,
+                                     uint64_t have, const std::string& worst, const Dims& dims, bool least,
+                                     const std::string& note) {
+  throw InputError("the run needs " + std::string(least ? "at least " : "about ") + std::to_string(need) +
+                   " bytes of host memory (estimate for variant " + worst + ", " + std::to_string(dims[0]) + "x" +
+                   std::to_string(dims[1]) + "x" + std::to_string(dims[2]) + " voxels on " + spec.file() + note +
+                   ") but " + (o.host_memory_bytes ? "--host-memory gives " : "the host has ") +
+                   std::to_string(have) + " bytes" + (o.host_memory_bytes ? "" : " available (MemAvailable)") +
+                   "; use a smaller volume or fewer PEs, or --ignore-host-memory to run it anyway");
+}
+
+// Whether the estimate of a frame of `v` on `spec` takes its octree's
+// nodes from the volume (admit_volume): a SIMD octree frame.
+bool nodes_from_volume(const PlatformSpec& spec, const VariantInfo& v) {
+  return v.octree && family_of(spec).takes_host_plans();
+}
+
+} // namespace
+
+uint64_t admit_run(const PlatformSpec& spec, const Scene& scene, const std::vector<std::string>& variants,
+                   const AdmissionOptions& o) {
   if (!o.keep_going)
     for (const std::string& v : variants)
       admit_frame(spec, scene, v);
   refuse_settings_acting_nowhere(spec, scene, variants);
   if (o.ignore_host_memory)
-    return;
+    return 0;
   const std::optional<VolumeHeader> header = peek_volume(scene.volume_source, scene.raw);
   const uint64_t have = o.host_memory_bytes ? o.host_memory_bytes : available_host_memory_bytes();
   if (!header || have == 0)
-    return;
+    return 0;
   uint64_t need = 0;
   std::string worst;
+  bool least = false; // the worst frame's estimate is taken without its octree's nodes
   for (const std::string& name : variants) {
     const VariantInfo* v = known_variant(name);
     if (!v)
       continue; // its frame says so
     HostMemoryCase how = o.host_case;
     how.byte_volume = header->byte_valued.value_or(false);
+    const bool later = o.refined_after_read && how.lone_without_reference && nodes_from_volume(spec, *v);
+    if (later) { // the least it can be: no node, a coded classification; the volume says once read
+      how.octree_nodes = 0;
+      how.byte_volume = true;
+    }
     const uint64_t n = host_memory_estimate_bytes(spec, header->dims, *v, how);
     if (n > need) {
       need = n;
       worst = v->name;
+      least = later;
     }
   }
   if (need > have)
-    throw InputError("the run needs about " + std::to_string(need) + " bytes of host memory (estimate for variant " +
-                     worst + ", " + std::to_string(header->dims[0]) + "x" + std::to_string(header->dims[1]) + "x" +
-                     std::to_string(header->dims[2]) + " voxels on " + spec.file() + ") but " +
-                     (o.host_memory_bytes ? "--host-memory gives " : "the host has ") + std::to_string(have) +
-                     " bytes" + (o.host_memory_bytes ? "" : " available (MemAvailable)") +
-                     "; use a smaller volume or fewer PEs, or --ignore-host-memory to run it anyway");
+    refuse_host_memory(spec, o, need, have, worst, header->dims, least,
+                       least ? ", without its octree's nodes, counted once the volume is read" : "");
+  return have;
+}
+
+uint64_t octree_nodes_bound(const Volume& vol, const Layout& L, const OctreeVariant& ov, double threshold, bool exact,
+                            HostTeam* team) {
+  if (exact)
+    return uint64_t{L.vol[0]} * L.vol[1] * L.vol[2];
+  const uint32_t P = L.grid.pe_count();
+  std::vector<uint64_t> nodes(P, 0);
+  const size_t least = std::max<size_t>(1, kHostPartLeast / std::max<uint32_t>(L.voxels_per_pe(), 1));
+  for_parts(team, P, least, [&](size_t lo, size_t hi) {
+    for (size_t p = lo; p < hi; ++p)
+      nodes[p] = pe_octree(vol, L, static_cast<uint32_t>(p), ov, threshold).size();
+  });
+  return std::accumulate(nodes.begin(), nodes.end(), uint64_t{0});
+}
+
+HostMemoryCase admit_volume(const PlatformSpec& spec, const Scene& scene, const Volume& vol,
+                            const std::string& variant, const AdmissionOptions& o, uint64_t have, HostTeam* team) {
+  HostMemoryCase how = host_case_of(scene, o.host_case);
+  const VariantInfo* v = known_variant(variant);
+  if (!v || !nodes_from_volume(spec, *v) || !how.lone_without_reference)
+    return how; // the estimate takes no nodes (host_bytes)
+  Layout L;
+  try {
+    L = frame_layout(spec, vol.dims);
+    refuse_before_the_read(*v, L, family_of(spec));
+  } catch (const InputError&) {
+    return how; // the frame refuses it, in its words
+  }
+  const FrameOptions fo = frame_options(scene, *v);
+  // Its classification is coded (1 byte a voxel in the blocks) when the
+  // values are bytes and nothing shades them (classify.hpp).
+  how.byte_volume = !scene.shading && volume_byte_valued(vol, team);
+  how.octree_nodes = octree_nodes_bound(vol, L, *v->octree, scene.threshold, fo.exact_node_sampling, team);
+  const uint64_t need = host_memory_estimate_bytes(spec, vol.dims, *v, how);
+  if (have != 0 && !o.ignore_host_memory && need > have)
+    refuse_host_memory(spec, o, need, have, v->name, vol.dims, false,
+                       ", its octree's " + std::to_string(*how.octree_nodes) + " nodes counted from the volume");
+  return how;
 }
 
 void admit_frame(const PlatformSpec& spec, const Scene& scene, const std::string& variant) {

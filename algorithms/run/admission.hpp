@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "family.hpp"
+#include "host_team.hpp"
 #include "layout.hpp"
 #include "platform_spec.hpp"
 #include "scene.hpp"
@@ -40,8 +41,10 @@ void admit_frame(const PlatformSpec& spec, const Scene& scene, const std::string
 
 // The host memory a run of one frame of `v` on `dims` on `spec` takes at
 // its peak, estimated from measurements of whole runs on this kind of
-// machine (admission.cpp: a base, the SimGrid platform's bytes a PE, and a
-// frame's bytes a voxel by kind of variant; docs/architecture.md).
+// machine (admission.cpp: a base, the SimGrid platform's bytes a PE, a
+// frame's bytes a voxel by kind of variant and, for a SIMD octree frame,
+// bytes a node: how.octree_nodes once the volume is read, a node a voxel
+// before; docs/architecture.md).
 uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v,
                                     const HostMemoryCase& how = {});
 // `how` with byte_volume from the scene's volume header (false when it
@@ -71,13 +74,38 @@ struct AdmissionOptions {
   bool keep_going = false;         // a frame's own refusals are left to the frame (render --keep-going)
   uint64_t host_memory_bytes = 0;  // host memory a run may take; 0: available_host_memory_bytes()
   bool ignore_host_memory = false; // --ignore-host-memory: no host-memory refusal
+  // The run's estimate is refined once the volume is read (admit_volume):
+  // before the read, an octree frame's is taken without its nodes (the
+  // least it can be), so that only a run that cannot fit whatever the
+  // volume holds is refused there.
+  bool refined_after_read = false;
 };
 
 // Before a run of frames of `variants`: admit_frame for each (unless
 // keep_going), refuse_settings_acting_nowhere, then, when the volume's header gives its dims, an
 // InputError when the largest frame's host_memory_estimate_bytes exceeds
-// the host memory (unless ignore_host_memory).
-void admit_run(const PlatformSpec& spec, const Scene& scene, const std::vector<std::string>& variants,
-               const AdmissionOptions& options);
+// the host memory (unless ignore_host_memory). Returns the host memory the
+// run was measured against (0 when it was not: no header, no MemAvailable,
+// ignore_host_memory), for admit_volume.
+uint64_t admit_run(const PlatformSpec& spec, const Scene& scene, const std::vector<std::string>& variants,
+                   const AdmissionOptions& options);
+
+// The octree nodes a SIMD frame of octree setting `ov` holds on `vol` laid
+// out by L at `threshold` before any balancing: its PEs' octrees counted a
+// PE at a time (pe_octree, none kept), on `team` (may be nullptr); with
+// exact node sampling (`exact`: kept voxels split nodes, by the view) every
+// voxel, the densest octree. The estimate's bound on the nodes.
+uint64_t octree_nodes_bound(const Volume& vol, const Layout& L, const OctreeVariant& ov, double threshold, bool exact,
+                            HostTeam* team);
+
+// After the read, before the volume is classified and the octrees built:
+// for a lone frame of `variant` with `scene` (as the volume left it) on
+// `spec`, the host-memory case with the octree's nodes bounded
+// (octree_nodes_bound; a SIMD octree frame only, else `options.host_case`
+// with the volume's byte_volume), and an InputError when that estimate
+// exceeds `have` bytes (admit_run's; nothing when 0 or ignore_host_memory).
+HostMemoryCase admit_volume(const PlatformSpec& spec, const Scene& scene, const Volume& vol,
+                            const std::string& variant, const AdmissionOptions& options, uint64_t have,
+                            HostTeam* team = nullptr);
 
 } // namespace pwsim

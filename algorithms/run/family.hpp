@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,9 @@ struct HostMemoryCase {
   bool lone_without_reference = false; // one frame, no ray caster: it frees what it has read (render.cpp)
   bool lean_platform = false;          // the fast fidelity's platform: no private link a PE (lean_xnet.hpp)
   bool byte_volume = false;            // the volume's values are bytes (its header says so)
+  // A SIMD octree frame's nodes as the volume read bounds them
+  // (admit_volume); unset before the read: a node a voxel, the densest.
+  std::optional<uint64_t> octree_nodes;
 };
 
 struct FrameMemoryNeed {

@@ -13,6 +13,15 @@ namespace {
 
 const std::vector<uint32_t> no_counts;
 
+// A lone octree frame's host bytes without the ray caster (host_bytes),
+// once the volume is read: a frame's own beside the platform, a voxel's
+// apart from its nodes (the volume, its classification, the blocks, the
+// view's assignment, freed as the frame goes: fewer when the
+// classification is coded, a byte a voxel) and a node's (its HeldNode, its
+// octree as built, the samples it sends). Measured: see host_bytes.
+constexpr uint64_t octree_frame_bytes = 12'000'000, octree_coded_bytes_a_voxel = 7, octree_bytes_a_voxel = 31,
+                   octree_bytes_a_node = 40;
+
 class SimdFamily final : public MachineFamily {
 public:
   const char* name() const override { return "simd"; }
@@ -94,20 +103,27 @@ public:
   // nodes). A lone frame without the ray caster frees what it has read:
   // variant 0 18 bytes a voxel of bytes (the colouring's 16 at its peak),
   // 22 of floats (its blocks' pairs, 8.3, beside the visits and samples);
-  // an octree variant 44 (the densest octree there is, a node a voxel: a
-  // 256^3 volume of random bytes 1-255 at threshold 0 on 16384 PEs peaked
-  // at 761 MB, 45 bytes a voxel with the platform and program; brain256 at
-  // threshold 0, 6.9 million nodes, 35; box512 7.3: the nodes decide, and
-  // they are not known before the volume is read).
+  // an octree variant 12 MB, 7 bytes a voxel of a coded classification (31
+  // of pairs) and 40 a node, the nodes its octrees have once the volume is
+  // read (admit_volume; a node a voxel before). Peaks, --no-reference on
+  // MP-2-like PE grids (experiments/bench_scale.py's): v5 box128 on 4096
+  // PEs 77.5 MB (3,765 nodes), on 65536 178 MB; box256 on 32768 213 MB;
+  // v3 box128 76 MB (238,328 nodes); brain128 151 MB (881,263 nodes, pairs);
+  // brain256 on 16384 PEs 680 MB (6.9 million nodes), on 65536 778 MB;
+  // box1024 on 1048576 PEs 8.16 GB.
   // Variant 0 also samples ahead of the lock-step: two runs of up to 2^21
   // samples (at least a step, at most an eighth of the steps), 48 bytes a
   // sample of the two (256^3 on 32768 PEs: 101 MB of its 434).
   uint64_t host_bytes(uint64_t pes, uint64_t voxels, const VariantInfo& v, const HostMemoryCase& how) const override {
     const uint64_t per_pe = how.lean_platform ? 1'800 : 3'300;
-    uint64_t per_voxel = v.octree ? 80 : v.precomposite ? 68 : 52, ahead = 0;
-    if (how.lone_without_reference && v.octree) {
-      per_voxel = 44;
-    } else if (how.lone_without_reference && !v.precomposite) {
+    if (v.octree && how.lone_without_reference) // the nodes as the volume makes them; a node a voxel before
+      return pes * per_pe + octree_frame_bytes +
+             voxels * (how.byte_volume ? octree_coded_bytes_a_voxel : octree_bytes_a_voxel) +
+             how.octree_nodes.value_or(voxels) * octree_bytes_a_node;
+    if (v.octree) // the volume, its pairs and the ray caster's beside the densest octree
+      return pes * per_pe + voxels * 80;
+    uint64_t per_voxel = v.precomposite ? 68 : 52, ahead = 0;
+    if (how.lone_without_reference && !v.precomposite) {
       per_voxel = how.byte_volume ? 18 : 22;
       ahead = 48 * std::min<uint64_t>(uint64_t{1} << 21, std::max<uint64_t>(pes, voxels / 8));
     }
@@ -172,6 +188,8 @@ public:
     j["load_balancing"].update({{"iterations", r.octree.balance.iterations},
                                 {"collisions", r.octree.balance.collisions},
                                 {"balance_by", r.octree.balance.by_work ? "work" : "nodes"}});
+    if (r.scene.render.static_balancing == StaticBalancing::passes && r.balancing() == Balancing::static_slack)
+      j["load_balancing"]["passes"] = r.octree.balance.passes; // a default report as it was
   }
 
   void report_precompositing(nlohmann::json& j, const RunResult& r) const override {

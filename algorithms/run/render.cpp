@@ -148,7 +148,8 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
   }
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
   const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
-                       out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes},
+                       out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes,
+                                      out.scene.render.static_balancing == StaticBalancing::passes},
                        req.mimd,       req.octrees, req.vp_plan};
   out.family->run(sim, in, req.fidelity, req.timeline, out);
   out.image = out.frame.image;
@@ -224,6 +225,8 @@ std::unique_ptr<HostInputs> make_host_inputs(const PlatformSpec& spec, const Ren
   if (scene_of)
     scene_of(h->volume, h->scene);
   const Scene& sc = h->scene;
+  if (req.admit_volume)
+    h->host_case = req.admit_volume(h->volume, sc, team); // before the heavy work: it may refuse the run
   go_on();
   // A lone SIMD frame without the ray caster reads the classification
   // through its PE blocks only (an octree frame's moved nodes and exact

@@ -15,6 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "family.hpp"
+#include "host_team.hpp"
 #include "run_result.hpp"
 #include "scene.hpp"
 #include "simulation.hpp"
@@ -53,6 +55,12 @@ struct RenderRequest {
   unsigned host_threads = 1;
   // Called as the SIMD rotation goes (steps done, steps in all); empty: not at all.
   FrameProgress progress;
+  // If set, called on HostInputsAhead's thread once the volume is read (and
+  // the scene set from it), before it is classified and any octree built:
+  // it may refuse the run (InputError, which get() throws), and returns
+  // what the host-memory estimate knows of the run from then on
+  // (HostInputs::host_case; admission.hpp, admit_volume).
+  std::function<HostMemoryCase(const Volume&, const Scene&, HostTeam*)> admit_volume;
   // If set, the machine records every operation of the frame in it
   // (timeline.hpp); the caller writes it.
   Timeline* timeline = nullptr;
@@ -96,6 +104,7 @@ struct HostInputs {
   Classified classified;
   OctreeStore octrees; // knows `volume` by its address: a HostInputs stays where it was made
   std::optional<VpPlan> vp_plan;
+  std::optional<HostMemoryCase> host_case; // RenderRequest::admit_volume's, when it was called
   void lend_to(RenderRequest& req) const;
   // lend_to, and `classified` and the voxels of `volume` may be freed once
   // the frame reads them no more (RenderRequest::release_classified,

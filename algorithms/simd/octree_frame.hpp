@@ -91,6 +91,10 @@ public:
   // Static balancing by predicted cost: the MIMD plan (core/mimd_balance_plan)
   // on predicted cycles, carried out by router sends.
   void balance_static_by_work();
+  // [render] static_balancing = "passes": the plan of plan_static_passes
+  // (by node count) or the by-work plan, found by prefix sums of the loads
+  // at once and carried out pass by pass (move_in_passes).
+  void balance_static_passes();
   // The PE memory the frame will need, checked before the rotation.
   void check_memory_before_rotation();
   // The node steps (each after a dynamic-balancing step when the variant
@@ -106,6 +110,10 @@ private:
   // whose destinations read non-zero opacity (exact_keep_flags).
   bool keeps_exact_voxels() const { return opt_.exact_node_sampling && variant_.remove_empty; }
   void move_static(const NodeMove& mv);
+  // The moves, each pass of `passes` (router_passes) one plural router
+  // send: every sender its move's nodes at once, the pass as long as its
+  // largest record.
+  void move_in_passes(const std::vector<NodeMove>& moves, const std::vector<std::vector<uint32_t>>& passes);
   uint64_t predicted_cycles(const HeldNode& hn) const;
   std::vector<Holding> final_holdings() const;
   void dynamic_step();

@@ -1,5 +1,6 @@
 #include "octree_frame.hpp"
 
+#include <numeric>
 #include <system_error>
 
 namespace pwsim {
@@ -175,6 +176,84 @@ void OctreeFrame::balance_static_by_work() {
   rep_.balance.time_s = m_.now_s() - t_lb;
 }
 
+void OctreeFrame::balance_static_passes() {
+  m_.set_phase(phase::load_balancing);
+  const double t_lb = m_.now_s();
+  std::vector<uint64_t> load(P_, 0);
+  std::vector<std::vector<uint64_t>> weights(P_);
+  for (uint32_t p = 0; p < P_; ++p) {
+    if (opt_.balance_by_work) {
+      for (const HeldNode& hn : pe_[p].held)
+        weights[p].push_back(predicted_cycles(hn));
+    } else {
+      weights[p].assign(pe_[p].held.size(), 1);
+    }
+    load[p] = std::accumulate(weights[p].begin(), weights[p].end(), uint64_t{0});
+  }
+  if (opt_.balance_by_work)
+    m_.compute_all(k_.memory_word * V_, {}, "lb_predict"); // each PE sums its nodes' predicted cycles
+  // The total (the cap) by a reduction; the prefix sums of the excesses
+  // over the cap and of the deficits under it, each a scan: the reduction
+  // tree's up-sweep and down-sweep, two reductions' time. From them each
+  // PE knows the prefix ranges it gives or takes, hence its moves.
+  m_.acu_reduce(1, "lb_reduce");
+  m_.acu_reduce(2, "lb_reduce");
+  m_.acu_reduce(2, "lb_reduce");
+  m_.compute_all(4 * k_.memory_word, {}, "lb_predict"); // each PE its range's ends
+  const std::vector<BalanceMove> plan = plan_balance(load);
+  std::vector<NodeMove> moves;
+  if (opt_.balance_by_work) {
+    for (uint32_t p = 0; p < P_; ++p) {
+      const DonorMoves dm = donor_moves(plan, p, weights[p]);
+      for (size_t i = 0; i < dm.to.size(); ++i)
+        if (dm.nodes[i] > 0)
+          moves.push_back(NodeMove{p, dm.to[i], dm.nodes[i]});
+    }
+  } else {
+    for (const BalanceMove& bm : plan)
+      moves.push_back(NodeMove{bm.from, bm.to, static_cast<uint32_t>(bm.amount)});
+  }
+  const std::vector<std::vector<uint32_t>> passes = router_passes(moves);
+  move_in_passes(moves, passes);
+  rep_.balance.iterations = 1;
+  rep_.balance.passes = passes.size();
+  rep_.balance.by_work = opt_.balance_by_work;
+  rep_.balance.time_s = m_.now_s() - t_lb;
+}
+
+void OctreeFrame::move_in_passes(const std::vector<NodeMove>& moves, const std::vector<std::vector<uint32_t>>& passes) {
+  std::vector<Packed> packs;
+  std::vector<RouterRequest> reqs;
+  std::vector<uint64_t> unpack(P_, 0);
+  for (const std::vector<uint32_t>& pass : passes) {
+    packs.resize(pass.size());
+    reqs.clear();
+    uint32_t wire = 0;
+    for (size_t k = 0; k < pass.size(); ++k) {
+      const NodeMove& mv = moves[pass[k]];
+      take_nodes(pe_[mv.from].held, 0, mv.count, !opt_.fetch_surrounding, filter_, packs[k]);
+      reqs.push_back({mv.from, mv.to});
+      wire = std::max(wire, packs[k].wire_bytes);
+    }
+    // Records only for a transit hook to watch (Machine::observes_transit).
+    wire_.assign(m_.observes_transit() ? reqs.size() * uint64_t{wire} : 0, std::byte{0});
+    const OpCounters oc = m_.router_send_data(reqs, wire_, wire, wire, "lb_static");
+    rep_.balance.collisions += oc.collisions;
+    rep_.balance.transfers += reqs.size();
+    for (size_t k = 0; k < pass.size(); ++k) {
+      const uint32_t to = moves[pass[k]].to;
+      rep_.balance.nodes_moved += packs[k].nodes.size();
+      rep_.balance.bytes += packs[k].wire_bytes;
+      unpack[to] = k_.classify * packs[k].wire_bytes;
+      for (auto& n : packs[k].nodes)
+        pe_[to].held.push_back(std::move(n));
+    }
+    m_.compute(unpack, "lb_unpack"); // the receivers classify the voxels that came, at once
+    for (const RouterRequest& r : reqs)
+      unpack[r.dst_pe] = 0;
+  }
+}
+
 // One move by router send, each node with the voxels around it that
 // sampling needs; the receiver classifies the voxels that came.
 void OctreeFrame::move_static(const NodeMove& mv) {
@@ -281,7 +360,9 @@ FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol
   OctreeFrame f(m, L, vol, c, view_deg, opt, variant, threshold, bal, store);
   f.preprocess();                                  // apart from the frame, as in the paper
   if (variant.balancing == Balancing::static_slack) { // apart from the frame, as in the paper
-    if (opt.balance_by_work)
+    if (bal.passes)
+      f.balance_static_passes();
+    else if (opt.balance_by_work)
       f.balance_static_by_work();
     else
       f.balance_static();
