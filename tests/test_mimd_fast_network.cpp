@@ -89,6 +89,22 @@ TEST(FastNetwork, PenaltiesBoundsAndJoins) {
   }
 }
 
+// A re-solve keeps the flows below the level it touches as they are, and
+// their bandwidth used: flow h on links A (capacity 1) and B (capacity 2)
+// and flow a on A run at 0.5 (A's share); g joining B at 0.1 gets what h
+// leaves of B, 1.5, and its 1.5 bytes end at 1.1; h and a (1 byte) at 2.
+TEST(FastNetwork, ARejoinKeepsLowerFlowsAndTheirBandwidth) {
+  FastNetwork net;
+  const uint32_t a = net.add_link(1), b = net.add_link(2);
+  net.add_flow(0, {a, b}, 1, 10, 1);
+  net.add_flow(0, {a}, 1, 10, 1);
+  net.add_flow(0.1, {b}, 1, 10, 1.5);
+  const std::vector<double> at = ends(net);
+  EXPECT_NEAR(at[0], 2.0, 1e-12);
+  EXPECT_NEAR(at[1], 2.0, 1e-12);
+  EXPECT_NEAR(at[2], 1.1, 1e-12);
+}
+
 namespace {
 
 json frames(const std::string& platform, Fidelity f, const std::string& volume, const std::vector<std::string>& variants,
