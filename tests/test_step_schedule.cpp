@@ -2,6 +2,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <map>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -40,53 +41,92 @@ void expect_matchings(const std::vector<uint32_t>& sinks, const std::vector<uint
   }
 }
 
-// The colouring's rule, written plainly (no lists kept between walks, no
-// marks on twins): split the edges by closed walks from vertex 0, 1, ...
-// in turn, taking at each vertex the lowest-placed edge not yet taken
-// (places: the order of the edges), alternating the two halves; colour
-// each half the same way, the first half the lower colours.
-void reference_split(std::vector<std::array<uint32_t, 3>> es, uint32_t vertices, uint32_t d, uint32_t base,
-                     std::vector<uint32_t>& out) { // es: {end, end, edge id}
+// The colouring's rule, written plainly (maps of bundles, no scratch
+// kept between splits). An edge's bundle is its two ends. A part of degree
+// d gives half of each bundle's edges to each half; the last edge of each
+// bundle with an odd count is oriented by closed walks from left vertex 0,
+// 1, ... in turn, a left vertex taking its lowest-sink such edge not yet
+// taken, a right vertex its lowest-source one: from left to right to the
+// first half (the lower colours). A bundle's edges, in the order of their
+// places, take its colours in increasing order.
+using Bundle = std::pair<uint32_t, uint32_t>; // (left end, right end)
+
+void reference_split(const std::map<Bundle, uint32_t>& part, uint32_t n, uint32_t d, uint32_t base,
+                     std::map<Bundle, std::vector<uint32_t>>& colours) {
   if (d == 1) {
-    for (const auto& e : es)
-      out[e[2]] = base;
+    for (const auto& [b, m] : part) {
+      ASSERT_EQ(m, 1u);
+      colours[b].push_back(base);
+    }
     return;
   }
-  std::vector<std::vector<uint32_t>> at(vertices); // each vertex's edges (indices into es), in order
-  for (uint32_t k = 0; k < es.size(); ++k) {
-    at[es[k][0]].push_back(k);
-    at[es[k][1]].push_back(k);
+  std::vector<Bundle> odd;
+  for (const auto& [b, m] : part)
+    if (m % 2)
+      odd.push_back(b);
+  std::vector<std::vector<uint32_t>> at_left(n), at_right(n); // each vertex's odd edges, lowest other end first
+  for (uint32_t k = 0; k < odd.size(); ++k) {
+    at_left[odd[k].first].push_back(k);
+    at_right[odd[k].second].push_back(k);
   }
-  std::vector<uint8_t> taken(es.size(), 0);
-  std::vector<std::array<uint32_t, 3>> half[2];
-  for (uint32_t v0 = 0; v0 < vertices; ++v0)
-    for (bool moved = true; moved;) {
-      moved = false;
-      uint32_t cur = v0, colour = 0;
-      for (;;) {
-        const auto it = std::find_if(at[cur].begin(), at[cur].end(), [&](uint32_t k) { return !taken[k]; });
-        if (it == at[cur].end())
-          break;
-        taken[*it] = 1;
-        const auto& e = es[*it];
-        const uint32_t other = e[0] == cur ? e[1] : e[0];
-        half[colour].push_back({std::min(cur, other), std::max(cur, other), e[2]});
-        colour ^= 1;
-        moved = true;
-        cur = other;
+  std::vector<int> to_first(odd.size(), -1);
+  const auto untaken = [&](const std::vector<uint32_t>& at) {
+    const auto it = std::find_if(at.begin(), at.end(), [&](uint32_t k) { return to_first[k] < 0; });
+    return it == at.end() ? -1 : static_cast<int>(*it);
+  };
+  for (uint32_t v0 = 0; v0 < n; ++v0)
+    for (int k; (k = untaken(at_left[v0])) >= 0;)
+      while (k >= 0) {
+        to_first[k] = 1;
+        const int back = untaken(at_right[odd[k].second]);
+        ASSERT_GE(back, 0) << "a walk stuck at a right vertex";
+        to_first[back] = 0;
+        k = untaken(at_left[odd[back].first]);
       }
-    }
-  reference_split(half[0], vertices, d / 2, base, out);
-  reference_split(half[1], vertices, d / 2, base + d / 2, out);
+  std::map<Bundle, uint32_t> half[2];
+  for (const auto& [b, m] : part) {
+    uint32_t got[2] = {m / 2, m / 2};
+    if (m % 2)
+      ++got[to_first[std::lower_bound(odd.begin(), odd.end(), b) - odd.begin()] ? 0 : 1];
+    for (int h : {0, 1})
+      if (got[h])
+        half[h][b] = got[h];
+  }
+  reference_split(half[0], n, d / 2, base, colours);
+  reference_split(half[1], n, d / 2, base + d / 2, colours);
 }
 
 std::vector<uint32_t> reference_colouring(const std::vector<uint32_t>& sinks, uint32_t n, uint32_t d) {
-  std::vector<std::array<uint32_t, 3>> es;
+  std::map<Bundle, uint32_t> whole;
   for (uint32_t i = 0; i < sinks.size(); ++i)
-    es.push_back({i / d, n + sinks[i], i});
+    ++whole[{i / d, sinks[i]}];
+  std::map<Bundle, std::vector<uint32_t>> colours;
+  reference_split(whole, n, d, 0, colours);
   std::vector<uint32_t> out(sinks.size(), UINT32_MAX);
-  reference_split(es, 2 * n, d, 0, out);
+  std::map<Bundle, size_t> taken;
+  for (uint32_t i = 0; i < sinks.size(); ++i) {
+    const Bundle b{i / d, sinks[i]};
+    auto& cs = colours[b];
+    std::sort(cs.begin(), cs.end());
+    out[i] = cs.at(taken[b]++);
+  }
   return out;
+}
+
+// Left-major sinks like a frame's: left vertex i of an m x m grid sends
+// its `d` edges to the vertices of the block of its grid position shifted
+// by (dx, dy) and its neighbours, in runs (bundles of many edges).
+std::vector<uint32_t> shifted_blocks(uint32_t m, uint32_t d, uint32_t seed) {
+  std::vector<std::vector<uint32_t>> perms;
+  const uint32_t n = m * m;
+  for (uint32_t k = 0; k < d; ++k) {
+    const uint32_t dx = (seed + k / 4) % 3, dy = (seed + k / 8) % 2;
+    std::vector<uint32_t> p(n);
+    for (uint32_t i = 0; i < n; ++i)
+      p[i] = ((i / m + dy) % m) * m + (i % m + dx) % m;
+    perms.push_back(p);
+  }
+  return union_of(perms, n);
 }
 
 } // namespace
@@ -105,6 +145,28 @@ TEST(StepSchedule, ColoursAreTheWalkRulesEdgeForEdge) {
     const auto want = reference_colouring(sinks, n, d);
     for (unsigned threads : {1u, 2u})
       EXPECT_EQ(edge_colour_regular_bipartite(n, n, sinks, d, threads), want) << n << " x " << d << ", " << threads;
+  }
+  for (uint32_t seed : {0u, 1u}) { // bundles of up to 16 edges, as a frame's
+    const auto sinks = shifted_blocks(12, 64, seed);
+    EXPECT_EQ(edge_colour_regular_bipartite(144, 144, sinks, 64, 2), reference_colouring(sinks, 144, 64)) << seed;
+  }
+}
+
+// Every colour class of the colouring is a perfect matching and there are
+// `degree` of them, on several sizes (random unions, shifted blocks with
+// bundles of many edges): each of the V steps of the VP order is a
+// permutation of the PEs.
+TEST(StepSchedule, DegreeManyColoursEachAMatchingOnSeveralSizes) {
+  for (const auto& [n, d] : std::vector<std::array<uint32_t, 2>>{{1, 8}, {2, 2}, {17, 4}, {300, 16}, {1000, 128}}) {
+    std::vector<std::vector<uint32_t>> perms;
+    for (uint64_t k = 0; k < d; ++k)
+      perms.push_back(random_permutation(n, 40 + k % 5));
+    const auto sinks = union_of(perms, n);
+    expect_matchings(sinks, edge_colour_regular_bipartite(n, n, sinks, d, 2), n, d);
+  }
+  for (const auto& [m, d] : std::vector<std::array<uint32_t, 2>>{{8, 256}, {32, 32}, {16, 1024}}) {
+    const auto sinks = shifted_blocks(m, d, m);
+    expect_matchings(sinks, edge_colour_regular_bipartite(m * m, m * m, sinks, d, 2), m * m, d);
   }
 }
 

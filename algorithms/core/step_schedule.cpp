@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <bit>
 #include <exception>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <span>
 #include <system_error>
 #include <thread>
@@ -13,107 +16,147 @@ namespace pwsim {
 
 namespace {
 
-// One edge of the multigraph being split: its right end (offset by
-// `left`, so both ends index one vertex array) and its index in the
-// caller's list. Its left end is implied by the index: the caller lists
-// each left vertex's edges together, `degree` of them (id >> shift).
-struct WalkEdge {
-  uint32_t hi, id;
+// The multigraph's parallel edges as one: bundle b joins left vertex u
+// (first[u] <= b < first[u + 1]) to right vertex sink[b] by count[b]
+// edges. A left vertex's bundles are in increasing order of their sinks.
+struct Bundles {
+  std::vector<uint32_t> first, sink, count;
 };
 
-// An edge as seen from its left end: the edge's index in the caller's
-// list and where the same edge sits in its right end's list (its twin),
-// with the top bit set once a walk has taken the edge. The right end is
-// the right vertex whose list holds the twin (twin / d). A right end's
-// list holds the twins alone (where the edge sits in its left end's list,
-// the top bit the same mark): the edge's index is read there. A walk
-// reads only its current vertex's list and marks the twin in the list it
-// goes to next.
-struct HalfEdge {
-  uint32_t id, twin;
+// A part of the bundles' edges: a regular subgraph, as the bundles it has
+// edges of (increasing indices, so left-major) and how many of each. Its
+// memory is not cleared when it is made, and is kept for other parts
+// (Splitter::spare_): a split writes its halves before it reads them.
+struct Share {
+  uint32_t bundle, count;
 };
-constexpr uint32_t kTaken = 0x80000000u;
-
-// A splitter's half-edge lists: every left vertex's (ids and twins) and
-// every right vertex's (twins).
-struct EdgeLists {
-  std::span<HalfEdge> left;
-  std::span<uint32_t> right;
+struct Part {
+  std::unique_ptr<Share[]> share;
+  size_t size = 0, room = 0;
+  std::span<const Share> shares() const { return {share.get(), size}; }
 };
 
-// How a split reads and writes its left vertices' lists. Paired: ids and
-// twins (HalfEdge). Twins alone: the first split's, whose edges are in the
-// order of their ids (each left vertex's together), so an edge's place in
-// its left end's list is its id: half the lists' bytes.
-struct PairedLeft {
-  HalfEdge* l;
-  uint32_t id(uint32_t a) const { return l[a].id; }
-  uint32_t& twin(uint32_t a) const { return l[a].twin; }
-  void set(uint32_t a, uint32_t id, uint32_t twin) const { l[a] = {id, twin}; }
-};
-struct TwinLeft {
-  uint32_t* l;
-  uint32_t id(uint32_t a) const { return a; }
-  uint32_t& twin(uint32_t a) const { return l[a]; }
-  void set(uint32_t a, uint32_t id, uint32_t twin) const {
-    if (id != a)
-      throw std::logic_error("EulerSplitter: a twins-only list of edges not in the order of their ids");
-    l[a] = twin;
+// Left vertex u's bundles from its `degree` sinks `row`: its runs of one
+// sink (a block's neighbouring voxels mostly go to one PE), sorted by sink
+// and merged.
+void bundle_row(std::span<const uint32_t> row, std::vector<std::pair<uint32_t, uint32_t>>& runs,
+                std::vector<uint32_t>& sink, std::vector<uint32_t>& count) {
+  runs.clear();
+  for (size_t j = 0; j < row.size();) {
+    size_t k = j + 1;
+    while (k < row.size() && row[k] == row[j])
+      ++k;
+    runs.push_back({row[j], static_cast<uint32_t>(k - j)});
+    j = k;
   }
-};
+  std::sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (size_t i = 0; i < runs.size();) {
+    uint32_t m = 0;
+    size_t k = i;
+    for (; k < runs.size() && runs[k].first == runs[i].first; ++k)
+      m += runs[k].second;
+    sink.push_back(runs[i].first);
+    count.push_back(m);
+    i = k;
+  }
+}
 
-// The Euler-split recursion over one array of edges, split in place: a
-// range's first half becomes the edges of one colour class, its second half
-// the other's, each in the order the walks took them. The walks read only
-// the half-edge lists, so they write the halves straight over the range.
-// Every colour class is a perfect matching of the left vertices, so at the
-// end colour c's edges are es[c * left, (c + 1) * left): the array is the
-// colouring, and no colour is written per edge while the lists exist.
-// Every range is a regular graph on every vertex (the input is, and each
-// half of a split), so vertex v's d half-edges sit at [v * d, (v + 1) * d)
-// of its side's lists: nothing to count. A splitter's lists are spans of
-// vertices x d half-edges, reused by every smaller range it splits.
+// The bundles of the left-major `sinks` (`degree` a left vertex), made in
+// parts a team may share and joined in the parts' order.
+Bundles make_bundles(uint32_t left, uint32_t degree, const std::vector<uint32_t>& sinks, HostTeam* team) {
+  struct Made {
+    std::vector<uint32_t> per_left, sink, count;
+  };
+  std::mutex mutex;
+  std::map<size_t, Made> parts; // by their first left vertex
+  for_parts(team, left, std::max<size_t>(1, kHostPartLeast / degree), [&](size_t lo, size_t hi) {
+    Made m;
+    std::vector<std::pair<uint32_t, uint32_t>> runs;
+    for (size_t u = lo; u < hi; ++u) {
+      const size_t before = m.sink.size();
+      bundle_row({sinks.data() + u * degree, degree}, runs, m.sink, m.count);
+      m.per_left.push_back(static_cast<uint32_t>(m.sink.size() - before));
+    }
+    const std::lock_guard lock(mutex);
+    parts.emplace(lo, std::move(m));
+  });
+  Bundles g;
+  g.first.reserve(size_t{left} + 1);
+  g.first.push_back(0);
+  for (auto& [lo, m] : parts) {
+    for (uint32_t k : m.per_left)
+      g.first.push_back(g.first.back() + k);
+    g.sink.insert(g.sink.end(), m.sink.begin(), m.sink.end());
+    g.count.insert(g.count.end(), m.count.begin(), m.count.end());
+    std::vector<uint32_t>().swap(m.sink);
+    std::vector<uint32_t>().swap(m.count);
+  }
+  return g;
+}
+
+// The recursive split of regular parts into halves, down to matchings.
+// A part of degree d (even) splits so: each bundle gives half its edges
+// to each half; the bundles with an odd count leave one edge each, and
+// these odd edges (every vertex has an even number of them) are oriented
+// by closed walks, each edge taken from its left end to its right one
+// going to the first half, the others to the second. A walk enters a
+// vertex as often as it leaves, so each half is d/2-regular. Walks start
+// at left vertex 0, 1, ... in turn, and at a vertex take its lowest-placed
+// odd edge not yet taken (a left vertex's in the order of their sinks, a
+// right vertex's in the order of their left ends). A matching (degree 1)
+// of colour c is written as its bundles, one a left vertex, at
+// matchings[c * left, (c + 1) * left).
 //
-// The two halves of a split are independent graphs (no edge in common), so
-// with a team (HostTeam) the first half is offered there, to be
-// coloured by a splitter of its own in the other half of the lists, while
-// this one colours the second. Every walk is the walk of the one-thread
-// recursion, so the colours do not depend on who colours what.
-class EulerSplitter {
+// The odd edges' lists: a left vertex's entries hold each edge's left
+// end, right end and its place in its right end's list (the twin), whose
+// top bits mark it taken and which half it went to; a right vertex's
+// entries hold the edge's place in the left lists, the top bit marking it
+// taken. A walk reads only the vertex it is at and the twin it marks.
+//
+// The two halves of a split are independent, so with a team the first is
+// offered there, to be split by a splitter of its own, while this one
+// splits the second; each part's split is the same whoever makes it.
+class Splitter {
 public:
-  // `shift`: log2 of the caller's degree (WalkEdge).
-  EulerSplitter(uint32_t left, uint32_t right, EdgeLists lists, int shift, std::stop_token stop, HostTeam* team)
-      : left_(left), right_(right), pos_(size_t{left} + right), lists_(lists), shift_(shift),
-        stop_(std::move(stop)), team_(team) {}
+  Splitter(const Bundles& g, uint32_t left, uint32_t right, uint32_t* matchings, std::stop_token stop, HostTeam* team)
+      : g_(g), left_(left), right_(right), matchings_(matchings), stop_(std::move(stop)), team_(team) {}
 
-  // Orders `es` (`degree`-regular on every vertex) by colour: its k-th
-  // `degree`-th part is one colour class.
-  void colour(std::span<WalkEdge> es, uint32_t degree) {
+  // Colours `p` (`d`-regular) with colours [base, base + d).
+  void colour(Part p, uint32_t d, uint32_t base) {
     if (stop_.stop_requested())
       throw Stopped();
-    if (degree == 1)
-      return;
-    if (degree == 2) {
-      colour_cycles(es);
+    if (d == 1) {
+      if (p.size != left_)
+        throw std::logic_error("Splitter: a matching without one edge a left vertex");
+      uint32_t* row = matchings_ + size_t{base} * left_;
+      for (size_t i = 0; i < p.size; ++i)
+        row[i] = p.share[i].bundle;
+      spare_.push_back(std::move(p));
       return;
     }
-    split(es, degree);
-    const auto first = es.first(es.size() / 2), second = es.subspan(es.size() / 2);
-    const uint32_t d = degree / 2;
+    if (d == 2) { // the two matchings at once, without halves
+      orient(p);
+      last_split(p, matchings_ + size_t{base} * left_);
+      spare_.push_back(std::move(p));
+      return;
+    }
+    Part first = room_for(p.size), second = room_for(p.size);
+    orient(p);
+    halves(p, first, second);
+    spare_.push_back(std::move(p)); // for the halves' halves
+    const uint32_t h = d / 2;
     if (!team_) {
-      colour(first, d);
-      colour(second, d);
+      colour(std::move(first), h, base);
+      colour(std::move(second), h, base + h); // one after the other on one thread
       return;
     }
-    // The first half's lists: the second vertices x d of this splitter's
-    // (a split of the other half uses only the first).
-    const EdgeLists lists{lists_.left.subspan(size_t{left_} * d, size_t{left_} * d),
-                          lists_.right.subspan(size_t{right_} * d, size_t{right_} * d)};
     HostTeam::Task half;
-    half.run = [=, this] { EulerSplitter(left_, right_, lists, shift_, stop_, team_).colour(first, d); };
+    half.run = [this, &first, h, base] {
+      Splitter(g_, left_, right_, matchings_, stop_, team_).colour(std::move(first), h, base);
+    };
     team_->offer(half);
     try {
-      colour(second, d);
+      colour(std::move(second), h, base + h);
     } catch (...) {
       team_->withdraw(half);
       throw;
@@ -122,141 +165,133 @@ public:
   }
 
 private:
-  // The lists of the d-regular range `es`: vertex v's half-edges in the
-  // order of `es`, at v * d of its side's (a right vertex: v - left).
-  template <class Left> void make_lists(std::span<const WalkEdge> es, uint32_t d, Left left, std::span<uint32_t> right) {
-    for (uint32_t v = 0; v < left_; ++v)
-      pos_[v] = v * d;
-    for (uint32_t r = 0; r < right_; ++r)
-      pos_[left_ + r] = r * d;
-    for (const WalkEdge& e : es) {
-      const uint32_t a = pos_[e.id >> shift_]++, b = pos_[e.hi]++;
-      left.set(a, e.id, b);
-      right[b] = a;
-    }
+  static constexpr uint32_t kTaken = 0x80000000u, kFirst = 0x40000000u;
+  struct LeftEntry {
+    uint32_t from, to, twin;
+  };
+  struct Span {
+    uint32_t at, end; // the vertex's next entry to look at, and its end
+  };
+
+  // A part with room for `n` shares: a spare one if one has the room.
+  Part room_for(size_t n) {
+    for (size_t i = spare_.size(); i-- > 0;)
+      if (spare_[i].room >= n) {
+        Part p = std::move(spare_[i]);
+        spare_.erase(spare_.begin() + static_cast<std::ptrdiff_t>(i));
+        p.size = 0;
+        return p;
+      }
+    Part p;
+    p.share.reset(new Share[n]);
+    p.room = n;
+    return p;
   }
 
-  // The last split, of a 2-regular graph (disjoint cycles), and its two
-  // colours at once: split's walks, each edge put in the first or the
-  // second half by its place in its walk. A walk enters a vertex by one of
-  // its two half-edges and leaves by the other (twin ^ 1), the only one
-  // not taken, which is the one split's search finds; a walk ends when that
-  // half-edge is its start's first. Its start's first half-edge is marked
-  // taken here, where split moves its search past it instead. Every cycle
-  // has a left vertex, so walks start at left vertices only (the right
-  // ones' edges are all taken by then).
-  void colour_cycles(std::span<WalkEdge> es) {
-    const EdgeLists adj{lists_.left.first(size_t{left_} * 2), lists_.right.first(size_t{right_} * 2)};
-    make_lists(es, 2, PairedLeft{adj.left.data()}, adj.right);
-    size_t na = 0, nb = es.size() / 2; // as split's
+  // The odd edges' lists and the walks: lefts_[k], the part's k-th odd
+  // bundle's edge, marked kFirst when it goes to the first half.
+  void orient(const Part& p) {
+    // The odd edges, left-major, and how many each vertex has.
+    lefts_.clear();
+    lv_.assign(size_t{left_} + 1, {0, 0});
+    rv_.assign(size_t{right_} + 1, {0, 0});
+    uint32_t u = 0;
+    for (const Share& s : p.shares()) {
+      if (!(s.count & 1))
+        continue;
+      while (g_.first[u + 1] <= s.bundle)
+        ++u;
+      const uint32_t r = g_.sink[s.bundle];
+      lefts_.push_back({u, r, 0});
+      ++lv_[u + 1].at;
+      ++rv_[r + 1].at;
+    }
+    for (uint32_t v = 0; v < left_; ++v)
+      lv_[v + 1].at += lv_[v].at;
+    for (uint32_t r = 0; r < right_; ++r)
+      rv_[r + 1].at += rv_[r].at;
+    for (uint32_t v = 0; v < left_; ++v)
+      lv_[v].end = lv_[v + 1].at;
+    for (uint32_t r = 0; r < right_; ++r)
+      rv_[r].end = rv_[r].at; // a fill cursor first, then the end
+    const auto odd = static_cast<uint32_t>(lefts_.size());
+    rights_.resize(odd);
+    for (uint32_t k = 0; k < odd; ++k) {
+      const uint32_t q = rv_[lefts_[k].to].end++;
+      rights_[q] = k;
+      lefts_[k].twin = q;
+    }
+    // The walks.
     for (uint32_t v0 = 0; v0 < left_; ++v0) {
-      uint32_t p = v0 * 2;
-      if (adj.left[p].twin & kTaken)
-        continue; // on an earlier walk's cycle
-      for (;;) {
-        const HalfEdge h = adj.left[p]; // from a left vertex: the first colour
-        adj.left[p].twin |= kTaken;
-        adj.right[h.twin] |= kTaken;
-        es[na++] = {left_ + (h.twin >> 1), h.id};
-        const uint32_t q = h.twin ^ 1; // and on from its right end: the second
-        if (adj.right[q] & kTaken)
-          break;
-        const uint32_t a = adj.right[q];
-        adj.right[q] |= kTaken;
-        adj.left[a].twin |= kTaken;
-        es[nb++] = {left_ + (q >> 1), adj.left[a].id};
-        p = a ^ 1;
-        if (adj.left[p].twin & kTaken)
-          break; // back at v0
+      for (uint32_t v = v0;;) {
+        Span& at = lv_[v];
+        while (at.at < at.end && (lefts_[at.at].twin & kTaken))
+          ++at.at;
+        if (at.at == at.end)
+          break; // back at v0 (a walk can end nowhere else), or no walk from it
+        LeftEntry& e = lefts_[at.at++];
+        rights_[e.twin] |= kTaken;
+        e.twin |= kTaken | kFirst;
+        Span& rs = rv_[e.to];
+        while (rights_[rs.at] & kTaken) // there is one: r was entered an odd time, its odd degree is even
+          ++rs.at;
+        const uint32_t a = rights_[rs.at++];
+        lefts_[a].twin |= kTaken;
+        v = lefts_[a].from;
       }
     }
   }
 
-  // Alternates the edges of closed walks (every degree is even, so a walk
-  // returns to where it began) into two halves, each d/2-regular, so each
-  // holds half the edges. Walks start at vertex 0, 1, ... in turn (every
-  // edge has a left end, so the left vertices are all there are to start
-  // from); at a vertex the lowest-placed edge not yet taken is taken. A
-  // walk alternates the sides: a step from a left vertex and one from a
-  // right vertex.
-  void split(std::span<WalkEdge> es, uint32_t d) {
-    split_on(es, d, PairedLeft{lists_.left.data()}, lists_.right.first(size_t{right_} * d));
+  // The halves of `p`, oriented.
+  void halves(const Part& p, Part& first, Part& second) const {
+    Share *f = first.share.get(), *t = second.share.get();
+    uint32_t k = 0;
+    for (const Share& s : p.shares()) {
+      uint32_t a = s.count >> 1, c = a;
+      if (s.count & 1)
+        ((lefts_[k++].twin & kFirst) ? a : c) += 1;
+      *f = {s.bundle, a};
+      f += a != 0;
+      *t = {s.bundle, c};
+      t += c != 0;
+    }
+    first.size = static_cast<size_t>(f - first.share.get());
+    second.size = static_cast<size_t>(t - second.share.get());
   }
 
-public:
-  // split() of the whole multigraph in the caller's order (the first
-  // split), on lists of twins alone: `left` and `right` hold left * d and
-  // right * d of them.
-  void split_first(std::span<WalkEdge> es, uint32_t d, std::span<uint32_t> left, std::span<uint32_t> right) {
-    if (stop_.stop_requested())
-      throw Stopped();
-    split_on(es, d, TwinLeft{left.data()}, right);
-  }
-
-private:
-  template <class Left> void split_on(std::span<WalkEdge> es, uint32_t d, Left left, std::span<uint32_t> right) {
-    const int shift = std::countr_zero(d); // d is a power of two: twin / d
-    make_lists(es, d, left, right);
-    for (uint32_t v = 0; v < left_; ++v)
-      pos_[v] = v * d;
-    for (uint32_t r = 0; r < right_; ++r)
-      pos_[left_ + r] = r * d;
-    size_t na = 0, nb = es.size() / 2; // the first colour fills [0, n/2), the second [n/2, n)
-    for (uint32_t v0 = 0; v0 < left_; ++v0) {
-      for (;;) {
-        uint32_t cur = v0;
-        int colour = 0;
-        bool moved = false;
-        for (;;) {
-          uint32_t p = pos_[cur];
-          const uint32_t end = (cur + 1) * d;
-          while (p < end && (left.twin(p) & kTaken))
-            ++p;
-          if (p == end) {
-            pos_[cur] = p;
-            break;
-          }
-          pos_[cur] = p + 1;
-          const uint32_t twin = left.twin(p);
-          const uint32_t r = left_ + (twin >> shift); // untaken: the top bit is clear
-          right[twin] |= kTaken;
-          es[colour ? nb++ : na++] = {r, left.id(p)};
-          colour ^= 1;
-          moved = true;
-          uint32_t q = pos_[r];
-          const uint32_t rend = (r - left_ + 1) * d;
-          while (q < rend && (right[q] & kTaken))
-            ++q;
-          if (q == rend) {
-            pos_[r] = q;
-            break;
-          }
-          pos_[r] = q + 1;
-          const uint32_t a = right[q];
-          left.twin(a) |= kTaken;
-          es[colour ? nb++ : na++] = {r, left.id(a)};
-          colour ^= 1;
-          cur = a >> shift;
-        }
-        if (!moved)
-          break;
+  // The two matchings of `p` (2-regular, oriented) as rows of the
+  // matchings: a bundle of two edges is in both, one of one edge in its
+  // half's.
+  void last_split(const Part& p, uint32_t* rows) const {
+    uint32_t u = 0, k = 0;
+    for (const Share& s : p.shares()) {
+      while (g_.first[u + 1] <= s.bundle)
+        ++u;
+      if (s.count == 2) {
+        rows[u] = rows[left_ + u] = s.bundle;
+      } else {
+        rows[(lefts_[k++].twin & kFirst) ? u : left_ + u] = s.bundle;
       }
     }
   }
 
+  const Bundles& g_;
   uint32_t left_, right_;
-  std::vector<uint32_t> pos_;
-  EdgeLists lists_;
-  int shift_;
+  uint32_t* matchings_;
   std::stop_token stop_;
   HostTeam* team_;
+  // A split's lists, kept for the next (smaller) split.
+  std::vector<LeftEntry> lefts_;
+  std::vector<uint32_t> rights_;
+  std::vector<Span> lv_, rv_;
+  std::vector<Part> spare_; // parts done with, their memory for others
 };
 
 // Every left vertex has `degree` edges (by the sinks' count), every right
-// one as many, and the degree is a power of two the lists can index.
+// one as many, and the degree is a power of two.
 bool is_regular_bipartite(uint32_t left, uint32_t right, const std::vector<uint32_t>& sinks, uint32_t degree) {
   if (degree == 0 || !std::has_single_bit(degree) || sinks.size() != uint64_t{left} * degree ||
-      sinks.size() > kTaken) // an edge's places in its ends' lists have 31 bits
+      sinks.size() > (size_t{1} << 30)) // a place in the odd edges' lists has 30 bits
     return false;
   std::vector<uint32_t> dr(right, 0);
   for (uint32_t r : sinks) {
@@ -270,43 +305,49 @@ bool is_regular_bipartite(uint32_t left, uint32_t right, const std::vector<uint3
   return true;
 }
 
-// Fresh memory for a splitter's lists, touched first in parts a team may
-// share (the splits write the lists before they read them: these zeros are
-// only the kernel's page clearing, a second on one thread for a 256^3
-// frame's 470 MB).
-template <class T> UnfilledArray<T> touched(size_t count, HostTeam* team) {
-  UnfilledArray<T> a(count);
-  for_parts(team, a.size(), kHostPartLeast, [&](size_t lo, size_t hi) { std::fill(a.data() + lo, a.data() + hi, T{}); });
-  return a;
-}
-
-// The Euler splits on lists of their own, freed on return: they leave
-// colour c's edges at es[c * left, (c + 1) * left). The first split (of
-// `degree` >= 4) runs on lists of twins alone (TwinLeft), 8 bytes an edge;
-// their memory goes before the halves' lists (12 bytes an edge of a half)
-// come, and the halves are coloured one after the other, each on the same
-// lists (their halves, and so on, shared with a team): at most 8 bytes an
-// edge of lists at any time, beside the edges' 8.
-void split_in_place(uint32_t left, uint32_t right, uint32_t degree, std::span<WalkEdge> es, std::stop_token stop,
-                    HostTeam* team) {
-  const int shift = std::countr_zero(degree);
-  uint32_t d = degree;
-  if (degree >= 4) {
-    {
-      UnfilledArray<uint32_t> lefts = touched<uint32_t>(size_t{left} * degree, team);
-      UnfilledArray<uint32_t> rights = touched<uint32_t>(size_t{right} * degree, team);
-      EulerSplitter(left, right, {}, shift, stop, team)
-          .split_first(es, degree, {lefts.data(), lefts.size()}, {rights.data(), rights.size()});
+// The colours of the edges from the matchings: a bundle's edges (in the
+// order of their places) take its colours in increasing order. Written
+// over `sinks`, left vertex by left vertex, in runs of left vertices whose
+// rows of the matchings are read together.
+void colours_of_edges(uint32_t left, uint32_t degree, const Bundles& g, const uint32_t* matchings,
+                      std::vector<uint32_t>& sinks, HostTeam* team) {
+  constexpr uint32_t kRun = 64;
+  for_parts(team, left, std::max<size_t>(kRun, kHostPartLeast / degree), [&](size_t lo, size_t hi) {
+    std::vector<uint32_t> places(size_t{kRun} * degree), next;
+    for (size_t u0 = lo; u0 < hi; u0 += kRun) {
+      const size_t u1 = std::min<size_t>(hi, u0 + kRun);
+      const uint32_t b0 = g.first[u0];
+      next.assign(g.first[u1] - b0, 0);
+      // Each bundle's places, in order: places[(u - u0) * degree + next[b]...].
+      for (size_t u = u0; u < u1; ++u) {
+        uint32_t at = 0;
+        for (uint32_t b = g.first[u]; b < g.first[u + 1]; ++b) {
+          next[b - b0] = at;
+          at += g.count[b];
+        }
+        const uint32_t* sink = g.sink.data() + g.first[u];
+        const auto n_b = g.first[u + 1] - g.first[u];
+        uint32_t* row = sinks.data() + u * degree;
+        uint32_t* out = places.data() + (u - u0) * degree;
+        uint32_t b = 0;
+        for (uint32_t j = 0; j < degree; ++j) {
+          if (sink[b] != row[j])
+            b = static_cast<uint32_t>(std::lower_bound(sink, sink + n_b, row[j]) - sink);
+          out[next[g.first[u] - b0 + b]++] = j;
+        }
+        for (uint32_t k = g.first[u]; k < g.first[u + 1]; ++k)
+          next[k - b0] -= g.count[k]; // back to the bundle's first place
+      }
+      for (uint32_t c = 0; c < degree; ++c) {
+        const uint32_t* m = matchings + size_t{c} * left;
+        for (size_t u = u0; u < u1; ++u) {
+          if (m[u] < g.first[u] || m[u] >= g.first[u + 1])
+            throw std::logic_error("edge colouring: a matching without an edge at a left vertex");
+          sinks[u * degree + places[(u - u0) * degree + next[m[u] - b0]++]] = c;
+        }
+      }
     }
-    d = degree / 2;
-  }
-  UnfilledArray<HalfEdge> lefts = touched<HalfEdge>(size_t{left} * d, team);
-  UnfilledArray<uint32_t> rights = touched<uint32_t>(size_t{right} * d, team);
-  const EdgeLists lists{{lefts.data(), lefts.size()}, {rights.data(), rights.size()}};
-  EulerSplitter splitter(left, right, lists, shift, std::move(stop), team);
-  const size_t part = size_t{left} * d; // the edges of one colour class of the first split
-  for (size_t at = 0; at < es.size(); at += part)
-    splitter.colour(es.subspan(at, part), d);
+  });
 }
 
 } // namespace
@@ -338,27 +379,20 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
       break; // no thread to be had: fewer help
     }
   }
-  // The edges and the lists, made in parts a team may share: a 256^3
-  // frame's are 470 MB of fresh memory, and the kernel's zeroing of it as
-  // it is first touched took a second on one thread.
-  const size_t n = sinks.size();
-  UnfilledArray<WalkEdge> es(n);
-  for_parts(team, n, kHostPartLeast, [&](size_t lo, size_t hi) {
-    for (size_t i = lo; i < hi; ++i)
-      es.data()[i] = {left + sinks[i], static_cast<uint32_t>(i)};
-  });
-  std::vector<uint32_t>().swap(sinks); // read: its memory goes before the lists come
-  split_in_place(left, right, degree, {es.data(), es.size()}, std::move(stop), team);
-  // The lists are gone; colour c's edges are es[c * left, (c + 1) * left).
-  std::vector<uint32_t> colour(n);
-  for_parts(team, n, kHostPartLeast, [&](size_t lo, size_t hi) {
-    for (size_t k = lo; k < hi;) {
-      const size_t c = k / left, end = std::min(hi, (c + 1) * left);
-      for (; k < end; ++k)
-        colour[es.data()[k].id] = static_cast<uint32_t>(c);
-    }
-  });
-  return colour;
+  const Bundles g = make_bundles(left, degree, sinks, team);
+  Part whole;
+  whole.share.reset(new Share[g.sink.size()]);
+  whole.size = whole.room = g.sink.size();
+  for (uint32_t b = 0; b < whole.size; ++b)
+    whole.share[b] = {b, g.count[b]};
+  // Every matching's row is written by a split, an unwritten one found
+  // by colours_of_edges.
+  UnfilledArray<uint32_t> matchings(sinks.size());
+  for_parts(team, matchings.size(), kHostPartLeast,
+            [&](size_t lo, size_t hi) { std::fill(matchings.data() + lo, matchings.data() + hi, UINT32_MAX); });
+  Splitter(g, left, right, matchings.data(), std::move(stop), team).colour(std::move(whole), degree, 0);
+  colours_of_edges(left, degree, g, matchings.data(), sinks, team);
+  return sinks;
 }
 
 } // namespace pwsim

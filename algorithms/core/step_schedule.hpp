@@ -7,8 +7,11 @@
 // (Konig: a regular bipartite multigraph decomposes into perfect matchings)
 // gives each PE one message per step, each PE receiving one: every step is
 // a permutation of the PEs, free of destination-PE conflicts. For V a
-// power of two the colouring is the Euler split (Gabow 1976): alternate the
-// edges of closed walks into two halves, each V/2-regular, and recurse.
+// power of two the colouring is Gabow's (1976) Euler split of the
+// multigraph's bundles (its parallel edges as one, with their count): each
+// bundle gives half its edges to each half, the odd edges left over are
+// oriented by closed walks (left to right: the first half), and each
+// half, V/2-regular, is split the same way down to matchings.
 #pragma once
 
 #include <cstdint>
@@ -29,13 +32,15 @@ struct Stopped : std::runtime_error {
 // The multigraph's edge e runs from left vertex e / degree to right vertex
 // sinks[e] (left * degree edges, each left vertex's together). Returns
 // colour[e] in [0, degree) for every edge; empty when the multigraph is not
-// `degree`-regular or degree is not a power of two. `sinks` is taken by
-// value: a caller done with it moves it in, and its memory is freed once
-// the walks' edges are made from it (the colours come after the walks'
-// lists are gone: the largest of the three is never beside the others). `threads` threads colour it (this one and threads - 1 of its
-// own); with a `team`, its halves are offered there, so that other
-// threads may help too. The colours are the same for any number of
-// threads. Throws Stopped, at the next split, once `stop` is requested.
+// `degree`-regular, degree is not a power of two or there are more than
+// 2^30 edges (a 1024^3 volume has 2^30). `sinks` is taken by
+// value: a caller done with it moves it in, and the colours are returned
+// in its memory. A bundle's edges, in the order of their places, take its
+// colours in increasing order. `threads` threads colour it (this one and
+// threads - 1 of its own); with a `team`, its halves are offered there, so
+// that other threads may help too. The colours are the same for any
+// number of threads. Throws Stopped, at the next split, once `stop` is
+// requested.
 std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t right, std::vector<uint32_t> sinks,
                                                     uint32_t degree, unsigned threads = 1,
                                                     std::stop_token stop = {}, HostTeam* team = nullptr);
