@@ -16,9 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fast_network.hpp"
-#include "harness.hpp"
-#include "render.hpp"
-#include "simulation.hpp"
+#include "mimd_frames.hpp"
 
 using namespace pwsim;
 using nlohmann::json;
@@ -105,30 +103,6 @@ TEST(FastNetwork, ARejoinKeepsLowerFlowsAndTheirBandwidth) {
   EXPECT_NEAR(at[2], 1.1, 1e-12);
 }
 
-namespace {
-
-json frames(const std::string& platform, Fidelity f, const std::string& volume, const std::vector<std::string>& variants,
-            double threshold) {
-  return json::parse(test::run_isolated([&] {
-    SimulationOptions so;
-    so.mimd_fidelity = f;
-    Simulation sim(test::source_path(platform), so);
-    json out = json::array();
-    for (const std::string& v : variants) {
-      RenderRequest req;
-      req.scene.volume_source = volume;
-      req.scene.view_deg = {30, 20, 0};
-      req.scene.threshold = threshold;
-      req.variant = v;
-      req.compare_with_raycaster = false;
-      out.push_back(render(sim, req).report);
-    }
-    return out.dump();
-  }));
-}
-
-} // namespace
-
 // Frames with the fast fidelity against the reference on the torus, the
 // fat tree and the dragonfly at 16 and 64 PEs, box64 and brain64,
 // variants 5 and precomposite: every frame and set-up time within 1 %, the
@@ -144,8 +118,8 @@ TEST(MimdFastNetwork, FramesAgreeWithTheReferenceWithinOnePercentCountsEqual) {
                                "tests/mimd_platforms/fat-tree-16.xml", "tests/mimd_platforms/fat-tree-64.xml",
                                "platforms/dragonfly-16.xml", "tests/mimd_platforms/dragonfly-64.xml"})
     for (const auto& [volume, threshold] : {std::pair<const char*, double>{"box64", 0}, {"brain64", 97}}) {
-      const json ref = frames(platform, Fidelity::reference, volume, variants, threshold);
-      const json fast = frames(platform, Fidelity::fast, volume, variants, threshold);
+      const json ref = test::mimd_frames(platform, Fidelity::reference, volume, variants, threshold);
+      const json fast = test::mimd_frames(platform, Fidelity::fast, volume, variants, threshold);
       ASSERT_EQ(ref.size(), variants.size());
       ASSERT_EQ(fast.size(), variants.size());
       for (size_t i = 0; i < variants.size(); ++i) {

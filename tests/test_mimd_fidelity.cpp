@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "harness.hpp"
+#include "mimd_frames.hpp"
 #include "mimd_machine.hpp"
 #include "render.hpp"
 #include "simulation.hpp"
@@ -64,20 +65,7 @@ json pattern(const std::string& platform, Fidelity f, const std::vector<uint32_t
 // Frames of `variants` on `platform` with fidelity f, one child process.
 json frames(const std::string& platform, Fidelity f, const std::string& volume, const std::vector<std::string>& variants,
             double threshold) {
-  return json::parse(test::run_isolated([&] {
-    Simulation sim(test::source_path(platform), with(f));
-    json out = json::array();
-    for (const std::string& v : variants) {
-      RenderRequest req;
-      req.scene.volume_source = volume;
-      req.scene.view_deg = {30, 20, 0};
-      req.scene.threshold = threshold;
-      req.variant = v;
-      req.compare_with_raycaster = false;
-      out.push_back(render(sim, req).report);
-    }
-    return out.dump();
-  }));
+  return test::mimd_frames(platform, f, volume, variants, threshold);
 }
 
 double sum3(const json& k) {
