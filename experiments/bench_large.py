@@ -8,17 +8,28 @@ the 256^3 frames, and on a 128^3 variant-0 frame for a pair that surely
 finishes. Then wall time against volume size and PE count, from one fast
 variant-0 frame per (N, machine), to show how it grows.
 
-Usage: experiments/bench_large.py [--skip-reference]
+--colouring RUNS: instead, box512 variant 0 on a 65,536-PE MP-2-like grid
+(256 x 256, bench_scale.py's platforms and raw box volume, in OUT), RUNS
+interleaved pairs of the coloured VP order (the default) and --schedule
+natural: the medians of wall and user CPU seconds and of the peak, and the
+coloured order's time in its colouring (the pair's difference). Target:
+the coloured frame within 25 s and 2.2 GB.
+
+Usage: experiments/bench_large.py [--skip-reference] [--colouring RUNS [--out DIR]]
 """
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import time
 
+import bench_scale
 import perf_page
 import settings
-from pwsim_run import PwsimError, guard, platform, render
+from pwsim_run import ROOT, PwsimError, find_pwsim, platform, render
+
+COLOURING_TITLE = "box512 variant 0 on 65536 PEs: the coloured VP order against the natural one"
 
 
 def frame(machine, vol, variant, fidelity, timeout=None):
@@ -42,13 +53,55 @@ def frame(machine, vol, variant, fidelity, timeout=None):
     return {"simulated_s": r["time_s"]["total"], "wall_s": wall, "peak_mb": peak_mb}
 
 
+def colouring_command(args):
+    """The --colouring frame's command, under /usr/bin/time (wall and user
+    CPU seconds, peak KB on its last stderr line); --schedule follows."""
+    report = os.path.join(args.out, "colouring_report.json")
+    cmd = ["/usr/bin/time", "-f", "%e %U %M", find_pwsim(), "render",
+           "--platform", bench_scale.platform_file(args.out, 65536)] + bench_scale.box_volume(args.out, 512)
+    cmd += ["--variant", "0", "--view", settings.VIEW, "--no-reference", "--report", report]
+    return cmd
+
+
+def colouring(args):
+    """The --colouring pairs: medians, and whether the coloured frame meets
+    its target."""
+    rows = {"coloured": [], "natural": []}
+    base = colouring_command(args)
+    print("%-9s %4s %8s %8s %9s" % ("order", "run", "wall_s", "user_s", "peak_MB"), flush=True)
+    for run in range(args.colouring):
+        for order in ("coloured", "natural"):
+            p = subprocess.run(base + ["--schedule", order], capture_output=True, text=True)
+            if p.returncode != 0:
+                raise PwsimError(base, p.returncode, p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "")
+            wall, user, peak_kb = p.stderr.strip().splitlines()[-1].split()
+            row = (float(wall), float(user), int(peak_kb) / 1024.0)
+            rows[order].append(row)
+            print("%-9s %4d %8.2f %8.2f %9.0f" % (order, run + 1, row[0], row[1], row[2]), flush=True)
+    med = {o: [statistics.median(r[i] for r in rows[o]) for i in range(3)] for o in rows}
+    for o in rows:
+        print("median %-9s wall %.2f s, user %.2f s, peak %.0f MB (of %d)" % (o, med[o][0], med[o][1], med[o][2],
+                                                                          len(rows[o])))
+    print("the colouring's share: wall %.2f s, user %.2f s (medians' difference)" % (
+        med["coloured"][0] - med["natural"][0], med["coloured"][1] - med["natural"][1]))
+    good = med["coloured"][0] <= 25 and med["coloured"][2] <= 2.2 * 1024
+    print("target coloured <= 25 s and <= 2.2 GB: %s" % ("met" if good else "MISSED"))
+    return 0 if good else 1
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-reference", action="store_true")
+    ap.add_argument("--colouring", type=int, metavar="RUNS", help="box512 v0 on 65536 PEs, coloured and natural")
+    ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench_large"),
+                    help="--colouring: the platforms, the volume and the report")
     args = ap.parse_args()
     if not os.path.exists("/usr/bin/time"):
         print("this benchmark needs /usr/bin/time (Debian package 'time') for peak memory")
         return 1
+    if args.colouring:
+        os.makedirs(args.out, exist_ok=True)
+        return colouring(args)
     ok = True
     big = settings.LARGE_MACHINE
     print("%-10s %-8s %-8s %-10s %12s %10s %10s" % ("machine", "volume", "variant", "fidelity", "simulated_s",
@@ -84,4 +137,5 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(perf_page.run(main, "One 256^3 frame on the 16384-PE MP-2"))
+    sys.exit(perf_page.run(main, COLOURING_TITLE if any(a.startswith("--colouring") for a in sys.argv)
+                           else "One 256^3 frame on the 16384-PE MP-2"))
