@@ -244,3 +244,7 @@ target_link_libraries(test_shear_warp_mimd PRIVATE pwsim_inputs pwsim_mimd pwsim
 # reference on 16- and 64-PE tori, fat trees and dragonflies.
 pwsim_test(test_mimd_fast_network test_mimd_fast_network.cpp)
 target_link_libraries(test_mimd_fast_network PRIVATE pwsim_algorithms pwsim_test_harness)
+
+# Each PE's puts in a small MIMD frame, pinned (the outbox, the all-gather, the halo store).
+pwsim_test(test_mimd_put_order test_mimd_put_order.cpp)
+target_link_libraries(test_mimd_put_order PRIVATE pwsim_algorithms pwsim_test_harness)
