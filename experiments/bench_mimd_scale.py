@@ -21,6 +21,10 @@ total, pre-processing, load balancing) and whether every count is equal
 runs each point N times and keeps the median wall and peak (the machine is
 shared and noisy). --volumes A,B runs each volume in turn.
 
+--lock FILE runs each point of at least --lock-from PEs (default 16384)
+under `flock FILE` (so that big runs of several users never overlap); its
+wall time is /usr/bin/time's, without the wait for the lock.
+
 --fit prints the host time's growth exponent in the PEs (a least-squares
 fit of log wall against log PEs over each series' ran points).
 --markdown FILE writes the rows as a Markdown page with the command and
@@ -32,7 +36,7 @@ shared machine, one such run at a time), not in a test.
 
 Usage: experiments/bench_mimd_scale.py [--out DIR] [--machines torus,fat-tree,dragonfly] [--from PES] [--to PES] [--sizes P,P]
                                        [--variant V] [--volumes NAMES] [--fidelity F] [--repeats N]
-                                       [--max-wall S] [--fit] [--markdown FILE]
+                                       [--max-wall S] [--fit] [--markdown FILE] [--lock FILE [--lock-from PES]]
 """
 import json
 import math
@@ -71,12 +75,24 @@ SHAPES = {
 TIMES = ("rotation", "compositing", "total", "preprocessing", "load_balancing")
 
 
-def timed(args):
-    """ARGS under /usr/bin/time -v: (wall s, peak MB, exit status, last stderr line, user + system CPU s)."""
+def elapsed_s(text):
+    """/usr/bin/time -v's "h:mm:ss" or "m:ss.ss" in seconds."""
+    s = 0.0
+    for part in text.strip().split(":"):
+        s = 60 * s + float(part)
+    return s
+
+
+def timed(args, lock=None):
+    """ARGS under /usr/bin/time -v (under `flock LOCK` if given): (wall s,
+    peak MB, exit status, last stderr line, user + system CPU s)."""
     t0 = time.monotonic()
-    p = subprocess.run(["/usr/bin/time", "-v"] + args, capture_output=True, text=True)
+    p = subprocess.run((["flock", lock] if lock else []) + ["/usr/bin/time", "-v"] + args, capture_output=True, text=True)
     wall = time.monotonic() - t0
     lines = p.stderr.splitlines()
+    clock = [l.split("):", 1)[1] for l in lines if "Elapsed (wall clock)" in l]
+    if clock:
+        wall = elapsed_s(clock[0])  # the run's own, without waiting for the lock
     peak = next((int(l.split(":")[1]) / 1024 for l in lines if "Maximum resident set size" in l), 0.0)
     cpu = sum(float(l.split(":")[1]) for l in lines if "User time (seconds)" in l or "System time (seconds)" in l)
     said = [l for l in lines if l.strip() and not l.startswith("\t") and not l.startswith("Command")]
@@ -111,7 +127,7 @@ def run_one(a, xml, machine, pes, volume, fidelity):
     for _ in range(a.repeats):
         wall, peak, status, err, cpu = timed([find_pwsim(), "render", "--platform", xml, "--volume", volume, "--variant",
                                          a.variant, "--view", "30,20,0", "--no-reference", "--fidelity", fidelity,
-                                         "--report", report])
+                                         "--report", report], a.lock if pes >= a.lock_from else None)
         if status != 0:
             return {"status": "refused" if status == 2 else "failed", "reason": err or "exit status %d" % status,
                     "wall_s": wall, "peak_mb": peak}
@@ -229,6 +245,8 @@ def main():
         ap.add_argument("--max-wall", type=float, default=600.0)
         ap.add_argument("--fit", action="store_true")
         ap.add_argument("--markdown")
+        ap.add_argument("--lock", help="run the points of at least --lock-from PEs under `flock LOCK`")
+        ap.add_argument("--lock-from", type=int, default=16384)
     a = parse_with_out(__doc__, more)
     a.variant = a.variant or settings.MIMD_SCALE_VARIANT
     if a.repeats < 1:
