@@ -30,7 +30,7 @@ void print_header(const Simulation& sim, const NetbenchArgs& a) {
   const auto& cfg = s.simgrid_config();
   const auto model = cfg.count("network/model") ? cfg.at("network/model") : std::string("(SimGrid default)");
   std::printf("# pwsim %s netbench\n# platform %s: %s, %" PRId64 " PEs, %" PRId64 " router channels\n", version(),
-              s.file().c_str(), s.text("machine").c_str(), s.integer("pe_count"), s.integer("router_channels"));
+              s.file().c_str(), s.params().machine.c_str(), s.params().pe_count, s.params().router_channels);
   std::printf("# seed %" PRIu64 ", %u bytes per PE, fidelity %s, SimGrid network/model %s\n", a.opt.seed,
               a.opt.bytes_per_pe, a.fidelity.c_str(), model.c_str());
 }
@@ -39,7 +39,7 @@ void print_header(const Simulation& sim, const NetbenchArgs& a) {
 int run_mimd_rows(Simulation& sim, const NetbenchArgs& a) {
   const auto& s = sim.spec();
   std::printf("# pwsim %s netbench\n# platform %s: %s, %" PRId64 " PEs, MIMD %s\n", version(), s.file().c_str(),
-              s.text("machine").c_str(), s.integer("pe_count"), s.text("network_topology").c_str());
+              s.params().machine.c_str(), s.params().pe_count, s.params().network_topology.c_str());
   const std::string fidelity = a.fidelity.empty() ? "reference" : a.fidelity;
   std::printf("# seed %" PRIu64 ", %u bytes per PE, every PE at once, message start-up included, fidelity %s "
               "(--only applies to SIMD platforms only)\n",

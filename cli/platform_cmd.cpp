@@ -23,7 +23,8 @@ const char* kind_name(ParamDecl::Kind k) {
 }
 
 // --list-params --json: one object per property and family, from the same
-// declarations as the text listing (platforms/gen_platforms.py reads it).
+// declarations as the text listing, and the cluster attributes that follow
+// them (platforms/params.json is this output: the generator's tables).
 int list_params_json() {
   nlohmann::ordered_json props = nlohmann::ordered_json::array();
   for (const auto& [family, params] : {std::pair{"simd", &platform_params()}, {"mimd", &mimd_platform_params()}})
@@ -34,7 +35,23 @@ int list_params_json() {
                        {"unit", d.unit},
                        {"meaning", d.meaning},
                        {"required", d.required}});
-  std::printf("%s\n", nlohmann::ordered_json{{"properties", props}}.dump(1).c_str());
+  nlohmann::ordered_json rules = nlohmann::ordered_json::array();
+  for (const ClusterRule& r : cluster_rules()) {
+    nlohmann::ordered_json times = nlohmann::ordered_json::array();
+    for (std::string_view t : r.times)
+      if (!t.empty())
+        times.push_back(t);
+    rules.push_back({{"family", r.model},
+                     {"cluster", r.cluster},
+                     {"attribute", r.attribute},
+                     {"factor", r.factor},
+                     {"times", times},
+                     {"over", r.over},
+                     {"unit", r.unit},
+                     {"checked", r.checked},
+                     {"how", r.how()}});
+  }
+  std::printf("%s\n", nlohmann::ordered_json{{"properties", props}, {"cluster_attributes", rules}}.dump(1).c_str());
   return 0;
 }
 
@@ -72,7 +89,7 @@ int run(const PlatformArgs& a) {
   Simulation sim(a.platform, options);
   const auto& s = sim.spec();
   std::printf("# %s (zone %s)\n", s.file().c_str(), s.zone_id().c_str());
-  for (const auto& d : s.params())
+  for (const auto& d : s.declared())
     if (s.props().count(std::string(d.name)))
       std::printf("%-30s %s\n", std::string(d.name).c_str(), s.props().at(std::string(d.name)).c_str());
   const auto print_cluster = [](const ClusterSpec& c) {
@@ -94,7 +111,8 @@ Runner add_platform(CLI::App& app) {
   app.add_flag("--list-params", a->list_params, "list every platform property the model reads, with its meaning");
   app.add_flag("--json", a->json,
                "with --list-params: print them as JSON ({\"properties\": [{name, family, kind, unit, meaning, "
-               "required}]})");
+               "required}], \"cluster_attributes\": [{family, cluster, attribute, factor, times, over, unit, "
+               "checked, how}]})");
   app.add_option("--fidelity", a->fidelity,
                  "load the file as a render of this fidelity would: reference (the default) loads the whole file; "
                  "fast loads a SIMD file's X-net as its stand-ins and the PE hosts without their private links "

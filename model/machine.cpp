@@ -44,8 +44,8 @@ std::pair<LinkParams, LinkParams> private_links(const sg4::Host* h, const std::s
 
 Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet,
                  const std::vector<sg4::Host*>* pe_hosts)
-    : spec_(spec), topo_(spec.topology()), clusters_(topo_), clock_hz_(spec.real("clock_hz")),
-      fetch_request_bytes_(static_cast<uint32_t>(spec.integer("router_fetch_request_bytes"))) {
+    : spec_(spec), topo_(spec.topology()), clusters_(topo_), clock_hz_(spec.params().clock_hz),
+      fetch_request_bytes_(static_cast<uint32_t>(spec.params().router_fetch_request_bytes)) {
   const uint32_t pes = topo_.pe_count();
   const uint32_t channels = topo_.channel_count();
   hosts_.reserve(pes + channels + 1);
@@ -88,8 +88,8 @@ Machine::Machine(const PlatformSpec& spec, sg4::Engine& engine, bool lean_xnet,
   hosts_.push_back(host_or_throw(engine, spec.file(), spec.acu().prefix + "0"));
   acu_speed_ = hosts_.back()->get_speed();
   // Read once: the balancing makes millions of ACU operations.
-  acu_broadcast_cycles_ = spec.real("acu_broadcast_cycles");
-  acu_reduce_cycles_per_level_ = spec.real("acu_reduce_cycles_per_level");
+  acu_broadcast_cycles_ = spec.params().acu_broadcast_cycles;
+  acu_reduce_cycles_per_level_ = spec.params().acu_reduce_cycles_per_level;
   reduce_levels_ = std::ceil(std::log2(static_cast<double>(pes)));
   tracing_ = std::make_unique<TracingCategories>();
   category_ = &tracing_->of("");

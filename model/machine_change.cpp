@@ -1,5 +1,6 @@
 #include "machine_change.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -80,52 +81,36 @@ void set_attr(pugi::xml_node node, const char* attr, const std::string& value, c
       (" set by the user (" + why + "): " + attr + " was " + old + " ").c_str());
 }
 
-// What the generator derives from the changed property, made to follow it.
-void derive(Doc& d, const Change& c, double old_clock) {
+// An attribute's text as a number in `unit` (SimGrid's syntax).
+double attribute_value(const char* text, std::string_view unit) {
+  if (unit == "f")
+    return parse_speed_flops(text);
+  if (unit == "s")
+    return parse_time_s(text);
+  return parse_bandwidth_Bps(text) * (unit == "bps" ? 8 : 1);
+}
+
+// The cluster attributes that follow the changed property (cluster_rules(),
+// the derivation the generator writes the file with), made to follow it:
+// from the rule, or, in a file without one of the rule's other properties
+// (an optional generator input), scaled as the property changed.
+void derive(Doc& d, const Change& c, double old_value) {
   const std::string why = "--machine " + c.given;
-  const double clock = d.number("clock_hz");
-  const auto lat = [&](const char* cluster, double cycles, double per) {
-    if (auto cl = d.cluster(cluster))
-      set_attr(cl, "lat", text_of(cycles / per / clock) + "s", why);
-  };
-  if (d.mimd) {
-    for (auto cl : d.zone.children("cluster")) {
-      if (c.name == "clock_hz" || c.name == "hop_latency_cycles") {
-        const std::string l = text_of(d.number("hop_latency_cycles") / clock) + "s";
-        set_attr(cl, "lat", l, why);
-        if (cl.attribute("loopback_lat"))
-          set_attr(cl, "loopback_lat", l, why);
-      }
-      if (c.name == "link_bandwidth_Bps") {
-        set_attr(cl, "bw", c.value + "Bps", why);
-        if (cl.attribute("loopback_bw"))
-          set_attr(cl, "loopback_bw", c.value + "Bps", why);
-      }
-      if (c.name == "clock_hz")
-        set_attr(cl, "speed", c.value + "f", why);
+  const double now = d.number(c.name);
+  const auto number = [&](std::string_view name) { return d.number(std::string(name)); };
+  for (auto cl : d.zone.children("cluster"))
+    for (const ClusterRule& r : cluster_rules()) {
+      const auto in = r.inputs();
+      const std::string attr(r.attribute);
+      if (!r.applies_to(d.mimd ? "mimd" : "simd", cl.attribute("id").value()) || !cl.attribute(attr.c_str()) ||
+          std::find(in.begin(), in.end(), c.name) == in.end())
+        continue;
+      const bool whole = std::all_of(in.begin(), in.end(), [&](std::string_view n) { return d.prop(std::string(n)); });
+      const double x = whole ? r.value(number)
+                             : attribute_value(cl.attribute(attr.c_str()).value(), r.unit) *
+                                   (c.name == r.over ? old_value / now : now / old_value);
+      set_attr(cl, attr.c_str(), text_of(x) + std::string(r.unit), why);
     }
-    return;
-  }
-  if (c.name == "clock_hz") {
-    for (auto cl : d.zone.children("cluster")) {
-      set_attr(cl, "speed", c.value + "f", why);
-      // bit-serial links move a fixed number of bits a cycle
-      const double bw = parse_bandwidth_Bps(cl.attribute("bw").value());
-      set_attr(cl, "bw", text_of(bw * 8 * clock / old_clock) + "bps", why);
-    }
-  }
-  // the link widths (generator inputs): their cluster's bw, bits a cycle
-  const auto width = [&](const char* prop, const char* cluster) {
-    if (c.name == prop)
-      if (auto cl = d.cluster(cluster))
-        set_attr(cl, "bw", text_of(d.number(prop) * clock) + "bps", why);
-  };
-  width("xnet_link_bits_per_cycle", "xnet");
-  width("router_channel_bits_per_cycle", "router");
-  if (c.name == "clock_hz" || c.name == "xnet_hop_latency_cycles")
-    lat("xnet", d.number("xnet_hop_latency_cycles"), 2);
-  if (c.name == "clock_hz" || c.name == "router_setup_cycles")
-    lat("router", d.number("router_setup_cycles"), 2);
 }
 
 // What a --machine change cannot be: the PE grid or the network's shape
@@ -156,19 +141,13 @@ void refuse_structural(const Doc& d, const Change& c) {
   if (dot == std::string::npos)
     return;
   const std::string cluster = c.name.substr(0, dot), attr = c.name.substr(dot + 1);
-  std::string follows, how;
-  if (attr == "speed") {
-    follows = "clock_hz";
-    how = " (1 flop is 1 cycle)";
-  } else if (d.mimd && attr == "bw") {
-    follows = "link_bandwidth_Bps";
-  } else if (d.mimd && attr == "lat") {
-    follows = "hop_latency_cycles";
-    how = " (lat = hop_latency_cycles / clock_hz)";
-  }
-  if (!follows.empty())
-    throw InputError(at + "cluster '" + cluster + "''s " + attr + " follows the property " + follows + how +
+  const ClusterRule* r = cluster_rule(d.mimd ? "mimd" : "simd", cluster, attr);
+  if (r && r->checked) {
+    const std::string follows(r->inputs().front()), how = r->how();
+    throw InputError(at + "cluster '" + cluster + "''s " + attr + " follows the property " + follows +
+                     (how.empty() ? "" : " (" + how + ")") +
                      ", and pwsim checks that they agree; change the property: --machine " + follows + "=VALUE");
+  }
 }
 
 void apply(Doc& d, const Change& c) {
@@ -183,7 +162,7 @@ void apply(Doc& d, const Change& c) {
     set_attr(d.cluster(c.name.substr(0, dot)), c.name.substr(dot + 1).c_str(), c.value, why);
     return;
   }
-  const double old_clock = d.number("clock_hz");
+  const double old_value = d.number(c.name);
   pugi::xml_node p = d.prop(c.name);
   if (!p) { // an optional property the file does not have
     p = d.zone.insert_child_before("prop", d.zone.child("cluster"));
@@ -191,7 +170,7 @@ void apply(Doc& d, const Change& c) {
     p.append_attribute("value").set_value("");
   }
   set_attr(p, "value", c.value, why);
-  derive(d, c, old_clock);
+  derive(d, c, old_value);
 }
 
 // A temporary file of `text`, removed by the caller (Simulation, once

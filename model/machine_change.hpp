@@ -3,11 +3,12 @@
 //
 // NAME is a top-zone property the file's model reads (`pwsim platform
 // --list-params`), or CLUSTER.ATTRIBUTE for a <cluster>'s bw, lat or speed
-// (`router.bw=50000000bps`). The few properties from which the generator
-// derives cluster attributes carry them along (clock_hz: every cluster's
-// speed, and on SIMD files the bit-serial links' bw and the latencies; the
-// hop latency and router set-up cycles: their clusters' lat; a MIMD file's
-// link bandwidth: its network's bw), so the changed file passes the same
+// (`router.bw=50000000bps`). A property that cluster attributes follow
+// carries them along, by the rules the generator writes them with
+// (cluster_rules(), platform_params.hpp: clock_hz every cluster's speed,
+// and on SIMD files the bit-serial links' bw and the latencies; the hop
+// latency and router set-up cycles their clusters' lat; a MIMD file's link
+// bandwidth its network's bw), so the changed file passes the same
 // validation as a shipped one. The changed file is written to a temporary
 // file, validated by PlatformSpec::load (an error names the original file
 // and the --machine change, not the temporary path), loaded by SimGrid and

@@ -111,7 +111,7 @@ std::vector<BenchRow> run_mimd_netbench(Simulation& sim, const NetbenchOptions& 
         d[p] = (*nodes)[p / per_node] * per_node + p % per_node;
       pats.emplace_back("bisection", d);
     }
-  const std::string network = m.spec().text("network_topology"); // torus, fat-tree or dragonfly
+  const std::string network = m.spec().params().network_topology; // torus, fat-tree or dragonfly
   m.set_mailboxes({"netbench"});
   constexpr uint32_t box = 0;
   std::vector<BenchRow> rows;

@@ -53,11 +53,41 @@ int line_of(const std::string& buf, ptrdiff_t offset) {
 
 } // namespace
 
-const std::vector<ParamDecl>& PlatformSpec::params() const {
+const std::vector<ParamDecl>& PlatformSpec::declared() const {
   return mimd_ ? mimd_platform_params() : platform_params();
 }
 
 namespace {
+
+// A property's text as a number (checked at load; from_chars is
+// locale-independent, stod is not), or 0 when the file has none.
+template <typename T> T parsed(const std::map<std::string, std::string>& props, std::string_view name) {
+  T x = 0;
+  if (const auto p = props.find(std::string(name)); p != props.end())
+    std::from_chars(p->second.data(), p->second.data() + p->second.size(), x);
+  return x;
+}
+
+void read_value(const std::map<std::string, std::string>& props, std::string_view name, int64_t& out) {
+  out = parsed<int64_t>(props, name);
+}
+void read_value(const std::map<std::string, std::string>& props, std::string_view name, double& out) {
+  out = parsed<double>(props, name);
+}
+void read_value(const std::map<std::string, std::string>& props, std::string_view name, std::string& out) {
+  const auto p = props.find(std::string(name));
+  out = p == props.end() ? std::string() : p->second;
+}
+
+// Every declared property into its field: the one place the file's
+// properties are read by name.
+PlatformParams read_params(const std::map<std::string, std::string>& props) {
+  PlatformParams p;
+#define PWSIM_PARAM_READ(name, kind, models, unit, meaning, need) read_value(props, #name, p.name);
+  PWSIM_PLATFORM_PARAMS(PWSIM_PARAM_READ)
+#undef PWSIM_PARAM_READ
+  return p;
+}
 
 // The file being read, for messages naming it and a line, and the line of
 // each of the top zone's <prop>s (a later <prop> with the same id wins).
@@ -73,7 +103,7 @@ struct Source {
   // "FILE:LINE: property 'NAME' = 'VALUE' "
   std::string at_prop(const PlatformSpec& s, const std::string& name) const {
     const auto l = prop_line.find(name);
-    return at_line(l == prop_line.end() ? 0 : l->second) + "property '" + name + "' = '" + s.text(name) + "' ";
+    return at_line(l == prop_line.end() ? 0 : l->second) + "property '" + name + "' = '" + s.props().at(name) + "' ";
   }
 };
 
@@ -126,7 +156,7 @@ std::map<std::string, std::string> read_props(Source& src, const pugi::xml_node&
 bool read_machine_model(const Source& src, const PlatformSpec& s) {
   if (!s.props().count("machine_model"))
     return false;
-  const std::string& mm = s.text("machine_model");
+  const std::string& mm = s.props().at("machine_model");
   if (mm != "simd" && mm != "mimd")
     throw InputError(src.at_prop(s, "machine_model") + "is not a machine model pwsim has (simd, mimd)");
   return mm == "mimd";
@@ -161,7 +191,7 @@ void check_no_unknown_props(const Source& src, const PlatformSpec& s) {
     std::string_view nearest;
     size_t best = SIZE_MAX;
     bool known = false;
-    for (const auto& d : s.params()) {
+    for (const auto& d : s.declared()) {
       known = known || d.name == name;
       if (const size_t e = edit_distance(name, d.name); e < best) {
         best = e;
@@ -175,17 +205,17 @@ void check_no_unknown_props(const Source& src, const PlatformSpec& s) {
   }
 }
 
-// Every property the model declares (s.params()) is present and of its
-// kind; the format is 1 and the clock runs.
-void check_params(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
-  for (const auto& d : s.params()) {
+// Every property the model declares (s.declared()) is present and of its
+// kind.
+void check_kinds(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
+  for (const auto& d : s.declared()) {
     const std::string name(d.name);
     if (!d.required && !s.props().count(name))
       continue; // a network's shape is required by the network_topology that names it (check_mimd_network)
     if (!s.props().count(name))
       throw InputError(src.at(zone) + "zone '" + s.zone_id() + "' lacks the property '" + name +
                        "' that the model needs (" + std::string(d.meaning) + ")");
-    const std::string& v = s.text(name);
+    const std::string& v = s.props().at(name);
     if (d.kind == Kind::integer) {
       int64_t x = 0;
       const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
@@ -204,14 +234,19 @@ void check_params(const Source& src, const pugi::xml_node& zone, const PlatformS
       throw InputError(src.at_prop(s, name) + "is empty");
     }
   }
-  if (s.integer("pwsim_platform_format") != 1)
+}
+
+// The format is 1, every property is one the model reads, and the clock runs.
+void check_params(const Source& src, const PlatformSpec& s) {
+  const PlatformParams& p = s.params();
+  if (p.pwsim_platform_format != 1)
     throw InputError(src.at_prop(s, "pwsim_platform_format") + "is not a format this pwsim reads (1)");
   check_no_unknown_props(src, s);
-  if (s.real("clock_hz") <= 0)
+  if (p.clock_hz <= 0)
     throw InputError(src.at_prop(s, "clock_hz") + "must be > 0");
   // Before anything is counted or built from it: beyond the limit a host
   // count would wrap in 32 bits (SimGrid then builds a platform of none).
-  if (s.integer("pe_count") > max_pe_count)
+  if (p.pe_count > max_pe_count)
     throw InputError(src.at_prop(s, "pe_count") + "is more than " + std::to_string(max_pe_count) +
                      " (2^31) PEs, the most pwsim can number (SimGrid reads a cluster's host numbers as int)");
 }
@@ -264,18 +299,35 @@ void read_rates(const std::string& at, const pugi::xml_node& node, ClusterSpec& 
 // SIMD: the X-net and router rules are known ones and the PE grid, the
 // router clusters and the channels agree.
 void check_simd_grid(const Source& src, const PlatformSpec& s) {
-  if (s.text("xnet_topology") != "torus-8")
+  const PlatformParams& p = s.params();
+  if (p.xnet_topology != "torus-8")
     throw InputError(src.at_prop(s, "xnet_topology") + "is not a known X-net rule (torus-8)");
-  if (s.text("router_arbitration") != "fifo-rotating")
+  if (p.router_arbitration != "fifo-rotating")
     throw InputError(src.at_prop(s, "router_arbitration") + "is not a known arbitration (fifo-rotating)");
-  const int64_t rows = s.integer("pe_rows"), cols = s.integer("pe_cols");
-  if (rows > 65536 || cols > 65536 || rows * cols != s.integer("pe_count"))
+  const int64_t rows = p.pe_rows, cols = p.pe_cols;
+  if (rows > 65536 || cols > 65536 || rows * cols != p.pe_count)
     throw InputError(src.at_prop(s, "pe_count") + "is not pe_rows x pe_cols");
-  const int64_t crows = s.integer("router_cluster_rows"), ccols = s.integer("router_cluster_cols");
+  const int64_t crows = p.router_cluster_rows, ccols = p.router_cluster_cols;
   if (rows % crows != 0 || cols % ccols != 0)
     throw InputError(src.at_prop(s, "router_cluster_rows") + "and router_cluster_cols must divide pe_rows and pe_cols");
-  if ((rows / crows) * (cols / ccols) != s.integer("router_channels"))
+  if ((rows / crows) * (cols / ccols) != p.router_channels)
     throw InputError(src.at_prop(s, "router_channels") + "is not the number of router clusters");
+}
+
+// The cluster's speed, bw and lat agree with the properties they follow
+// (the checked cluster_rules()).
+void check_cluster_rules(const std::string& at, const PlatformSpec& s, const ClusterSpec& c) {
+  const auto number = [&](std::string_view name) { return parsed<double>(s.props(), name); };
+  for (const ClusterRule& r : cluster_rules()) {
+    if (!r.checked || !r.applies_to(s.mimd() ? "mimd" : "simd", c.id))
+      continue;
+    const double have = r.attribute == "speed" ? c.speed_flops
+                        : r.attribute == "bw"  ? c.bw_Bps * (r.unit == "bps" ? 8 : 1)
+                                               : c.lat_s;
+    if (!relatively_close(have, r.value(number)))
+      throw InputError(at + std::string(r.attribute) + " differs from " + r.expression() +
+                       (r.note.empty() ? "" : " (" + std::string(r.note) + ")"));
+  }
 }
 
 // SIMD: one of the three FLAT clusters (xnet, router, acu), of `expected` hosts.
@@ -291,8 +343,7 @@ ClusterSpec read_simd_cluster(const Source& src, const pugi::xml_node& zone, con
     throw InputError(at + "radical '" + radical + "' should be '" + want + "'");
   c.count = static_cast<uint32_t>(expected);
   read_rates(at, node, c);
-  if (!relatively_close(c.speed_flops, s.real("clock_hz")))
-    throw InputError(at + "speed differs from clock_hz (1 flop is 1 cycle)");
+  check_cluster_rules(at, s, c);
   return c;
 }
 
@@ -325,7 +376,7 @@ constexpr NetworkRow network_rows[] = {
 
 // The network's nodes from its shape property (InputError naming it).
 void read_shape(const Source& src, const PlatformSpec& s, Network& net) {
-  const std::string& text = s.text(net.prop);
+  const std::string& text = s.props().at(net.prop);
   if (net.kind == PlatformSpec::NetworkKind::torus) {
     const auto dims = parse_torus_dims(text);
     if (!dims)
@@ -365,8 +416,9 @@ void read_shape(const Source& src, const PlatformSpec& s, Network& net) {
 // MIMD: a known network, its shape property well formed, and pe_count =
 // nodes x pes_per_node (at most 64).
 Network check_mimd_network(const Source& src, const pugi::xml_node& zone, const PlatformSpec& s) {
+  const PlatformParams& p = s.params();
   Network net;
-  net.topology = s.text("network_topology");
+  net.topology = p.network_topology;
   const NetworkRow* row = nullptr;
   for (const auto& r : network_rows)
     if (r.name == net.topology)
@@ -383,9 +435,9 @@ Network check_mimd_network(const Source& src, const pugi::xml_node& zone, const 
     throw InputError(src.at(zone) + "zone '" + s.zone_id() + "' has network_topology " + net.topology +
                      " but lacks the property '" + net.prop + "'");
   read_shape(src, s, net);
-  if (net.nodes * static_cast<uint64_t>(s.integer("pes_per_node")) != static_cast<uint64_t>(s.integer("pe_count")))
+  if (net.nodes * static_cast<uint64_t>(p.pes_per_node) != static_cast<uint64_t>(p.pe_count))
     throw InputError(src.at_prop(s, "pe_count") + "is not the network's nodes x pes_per_node");
-  if (s.integer("pes_per_node") > 64)
+  if (p.pes_per_node > 64)
     throw InputError(src.at_prop(s, "pes_per_node") + "is more than 64");
   return net;
 }
@@ -400,23 +452,19 @@ ClusterSpec read_mimd_cluster(const Source& src, const pugi::xml_node& zone, con
   const std::string& topology = net.cluster_topology;
   if (std::string_view(node.attribute("topology").value()) != topology)
     throw InputError(at + "topology must be " + topology);
-  if (std::string_view(node.attribute("topo_parameters").value()) != s.text(net.prop))
+  const std::string& shape = s.props().at(net.prop);
+  if (std::string_view(node.attribute("topo_parameters").value()) != shape)
     throw InputError(at + "topo_parameters '" + node.attribute("topo_parameters").value() + "' differs from " +
-                     net.prop + " '" + s.text(net.prop) + "'");
+                     net.prop + " '" + shape + "'");
   if (std::string(node.attribute("radical").value()) != "0-" + std::to_string(net.nodes - 1))
     throw InputError(at + "radical '" + node.attribute("radical").value() + "' should be '0-" +
                      std::to_string(net.nodes - 1) + "'");
-  if (node.attribute("core").as_llong(1) != s.integer("pes_per_node"))
+  if (node.attribute("core").as_llong(1) != s.params().pes_per_node)
     throw InputError(at + "core='" + node.attribute("core").as_string("1") + "' differs from pes_per_node");
   if (c.sharing_policy != "SPLITDUPLEX")
     throw InputError(at + "sharing_policy must be SPLITDUPLEX (one link each way per network link)");
   read_rates(at, node, c);
-  if (!relatively_close(c.speed_flops, s.real("clock_hz")))
-    throw InputError(at + "speed differs from clock_hz (1 flop is 1 cycle)");
-  if (!relatively_close(c.bw_Bps, s.real("link_bandwidth_Bps")))
-    throw InputError(at + "bw differs from link_bandwidth_Bps");
-  if (!relatively_close(c.lat_s, s.real("hop_latency_cycles") / s.real("clock_hz")))
-    throw InputError(at + "lat differs from hop_latency_cycles / clock_hz");
+  check_cluster_rules(at, s, c);
   return c;
 }
 
@@ -435,7 +483,9 @@ PlatformSpec PlatformSpec::load(const std::string& path) {
   s.zone_id_ = zone.attribute("id").value();
   s.props_ = read_props(src, zone);
   s.mimd_ = read_machine_model(src, s);
-  check_params(src, zone, s);
+  check_kinds(src, zone, s);
+  s.params_ = read_params(s.props_);
+  check_params(src, s);
 
   if (s.mimd_) {
     const Network net = check_mimd_network(src, zone, s);
@@ -447,8 +497,8 @@ PlatformSpec PlatformSpec::load(const std::string& path) {
     return s;
   }
   check_simd_grid(src, s);
-  s.xnet_ = read_simd_cluster(src, zone, s, "xnet", s.integer("pe_count"));
-  s.router_ = read_simd_cluster(src, zone, s, "router", s.integer("router_channels"));
+  s.xnet_ = read_simd_cluster(src, zone, s, "xnet", s.params_.pe_count);
+  s.router_ = read_simd_cluster(src, zone, s, "router", s.params_.router_channels);
   s.acu_ = read_simd_cluster(src, zone, s, "acu", 1);
   if (s.xnet_.sharing_policy != "SPLITDUPLEX" || s.router_.sharing_policy != "SPLITDUPLEX")
     throw InputError(path + ": clusters 'xnet' and 'router' must be SPLITDUPLEX (one link each way per PE/channel)");
@@ -483,10 +533,10 @@ Topology PlatformSpec::topology() const {
   if (mimd_)
     throw std::logic_error(file_ + " is a MIMD platform: it has no PE grid");
   Topology t;
-  t.rows = static_cast<uint32_t>(integer("pe_rows"));
-  t.cols = static_cast<uint32_t>(integer("pe_cols"));
-  t.cluster_rows = static_cast<uint32_t>(integer("router_cluster_rows"));
-  t.cluster_cols = static_cast<uint32_t>(integer("router_cluster_cols"));
+  t.rows = static_cast<uint32_t>(params_.pe_rows);
+  t.cols = static_cast<uint32_t>(params_.pe_cols);
+  t.cluster_rows = static_cast<uint32_t>(params_.router_cluster_rows);
+  t.cluster_cols = static_cast<uint32_t>(params_.router_cluster_cols);
   return t;
 }
 
@@ -495,7 +545,7 @@ KernelCosts KernelCosts::from(const PlatformSpec& spec) {
   const auto read = [&](const char* prop, bool present_in_simd) -> uint64_t {
     if (!present_in_simd && !spec.mimd())
       return 0;
-    return static_cast<uint64_t>(std::llround(spec.real(prop)));
+    return static_cast<uint64_t>(std::llround(parsed<double>(spec.props(), prop)));
   };
 #define PWSIM_COST_READ(name, meaning) k.name = read("cycles_" #name, true);
   PWSIM_KERNEL_COSTS(PWSIM_COST_READ)

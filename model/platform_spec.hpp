@@ -3,8 +3,8 @@
 // SimGrid aborts (or throws mid-parse) on many bad inputs; pwsim reads the
 // file itself first with pugixml, checks everything the model needs, and
 // reports one line naming the file, the line and what is wrong
-// (InputError, exit status 2). Parameters are declared once, in
-// platform_params(), which also feeds `pwsim platform --list-params`.
+// (InputError, exit status 2). Parameters are declared once
+// (platform_params.hpp) and read once, at load, into params().
 #pragma once
 
 #include <array>
@@ -14,26 +14,10 @@
 #include <string_view>
 #include <vector>
 
+#include "platform_params.hpp"
 #include "topology.hpp"
 
 namespace pwsim {
-
-struct ParamDecl {
-  enum class Kind { integer, real, text };
-  std::string_view name;
-  Kind kind;
-  std::string_view unit; // "" for plain numbers and text
-  std::string_view meaning;
-  // Optional: a file may leave it out (the shapes of the networks a file
-  // does not use; generator inputs whose effect is in the clusters).
-  bool required = true;
-};
-
-// Every <prop> of the platform's top zone that the model reads: the SIMD
-// (MasPar) model's, and the MIMD model's (machine_model = "mimd")
-// (platform_params.cpp).
-const std::vector<ParamDecl>& platform_params();
-const std::vector<ParamDecl>& mimd_platform_params();
 
 // The most PEs a platform may have: SimGrid reads a cluster's host numbers
 // (its radical, 0-N) as int, so the last is at most 2^31 - 1, and the
@@ -75,9 +59,13 @@ public:
 
   // machine_model: "simd" (absent: simd) or "mimd" (docs/model.md, MIMD).
   bool mimd() const { return mimd_; }
-  // The properties this file's model reads.
-  const std::vector<ParamDecl>& params() const;
+  // The properties this file's model reads (their declarations).
+  const std::vector<ParamDecl>& declared() const;
+  // Their values, read once at load.
+  const PlatformParams& params() const { return params_; }
 
+  // A property by a name the caller holds (a declaration's, in generic
+  // code and tests); the models read params().
   double real(std::string_view name) const;
   int64_t integer(std::string_view name) const;
   const std::string& text(std::string_view name) const;
@@ -113,6 +101,7 @@ private:
   std::string zone_id_;
   std::map<std::string, std::string> props_;
   std::map<std::string, std::string> config_;
+  PlatformParams params_;
   ClusterSpec xnet_, router_, acu_, torus_;
   bool mimd_ = false;
   std::array<uint32_t, 3> torus_dims_{0, 0, 0};

@@ -16,61 +16,63 @@
     <prop id="maxmin/precision" value="1e-5"/>
   </config>
   <zone id="cs2-256" routing="Full">
-    <!-- version of this file's property set -->
+    <!-- version of this file's property set (1) -->
     <prop id="pwsim_platform_format" value="1"/>
-    <!-- independent PEs, one actor each, messages over a SimGrid network (docs/model.md, MIMD) -->
+    <!-- simd (lock-step, the default when absent) or mimd (independent PEs, one actor each, messages over a SimGrid network; docs/model.md, MIMD) -->
     <prop id="machine_model" value="mimd"/>
     <!-- what this file models -->
     <prop id="machine" value="Meiko CS-2-like MIMD machine (256 scalar PEs, a 4-level 4-ary fat tree)"/>
+    <!-- the machine's family: MP-1, MP-2, T3D, CS-2 (or another name) -->
     <prop id="machine_family" value="CS-2"/>
-    <!-- PE clock; 1 flop of a host speed = 1 clock cycle [published: SuperSPARC at 20 ns (netlib, Meiko CS-2 entry)] -->
+    <!-- PE clock (on SIMD also the ACU's); 1 flop of a host speed = 1 clock cycle [published: SuperSPARC at 20 ns (netlib, Meiko CS-2 entry)] -->
     <prop id="clock_hz" value="50000000"/>
-    <!-- [derived: nodes x pes_per_node] -->
+    <!-- number of PEs: pe_rows x pe_cols (SIMD), nodes x pes_per_node (MIMD) [derived: nodes x pes_per_node] -->
     <prop id="pe_count" value="256"/>
-    <!-- PEs sharing one node and its network switch [published: one scalar PE per node] -->
+    <!-- PEs sharing one network node and its switch (its host's cores) [published: one scalar PE per node] -->
     <prop id="pes_per_node" value="1"/>
+    <!-- torus (cluster id torus), fat-tree (cluster id fattree) or dragonfly (cluster id dragonfly) -->
     <prop id="network_topology" value="fat-tree"/>
-    <!-- SimGrid's levels;down links;up links;parallel links [published: a fat tree of 4-way up, 4-way down switch layers] -->
+    <!-- fat tree only: SimGrid's levels;down links;up links;parallel links, e.g. 4;4,4,4,4;1,4,4,4;1,1,1,1 [published: a fat tree of 4-way up, 4-way down switch layers] -->
     <prop id="fat_tree_parameters" value="4;4,4,4,4;1,4,4,4;1,1,1,1"/>
-    <!-- memory per PE [published: 32 to 128 MB per PE; 32 MB chosen] -->
+    <!-- data memory per PE [published: 32 to 128 MB per PE; 32 MB chosen] -->
     <prop id="pe_memory_bytes" value="33554432"/>
-    <!-- per network link and direction; the cluster's bw [published: 50 MB/s per link and direction] -->
+    <!-- per network link and direction (the cluster's bw) [published: 50 MB/s per link and direction] -->
     <prop id="link_bandwidth_Bps" value="50000000"/>
-    <!-- per link traversed; the cluster's lat [derived: 200 ns per switch layer, split over its two links] -->
+    <!-- per network link traversed (the cluster's lat = this / clock_hz); on a dragonfly per router crossed, its node-to-router links carrying none, so a route of k router-to-router links costs k + 1 of it [derived: 200 ns per switch layer, split over its two links] -->
     <prop id="hop_latency_cycles" value="5"/>
-    <!-- software start-up of one message at the sender [estimate: 2 us on the Elan communications processor] -->
+    <!-- software start-up of one message, at the sender [estimate: 2 us on the Elan communications processor] -->
     <prop id="message_overhead_cycles" value="100"/>
     <!-- what a remote get or atomic request carries [derived: a 64-bit remote address] -->
     <prop id="remote_request_bytes" value="8"/>
-    <!-- one barrier [estimate: 2 us] -->
+    <!-- one global barrier [estimate: 2 us] -->
     <prop id="barrier_cycles" value="100"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one virtual-processor loop iteration, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_vp_loop_iteration" value="13"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one 3-D point transform, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_transform" value="85"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one trilinear sample of opacity and intensity (7 lerps each), per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_trilinear_sample" value="201"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one nearest-neighbour sample, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_nearest_sample" value="25"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one tricubic (cubic B-spline, 64 taps) sample of opacity and intensity, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_tricubic_sample" value="1575"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- classification of one voxel, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_classify" value="25"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- shading of one voxel per light (gradient, Lambert), per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_shade" value="251"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- table shading: one voxel's gradient and quantised normal index, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_quantise_normal" value="138"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- table shading: one lighting-table entry per light, per frame, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_shade_table_entry" value="45"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- table shading: one filter tap's normal index and table look-up, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_shade_lookup" value="10"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one over-operator step, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_composite" value="19"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one linear-octree node visit, per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_octree_node_visit" value="50"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- one 32-bit PE memory access [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_memory_word" value="3"/>
-    <!-- per PE [estimate: uncalibrated: no published CS-2 figure to fit] -->
+    <!-- fetch-and-increment on the PE's own work counter [estimate: uncalibrated: no published CS-2 figure to fit] -->
     <prop id="cycles_atomic_local" value="25"/>
     <!-- One host per node (its PE), the leaves of SimGrid's FAT_TREE cluster: SPLITDUPLEX
          links, routes up to the nearest common switch and down again. -->

@@ -16,61 +16,63 @@
     <prop id="maxmin/precision" value="1e-5"/>
   </config>
   <zone id="dragonfly-256" routing="Full">
-    <!-- version of this file's property set -->
+    <!-- version of this file's property set (1) -->
     <prop id="pwsim_platform_format" value="1"/>
-    <!-- independent PEs, one actor each, messages over a SimGrid network (docs/model.md, MIMD) -->
+    <!-- simd (lock-step, the default when absent) or mimd (independent PEs, one actor each, messages over a SimGrid network; docs/model.md, MIMD) -->
     <prop id="machine_model" value="mimd"/>
     <!-- what this file models -->
     <prop id="machine" value="HPE Slingshot-like dragonfly MIMD machine (256 PEs: 8 groups x 8 routers x 4 nodes, 4 global links a router; a = 2p = 2h)"/>
+    <!-- the machine's family: MP-1, MP-2, T3D, CS-2 (or another name) -->
     <prop id="machine_family" value="dragonfly"/>
-    <!-- PE clock; 1 flop of a host speed = 1 clock cycle [published: AMD EPYC 7763 base clock, 2.45 GHz] -->
+    <!-- PE clock (on SIMD also the ACU's); 1 flop of a host speed = 1 clock cycle [published: AMD EPYC 7763 base clock, 2.45 GHz] -->
     <prop id="clock_hz" value="2450000000"/>
-    <!-- [derived: nodes x pes_per_node] -->
+    <!-- number of PEs: pe_rows x pe_cols (SIMD), nodes x pes_per_node (MIMD) [derived: nodes x pes_per_node] -->
     <prop id="pe_count" value="256"/>
-    <!-- PEs sharing one node and its network switch [chosen: one PE (core) per dragonfly node: one SimGrid actor each] -->
+    <!-- PEs sharing one network node and its switch (its host's cores) [chosen: one PE (core) per dragonfly node: one SimGrid actor each] -->
     <prop id="pes_per_node" value="1"/>
+    <!-- torus (cluster id torus), fat-tree (cluster id fattree) or dragonfly (cluster id dragonfly) -->
     <prop id="network_topology" value="dragonfly"/>
-    <!-- SimGrid's groups,blue links;chassis,black links;routers,green links;nodes per router [derived: Kim, Dally, Scott and Abts (ISCA 2008) balance a = 2p = 2h: a routers a group all-to-all, p nodes and h global links (SimGrid's blue count) a router, a groups] -->
+    <!-- dragonfly only: SimGrid's groups,blue links;chassis,black links;routers,green links;nodes per router, e.g. 8,4;1,1;8,1;4 [derived: Kim, Dally, Scott and Abts (ISCA 2008) balance a = 2p = 2h: a routers a group all-to-all, p nodes and h global links (SimGrid's blue count) a router, a groups] -->
     <prop id="dragonfly_parameters" value="8,4;1,1;8,1;4"/>
-    <!-- memory per PE [derived: 512 GB over 128 cores (NERSC Perlmutter CPU node)] -->
+    <!-- data memory per PE [derived: 512 GB over 128 cores (NERSC Perlmutter CPU node)] -->
     <prop id="pe_memory_bytes" value="4294967296"/>
-    <!-- per network link and direction; the cluster's bw [published: 200 Gb/s per Slingshot port and direction (ALCF; De Sensi et al. SC20)] -->
+    <!-- per network link and direction (the cluster's bw) [published: 200 Gb/s per Slingshot port and direction (ALCF; De Sensi et al. SC20)] -->
     <prop id="link_bandwidth_Bps" value="25000000000"/>
-    <!-- per router crossed: the cluster's lat, on every link but the node-to-router ones (pwsim sets those to 0), so a route of k router-to-router links costs k + 1 of it [estimate: 350 ns per router crossed (the node-to-router links carry none), the vendor's switch latency as quoted secondhand] -->
+    <!-- per network link traversed (the cluster's lat = this / clock_hz); on a dragonfly per router crossed, its node-to-router links carrying none, so a route of k router-to-router links costs k + 1 of it [estimate: 350 ns per router crossed (the node-to-router links carry none), the vendor's switch latency as quoted secondhand] -->
     <prop id="hop_latency_cycles" value="858"/>
-    <!-- software start-up of one message at the sender [estimate: 1 us software start-up per put] -->
+    <!-- software start-up of one message, at the sender [estimate: 1 us software start-up per put] -->
     <prop id="message_overhead_cycles" value="2450"/>
     <!-- what a remote get or atomic request carries [derived: a 64-bit remote address] -->
     <prop id="remote_request_bytes" value="8"/>
-    <!-- one barrier [estimate: 10 us: a log2 tree of messages, no barrier network] -->
+    <!-- one global barrier [estimate: 10 us: a log2 tree of messages, no barrier network] -->
     <prop id="barrier_cycles" value="24500"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one virtual-processor loop iteration, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_vp_loop_iteration" value="3"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one 3-D point transform, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_transform" value="18"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one trilinear sample of opacity and intensity (7 lerps each), per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_trilinear_sample" value="43"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one nearest-neighbour sample, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_nearest_sample" value="5"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one tricubic (cubic B-spline, 64 taps) sample of opacity and intensity, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_tricubic_sample" value="335"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- classification of one voxel, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_classify" value="5"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- shading of one voxel per light (gradient, Lambert), per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_shade" value="53"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- table shading: one voxel's gradient and quantised normal index, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_quantise_normal" value="29"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- table shading: one lighting-table entry per light, per frame, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_shade_table_entry" value="10"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- table shading: one filter tap's normal index and table look-up, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_shade_lookup" value="2"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one over-operator step, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_composite" value="4"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one linear-octree node visit, per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_octree_node_visit" value="11"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- one 32-bit PE memory access [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_memory_word" value="1"/>
-    <!-- per PE [estimate: uncalibrated: no published dragonfly figure to fit] -->
+    <!-- fetch-and-increment on the PE's own work counter [estimate: uncalibrated: no published dragonfly figure to fit] -->
     <prop id="cycles_atomic_local" value="5"/>
     <!-- One host per node (1 cores: its PEs), in SimGrid's DRAGONFLY cluster: each node on
          its own terminal link; a chassis' routers all-to-all (green), router l of a group's

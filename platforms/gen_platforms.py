@@ -11,6 +11,13 @@ what --pe-rows, --pe-cols and --set name; `machine --list` prints the bases
 and every property a base takes. Every shipped file is such an instance:
 `machine --base mp2-4096 --out mp2-4096.xml` writes the shipped bytes.
 
+What a file holds (each model's properties in file order, their kinds and
+meanings, the rules of the cluster attributes) is pwsim's own declaration
+(model/platform_params.hpp), as `pwsim platform --list-params --json` prints
+it into platforms/params.json. With a pwsim at hand, regenerating the shipped
+files rewrites params.json from it first; any other run refuses a params.json
+that differs from it.
+
 Every number that describes a machine is in platforms/machines.py, with its
 source; the XML files are this script's output and are committed too, so a
 user can read, diff and edit them without running it. Never edit a generated
@@ -39,7 +46,7 @@ A MIMD platform has one cluster of network nodes: SimGrid's TORUS, FAT_TREE
 or DRAGONFLY cluster, one host per node with pes_per_node cores.
 
 The written file is checked here, then by `pwsim platform --platform FILE`
-when a pwsim binary is given (--pwsim) or found in build/; the property names
+when a pwsim binary is given (--pwsim, or $PWSIM) or found in build/; the property names
 written are checked against `pwsim platform --list-params --json`. Bad input:
 exit status 2 and one line naming it (and the nearest known name).
 """
@@ -60,7 +67,7 @@ CALIBRATION = os.path.join(HERE, "calibration.json")
 DEFAULT_PWSIM = os.path.join(os.path.dirname(HERE), "build", "cli", "pwsim")
 
 
-from platform_writer import BadInput, Value, SIMD_INPUTS, MIMD_INPUTS  # noqa: E402
+from platform_writer import BadInput, Value  # noqa: E402
 import platform_writer as W  # noqa: E402
 
 
@@ -72,23 +79,43 @@ def load_calibration():
         return json.load(f)
 
 
-def simd_base(name, title, m, rows, cols, overrides):
-    """The values of a shipped SIMD machine, each with its source."""
-    src = M.SIMD_SOURCES[m["family"]]
-    c = dict(M.COMMON, **(overrides or {}))
-    raw = dict(machine=title, machine_family=m["family"], clock_hz=m["clock_hz"], pe_rows=rows, pe_cols=cols,
-               pe_memory_bytes=m["pe_memory_bytes"], pe_alu_bits=m["pe_alu_bits"],
-               acu_broadcast_cycles=m["acu_broadcast_cycles"],
-               acu_reduce_cycles_per_level=m["acu_reduce_cycles_per_level"])
-    raw.update({k: c[k] for k in ("xnet_link_bits_per_cycle", "xnet_hop_latency_cycles", "router_cluster_rows",
-                                  "router_cluster_cols", "router_channel_bits_per_cycle", "router_setup_cycles",
-                                  "router_fetch_request_bytes", "router_arbitration")})
+def base_values(name, model, facts):
+    """Every property a base of `model` takes, as a Value: from `facts`
+    (name -> (value, source, what)); a required one missing is machines.py's
+    mistake, named."""
+    takes = W.inputs(model)
+    for k in facts:
+        if k not in takes:
+            raise BadInput("platforms/machines.py: %s gives '%s', which is not a property a %s base takes "
+                           "(platforms/params.json)%s" % (name, k, model, nearest(k, takes)))
     vals = {}
-    for k in SIMD_INPUTS:
-        kind, detail = src.get(k, ("", ""))
+    for k in takes:
+        if k not in facts:
+            if W.DECLARED[model][k]["required"]:
+                raise BadInput("platforms/machines.py: %s has no value for '%s', which pwsim declares (give it as "
+                               "fact(VALUE, SOURCE, WHAT) in its machine's dict%s)" % (
+                                   name, k, " or COMMON" if model == "simd" else ""))
+            continue
+        value, kind, detail = facts[k]
         if k in M.CHOSEN_FOR.get(name, ()):
             kind, detail = "chosen", "a test machine"
-        vals[k] = Value(raw[k], kind, detail)
+        vals[k] = Value(value, kind, detail)
+    return vals
+
+
+def facts_of(m):
+    """A machine dict's facts: every entry but its family and cycle costs."""
+    return {k: f for k, f in m.items() if k not in ("family", "cycles")}
+
+
+def simd_base(name, title, m, rows, cols, overrides):
+    """The values of a shipped SIMD machine, each with its source."""
+    facts = dict(M.COMMON, **facts_of(m))
+    for k, v in (overrides or {}).items():
+        facts[k] = (v,) + facts[k][1:]
+    facts.update(machine=(title, "", ""), machine_family=(m["family"], "", ""),
+                 pe_rows=(rows,) + facts["pe_rows"][1:], pe_cols=(cols,) + facts["pe_cols"][1:])
+    vals = base_values(name, "simd", facts)
     fitted = load_calibration()
     for k, v in m["cycles"].items():
         if k in fitted.get("scale_of", {}):
@@ -114,18 +141,12 @@ def alu_note(m, kernel):
 
 def mimd_base(name, title, m, topology, shape, per_node):
     """The values of a shipped MIMD machine, each with its source."""
-    src = M.MIMD_SOURCES[m["family"]]
-    shape_prop = M.SHAPE_PROP[topology]
-    raw = dict(machine=title, machine_family=m["family"], clock_hz=m["clock_hz"], pes_per_node=per_node,
-               pe_memory_bytes=m["pe_memory_bytes"], link_bandwidth_Bps=m["link_bw_Bps"],
-               hop_latency_cycles=m["hop_latency_cycles"], message_overhead_cycles=m["message_overhead_cycles"],
-               remote_request_bytes=m["remote_request_bytes"], barrier_cycles=m["barrier_cycles"])
-    raw[shape_prop] = shape
+    shape_prop = W.SHAPE_PROP[topology]
+    facts = facts_of(m)
+    facts.update(machine=(title, "", ""), machine_family=(m["family"], "", ""),
+                 pes_per_node=(per_node,) + facts["pes_per_node"][1:], **{shape_prop: (shape,) + facts[shape_prop][1:]})
     vals = {"network_topology": Value(topology, "chosen", "")}
-    for k in MIMD_INPUTS:
-        if k in raw:
-            kind, detail = src.get(k, ("", ""))
-            vals[k] = Value(raw[k], kind, detail)
+    vals.update(base_values(name, "mimd", facts))
     for k, v in m["cycles"].items():
         vals["cycles_" + k] = Value(v, "estimate", "uncalibrated: no published %s figure to fit" % m["family"])
     return vals
@@ -181,11 +202,38 @@ def write_checked(path, xml, model, pwsim, what="--out"):
                 pass
 
 
+def refresh_declarations(pwsim, out):
+    """platforms/params.json checked against the declarations of `pwsim`
+    (`pwsim platform --list-params --json`): when they differ, rewritten from
+    them and this command run again on them if the shipped files are being
+    written (`out` is this folder), else BadInput."""
+    if not pwsim:
+        return
+    r = W._run([pwsim, "platform", "--list-params", "--json"])
+    if r.returncode != 0:
+        return  # a pwsim older than the option cannot say; the written names are checked by it anyway
+    differ = W.declarations_differ(W.parse_declarations(r.stdout, "%s platform --list-params --json" % pwsim))
+    if not differ:
+        return
+    if out is None or os.path.realpath(out) != os.path.realpath(HERE):
+        raise BadInput("platforms/params.json is not what %s platform --list-params --json prints (%s): refresh it "
+                       "and the shipped platforms with gen_platforms.py --pwsim %s" % (pwsim, differ, pwsim))
+    tmp = W.PARAMS_JSON + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(r.stdout)
+    os.replace(tmp, W.PARAMS_JSON)
+    print("wrote", W.PARAMS_JSON, "(from %s platform --list-params --json)" % pwsim)
+    sys.stdout.flush()
+    os.execv(sys.executable, [sys.executable, os.path.abspath(__file__)] + sys.argv[1:])
+
+
 def find_pwsim(given):
-    if given:
-        if not os.access(given, os.X_OK):
-            raise BadInput("--pwsim %s: not an executable file" % given)
-        return given
+    """--pwsim, else $PWSIM, else build/cli/pwsim if built, else None."""
+    if given or os.environ.get("PWSIM"):
+        path, what = (given, "--pwsim") if given else (os.environ["PWSIM"], "$PWSIM")
+        if not os.access(path, os.X_OK):
+            raise BadInput("%s %s: not an executable file" % (what, path))
+        return path
     return DEFAULT_PWSIM if os.access(DEFAULT_PWSIM, os.X_OK) else None
 
 
@@ -193,9 +241,10 @@ def regenerate(argv):
     ap = argparse.ArgumentParser(prog="gen_platforms.py", description=__doc__.splitlines()[0],
                                  epilog="The other form: gen_platforms.py machine --help")
     ap.add_argument("--out", default=HERE, help="folder to write the .xml files into (default: this script's folder)")
-    ap.add_argument("--pwsim", help="pwsim binary to check the files with (default: build/cli/pwsim, if built)")
+    ap.add_argument("--pwsim", help="pwsim binary to check the files with (default: $PWSIM, else build/cli/pwsim if built)")
     args = ap.parse_args(argv)
     pwsim = find_pwsim(args.pwsim)
+    refresh_declarations(pwsim, args.out)
     for name, (model, vals) in bases().items():
         if not os.path.isdir(args.out):
             raise BadInput("--out %s: no such folder" % args.out)
@@ -220,9 +269,10 @@ def machine_main(argv):
     ap.add_argument("--name", help="the top zone's id (default: the base's name when nothing changes, else the "
                                    "output file's name without .xml)")
     ap.add_argument("--out", help="the platform file to write")
-    ap.add_argument("--pwsim", help="pwsim binary to check the file with (default: build/cli/pwsim, if built)")
+    ap.add_argument("--pwsim", help="pwsim binary to check the file with (default: $PWSIM, else build/cli/pwsim if built)")
     ap.add_argument("--list", action="store_true", help="list the bases and the properties each takes, then exit")
     args = ap.parse_args(argv)
+    refresh_declarations(find_pwsim(args.pwsim), None)
     all_bases = bases()
     if args.list:
         W.print_list(all_bases)

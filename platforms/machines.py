@@ -11,8 +11,19 @@ Each machine value carries where it comes from, one of:
   chosen     a modelling choice, not a fact of the machine (a test machine's
              size, a torus shape for a PE count, an arbitration rule).
 
-The generator writes the source next to every value in the file.
+The generator writes the source next to every value in the file. A value is
+written fact(VALUE, SOURCE, WHAT) in its machine's dict (or in COMMON, shared
+by the SIMD machines): every property pwsim declares (platforms/params.json,
+from `pwsim platform --list-params --json`) that a machine takes has one,
+except the machine's size, which its row in MACHINES / MIMD_MACHINES gives
+(its source is in the machine's dict, with the value None).
 """
+
+
+def fact(value, source, what=""):
+    """A machine value and where it comes from (published, derived, estimate, chosen)."""
+    return (value, source, what)
+
 
 # --- the machines --------------------------------------------------------
 # Facts (docs/machine-facts.md, with their sources):
@@ -49,13 +60,16 @@ The generator writes the source next to every value in the file.
 # The MP-1's follow from its ALU (mp1_over_mp2 below).
 TRICUBIC_OVER_TRILINEAR = 330 / 42
 
+PE_GRID = ("published", "the model's PE grid (MasPar configurations)")
 MP2 = dict(
     family="MP-2",
-    clock_hz=12.5e6,
-    pe_memory_bytes=65536,
-    pe_alu_bits=32,
-    acu_broadcast_cycles=4,
-    acu_reduce_cycles_per_level=8,
+    clock_hz=fact(12.5e6, "published", "12.5 MHz, 80 ns (CSEP MP-2 chapter)"),
+    pe_rows=fact(None, *PE_GRID),
+    pe_cols=fact(None, *PE_GRID),
+    pe_memory_bytes=fact(65536, "published", "64 KB per PE (the paper's MP-2204)"),
+    pe_alu_bits=fact(32, "published", "32-bit PE ALU (PE3232)"),
+    acu_broadcast_cycles=fact(4, "estimate", "no published figure"),
+    acu_reduce_cycles_per_level=fact(8, "estimate", "no published figure"),
     # Cycle costs per active PE (estimates: 32-bit float ops at about 32
     # cycles on the PE3232 (6.3 GFLOPS / 16384 PEs = 0.38 Mflop/s per PE).
     cycles=dict(
@@ -120,56 +134,35 @@ def mp1_over_mp2(kernel):
 
 MP1 = dict(
     family="MP-1",
-    clock_hz=1.0 / 83e-9,
-    pe_memory_bytes=65536,
-    pe_alu_bits=4,
-    acu_broadcast_cycles=4,
-    acu_reduce_cycles_per_level=8,
+    clock_hz=fact(1.0 / 83e-9, "published", "83 ns (netlib MP-1 table)"),
+    pe_rows=fact(None, *PE_GRID),
+    pe_cols=fact(None, *PE_GRID),
+    pe_memory_bytes=fact(65536, "published", "16-64 KB per PE; the largest, 64 KB, chosen"),
+    pe_alu_bits=fact(4, "published", "4-bit PE ALU"),
+    acu_broadcast_cycles=fact(4, "estimate", "no published figure"),
+    acu_reduce_cycles_per_level=fact(8, "estimate", "no published figure"),
     # The MP-2's estimates (above) times mp1_over_mp2: per kernel by its mix of
     # integer, float and memory operations (integer x 2.57, float x 5.06,
     # memory x 2), not one factor for all. memory_word keeps its estimate (8).
     cycles={k: (8 if k == "memory_word" else round(v * mp1_over_mp2(k))) for k, v in MP2["cycles"].items()},
 )
 
+# The MasPar networks, the same on every SIMD machine (a machine's row may
+# change the router clusters).
 COMMON = dict(
-    xnet_link_bits_per_cycle=1,
-    xnet_hop_latency_cycles=3,
-    router_cluster_rows=4,
-    router_cluster_cols=4,
-    router_channel_bits_per_cycle=1,
-    router_setup_cycles=7,
-    router_fetch_request_bytes=4,
-    router_arbitration="fifo-rotating",
+    xnet_link_bits_per_cycle=fact(1, "derived", "bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock"),
+    xnet_hop_latency_cycles=fact(3, "derived",
+                                 "fitted so that the published aggregate X-net bandwidths are met within 2 %"),
+    router_cluster_rows=fact(4, "published",
+                             "clusters of 16 PEs (4 x 4), one channel each (netlib; US patent 5,280,474)"),
+    router_cluster_cols=fact(4, "published", "clusters of 16 PEs (4 x 4)"),
+    router_channel_bits_per_cycle=fact(1, "derived",
+                                       "325 MB/s over 256 channels is about 1 bit per clock per channel"),
+    router_setup_cycles=fact(7, "derived",
+                             "fitted so that the published aggregate router bandwidths are met within 2 %"),
+    router_fetch_request_bytes=fact(4, "derived", "the 32-bit remote address"),
+    router_arbitration=fact("fifo-rotating", "chosen", "no published arbitration rule"),
 )
-
-# Where each SIMD value comes from (kind, what): the facts above, by family.
-_MASPAR_NETWORKS = dict(
-    xnet_topology=("published", "8 neighbours in one switch setting, toroidal wrap-around (netlib, CSEP)"),
-    xnet_link_bits_per_cycle=("derived", "bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock"),
-    xnet_hop_latency_cycles=("derived", "fitted so that the published aggregate X-net bandwidths are met within 2 %"),
-    router_cluster_rows=("published", "clusters of 16 PEs (4 x 4), one channel each (netlib; US patent 5,280,474)"),
-    router_cluster_cols=("published", "clusters of 16 PEs (4 x 4)"),
-    router_channel_bits_per_cycle=("derived", "325 MB/s over 256 channels is about 1 bit per clock per channel"),
-    router_setup_cycles=("derived", "fitted so that the published aggregate router bandwidths are met within 2 %"),
-    router_fetch_request_bytes=("derived", "the 32-bit remote address"),
-    router_arbitration=("chosen", "no published arbitration rule"),
-    acu_broadcast_cycles=("estimate", "no published figure"),
-    acu_reduce_cycles_per_level=("estimate", "no published figure"),
-)
-SIMD_SOURCES = {
-    "MP-2": dict(_MASPAR_NETWORKS,
-                 clock_hz=("published", "12.5 MHz, 80 ns (CSEP MP-2 chapter)"),
-                 pe_rows=("published", "the model's PE grid (MasPar configurations)"),
-                 pe_cols=("published", "the model's PE grid (MasPar configurations)"),
-                 pe_memory_bytes=("published", "64 KB per PE (the paper's MP-2204)"),
-                 pe_alu_bits=("published", "32-bit PE ALU (PE3232)")),
-    "MP-1": dict(_MASPAR_NETWORKS,
-                 clock_hz=("published", "83 ns (netlib MP-1 table)"),
-                 pe_rows=("published", "the model's PE grid (MasPar configurations)"),
-                 pe_cols=("published", "the model's PE grid (MasPar configurations)"),
-                 pe_memory_bytes=("published", "16-64 KB per PE; the largest, 64 KB, chosen"),
-                 pe_alu_bits=("published", "4-bit PE ALU")),
-}
 
 MACHINES = [
     ("mp2-4096", "MasPar MP-2204 (4096 PEs, the paper's machine)", MP2, 64, 64),
@@ -201,13 +194,15 @@ CHOSEN_FOR = {"test-1pe": ("pe_rows", "pe_cols", "router_cluster_rows", "router_
 # start-up of one message, the barrier time, and every kernel cycle cost.
 T3D = dict(
     family="T3D",
-    clock_hz=150e6,
-    pe_memory_bytes=64 * 1024 * 1024,
-    link_bw_Bps=300e6,
-    hop_latency_cycles=2,          # estimate: a couple of clocks per switch
-    message_overhead_cycles=300,   # estimate: 2 us software start-up per put
-    remote_request_bytes=8,        # a remote address, or an atomic's operand
-    barrier_cycles=150,            # estimate: 1 us on the barrier network
+    clock_hz=fact(150e6, "published", "150 MHz DEC Alpha 21064 (Cray T3D System Architecture Overview, 1993)"),
+    pes_per_node=fact(None, "published", "PEs in pairs sharing one network switch"),
+    torus_dims=fact(None, "chosen", "a 3-D torus of this many nodes (the T3D's shapes varied by size)"),
+    pe_memory_bytes=fact(64 * 1024 * 1024, "published", "16 or 64 MB of DRAM per PE; 64 MB chosen"),
+    link_bandwidth_Bps=fact(300e6, "published", "300 MB/s per link and direction"),
+    hop_latency_cycles=fact(2, "estimate", "a couple of clocks per switch"),
+    message_overhead_cycles=fact(300, "estimate", "2 us software start-up per put, uncalibrated"),
+    remote_request_bytes=fact(8, "derived", "a 64-bit remote address, or an atomic's operand"),
+    barrier_cycles=fact(150, "estimate", "1 us on the hardware barrier network"),
     cycles=dict(
         vp_loop_iteration=10,      # loop, index and bounds arithmetic
         transform=68,              # 18 flops x 3.75
@@ -241,13 +236,15 @@ T3D = dict(
 # links that enter and leave it: 100 ns (5 cycles) per link.
 CS2 = dict(
     family="CS-2",
-    clock_hz=50e6,
-    pe_memory_bytes=32 * 1024 * 1024,
-    link_bw_Bps=50e6,
-    hop_latency_cycles=5,
-    message_overhead_cycles=100,   # estimate: 2 us on the Elan communications processor
-    remote_request_bytes=8,
-    barrier_cycles=100,            # estimate: 2 us
+    clock_hz=fact(50e6, "published", "SuperSPARC at 20 ns (netlib, Meiko CS-2 entry)"),
+    pes_per_node=fact(None, "published", "one scalar PE per node"),
+    fat_tree_parameters=fact(None, "published", "a fat tree of 4-way up, 4-way down switch layers"),
+    pe_memory_bytes=fact(32 * 1024 * 1024, "published", "32 to 128 MB per PE; 32 MB chosen"),
+    link_bandwidth_Bps=fact(50e6, "published", "50 MB/s per link and direction"),
+    hop_latency_cycles=fact(5, "derived", "200 ns per switch layer, split over its two links"),
+    message_overhead_cycles=fact(100, "estimate", "2 us on the Elan communications processor"),
+    remote_request_bytes=fact(8, "derived", "a 64-bit remote address"),
+    barrier_cycles=fact(100, "estimate", "2 us"),
     cycles={k: max(1, round(v * 4.7 / 3.75)) for k, v in T3D["cycles"].items()},
 )
 
@@ -301,52 +298,23 @@ CS2 = dict(
 # counted), so divided by 3.75.
 DRAGONFLY = dict(
     family="dragonfly",
-    clock_hz=2.45e9,
-    pe_memory_bytes=4 * 1024 * 1024 * 1024,
-    link_bw_Bps=25e9,
-    hop_latency_cycles=round(350e-9 * 2.45e9),   # 350 ns a router crossed at 2.45 GHz: 858 cycles
-    message_overhead_cycles=2450,                # estimate: 1 us
-    remote_request_bytes=8,
-    barrier_cycles=24500,                        # estimate: 10 us
+    clock_hz=fact(2.45e9, "published", "AMD EPYC 7763 base clock, 2.45 GHz"),
+    pes_per_node=fact(None, "chosen", "one PE (core) per dragonfly node: one SimGrid actor each"),
+    dragonfly_parameters=fact(None, "derived", "Kim, Dally, Scott and Abts (ISCA 2008) balance a = 2p = 2h: a "
+                                               "routers a group all-to-all, p nodes and h global links (SimGrid's "
+                                               "blue count) a router, a groups"),
+    pe_memory_bytes=fact(4 * 1024 * 1024 * 1024, "derived", "512 GB over 128 cores (NERSC Perlmutter CPU node)"),
+    link_bandwidth_Bps=fact(25e9, "published",
+                            "200 Gb/s per Slingshot port and direction (ALCF; De Sensi et al. SC20)"),
+    # 350 ns a router crossed at 2.45 GHz: 858 cycles
+    hop_latency_cycles=fact(round(350e-9 * 2.45e9), "estimate",
+                            "350 ns per router crossed (the node-to-router links carry none), the vendor's switch "
+                            "latency as quoted secondhand"),
+    message_overhead_cycles=fact(2450, "estimate", "1 us software start-up per put"),
+    remote_request_bytes=fact(8, "derived", "a 64-bit remote address"),
+    barrier_cycles=fact(24500, "estimate", "10 us: a log2 tree of messages, no barrier network"),
     cycles={k: max(1, round(v / 3.75)) for k, v in T3D["cycles"].items()},
 )
-
-# Where each MIMD value comes from (kind, what), by family.
-MIMD_SOURCES = {
-    "T3D": dict(
-        clock_hz=("published", "150 MHz DEC Alpha 21064 (Cray T3D System Architecture Overview, 1993)"),
-        pes_per_node=("published", "PEs in pairs sharing one network switch"),
-        torus_dims=("chosen", "a 3-D torus of this many nodes (the T3D's shapes varied by size)"),
-        pe_memory_bytes=("published", "16 or 64 MB of DRAM per PE; 64 MB chosen"),
-        link_bandwidth_Bps=("published", "300 MB/s per link and direction"),
-        hop_latency_cycles=("estimate", "a couple of clocks per switch"),
-        message_overhead_cycles=("estimate", "2 us software start-up per put, uncalibrated"),
-        remote_request_bytes=("derived", "a 64-bit remote address, or an atomic's operand"),
-        barrier_cycles=("estimate", "1 us on the hardware barrier network")),
-    "CS-2": dict(
-        clock_hz=("published", "SuperSPARC at 20 ns (netlib, Meiko CS-2 entry)"),
-        pes_per_node=("published", "one scalar PE per node"),
-        fat_tree_parameters=("published", "a fat tree of 4-way up, 4-way down switch layers"),
-        pe_memory_bytes=("published", "32 to 128 MB per PE; 32 MB chosen"),
-        link_bandwidth_Bps=("published", "50 MB/s per link and direction"),
-        hop_latency_cycles=("derived", "200 ns per switch layer, split over its two links"),
-        message_overhead_cycles=("estimate", "2 us on the Elan communications processor"),
-        remote_request_bytes=("derived", "a 64-bit remote address"),
-        barrier_cycles=("estimate", "2 us")),
-    "dragonfly": dict(
-        clock_hz=("published", "AMD EPYC 7763 base clock, 2.45 GHz"),
-        pes_per_node=("chosen", "one PE (core) per dragonfly node: one SimGrid actor each"),
-        dragonfly_parameters=("derived", "Kim, Dally, Scott and Abts (ISCA 2008) balance a = 2p = 2h: a routers a "
-                                         "group all-to-all, p nodes and h global links (SimGrid's blue count) a "
-                                         "router, a groups"),
-        pe_memory_bytes=("derived", "512 GB over 128 cores (NERSC Perlmutter CPU node)"),
-        link_bandwidth_Bps=("published", "200 Gb/s per Slingshot port and direction (ALCF; De Sensi et al. SC20)"),
-        hop_latency_cycles=("estimate", "350 ns per router crossed (the node-to-router links carry none), the "
-                                        "vendor's switch latency as quoted secondhand"),
-        message_overhead_cycles=("estimate", "1 us software start-up per put"),
-        remote_request_bytes=("derived", "a 64-bit remote address"),
-        barrier_cycles=("estimate", "10 us: a log2 tree of messages, no barrier network")),
-}
 
 MIMD_MACHINES = [
     # (name, title, machine, network_topology, its shape property's value, PEs per node)
@@ -362,5 +330,3 @@ MIMD_MACHINES = [
     ("dragonfly-16", "HPE Slingshot-like dragonfly MIMD machine (16 PEs: 2 groups x 4 routers x 2 nodes, "
      "2 global links a router; a = 2p = 2h; for tests)", DRAGONFLY, "dragonfly", "2,2;1,1;4,1;2", 1),
 ]
-SHAPE_PROP = {"torus": "torus_dims", "fat-tree": "fat_tree_parameters", "dragonfly": "dragonfly_parameters"}
-CLUSTER_OF = {"torus": ("torus", "TORUS"), "fat-tree": ("fattree", "FAT_TREE"), "dragonfly": ("dragonfly", "DRAGONFLY")}

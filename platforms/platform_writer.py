@@ -1,10 +1,18 @@
 """The platform writer of platforms/gen_platforms.py: a machine's values (each
 with its source) to SimGrid XML, the changes a user asks for, and the checks
-(here, and by pwsim when a binary is at hand)."""
+(here, and by pwsim when a binary is at hand).
+
+What a platform holds comes from pwsim's own declarations, as `pwsim platform
+--list-params --json` prints them into platforms/params.json (gen_platforms.py
+refreshes it): the properties of each model in file order, each with its kind
+and its one meaning (written next to it in the file), and the cluster
+attributes that follow them (the same rules `--machine` and pwsim's checks
+use)."""
 
 import difflib
 import json
 import math
+import os
 import subprocess
 
 
@@ -66,57 +74,55 @@ class Value:
 
 
 # --- what a base machine takes ---------------------------------------------
-# name -> (type, meaning written in the file). Types: int, real (a number),
-# pow2 (a power of two, 1 to 1024), text. Properties a file holds but no user
-# sets (pe_count, router_channels, ...) are derived when it is written.
-SIMD_INPUTS = {
-    "machine": ("text", "what this file models"),
-    "machine_family": ("text", ""),
-    "clock_hz": ("real", "PE and ACU clock; 1 flop of a host speed = 1 clock cycle"),
-    "pe_rows": ("pow2", "PE grid rows (X-net torus height)"),
-    "pe_cols": ("pow2", "PE grid columns (X-net torus width)"),
-    "pe_memory_bytes": ("int", "data memory per PE"),
-    "pe_alu_bits": ("int", "PE ALU width"),
-    "xnet_link_bits_per_cycle": ("real", "bits an X-net link moves per clock (generator input: the xnet cluster's bw "
-                                        "is this x clock_hz bit/s)"),
-    "xnet_hop_latency_cycles": ("real", "cycles of a hop beyond the bit-times (generator input: the xnet link "
-                                        "latency is half of it)"),
-    "router_cluster_rows": ("int", "a router cluster is a block of PEs this many rows high"),
-    "router_cluster_cols": ("int", "and this many columns wide; it shares one channel"),
-    "router_channel_bits_per_cycle": ("real", "bits a router channel moves per clock (generator input: the router "
-                                             "cluster's bw is this x clock_hz bit/s)"),
-    "router_setup_cycles": ("real", "circuit set-up per pass (generator input: the router link latency is half of it)"),
-    "router_fetch_request_bytes": ("int", "a fetch request carries the 32-bit remote address"),
-    "router_arbitration": ("text", "per pass, each channel offers its oldest pending message; contenders for one "
-                                   "destination channel: rotating priority"),
-    "acu_broadcast_cycles": ("real", "ACU to all PEs, one word"),
-    "acu_reduce_cycles_per_level": ("real", "global reduction, per level of a log2(PEs) tree"),
-}
-MIMD_INPUTS = {
-    "machine": ("text", "what this file models"),
-    "machine_family": ("text", ""),
-    "clock_hz": ("real", "PE clock; 1 flop of a host speed = 1 clock cycle"),
-    "pes_per_node": ("int", "PEs sharing one node and its network switch"),
-    "torus_dims": ("text", "nodes along x, y, z of the 3-D torus (node index x fastest)"),
-    "fat_tree_parameters": ("text", "SimGrid's levels;down links;up links;parallel links"),
-    "dragonfly_parameters": ("text", "SimGrid's groups,blue links;chassis,black links;routers,green links;nodes "
-                                     "per router"),
-    "pe_memory_bytes": ("int", "memory per PE"),
-    "link_bandwidth_Bps": ("real", "per network link and direction; the cluster's bw"),
-    "hop_latency_cycles": ("real", "per link traversed; the cluster's lat"),
-    "message_overhead_cycles": ("real", "software start-up of one message at the sender"),
-    "remote_request_bytes": ("int", "what a remote get or atomic request carries"),
-    "barrier_cycles": ("real", "one barrier"),
-}
-# Shape conveniences (not properties: they rewrite the shape property).
-SHAPE_INPUTS = {
-    "fat-tree": {"fat_tree_levels": "levels of the fat tree (1 to 8)",
-                 "fat_tree_arity": "down links per switch at every level (the up links follow: 1, then arity)"},
-    "dragonfly": {"dragonfly_groups": "groups", "dragonfly_chassis": "chassis per group",
-                  "dragonfly_routers": "routers (blades) per chassis", "dragonfly_nodes": "nodes per router"},
-}
+
+PARAMS_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "params.json")
 
 
+def parse_declarations(text, where):
+    """(properties, cluster rules) of `pwsim platform --list-params --json`'s
+    output: {model: {name: entry}} in file order, and the rules; BadInput
+    naming `where` when it is not that."""
+    try:
+        d = json.loads(text)
+        props = {}
+        for p in d["properties"]:
+            props.setdefault(p["family"], {})[p["name"]] = p
+        rules = d.get("cluster_attributes", [])  # none: a pwsim older than the rules
+        if set(props) != {"simd", "mimd"} or not all("times" in r and "unit" in r for r in rules):
+            raise KeyError("family")
+    except (ValueError, KeyError, TypeError):
+        raise BadInput("%s: not what pwsim platform --list-params --json prints" % where)
+    return props, rules
+
+
+def declarations_differ(theirs, ours=None):
+    """What differs between two (properties, rules) pairs, in words, or ""."""
+    ours = ours or (DECLARED, CLUSTER_RULES)
+    for model in ("simd", "mimd"):
+        a, b = ours[0].get(model, {}), theirs[0].get(model, {})
+        only = [k for k in a if k not in b] or [k for k in b if k not in a]
+        if only:
+            return "%s declares %s for %s platforms, the other does not" % (
+                "params.json" if only[0] in a else "pwsim", only[0], model)
+        changed = [k for k in a if a[k] != b[k]] or [k for k in a if list(a).index(k) != list(b).index(k)]
+        if changed:
+            return "their declarations of %s (%s) differ" % (changed[0], model)
+    return "" if ours[1] == theirs[1] else "their cluster attribute rules differ"
+
+
+def read_declarations(path=PARAMS_JSON):
+    try:
+        with open(path) as f:
+            return parse_declarations(f.read(), path)
+    except OSError as e:
+        raise BadInput("cannot read %s: %s" % (path, e.strerror or e))
+
+
+DECLARED, CLUSTER_RULES = read_declarations()
+# The generator's own limit on a property (beyond pwsim's kind): the PE grid's
+# sides are powers of two.
+POW2 = ("pe_rows", "pe_cols")
+# Properties a file holds but no user sets: the writer derives them.
 DERIVED = {
     "pwsim_platform_format": "the file format's version",
     "machine_model": "the base's machine model",
@@ -124,6 +130,26 @@ DERIVED = {
     "router_channels": "derived: the number of router clusters",
     "xnet_topology": "the only X-net rule pwsim knows (torus-8)",
     "network_topology": "the base's network (start from another base for another network)",
+}
+
+
+def inputs(model):
+    """name -> (type, meaning) of every property a base of `model` takes but
+    its kernel cycle costs. Types: int, real (a number), pow2 (a power of
+    two, 1 to 1024), text."""
+    kind = {"integer": "int", "real": "real", "text": "text"}
+    return {k: ("pow2" if k in POW2 else kind[d["kind"]], d["meaning"]) for k, d in DECLARED[model].items()
+            if k not in DERIVED and not k.startswith("cycles_")}
+
+
+SIMD_INPUTS = inputs("simd")
+MIMD_INPUTS = inputs("mimd")
+# Shape conveniences (not properties: they rewrite the shape property).
+SHAPE_INPUTS = {
+    "fat-tree": {"fat_tree_levels": "levels of the fat tree (1 to 8)",
+                 "fat_tree_arity": "down links per switch at every level (the up links follow: 1, then arity)"},
+    "dragonfly": {"dragonfly_groups": "groups", "dragonfly_chassis": "chassis per group",
+                  "dragonfly_routers": "routers (blades) per chassis", "dragonfly_nodes": "nodes per router"},
 }
 CONFIG = (("network/model", "CM02"), ("network/latency-factor", "1.0"), ("network/bandwidth-factor", "1.0"),
           ("network/weight-S", "0"), ("network/crosstraffic", "0"), ("network/TCP-gamma", "4194304"),
@@ -146,43 +172,64 @@ def config_and_zone_props(w, name, props):
         w('    <prop id="%s" value="%s"/>' % (k, attr(text)))
 
 
-def prop_rows(vals, table, derived, meaning_of_cycles):
-    """The zone's <prop> rows in file order: the input table's entries present
-    in vals, with the derived ones (name -> (text, meaning, Value)) after the
-    entry they follow, then the cycle costs."""
+def prop_rows(model, vals, computed):
+    """The zone's <prop> rows in the declarations' order, each with its
+    declared meaning: (name, value text, meaning, Value or None), from
+    `computed` (name -> (text, Value or None): what the writer derives) or
+    vals. A value pwsim does not declare is refused."""
+    declared = DECLARED[model]
+    for k in vals:
+        if k not in declared:
+            near = difflib.get_close_matches(k, list(declared), n=1, cutoff=0.0)
+            raise BadInput("'%s' is not a property pwsim declares for %s platforms (platforms/params.json)%s" % (
+                k, model, "; nearest known: " + near[0] if near else ""))
     rows = []
-    for k, (_, meaning) in table.items():
-        if k in vals:
-            rows.append((k, text_of(vals[k].value), meaning, vals[k]))
-        for dk, (after, text, dmeaning, dval) in derived.items():
-            if after == k:
-                rows.append((dk, text, dmeaning, dval))
-    rows += [(k, text_of(v.value), meaning_of_cycles, v) for k, v in vals.items() if k.startswith("cycles_")]
+    for k, d in declared.items():
+        if k in computed:
+            rows.append((k, computed[k][0], d["meaning"], computed[k][1]))
+        elif k in vals:
+            rows.append((k, text_of(vals[k].value), d["meaning"], vals[k]))
+        elif d["required"]:
+            raise BadInput("no value for '%s', which pwsim needs on %s platforms (%s): give it in "
+                           "platforms/machines.py" % (k, model, d["meaning"]))
     return rows
+
+
+def cluster_value(model, cluster, attribute, v):
+    """(number, attribute text) of a cluster attribute that follows the
+    properties: pwsim's rule (CLUSTER_RULES) applied to the values `v`."""
+    rule = cluster_rule(model, cluster, attribute)
+    x = rule["factor"]
+    for t in rule["times"]:
+        x *= v[t]
+    if rule["over"]:
+        x /= v[rule["over"]]
+    return x, fmt(x) + rule["unit"]
+
+
+def cluster_rule(model, cluster, attribute):
+    for r in CLUSTER_RULES:
+        if r["family"] == model and r["cluster"] in ("", cluster) and r["attribute"] == attribute:
+            return r
+    return None
 
 
 def simd_xml(name, vals):
     v = {k: x.value for k, x in vals.items()}
-    title, clock = v["machine"], v["clock_hz"]
-    period = 1.0 / clock
+    title = v["machine"]
     pes = v["pe_rows"] * v["pe_cols"]
     crows, ccols = v["router_cluster_rows"], v["router_cluster_cols"]
     channels = (v["pe_rows"] // crows) * (v["pe_cols"] // ccols)
-    xnet_bw = v["xnet_link_bits_per_cycle"] * clock    # bits per second
-    router_bw = v["router_channel_bits_per_cycle"] * clock
     # Each route crosses two links (UP of the source, DOWN of the
-    # destination): each carries half the hop or set-up latency.
-    xnet_lat = v["xnet_hop_latency_cycles"] * period / 2
-    router_lat = v["router_setup_cycles"] * period / 2
-    derived = {
-        "pwsim_platform_format": (None, "1", "version of this file's property set", None),
-        "pe_count": ("clock_hz", str(pes), "", Value(0, "derived", "pe_rows x pe_cols")),
-        "xnet_topology": ("pe_alu_bits", "torus-8", "each PE reaches N NE E SE S SW W NW in one hop, with wrap-around",
-                          Value("torus-8", "published", "netlib, CSEP")),
-        "router_channels": ("router_cluster_cols", str(channels), "", Value(0, "derived", "one per router cluster")),
+    # destination): each carries half the hop or set-up latency (pwsim's rules).
+    a = {(c, k): cluster_value("simd", c, k, v) for c in ("xnet", "router", "acu") for k in ("speed", "bw", "lat")}
+    computed = {
+        "pwsim_platform_format": ("1", None),
+        "pe_count": (str(pes), Value(0, "derived", "pe_rows x pe_cols")),
+        "xnet_topology": ("torus-8", Value("torus-8", "published", "netlib, CSEP")),
+        "router_channels": (str(channels), Value(0, "derived", "one per router cluster")),
     }
-    rows = [("pwsim_platform_format", "1", "version of this file's property set", None)]
-    rows += prop_rows(vals, SIMD_INPUTS, {k: d for k, d in derived.items() if d[0]}, "per active PE")
+    rows = prop_rows("simd", vals, computed)
     out = []
     w = out.append
     w("<?xml version='1.0'?>")
@@ -199,23 +246,24 @@ def simd_xml(name, vals):
     w("       modelled event (one 80 ns cycle). -->")
     config_and_zone_props(w, name, rows)
     w("    <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial")
-    w("         X-net output (UP) and input (DOWN): %s bit/s, %s s each. -->" % (fmt(xnet_bw), fmt(xnet_lat)))
-    w('    <cluster id="xnet" prefix="pe-" suffix="" radical="0-%d" speed="%sf" '
-      'bw="%sbps" lat="%ss" sharing_policy="SPLITDUPLEX"/>' % (pes - 1, fmt(clock), fmt(xnet_bw), fmt(xnet_lat)))
+    w("         X-net output (UP) and input (DOWN): %s bit/s, %s s each. -->" % (fmt(a["xnet", "bw"][0]),
+                                                                             fmt(a["xnet", "lat"][0])))
+    attrs = lambda c: 'speed="%s" bw="%s" lat="%s"' % tuple(a[c, k][1] for k in ("speed", "bw", "lat"))
+    w('    <cluster id="xnet" prefix="pe-" suffix="" radical="0-%d" %s sharing_policy="SPLITDUPLEX"/>'
+      % (pes - 1, attrs("xnet")))
     w("    <!-- Global router: one host per router cluster (its channel, multiplexed over")
     w("         %d PEs). Private link = channel into (UP) and out of (DOWN) the crossbar. -->" % (crows * ccols))
-    w('    <cluster id="router" prefix="rport-" suffix="" radical="0-%d" speed="%sf" '
-      'bw="%sbps" lat="%ss" sharing_policy="SPLITDUPLEX"/>' % (channels - 1, fmt(clock), fmt(router_bw),
-                                                             fmt(router_lat)))
+    w('    <cluster id="router" prefix="rport-" suffix="" radical="0-%d" %s sharing_policy="SPLITDUPLEX"/>'
+      % (channels - 1, attrs("router")))
     w("    <!-- ACU: broadcasts the instruction stream; 1 flop = 1 ACU cycle. -->")
-    w('    <cluster id="acu" prefix="acu" suffix="" radical="0-0" speed="%sf" '
-      'bw="%sbps" lat="0s"/>' % (fmt(clock), fmt(clock)))
+    w('    <cluster id="acu" prefix="acu" suffix="" radical="0-0" %s/>' % attrs("acu"))
     w("  </zone>")
     w("</platform>")
     return "\n".join(out) + "\n"
 
 
 SHAPE_PROP = {"torus": "torus_dims", "fat-tree": "fat_tree_parameters", "dragonfly": "dragonfly_parameters"}
+CLUSTER_OF = {"torus": "torus", "fat-tree": "fattree", "dragonfly": "dragonfly"}  # the network's cluster id (pwsim's network_topology)
 
 
 def network_nodes(topology, shape):
@@ -228,10 +276,12 @@ def network_nodes(topology, shape):
     return g[0] * c[0] * r[0] * n
 
 
-def mimd_cluster(w, topology, shape, nodes, clock, per_node, bw, lat):
-    common = ('prefix="node-" suffix="" radical="0-%d" speed="%sf" core="%d" bw="%sBps" lat="%ss"'
-              % (nodes - 1, fmt(clock), per_node, fmt(bw), fmt(lat)))
-    loop = ' loopback_bw="%sBps" loopback_lat="%ss"' % (fmt(bw), fmt(lat))
+def mimd_cluster(w, topology, shape, nodes, per_node, v):
+    a = {k: cluster_value("mimd", CLUSTER_OF[topology], k, v)[1]
+         for k in ("speed", "bw", "lat", "loopback_bw", "loopback_lat")}
+    common = ('prefix="node-" suffix="" radical="0-%d" speed="%s" core="%d" bw="%s" lat="%s"'
+              % (nodes - 1, a["speed"], per_node, a["bw"], a["lat"]))
+    loop = ' loopback_bw="%s" loopback_lat="%s"' % (a["loopback_bw"], a["loopback_lat"])
     if topology == "fat-tree":
         w("    <!-- One host per node (its PE), the leaves of SimGrid's FAT_TREE cluster: SPLITDUPLEX")
         w("         links, routes up to the nearest common switch and down again. -->")
@@ -256,25 +306,15 @@ def mimd_cluster(w, topology, shape, nodes, clock, per_node, bw, lat):
 
 def mimd_xml(name, vals):
     v = {k: x.value for k, x in vals.items()}
-    title, clock, family = v["machine"], v["clock_hz"], v["machine_family"]
+    title, family = v["machine"], v["machine_family"]
     topology = v["network_topology"]
     shape = v[SHAPE_PROP[topology]]
     nodes = network_nodes(topology, shape)
     per_node = v["pes_per_node"]
-    derived = {"machine_model": ("", "mimd", "independent PEs, one actor each, messages over a SimGrid network "
-                                             "(docs/model.md, MIMD)", None),
-               "pe_count": ("clock_hz", str(nodes * per_node), "", Value(0, "derived", "nodes x pes_per_node")),
-               "network_topology": ("pes_per_node", topology, "", None)}
-    rows = [("pwsim_platform_format", "1", "version of this file's property set", None),
-            ("machine_model",) + derived["machine_model"][1:]]
-    table = MIMD_INPUTS
-    if v["network_topology"] == "dragonfly":
-        # SimGrid adds up a route's link latencies; pwsim zeroes each terminal
-        # link's node-to-router direction (model/dragonfly_links.hpp).
-        table = dict(MIMD_INPUTS, hop_latency_cycles=(
-            "real", "per router crossed: the cluster's lat, on every link but the node-to-router ones (pwsim sets "
-                    "those to 0), so a route of k router-to-router links costs k + 1 of it"))
-    rows += prop_rows(vals, table, {k: d for k, d in derived.items() if d[0]}, "per PE")
+    computed = {"pwsim_platform_format": ("1", None), "machine_model": ("mimd", None),
+                "pe_count": (str(nodes * per_node), Value(0, "derived", "nodes x pes_per_node")),
+                "network_topology": (topology, None)}
+    rows = prop_rows("mimd", vals, computed)
     out = []
     w = out.append
     w("<?xml version='1.0'?>")
@@ -286,8 +326,7 @@ def mimd_xml(name, vals):
     w('<platform version="4.1">')
     w("  <!-- CM02 max-min sharing, factors 1 (not TCP), no cross traffic, as the MasPar files. -->")
     config_and_zone_props(w, name, rows)
-    mimd_cluster(w, topology, shape, nodes, clock, per_node, v["link_bandwidth_Bps"],
-                 v["hop_latency_cycles"] / clock)
+    mimd_cluster(w, topology, shape, nodes, per_node, v)
     w("  </zone>")
     w("</platform>")
     return "\n".join(out) + "\n"
@@ -416,22 +455,6 @@ def settable(model, vals):
     return out
 
 
-# A cluster attribute is written from the property it follows (simd_xml,
-# mimd_xml): ATTR or CLUSTER.ATTR -> (property, how).
-CLUSTER_FOLLOWS = {
-    "simd": {"speed": ("clock_hz", "1 flop is 1 cycle"),
-             "xnet.bw": ("xnet_link_bits_per_cycle", "x clock_hz bit/s"),
-             "router.bw": ("router_channel_bits_per_cycle", "x clock_hz bit/s"),
-             "acu.bw": ("clock_hz", "one word a cycle"),
-             "xnet.lat": ("xnet_hop_latency_cycles", "half of it, in seconds"),
-             "router.lat": ("router_setup_cycles", "half of it, in seconds")},
-    "mimd": {"speed": ("clock_hz", "1 flop is 1 cycle"),
-             "bw": ("link_bandwidth_Bps", "bytes/s"),
-             "lat": ("hop_latency_cycles", "/ clock_hz")},
-}
-
-
-CLUSTER_OF = {"torus": "torus", "fat-tree": "fattree", "dragonfly": "dragonfly"}  # mimd_cluster's ids
 
 
 def cluster_attribute(base, model, key, vals):
@@ -441,12 +464,13 @@ def cluster_attribute(base, model, key, vals):
     if cluster not in clusters:
         return "--set %s: not settable: %s has no cluster '%s' (its clusters: %s; their attributes follow its " \
                "properties)" % (key, base, cluster, ", ".join(clusters))
-    rule = CLUSTER_FOLLOWS[model].get(key) or CLUSTER_FOLLOWS[model].get(attr)
-    if rule is None:
+    rule = cluster_rule(model, cluster, attr)
+    follows = (rule["times"] + [rule["over"]])[0] if rule else ""
+    if not follows:
         return "--set %s: not settable (the generator writes %s's cluster attributes from its properties; " \
                "--list names them)" % (key, base)
-    return "--set %s: not settable: cluster %s's %s follows the property %s (%s); --set %s=VALUE" % (
-        key, cluster, attr, rule[0], rule[1], rule[0])
+    return "--set %s: not settable: cluster %s's %s follows the property %s%s; --set %s=VALUE" % (
+        key, cluster, attr, follows, " (%s)" % rule["how"] if rule["how"] else "", follows)
 
 
 def unknown(base, model, key, vals):

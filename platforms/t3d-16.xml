@@ -16,61 +16,63 @@
     <prop id="maxmin/precision" value="1e-5"/>
   </config>
   <zone id="t3d-16" routing="Full">
-    <!-- version of this file's property set -->
+    <!-- version of this file's property set (1) -->
     <prop id="pwsim_platform_format" value="1"/>
-    <!-- independent PEs, one actor each, messages over a SimGrid network (docs/model.md, MIMD) -->
+    <!-- simd (lock-step, the default when absent) or mimd (independent PEs, one actor each, messages over a SimGrid network; docs/model.md, MIMD) -->
     <prop id="machine_model" value="mimd"/>
     <!-- what this file models -->
     <prop id="machine" value="Cray T3D-like MIMD machine (16 PEs, 8 nodes in a 2x2x2 torus; for tests)"/>
+    <!-- the machine's family: MP-1, MP-2, T3D, CS-2 (or another name) -->
     <prop id="machine_family" value="T3D"/>
-    <!-- PE clock; 1 flop of a host speed = 1 clock cycle [published: 150 MHz DEC Alpha 21064 (Cray T3D System Architecture Overview, 1993)] -->
+    <!-- PE clock (on SIMD also the ACU's); 1 flop of a host speed = 1 clock cycle [published: 150 MHz DEC Alpha 21064 (Cray T3D System Architecture Overview, 1993)] -->
     <prop id="clock_hz" value="150000000"/>
-    <!-- [derived: nodes x pes_per_node] -->
+    <!-- number of PEs: pe_rows x pe_cols (SIMD), nodes x pes_per_node (MIMD) [derived: nodes x pes_per_node] -->
     <prop id="pe_count" value="16"/>
-    <!-- PEs sharing one node and its network switch [published: PEs in pairs sharing one network switch] -->
+    <!-- PEs sharing one network node and its switch (its host's cores) [published: PEs in pairs sharing one network switch] -->
     <prop id="pes_per_node" value="2"/>
+    <!-- torus (cluster id torus), fat-tree (cluster id fattree) or dragonfly (cluster id dragonfly) -->
     <prop id="network_topology" value="torus"/>
-    <!-- nodes along x, y, z of the 3-D torus (node index x fastest) [chosen: a 3-D torus of this many nodes (the T3D's shapes varied by size)] -->
+    <!-- torus only: nodes along x,y,z of the 3-D torus (node index x fastest), e.g. 4,8,4 [chosen: a 3-D torus of this many nodes (the T3D's shapes varied by size)] -->
     <prop id="torus_dims" value="2,2,2"/>
-    <!-- memory per PE [published: 16 or 64 MB of DRAM per PE; 64 MB chosen] -->
+    <!-- data memory per PE [published: 16 or 64 MB of DRAM per PE; 64 MB chosen] -->
     <prop id="pe_memory_bytes" value="67108864"/>
-    <!-- per network link and direction; the cluster's bw [published: 300 MB/s per link and direction] -->
+    <!-- per network link and direction (the cluster's bw) [published: 300 MB/s per link and direction] -->
     <prop id="link_bandwidth_Bps" value="300000000"/>
-    <!-- per link traversed; the cluster's lat [estimate: a couple of clocks per switch] -->
+    <!-- per network link traversed (the cluster's lat = this / clock_hz); on a dragonfly per router crossed, its node-to-router links carrying none, so a route of k router-to-router links costs k + 1 of it [estimate: a couple of clocks per switch] -->
     <prop id="hop_latency_cycles" value="2"/>
-    <!-- software start-up of one message at the sender [estimate: 2 us software start-up per put, uncalibrated] -->
+    <!-- software start-up of one message, at the sender [estimate: 2 us software start-up per put, uncalibrated] -->
     <prop id="message_overhead_cycles" value="300"/>
     <!-- what a remote get or atomic request carries [derived: a 64-bit remote address, or an atomic's operand] -->
     <prop id="remote_request_bytes" value="8"/>
-    <!-- one barrier [estimate: 1 us on the hardware barrier network] -->
+    <!-- one global barrier [estimate: 1 us on the hardware barrier network] -->
     <prop id="barrier_cycles" value="150"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one virtual-processor loop iteration, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_vp_loop_iteration" value="10"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one 3-D point transform, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_transform" value="68"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one trilinear sample of opacity and intensity (7 lerps each), per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_trilinear_sample" value="160"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one nearest-neighbour sample, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_nearest_sample" value="20"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one tricubic (cubic B-spline, 64 taps) sample of opacity and intensity, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_tricubic_sample" value="1257"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- classification of one voxel, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_classify" value="20"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- shading of one voxel per light (gradient, Lambert), per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_shade" value="200"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- table shading: one voxel's gradient and quantised normal index, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_quantise_normal" value="110"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- table shading: one lighting-table entry per light, per frame, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_shade_table_entry" value="36"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- table shading: one filter tap's normal index and table look-up, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_shade_lookup" value="8"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one over-operator step, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_composite" value="15"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one linear-octree node visit, per PE [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_octree_node_visit" value="40"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- one 32-bit PE memory access [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_memory_word" value="2"/>
-    <!-- per PE [estimate: uncalibrated: no published T3D figure to fit] -->
+    <!-- fetch-and-increment on the PE's own work counter [estimate: uncalibrated: no published T3D figure to fit] -->
     <prop id="cycles_atomic_local" value="20"/>
     <!-- One host per node (2 cores: its PEs), in SimGrid's TORUS cluster: one SPLITDUPLEX
          link per node and dimension to the next node, dimension-order routing. The

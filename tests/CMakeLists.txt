@@ -103,6 +103,15 @@ set_tests_properties(CrossvalFit PROPERTIES LABELS quick)
 # (tests/check_machines.py, about 8 s).
 add_test(NAME PlatformGenerator COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_machines.py $<TARGET_FILE:pwsim>)
 set_tests_properties(PlatformGenerator PROPERTIES LABELS quick)
+# A platform parameter's recipe (docs/architecture.md), tests/check_param_recipe.py:
+# platforms/params.json is what pwsim declares and the generator writes a property
+# added there (about 3 s); ParamRecipeRebuild follows the recipe's three places in a
+# copy of the checkout, with a build of pwsim (about 10 min on 2 cores).
+add_test(NAME ParamRecipe COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_param_recipe.py $<TARGET_FILE:pwsim>)
+set_tests_properties(ParamRecipe PROPERTIES LABELS quick)
+add_test(NAME ParamRecipeRebuild
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_param_recipe.py $<TARGET_FILE:pwsim> --rebuild)
+set_tests_properties(ParamRecipeRebuild PROPERTIES LABELS long TIMEOUT 3600)
 
 # Golden regression of the key numbers (tests/golden/regress.py).
 add_test(NAME GoldenRegression COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/golden/regress.py --pwsim $<TARGET_FILE:pwsim>)

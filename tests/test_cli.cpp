@@ -857,7 +857,7 @@ TEST(CliHostilePlatform, PeCountsBeyondTwoToThe31AreOneLineFromEveryCommand) {
   set("radical=\"0-255\"", "radical=\"0-268435455\"");
   const std::string huge = dir + "/huge.xml";
   test::write_text(huge, t);
-  const std::string want = "huge.xml:32: property 'pe_count' = '4294967296' is more than 2147483648 (2^31) PEs";
+  const std::string want = "huge.xml:33: property 'pe_count' = '4294967296' is more than 2147483648 (2^31) PEs";
   for (const std::string& args :
        {"render --volume box64 --no-reference --ignore-host-memory", "render --volume box64 --host-memory -1",
         "render --volume box64 --no-reference --ignore-host-memory --fidelity reference", "platform", "netbench",

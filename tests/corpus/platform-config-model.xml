@@ -21,14 +21,15 @@
     <prop id="maxmin/precision" value="1e-5"/>
   </config>
   <zone id="test-1pe" routing="Full">
-    <!-- version of this file's property set -->
+    <!-- version of this file's property set (1) -->
     <prop id="pwsim_platform_format" value="1"/>
     <!-- what this file models -->
     <prop id="machine" value="one-PE test machine (MP-2 parameters, not a real MasPar)"/>
+    <!-- the machine's family: MP-1, MP-2, T3D, CS-2 (or another name) -->
     <prop id="machine_family" value="MP-2"/>
-    <!-- PE and ACU clock; 1 flop of a host speed = 1 clock cycle [published: 12.5 MHz, 80 ns (CSEP MP-2 chapter)] -->
+    <!-- PE clock (on SIMD also the ACU's); 1 flop of a host speed = 1 clock cycle [published: 12.5 MHz, 80 ns (CSEP MP-2 chapter)] -->
     <prop id="clock_hz" value="12500000"/>
-    <!-- [derived: pe_rows x pe_cols] -->
+    <!-- number of PEs: pe_rows x pe_cols (SIMD), nodes x pes_per_node (MIMD) [derived: pe_rows x pe_cols] -->
     <prop id="pe_count" value="1"/>
     <!-- PE grid rows (X-net torus height) [chosen: a test machine] -->
     <prop id="pe_rows" value="1"/>
@@ -38,55 +39,55 @@
     <prop id="pe_memory_bytes" value="65536"/>
     <!-- PE ALU width [published: 32-bit PE ALU (PE3232)] -->
     <prop id="pe_alu_bits" value="32"/>
-    <!-- each PE reaches N NE E SE S SW W NW in one hop, with wrap-around [published: netlib, CSEP] -->
+    <!-- neighbour rule of the X-net: torus-8 (each PE reaches N NE E SE S SW W NW in one hop, with wrap-around), the only one known [published: netlib, CSEP] -->
     <prop id="xnet_topology" value="torus-8"/>
-    <!-- bits an X-net link moves per clock (generator input: the xnet cluster's bw is this x clock_hz bit/s) [derived: bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock] -->
+    <!-- bits an X-net link moves per clock (a fraction: a slower link); the xnet cluster's bw is this x clock_hz bit/s [derived: bit-serial: 5.75 GB/s over 4096 PEs is about 1 bit per clock] -->
     <prop id="xnet_link_bits_per_cycle" value="1"/>
-    <!-- cycles of a hop beyond the bit-times (generator input: the xnet link latency is half of it) [derived: fitted so that the published aggregate X-net bandwidths are met within 2 %] -->
+    <!-- X-net hop cost beyond the bit-times; each of a hop's two links has half of it as its lat [derived: fitted so that the published aggregate X-net bandwidths are met within 2 %] -->
     <prop id="xnet_hop_latency_cycles" value="3"/>
-    <!-- a router cluster is a block of PEs this many rows high [chosen: a test machine] -->
+    <!-- height of the PE block sharing one router channel [chosen: a test machine] -->
     <prop id="router_cluster_rows" value="1"/>
-    <!-- and this many columns wide; it shares one channel [chosen: a test machine] -->
+    <!-- width of the PE block sharing one router channel [chosen: a test machine] -->
     <prop id="router_cluster_cols" value="1"/>
-    <!-- [derived: one per router cluster] -->
+    <!-- router channels = router clusters [derived: one per router cluster] -->
     <prop id="router_channels" value="1"/>
-    <!-- bits a router channel moves per clock (generator input: the router cluster's bw is this x clock_hz bit/s) [derived: 325 MB/s over 256 channels is about 1 bit per clock per channel] -->
+    <!-- bits a router channel moves per clock (a fraction: a slower channel); the router cluster's bw is this x clock_hz bit/s [derived: 325 MB/s over 256 channels is about 1 bit per clock per channel] -->
     <prop id="router_channel_bits_per_cycle" value="1"/>
-    <!-- circuit set-up per pass (generator input: the router link latency is half of it) [derived: fitted so that the published aggregate router bandwidths are met within 2 %] -->
+    <!-- circuit set-up per router pass; each of a pass's two channel links has half of it as its lat [derived: fitted so that the published aggregate router bandwidths are met within 2 %] -->
     <prop id="router_setup_cycles" value="7"/>
-    <!-- a fetch request carries the 32-bit remote address [derived: the 32-bit remote address] -->
+    <!-- what a router fetch request carries (the remote address) [derived: the 32-bit remote address] -->
     <prop id="router_fetch_request_bytes" value="4"/>
-    <!-- per pass, each channel offers its oldest pending message; contenders for one destination channel: rotating priority [chosen: no published arbitration rule] -->
+    <!-- pass arbitration: fifo-rotating (each channel offers its oldest pending message; contenders for one destination channel: rotating priority), the only one known [chosen: no published arbitration rule] -->
     <prop id="router_arbitration" value="fifo-rotating"/>
-    <!-- ACU to all PEs, one word [estimate: no published figure] -->
+    <!-- ACU broadcast of one 32-bit word to all PEs [estimate: no published figure] -->
     <prop id="acu_broadcast_cycles" value="4"/>
-    <!-- global reduction, per level of a log2(PEs) tree [estimate: no published figure] -->
+    <!-- global reduction of one 32-bit word, per level of a log2(PEs) tree [estimate: no published figure] -->
     <prop id="acu_reduce_cycles_per_level" value="8"/>
-    <!-- per active PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
+    <!-- one virtual-processor loop iteration, per PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_vp_loop_iteration" value="907"/>
-    <!-- per active PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
+    <!-- one 3-D point transform, per PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_transform" value="4537"/>
-    <!-- per active PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
+    <!-- one trilinear sample of opacity and intensity (7 lerps each), per PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_trilinear_sample" value="15879"/>
-    <!-- per active PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
+    <!-- one nearest-neighbour sample, per PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_nearest_sample" value="1361"/>
-    <!-- per active PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
+    <!-- one tricubic (cubic B-spline, 64 taps) sample of opacity and intensity, per PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_tricubic_sample" value="124762"/>
-    <!-- per active PE [estimate: uncalibrated] -->
+    <!-- classification of one voxel, per PE [estimate: uncalibrated] -->
     <prop id="cycles_classify" value="120"/>
-    <!-- per active PE [estimate: uncalibrated] -->
+    <!-- shading of one voxel per light (gradient, Lambert), per PE [estimate: uncalibrated] -->
     <prop id="cycles_shade" value="400"/>
-    <!-- per active PE [estimate: uncalibrated] -->
+    <!-- table shading: one voxel's gradient and quantised normal index, per PE [estimate: uncalibrated] -->
     <prop id="cycles_quantise_normal" value="500"/>
-    <!-- per active PE [estimate: uncalibrated] -->
+    <!-- table shading: one lighting-table entry per light, per frame, per PE [estimate: uncalibrated] -->
     <prop id="cycles_shade_table_entry" value="140"/>
-    <!-- per active PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
+    <!-- table shading: one filter tap's normal index and table look-up, per PE [estimate: the estimate x 22.6839, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (per_vp)] -->
     <prop id="cycles_shade_lookup" value="681"/>
-    <!-- per active PE [estimate: the estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing)] -->
+    <!-- one over-operator step, per PE [estimate: the estimate x 3.83397, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (compositing)] -->
     <prop id="cycles_composite" value="498"/>
-    <!-- per active PE [estimate: the estimate x 126.498, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit)] -->
+    <!-- one linear-octree node visit, per PE [estimate: the estimate x 126.498, fitted by experiments/calibrate.py to Table 4.1 rows 0-1 (node_visit)] -->
     <prop id="cycles_octree_node_visit" value="11385"/>
-    <!-- per active PE [estimate: uncalibrated] -->
+    <!-- one 32-bit PE memory access [estimate: uncalibrated] -->
     <prop id="cycles_memory_word" value="4"/>
     <!-- X-net: PE hosts; 1 flop = 1 PE cycle. Private link = the PE's bit-serial
          X-net output (UP) and input (DOWN): 12500000 bit/s, 1.2e-07 s each. -->
