@@ -130,12 +130,12 @@ struct MimdMachine::Impl {
 };
 
 MimdMachine::MimdMachine(const PlatformSpec& spec)
-    : spec_(spec), pes_(static_cast<uint32_t>(spec.integer("pe_count"))),
-      per_node_(static_cast<uint32_t>(spec.integer("pes_per_node"))), dims_(spec.torus_dims()),
-      clock_hz_(spec.real("clock_hz")),
-      overhead_cycles_(static_cast<uint64_t>(std::llround(spec.real("message_overhead_cycles")))),
-      request_bytes_(static_cast<uint64_t>(spec.integer("remote_request_bytes"))),
-      barrier_cycles_(static_cast<uint64_t>(std::llround(spec.real("barrier_cycles")))),
+    : spec_(spec), pes_(static_cast<uint32_t>(spec.params().pe_count)),
+      per_node_(static_cast<uint32_t>(spec.params().pes_per_node)), dims_(spec.torus_dims()),
+      clock_hz_(spec.params().clock_hz),
+      overhead_cycles_(static_cast<uint64_t>(std::llround(spec.params().message_overhead_cycles))),
+      request_bytes_(static_cast<uint64_t>(spec.params().remote_request_bytes)),
+      barrier_cycles_(static_cast<uint64_t>(std::llround(spec.params().barrier_cycles))),
       impl_(std::make_unique<Impl>()), pe_(pes_) {
   const sg4::Engine* engine = sg4::Engine::get_instance();
   const uint32_t nodes = pes_ / per_node_;
