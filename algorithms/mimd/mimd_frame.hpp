@@ -158,7 +158,7 @@ struct Frame {
         centre(volume_centre(l.vol)), assignment(make_assignment(l.vol, view)), filter(o.filter),
         halo(frame_halo(o, l)), blocks(l, cl, halo), cost(KernelCosts::from(m.spec())),
         sample_cycles(cost.sample(o.filter)),
-        request_bytes(static_cast<uint64_t>(m.spec().integer("remote_request_bytes"))), pe(pes) {
+        request_bytes(static_cast<uint64_t>(m.spec().params().remote_request_bytes)), pe(pes) {
     if (o.precomposite) {
       precomposite.pieces_per_pe.assign(pes, 0);
       precomposite.sends_per_pe.assign(pes, 0);
