@@ -25,7 +25,7 @@
 namespace pwsim {
 
 Layout make_mimd_layout(const PlatformSpec& spec, const Dims& vol) {
-  const auto per_node = static_cast<uint32_t>(spec.integer("pes_per_node"));
+  const auto per_node = static_cast<uint32_t>(spec.params().pes_per_node);
   Layout l;
   l.vol = vol;
   if (spec.torus()) {
@@ -34,7 +34,7 @@ Layout make_mimd_layout(const PlatformSpec& spec, const Dims& vol) {
   } else {
     // No geometry to follow: the most cubic grid of a power-of-two PE count
     // (Bz = 2^floor(k/3), then By, then Bx the larger), as the SIMD layout.
-    const auto P = static_cast<uint32_t>(spec.integer("pe_count"));
+    const auto P = static_cast<uint32_t>(spec.params().pe_count);
     if (!std::has_single_bit(P))
       throw InputError(spec.file() + ": a fat-tree or dragonfly platform needs a power-of-two pe_count for its block grid");
     const auto k = static_cast<uint32_t>(std::countr_zero(P));
@@ -397,7 +397,7 @@ void check_request(const MimdMachine& m, const Layout& layout, const FrameOption
 void check_memory(const MimdMachine& m, const Layout& layout, const Classified& classified, int64_t halo,
                   const FrameOptions& opt) {
   const MemoryUse mu = frame_memory(layout, halo, classified.byte_valued, mimd_pending_bytes(opt, layout, halo));
-  check_mimd_memory(static_cast<uint64_t>(m.spec().integer("pe_memory_bytes")), m.spec().source_of("pe_memory_bytes"),
+  check_mimd_memory(static_cast<uint64_t>(m.spec().params().pe_memory_bytes), m.spec().source_of("pe_memory_bytes"),
                     mu, filter_and_halo(opt, halo));
 }
 
