@@ -10,7 +10,7 @@
 namespace pwsim {
 
 void check_memory(const Machine& m, const MemoryUse& u, const std::string& what) {
-  check_memory(static_cast<uint64_t>(m.spec().integer("pe_memory_bytes")), m.spec().source_of("pe_memory_bytes"), u,
+  check_memory(static_cast<uint64_t>(m.spec().params().pe_memory_bytes), m.spec().source_of("pe_memory_bytes"), u,
                what);
 }
 
