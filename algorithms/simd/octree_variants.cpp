@@ -57,7 +57,7 @@ OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const C
   // bandwidth (both from the platform file).
   const double record_cycles = m.clock_hz() * sample_wire_bytes / m.channel_out(0).bandwidth_Bps;
   send_cycles_ = uint64_t{topo_.pes_per_cluster()} *
-                 static_cast<uint64_t>(std::llround(m.spec().real("router_setup_cycles") + record_cycles));
+                 static_cast<uint64_t>(std::llround(m.spec().params().router_setup_cycles + record_cycles));
 }
 
 // The host's work is in the order that lets the inputs go early (the
