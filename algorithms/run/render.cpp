@@ -28,10 +28,10 @@ PlatformFacts platform_facts(Simulation& sim, const MachineFamily& family) {
   const PlatformSpec& s = sim.spec();
   PlatformFacts p;
   p.file = s.file();
-  p.pes = s.integer("pe_count");
-  p.machine = s.text("machine");
+  p.pes = s.params().pe_count;
+  p.machine = s.params().machine;
   p.mimd = sim.mimd();
-  p.pe_memory_bytes = s.integer("pe_memory_bytes");
+  p.pe_memory_bytes = s.params().pe_memory_bytes;
   family.describe(sim, p);
   p.props = s.props();
   p.simgrid_config = s.simgrid_config();
