@@ -57,7 +57,7 @@ void admit_memory(const PlatformSpec& spec, const Scene& scene, const VariantInf
     if (as_float.total() < use.total())
       use = as_float;
   }
-  const auto limit = static_cast<uint64_t>(spec.integer("pe_memory_bytes"));
+  const auto limit = static_cast<uint64_t>(spec.params().pe_memory_bytes);
   if (use.total() <= limit)
     return;
   const std::string& what = extra.what;
@@ -83,7 +83,7 @@ constexpr uint64_t base_bytes = 48'000'000; // the process before any platform o
 
 uint64_t host_memory_estimate_bytes(const PlatformSpec& spec, const Dims& dims, const VariantInfo& v,
                                     const HostMemoryCase& how) {
-  const auto pes = static_cast<uint64_t>(spec.integer("pe_count"));
+  const auto pes = static_cast<uint64_t>(spec.params().pe_count);
   const uint64_t voxels = uint64_t{dims[0]} * dims[1] * dims[2];
   return base_bytes + family_of(spec).host_bytes(pes, voxels, v, how);
 }
