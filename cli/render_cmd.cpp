@@ -94,7 +94,7 @@ std::unique_ptr<Timeline> make_timeline(const RenderArgs& a, const std::string& 
   if (path.empty())
     return nullptr;
   check_writable(path);
-  const auto pes = static_cast<uint32_t>(sim.spec().integer("pe_count"));
+  const auto pes = static_cast<uint32_t>(sim.spec().params().pe_count);
   TimelineOptions to;
   if (!a.timeline_pes.empty())
     to.pes = parse_pe_list(a.timeline_pes, pes);
@@ -298,7 +298,7 @@ int run(const RenderArgs& a) {
   // A progress line for frames above 128^3 voxels (a VP step a voxel of
   // every PE), on a terminal (cli/progress.hpp).
   std::unique_ptr<Progress> progress;
-  const auto pes = static_cast<uint64_t>(sim.spec().integer("pe_count"));
+  const auto pes = static_cast<uint64_t>(sim.spec().params().pe_count);
   if (isatty(STDERR_FILENO) == 1) // only the SIMD rotation reports its steps
     req.progress = [&progress, pes](uint64_t done, uint64_t total) {
       if (total * pes <= uint64_t{128} * 128 * 128)
