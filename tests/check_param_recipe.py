@@ -13,7 +13,9 @@ quick (the default, about 3 s):
   declarations, with its meaning and source, and into no MIMD file; `machine
   --set` takes it; without its value the generator stops with exit 2 naming it;
 * the cluster attributes are written from the declared rules: a changed
-  factor in params.json changes the written xnet lat, and nothing else.
+  factor in params.json changes the written xnet lat, and nothing else;
+* no code in model/, algorithms/ or cli/ reads a property by a literal name
+  (spec.real("..."), .integer, .text): it reads spec.params().
 
 --rebuild (ctest label long, a build of pwsim: about 10 min on 2 cores):
 * in a temporary copy of the checkout, the recipe's three places are edited
@@ -77,6 +79,21 @@ def check_lists_agree(pwsim, bad):
     if json.loads(r.stdout) != json.load(open(os.path.join(PLATFORMS, "params.json"))):
         bad.append("platforms/params.json is not what pwsim platform --list-params --json prints "
                    "(regenerate: gen_platforms.py --pwsim PWSIM)")
+
+
+def check_no_lookup_by_name(bad):
+    """No code of the model, the algorithms or the commands reads a platform
+    property by a literal name: they read PlatformSpec::params()."""
+    pattern = re.compile(r'\.(real|integer|text)\("')
+    for top in ("model", "algorithms", "cli"):
+        for folder, _, files in os.walk(os.path.join(ROOT, top)):
+            for f in files:
+                if f.endswith((".cpp", ".hpp")):
+                    path = os.path.join(folder, f)
+                    for n, line in enumerate(open(path), 1):
+                        if pattern.search(line):
+                            bad.append("%s:%d reads a property by name: %s" % (os.path.relpath(path, ROOT), n,
+                                                                                line.strip()))
 
 
 def zone_props(xml):
@@ -224,6 +241,7 @@ def main():
     else:
         check_lists_agree(pwsim, bad)
         check_generator_follows_declarations(bad)
+        check_no_lookup_by_name(bad)
     for b in bad:
         print("FAIL:", b)
     print("%s: %d failure(s)" % (os.path.basename(__file__), len(bad)))
