@@ -7,8 +7,9 @@ and 4.2 (tables.py), the view-angle sweep (view_sweep.py), the
 pre-compositing sweep (one_run.py per machine and volume, precomposite_sweep.py), the
 published figures the calibration did not use (predictions.py), balancing
 on SIMD and MIMD machines (mimd_balancing.py, compare_platforms.py), and
-the four what-if studies (experiments/studies/*.toml through whatif.smk:
-router bandwidth, strong scaling, pre-compositing break-even, PE memory),
+the five what-if studies (experiments/studies/*.toml through whatif.smk:
+router bandwidth, strong scaling, pre-compositing break-even, PE memory,
+static balancing),
 and last results/report.md (report.py). Independent jobs run on every core; a
 rerun redoes only what changed.
 

@@ -1,4 +1,4 @@
-"""The main job's four studies, each a plot and a sentence
+"""The main job's five studies, each a plot and a sentence
 of finding, from the what-if sweeps of experiments/studies/*.toml (run by
 experiments/Snakefile through whatif.smk). report.py calls section().
 
@@ -429,7 +429,7 @@ def left_out(spec_path):
 
 
 def section(whatif_dir, specs_dir, out):
-    """The report's four studies as Markdown (plots written into out)."""
+    """The report's five studies as Markdown (plots written into out)."""
     md = []
     titles = {"router": "Router channel bandwidth", "scaling": "Strong scaling at 256^3 (512^3 with --full)",
               "precomposite": "Pre-compositing break-even per machine", "memory": "PE memory and the largest volume",
