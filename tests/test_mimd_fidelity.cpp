@@ -121,20 +121,15 @@ TEST(MimdFidelity, EveryPeAtOnceEndsWithinOnePercent) {
   }
 }
 
-// Frames: every frame time within 1 % (the tolerance the fast fidelity is
-// held to), the counts equal, and the attribution's parts sum to the frame
-// and the set-up (1e-12 relative, as test_attribution's) in the fast
-// fidelity. Exceptions, measured, where the target is not met: the set-up
-// on the fat tree, whose halo exchange couples many messages over its
-// up-links, where max-min and the links' own sharing part (cs2-256 box64
-// variant 0, 5.1 % short; brain64 variant 5, 3.2 %): held to 6 %. Dynamic
-// balancing: who steals what follows the clock, and a small change in it
-// changes the steals (dragonfly-16 brain64, 13 % in the rotation): its
-// times are not compared, its parts must still sum. And with static
-// balancing the order in which a PE's received nodes arrive orders its
-// work list and so its buffers' flushes (one sample message in 121 on
-// t3d-16 can differ): the network's messages
-// and bytes within 1 %, the records, the nodes and the balancing exactly.
+// Frames: every frame and set-up time within 1 % (the tolerance the fast
+// fidelity is held to), the counts equal, and the attribution's parts sum
+// to the frame and the set-up (1e-12 relative, as test_attribution's) in
+// the fast fidelity. Dynamic balancing: who steals what follows the clock,
+// and a small change in it changes the steals: its times are not compared,
+// its parts must still sum. With static balancing the order in which a
+// PE's received nodes arrive orders its work list and so its buffers'
+// flushes: the network's messages and bytes of the timed variants are held
+// within 1 %, the records, the nodes and the balancing exactly.
 TEST(MimdFidelity, FramesAgreeWithinOnePercentAndCountAlike) {
   struct Case {
     const char* platform;
@@ -158,13 +153,11 @@ TEST(MimdFidelity, FramesAgreeWithinOnePercentAndCountAlike) {
       const json &r = ref[i], &f = fast[i];
       EXPECT_EQ(f["fidelity"], "mimd fast (one actor per PE, links shared by their messages)") << what;
       EXPECT_EQ(r["fidelity"], "mimd (one actor per PE)") << what;
-      const bool fat_tree = std::string(c.platform).find("cs2") != std::string::npos;
       for (const char* t : {"rotation", "compositing", "total", "preprocessing", "load_balancing"}) {
         if (variants[i] == "dynamic")
           break;
         const double rv = r["time_s"][t].get<double>(), fv = f["time_s"][t].get<double>();
-        const bool setup = std::string(t) == "preprocessing" || std::string(t) == "load_balancing";
-        EXPECT_NEAR(fv, rv, (fat_tree && setup ? 0.06 : 0.01) * rv) << what << " " << t;
+        EXPECT_NEAR(fv, rv, 0.01 * rv) << what << " " << t;
       }
       const bool timed_counts = variants[i] != "0";
       for (const char* n : {"messages", "bytes"}) {
