@@ -106,10 +106,9 @@ TEST(FastNetwork, ARejoinKeepsLowerFlowsAndTheirBandwidth) {
 // Frames with the fast fidelity against the reference on the torus, the
 // fat tree and the dragonfly at 16 and 64 PEs, box64 and brain64,
 // variants 5 and precomposite: every frame and set-up time within 1 %, the
-// fast fidelity's target (measured here: 7e-4 at most, brain64 on
-// dragonfly-64; what is left is SimGrid's own rounding, its 1e-9 s merging
-// of events and its 1e-5 saturation precision, and the order of events it
-// merges), and every count equal: the network's messages and bytes, the
+// fast fidelity's target (measured here: 4.5e-4 at most, dragonfly-16 box64
+// variant 5; the tori and fat trees 1e-4 at most, most cases 1e-14), and
+// every count equal: the network's messages and bytes, the
 // sample records, the nodes and the balancing's moves, which follow the
 // program's clock when a PE's received nodes order its work list.
 TEST(MimdFastNetwork, FramesAgreeWithTheReferenceWithinOnePercentCountsEqual) {
