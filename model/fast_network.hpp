@@ -39,6 +39,7 @@ public:
   // Events closer than this are one (SimGrid's surf/precision on the
   // platforms, 1e-9 s: it ends the actions due within it together).
   explicit FastNetwork(double merge_s = 1e-9) : merge_s_(merge_s) {}
+  void set_merge(double merge_s) { merge_s_ = merge_s; }
 
   // A shared link of `capacity` bytes/s; its index.
   uint32_t add_link(double capacity);

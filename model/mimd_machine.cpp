@@ -257,6 +257,7 @@ uint32_t MimdMachine::fast_message(uint32_t a, uint32_t b, uint64_t bytes, Packe
     net.latency_factor = simgrid::config::get_value<double>("network/latency-factor");
     net.weight_s = simgrid::config::get_value<double>("network/weight-S");
     net.tcp_gamma = simgrid::config::get_value<double>("network/TCP-gamma");
+    net.flows.set_merge(simgrid::config::get_value<double>("surf/precision")); // events as close are one
   }
   const uint64_t key = uint64_t{node_of(a)} << 32 | node_of(b);
   auto it = net.routes.find(key);

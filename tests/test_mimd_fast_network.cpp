@@ -107,7 +107,8 @@ TEST(FastNetwork, ARejoinKeepsLowerFlowsAndTheirBandwidth) {
 // fat tree and the dragonfly at 16 and 64 PEs, box64 and brain64,
 // variants 5 and precomposite: every frame and set-up time within 1 %, the
 // fast fidelity's target (measured here: 4.5e-4 at most, dragonfly-16 box64
-// variant 5; the tori and fat trees 1e-4 at most, most cases 1e-14), and
+// variant 5, SimGrid's 1e-9 s event precision: 6.3e-7 with
+// surf/precision 1e-12 on both; the tori and fat trees 1e-4 at most), and
 // every count equal: the network's messages and bytes, the
 // sample records, the nodes and the balancing's moves, which follow the
 // program's clock when a PE's received nodes order its work list.
