@@ -413,7 +413,7 @@ int run(const TablesArgs& a) {
   std::vector<FrameSpec> frames;
   for (const auto& variant : variants)
     for (const Vec3& view : views)
-      frames.push_back({variant, view});
+      frames.push_back({variant, view, std::nullopt});
   std::string note;
   FrameRunner runner(table_setup(a, &note), std::move(frames));
   const Scene& scene = runner.inputs().scene;

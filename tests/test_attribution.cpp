@@ -172,8 +172,9 @@ TEST(Attribution, MimdAblationShortensTheFrame) {
     for (size_t i = 0; i < names.size(); ++i) {
       EXPECT_LE(free[i]["time_s"]["total"].get<double>(), base[i]["time_s"]["total"].get<double>() * (1 + 1e-9))
           << names[i];
-      if (names[i] == "0") // work stealing's messages follow the timing; variant 0's do not
+      if (names[i] == "0") { // work stealing's messages follow the timing; variant 0's do not
         EXPECT_EQ(free[i]["network"]["messages"], base[i]["network"]["messages"]) << names[i];
+      }
     }
   }
   const json net = reports("platforms/t3d-16.xml", "brain64", names, {true, false, false}, 97);

@@ -858,7 +858,7 @@ TEST(CliHostilePlatform, PeCountsBeyondTwoToThe31AreOneLineFromEveryCommand) {
   const std::string huge = dir + "/huge.xml";
   test::write_text(huge, t);
   const std::string want = "huge.xml:33: property 'pe_count' = '4294967296' is more than 2147483648 (2^31) PEs";
-  for (const std::string& args :
+  for (const std::string args :
        {"render --volume box64 --no-reference --ignore-host-memory", "render --volume box64 --host-memory -1",
         "render --volume box64 --no-reference --ignore-host-memory --fidelity reference", "platform", "netbench",
         "tables --volume box64", "render --volume box64 --machine pe_memory_bytes=131072 --ignore-host-memory"})

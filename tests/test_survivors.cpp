@@ -129,7 +129,7 @@ TEST(LeanXnetMachineChange, FastFrameUnderAnXnetChangeIsTheReferenceFrame) {
 TEST(LeanXnetMachineChange, MadeFromTheChangedCopy) {
   const std::string mp1 = platform("mp1-1024");
   const auto base = PlatformSpec::load(mp1);
-  for (const std::string change : {"router.bw=" + g17(4 * base.router().bw_Bps) + "Bps",
+  for (const std::string& change : std::vector<std::string>{"router.bw=" + g17(4 * base.router().bw_Bps) + "Bps",
                                    "xnet.bw=" + g17(4 * base.xnet().bw_Bps) + "Bps"}) {
     const std::string got = test::run_isolated([&] {
       const PlatformSpec spec = load_platform(mp1, {change});

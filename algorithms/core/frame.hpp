@@ -9,6 +9,7 @@
 
 #include "compositing.hpp"
 #include "filter.hpp"
+#include "geometry.hpp"
 #include "image.hpp"
 #include "layout.hpp"
 
@@ -81,6 +82,21 @@ struct FrameOptions {
   // variants: their octrees built); empty: not at all. The driver frees
   // the voxels there (dims, source and resampling stay for the report).
   std::function<void()> volume_read;
+};
+
+struct Volume;     // volume.hpp
+struct Classified; // classify.hpp
+
+// What every frame program renders, whatever its family and variant: the
+// layout of the volume over the PEs, the volume and its classification,
+// the view, how the frame runs, and the empty-voxel threshold.
+struct FrameScene {
+  const Layout& layout;
+  const Volume& volume;
+  const Classified& classified;
+  Vec3 view_deg;
+  FrameOptions options;
+  double threshold = 0;
 };
 
 // Exact node sampling: how the destination points of the nodes were

@@ -151,15 +151,14 @@ struct SharedBalance {
 // machine's messages and remote operations (a thief reserves items at its
 // victim's tail in a round trip's at_target, then reads them as its remote get).
 struct Frame {
-  Frame(MimdMachine& m, const Layout& l, const Volume& v, const Classified& cl, const Vec3& view,
-        const FrameOptions& o, const std::optional<OctreeVariant>& var, double thr, const MimdOptions& mo)
-      : machine(m), layout(l), volume(v), classified(cl), options(o), variant(var), threshold(thr), mimd(mo),
-        pes(m.pe_count()), voxels_per_pe(l.voxels_per_pe()), rotation(rotation_matrix(view)),
-        centre(volume_centre(l.vol)), assignment(make_assignment(l.vol, view)), filter(o.filter),
-        halo(frame_halo(o, l)), blocks(l, cl, halo), cost(KernelCosts::from(m.spec())),
-        sample_cycles(cost.sample(o.filter)),
+  Frame(MimdMachine& m, const FrameScene& s, const std::optional<OctreeVariant>& var, const MimdOptions& mo)
+      : machine(m), layout(s.layout), volume(s.volume), classified(s.classified), options(s.options), variant(var),
+        threshold(s.threshold), mimd(mo), pes(m.pe_count()), voxels_per_pe(layout.voxels_per_pe()),
+        rotation(rotation_matrix(s.view_deg)), centre(volume_centre(layout.vol)),
+        assignment(make_assignment(layout.vol, s.view_deg)), filter(options.filter), halo(frame_halo(options, layout)),
+        blocks(layout, classified, halo), cost(KernelCosts::from(m.spec())), sample_cycles(cost.sample(options.filter)),
         request_bytes(static_cast<uint64_t>(m.spec().params().remote_request_bytes)), pe(pes) {
-    if (o.precomposite) {
+    if (options.precomposite) {
       precomposite.pieces_per_pe.assign(pes, 0);
       precomposite.sends_per_pe.assign(pes, 0);
       precomposite.sends_without_per_pe.assign(pes, 0);

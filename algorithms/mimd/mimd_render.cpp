@@ -427,13 +427,12 @@ uint64_t mimd_pending_bytes(const FrameOptions& opt, const Layout& layout, int64
          shading_memory(opt, layout, halo);
 }
 
-FrameResult render_mimd(Simulation& sim, const Layout& layout, const Volume& vol, const Classified& classified,
-                        const Vec3& view_deg, const FrameOptions& opt, const std::optional<OctreeVariant>& variant,
-                        double threshold, const MimdOptions& mimd_options, MimdReport* report) {
+FrameResult render_mimd(Simulation& sim, const FrameScene& scene, const std::optional<OctreeVariant>& variant,
+                        const MimdOptions& mimd_options, MimdReport* report) {
   MimdMachine& m = sim.mimd_machine();
-  check_request(m, layout, opt, variant, mimd_options);
-  Frame f(m, layout, vol, classified, view_deg, opt, variant, threshold, mimd_options);
-  check_memory(m, layout, classified, f.halo, opt);
+  check_request(m, scene.layout, scene.options, variant, mimd_options);
+  Frame f(m, scene, variant, mimd_options);
+  check_memory(m, scene.layout, scene.classified, f.halo, scene.options);
   m.set_mailboxes(box_names());
   m.clear_stats();
   const double t0 = m.now_s();

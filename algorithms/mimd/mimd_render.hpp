@@ -91,8 +91,7 @@ Layout make_mimd_layout(const PlatformSpec& spec, const Dims& vol);
 uint64_t mimd_pending_bytes(const FrameOptions& opt, const Layout& layout, int64_t halo);
 
 // Runs the frame (Simulation::run_mimd). `variant` nullopt = variant 0.
-FrameResult render_mimd(Simulation& sim, const Layout& layout, const Volume& vol, const Classified& classified,
-                        const Vec3& view_deg, const FrameOptions& opt, const std::optional<OctreeVariant>& variant,
-                        double threshold, const MimdOptions& mimd_options, MimdReport* report);
+FrameResult render_mimd(Simulation& sim, const FrameScene& scene, const std::optional<OctreeVariant>& variant,
+                        const MimdOptions& mimd_options, MimdReport* report);
 
 } // namespace pwsim

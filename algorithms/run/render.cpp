@@ -147,10 +147,13 @@ RenderOutcome render(Simulation& sim, const RenderRequest& req) {
     fo.volume_read = req.release_volume;
   }
   out.sample_cycles = KernelCosts::from(sim.spec()).sample(fo.filter, fo.table_shading);
-  const FrameInputs in{out.layout,    vol, cls, req.scene.view_deg, fo,
-                       out.variant->octree, req.scene.threshold, BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes,
+  const FrameInputs in{{out.layout, vol, cls, req.scene.view_deg, fo, req.scene.threshold},
+                       out.variant->octree,
+                       BalanceOptions{out.scene.render.slack, out.scene.render.dynamic_nodes,
                                       out.scene.render.static_balancing == StaticBalancing::passes},
-                       req.mimd,       req.octrees, req.vp_plan};
+                       req.mimd,
+                       req.octrees,
+                       req.vp_plan};
   out.family->run(sim, in, req.fidelity, req.timeline, out);
   out.image = out.frame.image;
   if (req.compare_with_raycaster)

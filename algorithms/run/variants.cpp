@@ -16,13 +16,11 @@ FrameResult simd_every_voxel(Machine& m, const FrameInputs& in, OctreeReport*) {
 }
 
 FrameResult simd_octree(Machine& m, const FrameInputs& in, OctreeReport* octree) {
-  return render_octree_variant(m, in.layout, in.volume, in.classified, in.view_deg, in.options, *in.octree,
-                               in.threshold, in.balance, in.octrees, octree);
+  return render_octree_variant(m, in, *in.octree, in.balance, in.octrees, octree);
 }
 
 FrameResult mimd_program(Simulation& sim, const FrameInputs& in, MimdReport* report) {
-  return render_mimd(sim, in.layout, in.volume, in.classified, in.view_deg, in.options, in.octree, in.threshold,
-                     in.mimd, report);
+  return render_mimd(sim, in, in.octree, in.mimd, report);
 }
 
 // A row's octree settings; its name is the row's (make_registry).

@@ -28,15 +28,10 @@ struct VpPlan; // variant0.hpp
 class Machine;
 class Simulation;
 
-// What a variant's program takes for one frame.
-struct FrameInputs {
-  const Layout& layout;
-  const Volume& volume;
-  const Classified& classified;
-  Vec3 view_deg;
-  FrameOptions options;
+// What a variant's program takes for one frame: the scene, and what one
+// family or kind of row reads besides it.
+struct FrameInputs : FrameScene {
   std::optional<OctreeVariant> octree; // nullopt: every voxel is a virtual processor (variant 0)
-  double threshold = 0;
   BalanceOptions balance;
   MimdOptions mimd;
   const OctreeStore* octrees = nullptr; // SIMD octree variants: the run's octrees, built once (may be nullptr)

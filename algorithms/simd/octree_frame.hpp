@@ -81,8 +81,7 @@ constexpr uint64_t pending_sample_bytes = 12; // PendingSample: destination, slo
 // render_octree_variant calls them in order.
 class OctreeFrame {
 public:
-  OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
-              const FrameOptions& opt, const OctreeVariant& variant, double threshold, const BalanceOptions& bal,
+  OctreeFrame(Machine& m, const FrameScene& scene, const OctreeVariant& variant, const BalanceOptions& bal,
               const OctreeStore* store);
   // Classification (and shading), the halo exchange, every PE's octree.
   void preprocess();

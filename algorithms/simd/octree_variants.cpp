@@ -37,20 +37,19 @@ FrameTeam::~FrameTeam() {
     t.join();
 }
 
-OctreeFrame::OctreeFrame(Machine& m, const Layout& L, const Volume& vol, const Classified& c, const Vec3& view_deg,
-                         const FrameOptions& opt, const OctreeVariant& variant, double threshold,
+OctreeFrame::OctreeFrame(Machine& m, const FrameScene& scene, const OctreeVariant& variant,
                          const BalanceOptions& bal, const OctreeStore* store)
-    : m_(m), topo_(m.topology()), L_(L), vol_(vol), c_(c), view_deg_(view_deg), opt_(opt), variant_(variant),
-      threshold_(threshold), bal_(bal), store_(store), k_(KernelCosts::from(m.spec())), P_(topo_.pe_count()),
-      V_(L.voxels_per_pe()), h_(frame_halo(opt, L)),
-      filter_(opt.filter),
+    : m_(m), topo_(m.topology()), L_(scene.layout), vol_(scene.volume), c_(scene.classified),
+      view_deg_(scene.view_deg), opt_(scene.options), variant_(variant), threshold_(scene.threshold), bal_(bal),
+      store_(store), k_(KernelCosts::from(m.spec())), P_(topo_.pe_count()), V_(L_.voxels_per_pe()),
+      h_(frame_halo(opt_, L_)), filter_(opt_.filter),
       nb_([this](uint32_t p, int d) { return topo_.neighbour(p, all_dirs[static_cast<size_t>(d)]); }),
-      team_(std::max(1u, opt.host_threads)), pe_(P_), active_(P_), not_within_(P_, 0) {
+      team_(std::max(1u, opt_.host_threads)), pe_(P_), active_(P_), not_within_(P_, 0) {
   r_.halo_used = static_cast<uint32_t>(h_);
-  r_.schedule = opt.nodes_by_size ? "node order, largest first" : "node order";
+  r_.schedule = opt_.nodes_by_size ? "node order, largest first" : "node order";
   R_ = rotation_matrix(view_deg_);
   ctr_ = volume_centre(L_.vol);
-  rep_.exact = opt.exact_node_sampling;
+  rep_.exact = opt_.exact_node_sampling;
   cyc_step_ = k_.vp_loop_iteration + k_.transform + k_.octree_node_visit;
   // A send step of the SIMD router: every cluster's channel serves its PEs
   // in turn, each pass a circuit set-up and the record at the channel's
@@ -353,11 +352,10 @@ FrameResult OctreeFrame::finish(OctreeReport* rep_out) {
 
 using octree_detail::OctreeFrame;
 
-FrameResult render_octree_variant(Machine& m, const Layout& L, const Volume& vol, const Classified& c,
-                                  const Vec3& view_deg, const FrameOptions& opt, const OctreeVariant& variant,
-                                  double threshold, const BalanceOptions& bal, const OctreeStore* store,
-                                  OctreeReport* rep_out) {
-  OctreeFrame f(m, L, vol, c, view_deg, opt, variant, threshold, bal, store);
+FrameResult render_octree_variant(Machine& m, const FrameScene& scene, const OctreeVariant& variant,
+                                  const BalanceOptions& bal, const OctreeStore* store, OctreeReport* rep_out) {
+  const FrameOptions& opt = scene.options;
+  OctreeFrame f(m, scene, variant, bal, store);
   f.preprocess();                                  // apart from the frame, as in the paper
   if (variant.balancing == Balancing::static_slack) { // apart from the frame, as in the paper
     if (bal.passes)

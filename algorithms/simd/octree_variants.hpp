@@ -42,9 +42,7 @@
 
 namespace pwsim {
 
-FrameResult render_octree_variant(Machine& m, const Layout& layout, const Volume& vol, const Classified& c,
-                                  const Vec3& view_deg, const FrameOptions& opt, const OctreeVariant& variant,
-                                  double threshold, const BalanceOptions& bal, const OctreeStore* store,
-                                  OctreeReport* report);
+FrameResult render_octree_variant(Machine& m, const FrameScene& scene, const OctreeVariant& variant,
+                                  const BalanceOptions& bal, const OctreeStore* store, OctreeReport* report);
 
 } // namespace pwsim
