@@ -220,8 +220,9 @@ TEST(SimdBalancing, PassesReachThePapersBalancedLoad) {
     EXPECT_EQ(passes["lb"]["iterations"].get<uint64_t>(), 1u) << where;
     EXPECT_EQ(passes["lb"]["time_s"], passes["setup_s"]) << where;
     EXPECT_GT(passes["setup_s"].get<double>(), 0.0) << where;
-    if (std::string(c.platform).find("16384") != std::string::npos)
+    if (std::string(c.platform).find("16384") != std::string::npos) {
       EXPECT_LT(passes["setup_s"].get<double>(), serial["setup_s"].get<double>()) << where;
+    }
   }
 }
 
