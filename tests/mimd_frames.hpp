@@ -1,5 +1,7 @@
-// Frames on a MIMD platform with one fidelity, for the tests that hold the
-// fast fidelity to the reference (test_mimd_fidelity, test_mimd_fast_network).
+// Frames rendered in a child process for the tests: with a part of the
+// machine free (test_attribution), or on a MIMD platform with one fidelity
+// (test_mimd_fidelity, test_mimd_fast_network, which hold the fast
+// fidelity to the reference).
 #pragma once
 
 #include <string>
@@ -13,13 +15,13 @@
 
 namespace pwsim::test {
 
-// The reports of `variants` on `platform` with MIMD fidelity f (view
-// 30,20,0, no ray-caster reference), in one child process.
-inline nlohmann::json mimd_frames(const std::string& platform, Fidelity f, const std::string& volume,
-                                  const std::vector<std::string>& variants, double threshold) {
+// The reports of `variants` on `platform` (view 30,20,0, no ray-caster
+// reference), each with `ideal` free, with the simulation's options `so`,
+// in one child process.
+inline nlohmann::json frame_reports(const std::string& platform, const std::string& volume,
+                                    const std::vector<std::string>& variants, double threshold,
+                                    const SimulationOptions& so = {}, IdealParts ideal = {}) {
   return nlohmann::json::parse(run_isolated([&] {
-    SimulationOptions so;
-    so.mimd_fidelity = f;
     Simulation sim(source_path(platform), so);
     nlohmann::json out = nlohmann::json::array();
     for (const std::string& v : variants) {
@@ -29,10 +31,19 @@ inline nlohmann::json mimd_frames(const std::string& platform, Fidelity f, const
       req.scene.threshold = threshold;
       req.variant = v;
       req.compare_with_raycaster = false;
+      req.ideal = ideal;
       out.push_back(render(sim, req).report);
     }
     return out.dump();
   }));
+}
+
+// The reports of `variants` on `platform` with MIMD fidelity f.
+inline nlohmann::json mimd_frames(const std::string& platform, Fidelity f, const std::string& volume,
+                                  const std::vector<std::string>& variants, double threshold) {
+  SimulationOptions so;
+  so.mimd_fidelity = f;
+  return frame_reports(platform, volume, variants, threshold, so);
 }
 
 } // namespace pwsim::test

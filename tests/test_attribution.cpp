@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "harness.hpp"
+#include "mimd_frames.hpp"
 #include "mimd_machine.hpp"
 #include "render.hpp"
 #include "router_schedule.hpp"
@@ -24,21 +25,7 @@ namespace {
 // in one child process: their reports in order.
 json reports(const std::string& platform, const std::string& volume, const std::vector<std::string>& variants,
              IdealParts ideal = {}, double threshold = 0) {
-  return json::parse(test::run_isolated([&] {
-    Simulation sim(test::source_path(platform));
-    json out = json::array();
-    for (const std::string& v : variants) {
-      RenderRequest req;
-      req.scene.volume_source = volume;
-      req.scene.view_deg = {30, 20, 0};
-      req.scene.threshold = threshold;
-      req.variant = v;
-      req.compare_with_raycaster = false;
-      req.ideal = ideal;
-      out.push_back(render(sim, req).report);
-    }
-    return out.dump();
-  }));
+  return test::frame_reports(platform, volume, variants, threshold, {}, ideal);
 }
 
 std::vector<std::string> variants_for(bool mimd) {

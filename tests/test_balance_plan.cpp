@@ -313,8 +313,9 @@ TEST(StaticPassesPlan, ReachesThePapersLargestLoadInFewPasses) {
       EXPECT_EQ(most_paper, most_passes) << pes << " PEs, kind " << kind;
       EXPECT_EQ(std::accumulate(by_passes.begin(), by_passes.end(), uint64_t{0}), total);
       expect_conflict_free(passes);
-      if (pes >= 1024) // a sender's fan-out bounds the passes, not the PE count
+      if (pes >= 1024) { // a sender's fan-out bounds the passes, not the PE count
         EXPECT_LT(passes.passes.size() * 4, passes.moves.size()) << pes << " PEs, kind " << kind;
+      }
       EXPECT_LE(passes.moves.size(), paper.moves.size()) << pes << " PEs, kind " << kind;
     }
   }
