@@ -1,7 +1,7 @@
 """The sentences of the what-if findings, one function per kind of statement,
 from the points' records and nothing else (pure functions: no files, no
 plots). experiments/whatif_collect.py (whatif.md) and
-experiments/whatif_studies.py (the report's four studies) both call them, so
+experiments/whatif_studies.py (the report's studies) both call them, so
 a crossover is stated by one rule and with one number wherever it appears.
 
 Axes (axis_scale): an axis is log, linear or categorical by what it is, not
