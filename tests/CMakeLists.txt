@@ -192,6 +192,12 @@ set_tests_properties(WhatifStudyFindings PROPERTIES LABELS quick ENVIRONMENT "PW
 add_test(NAME ErrorBandChoice COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_error_band.py)
 set_tests_properties(ErrorBandChoice PROPERTIES LABELS quick)
 
+# The user documentation's shape (tests/check_docs_shape.py): README.md at
+# most 200 lines, docs/ pages at most 600, no issue numbers or commit hashes
+# outside what the scripts generate.
+add_test(NAME DocsShape COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_docs_shape.py)
+set_tests_properties(DocsShape PROPERTIES LABELS quick)
+
 # The findings' statements on made-up points with known answers (tests/check_findings.py,
 # pwsim only for the registry's variant 0): linear and log-x interpolation, a categorical
 # axis, the error band, the fastest of an image class, the bottleneck, one number in the
