@@ -44,11 +44,13 @@ void expect_matchings(const std::vector<uint32_t>& sinks, const std::vector<uint
 // The colouring's rule, written plainly (maps of bundles, no scratch
 // kept between splits). An edge's bundle is its two ends. A part of degree
 // d gives half of each bundle's edges to each half; the last edge of each
-// bundle with an odd count is oriented by closed walks from left vertex 0,
-// 1, ... in turn, a left vertex taking its lowest-sink such edge not yet
-// taken, a right vertex its lowest-source one: from left to right to the
-// first half (the lower colours). A bundle's edges, in the order of their
-// places, take its colours in increasing order.
+// bundle with an odd count is oriented along cycles: each vertex's such
+// edges are paired (a left vertex's in the order of their sinks, a right
+// vertex's in the order of their sources; the first with the second, and
+// so on), a cycle leaving a vertex by the pair of the edge it came in by,
+// and starting at the lowest such edge (left-major) not yet on one: from
+// left to right to the first half (the lower colours). A bundle's edges,
+// in the order of their places, take its colours in increasing order.
 using Bundle = std::pair<uint32_t, uint32_t>; // (left end, right end)
 
 void reference_split(const std::map<Bundle, uint32_t>& part, uint32_t n, uint32_t d, uint32_t base,
@@ -69,20 +71,25 @@ void reference_split(const std::map<Bundle, uint32_t>& part, uint32_t n, uint32_
     at_left[odd[k].first].push_back(k);
     at_right[odd[k].second].push_back(k);
   }
-  std::vector<int> to_first(odd.size(), -1);
-  const auto untaken = [&](const std::vector<uint32_t>& at) {
-    const auto it = std::find_if(at.begin(), at.end(), [&](uint32_t k) { return to_first[k] < 0; });
-    return it == at.end() ? -1 : static_cast<int>(*it);
+  // A vertex's odd edges are paired, its first with its second and so on:
+  // a cycle that comes in by one leaves by its pair.
+  const auto pair_of = [](const std::vector<uint32_t>& at, uint32_t k) {
+    const auto place = static_cast<size_t>(std::find(at.begin(), at.end(), k) - at.begin());
+    return at.at(place ^ 1);
   };
-  for (uint32_t v0 = 0; v0 < n; ++v0)
-    for (int k; (k = untaken(at_left[v0])) >= 0;)
-      while (k >= 0) {
-        to_first[k] = 1;
-        const int back = untaken(at_right[odd[k].second]);
-        ASSERT_GE(back, 0) << "a walk stuck at a right vertex";
-        to_first[back] = 0;
-        k = untaken(at_left[odd[back].first]);
-      }
+  std::vector<int> to_first(odd.size(), -1);
+  for (uint32_t start = 0; start < odd.size(); ++start) {
+    if (to_first[start] >= 0)
+      continue;
+    uint32_t k = start;
+    do {
+      ASSERT_LT(to_first[k], 0) << "a cycle met an edge twice";
+      to_first[k] = 1; // left to right
+      const uint32_t back = pair_of(at_right[odd[k].second], k);
+      to_first[back] = 0;
+      k = pair_of(at_left[odd[back].first], back);
+    } while (k != start);
+  }
   std::map<Bundle, uint32_t> half[2];
   for (const auto& [b, m] : part) {
     uint32_t got[2] = {m / 2, m / 2};
@@ -135,7 +142,7 @@ std::vector<uint32_t> shifted_blocks(uint32_t m, uint32_t d, uint32_t seed) {
 // the router's timings (the VP order), so a faster colouring must give the
 // same ones. Degrees 2 to 64, simple graphs and multigraphs, one thread
 // and two.
-TEST(StepSchedule, ColoursAreTheWalkRulesEdgeForEdge) {
+TEST(StepSchedule, ColoursAreThePairingRulesEdgeForEdge) {
   for (const auto& [n, d, repeats] : std::vector<std::array<uint32_t, 3>>{
            {64, 2, 0}, {64, 4, 0}, {200, 8, 3}, {128, 16, 0}, {128, 32, 10}, {256, 64, 0}, {96, 64, 20}}) {
     std::vector<std::vector<uint32_t>> perms;
@@ -204,7 +211,7 @@ TEST(StepSchedule, DegreeOneIsOneColour) {
 }
 
 // With threads to spare the halves of a split are coloured at once, each by
-// its own walks: the colours must be those of one thread, edge for edge,
+// its own cycles: the colours must be those of one thread, edge for edge,
 // for any number of threads (a half given the wrong lists, or started
 // before its split is done, changes them or breaks a matching).
 TEST(StepSchedule, ColoursDoNotDependOnTheThreads) {

@@ -98,29 +98,37 @@ Bundles make_bundles(uint32_t left, uint32_t degree, const std::vector<uint32_t>
 // A part of degree d (even) splits so: each bundle gives half its edges
 // to each half; the bundles with an odd count leave one edge each, and
 // these odd edges (every vertex has an even number of them) are oriented
-// by closed walks, each edge taken from its left end to its right one
-// going to the first half, the others to the second. A walk enters a
-// vertex as often as it leaves, so each half is d/2-regular. Walks start
-// at left vertex 0, 1, ... in turn, and at a vertex take its lowest-placed
-// odd edge not yet taken (a left vertex's in the order of their sinks, a
-// right vertex's in the order of their left ends). A matching (degree 1)
-// of colour c is written as its bundles, one a left vertex, at
-// matchings[c * left, (c + 1) * left).
+// along closed cycles, each edge taken from its left end to its right one
+// going to the first half, the others to the second. The cycles come from
+// a pairing of each vertex's odd edges: a left vertex's in the order of
+// their sinks, a right vertex's in the order of their left ends, the first
+// with the second, the third with the fourth and so on. A cycle that comes
+// into a vertex by one edge of a pair leaves by the other, so each vertex
+// is left as often as it is entered and each half is d/2-regular. Cycles
+// start at the lowest-placed odd edge (left-major) not yet on one, that
+// edge going left to right. A matching (degree 1) of colour c is written
+// as its bundles, one a left vertex, at matchings[c * left, (c + 1) * left).
 //
-// The odd edges' lists: a left vertex's entries hold each edge's right
-// end and its place in its right end's list (the twin), whose top bits
-// mark it taken and which half it went to; a right vertex's entries hold
-// the edge's place in the left lists, the top bit marking it taken, and
-// its left end. A walk reads only the vertex it is at and the twin it
-// marks, and learns the next vertex and where its list is at once.
+// The odd edges' lists: an edge's entry in the left list holds its place
+// in the right list (its top bits marking it taken and which half it went
+// to), its entry in the right list its place in the left list. Each
+// vertex's entries start at an even place (every vertex has an even number
+// of them), so an entry's pair is its neighbour: place ^ 1. A cycle's step
+// reads one entry of each list and marks one.
 //
-// The two halves of a split are independent, so with a team the first is
-// offered there, to be split by a splitter of its own, while this one
-// splits the second; each part's split is the same whoever makes it.
+// The two halves of a split are independent, so with a team the first of
+// a large split is offered there, to be split by a splitter of its own,
+// while this one splits the second; each part's split is the same whoever
+// makes it.
 class Splitter {
 public:
-  Splitter(const Bundles& g, uint32_t left, uint32_t right, uint32_t* matchings, std::stop_token stop, HostTeam* team)
-      : g_(g), left_(left), right_(right), matchings_(matchings), stop_(std::move(stop)), team_(team) {}
+  // With a team, halves of at least `offer_least` shares are offered
+  // there; smaller ones are split here, with this splitter's lists and
+  // spare parts (a splitter of their own would make its memory afresh).
+  Splitter(const Bundles& g, uint32_t left, uint32_t right, uint32_t* matchings, std::stop_token stop, HostTeam* team,
+           size_t offer_least)
+      : g_(g), left_(left), right_(right), matchings_(matchings), stop_(std::move(stop)), team_(team),
+        offer_least_(offer_least) {}
 
   // Colours `p` (`d`-regular) with colours [base, base + d).
   void colour(Part p, uint32_t d, uint32_t base) {
@@ -146,14 +154,14 @@ public:
     halves(p, first, second);
     spare_.push_back(std::move(p)); // for the halves' halves
     const uint32_t h = d / 2;
-    if (!team_) {
+    if (!team_ || first.size < offer_least_) {
       colour(std::move(first), h, base);
       colour(std::move(second), h, base + h); // one after the other on one thread
       return;
     }
     HostTeam::Task half;
     half.run = [this, &first, h, base] {
-      Splitter(g_, left_, right_, matchings_, stop_, team_).colour(std::move(first), h, base);
+      Splitter(g_, left_, right_, matchings_, stop_, team_, offer_least_).colour(std::move(first), h, base);
     };
     team_->offer(half);
     try {
@@ -166,20 +174,7 @@ public:
   }
 
 private:
-  static constexpr uint32_t kTaken = 0x80000000u, kFirst = 0x40000000u;
-  // An odd edge in its left end's list: its right end, and its place in
-  // the right end's list (the twin). In the right end's list: its place in
-  // the left lists and its left end, so that a walk reaching a left vertex
-  // knows it without reading the edge's left entry first.
-  struct LeftEntry {
-    uint32_t to, twin;
-  };
-  struct RightEntry {
-    uint32_t edge, from;
-  };
-  struct Span {
-    uint32_t at, end; // the vertex's next entry to look at, and its end
-  };
+  static constexpr uint32_t kTaken = 0x80000000u, kFirst = 0x40000000u, kPlace = ~(kTaken | kFirst);
 
   // A part with room for `n` shares: a spare one if one has the room.
   Part room_for(size_t n) {
@@ -196,61 +191,45 @@ private:
     return p;
   }
 
-  // The odd edges' lists and the walks: lefts_[k], the part's k-th odd
+  // The odd edges' lists and the cycles: lefts_[k], the part's k-th odd
   // bundle's edge, marked kFirst when it goes to the first half.
   void orient(const Part& p) {
-    // The odd edges, left-major, and how many each vertex has.
+    // The odd edges, left-major, each holding its right end until the
+    // right list is made, and how many each right vertex has.
     lefts_.clear();
-    lv_.assign(size_t{left_} + 1, {0, 0});
-    rv_.assign(size_t{right_} + 1, {0, 0});
-    uint32_t u = 0;
+    at_right_.assign(size_t{right_} + 1, 0);
     for (const Share& s : p.shares()) {
       if (!(s.count & 1))
         continue;
-      while (g_.first[u + 1] <= s.bundle)
-        ++u;
       const uint32_t r = g_.sink[s.bundle];
-      lefts_.push_back({r, u}); // the twin holds the left end until the right lists are made
-      ++lv_[u + 1].at;
-      ++rv_[r + 1].at;
+      lefts_.push_back(r);
+      ++at_right_[r + 1];
     }
-    for (uint32_t v = 0, at = 0; v < left_; ++v) { // each vertex's count, then its span
-      const uint32_t n = lv_[v + 1].at;
-      lv_[v] = {at, at + n};
-      at += n;
-    }
-    for (uint32_t r = 0, at = 0; r < right_; ++r) {
-      const uint32_t n = rv_[r + 1].at;
-      rv_[r] = {at, at}; // a fill cursor first, then the end
+    for (uint32_t r = 0, at = 0; r < right_; ++r) { // each right vertex's first place
+      const uint32_t n = at_right_[r + 1];
+      at_right_[r] = at;
       at += n;
     }
     const auto odd = static_cast<uint32_t>(lefts_.size());
     rights_.resize(odd);
-    for (uint32_t k = 0; k < odd; ++k) {
-      const uint32_t q = rv_[lefts_[k].to].end++;
-      rights_[q] = {k, lefts_[k].twin};
-      lefts_[k].twin = q;
+    for (uint32_t k = 0; k < odd; ++k) { // in the order of their left ends
+      const uint32_t q = at_right_[lefts_[k]]++;
+      rights_[q] = k;
+      lefts_[k] = q;
     }
-    // The walks.
-    for (uint32_t v0 = 0; v0 < left_; ++v0) {
-      for (uint32_t v = v0;;) {
-        Span& at = lv_[v];
-        while (at.at < at.end && (lefts_[at.at].twin & kTaken))
-          ++at.at;
-        if (at.at == at.end)
-          break; // back at v0 (a walk can end nowhere else), or no walk from it
-        LeftEntry& e = lefts_[at.at++];
-        rights_[e.twin].edge |= kTaken;
-        e.twin |= kTaken | kFirst;
-        Span& rs = rv_[e.to];
-        while (rights_[rs.at].edge & kTaken) // there is one: r was entered an odd time, its odd degree is even
-          ++rs.at;
-        const RightEntry back = rights_[rs.at++];
-        v = back.from;
-        __builtin_prefetch(&lv_[v]); // the next vertex's cursor and list, both known now
-        __builtin_prefetch(&lefts_[back.edge]);
-        lefts_[back.edge].twin |= kTaken;
-      }
+    // The cycles.
+    for (uint32_t start = 0; start < odd; ++start) {
+      if (lefts_[start] & kTaken)
+        continue;
+      uint32_t k = start;
+      do {
+        const uint32_t q = lefts_[k];
+        lefts_[k] = q | kTaken | kFirst;        // left to right
+        const uint32_t back = rights_[q ^ 1];   // right to left: q's pair at its right end
+        __builtin_prefetch(&rights_[(lefts_[back ^ 1] & kPlace) ^ 1]); // the next step's
+        lefts_[back] |= kTaken;
+        k = back ^ 1;                           // back's pair at its left end
+      } while (k != start);
     }
   }
 
@@ -261,7 +240,7 @@ private:
     for (const Share& s : p.shares()) {
       uint32_t a = s.count >> 1, c = a;
       if (s.count & 1)
-        ((lefts_[k++].twin & kFirst) ? a : c) += 1;
+        ((lefts_[k++] & kFirst) ? a : c) += 1;
       *f = {s.bundle, a};
       f += a != 0;
       *t = {s.bundle, c};
@@ -282,7 +261,7 @@ private:
       if (s.count == 2) {
         rows[u] = rows[left_ + u] = s.bundle;
       } else {
-        rows[(lefts_[k++].twin & kFirst) ? u : left_ + u] = s.bundle;
+        rows[(lefts_[k++] & kFirst) ? u : left_ + u] = s.bundle;
       }
     }
   }
@@ -292,10 +271,9 @@ private:
   uint32_t* matchings_;
   std::stop_token stop_;
   HostTeam* team_;
+  size_t offer_least_;
   // A split's lists, kept for the next (smaller) split.
-  std::vector<LeftEntry> lefts_;
-  std::vector<RightEntry> rights_;
-  std::vector<Span> lv_, rv_;
+  std::vector<uint32_t> lefts_, rights_, at_right_;
   std::vector<Part> spare_; // parts done with, their memory for others
 };
 
@@ -402,7 +380,11 @@ std::vector<uint32_t> edge_colour_regular_bipartite(uint32_t left, uint32_t righ
   UnfilledArray<uint32_t> matchings(sinks.size());
   for_parts(team, matchings.size(), kHostPartLeast,
             [&](size_t lo, size_t hi) { std::fill(matchings.data() + lo, matchings.data() + hi, UINT32_MAX); });
-  Splitter(g, left, right, matchings.data(), std::move(stop), team).colour(std::move(whole), degree, 0);
+  // Halves are offered down to a 32nd of the bundles (five levels at
+  // least), enough for a few threads to share.
+  const size_t offer_least = std::max<size_t>(1, whole.size / 32);
+  Splitter(g, left, right, matchings.data(), std::move(stop), team, offer_least)
+      .colour(std::move(whole), degree, 0);
   colours_of_edges(left, degree, g, matchings.data(), sinks, team);
   return sinks;
 }

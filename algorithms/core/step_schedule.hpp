@@ -10,8 +10,9 @@
 // power of two the colouring is Gabow's (1976) Euler split of the
 // multigraph's bundles (its parallel edges as one, with their count): each
 // bundle gives half its edges to each half, the odd edges left over are
-// oriented by closed walks (left to right: the first half), and each
-// half, V/2-regular, is split the same way down to matchings.
+// oriented along the cycles of a pairing of each vertex's odd edges (left
+// to right: the first half), and each half, V/2-regular, is split the same
+// way down to matchings.
 #pragma once
 
 #include <cstdint>

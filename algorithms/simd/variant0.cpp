@@ -33,11 +33,9 @@ template <class F> void each_slot(const Layout& L, const std::vector<uint32_t>& 
 // VpPlan::visits, in the schedule's order. `used` names the order:
 // coloured when asked for and the message graph allows it. Empties
 // asg.ss_of_voxel once the visits hold it. For the colouring, the graph's
-// sinks come from the assignment, which then goes: the colouring's edges
-// and lists are the plan's peak, and nothing else is beside them; the
-// visits are made after it from the same assignment made again (`view_deg`:
-// make_assignment is a function of the dims and the view).
-std::vector<uint32_t> vp_visits(const Layout& L, const Vec3& view_deg, Assignment& asg, const std::string& schedule,
+// sinks come from the assignment, which stays beside the colouring's edges
+// and lists (the plan's peak, below the frame's) for the visits.
+std::vector<uint32_t> vp_visits(const Layout& L, Assignment& asg, const std::string& schedule,
                                 unsigned threads, std::string& used, std::stop_token stop, HostTeam* team) {
   const uint32_t P = L.grid.pe_count(), V = L.voxels_per_pe();
   // Each pass below goes PE by PE, in parts a team may share (above a
@@ -72,15 +70,13 @@ std::vector<uint32_t> vp_visits(const Layout& L, const Vec3& view_deg, Assignmen
       each_slot(L, asg.ss_of_voxel, p, [&](uint32_t j, uint32_t s) { out[j] = idx.pe_of_point(idx.lattice_point(s)); });
     }
   });
-  std::vector<uint32_t>().swap(asg.ss_of_voxel);
   const auto colour = edge_colour_regular_bipartite(P, P, std::move(sinks), V, threads, stop, team);
   if (stop.stop_requested())
     throw Stopped();
-  Assignment again = make_assignment(L.vol, view_deg, false, team);
   if (colour.empty())
-    return visits_of(again.ss_of_voxel, nullptr); // V not a power of two: the natural order
+    return visits_of(asg.ss_of_voxel, nullptr); // V not a power of two: the natural order
   used = "coloured";
-  return visits_of(again.ss_of_voxel, &colour);
+  return visits_of(asg.ss_of_voxel, &colour);
 }
 
 // One frame of variant 0, one method per phase of the SIMD program.
@@ -412,7 +408,7 @@ VpPlan plan_vp_order(const Layout& L, const Vec3& view_deg, const std::string& s
   VpPlan p{L, view_deg, schedule, make_assignment(L.vol, view_deg, false, team), {}, {}};
   if (stop.stop_requested())
     throw Stopped();
-  p.visits = vp_visits(L, view_deg, p.assignment, schedule, threads, p.schedule, std::move(stop), team);
+  p.visits = vp_visits(L, p.assignment, schedule, threads, p.schedule, std::move(stop), team);
   return p;
 }
 
