@@ -149,6 +149,10 @@ MimdMachine::MimdMachine(const PlatformSpec& spec)
                        " cores, not pes_per_node");
     impl_->hosts.push_back(h);
   }
+  lag_.assign(pes_, 0);
+  deferring_.assign(pes_, 0);
+  for (uint32_t p = 0; p < pes_; ++p)
+    speed_.push_back(impl_->host_of(*this, p)->get_speed());
   impl_->boxes.resize(pes_);
   impl_->fast.inbox.resize(pes_);
   impl_->fast.waiting.assign(pes_, 0);
@@ -232,7 +236,7 @@ void MimdMachine::set_fidelity(Fidelity f) {
 uint32_t MimdMachine::fast_message(uint32_t a, uint32_t b, uint64_t bytes, Packet* packet, double* alone,
                                    uint32_t box) {
   FastNet& net = impl_->fast;
-  const double now = now_s();
+  const double now = sg4::Engine::get_clock(); // the sender has settled
   // Waking a PE is a simcall that lets the others run (and put): the flows
   // are brought to now first, and the message is then made whole (its id,
   // its flow, its place in the receiver's mailbox) before anything yields.
@@ -306,7 +310,11 @@ uint32_t MimdMachine::fast_message(uint32_t a, uint32_t b, uint64_t bytes, Packe
 
 void MimdMachine::fast_wait(uint32_t pe, uint32_t m) {
   FastNet& net = impl_->fast;
-  net.sync(now_s());
+  net.sync(sg4::Engine::get_clock());
+  if (!net.messages[m].arrived) { // not by SimGrid's clock: perhaps by the PE's
+    settle(pe);
+    net.sync(sg4::Engine::get_clock());
+  }
   while (!net.messages[m].arrived) { // the timer wakes it when it has
     net.waiters.emplace(m, pe);
     sg4::this_actor::suspend();
@@ -316,6 +324,8 @@ void MimdMachine::fast_wait(uint32_t pe, uint32_t m) {
 std::unique_ptr<Packet> MimdMachine::fast_get(uint32_t pe, uint32_t box) {
   FastNet& net = impl_->fast;
   std::deque<uint32_t>& q = net.inbox[pe][box];
+  if (q.empty())
+    settle(pe); // a put made later than the PE's own time cannot be its
   while (q.empty()) { // until a put wakes it
     net.waiting[pe] = box + 1;
     sg4::this_actor::suspend();
@@ -380,7 +390,28 @@ uint32_t MimdMachine::hops(uint32_t a, uint32_t b) const {
   return h;
 }
 
-double MimdMachine::now_s() const { return sg4::Engine::get_clock(); }
+double MimdMachine::now_s() const {
+  if (!defer_ || sg4::Actor::is_maestro())
+    return sg4::Engine::get_clock();
+  const auto pid = static_cast<size_t>(sg4::Actor::self()->get_pid());
+  return pid < pe_of_pid_.size() && pe_of_pid_[pid] ? now_s(pe_of_pid_[pid] - 1) : sg4::Engine::get_clock();
+}
+
+double MimdMachine::now_s(uint32_t pe) const { return sg4::Engine::get_clock() + lag_[pe]; }
+
+void MimdMachine::defer_compute(uint32_t pe, bool on) {
+  if (!on)
+    settle(pe);
+  deferring_.at(pe) = on && defer_;
+}
+
+void MimdMachine::settle(uint32_t pe) {
+  if (lag_[pe] > 0) {
+    const double owed = lag_[pe];
+    lag_[pe] = 0;
+    sg4::this_actor::sleep_for(owed);
+  }
+}
 
 void MimdMachine::compute(uint32_t pe, uint64_t cyc, std::string_view label) {
   execute(pe, cyc, label, PeActivity::compute);
@@ -390,22 +421,31 @@ void MimdMachine::execute(uint32_t pe, uint64_t cyc, std::string_view label, PeA
   if (cyc == 0)
     return;
   const bool startup = as == PeActivity::send; // a message's start-up: communication
-  const double t0 = now_s();
-  if (startup ? ideal_.network : ideal_.compute) {
-    // free: counted, no time
-  } else if (const std::string& cat = impl_->tracing.of(label); cat.empty()) {
+  const bool free = startup ? ideal_.network : ideal_.compute;
+  const std::string* cat = free ? nullptr : &impl_->tracing.of(label);
+  const bool traced = cat && !cat->empty();
+  if (traced)
+    settle(pe); // a traced execution is SimGrid's
+  const double t0 = now_s(pe);
+  if (free) {
+    // counted, no time
+  } else if (deferring_[pe] && !traced) {
+    // Alone on its core: cycles over the core's speed, handed to SimGrid
+    // with the PE's next work or exchange (settle).
+    lag_[pe] += static_cast<double>(cyc) / speed_[pe];
+  } else if (!traced) {
     sg4::this_actor::execute(static_cast<double>(cyc));
   } else {
-    start_exec(impl_->host_of(*this, pe), static_cast<double>(cyc), cat)->wait();
+    start_exec(impl_->host_of(*this, pe), static_cast<double>(cyc), *cat)->wait();
   }
-  const double dt = now_s() - t0;
+  const double dt = now_s(pe) - t0;
   pe_[pe].compute_s += dt;
   (startup ? kinds(pe).communication : kinds(pe).work).add(dt);
   OpCounters c;
   c.ops = 1;
   c.simulated_s = dt;
   stats_.record(label, c);
-  impl_->tracing.count(impl_->host_of(*this, pe)->get_name(), label, 1, t0, now_s());
+  impl_->tracing.count(impl_->host_of(*this, pe)->get_name(), label, 1, t0, now_s(pe));
   note(pe, as, shown.empty() ? label : shown, t0);
 }
 
@@ -417,17 +457,18 @@ void MimdMachine::put(uint32_t pe, uint32_t dst, uint32_t box, std::unique_ptr<P
     throw std::invalid_argument("MIMD put: a message carries at least 1 byte");
   if (box >= box_names_.size())
     throw std::out_of_range("MIMD put: no mailbox " + std::to_string(box));
-  const double t0 = now_s();
+  const double t0 = now_s(pe);
   execute(pe, overhead_cycles_, "message_overhead", PeActivity::send, label);
+  settle(pe); // the put is seen by the receiver and the network
   packet->src = pe;
   if (timeline_)
-    packet->timeline_flow = timeline_->put(pe, dst, label, 0.5 * (t0 + now_s()), wire_bytes);
+    packet->timeline_flow = timeline_->put(pe, dst, label, 0.5 * (t0 + now_s(pe)), wire_bytes);
   Packet* raw = packet.release(); // the receiver's get() takes it back
   if (!sends.impl_) // moved from
     sends.impl_ = std::make_unique<PendingSends::Impl>();
   if (fidelity_ == Fidelity::fast) {
     double alone = 0;
-    sends.impl_->start_s.push_back(now_s());
+    sends.impl_->start_s.push_back(now_s(pe));
     const uint32_t m = fast_message(pe, dst, wire_bytes, raw, &alone, box);
     FastNet& net = impl_->fast;
     sends.impl_->fast.push_back(m);
@@ -456,7 +497,7 @@ void MimdMachine::put(uint32_t pe, uint32_t dst, uint32_t box, std::unique_ptr<P
 }
 
 void MimdMachine::wait_sends(uint32_t pe, PendingSends& sends) {
-  const double t0 = now_s();
+  const double t0 = now_s(pe);
   double beyond = 0; // the most any put took beyond its time alone on its route
   if (sends.impl_) {
     auto& comms = sends.impl_->comms;
@@ -478,35 +519,41 @@ void MimdMachine::wait_sends(uint32_t pe, PendingSends& sends) {
     sends.impl_->start_s.clear();
     sends.impl_->fast_alone_s.clear();
   }
-  const double waited = now_s() - t0;
+  const double waited = now_s(pe) - t0;
   pe_[pe].send_wait_s += waited;
   kinds(pe).communication.add(waited);
   if (beyond > 0)
     kinds(pe).contention.add(std::min(waited, beyond));
-  if (now_s() > t0)
+  if (now_s(pe) > t0)
     note(pe, PeActivity::wait, "wait_sends", t0);
 }
 
 std::unique_ptr<Packet> MimdMachine::get(uint32_t pe, uint32_t box) {
-  const double t0 = now_s();
+  const double t0 = now_s(pe);
   std::unique_ptr<Packet> p = fidelity_ == Fidelity::fast
                                   ? fast_get(pe, box)
                                   : std::unique_ptr<Packet>(impl_->boxes.at(pe).at(box)->get<Packet>());
-  kinds(pe).communication.add(now_s() - t0);
+  kinds(pe).communication.add(now_s(pe) - t0);
   if (timeline_) {
     note(pe, PeActivity::receive, box_names_[box], t0);
-    timeline_->delivered(p->timeline_flow, pe, 0.5 * (t0 + now_s()));
+    timeline_->delivered(p->timeline_flow, pe, 0.5 * (t0 + now_s(pe)));
   }
   return p;
 }
 
-bool MimdMachine::ready(uint32_t pe, uint32_t box) const {
+bool MimdMachine::ready(uint32_t pe, uint32_t box) {
   if (fidelity_ == Fidelity::fast) {
     FastNet& net = impl_->fast;
     const std::deque<uint32_t>& q = net.inbox.at(pe).at(box);
     if (q.empty())
+      settle(pe); // a put up to the PE's own time may come
+    if (q.empty())
       return false;
-    net.sync(now_s());
+    net.sync(sg4::Engine::get_clock());
+    if (!net.messages[q.front()].arrived && lag_[pe] > 0) { // perhaps by the PE's time
+      settle(pe);
+      net.sync(sg4::Engine::get_clock());
+    }
     return net.messages[q.front()].arrived; // as a mailbox's front
   }
   return impl_->boxes.at(pe).at(box)->ready();
@@ -515,7 +562,8 @@ bool MimdMachine::ready(uint32_t pe, uint32_t box) const {
 void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, const std::function<void()>& at_target,
                              std::string_view label) {
   execute(pe, overhead_cycles_, "message_overhead", PeActivity::send, label);
-  const double t0 = now_s();
+  settle(pe); // the request is seen by the network and the target
+  const double t0 = now_s(pe);
   sg4::Host* const here = impl_->host_of(*this, pe);
   sg4::Host* const there = impl_->host_of(*this, dst);
   const std::string& cat = impl_->tracing.of(label);
@@ -535,7 +583,7 @@ void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, co
     else
       start_sendto(there, here, reply, cat)->wait();
   }
-  const double took = now_s() - t0;
+  const double took = now_s(pe) - t0;
   pe_[pe].round_trip_s += took;
   kinds(pe).communication.add(took);
   if (!ideal_.network) {
@@ -551,20 +599,26 @@ void MimdMachine::round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, co
   oc.messages = 2;
   oc.bytes = request_bytes_ + reply_bytes;
   oc.hop_transfers = 2 * uint64_t{hops(pe, dst)};
-  oc.simulated_s = now_s() - t0;
+  oc.simulated_s = now_s(pe) - t0;
   stats_.record(label, oc);
   note(pe, PeActivity::wait, label, t0);
 }
 
 void MimdMachine::barrier(uint32_t pe) {
-  const double t0 = now_s();
+  settle(pe);
+  const double t0 = now_s(pe);
   impl_->barrier->wait();
-  const double met = now_s();
-  if (!ideal_.sync)
+  const double met = now_s(pe);
+  if (ideal_.sync) {
+    // free
+  } else if (deferring_[pe]) {
+    lag_[pe] += static_cast<double>(barrier_cycles_) / speed_[pe]; // the barrier network's, handed on with the next
+  } else {
     sg4::this_actor::execute(static_cast<double>(barrier_cycles_));
-  pe_[pe].barrier_wait_s += now_s() - t0;
-  kinds(pe).barrier.add(now_s() - t0);
-  kinds(pe).barrier_s.add(now_s() - met);
+  }
+  pe_[pe].barrier_wait_s += now_s(pe) - t0;
+  kinds(pe).barrier.add(now_s(pe) - t0);
+  kinds(pe).barrier_s.add(now_s(pe) - met);
   note(pe, PeActivity::wait, "barrier", t0);
 }
 
@@ -574,7 +628,7 @@ void MimdMachine::become_receiver(uint32_t pe) {
 }
 
 void MimdMachine::finished(uint32_t pe) {
-  pe_[pe].finish_s = now_s();
+  pe_[pe].finish_s = now_s(pe);
   impl_->fast.actors[pe] = nullptr;
   for (auto* mb : impl_->boxes.at(pe))
     mb->set_receiver(nullptr);
@@ -592,6 +646,10 @@ void MimdMachine::start_pes(const Program& program, std::exception_ptr& failure)
   net.armed = FastNetwork::never;
   net.mutex = nullptr;
   net.wake = nullptr;
+  defer_ = fidelity_ == Fidelity::fast;
+  lag_.assign(pes_, 0);
+  deferring_.assign(pes_, 0);
+  pe_of_pid_.clear();
   if (fidelity_ == Fidelity::fast) {
     // The timer: runs the flows to their next event, when it wakes the PEs
     // whose messages arrived (FastNet::sync); a daemon, gone with the PEs.
@@ -602,7 +660,7 @@ void MimdMachine::start_pes(const Program& program, std::exception_ptr& failure)
       FastNet& n = impl_->fast;
       std::unique_lock<sg4::Mutex> lock(*n.mutex);
       for (;;) {
-        n.sync(now_s());
+        n.sync(sg4::Engine::get_clock());
         n.armed = n.flows.next_event();
         if (n.armed == FastNetwork::never)
           n.wake->wait(lock);
@@ -615,8 +673,13 @@ void MimdMachine::start_pes(const Program& program, std::exception_ptr& failure)
     sg4::Actor::create("pe" + std::to_string(pe), impl_->host_of(*this, pe), [this, &program, &failure, pe] {
       become_receiver(pe);
       impl_->fast.actors[pe] = sg4::Actor::self();
+      const auto pid = static_cast<size_t>(sg4::this_actor::get_pid());
+      if (pe_of_pid_.size() <= pid)
+        pe_of_pid_.resize(pid + 1, 0);
+      pe_of_pid_[pid] = pe + 1;
       try {
         program(*this, pe);
+        settle(pe); // its last work ends its time
       } catch (...) {
         if (!failure)
           failure = std::current_exception();

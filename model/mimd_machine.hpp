@@ -115,6 +115,8 @@ public:
   // Network links a message from a to b crosses (0 within a node).
   uint32_t hops(uint32_t pe_a, uint32_t pe_b) const;
   double clock_hz() const { return clock_hz_; }
+  // The simulated time; from a PE's actor, that PE's (with the fast
+  // fidelity, its computing not yet handed to SimGrid included: settle()).
   double now_s() const;
 
   // The mailboxes every PE has, replacing any earlier set; box i of the
@@ -136,13 +138,26 @@ public:
   // The next packet in PE pe's mailbox `box` (blocks until one arrives).
   std::unique_ptr<Packet> get(uint32_t pe, uint32_t box);
   // Whether a delivered packet waits in PE pe's mailbox `box`.
-  bool ready(uint32_t pe, uint32_t box) const;
+  bool ready(uint32_t pe, uint32_t box);
   // A request of remote_request_bytes to dst, `at_target` there, then
   // `reply_bytes` back.
   void round_trip(uint32_t pe, uint32_t dst, uint64_t reply_bytes, const std::function<void()>& at_target,
                   std::string_view label);
   // All PEs meet; then the barrier network's barrier_cycles.
   void barrier(uint32_t pe);
+  // With the fast fidelity a program may let PE pe's compute() calls be
+  // handed to SimGrid in one piece a run (defer_compute(pe, true)): its
+  // time is then SimGrid's clock plus the work it has done since it last
+  // dealt with another PE (now_s(pe)), and every operation here that
+  // another PE or the network sees first sleeps that off (settle). The PE's
+  // times are the same to rounding; what may change is the order of PEs
+  // that act at the same instant, so a program defers only where that
+  // order changes nothing it counts (and never where it touches, without a
+  // message, state other PEs' remote accesses touch). Off, and under the
+  // reference fidelity, every compute() is its own SimGrid execution.
+  void defer_compute(uint32_t pe, bool on);
+  double now_s(uint32_t pe) const;
+  void settle(uint32_t pe);
   // The phase PE pe's time goes to from now on (pe_time).
   void set_phase(uint32_t pe, std::string_view phase);
   // PE pe's time in `phases` together, by kind.
@@ -191,8 +206,9 @@ private:
   double alone_s(uint32_t a, uint32_t b, uint64_t bytes);
   void note(uint32_t pe, PeActivity what, std::string_view label, double t0) {
     if (timeline_)
-      timeline_->pe_slice(pe, what, label, t0, now_s());
+      timeline_->pe_slice(pe, what, label, t0, now_s(pe));
   }
+
 
   // The fast fidelity: a message of `bytes` put now from a to b (its id),
   // and its time alone on its route, a packet put in b's mailbox `box`; PE
@@ -219,6 +235,11 @@ private:
   std::map<uint64_t, std::pair<double, double>> routes_; // alone_s's (latency, narrowest bandwidth) by node pair
   IdealParts ideal_;
   std::vector<std::pair<double, double>> kept_links_; // set_ideal: the links' (bandwidth, latency)
+  bool defer_ = false;          // this run may defer compute (the fast fidelity)
+  std::vector<uint8_t> deferring_; // [pe]: defer_compute's
+  std::vector<double> lag_;     // [pe]: seconds of compute not yet handed to SimGrid
+  std::vector<double> speed_;   // [pe]: its core's flops a second
+  std::vector<uint32_t> pe_of_pid_; // [SimGrid pid]: the PE + 1 (0: no PE)
 };
 
 } // namespace pwsim

@@ -222,3 +222,57 @@ TEST(MimdFidelity, AMailboxHandsPacketsOverAsSimGridDoes) {
   }
   std::printf("reference order: %s\n", ref.dump().c_str());
 }
+
+// Deferred compute (MimdMachine::defer_compute, the fast fidelity): PE 0
+// computes three runs (1000, 2000 and 3000 cycles) and puts after each to
+// PE 1, which receives them; PE 1 computes 500 cycles before each get. Each
+// PE's clock inside a run is its work so far (cycles over the 150 MHz core,
+// to 1e-15 s: the sum's rounding), the times PE 1 receives at are the
+// reference's (to 1e-12 s, SimGrid's clock), and the compute's totals equal.
+// Off (the default), the same times from SimGrid's own executions.
+TEST(MimdFidelity, DeferredComputeKeepsEveryTime) {
+  const auto run = [](Fidelity f, bool defer) {
+    return json::parse(test::run_isolated([&] {
+      Simulation sim(test::source_path("platforms/t3d-16.xml"), with(f));
+      MimdMachine& mm = sim.mimd_machine();
+      mm.set_mailboxes({"in"});
+      json out = {{"inside", json::array()}, {"got", json::array()}};
+      sim.run_mimd([&](MimdMachine& m, uint32_t pe) {
+        m.defer_compute(pe, defer);
+        if (pe == 0) {
+          PendingSends s;
+          for (uint64_t c : {1000, 2000, 3000}) {
+            const double t0 = m.now_s(pe);
+            m.compute(pe, c, "work");
+            out["inside"].push_back(m.now_s() - t0); // the actor's own clock
+            m.put(pe, 1, 0, std::make_unique<Packet>(), 64, "t", s);
+          }
+          m.wait_sends(pe, s);
+        } else if (pe == 1) {
+          for (int k = 0; k < 3; ++k) {
+            m.compute(pe, 500, "work");
+            m.get(pe, 0);
+            out["got"].push_back(m.now_s(pe));
+          }
+        }
+      });
+      out["compute_s"] = mm.pe_stats()[0].compute_s + mm.pe_stats()[1].compute_s;
+      out["end"] = std::max(mm.pe_stats()[0].finish_s, mm.pe_stats()[1].finish_s);
+      return out.dump();
+    }));
+  };
+  const json ref = run(Fidelity::reference, true), fast = run(Fidelity::fast, true), plain = run(Fidelity::fast, false);
+  const double hz = 150e6; // t3d-16's clock_hz
+  ASSERT_EQ(fast["inside"].size(), 3u);
+  const uint64_t cycles[] = {1000, 2000, 3000};
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(fast["inside"][i].get<double>(), cycles[i] / hz, 1e-15) << i;
+    EXPECT_NEAR(ref["inside"][i].get<double>(), cycles[i] / hz, 1e-12) << i;
+    EXPECT_NEAR(fast["got"][i].get<double>(), ref["got"][i].get<double>(), 1e-12) << i;
+    EXPECT_NEAR(plain["inside"][i].get<double>(), cycles[i] / hz, 1e-12) << i;
+    EXPECT_NEAR(plain["got"][i].get<double>(), ref["got"][i].get<double>(), 1e-12) << i;
+  }
+  EXPECT_NEAR(fast["compute_s"].get<double>(), ref["compute_s"].get<double>(), 1e-12);
+  EXPECT_NEAR(fast["end"].get<double>(), ref["end"].get<double>(), 1e-12);
+  EXPECT_GT(fast["got"][2].get<double>(), 6000 / hz); // it waited for PE 0's work
+}

@@ -77,7 +77,13 @@ void Frame::program(uint32_t p) {
   machine.set_phase(p, phase::rotation); // every PE leaves the barrier at once
   if (p == 0)
     t_rotation_start = machine.now_s();
+  // The rotation's work runs go to SimGrid in one piece each (the fast
+  // fidelity): which of two PEs sending at one instant goes first changes
+  // no count here, as its samples have a slot each; not with thieves, who
+  // take from a PE's list without a message.
+  machine.defer_compute(p, !balancing(Balancing::dynamic));
   rotate(p);
+  machine.defer_compute(p, false);
   machine.barrier(p); // every PE has waited for its puts: all samples are delivered
   machine.set_phase(p, phase::compositing);
   if (p == 0)
