@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <simgrid/s4u/Engine.hpp>
 
 #include "harness.hpp"
 #include "mimd_frames.hpp"
@@ -229,14 +230,16 @@ TEST(MimdFidelity, AMailboxHandsPacketsOverAsSimGridDoes) {
 // PE's clock inside a run is its work so far (cycles over the 150 MHz core,
 // to 1e-15 s: the sum's rounding), the times PE 1 receives at are the
 // reference's (to 1e-12 s, SimGrid's clock), and the compute's totals equal.
-// Off (the default), the same times from SimGrid's own executions.
+// Off (the default), and under the reference, the same times from
+// SimGrid's own executions; deferred, SimGrid's clock stays behind the
+// PE's by its run's work until the put.
 TEST(MimdFidelity, DeferredComputeKeepsEveryTime) {
   const auto run = [](Fidelity f, bool defer) {
     return json::parse(test::run_isolated([&] {
       Simulation sim(test::source_path("platforms/t3d-16.xml"), with(f));
       MimdMachine& mm = sim.mimd_machine();
       mm.set_mailboxes({"in"});
-      json out = {{"inside", json::array()}, {"got", json::array()}};
+      json out = {{"inside", json::array()}, {"ahead", json::array()}, {"got", json::array()}};
       sim.run_mimd([&](MimdMachine& m, uint32_t pe) {
         m.defer_compute(pe, defer);
         if (pe == 0) {
@@ -245,6 +248,7 @@ TEST(MimdFidelity, DeferredComputeKeepsEveryTime) {
             const double t0 = m.now_s(pe);
             m.compute(pe, c, "work");
             out["inside"].push_back(m.now_s() - t0); // the actor's own clock
+            out["ahead"].push_back(m.now_s(pe) - simgrid::s4u::Engine::get_clock()); // not yet SimGrid's
             m.put(pe, 1, 0, std::make_unique<Packet>(), 64, "t", s);
           }
           m.wait_sends(pe, s);
@@ -267,6 +271,9 @@ TEST(MimdFidelity, DeferredComputeKeepsEveryTime) {
   const uint64_t cycles[] = {1000, 2000, 3000};
   for (size_t i = 0; i < 3; ++i) {
     EXPECT_NEAR(fast["inside"][i].get<double>(), cycles[i] / hz, 1e-15) << i;
+    EXPECT_NEAR(fast["ahead"][i].get<double>(), cycles[i] / hz, 1e-15) << i; // one sleep, at the put
+    EXPECT_EQ(ref["ahead"][i].get<double>(), 0.0) << i;
+    EXPECT_EQ(plain["ahead"][i].get<double>(), 0.0) << i;
     EXPECT_NEAR(ref["inside"][i].get<double>(), cycles[i] / hz, 1e-12) << i;
     EXPECT_NEAR(fast["got"][i].get<double>(), ref["got"][i].get<double>(), 1e-12) << i;
     EXPECT_NEAR(plain["inside"][i].get<double>(), cycles[i] / hz, 1e-12) << i;
