@@ -88,92 +88,84 @@ nlohmann::json factors_json(const ShearWarpFactors& f) {
           {"warp", f.warp}};
 }
 
-int run(const ShearWarpArgs& a) {
-  Scene sc = load_scene(a.scene, a.sets);
-  if (!a.volume.empty())
-    sc.volume_source = a.volume;
-  if (sc.volume_source.empty())
-    throw InputError("shear-warp: give --scene FILE or --volume NAME (or --set volume.source=NAME)");
-  if (!a.view.empty())
-    sc.view_deg = parse_view(a.view, "--view");
-  if (!a.image.empty())
-    check_image_name(a.image);
-  check_writable(a.json);
-  const Volume vol = load_scene_volume(sc);
-  const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
+// The distributed-memory formulation on a MIMD platform (shear_warp_mimd.hpp).
+nlohmann::json run_distributed(const std::string& file, const Classified& cls, const Vec3& view,
+                               const ShearWarpOptions& o, Image& img) {
+  if (o.rle || !o.clip_depth || o.premultiplied || !o.opacity_correction)
+    throw InputError("shear-warp --platform: the parallel program takes pwsim's choices only (no --rle, "
+                     "--premultiplied, --no-opacity-correction or --no-depth-clip)");
+  Simulation sim(file);
+  if (!sim.mimd())
+    throw InputError("shear-warp --platform " + file + ": a MIMD platform is needed (the parallel "
+                     "shear-warp is an actor program per PE)");
+  FrameOptions fo;
+  fo.early_termination = o.termination;
+  MimdReport rep;
+  const FrameResult fr = render_shear_warp_mimd(sim, cls, view, fo, &rep);
+  img = fr.image;
+  return {{"file", file},
+          {"pes", sim.mimd_machine().pe_count()},
+          {"time_s",
+           {{"rotation", fr.rotation_s}, {"compositing", fr.compositing_s}, {"total", fr.rotation_s + fr.compositing_s}}},
+          {"messages", fr.sample_sends.messages},
+          {"bytes", fr.sample_sends.bytes},
+          {"busy_max_s", rep.busy_max_s},
+          {"busy_mean_s", rep.busy_mean_s}};
+}
+
+// The machine's part of the report: Lacroute's shared-memory formulation
+// on a bus platform, the distributed one on another, none without one.
+nlohmann::json run_on_platform(const ShearWarpArgs& a, const Classified& cls, const Vec3& view,
+                               const ShearWarpOptions& o, Image& img) {
+  nlohmann::json machine;
+  if (!a.platform.empty() && PlatformSpec::load(a.platform).bus()) {
+    Simulation sim(a.platform);
+    machine = run_smp(sim, a.platform, cls, view, o, a, img);
+  }
+  if (machine.is_null() && (a.scanlines_per_task != 1 || a.tile != 32))
+    throw InputError("shear-warp: --scanlines-per-task and --tile act only on a bus platform (--platform "
+                     "platforms/challenge-16.xml)");
+  if (!a.platform.empty() && machine.is_null())
+    machine = run_distributed(a.platform, cls, view, o, img);
+  return machine;
+}
+
+ShearWarpOptions options_of(const ShearWarpArgs& a) {
   ShearWarpOptions o;
   o.rle = a.rle;
   o.termination = a.termination;
   o.premultiplied = a.premultiplied;
   o.opacity_correction = !a.no_correction;
   o.clip_depth = !a.no_clip;
-  ShearWarpStats st;
-  Image img = shear_warp(cls, sc.view_deg, o, &st);
-  nlohmann::json machine;
-  if (!a.platform.empty() && PlatformSpec::load(a.platform).bus()) {
-    Simulation sim(a.platform);
-    machine = run_smp(sim, a.platform, cls, sc.view_deg, o, a, img);
-  }
-  if (machine.is_null() && (a.scanlines_per_task != 1 || a.tile != 32))
-    throw InputError("shear-warp: --scanlines-per-task and --tile act only on a bus platform (--platform "
-                     "platforms/challenge-16.xml)");
-  if (!a.platform.empty() && machine.is_null()) {
-    // The distributed-memory formulation on a MIMD platform (shear_warp_mimd.hpp).
-    if (o.rle || !o.clip_depth || o.premultiplied || !o.opacity_correction)
-      throw InputError("shear-warp --platform: the parallel program takes pwsim's choices only (no --rle, "
-                       "--premultiplied, --no-opacity-correction or --no-depth-clip)");
-    Simulation sim(a.platform);
-    if (!sim.mimd())
-      throw InputError("shear-warp --platform " + a.platform + ": a MIMD platform is needed (the parallel "
-                       "shear-warp is an actor program per PE)");
-    FrameOptions fo;
-    fo.early_termination = o.termination;
-    MimdReport rep;
-    const FrameResult fr = render_shear_warp_mimd(sim, cls, sc.view_deg, fo, &rep);
-    img = fr.image;
-    machine = {{"file", a.platform},
-               {"pes", sim.mimd_machine().pe_count()},
-               {"time_s",
-                {{"rotation", fr.rotation_s}, {"compositing", fr.compositing_s},
-                 {"total", fr.rotation_s + fr.compositing_s}}},
-               {"messages", fr.sample_sends.messages},
-               {"bytes", fr.sample_sends.bytes},
-               {"busy_max_s", rep.busy_max_s},
-               {"busy_mean_s", rep.busy_mean_s}};
-  }
-  const ShearWarpFactors f = shear_warp_factors(cls.dims, sc.view_deg);
-  nlohmann::json out{{"pwsim_version", version()},
-                     {"volume", {{"source", sc.volume_source}, {"dims", cls.dims}}},
-                     {"view_deg", sc.view_deg},
-                     {"factors", factors_json(f)},
-                     {"options",
-                      {{"rle", o.rle},
-                       {"early_termination", o.termination},
-                       {"opacity_correction", o.opacity_correction},
-                       {"resampling", o.premultiplied ? "premultiplied" : "separate"},
-                       {"clip_depth", o.clip_depth}}},
-                     {"work",
-                      {{"samples", st.samples},
-                       {"skipped_by_rle", st.skipped_by_rle},
-                       {"skipped_by_termination", st.terminated},
-                       {"warp_pixels", st.warp_pixels}}},
-                     {"image", {{"width", img.width()}, {"height", img.height()}, {"float_digest", image_digest(img)}}},
-                     {"wall_s", st.wall_s},
-                     {"machine", machine},
-                     {"command_line", command_line()}};
-  if (!a.no_reference) {
-    const Image ref = raycast(cls, sc.view_deg, filter_name(sc.render.filter));
-    const ImageComparison cmp = compare_images(img, ref);
-    out["image"]["rmse_vs_reference"] = cmp.rmse_8bit;
-    out["image"]["psnr_db_vs_reference"] = std::isfinite(cmp.psnr_8bit_db) ? cmp.psnr_8bit_db : 999.0;
-    out["image"]["max_abs_diff_vs_reference"] = cmp.max_abs_diff_float;
-  }
-  if (!a.image.empty()) {
-    write_image(img, a.image);
-    out["image"]["file"] = a.image;
-  }
-  if (!a.json.empty())
-    write_file_atomically(a.json, out.dump(2) + "\n");
+  return o;
+}
+
+nlohmann::json report_json(const Scene& sc, const Classified& cls, const ShearWarpFactors& f, const ShearWarpOptions& o,
+                           const ShearWarpStats& st, const Image& img, const nlohmann::json& machine) {
+  return {{"pwsim_version", version()},
+          {"volume", {{"source", sc.volume_source}, {"dims", cls.dims}}},
+          {"view_deg", sc.view_deg},
+          {"factors", factors_json(f)},
+          {"options",
+           {{"rle", o.rle},
+            {"early_termination", o.termination},
+            {"opacity_correction", o.opacity_correction},
+            {"resampling", o.premultiplied ? "premultiplied" : "separate"},
+            {"clip_depth", o.clip_depth}}},
+          {"work",
+           {{"samples", st.samples},
+            {"skipped_by_rle", st.skipped_by_rle},
+            {"skipped_by_termination", st.terminated},
+            {"warp_pixels", st.warp_pixels}}},
+          {"image", {{"width", img.width()}, {"height", img.height()}, {"float_digest", image_digest(img)}}},
+          {"wall_s", st.wall_s},
+          {"machine", machine},
+          {"command_line", command_line()}};
+}
+
+void print_summary(const ShearWarpArgs& a, const Scene& sc, const ShearWarpFactors& f, const ShearWarpStats& st,
+                   const nlohmann::json& out) {
+  const nlohmann::json& machine = out["machine"];
   const Vec3& v = sc.view_deg;
   std::printf("pwsim %s shear-warp: %s, view %g,%g,%g: principal axis %c, intermediate %ux%u, %llu samples "
               "(%llu skipped by RLE, %llu by termination)\n",
@@ -196,6 +188,41 @@ int run(const ShearWarpArgs& a) {
   if (!a.no_reference)
     std::printf("  vs ray caster: RMSE(8-bit) %.4f, PSNR %.1f dB\n", out["image"]["rmse_vs_reference"].get<double>(),
                 out["image"]["psnr_db_vs_reference"].get<double>());
+}
+
+int run(const ShearWarpArgs& a) {
+  Scene sc = load_scene(a.scene, a.sets);
+  if (!a.volume.empty())
+    sc.volume_source = a.volume;
+  if (sc.volume_source.empty())
+    throw InputError("shear-warp: give --scene FILE or --volume NAME (or --set volume.source=NAME)");
+  if (!a.view.empty())
+    sc.view_deg = parse_view(a.view, "--view");
+  if (!a.image.empty())
+    check_image_name(a.image);
+  check_writable(a.json);
+  const Volume vol = load_scene_volume(sc);
+  const Classified cls = classify(vol, sc.opacity, sc.intensity, sc.shading);
+  const ShearWarpOptions o = options_of(a);
+  ShearWarpStats st;
+  Image img = shear_warp(cls, sc.view_deg, o, &st);
+  const nlohmann::json machine = run_on_platform(a, cls, sc.view_deg, o, img);
+  const ShearWarpFactors f = shear_warp_factors(cls.dims, sc.view_deg);
+  nlohmann::json out = report_json(sc, cls, f, o, st, img, machine);
+  if (!a.no_reference) {
+    const Image ref = raycast(cls, sc.view_deg, filter_name(sc.render.filter));
+    const ImageComparison cmp = compare_images(img, ref);
+    out["image"]["rmse_vs_reference"] = cmp.rmse_8bit;
+    out["image"]["psnr_db_vs_reference"] = std::isfinite(cmp.psnr_8bit_db) ? cmp.psnr_8bit_db : 999.0;
+    out["image"]["max_abs_diff_vs_reference"] = cmp.max_abs_diff_float;
+  }
+  if (!a.image.empty()) {
+    write_image(img, a.image);
+    out["image"]["file"] = a.image;
+  }
+  if (!a.json.empty())
+    write_file_atomically(a.json, out.dump(2) + "\n");
+  print_summary(a, sc, f, st, out);
   return exit_after_outputs(0);
 }
 
