@@ -225,6 +225,31 @@ Voxel2 sample_region(const PeBlocks& blk, const Layout& L, const HeldNode& hn, c
   return sample_region_by(FromBlocks{blk, L}, L.vol, hn, sp, f);
 }
 
+void prefetch_node_point(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, const HeldNode& hn) {
+  if (hn.node.voxels() == 1)
+    __builtin_prefetch(
+        &ss_of_voxel[linear_index(L.vol, uint32_t(hn.origin[0]), uint32_t(hn.origin[1]), uint32_t(hn.origin[2]))]);
+}
+
+void prefetch_region(const PeBlocks& blk, const Layout& L, const SamplePoint& sp, Filter f) {
+  if (!sp.inside)
+    return;
+  const auto a = tap_voxel(sp, f, 0);
+  if (!in_volume(L.vol, a))
+    return;
+  const LocalBlock& ob = blk[L.pe_of_point(uint32_t(a[0]), uint32_t(a[1]), uint32_t(a[2]))];
+  const size_t first = ob.index(a[0], a[1], a[2]);
+  const int n = taps_per_axis(f);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y) {
+      const size_t i = first + size_t(z * ob.stride[1] + y * ob.stride[0]);
+      if (ob.codes)
+        __builtin_prefetch(ob.codes + i);
+      else
+        __builtin_prefetch(ob.data + i);
+    }
+}
+
 std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v) {
   const uint32_t sz = hn.node.size;
   return {uint32_t(hn.origin[0]) + v % sz, uint32_t(hn.origin[1]) + (v / sz) % sz,

@@ -103,6 +103,14 @@ void order_by_size(std::vector<HeldNode>& nodes);
 Voxel2 sample_region(const Classified& c, const HeldNode& hn, const SamplePoint& sp, Filter f);
 // The same from the PE blocks, as node_value(blk, L, hn) reads them.
 Voxel2 sample_region(const PeBlocks& blk, const Layout& L, const HeldNode& hn, const SamplePoint& sp, Filter f);
+// Asks the cache for the assignment's entry that node_sample_point(L, R,
+// ctr, ss_of_voxel, hn, f) will read (a one-voxel node's); a hint only.
+void prefetch_node_point(const Layout& L, const std::vector<uint32_t>& ss_of_voxel, const HeldNode& hn);
+// Asks the cache for the rows of the PE blocks that sample_region(blk, L,
+// hn, sp, f) will read (its taps' rows in the block that owns its first
+// tap), so that a loop over many PEs' samples waits for several at once.
+// Reads nothing; a hint only.
+void prefetch_region(const PeBlocks& blk, const Layout& L, const SamplePoint& sp, Filter f);
 // Global coordinates of the node's v-th voxel, x fastest.
 std::array<uint32_t, 3> node_voxel(const HeldNode& hn, uint32_t v);
 

@@ -150,7 +150,10 @@ void OctreeFrame::sample_nodes(uint32_t* max_k) {
   const TapBlock& taps = gather_corners(m_, L_, blk_, own_, filter_, &r_.remote_fetches, gather_);
   m_.compute_all(sample_cycles(k_, opt_), active_, "resample");
   for_parts(team_.get(), act_.size(), least, [this, &taps](size_t lo, size_t hi) {
+    constexpr size_t ahead = 8; // samples whose block rows are asked for before they are read
     for (size_t k = lo; k < hi; ++k) {
+      if (k + ahead < hi && carried_[act_[k + ahead]])
+        prefetch_region(blk_, L_, sp_[act_[k + ahead]], filter_);
       const uint32_t p = act_[k];
       value_.one[p] = carried_[p] ? sample_region(blk_, L_, cur_[k], sp_[p], filter_)
                                   : interpolate(sp_[p], taps.of(p), filter_);
@@ -162,7 +165,10 @@ void OctreeFrame::sample_nodes(uint32_t* max_k) {
 // the halo'd block (fetching beyond it); moved nodes from the voxels they
 // brought where those suffice, else as own nodes do.
 void OctreeFrame::sample_node_points(uint32_t lo, uint32_t hi) {
+  constexpr uint32_t ahead = 8; // nodes whose assignment entry is asked for before it is read
   for (uint32_t k = lo; k < hi; ++k) {
+    if (k + ahead < hi)
+      prefetch_node_point(L_, asg_.ss_of_voxel, cur_[k + ahead]);
     const uint32_t p = act_[k];
     const HeldNode& hn = cur_[k];
     sp_[p] = node_sample_point(L_, R_, ctr_, asg_.ss_of_voxel, hn, filter_);
