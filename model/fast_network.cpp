@@ -118,7 +118,7 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
         continue; // replaced by a later solve
       for (uint32_t k = f.first; k < f.first + f.count; ++k)
         seeds.push_back(route_[k]);
-      below = std::min(below, f.rate * f.penalty); // its level
+      below = std::min({below, f.rate * f.penalty, f.level}); // its level
       finish(id, clock_);
       ended(id, clock_);
     }
@@ -154,158 +154,180 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
   }
 }
 
-void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
-  // Frozen: a flow whose level (rate x penalty) is below `below` (by more
-  // than rounding); a new flow never is.
-  const double freeze = below * (1 - 1e-12);
-  const auto frozen = [&](const Flow& f) { return f.rate >= 0 && f.rate * f.penalty < freeze; };
-  // The component: the flows on the seed links, and those reachable from
-  // them through contended links; the contended links among them.
-  ++mark_;
-  comp_links_.clear();
-  comp_flows_.clear();
-  stack_.clear();
-  const auto visit_link = [&](uint32_t li) {
-    if (links_[li].mark != mark_) {
-      links_[li].mark = mark_;
-      stack_.push_back(li);
-    }
-  };
-  for (const uint32_t l : seed_links)
-    visit_link(l);
-  while (!stack_.empty()) {
-    const uint32_t li = stack_.back();
-    stack_.pop_back();
-    const Link& here = links_[li];
-    const bool coupling = contended(here);
-    if (coupling)
-      comp_links_.push_back(li);
-    for (const uint32_t id : here.flows) {
-      Flow& f = flows_[id];
-      if (f.mark == mark_ || frozen(f))
-        continue;
-      f.mark = mark_;
-      comp_flows_.push_back(id);
-      for (uint32_t k = f.first; k < f.first + f.count; ++k)
-        if (contended(links_[route_[k]]))
-          visit_link(route_[k]);
-    }
-  }
-  if (comp_flows_.empty())
+void FastNetwork::track(uint32_t id) {
+  Flow& f = flows_[id];
+  f.mark = mark_;
+  bring(f);
+  f.was = f.rate;
+  f.rate = -1; // unfixed
+  tracked_.push_back(id);
+  bool limited = false; // by a contended link
+  for (uint32_t k = f.first; k < f.first + f.count && !limited; ++k)
+    limited = contended(links_[route_[k]]);
+  if (!limited) { // no link can fill before its bound
+    fix(id, f.bound, f.bound * f.penalty, no_link);
     return;
-  ++solves_;
-  flows_solved_ += comp_flows_.size();
+  }
+  if (f.bound < never)
+    bounded_.emplace_back(f.bound * f.penalty, id), std::push_heap(bounded_.begin(), bounded_.end(), std::greater<>());
+  if (f.was >= 0 && f.by != no_link) // where the last solve fixed it
+    olds_.emplace_back(f.level, id), std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
+}
 
-  // Progressive filling: lambda grows; flow f runs at lambda / penalty_f.
-  using Level = std::pair<double, uint64_t>; // lambda, link << 32 | version
-  std::vector<Level> levels;
-  levels.reserve(comp_links_.size());
-  const auto level_of = [](const Link& l) { return std::max(0.0, l.left) / l.weights; };
-  for (const uint32_t li : comp_links_) {
-    Link& l = links_[li];
-    l.left = l.capacity;
-    l.weights = 0;
-    l.unfixed = 0;
-    for (const uint32_t id : l.flows) {
-      const Flow& f = flows_[id];
-      if (f.mark != mark_) { // frozen: its rate stays
-        l.left -= f.rate;
-      } else {
-        l.weights += 1.0 / f.penalty;
-        ++l.unfixed;
-      }
+void FastNetwork::make_dirty(uint32_t li) {
+  Link& l = links_[li];
+  if (l.mark == mark_)
+    return;
+  l.mark = mark_;
+  const double at = std::max(lambda_, floor_);
+  const bool fills = contended(l);
+  l.left = l.capacity;
+  l.weights = 0;
+  l.unfixed = 0;
+  for (size_t i = 0; i < l.flows.size(); ++i) { // track() leaves l.flows as it is
+    const uint32_t id = l.flows[i];
+    Flow& f = flows_[id];
+    // A flow not followed yet is fixed at its rate if the last solve fixed
+    // it below the current level; otherwise it is followed from now on.
+    if (f.mark != mark_ && !(f.level < at))
+      track(id);
+    if (f.rate >= 0) {
+      l.left -= f.rate;
+    } else {
+      l.weights += 1.0 / f.penalty;
+      ++l.unfixed;
     }
-    l.solving = mark_;
+  }
+  if (fills && l.unfixed > 0) {
     ++l.version;
-    levels.emplace_back(level_of(l), uint64_t{li} << 32 | l.version);
+    full_.emplace(std::max(0.0, l.left) / l.weights, uint64_t{li} << 32 | l.version);
   }
-  std::priority_queue<Level, std::vector<Level>, std::greater<>> full(std::greater<>(), std::move(levels));
-  bounded_.clear();
-  for (const uint32_t id : comp_flows_) {
-    Flow& f = flows_[id];
-    bring(f);
-    bool limited = false; // by a contended link
-    for (uint32_t k = f.first; k < f.first + f.count && !limited; ++k)
-      limited = links_[route_[k]].solving == mark_;
-    f.was = f.rate;
-    f.rate = limited ? -1 : f.bound; // -1: unfixed
-    if (limited && f.bound < never)
-      bounded_.emplace_back(f.bound * f.penalty, id);
-  }
-  // The bounds as a heap (most are never reached: a link fixes their flows first).
-  std::make_heap(bounded_.begin(), bounded_.end(), std::greater<>());
-  double lambda = 0;
-  // Fixing a flow takes its rate from its links. A link's level only rises
-  // as its flows are fixed at lambda (at most its level): its entry in
-  // `full` stays a lower bound, brought up to date when it comes to the top.
-  const auto fix = [&](uint32_t id, double rate) {
-    Flow& f = flows_[id];
-    f.rate = rate;
-    const double w = 1.0 / f.penalty;
-    for (uint32_t k = f.first; k < f.first + f.count; ++k) {
-      Link& l = links_[route_[k]];
-      if (l.solving != mark_)
-        continue; // not contended: it limits nothing
-      l.left -= rate;
+}
+
+void FastNetwork::fix(uint32_t id, double rate, double level, uint32_t by) {
+  Flow& f = flows_[id];
+  // A rate as it was (to rounding) is kept as it was: its links fill as before.
+  const bool same = f.was >= 0 && std::abs(rate - f.was) <= f.was * 1e-12;
+  f.rate = same ? f.was : rate;
+  f.level = level;
+  f.by = by;
+  const double w = 1.0 / f.penalty;
+  for (uint32_t k = f.first; k < f.first + f.count; ++k) {
+    const uint32_t li = route_[k];
+    Link& l = links_[li];
+    if (l.mark == mark_) {
+      if (!contended(l))
+        continue; // it never fills
+      l.left -= f.rate;
       l.weights -= w;
       --l.unfixed;
       ++l.version;
+      if (l.unfixed > 0) {
+        if (!(l.weights > 0)) { // rounding: sum the unfixed again
+          l.weights = 0;
+          for (const uint32_t o : l.flows)
+            if (flows_[o].rate < 0)
+              l.weights += 1.0 / flows_[o].penalty;
+        }
+        full_.emplace(std::max(0.0, l.left) / l.weights, uint64_t{li} << 32 | l.version);
+      }
+    } else if (!same && contended(l)) {
+      make_dirty(li); // it counts f at its new rate
     }
-  };
+  }
+}
+
+void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
+  ++mark_;
+  tracked_.clear();
+  bounded_.clear();
+  olds_.clear();
+  full_ = {};
+  lambda_ = 0;
+  // The flows fixed below `below` (by more than rounding) keep their rates.
+  floor_ = below < never ? below * (1 - 1e-12) : std::numeric_limits<double>::max();
+  // The flows that joined are followed from the start.
+  for (const uint32_t li : seed_links)
+    for (const uint32_t id : links_[li].flows)
+      if (flows_[id].mark != mark_ && flows_[id].rate < 0)
+        track(id);
+  for (const uint32_t li : seed_links)
+    make_dirty(li);
+  // Progressive filling over the dirty links: lambda grows; flow f runs at
+  // lambda / penalty_f. The next event is the lowest of a dirty link's
+  // level (kept up to date in full_ by its version), a followed flow's
+  // bound, and a followed flow's old level (where the last solve fixed it).
   for (;;) {
-    while (!full.empty()) { // the lowest link, its level up to date
-      const uint64_t key = full.top().second;
-      Link& l = links_[key >> 32];
-      if (l.unfixed == 0) {
-        full.pop();
-        continue;
-      }
-      if (l.version == static_cast<uint32_t>(key))
+    while (!full_.empty()) {
+      const uint64_t key = full_.top().second;
+      const Link& l = links_[key >> 32];
+      if (l.unfixed > 0 && l.version == static_cast<uint32_t>(key))
         break;
-      full.pop();
-      if (!(l.weights > 0)) { // rounding: sum the unfixed again
-        l.weights = 0;
-        for (const uint32_t o : l.flows)
-          if (flows_[o].rate < 0)
-            l.weights += 1.0 / flows_[o].penalty;
-      }
-      full.emplace(level_of(l), (key >> 32) << 32 | l.version);
+      full_.pop();
     }
-    if (full.empty())
-      break; // every link's flows are fixed, and so every flow a link limits
     while (!bounded_.empty() && flows_[bounded_.front().second].rate >= 0) {
       std::pop_heap(bounded_.begin(), bounded_.end(), std::greater<>());
       bounded_.pop_back();
     }
-    const double by_link = full.top().first;
+    while (!olds_.empty() && flows_[olds_.front().second].rate >= 0) {
+      std::pop_heap(olds_.begin(), olds_.end(), std::greater<>());
+      olds_.pop_back();
+    }
+    const double by_link = full_.empty() ? never : full_.top().first;
     const double by_bound = bounded_.empty() ? never : bounded_.front().first;
-    if (!bounded_.empty() && by_bound <= by_link) {
+    const double by_old = olds_.empty() ? never : olds_.front().first;
+    if (full_.empty() && bounded_.empty() && olds_.empty())
+      break;
+    if (!bounded_.empty() && by_bound <= by_link && by_bound <= by_old) {
       const uint32_t id = bounded_.front().second;
       std::pop_heap(bounded_.begin(), bounded_.end(), std::greater<>());
       bounded_.pop_back();
-      lambda = std::max(lambda, by_bound);
-      fix(id, flows_[id].bound);
+      lambda_ = std::max(lambda_, by_bound);
+      fix(id, flows_[id].bound, by_bound, no_link);
       continue;
     }
-    const uint32_t li = static_cast<uint32_t>(full.top().second >> 32);
-    full.pop();
-    lambda = std::max(lambda, by_link); // rounding never lowers the level
+    if (!olds_.empty() && by_old <= by_link) {
+      const uint32_t id = olds_.front().second;
+      std::pop_heap(olds_.begin(), olds_.end(), std::greater<>());
+      olds_.pop_back();
+      lambda_ = std::max(lambda_, by_old);
+      Flow& f = flows_[id];
+      const Link& was_by = links_[f.by];
+      if (was_by.mark != mark_ && contended(was_by)) { // its link fills as before
+        fix(id, f.was, f.level, f.by);
+        continue;
+      }
+      // Its link fills elsewhere: its rate may differ, and so may its links'.
+      bool limited = false;
+      for (uint32_t k = f.first; k < f.first + f.count; ++k) {
+        make_dirty(route_[k]);
+        limited = limited || contended(links_[route_[k]]);
+      }
+      if (!limited)
+        fix(id, f.bound, f.bound * f.penalty, no_link);
+      continue;
+    }
+    const uint32_t li = static_cast<uint32_t>(full_.top().second >> 32);
+    full_.pop();
+    lambda_ = std::max(lambda_, by_link); // rounding never lowers the level
     Link& l = links_[li];
-    for (size_t i = 0; i < l.flows.size(); ++i) { // fix() leaves l.flows as it is
+    for (size_t i = 0; i < l.flows.size() && l.unfixed > 0; ++i) { // fix() leaves l.flows as it is
       const uint32_t id = l.flows[i];
       if (flows_[id].rate < 0)
-        fix(id, std::min(flows_[id].bound, lambda / flows_[id].penalty));
+        fix(id, std::min(flows_[id].bound, lambda_ / flows_[id].penalty), lambda_, li);
     }
   }
-  for (const uint32_t id : comp_flows_) {
+  if (tracked_.empty())
+    return;
+  ++solves_;
+  flows_solved_ += tracked_.size();
+  for (const uint32_t id : tracked_) {
     Flow& f = flows_[id];
     f.since = clock_;
-    // A rate the solve left as it was (to rounding) keeps its end, and the
-    // end's entry in ends_ stays good.
-    if (f.was > 0 && f.end < never && std::abs(f.rate - f.was) <= f.was * 1e-12) {
-      f.rate = f.was;
+    // A rate the solve left as it was keeps its end, and the end's entry in
+    // ends_ stays good.
+    if (f.was > 0 && f.end < never && f.rate == f.was)
       continue;
-    }
     f.end = f.rate > 0 ? clock_ + f.remaining / f.rate : never;
     if (f.end < never)
       ends_.emplace(f.end, id);

@@ -9,19 +9,24 @@
 // unfixed flow f runs at lambda / penalty_f as lambda grows, a flow is fixed
 // at its bound when lambda reaches bound_f x penalty_f, and the flows of a
 // link are fixed when the link is full. The rates are solved again whenever
-// a flow joins or ends, as SimGrid's solver does. Only the flows that share
-// links, directly or through others, with a flow that joined or ended are
-// solved again (a connected component of the flow-link graph): the others
-// keep their rates, as they would in a whole solve. A link whose flows'
-// bounds sum to no more than its capacity can limit none of them (each
-// flow's bound is at most its narrowest link): it neither joins flows into
-// one component nor enters the solve.
+// a flow joins or ends, as SimGrid's solver does, and incrementally: the
+// re-solve replays progressive filling from the lowest level the change can
+// touch, and follows only the links whose filling can differ from the last
+// solve's ("dirty": a link of a flow that joined or ended, or of a flow
+// whose rate, or the level it is fixed at, turns out different). A flow
+// whose links all stay as they were is fixed where it was, at its rate:
+// the last solve's link that fixed it fills at the same level, since every
+// flow on it was fixed before at the same rate. The rates are the whole
+// re-solve's (to rounding; a rate within 1e-12 of its old one is kept). A
+// link whose flows' bounds sum to no more than its capacity can limit none
+// of them (each flow's bound is at most its narrowest link): it never fills.
 //
 // No SimGrid, no clock of its own beyond the times it is given: the caller
 // (MimdMachine) runs it up to its simulation's clock and wakes whoever waits
 // for a flow that has ended.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -58,6 +63,11 @@ public:
   void advance_to(double t, const std::function<void(uint32_t, double)>& ended);
 
   bool ended(uint32_t flow) const { return flows_[flow].state == State::ended; }
+  // A flow's rate in bytes/s since the last event (active flows; 0 before
+  // it joins or after it ends).
+  double rate(uint32_t flow) const {
+    return flows_[flow].state == State::active ? std::max(0.0, flows_[flow].rate) : 0.0;
+  }
   double end_s(uint32_t flow) const { return flows_[flow].end; }
   double clock() const { return clock_; }
   size_t flow_count() const { return flows_.size(); }
@@ -70,14 +80,17 @@ public:
 
 private:
   enum class State : uint8_t { waiting, active, ended };
+  static constexpr uint32_t no_link = std::numeric_limits<uint32_t>::max();
   struct Flow {
     double remaining = 0, rate = 0, since = 0; // bytes left at `since`, at `rate`
     double end = never;                        // when it ends at its rate (ended: when it did)
     double penalty = 1, bound = never, join = 0;
     double was = -1;                           // solve(): its rate before (-1: none)
+    double level = 0;                          // the level it was fixed at (lambda, or bound x penalty)
+    uint32_t by = no_link;                     // the link that fixed it (no_link: its bound)
     uint32_t first = 0, count = 0; // its links in route_ / slot_
     uint32_t active_at = 0;        // its place in active_
-    uint32_t mark = 0;             // solve(): the component it was visited in
+    uint32_t mark = 0;             // solve(): the solve that follows it (its links differ)
     State state = State::waiting;
   };
   struct Link {
@@ -87,16 +100,22 @@ private:
     double bounds = 0;           // the sum of their bounds: above the capacity, the link is contended
     // solve()'s scratch
     double left = 0, weights = 0;
-    uint32_t unfixed = 0, mark = 0, version = 0, solving = 0;
+    uint32_t unfixed = 0, mark = 0, version = 0; // mark: the solve it is dirty in
   };
 
   void activate(uint32_t f);
   void finish(uint32_t f, double at);
-  // Solves the rates of the flows connected to `seeds` (their links),
-  // those of levels (rate x penalty) below `below` left as they are: a flow
-  // that ends at level L, or joins where no flow can be fixed below L,
+  // Solves the rates again after the flows on `seed_links` changed (some
+  // joined or ended), the flows of levels below `below` left as they are: a
+  // flow that ends at level L, or joins where no link can fill below L,
   // changes nothing that progressive filling fixes below L.
   void solve(const std::vector<uint32_t>& seed_links, double below);
+  // solve()'s steps: follow a flow (its links' filling may differ), make a
+  // link dirty (its state recomputed from its flows at the current level),
+  // fix a flow at a rate (at a level, by a link or its bound).
+  void track(uint32_t id);
+  void make_dirty(uint32_t li);
+  void fix(uint32_t id, double rate, double level, uint32_t by);
   void bring(Flow& f) const; // f's remaining brought to clock_
   // A link whose flows' bounds fit in its capacity limits none of them and
   // couples none: the solve leaves it out.
@@ -115,8 +134,11 @@ private:
   uint32_t mark_ = 0;
   uint64_t solves_ = 0, flows_solved_ = 0;
   // solve()'s scratch
-  std::vector<uint32_t> comp_links_, comp_flows_, stack_;
-  std::vector<std::pair<double, uint32_t>> bounded_;
+  using Level = std::pair<double, uint64_t>; // a dirty link's level, link << 32 | version
+  std::priority_queue<Level, std::vector<Level>, std::greater<>> full_;
+  std::vector<uint32_t> tracked_;                 // the flows followed
+  std::vector<Due> bounded_, olds_;               // heaps: followed flows' bound levels, old levels
+  double lambda_ = 0, floor_ = 0;                 // the filling's level; no flow below floor_ changes
 };
 
 } // namespace pwsim

@@ -8,7 +8,9 @@
 // (torus-64: t3d-256 with torus_dims=4,4,2; fat-tree-16 and -64: cs2-256
 // with 4-ary fat_tree_parameters of 2 and 3 levels; dragonfly-64:
 // dragonfly-256 with dragonfly_parameters=2,1;2,1;4,1;4).
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -101,6 +103,104 @@ TEST(FastNetwork, ARejoinKeepsLowerFlowsAndTheirBandwidth) {
   EXPECT_NEAR(at[0], 2.0, 1e-12);
   EXPECT_NEAR(at[1], 2.0, 1e-12);
   EXPECT_NEAR(at[2], 1.1, 1e-12);
+}
+
+// The weighted max-min rates of `flows` (routes over links of `capacity`,
+// penalties, bounds), by plain progressive filling over every link: the
+// re-solves' rates must be these.
+static std::vector<double> max_min(const std::vector<double>& capacity, const std::vector<std::vector<uint32_t>>& route,
+                             const std::vector<double>& penalty, const std::vector<double>& bound,
+                             const std::vector<bool>& on) {
+  const size_t n = route.size();
+  std::vector<double> rate(n, -1);
+  for (size_t f = 0; f < n; ++f)
+    if (!on[f])
+      rate[f] = 0;
+  for (;;) {
+    double lambda = FastNetwork::never;
+    for (size_t f = 0; f < n; ++f)
+      if (rate[f] < 0)
+        lambda = std::min(lambda, bound[f] * penalty[f]);
+    if (lambda == FastNetwork::never)
+      break; // every flow fixed
+    for (size_t l = 0; l < capacity.size(); ++l) {
+      double left = capacity[l], weights = 0;
+      for (size_t f = 0; f < n; ++f)
+        if (on[f] && std::find(route[f].begin(), route[f].end(), l) != route[f].end())
+          (rate[f] < 0 ? weights : left) += rate[f] < 0 ? 1 / penalty[f] : -rate[f];
+      if (weights > 0)
+        lambda = std::min(lambda, std::max(0.0, left) / weights);
+    }
+    // Fix the flows of the links that fill at lambda, and those bounded there.
+    std::vector<size_t> fixing;
+    for (size_t f = 0; f < n; ++f) {
+      if (rate[f] >= 0)
+        continue;
+      bool fixed = bound[f] * penalty[f] <= lambda * (1 + 1e-12);
+      for (const uint32_t l : route[f]) {
+        double left = capacity[l], weights = 0;
+        for (size_t o = 0; o < n; ++o)
+          if (on[o] && std::find(route[o].begin(), route[o].end(), l) != route[o].end())
+            (rate[o] < 0 ? weights : left) += rate[o] < 0 ? 1 / penalty[o] : -rate[o];
+        fixed = fixed || std::max(0.0, left) / weights <= lambda * (1 + 1e-12);
+      }
+      if (fixed)
+        fixing.push_back(f);
+    }
+    for (const size_t f : fixing)
+      rate[f] = std::min(bound[f], lambda / penalty[f]);
+  }
+  return rate;
+}
+
+// The re-solves follow only the links whose filling can change: on random
+// flow sets (random routes over a few shared links, penalties, bounds,
+// joins and sizes, so that joins and ends come at every level), after every
+// event every active flow's rate equals plain progressive filling's over
+// all the flows within 1e-9 relative (rounding in sums of tens of rates,
+// and the 1e-12 within which a re-solve keeps a rate as it was).
+TEST(FastNetwork, IncrementalRatesEqualAWholeSolve) {
+  std::mt19937 random(12345);
+  std::uniform_real_distribution<double> unit(0, 1);
+  int checks = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const size_t links = 3 + trial % 8, flows = 10 + 3 * trial;
+    FastNetwork net;
+    std::vector<double> capacity(links);
+    for (size_t l = 0; l < links; ++l)
+      capacity[l] = 1 + 3 * unit(random);
+    for (const double c : capacity)
+      net.add_link(c);
+    std::vector<std::vector<uint32_t>> route(flows);
+    std::vector<double> penalty(flows), bound(flows), join(flows);
+    for (size_t f = 0; f < flows; ++f) {
+      const size_t hops = 1 + random() % std::min<size_t>(4, links);
+      while (route[f].size() < hops) {
+        const auto l = static_cast<uint32_t>(random() % links);
+        if (std::find(route[f].begin(), route[f].end(), l) == route[f].end())
+          route[f].push_back(l);
+      }
+      // A few penalties and bounds alike, so that levels tie as on a torus.
+      penalty[f] = trial % 3 == 0 ? 1 + random() % 2 : 0.5 + 2 * unit(random);
+      bound[f] = random() % 3 == 0 ? 0.2 + unit(random) : 10;
+      join[f] = random() % 2 == 0 ? 0 : 5 * unit(random);
+      net.add_flow(join[f], route[f], penalty[f], bound[f], 0.1 + 3 * unit(random));
+    }
+    for (double t = net.next_event(); t < FastNetwork::never; t = net.next_event()) {
+      net.advance_to(t, [](uint32_t, double) {});
+      std::vector<bool> on(flows);
+      for (size_t f = 0; f < flows; ++f)
+        on[f] = join[f] <= net.clock() && !net.ended(static_cast<uint32_t>(f));
+      const std::vector<double> want = max_min(capacity, route, penalty, bound, on);
+      for (size_t f = 0; f < flows; ++f)
+        if (on[f]) {
+          ASSERT_NEAR(net.rate(static_cast<uint32_t>(f)), want[f], 1e-9 * want[f])
+              << "trial " << trial << " flow " << f << " at " << net.clock();
+          ++checks;
+        }
+    }
+  }
+  EXPECT_GT(checks, 10000); // the events came, at every size
 }
 
 // Frames with the fast fidelity against the reference on the torus, the
