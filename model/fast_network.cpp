@@ -221,16 +221,7 @@ void FastNetwork::fix(uint32_t id, double rate, double level, uint32_t by) {
       l.left -= f.rate;
       l.weights -= w;
       --l.unfixed;
-      ++l.version;
-      if (l.unfixed > 0) {
-        if (!(l.weights > 0)) { // rounding: sum the unfixed again
-          l.weights = 0;
-          for (const uint32_t o : l.flows)
-            if (flows_[o].rate < 0)
-              l.weights += 1.0 / flows_[o].penalty;
-        }
-        full_.emplace(std::max(0.0, l.left) / l.weights, uint64_t{li} << 32 | l.version);
-      }
+      ++l.version; // its entry in full_ stays a lower bound (solve)
     } else if (!same && contended(l)) {
       make_dirty(li); // it counts f at its new rate
     }
@@ -258,12 +249,26 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
   // level (kept up to date in full_ by its version), a followed flow's
   // bound, and a followed flow's old level (where the last solve fixed it).
   for (;;) {
+    // A link's level only rises as its flows are fixed at lambda (at most
+    // its level): its entry stays a lower bound, brought up to date when it
+    // comes to the top.
     while (!full_.empty()) {
       const uint64_t key = full_.top().second;
-      const Link& l = links_[key >> 32];
-      if (l.unfixed > 0 && l.version == static_cast<uint32_t>(key))
+      Link& l = links_[key >> 32];
+      if (l.unfixed == 0) {
+        full_.pop();
+        continue;
+      }
+      if (l.version == static_cast<uint32_t>(key))
         break;
       full_.pop();
+      if (!(l.weights > 0)) { // rounding: sum the unfixed again
+        l.weights = 0;
+        for (const uint32_t o : l.flows)
+          if (flows_[o].rate < 0)
+            l.weights += 1.0 / flows_[o].penalty;
+      }
+      full_.emplace(std::max(0.0, l.left) / l.weights, (key >> 32) << 32 | l.version);
     }
     while (!bounded_.empty() && flows_[bounded_.front().second].rate >= 0) {
       std::pop_heap(bounded_.begin(), bounded_.end(), std::greater<>());
