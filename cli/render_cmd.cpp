@@ -429,7 +429,7 @@ void add_mimd_options(CLI::App& app, RenderArgs& a) {
   app.add_option("--seed", m.seed, "MIMD platforms: seed of the work-stealing victim choice (printed, in the report)")
       ->check(seed_number())
       ->capture_default_str();
-  const OptionScope every{true, std::nullopt, "MIMD platforms"};
+  const OptionScope every{true, std::nullopt, "MIMD platforms, permutation-warping variants"};
   const OptionScope stealing{true, Balancing::dynamic, "MIMD platforms, dynamically balanced variants"};
   a.scoped.emplace_back(app.add_option("--flush-records", m.flush_records,
                                        "MIMD platforms: samples a PE buffers per destination before it sends them")
@@ -474,7 +474,7 @@ void refuse_options_acting_nowhere(const RenderArgs& a) {
       const VariantInfo& v = find_variant(name);
       const bool family = !scope.mimd_only || mimd;
       const bool row = !scope.balancing || (v.octree && v.octree->balancing == *scope.balancing);
-      acts = acts || (family && row);
+      acts = acts || (family && row && v.paper_row()); // another algorithm's rows (shear-warp) read none of them
     }
     if (!acts)
       throw InputError("render: " + s->first->get_name() + " acts on no frame of this run (" +

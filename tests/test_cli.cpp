@@ -117,10 +117,16 @@ TEST(CliSettingScope, AnOptionActingOnNoFrameIsRefusedNamingWhereItActs) {
   expect_bad_input(t3d + "--variants 0,4 --steal-attempts 2",
                    "--steal-attempts acts on no frame of this run (variants 0,4");
   expect_bad_input(mp2 + "--variant 4 --balance-by work", "it acts on statically balanced variants");
+  // shear-warp's rows (another algorithm) read none of the MIMD program's options
+  expect_bad_input(t3d + "--variant shear-warp --flush-records 4",
+                   "--flush-records acts on no frame of this run (variant shear-warp on a MIMD platform, ");
+  expect_bad_input(t3d + "--variants shear-warp,shear-warp-rle --own-chunk 4",
+                   "): it acts on MIMD platforms, permutation-warping variants");
   const std::string ok = " --no-reference --report " + test::temp_dir("scope-options") + "/r.json ";
   const std::vector<std::string> taken{t3d + "--variants 4,dynamic --steal-chunk 4",
                                        t3d + "--variant 5 --balance-by work", mp2 + "--variant 5 --balance-by work",
-                                       t3d + "--variant 0 --seed 3 --own-chunk 2", mp2 + "--variant 0 --seed 3"};
+                                       t3d + "--variant 0 --seed 3 --own-chunk 2", mp2 + "--variant 0 --seed 3",
+                                       t3d + "--variants 0,shear-warp --flush-records 4"};
   for (const std::string& args : taken) {
     const auto r = test::run_command(pwsim_cmd(args + ok));
     EXPECT_EQ(r.exit_status, 0) << args << "\n" << r.err;

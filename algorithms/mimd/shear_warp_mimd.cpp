@@ -127,7 +127,7 @@ void refuse_unread_settings(const FrameOptions& o) {
                      : o.fetch_surrounding        ? "surrounding_voxels = \"fetched\" (it has no octree)"
                                                   : nullptr;
   if (what)
-    throw InputError(std::string("variant shear-warp takes no ") + what +
+    throw InputError(std::string("variant shear-warp has no use for ") + what +
                      "; it reads the scene's early_termination and shading only");
 }
 
