@@ -147,6 +147,9 @@ TEST(CliSettingScope, ASettingActingOnNoFrameIsRefusedNamingWhereItActs) {
   expect_bad_input("render --platform " + test::source_path("platforms/t3d-256.xml") +
                        " --volume box64 --variant 5 --slack 8",
                    "on SIMD platforms (none on this platform); leave it at its default, 4");
+  expect_bad_input(mp2 + "--variant 5 --static-balancing passes --slack 8",
+                   "render.slack = 8 acts on no frame of this run: static_balancing = \"passes\" balances in one "
+                   "round");
   const std::string scene = test::temp_dir("scope") + "/exact.toml";
   test::write_text(scene, "[volume]\nsource = \"box64\"\n[render]\nnode_sampling = \"exact\"\n");
   expect_bad_input("render --platform " + test::source_path("platforms/mp2-4096.xml") + " --scene " + scene +
@@ -155,7 +158,8 @@ TEST(CliSettingScope, ASettingActingOnNoFrameIsRefusedNamingWhereItActs) {
   const std::string mp1 = "render --platform " + test::source_path("platforms/mp1-1024.xml") +
                           " --volume box64 --no-reference --report " + test::temp_dir("scope") + "/r.json ";
   for (const std::string ok : {"--variants 0,1 --node-sampling exact", "--variant 0 --node-sampling centre",
-                               "--variant 0 --schedule natural"}) {
+                               "--variant 0 --schedule natural", "--variant 5 --static-balancing passes --slack 4",
+                               "--variant 5 --slack 8"}) {
     const auto r = test::run_command(pwsim_cmd(mp1 + ok));
     EXPECT_EQ(r.exit_status, 0) << ok << "\n" << r.err;
   }

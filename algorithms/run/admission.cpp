@@ -148,6 +148,13 @@ void refuse_settings_acting_nowhere(const PlatformSpec& spec, const Scene& scene
                      (here.empty() ? std::string(" (none on this platform)") : " (here: " + here + ")") +
                      "; leave it at its default, " + d.text(defaults));
   }
+  // The slack shapes the paper's one-at-a-time balancing only: the passes
+  // balance in one round from the loads' prefix sums.
+  if (scene.render.static_balancing == StaticBalancing::passes && scene.render.slack != defaults.slack)
+    throw InputError("render.slack = " + find_setting("slack")->text(scene.render) +
+                     " acts on no frame of this run: static_balancing = \"passes\" balances in one round from the "
+                     "loads' prefix sums, without a slack; leave it at its default, " +
+                     find_setting("slack")->text(defaults) + ", or choose static_balancing = \"serial\"");
 }
 
 namespace {
