@@ -168,10 +168,23 @@ void FastNetwork::track(uint32_t id) {
     fix(id, f.bound, f.bound * f.penalty, no_link);
     return;
   }
-  if (f.bound < never)
-    bounded_.emplace_back(f.bound * f.penalty, id), std::push_heap(bounded_.begin(), bounded_.end(), std::greater<>());
-  if (f.was >= 0 && f.by != no_link) // where the last solve fixed it
-    olds_.emplace_back(f.level, id), std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
+  // A flow the last solve fixed by a link is fixed there again, or from
+  // its old level on it is followed as a new one (solve): its bound, no
+  // lower than that level, counts from then.
+  if (f.was >= 0 && f.by != no_link) {
+    olds_.emplace_back(f.level, id);
+    std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
+  } else {
+    bind(id);
+  }
+}
+
+void FastNetwork::bind(uint32_t id) {
+  const Flow& f = flows_[id];
+  if (f.bound < never) {
+    bounded_.emplace_back(f.bound * f.penalty, id);
+    std::push_heap(bounded_.begin(), bounded_.end(), std::greater<>());
+  }
 }
 
 void FastNetwork::make_dirty(uint32_t li) {
@@ -310,6 +323,8 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
       }
       if (!limited)
         fix(id, f.bound, f.bound * f.penalty, no_link);
+      else
+        bind(id);
       continue;
     }
     const uint32_t li = static_cast<uint32_t>(full_.top().second >> 32);

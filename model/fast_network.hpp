@@ -114,6 +114,7 @@ private:
   // link dirty (its state recomputed from its flows at the current level),
   // fix a flow at a rate (at a level, by a link or its bound).
   void track(uint32_t id);
+  void bind(uint32_t id); // its bound among the events
   void make_dirty(uint32_t li);
   void fix(uint32_t id, double rate, double level, uint32_t by);
   void bring(Flow& f) const; // f's remaining brought to clock_
