@@ -205,7 +205,7 @@ void FastNetwork::make_dirty(uint32_t li) {
     if (f.mark != mark_ && !(f.level < at))
       track(id);
     if (f.rate >= 0) {
-      l.left -= f.rate;
+      l.left -= f.rate; // fixed below the level: it keeps its share of the link
     } else {
       l.weights += 1.0 / f.penalty;
       ++l.unfixed;
