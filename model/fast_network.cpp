@@ -9,6 +9,8 @@ namespace pwsim {
 uint32_t FastNetwork::add_link(double capacity) {
   if (!(capacity > 0))
     throw std::invalid_argument("FastNetwork: a link's capacity must be above 0");
+  if (links_.size() >= single_)
+    throw std::length_error("FastNetwork: too many links");
   links_.emplace_back();
   links_.back().capacity = capacity;
   return static_cast<uint32_t>(links_.size() - 1);
@@ -31,6 +33,8 @@ uint32_t FastNetwork::add_flow(double join_s, const std::vector<uint32_t>& route
     route_.push_back(l);
     route_pos_.push_back(0);
   }
+  if (flows_.size() >= single_)
+    throw std::length_error("FastNetwork: too many flows");
   const auto id = static_cast<uint32_t>(flows_.size());
   flows_.push_back(f);
   joins_.emplace(f.join, id);
@@ -171,12 +175,50 @@ void FastNetwork::track(uint32_t id) {
   // A flow the last solve fixed by a link is fixed there again, or from
   // its old level on it is followed as a new one (solve): its bound, no
   // lower than that level, counts from then.
-  if (f.was >= 0 && f.by != no_link) {
-    olds_.emplace_back(f.level, id);
-    std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
-  } else {
+  if (f.was >= 0 && f.by != no_link)
+    add_old(id);
+  else
     bind(id);
+}
+
+void FastNetwork::add_old(uint32_t id) {
+  // The flows a link fixed are fixed together at its level: one entry for
+  // the link's group, one for a flow whose level differs (rounding).
+  Flow& f = flows_[id];
+  Link& by = links_[f.by];
+  if (by.group_mark != mark_) {
+    by.group_mark = mark_;
+    by.group_level = f.level;
+    by.group_head = no_flow;
+    olds_.emplace_back(f.level, f.by);
+    std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
   }
+  if (f.level == by.group_level) {
+    f.next_old = by.group_head;
+    by.group_head = id;
+  } else {
+    olds_.emplace_back(f.level, id | single_);
+    std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
+  }
+}
+
+void FastNetwork::refix(uint32_t id) {
+  Flow& f = flows_[id];
+  const Link& was_by = links_[f.by];
+  if (was_by.mark != mark_ && contended(was_by)) { // its link fills as before
+    fix(id, f.was, f.level, f.by);
+    return;
+  }
+  // Its link fills elsewhere: its rate may differ, and so may its links'.
+  bool limited = false;
+  for (uint32_t k = f.first; k < f.first + f.count; ++k) {
+    make_dirty(route_[k]);
+    limited = limited || contended(links_[route_[k]]);
+  }
+  if (!limited)
+    fix(id, f.bound, f.bound * f.penalty, no_link);
+  else
+    bind(id);
 }
 
 void FastNetwork::bind(uint32_t id) {
@@ -287,10 +329,6 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
       std::pop_heap(bounded_.begin(), bounded_.end(), std::greater<>());
       bounded_.pop_back();
     }
-    while (!olds_.empty() && flows_[olds_.front().second].rate >= 0) {
-      std::pop_heap(olds_.begin(), olds_.end(), std::greater<>());
-      olds_.pop_back();
-    }
     const double by_link = full_.empty() ? never : full_.top().first;
     const double by_bound = bounded_.empty() ? never : bounded_.front().first;
     const double by_old = olds_.empty() ? never : olds_.front().first;
@@ -305,26 +343,22 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
       continue;
     }
     if (!olds_.empty() && by_old <= by_link) {
-      const uint32_t id = olds_.front().second;
+      const uint32_t key = olds_.front().second;
       std::pop_heap(olds_.begin(), olds_.end(), std::greater<>());
       olds_.pop_back();
       lambda_ = std::max(lambda_, by_old);
-      Flow& f = flows_[id];
-      const Link& was_by = links_[f.by];
-      if (was_by.mark != mark_ && contended(was_by)) { // its link fills as before
-        fix(id, f.was, f.level, f.by);
+      if (key & single_) {
+        if (flows_[key & ~single_].rate < 0)
+          refix(key & ~single_);
         continue;
       }
-      // Its link fills elsewhere: its rate may differ, and so may its links'.
-      bool limited = false;
-      for (uint32_t k = f.first; k < f.first + f.count; ++k) {
-        make_dirty(route_[k]);
-        limited = limited || contended(links_[route_[k]]);
-      }
-      if (!limited)
-        fix(id, f.bound, f.bound * f.penalty, no_link);
-      else
-        bind(id);
+      // A group: flows followed from now on at this link form a new one.
+      Link& l = links_[key];
+      uint32_t id = l.group_head;
+      l.group_mark = 0;
+      for (; id != no_flow; id = flows_[id].next_old)
+        if (flows_[id].rate < 0) // not fixed since it was followed
+          refix(id);
       continue;
     }
     const uint32_t li = static_cast<uint32_t>(full_.top().second >> 32);

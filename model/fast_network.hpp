@@ -91,6 +91,7 @@ private:
     uint32_t first = 0, count = 0; // its links in route_ / slot_
     uint32_t active_at = 0;        // its place in active_
     uint32_t mark = 0;             // solve(): the solve that follows it (its links differ)
+    uint32_t next_old = 0;         // solve(): the next flow of its fixing link's group (olds_)
     State state = State::waiting;
   };
   struct Link {
@@ -101,6 +102,11 @@ private:
     // solve()'s scratch
     double left = 0, weights = 0;
     uint32_t unfixed = 0, mark = 0, version = 0; // mark: the solve it is dirty in
+    // The followed flows it fixed at one level in the last solve, fixed
+    // again there together (olds_): the solve that gathers them, the level,
+    // the first of them (threaded through Flow::next_old).
+    uint32_t group_mark = 0, group_head = 0;
+    double group_level = 0;
   };
 
   void activate(uint32_t f);
@@ -117,6 +123,10 @@ private:
   void bind(uint32_t id); // its bound among the events
   void make_dirty(uint32_t li);
   void fix(uint32_t id, double rate, double level, uint32_t by);
+  // A followed flow at the level the last solve fixed it by a link: fixed
+  // there again if that link fills as before, followed on otherwise.
+  void refix(uint32_t id);
+  void add_old(uint32_t id);
   void bring(Flow& f) const; // f's remaining brought to clock_
   // A link whose flows' bounds fit in its capacity limits none of them and
   // couples none: the solve leaves it out.
@@ -138,7 +148,10 @@ private:
   using Level = std::pair<double, uint64_t>; // a dirty link's level, link << 32 | version
   std::priority_queue<Level, std::vector<Level>, std::greater<>> full_;
   std::vector<uint32_t> tracked_;                 // the flows followed
-  std::vector<Due> bounded_, olds_;               // heaps: followed flows' bound levels, old levels
+  // Heaps: followed flows' bound levels; old levels, each entry a link's
+  // group (its index) or a flow on its own (its index | single_).
+  std::vector<Due> bounded_, olds_;
+  static constexpr uint32_t single_ = 1u << 31, no_flow = std::numeric_limits<uint32_t>::max();
   double lambda_ = 0, floor_ = 0;                 // the filling's level; no flow below floor_ changes
 };
 
