@@ -82,18 +82,22 @@ private:
   enum class State : uint8_t { waiting, active, ended };
   static constexpr uint32_t no_link = std::numeric_limits<uint32_t>::max();
   struct Flow {
-    double remaining = 0, rate = 0, since = 0; // bytes left at `since`, at `rate`
-    double end = never;                        // when it ends at its rate (ended: when it did)
-    double penalty = 1, bound = never, join = 0;
-    double was = -1;                           // solve(): its rate before (-1: none)
+    // What a solve reads of every flow on a dirty link first, in 32 bytes.
+    double rate = 0;                           // since `since` (-1: unfixed in a solve)
     double level = 0;                          // the level it was fixed at (lambda, or bound x penalty)
+    double penalty = 1;
+    uint32_t mark = 0;                         // solve(): the solve that follows it (its links differ)
     uint32_t by = no_link;                     // the link that fixed it (no_link: its bound)
+    double was = -1;                           // solve(): its rate before (-1: none)
+    double bound = never, remaining = 0, since = 0; // bytes left at `since`, at `rate`
+    double end = never;                        // when it ends at its rate (ended: when it did)
+    double join = 0;
     uint32_t first = 0, count = 0; // its links in route_ / slot_
     uint32_t active_at = 0;        // its place in active_
-    uint32_t mark = 0;             // solve(): the solve that follows it (its links differ)
     uint32_t next_old = 0;         // solve(): the next flow of its fixing link's group (olds_)
     State state = State::waiting;
   };
+
   struct Link {
     double capacity = 0;
     std::vector<uint32_t> flows; // active flows on it
