@@ -72,6 +72,7 @@ void FastNetwork::activate(uint32_t id) {
     l.flows.push_back(id);
     l.slot.push_back(k);
     l.bounds += f.bound;
+    l.all_weights += 1.0 / f.penalty;
   }
   f.rate = -1; // not solved yet: never frozen
   if (f.count == 0) { // no shared link: its bound alone
@@ -96,6 +97,7 @@ void FastNetwork::finish(uint32_t id, double at) {
     l.flows.pop_back();
     l.slot.pop_back();
     l.bounds = l.flows.empty() ? 0 : l.bounds - f.bound;
+    l.all_weights = l.flows.empty() ? 0 : l.all_weights - 1.0 / f.penalty;
   }
   const uint32_t moved = active_.back();
   active_[f.active_at] = moved;
@@ -135,12 +137,11 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
       for (uint32_t k = f.first; k < f.first + f.count; ++k) {
         seeds.push_back(route_[k]);
         const Link& l = links_[route_[k]];
-        if (contended(l)) {
-          double weights = 0;
-          for (const uint32_t o : l.flows)
-            weights += 1.0 / flows_[o].penalty;
-          lowest = std::min(lowest, l.capacity / weights);
-        }
+        // The level at which it fills if no flow on it were fixed before:
+        // its weights kept as sums carry rounding, and 1e-9 more of them
+        // only lowers the level (a flow followed more, none less).
+        if (contended(l))
+          lowest = std::min(lowest, l.capacity / (l.all_weights * (1 + 1e-9)));
       }
       below = std::min(below, lowest);
     }
@@ -392,6 +393,7 @@ void FastNetwork::clear_flows() {
   for (Link& l : links_) {
     l.flows.clear();
     l.slot.clear();
+    l.bounds = l.all_weights = 0;
   }
   flows_.clear();
   route_.clear();

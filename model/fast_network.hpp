@@ -103,6 +103,7 @@ private:
     std::vector<uint32_t> flows; // active flows on it
     std::vector<uint32_t> slot;  // their entry in route_
     double bounds = 0;           // the sum of their bounds: above the capacity, the link is contended
+    double all_weights = 0;      // the sum of their weights (1 / penalty), kept as they join and end
     // solve()'s scratch
     double left = 0, weights = 0;
     uint32_t unfixed = 0, mark = 0, version = 0; // mark: the solve it is dirty in
