@@ -21,8 +21,9 @@ uint32_t FastNetwork::add_flow(double join_s, const std::vector<uint32_t>& route
   if (!(penalty > 0) || !(bound > 0) || !(bytes >= 0))
     throw std::invalid_argument("FastNetwork: a flow needs a penalty and a bound above 0 and bytes at least 0");
   Flow f;
+  Hot h;
   f.remaining = bytes;
-  f.penalty = penalty;
+  h.penalty = penalty;
   f.bound = bound;
   f.join = std::max(join_s, clock_);
   f.first = static_cast<uint32_t>(route_.size());
@@ -37,6 +38,7 @@ uint32_t FastNetwork::add_flow(double join_s, const std::vector<uint32_t>& route
     throw std::length_error("FastNetwork: too many flows");
   const auto id = static_cast<uint32_t>(flows_.size());
   flows_.push_back(f);
+  hot_.push_back(h);
   joins_.emplace(f.join, id);
   return id;
 }
@@ -53,15 +55,18 @@ double FastNetwork::next_event() {
   return std::min(e, j);
 }
 
-void FastNetwork::bring(Flow& f) const {
-  if (f.since < clock_ && f.rate > 0) {
-    f.remaining = std::max(0.0, f.remaining - f.rate * (clock_ - f.since));
+void FastNetwork::bring(uint32_t id) {
+  Flow& f = flows_[id];
+  const Hot& h = hot_[id];
+  if (f.since < clock_ && h.rate > 0) {
+    f.remaining = std::max(0.0, f.remaining - h.rate * (clock_ - f.since));
     f.since = clock_;
   }
 }
 
 void FastNetwork::activate(uint32_t id) {
   Flow& f = flows_[id];
+  Hot& h = hot_[id];
   f.state = State::active;
   f.since = clock_;
   f.active_at = static_cast<uint32_t>(active_.size());
@@ -72,18 +77,19 @@ void FastNetwork::activate(uint32_t id) {
     l.flows.push_back(id);
     l.slot.push_back(k);
     l.bounds += f.bound;
-    l.all_weights += 1.0 / f.penalty;
+    l.all_weights += 1.0 / h.penalty;
   }
-  f.rate = -1; // not solved yet: never frozen
+  h.rate = -1; // not solved yet: never frozen
   if (f.count == 0) { // no shared link: its bound alone
-    f.rate = f.bound;
-    f.end = clock_ + f.remaining / f.rate;
+    h.rate = f.bound;
+    f.end = clock_ + f.remaining / h.rate;
     ends_.emplace(f.end, id);
   }
 }
 
 void FastNetwork::finish(uint32_t id, double at) {
   Flow& f = flows_[id];
+  Hot& h = hot_[id];
   f.state = State::ended;
   f.end = at;
   f.remaining = 0;
@@ -97,7 +103,7 @@ void FastNetwork::finish(uint32_t id, double at) {
     l.flows.pop_back();
     l.slot.pop_back();
     l.bounds = l.flows.empty() ? 0 : l.bounds - f.bound;
-    l.all_weights = l.flows.empty() ? 0 : l.all_weights - 1.0 / f.penalty;
+    l.all_weights = l.flows.empty() ? 0 : l.all_weights - 1.0 / h.penalty;
   }
   const uint32_t moved = active_.back();
   active_[f.active_at] = moved;
@@ -120,11 +126,12 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
       const auto [at, id] = ends_.top();
       ends_.pop();
       const Flow& f = flows_[id];
+      const Hot& h = hot_[id];
       if (f.state != State::active || f.end != at)
         continue; // replaced by a later solve
       for (uint32_t k = f.first; k < f.first + f.count; ++k)
         seeds.push_back(route_[k]);
-      below = std::min({below, f.rate * f.penalty, f.level}); // its level
+      below = std::min({below, h.rate * h.penalty, h.level}); // its level
       finish(id, clock_);
       ended(id, clock_);
     }
@@ -133,7 +140,8 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
       joins_.pop();
       activate(id);
       const Flow& f = flows_[id];
-      double lowest = f.bound * f.penalty; // no lower than its level will be
+      const Hot& h = hot_[id];
+      double lowest = f.bound * h.penalty; // no lower than its level will be
       for (uint32_t k = f.first; k < f.first + f.count; ++k) {
         seeds.push_back(route_[k]);
         const Link& l = links_[route_[k]];
@@ -161,22 +169,23 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
 
 void FastNetwork::track(uint32_t id) {
   Flow& f = flows_[id];
-  f.mark = mark_;
-  bring(f);
-  f.was = f.rate;
-  f.rate = -1; // unfixed
+  Hot& h = hot_[id];
+  h.mark = mark_;
+  bring(id);
+  f.was = h.rate;
+  h.rate = -1; // unfixed
   tracked_.push_back(id);
   bool limited = false; // by a contended link
   for (uint32_t k = f.first; k < f.first + f.count && !limited; ++k)
     limited = contended(links_[route_[k]]);
   if (!limited) { // no link can fill before its bound
-    fix(id, f.bound, f.bound * f.penalty, no_link);
+    fix(id, f.bound, f.bound * h.penalty, no_link);
     return;
   }
   // A flow the last solve fixed by a link is fixed there again, or from
   // its old level on it is followed as a new one (solve): its bound, no
   // lower than that level, counts from then.
-  if (f.was >= 0 && f.by != no_link)
+  if (f.was >= 0 && h.by != no_link)
     add_old(id);
   else
     bind(id);
@@ -186,28 +195,30 @@ void FastNetwork::add_old(uint32_t id) {
   // The flows a link fixed are fixed together at its level: one entry for
   // the link's group, one for a flow whose level differs (rounding).
   Flow& f = flows_[id];
-  Link& by = links_[f.by];
+  Hot& h = hot_[id];
+  Link& by = links_[h.by];
   if (by.group_mark != mark_) {
     by.group_mark = mark_;
-    by.group_level = f.level;
+    by.group_level = h.level;
     by.group_head = no_flow;
-    olds_.emplace_back(f.level, f.by);
+    olds_.emplace_back(h.level, h.by);
     std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
   }
-  if (f.level == by.group_level) {
+  if (h.level == by.group_level) {
     f.next_old = by.group_head;
     by.group_head = id;
   } else {
-    olds_.emplace_back(f.level, id | single_);
+    olds_.emplace_back(h.level, id | single_);
     std::push_heap(olds_.begin(), olds_.end(), std::greater<>());
   }
 }
 
 void FastNetwork::refix(uint32_t id) {
   Flow& f = flows_[id];
-  const Link& was_by = links_[f.by];
+  Hot& h = hot_[id];
+  const Link& was_by = links_[h.by];
   if (was_by.mark != mark_ && contended(was_by)) { // its link fills as before
-    fix(id, f.was, f.level, f.by);
+    fix(id, f.was, h.level, h.by);
     return;
   }
   // Its link fills elsewhere: its rate may differ, and so may its links'.
@@ -217,15 +228,16 @@ void FastNetwork::refix(uint32_t id) {
     limited = limited || contended(links_[route_[k]]);
   }
   if (!limited)
-    fix(id, f.bound, f.bound * f.penalty, no_link);
+    fix(id, f.bound, f.bound * h.penalty, no_link);
   else
     bind(id);
 }
 
 void FastNetwork::bind(uint32_t id) {
   const Flow& f = flows_[id];
+  const Hot& h = hot_[id];
   if (f.bound < never) {
-    bounded_.emplace_back(f.bound * f.penalty, id);
+    bounded_.emplace_back(f.bound * h.penalty, id);
     std::push_heap(bounded_.begin(), bounded_.end(), std::greater<>());
   }
 }
@@ -237,23 +249,26 @@ void FastNetwork::make_dirty(uint32_t li) {
   l.mark = mark_;
   const double at = std::max(lambda_, floor_);
   const bool fills = contended(l);
-  l.left = l.capacity;
-  l.weights = 0;
-  l.unfixed = 0;
-  for (size_t i = 0; i < l.flows.size(); ++i) { // track() leaves l.flows as it is
-    const uint32_t id = l.flows[i];
-    Flow& f = flows_[id];
+  // Summed in locals: track() changes no link of l's state (a flow it
+  // fixes at once has no contended link, and fix() leaves others alone).
+  double left = l.capacity, weights = 0;
+  uint32_t unfixed = 0;
+  for (const uint32_t id : l.flows) { // track() leaves l.flows as it is
+    const Hot& h = hot_[id];
     // A flow not followed yet is fixed at its rate if the last solve fixed
     // it below the current level; otherwise it is followed from now on.
-    if (f.mark != mark_ && !(f.level < at))
+    if (h.mark != mark_ && !(h.level < at))
       track(id);
-    if (f.rate >= 0) {
-      l.left -= f.rate; // fixed below the level: it keeps its share of the link
+    if (h.rate >= 0) {
+      left -= h.rate; // fixed below the level: it keeps its share of the link
     } else {
-      l.weights += 1.0 / f.penalty;
-      ++l.unfixed;
+      weights += 1.0 / h.penalty;
+      ++unfixed;
     }
   }
+  l.left = left;
+  l.weights = weights;
+  l.unfixed = unfixed;
   if (fills && l.unfixed > 0) {
     ++l.version;
     full_.emplace(std::max(0.0, l.left) / l.weights, uint64_t{li} << 32 | l.version);
@@ -262,19 +277,20 @@ void FastNetwork::make_dirty(uint32_t li) {
 
 void FastNetwork::fix(uint32_t id, double rate, double level, uint32_t by) {
   Flow& f = flows_[id];
+  Hot& h = hot_[id];
   // A rate as it was (to rounding) is kept as it was: its links fill as before.
   const bool same = f.was >= 0 && std::abs(rate - f.was) <= f.was * 1e-12;
-  f.rate = same ? f.was : rate;
-  f.level = level;
-  f.by = by;
-  const double w = 1.0 / f.penalty;
+  h.rate = same ? f.was : rate;
+  h.level = level;
+  h.by = by;
+  const double w = 1.0 / h.penalty;
   for (uint32_t k = f.first; k < f.first + f.count; ++k) {
     const uint32_t li = route_[k];
     Link& l = links_[li];
     if (l.mark == mark_) {
       if (!contended(l))
         continue; // it never fills
-      l.left -= f.rate;
+      l.left -= h.rate;
       l.weights -= w;
       --l.unfixed;
       ++l.version; // its entry in full_ stays a lower bound (solve)
@@ -296,7 +312,7 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
   // The flows that joined are followed from the start.
   for (const uint32_t li : seed_links)
     for (const uint32_t id : links_[li].flows)
-      if (flows_[id].mark != mark_ && flows_[id].rate < 0)
+      if (hot_[id].mark != mark_ && hot_[id].rate < 0)
         track(id);
   for (const uint32_t li : seed_links)
     make_dirty(li);
@@ -321,12 +337,12 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
       if (!(l.weights > 0)) { // rounding: sum the unfixed again
         l.weights = 0;
         for (const uint32_t o : l.flows)
-          if (flows_[o].rate < 0)
-            l.weights += 1.0 / flows_[o].penalty;
+          if (hot_[o].rate < 0)
+            l.weights += 1.0 / hot_[o].penalty;
       }
       full_.emplace(std::max(0.0, l.left) / l.weights, (key >> 32) << 32 | l.version);
     }
-    while (!bounded_.empty() && flows_[bounded_.front().second].rate >= 0) {
+    while (!bounded_.empty() && hot_[bounded_.front().second].rate >= 0) {
       std::pop_heap(bounded_.begin(), bounded_.end(), std::greater<>());
       bounded_.pop_back();
     }
@@ -349,7 +365,7 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
       olds_.pop_back();
       lambda_ = std::max(lambda_, by_old);
       if (key & single_) {
-        if (flows_[key & ~single_].rate < 0)
+        if (hot_[key & ~single_].rate < 0)
           refix(key & ~single_);
         continue;
       }
@@ -358,7 +374,7 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
       uint32_t id = l.group_head;
       l.group_mark = 0;
       for (; id != no_flow; id = flows_[id].next_old)
-        if (flows_[id].rate < 0) // not fixed since it was followed
+        if (hot_[id].rate < 0) // not fixed since it was followed
           refix(id);
       continue;
     }
@@ -368,8 +384,8 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
     Link& l = links_[li];
     for (size_t i = 0; i < l.flows.size() && l.unfixed > 0; ++i) { // fix() leaves l.flows as it is
       const uint32_t id = l.flows[i];
-      if (flows_[id].rate < 0)
-        fix(id, std::min(flows_[id].bound, lambda_ / flows_[id].penalty), lambda_, li);
+      if (hot_[id].rate < 0)
+        fix(id, std::min(flows_[id].bound, lambda_ / hot_[id].penalty), lambda_, li);
     }
   }
   if (tracked_.empty())
@@ -378,12 +394,13 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
   flows_solved_ += tracked_.size();
   for (const uint32_t id : tracked_) {
     Flow& f = flows_[id];
+    Hot& h = hot_[id];
     f.since = clock_;
     // A rate the solve left as it was keeps its end, and the end's entry in
     // ends_ stays good.
-    if (f.was > 0 && f.end < never && f.rate == f.was)
+    if (f.was > 0 && f.end < never && h.rate == f.was)
       continue;
-    f.end = f.rate > 0 ? clock_ + f.remaining / f.rate : never;
+    f.end = h.rate > 0 ? clock_ + f.remaining / h.rate : never;
     if (f.end < never)
       ends_.emplace(f.end, id);
   }
@@ -396,6 +413,7 @@ void FastNetwork::clear_flows() {
     l.bounds = l.all_weights = 0;
   }
   flows_.clear();
+  hot_.clear();
   route_.clear();
   route_pos_.clear();
   active_.clear();

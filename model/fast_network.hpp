@@ -66,7 +66,7 @@ public:
   // A flow's rate in bytes/s since the last event (active flows; 0 before
   // it joins or after it ends).
   double rate(uint32_t flow) const {
-    return flows_[flow].state == State::active ? std::max(0.0, flows_[flow].rate) : 0.0;
+    return flows_[flow].state == State::active ? std::max(0.0, hot_[flow].rate) : 0.0;
   }
   double end_s(uint32_t flow) const { return flows_[flow].end; }
   double clock() const { return clock_; }
@@ -81,22 +81,26 @@ public:
 private:
   enum class State : uint8_t { waiting, active, ended };
   static constexpr uint32_t no_link = std::numeric_limits<uint32_t>::max();
-  struct Flow {
-    // What a solve reads of every flow on a dirty link first, in 32 bytes.
-    double rate = 0;                           // since `since` (-1: unfixed in a solve)
-    double level = 0;                          // the level it was fixed at (lambda, or bound x penalty)
+  // What a solve reads of every flow on a dirty link, in 32 bytes (one
+  // cache line), apart from the rest of the flow.
+  struct alignas(32) Hot {
+    double rate = 0;          // since Flow::since (-1: unfixed in a solve)
+    double level = 0;         // the level it was fixed at (lambda, or bound x penalty)
     double penalty = 1;
-    uint32_t mark = 0;                         // solve(): the solve that follows it (its links differ)
-    uint32_t by = no_link;                     // the link that fixed it (no_link: its bound)
-    double was = -1;                           // solve(): its rate before (-1: none)
-    double bound = never, remaining = 0, since = 0; // bytes left at `since`, at `rate`
-    double end = never;                        // when it ends at its rate (ended: when it did)
+    uint32_t mark = 0;        // solve(): the solve that follows it (its links differ)
+    uint32_t by = no_link;    // the link that fixed it (no_link: its bound)
+  };
+  struct Flow {
+    double was = -1;                       // solve(): its rate before (-1: none)
+    double bound = never, remaining = 0, since = 0; // bytes left at `since`, at Hot::rate
+    double end = never;                    // when it ends at its rate (ended: when it did)
     double join = 0;
     uint32_t first = 0, count = 0; // its links in route_ / slot_
     uint32_t active_at = 0;        // its place in active_
     uint32_t next_old = 0;         // solve(): the next flow of its fixing link's group (olds_)
     State state = State::waiting;
   };
+
 
   struct Link {
     double capacity = 0;
@@ -132,7 +136,7 @@ private:
   // there again if that link fills as before, followed on otherwise.
   void refix(uint32_t id);
   void add_old(uint32_t id);
-  void bring(Flow& f) const; // f's remaining brought to clock_
+  void bring(uint32_t id); // a flow's remaining brought to clock_
   // A link whose flows' bounds fit in its capacity limits none of them and
   // couples none: the solve leaves it out.
   static bool contended(const Link& l) { return l.bounds > l.capacity * (1 + 1e-9); }
@@ -141,6 +145,7 @@ private:
   double clock_ = 0;
   std::vector<Link> links_;
   std::vector<Flow> flows_;
+  std::vector<Hot> hot_;            // each flow's, by its index
   std::vector<uint32_t> route_;     // flows' links, concatenated
   std::vector<uint32_t> route_pos_; // for each route_ entry: its place in that link's flows
   std::vector<uint32_t> active_;    // active flows
