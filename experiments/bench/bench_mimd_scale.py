@@ -286,5 +286,13 @@ def main():
     return 0
 
 
+def title(argv):
+    """The page's section: one for the default variant, one for each other."""
+    variant = next((v.split("=", 1)[1] if "=" in v else (argv[i + 1] if i + 1 < len(argv) else "")
+                    for i, v in enumerate(argv) if v == "--variant" or v.startswith("--variant=")), None)
+    base = "How far the one-actor-per-PE MIMD runs go"
+    return base if variant in (None, settings.MIMD_SCALE_VARIANT) else "%s: variant %s" % (base, variant)
+
+
 if __name__ == "__main__":
-    sys.exit(perf_page.run(main, "How far the one-actor-per-PE MIMD runs go"))
+    sys.exit(perf_page.run(main, title(sys.argv[1:])))
