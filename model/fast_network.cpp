@@ -300,6 +300,54 @@ void FastNetwork::fix(uint32_t id, double rate, double level, uint32_t by) {
   }
 }
 
+double FastNetwork::lowest_link() {
+  // A link's level only rises as its flows are fixed at lambda (at most its
+  // level): its entry stays a lower bound, brought up to date when it comes
+  // to the top.
+  while (!full_.empty()) {
+    const uint64_t key = full_.top().second;
+    Link& l = links_[key >> 32];
+    if (l.unfixed == 0) {
+      full_.pop();
+      continue;
+    }
+    if (l.version == static_cast<uint32_t>(key))
+      return full_.top().first;
+    full_.pop();
+    if (!(l.weights > 0)) { // rounding: sum the unfixed again
+      l.weights = 0;
+      for (const uint32_t o : l.flows)
+        if (hot_[o].rate < 0)
+          l.weights += 1.0 / hot_[o].penalty;
+    }
+    full_.emplace(std::max(0.0, l.left) / l.weights, (key >> 32) << 32 | l.version);
+  }
+  return never;
+}
+
+void FastNetwork::refix_old(uint32_t key) {
+  if (key & single_) {
+    if (hot_[key & ~single_].rate < 0)
+      refix(key & ~single_);
+    return;
+  }
+  // A link's group; flows followed from now on at this link form a new one.
+  Link& l = links_[key];
+  l.group_mark = 0;
+  for (uint32_t id = l.group_head; id != no_flow; id = flows_[id].next_old)
+    if (hot_[id].rate < 0) // not fixed since it was followed
+      refix(id);
+}
+
+void FastNetwork::fill(uint32_t li) {
+  Link& l = links_[li];
+  for (size_t i = 0; i < l.flows.size() && l.unfixed > 0; ++i) { // fix() leaves l.flows as it is
+    const uint32_t id = l.flows[i];
+    if (hot_[id].rate < 0)
+      fix(id, std::min(flows_[id].bound, lambda_ / hot_[id].penalty), lambda_, li);
+  }
+}
+
 void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
   ++mark_;
   tracked_.clear();
@@ -320,72 +368,33 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
   // lambda / penalty_f. The next event is the lowest of a dirty link's
   // level (kept up to date in full_ by its version), a followed flow's
   // bound, and a followed flow's old level (where the last solve fixed it).
+  const auto pop = [](std::vector<Due>& heap) {
+    const Due top = heap.front();
+    std::pop_heap(heap.begin(), heap.end(), std::greater<>());
+    heap.pop_back();
+    return top;
+  };
   for (;;) {
-    // A link's level only rises as its flows are fixed at lambda (at most
-    // its level): its entry stays a lower bound, brought up to date when it
-    // comes to the top.
-    while (!full_.empty()) {
-      const uint64_t key = full_.top().second;
-      Link& l = links_[key >> 32];
-      if (l.unfixed == 0) {
-        full_.pop();
-        continue;
-      }
-      if (l.version == static_cast<uint32_t>(key))
-        break;
-      full_.pop();
-      if (!(l.weights > 0)) { // rounding: sum the unfixed again
-        l.weights = 0;
-        for (const uint32_t o : l.flows)
-          if (hot_[o].rate < 0)
-            l.weights += 1.0 / hot_[o].penalty;
-      }
-      full_.emplace(std::max(0.0, l.left) / l.weights, (key >> 32) << 32 | l.version);
-    }
-    while (!bounded_.empty() && hot_[bounded_.front().second].rate >= 0) {
-      std::pop_heap(bounded_.begin(), bounded_.end(), std::greater<>());
-      bounded_.pop_back();
-    }
-    const double by_link = full_.empty() ? never : full_.top().first;
+    const double by_link = lowest_link();
+    while (!bounded_.empty() && hot_[bounded_.front().second].rate >= 0)
+      pop(bounded_);
     const double by_bound = bounded_.empty() ? never : bounded_.front().first;
     const double by_old = olds_.empty() ? never : olds_.front().first;
     if (full_.empty() && bounded_.empty() && olds_.empty())
       break;
     if (!bounded_.empty() && by_bound <= by_link && by_bound <= by_old) {
-      const uint32_t id = bounded_.front().second;
-      std::pop_heap(bounded_.begin(), bounded_.end(), std::greater<>());
-      bounded_.pop_back();
+      const uint32_t id = pop(bounded_).second;
       lambda_ = std::max(lambda_, by_bound);
       fix(id, flows_[id].bound, by_bound, no_link);
-      continue;
-    }
-    if (!olds_.empty() && by_old <= by_link) {
-      const uint32_t key = olds_.front().second;
-      std::pop_heap(olds_.begin(), olds_.end(), std::greater<>());
-      olds_.pop_back();
+    } else if (!olds_.empty() && by_old <= by_link) {
+      const uint32_t key = pop(olds_).second;
       lambda_ = std::max(lambda_, by_old);
-      if (key & single_) {
-        if (hot_[key & ~single_].rate < 0)
-          refix(key & ~single_);
-        continue;
-      }
-      // A group: flows followed from now on at this link form a new one.
-      Link& l = links_[key];
-      uint32_t id = l.group_head;
-      l.group_mark = 0;
-      for (; id != no_flow; id = flows_[id].next_old)
-        if (hot_[id].rate < 0) // not fixed since it was followed
-          refix(id);
-      continue;
-    }
-    const uint32_t li = static_cast<uint32_t>(full_.top().second >> 32);
-    full_.pop();
-    lambda_ = std::max(lambda_, by_link); // rounding never lowers the level
-    Link& l = links_[li];
-    for (size_t i = 0; i < l.flows.size() && l.unfixed > 0; ++i) { // fix() leaves l.flows as it is
-      const uint32_t id = l.flows[i];
-      if (hot_[id].rate < 0)
-        fix(id, std::min(flows_[id].bound, lambda_ / hot_[id].penalty), lambda_, li);
+      refix_old(key);
+    } else {
+      const uint32_t li = static_cast<uint32_t>(full_.top().second >> 32);
+      full_.pop();
+      lambda_ = std::max(lambda_, by_link); // rounding never lowers the level
+      fill(li);
     }
   }
   if (tracked_.empty())
@@ -394,7 +403,7 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
   flows_solved_ += tracked_.size();
   for (const uint32_t id : tracked_) {
     Flow& f = flows_[id];
-    Hot& h = hot_[id];
+    const Hot& h = hot_[id];
     f.since = clock_;
     // A rate the solve left as it was keeps its end, and the end's entry in
     // ends_ stays good.

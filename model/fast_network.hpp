@@ -136,6 +136,11 @@ private:
   // there again if that link fills as before, followed on otherwise.
   void refix(uint32_t id);
   void add_old(uint32_t id);
+  // solve()'s events: the lowest dirty link's level (never: none), an
+  // entry of olds_ (a link's group or a flow) reached, a link filled.
+  double lowest_link();
+  void refix_old(uint32_t key);
+  void fill(uint32_t li);
   void bring(uint32_t id); // a flow's remaining brought to clock_
   // A link whose flows' bounds fit in its capacity limits none of them and
   // couples none: the solve leaves it out.
