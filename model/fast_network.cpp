@@ -104,7 +104,10 @@ void FastNetwork::finish(uint32_t id, double at) {
     l.slot.pop_back();
     l.bounds = l.flows.empty() ? 0 : l.bounds - f.bound;
     l.all_weights = l.flows.empty() ? 0 : l.all_weights - 1.0 / h.penalty;
+    l.used = l.flows.empty() ? 0 : l.used - std::max(0.0, h.rate);
   }
+  if (h.by != no_link)
+    --links_[h.by].fixing;
   const uint32_t moved = active_.back();
   active_[f.active_at] = moved;
   flows_[moved].active_at = f.active_at;
@@ -112,7 +115,7 @@ void FastNetwork::finish(uint32_t id, double at) {
 }
 
 void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double)>& ended) {
-  std::vector<uint32_t> seeds;
+  std::vector<uint32_t> seeds, joined;
   for (;;) {
     const double next = next_event();
     if (next > t)
@@ -120,6 +123,7 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
     clock_ = std::max(clock_, next);
     const double upto = next + merge_s_;
     seeds.clear();
+    joined.clear();
     double below = never; // the flows of lower levels keep their rates (solve)
     // The flows due within merge_s end now, in the order they were due.
     while (!ends_.empty() && ends_.top().first <= upto) {
@@ -139,6 +143,7 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
       const uint32_t id = joins_.top().second;
       joins_.pop();
       activate(id);
+      joined.push_back(id);
       const Flow& f = flows_[id];
       const Hot& h = hot_[id];
       double lowest = f.bound * h.penalty; // no lower than its level will be
@@ -153,7 +158,7 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
       }
       below = std::min(below, lowest);
     }
-    solve(seeds, below);
+    solve(seeds, joined, below);
   }
   clock_ = std::max(clock_, t);
   // Keep the heap of ends near the active flows' number.
@@ -222,11 +227,11 @@ void FastNetwork::refix(uint32_t id) {
     return;
   }
   // Its link fills elsewhere: its rate may differ, and so may its links'.
+  release(id);
+  cover(id);
   bool limited = false;
-  for (uint32_t k = f.first; k < f.first + f.count; ++k) {
-    make_dirty(route_[k]);
-    limited = limited || contended(links_[route_[k]]);
-  }
+  for (uint32_t k = f.first; k < f.first + f.count && !limited; ++k)
+    limited = contended(links_[route_[k]]);
   if (!limited)
     fix(id, f.bound, f.bound * h.penalty, no_link);
   else
@@ -280,13 +285,28 @@ void FastNetwork::fix(uint32_t id, double rate, double level, uint32_t by) {
   Hot& h = hot_[id];
   // A rate as it was (to rounding) is kept as it was: its links fill as before.
   const bool same = f.was >= 0 && std::abs(rate - f.was) <= f.was * 1e-12;
+  const double before = std::max(0.0, f.was); // as its links count it in `used`
   h.rate = same ? f.was : rate;
   h.level = level;
-  h.by = by;
-  const double w = 1.0 / h.penalty;
+  if (h.by != by) {
+    if (h.by != no_link)
+      --links_[h.by].fixing;
+    if (by != no_link)
+      ++links_[by].fixing;
+    h.by = by;
+  }
+  const double w = 1.0 / h.penalty, rise = h.rate - before;
+  const bool was_released = f.released == mark_;
+  f.released = 0;
   for (uint32_t k = f.first; k < f.first + f.count; ++k) {
     const uint32_t li = route_[k];
     Link& l = links_[li];
+    l.used += rise;
+    if (was_released) {
+      --l.rising;
+      l.rising_weights -= w;
+      l.rising_rates -= before;
+    }
     if (l.mark == mark_) {
       if (!contended(l))
         continue; // it never fills
@@ -294,9 +314,63 @@ void FastNetwork::fix(uint32_t id, double rate, double level, uint32_t by) {
       l.weights -= w;
       --l.unfixed;
       ++l.version; // its entry in full_ stays a lower bound (solve)
-    } else if (!same && contended(l)) {
-      make_dirty(li); // it counts f at its new rate
+    } else if (!same && contended(l) && (l.fixing > 0 || rise > 0)) {
+      touch(li); // it counts f at its new rate (a slack link: lower, it stays slack)
     }
+  }
+}
+
+double FastNetwork::touch(uint32_t li) {
+  Link& l = links_[li];
+  if (l.mark == mark_)
+    return never;
+  if (l.fixing > 0) { // (one no longer contended frees the flows it fixed)
+    make_dirty(li);
+    return never;
+  }
+  if (!contended(l))
+    return never;
+  // Slack: its flows' rates sum to `used` (to rounding, hence the margin).
+  const bool rising = l.rising_mark == mark_ && l.rising > 0;
+  const double room = l.capacity * (1 - 1e-9) - l.used + (rising ? l.rising_rates : 0);
+  if (!rising) {
+    if (!(room > 0))
+      make_dirty(li);
+    return never; // its load rises no more in this solve
+  }
+  const double level = room / l.rising_weights;
+  if (!(level > lambda_ && l.rising_weights > 0)) {
+    make_dirty(li);
+    return never;
+  }
+  return level;
+}
+
+void FastNetwork::cover(uint32_t id) {
+  const Flow& f = flows_[id];
+  double lowest = never;
+  for (uint32_t k = f.first; k < f.first + f.count; ++k)
+    lowest = std::min(lowest, touch(route_[k]));
+  if (lowest < never) {
+    watch_.emplace_back(lowest, id);
+    std::push_heap(watch_.begin(), watch_.end(), std::greater<>());
+  }
+}
+
+void FastNetwork::release(uint32_t id) {
+  Flow& f = flows_[id];
+  f.released = mark_;
+  const double w = 1.0 / hot_[id].penalty, was = std::max(0.0, f.was);
+  for (uint32_t k = f.first; k < f.first + f.count; ++k) {
+    Link& l = links_[route_[k]];
+    if (l.rising_mark != mark_) {
+      l.rising_mark = mark_;
+      l.rising = 0;
+      l.rising_weights = l.rising_rates = 0;
+    }
+    ++l.rising;
+    l.rising_weights += w;
+    l.rising_rates += was;
   }
 }
 
@@ -348,22 +422,27 @@ void FastNetwork::fill(uint32_t li) {
   }
 }
 
-void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
+void FastNetwork::solve(const std::vector<uint32_t>& seed_links, const std::vector<uint32_t>& joined,
+                        double below) {
   ++mark_;
   tracked_.clear();
   bounded_.clear();
   olds_.clear();
+  watch_.clear();
   full_ = {};
   lambda_ = 0;
   // The flows fixed below `below` (by more than rounding) keep their rates.
   floor_ = below < never ? below * (1 - 1e-12) : std::numeric_limits<double>::max();
-  // The flows that joined are followed from the start.
+  // The flows that joined are followed from the start, and rise from 0;
+  // the links of those that joined or ended are dirty if they fixed any.
+  for (const uint32_t id : joined)
+    if (hot_[id].mark != mark_ && hot_[id].rate < 0) {
+      release(id);
+      track(id);
+      cover(id);
+    }
   for (const uint32_t li : seed_links)
-    for (const uint32_t id : links_[li].flows)
-      if (hot_[id].mark != mark_ && hot_[id].rate < 0)
-        track(id);
-  for (const uint32_t li : seed_links)
-    make_dirty(li);
+    touch(li);
   // Progressive filling over the dirty links: lambda grows; flow f runs at
   // lambda / penalty_f. The next event is the lowest of a dirty link's
   // level (kept up to date in full_ by its version), a followed flow's
@@ -381,8 +460,13 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, double below) {
     const double by_bound = bounded_.empty() ? never : bounded_.front().first;
     const double by_old = olds_.empty() ? never : olds_.front().first;
     if (full_.empty() && bounded_.empty() && olds_.empty())
-      break;
-    if (!bounded_.empty() && by_bound <= by_link && by_bound <= by_old) {
+      break; // every flow followed is fixed: the watched links stay slack
+    const double by_watch = watch_.empty() ? never : watch_.front().first;
+    if (!watch_.empty() && by_watch <= std::min({by_link, by_bound, by_old})) {
+      const uint32_t id = pop(watch_).second;
+      lambda_ = std::max(lambda_, by_watch);
+      cover(id); // its links that can fill now dirty, the others watched on
+    } else if (!bounded_.empty() && by_bound <= by_link && by_bound <= by_old) {
       const uint32_t id = pop(bounded_).second;
       lambda_ = std::max(lambda_, by_bound);
       fix(id, flows_[id].bound, by_bound, no_link);
@@ -419,7 +503,8 @@ void FastNetwork::clear_flows() {
   for (Link& l : links_) {
     l.flows.clear();
     l.slot.clear();
-    l.bounds = l.all_weights = 0;
+    l.bounds = l.all_weights = l.used = 0;
+    l.fixing = 0;
   }
   flows_.clear();
   hot_.clear();

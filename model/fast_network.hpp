@@ -98,6 +98,7 @@ private:
     uint32_t first = 0, count = 0; // its links in route_ / slot_
     uint32_t active_at = 0;        // its place in active_
     uint32_t next_old = 0;         // solve(): the next flow of its fixing link's group (olds_)
+    uint32_t released = 0;         // solve(): the solve in which it may rise above its rate (release)
     State state = State::waiting;
   };
 
@@ -108,6 +109,12 @@ private:
     std::vector<uint32_t> slot;  // their entry in route_
     double bounds = 0;           // the sum of their bounds: above the capacity, the link is contended
     double all_weights = 0;      // the sum of their weights (1 / penalty), kept as they join and end
+    double used = 0;             // the sum of their rates as last fixed (a flow not solved yet: 0)
+    uint32_t fixing = 0;         // how many of them it fixed (Hot::by): 0, it is slack
+    // solve(): its released flows not fixed again (the solve, how many, the
+    // sums of their weights and of their rates as last fixed)
+    uint32_t rising_mark = 0, rising = 0;
+    double rising_weights = 0, rising_rates = 0;
     // solve()'s scratch
     double left = 0, weights = 0;
     uint32_t unfixed = 0, mark = 0, version = 0; // mark: the solve it is dirty in
@@ -124,7 +131,7 @@ private:
   // joined or ended), the flows of levels below `below` left as they are: a
   // flow that ends at level L, or joins where no link can fill below L,
   // changes nothing that progressive filling fixes below L.
-  void solve(const std::vector<uint32_t>& seed_links, double below);
+  void solve(const std::vector<uint32_t>& seed_links, const std::vector<uint32_t>& joined, double below);
   // solve()'s steps: follow a flow (its links' filling may differ), make a
   // link dirty (its state recomputed from its flows at the current level),
   // fix a flow at a rate (at a level, by a link or its bound).
@@ -139,6 +146,19 @@ private:
   // solve()'s events: the lowest dirty link's level (never: none), an
   // entry of olds_ (a link's group or a flow) reached, a link filled.
   double lowest_link();
+  // A link whose flows' rates change: made dirty if it fixed any of them.
+  // If not (slack) only a released flow (one that joined, or whose fixing
+  // link fills elsewhere, from the level it was fixed at) runs above its
+  // rate as last fixed, at lambda / penalty: the link cannot fill below
+  // (capacity - used + their rates) / their weights, the level touch()
+  // returns (never: it cannot fill, or it was made dirty as it can now).
+  double touch(uint32_t li);
+  void release(uint32_t id);
+  // A released flow's links: the lowest level at which one can fill goes
+  // into watch_ with the flow; there they are touched again. Every slack
+  // link with released flows has an entry no higher than its level (a
+  // release lowers it, and comes with an entry; a fix only raises it).
+  void cover(uint32_t id);
   void refix_old(uint32_t key);
   void fill(uint32_t li);
   void bring(uint32_t id); // a flow's remaining brought to clock_
@@ -165,7 +185,7 @@ private:
   std::vector<uint32_t> tracked_;                 // the flows followed
   // Heaps: followed flows' bound levels; old levels, each entry a link's
   // group (its index) or a flow on its own (its index | single_).
-  std::vector<Due> bounded_, olds_;
+  std::vector<Due> bounded_, olds_, watch_; // watch_: released flows by their links' lowest level
   static constexpr uint32_t single_ = 1u << 31, no_flow = std::numeric_limits<uint32_t>::max();
   double lambda_ = 0, floor_ = 0;                 // the filling's level; no flow below floor_ changes
 };
