@@ -435,12 +435,16 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, const std::vect
   floor_ = below < never ? below * (1 - 1e-12) : std::numeric_limits<double>::max();
   // The flows that joined are followed from the start, and rise from 0;
   // the links of those that joined or ended are dirty if they fixed any.
+  // All are released before any link is made dirty (which follows the
+  // flows on it, those that joined among them).
   for (const uint32_t id : joined)
-    if (hot_[id].mark != mark_ && hot_[id].rate < 0) {
+    if (hot_[id].rate < 0)
       release(id);
+  for (const uint32_t id : joined)
+    if (hot_[id].mark != mark_ && hot_[id].rate < 0)
       track(id);
-      cover(id);
-    }
+  for (const uint32_t id : joined)
+    cover(id);
   for (const uint32_t li : seed_links)
     touch(li);
   // Progressive filling over the dirty links: lambda grows; flow f runs at

@@ -203,6 +203,34 @@ TEST(FastNetwork, IncrementalRatesEqualAWholeSolve) {
   EXPECT_GT(checks, 10000); // the events came, at every size
 }
 
+// Flows that join together on a link that fixed a flow (made dirty as the
+// first of them is looked at) and on a slack link: the slack link must see
+// them rise. P on T (capacity 1), Q on S (0.5) and U (0.45), fixed by U;
+// then A on T and B on T and S join at t = 1, as R, on no shared link,
+// ends (so that the re-solve starts from level 0 and follows B from the
+// first link made dirty). S fills first: Q = B = 1/4, then T gives P and
+// A 3/8 each (not B a third from T and S over its capacity). Exact to
+// rounding.
+TEST(FastNetwork, FlowsJoiningTogetherCountOnTheirSlackLinks) {
+  FastNetwork net;
+  const uint32_t t = net.add_link(1), s = net.add_link(0.5), u = net.add_link(0.45);
+  net.add_flow(0, {t}, 1, 10, 100);    // P
+  net.add_flow(0, {s, u}, 1, 10, 100); // Q
+  net.add_flow(1, {t}, 1, 10, 100);    // A
+  net.add_flow(1, {t, s}, 1, 10, 100); // B
+  net.add_flow(0, {}, 1, 1, 1);        // R: ends at 1
+  net.advance_to(0.5, [](uint32_t, double) {});
+  EXPECT_NEAR(net.rate(1), 0.45, 1e-12);
+  net.advance_to(1, [](uint32_t, double) {});
+  EXPECT_TRUE(net.ended(4));
+  const std::vector<double> want = max_min({1, 0.5, 0.45}, {{t}, {s, u}, {t}, {t, s}}, {1, 1, 1, 1},
+                                           {10, 10, 10, 10}, {true, true, true, true});
+  EXPECT_NEAR(want[1], 0.25, 1e-12); // the reference itself
+  EXPECT_NEAR(want[0], 0.375, 1e-12);
+  for (uint32_t f = 0; f < 4; ++f)
+    EXPECT_NEAR(net.rate(f), want[f], 1e-12) << f;
+}
+
 // Frames with the fast fidelity against the reference on the torus, the
 // fat tree and the dragonfly at 16 and 64 PEs, box64 and brain64,
 // variants 5 and precomposite: every frame and set-up time within 1 %, the
