@@ -20,6 +20,8 @@
 // re-solve's (to rounding; a rate within 1e-12 of its old one is kept). A
 // link whose flows' bounds sum to no more than its capacity can limit none
 // of them (each flow's bound is at most its narrowest link): it never fills.
+// A link that fixed none of its flows (slack) is made dirty only when the
+// flows that may now run faster than before could fill it (touch()).
 //
 // No SimGrid, no clock of its own beyond the times it is given: the caller
 // (MimdMachine) runs it up to its simulation's clock and wakes whoever waits
@@ -101,8 +103,6 @@ private:
     uint32_t released = 0;         // solve(): the solve in which it may rise above its rate (release)
     State state = State::waiting;
   };
-
-
   struct Link {
     double capacity = 0;
     std::vector<uint32_t> flows; // active flows on it
