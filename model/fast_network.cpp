@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace pwsim {
 
@@ -159,6 +160,8 @@ void FastNetwork::advance_to(double t, const std::function<void(uint32_t, double
       below = std::min(below, lowest);
     }
     solve(seeds, joined, below);
+    if (check_)
+      check_rates();
   }
   clock_ = std::max(clock_, t);
   // Keep the heap of ends near the active flows' number.
@@ -500,6 +503,66 @@ void FastNetwork::solve(const std::vector<uint32_t>& seed_links, const std::vect
     f.end = h.rate > 0 ? clock_ + f.remaining / h.rate : never;
     if (f.end < never)
       ends_.emplace(f.end, id);
+  }
+}
+
+void FastNetwork::check_rates() const {
+  // Plain progressive filling: lambda rises to the lowest of every link's
+  // level and every unfixed flow's bound level; those flows are fixed.
+  std::vector<double> rate(flows_.size(), -1), left(links_.size()), weights(links_.size(), 0);
+  std::vector<uint32_t> version(links_.size(), 0);
+  using Event = std::pair<double, uint64_t>; // a link's level (link << 32 | version), a flow's bound (flow | 1 << 63)
+  std::priority_queue<Event, std::vector<Event>, std::greater<>> events;
+  constexpr uint64_t bound_event = uint64_t{1} << 63;
+  for (size_t l = 0; l < links_.size(); ++l)
+    left[l] = links_[l].capacity;
+  for (const uint32_t id : active_) {
+    const Flow& f = flows_[id];
+    for (uint32_t k = f.first; k < f.first + f.count; ++k)
+      weights[route_[k]] += 1.0 / hot_[id].penalty;
+    if (f.count == 0)
+      rate[id] = f.bound;
+    else if (f.bound < never)
+      events.emplace(f.bound * hot_[id].penalty, bound_event | id);
+  }
+  for (size_t l = 0; l < links_.size(); ++l)
+    if (weights[l] > 0)
+      events.emplace(left[l] / weights[l], uint64_t{l} << 32);
+  const auto fix_at = [&](uint32_t id, double r) {
+    rate[id] = r;
+    const Flow& f = flows_[id];
+    for (uint32_t k = f.first; k < f.first + f.count; ++k) {
+      const uint32_t l = route_[k];
+      left[l] -= r;
+      weights[l] -= 1.0 / hot_[id].penalty;
+      if (weights[l] > 1e-300)
+        events.emplace(std::max(0.0, left[l]) / weights[l], uint64_t{l} << 32 | ++version[l]);
+    }
+  };
+  double lambda = 0;
+  while (!events.empty()) {
+    const auto [level, key] = events.top();
+    events.pop();
+    if (key & bound_event) {
+      const auto id = static_cast<uint32_t>(key & ~bound_event);
+      if (rate[id] < 0)
+        fix_at(id, flows_[id].bound);
+      continue;
+    }
+    const auto l = static_cast<uint32_t>(key >> 32);
+    if (static_cast<uint32_t>(key) != version[l])
+      continue;
+    lambda = std::max(lambda, level);
+    for (const uint32_t id : links_[l].flows)
+      if (rate[id] < 0)
+        fix_at(id, std::min(flows_[id].bound, lambda / hot_[id].penalty));
+  }
+  for (const uint32_t id : active_) {
+    const double got = std::max(0.0, hot_[id].rate), want = std::max(0.0, rate[id]);
+    if (std::abs(got - want) > 1e-9 * want)
+      throw std::logic_error("FastNetwork self-check: flow " + std::to_string(id) + " at " + std::to_string(clock_) +
+                             " s runs at " + std::to_string(got) + " bytes/s, a whole solve gives " +
+                             std::to_string(want));
   }
 }
 

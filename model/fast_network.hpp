@@ -80,6 +80,11 @@ public:
   // Forgets every flow (the links stay) and sets the clock to 0.
   void clear_flows();
 
+  // A self-check for tests: after every re-solve every active flow's rate
+  // is compared with a whole progressive filling of the active flows, and
+  // one more than 1e-9 (relative) off throws std::logic_error naming it.
+  void set_check(bool on) { check_ = on; }
+
 private:
   enum class State : uint8_t { waiting, active, ended };
   static constexpr uint32_t no_link = std::numeric_limits<uint32_t>::max();
@@ -166,7 +171,9 @@ private:
   // couples none: the solve leaves it out.
   static bool contended(const Link& l) { return l.bounds > l.capacity * (1 + 1e-9); }
 
+  void check_rates() const; // set_check()'s
   double merge_s_;
+  bool check_ = false;
   double clock_ = 0;
   std::vector<Link> links_;
   std::vector<Flow> flows_;

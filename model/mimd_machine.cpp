@@ -643,6 +643,7 @@ void MimdMachine::start_pes(const Program& program, std::exception_ptr& failure)
   net.message_of.clear();
   net.waiters.clear();
   net.flows.clear_flows();
+  net.flows.set_check(fast_check_);
   net.armed = FastNetwork::never;
   net.mutex = nullptr;
   net.wake = nullptr;
@@ -655,17 +656,23 @@ void MimdMachine::start_pes(const Program& program, std::exception_ptr& failure)
     // whose messages arrived (FastNet::sync); a daemon, gone with the PEs.
     net.mutex = sg4::Mutex::create();
     net.wake = sg4::ConditionVariable::create();
-    sg4::Actor::create("fast-network", impl_->hosts.front(), [this] {
+    sg4::Actor::create("fast-network", impl_->hosts.front(), [this, &failure] {
       sg4::Actor::self()->daemonize();
       FastNet& n = impl_->fast;
       std::unique_lock<sg4::Mutex> lock(*n.mutex);
-      for (;;) {
-        n.sync(sg4::Engine::get_clock());
-        n.armed = n.flows.next_event();
-        if (n.armed == FastNetwork::never)
-          n.wake->wait(lock);
-        else
-          n.wake->wait_until(lock, n.armed);
+      try {
+        for (;;) {
+          n.sync(sg4::Engine::get_clock());
+          n.armed = n.flows.next_event();
+          if (n.armed == FastNetwork::never)
+            n.wake->wait(lock);
+          else
+            n.wake->wait_until(lock, n.armed);
+        }
+      } catch (const std::logic_error&) { // the network's self-check (set_fast_network_check)
+        if (!failure)
+          failure = std::current_exception();
+        sg4::Actor::kill_all();
       }
     });
   }

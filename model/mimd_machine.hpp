@@ -175,6 +175,9 @@ public:
   // SimGrid communication (docs/model.md). Call it outside a run.
   void set_fidelity(Fidelity f);
   Fidelity fidelity() const { return fidelity_; }
+  // Tests: the fast fidelity's network checks its rates after every
+  // re-solve (FastNetwork::set_check); a failed check fails the run.
+  void set_fast_network_check(bool on) { fast_check_ = on; }
 
   // Creates one actor per PE, each on its node's host, running `program`;
   // the caller then runs the engine (Simulation::run_mimd). Each actor first
@@ -236,6 +239,7 @@ private:
   IdealParts ideal_;
   std::vector<std::pair<double, double>> kept_links_; // set_ideal: the links' (bandwidth, latency)
   bool defer_ = false;          // this run may defer compute (the fast fidelity)
+  bool fast_check_ = false;     // set_fast_network_check's
   std::vector<uint8_t> deferring_; // [pe]: defer_compute's
   std::vector<double> lag_;     // [pe]: seconds of compute not yet handed to SimGrid
   std::vector<double> speed_;   // [pe]: its core's flops a second

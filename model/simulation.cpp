@@ -144,6 +144,7 @@ Simulation::Simulation(PlatformSpec spec, const SimulationOptions& options)
   if (spec_->mimd()) {
     mimd_ = std::make_unique<MimdMachine>(*spec_);
     mimd_->set_fidelity(options.mimd_fidelity);
+    mimd_->set_fast_network_check(options.mimd_fast_network_check);
   } else
     machine_ = std::make_unique<Machine>(*spec_, *engine_, !lean_file.empty(), pe_hosts.get());
   // SimGrid seals the platform (every host's and link's model) when it

@@ -34,6 +34,9 @@ struct SimulationOptions {
   // MIMD platforms: how messages are timed (MimdMachine::set_fidelity);
   // the reference, one SimGrid communication a message, unless asked.
   Fidelity mimd_fidelity = Fidelity::reference;
+  // Tests: the fast MIMD network checks its rates after every re-solve
+  // against a whole solve (MimdMachine::set_fast_network_check); slow.
+  bool mimd_fast_network_check = false;
 };
 
 class Simulation {

@@ -203,6 +203,27 @@ TEST(FastNetwork, IncrementalRatesEqualAWholeSolve) {
   EXPECT_GT(checks, 10000); // the events came, at every size
 }
 
+// Every rate after every re-solve of real frames equals a whole progressive
+// filling's within 1e-9 (FastNetwork::set_check): the flows of a frame
+// join in bursts, end together and share long routes as no random set
+// here does. Small machines of each family (variants 0, 5 and
+// precomposite), and box64 variant 5 on a 4096-PE torus (t3d-256 with
+// torus_dims=16,16,8), the smallest frame found where a re-solve once went
+// wrong while every other test passed.
+TEST(MimdFastNetwork, FramesRatesEqualAWholeSolve) {
+  SimulationOptions so;
+  so.mimd_fidelity = Fidelity::fast;
+  so.mimd_fast_network_check = true;
+  for (const char* platform : {"tests/mimd_platforms/torus-128.xml", "tests/mimd_platforms/fat-tree-64.xml",
+                               "tests/mimd_platforms/dragonfly-64.xml", "platforms/t3d-256.xml"})
+    for (const auto& [volume, threshold] : {std::pair<const char*, double>{"box64", 0}, {"brain64", 97}}) {
+      const json r = test::frame_reports(platform, volume, {"0", "5", "precomposite"}, threshold, so);
+      EXPECT_EQ(r.size(), 3u) << platform << " " << volume;
+    }
+  const json r = test::frame_reports("tests/mimd_platforms/torus-4096.xml", "box64", {"5"}, 0, so);
+  EXPECT_EQ(r.size(), 1u);
+}
+
 // Flows that join together on a link that fixed a flow (made dirty as the
 // first of them is looked at) and on a slack link: the slack link must see
 // them rise. P on T (capacity 1), Q on S (0.5) and U (0.45), fixed by U;
